@@ -1,0 +1,1 @@
+"""HPT4M application: the CLI verbs and the viser workbench (imports hpt4m, never the reverse)."""

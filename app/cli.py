@@ -1,0 +1,61 @@
+"""`hpt4m` command line: one module per verb under app/commands, one error boundary here."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# verb -> module under app.commands (a verb whose module does not exist yet is not offered)
+VERBS = {
+    "info": "info",
+    "record": "record",
+    "serve": "serve",
+    "process": "process",
+    "eval": "evaluate",
+    "bench": "bench",
+    "train-ooi": "train_ooi",
+    "config": "config",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="hpt4m", description="Head pose trajectory tracking with temporal thermal maps.")
+    parser.add_argument("--config", help="YAML file overriding configs/default.yaml (only the keys it names)")
+    sub = parser.add_subparsers(dest="verb", metavar="VERB")
+    sub.required = True
+    for verb, mod_name in VERBS.items():
+        try:
+            mod = importlib.import_module(f"app.commands.{mod_name}")
+        except ModuleNotFoundError as e:
+            if e.name == f"app.commands.{mod_name}":
+                continue
+            raise
+        p = sub.add_parser(verb, help=mod.HELP, description=mod.__doc__)
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from hpt4m.errors import HPT4MError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except HPT4MError as e:
+        red = "\033[31m" if sys.stderr.isatty() else ""
+        reset = "\033[0m" if red else ""
+        print(f"{red}hpt4m {args.verb}: error: {e}{reset}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"hpt4m {args.verb}: interrupted", file=sys.stderr)
+        return 130
+
+
+def entrypoint() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entrypoint()

@@ -1,0 +1,29 @@
+"""Argument helpers shared by the verbs."""
+
+from __future__ import annotations
+
+import argparse
+
+from hpt4m.config import Config, load_config
+
+
+def add_source_arguments(p: argparse.ArgumentParser, *, required: bool = True) -> None:
+    p.add_argument("source", nargs=None if required else "?", help="source URI or path (synthetic:NAME, openni2:, file.oni, bag, folder)")
+    p.add_argument("--color-topic", help="ROS bags: colour image topic (default: auto-detect)")
+    p.add_argument("--depth-topic", help="ROS bags: depth image topic (default: auto-detect)")
+    p.add_argument("--realtime", action="store_true", help="pace file playback to its recorded timestamps")
+
+
+def source_options(args: argparse.Namespace) -> dict:
+    opts = {}
+    for k in ("color_topic", "depth_topic"):
+        v = getattr(args, k, None)
+        if v:
+            opts[k] = v
+    if getattr(args, "realtime", False):
+        opts["realtime"] = True
+    return opts
+
+
+def config_from_args(args: argparse.Namespace) -> Config:
+    return load_config(getattr(args, "config", None))

@@ -1,0 +1,289 @@
+"""Configuration schema (typed dataclasses) and loading from YAML.
+
+YAML holds values; the dataclasses below hold the schema. Every field is declared with
+`param(...)`, which records its doc, unit and allowed range, so that a bad file fails with
+the file, the key and what is allowed. A user file overrides only the keys it names.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types as _pytypes
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional, Union
+
+import yaml
+
+from .errors import ConfigError
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+CONFIG_DIR = REPO_ROOT / "configs"
+DEFAULT_CONFIG = CONFIG_DIR / "default.yaml"
+SCENES_DIR = CONFIG_DIR / "scenes"
+STATIC_DIR = REPO_ROOT / "static"
+
+
+def param(default: Any, doc: str, *, min: Any = None, max: Any = None, choices: Any = None, unit: str = "") -> Any:
+    """A config field with its documentation and allowed values."""
+    meta = {"doc": doc, "min": min, "max": max, "choices": tuple(choices) if choices else None, "unit": unit}
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda d=default: _deepcopy(d), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _deepcopy(v: Any) -> Any:
+    import copy
+
+    return copy.deepcopy(v)
+
+
+# ---------------------------------------------------------------- sections
+
+
+@dataclass
+class CameraConfig:
+    """The observing agent's RGB-D camera."""
+
+    depth_min: float = param(0.4, "Nearest valid depth; closer returns are dropped.", min=0.0, max=10.0, unit="m")
+    depth_max: float = param(4.5, "Farthest valid depth; farther returns are dropped.", min=0.1, max=20.0, unit="m")
+    T_world_camera: Optional[list] = param(
+        None, "Camera pose in the map's world frame as 16 numbers (row-major 4x4); null = identity "
+        "unless the source gives a pose per frame."
+    )
+
+
+@dataclass
+class TrackerConfig:
+    """Head pose tracking (helmet balls, or ArUco markers)."""
+
+    kind: str = param("helmet", "Which tracker runs.", choices=("helmet", "aruco"))
+    ball_radius: float = param(0.0335, "Marker ball radius (a tennis ball).", min=0.005, max=0.2, unit="m")
+
+
+@dataclass
+class ThermalConfig:
+    """Temporal thermal map on a world-frame voxel grid."""
+
+    voxel_size: float = param(0.03, "Edge of one heat voxel.", min=0.005, max=0.5, unit="m")
+    heat_rate: float = param(0.34, "Heat gained per second on the gaze centre line (1/rate s to full).", min=0.0, max=10.0, unit="1/s")
+    cool_rate: float = param(0.34, "Heat lost per second outside the gaze envelope.", min=0.0, max=10.0, unit="1/s")
+    envelope_diameter: float = param(0.5, "Diameter of the cylindrical gaze envelope.", min=0.05, max=3.0, unit="m")
+    slice_percent: float = param(75.0, "Gradient slice: keep voxels with heat >= (1 - s/100) * max heat.", min=1.0, max=100.0, unit="%")
+
+
+@dataclass
+class OOIConfig:
+    """Objects of interest: classifiers, slice search and the OOI map."""
+
+    classifier: str = param("classic", "Classifier that names the attended object.", choices=("classic", "onnx"))
+
+
+@dataclass
+class ServerConfig:
+    """The viser workbench."""
+
+    host: str = param("127.0.0.1", "Address to bind; 0.0.0.0 shares the page on the network (no login!).")
+    port: int = param(8080, "TCP port of the workbench page.", min=1, max=65535)
+
+
+@dataclass
+class Config:
+    """Every tunable of the engine and the workbench."""
+
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    thermal: ThermalConfig = field(default_factory=ThermalConfig)
+    ooi: OOIConfig = field(default_factory=OOIConfig)
+    server: ServerConfig = field(default_factory=ServerConfig)
+
+
+# ---------------------------------------------------------------- validation
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp)).replace("typing.", "")
+
+
+def _check_value(value: Any, tp: Any, where: str) -> Any:
+    """Coerce/validate one YAML value against a type annotation; raise ConfigError naming `where`."""
+    origin = typing.get_origin(tp)
+    if origin in (Union, _pytypes.UnionType):
+        args = typing.get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return _check_value(value, a, where)
+            except ConfigError as e:
+                errors.append(str(e))
+        raise ConfigError(errors[0] if errors else f"{where}: bad value {value!r}")
+    if tp is Any:
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true/false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {value!r}")
+        return value
+    if origin is list or tp is list:
+        if not isinstance(value, list):
+            raise ConfigError(f"{where}: expected a list, got {value!r}")
+        (item_tp,) = typing.get_args(tp) or (Any,)
+        return [_check_value(v, item_tp, f"{where}[{i}]") for i, v in enumerate(value)]
+    if origin is dict or tp is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"{where}: expected a mapping, got {value!r}")
+        return value
+    if dataclasses.is_dataclass(tp):
+        return _build(tp, value, where)
+    return value
+
+
+def check_field(cls: type, name: str, value: Any, where: str = "") -> Any:
+    """Validate `value` for field `name` of dataclass `cls` (type, range, choices); return it coerced.
+
+    Used by the loader and by the engine when a parameter is set at run time.
+    """
+    where = where or f"{cls.__name__}.{name}"
+    hints = typing.get_type_hints(cls)
+    f = {f.name: f for f in dataclasses.fields(cls)}.get(name)
+    if f is None:
+        allowed = ", ".join(x.name for x in dataclasses.fields(cls))
+        raise ConfigError(f"{where}: unknown key; allowed keys are: {allowed}")
+    value = _check_value(value, hints[name], where)
+    m = f.metadata
+    if value is not None and m:
+        unit = f" {m['unit']}" if m.get("unit") else ""
+        if m.get("choices") is not None and value not in m["choices"]:
+            raise ConfigError(f"{where}: {value!r} is not one of {', '.join(map(str, m['choices']))}")
+        if m.get("min") is not None and value < m["min"]:
+            raise ConfigError(f"{where}: {value}{unit} is below the minimum {m['min']}{unit} (allowed {m['min']}..{m.get('max')})")
+        if m.get("max") is not None and value > m["max"]:
+            raise ConfigError(f"{where}: {value}{unit} is above the maximum {m['max']}{unit} (allowed {m.get('min')}..{m['max']})")
+    return value
+
+
+def _build(cls: type, data: Any, where: str, base: Any = None) -> Any:
+    """Build dataclass `cls` from a mapping, starting from `base` (or defaults), rejecting unknown keys."""
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where or 'top level'}: expected a mapping of keys, got {type(data).__name__} {data!r}")
+    obj = base if base is not None else cls()
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    for key, value in data.items():
+        key_where = f"{where}.{key}" if where else str(key)
+        if key not in names:
+            raise ConfigError(f"{key_where}: unknown key; allowed keys are: {', '.join(sorted(names))}")
+        tp = hints[key]
+        if dataclasses.is_dataclass(tp) and isinstance(value, dict):
+            setattr(obj, key, _build(tp, value, key_where, base=getattr(obj, key)))
+        else:
+            setattr(obj, key, check_field(cls, key, value, key_where))
+    return obj
+
+
+def _read_yaml(path: Path) -> Any:
+    try:
+        text = Path(path).read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: config file not found") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read config file: {e.strerror}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(e, "problem", None) or str(e)
+        raise ConfigError(f"{path}: malformed YAML{at}: {problem}") from None
+
+
+def load_config(path: Optional[Union[str, Path]] = None, *, overrides: Optional[dict] = None) -> Config:
+    """Load configs/default.yaml, then the user file `path` (only the keys it names), then `overrides`."""
+    cfg = Config()
+    for p in [DEFAULT_CONFIG] + ([Path(path)] if path else []):
+        data = _read_yaml(p)
+        try:
+            cfg = _build(Config, data, "", base=cfg)
+        except ConfigError as e:
+            raise ConfigError(f"{p}: {e}") from None
+    if overrides:
+        cfg = _build(Config, overrides, "", base=cfg)
+    return cfg
+
+
+def build_section(cls: type, data: Any, where: str = "") -> Any:
+    """Build any schema dataclass (e.g. a simulator scene) from parsed YAML data, with the same checks."""
+    return _build(cls, data, where)
+
+
+def read_yaml(path: Union[str, Path]) -> Any:
+    """yaml.safe_load of a file, with ConfigError naming the file on any problem."""
+    return _read_yaml(Path(path))
+
+
+def to_dict(obj: Any) -> Any:
+    """Plain-data (YAML-safe) view of a config dataclass."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, (list, tuple)):
+        return [to_dict(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: to_dict(v) for k, v in obj.items()}
+    return obj
+
+
+def save_config(cfg: Config, path: Union[str, Path]) -> None:
+    """Write the resolved config as plain YAML (no Python tags); load_config(path) reads it back."""
+    Path(path).write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+
+
+def default_yaml_text() -> str:
+    """configs/default.yaml as generated from the schema: every key, its doc, unit and range as comments."""
+    lines = ["# HPT4M defaults: every tunable of the engine and the workbench.",
+             "# Generated from hpt4m/config.py by `python -m hpt4m.config`; a user file (--config) overrides only the keys it names.", ""]
+
+    def emit(obj: Any, indent: int) -> None:
+        pad = "  " * indent
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if dataclasses.is_dataclass(v):
+                lines.append(f"{pad}{f.name}:  # {type(v).__doc__.strip().splitlines()[0]}")
+                emit(v, indent + 1)
+                if indent == 0:
+                    lines.append("")
+                continue
+            m = f.metadata
+            rng = ""
+            if m.get("choices"):
+                rng = f" [{' | '.join(map(str, m['choices']))}]"
+            elif m.get("min") is not None or m.get("max") is not None:
+                rng = f" [{m.get('min')}..{m.get('max')}]"
+            unit = f" ({m['unit']})" if m.get("unit") else ""
+            dumped = yaml.safe_dump({f.name: to_dict(v)}, default_flow_style=True, width=10_000).strip()[1:-1]
+            lines.append(f"{pad}{dumped}  # {m.get('doc', '')}{unit}{rng}")
+
+    emit(Config(), 0)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+if __name__ == "__main__":
+    DEFAULT_CONFIG.write_text(default_yaml_text())
+    print(f"wrote {DEFAULT_CONFIG}")

@@ -1,0 +1,176 @@
+"""Rigid transforms, rotations and pinhole (un)projection shared by every stage.
+
+Transforms are (4, 4) float64 matrices named T_to_from: p_to = T_to_from @ p_from.
+Quaternions are (w, x, y, z). Euler angles are yaw (about z), pitch (about y), roll (about x),
+applied as R = Rz(yaw) @ Ry(pitch) @ Rx(roll), in radians unless a name ends in _deg.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .types import Intrinsics
+
+
+def make_T(R: NDArray, t: NDArray) -> NDArray[np.float64]:
+    """(4, 4) transform from a (3, 3) rotation and a (3,) translation."""
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = np.asarray(t, dtype=np.float64).reshape(3)
+    return T
+
+
+def invert_T(T: NDArray) -> NDArray[np.float64]:
+    """Inverse of a rigid (4, 4) transform."""
+    R, t = T[:3, :3], T[:3, 3]
+    return make_T(R.T, -R.T @ t)
+
+
+def transform_points(T: NDArray, points: NDArray) -> NDArray[np.float64]:
+    """Apply a (4, 4) transform to (N, 3) points."""
+    points = np.asarray(points, dtype=np.float64)
+    return points @ T[:3, :3].T + T[:3, 3]
+
+
+def rot_x(a: float) -> NDArray[np.float64]:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]], dtype=np.float64)
+
+
+def rot_y(a: float) -> NDArray[np.float64]:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]], dtype=np.float64)
+
+
+def rot_z(a: float) -> NDArray[np.float64]:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=np.float64)
+
+
+def euler_to_R(yaw: float, pitch: float = 0.0, roll: float = 0.0) -> NDArray[np.float64]:
+    """R = Rz(yaw) Ry(pitch) Rx(roll). With the head frame (x forward, y left, z up) in a z-up
+    world, positive yaw turns left and positive pitch looks down."""
+    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+
+
+def R_to_euler(R: NDArray) -> tuple[float, float, float]:
+    """Inverse of euler_to_R: (yaw, pitch, roll) in radians."""
+    pitch = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
+    yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+    roll = float(np.arctan2(R[2, 1], R[2, 2]))
+    return yaw, pitch, roll
+
+
+def R_to_quat(R: NDArray) -> NDArray[np.float64]:
+    """(w, x, y, z) unit quaternion of a rotation matrix, w >= 0."""
+    R = np.asarray(R, dtype=np.float64)
+    tr = np.trace(R)
+    if tr > 0:
+        s = np.sqrt(tr + 1.0) * 2
+        q = np.array([0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s])
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2]) * 2
+        q = np.array([(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s])
+    elif R[1, 1] > R[2, 2]:
+        s = np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2]) * 2
+        q = np.array([(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s])
+    else:
+        s = np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1]) * 2
+        q = np.array([(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s])
+    q /= np.linalg.norm(q)
+    return q if q[0] >= 0 else -q
+
+
+def quat_to_R(q: NDArray) -> NDArray[np.float64]:
+    """Rotation matrix of a (w, x, y, z) quaternion (normalised first)."""
+    w, x, y, z = np.asarray(q, dtype=np.float64) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def rotation_angle(R_a: NDArray, R_b: NDArray) -> float:
+    """Angle in radians of the rotation taking R_b to R_a (geodesic distance on SO(3))."""
+    c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def look_at_R(forward: NDArray, up: NDArray = np.array([0.0, 0.0, 1.0])) -> NDArray[np.float64]:
+    """Rotation whose x axis is `forward` and z axis is as close to `up` as possible (head convention)."""
+    f = np.asarray(forward, dtype=np.float64)
+    f = f / np.linalg.norm(f)
+    left = np.cross(up, f)
+    if np.linalg.norm(left) < 1e-9:  # looking straight up/down: pick any left
+        left = np.cross(np.array([1.0, 0.0, 0.0]) if abs(f[0]) < 0.9 else np.array([0.0, 1.0, 0.0]), f)
+    left /= np.linalg.norm(left)
+    z = np.cross(f, left)
+    return np.stack([f, left, z], axis=1)
+
+
+def kabsch(model: NDArray, observed: NDArray, weights: NDArray | None = None) -> tuple[NDArray, NDArray, float]:
+    """Rigid fit observed ≈ R @ model + t (Kabsch/Umeyama without scale).
+
+    model, observed: (N, 3), N >= 3 (N == 2 gives a rotation ambiguous about their axis).
+    Returns (R (3, 3), t (3,), rms residual in the units of the points).
+    """
+    model = np.asarray(model, dtype=np.float64)
+    observed = np.asarray(observed, dtype=np.float64)
+    w = np.ones(len(model)) if weights is None else np.asarray(weights, dtype=np.float64)
+    w = w / w.sum()
+    mc = (w[:, None] * model).sum(0)
+    oc = (w[:, None] * observed).sum(0)
+    H = (w[:, None] * (model - mc)).T @ (observed - oc)
+    U, _, Vt = np.linalg.svd(H)
+    d = np.sign(np.linalg.det(Vt.T @ U.T))
+    D = np.diag([1.0, 1.0, d if d != 0 else 1.0])
+    R = Vt.T @ D @ U.T
+    t = oc - R @ mc
+    res = observed - (model @ R.T + t)
+    rms = float(np.sqrt((w * (res**2).sum(1)).sum()))
+    return R, t, rms
+
+
+def pixel_grid(intr: Intrinsics) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Normalised ray coordinates ((H, W) x/z, (H, W) y/z) of every pixel; cache it per camera."""
+    u = (np.arange(intr.width, dtype=np.float32) - intr.cx) / intr.fx
+    v = (np.arange(intr.height, dtype=np.float32) - intr.cy) / intr.fy
+    return np.broadcast_to(u[None, :], (intr.height, intr.width)), np.broadcast_to(v[:, None], (intr.height, intr.width))
+
+
+def unproject_depth(depth: NDArray, intr: Intrinsics, *, stride: int = 1) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+    """Back-project a depth image to camera-frame points.
+
+    depth: (H, W) float32 metres, 0 = no return. Returns ((H', W', 3) float32 points,
+    (H', W') bool valid mask) where H' = ceil(H / stride); invalid points are 0.
+    """
+    gx, gy = pixel_grid(intr)
+    d = depth[::stride, ::stride]
+    gx, gy = gx[::stride, ::stride], gy[::stride, ::stride]
+    valid = np.isfinite(d) & (d > 0)
+    d = np.where(valid, d, 0).astype(np.float32)
+    pts = np.stack([gx * d, gy * d, d], axis=-1)
+    return pts, valid
+
+
+def unproject_pixels(uv: NDArray, z: NDArray, intr: Intrinsics) -> NDArray[np.float64]:
+    """(N, 2) pixels (u, v) at depths (N,) metres -> (N, 3) camera-frame points."""
+    uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
+    z = np.asarray(z, dtype=np.float64).reshape(-1)
+    x = (uv[:, 0] - intr.cx) / intr.fx * z
+    y = (uv[:, 1] - intr.cy) / intr.fy * z
+    return np.stack([x, y, z], axis=1)
+
+
+def project_points(points: NDArray, intr: Intrinsics) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(N, 3) camera-frame points -> ((N, 2) pixels (u, v), (N,) depth z). Points with z <= 0 get NaN pixels."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    z = p[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(z > 0, p[:, 0] / z * intr.fx + intr.cx, np.nan)
+        v = np.where(z > 0, p[:, 1] / z * intr.fy + intr.cy, np.nan)
+    return np.stack([u, v], axis=1), z

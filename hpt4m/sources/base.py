@@ -1,0 +1,95 @@
+"""The FrameSource interface every input (device, file, simulator) implements."""
+
+from __future__ import annotations
+
+import time
+from typing import Iterator, Optional
+
+from ..types import Frame, Intrinsics
+
+
+class FrameSource:
+    """A stream of Frames. Subclasses set the attributes below in __init__ and implement _read().
+
+    Finite sources (files, simulator scenes) know `frame_count` and may be `seekable`;
+    live sources (devices) have frame_count None and `is_live` True.
+    """
+
+    kind: str = "?"  # short name of the source type, e.g. "tum", "oni", "synthetic"
+    uri: str = ""
+    intrinsics: Intrinsics
+    fps: float = 30.0
+    frame_count: Optional[int] = None
+    is_live: bool = False
+    seekable: bool = False
+    registered: bool = True  # depth is registered to colour
+    has_truth: bool = False  # frames carry simulator ground truth
+    realtime: bool = False  # pace reads to the source's own clock (file playback)
+
+    def __init__(self) -> None:
+        self._pace_t0: Optional[float] = None
+        self._pace_ts0: float = 0.0
+        self.skipped: list[tuple[int, str]] = []  # (index, reason) of corrupt frames skipped
+
+    # --- to implement
+    def _read(self) -> Optional[Frame]:
+        """Next frame, or None at the end of the stream."""
+        raise NotImplementedError
+
+    def _seek(self, index: int) -> None:
+        raise NotImplementedError(f"{self.kind} source cannot seek")
+
+    # --- public API
+    def read(self) -> Optional[Frame]:
+        """Next frame (None at the end). With `realtime`, waits until the frame's timestamp is due."""
+        frame = self._read()
+        if frame is not None and self.realtime and not self.is_live:
+            now = time.monotonic()
+            if self._pace_t0 is None:
+                self._pace_t0, self._pace_ts0 = now, frame.timestamp
+            wait = (frame.timestamp - self._pace_ts0) - (now - self._pace_t0)
+            if wait > 0:
+                time.sleep(min(wait, 1.0))
+        return frame
+
+    def seek(self, index: int) -> None:
+        """Make the next read() return frame `index` (0-based)."""
+        if not self.seekable:
+            raise NotImplementedError(f"{self.kind} source cannot seek")
+        if self.frame_count is not None and not 0 <= index < self.frame_count:
+            from ..errors import SourceError
+
+            raise SourceError(f"{self.uri}: frame {index} out of range 0..{self.frame_count - 1}")
+        self._pace_t0 = None
+        self._seek(index)
+
+    def close(self) -> None:
+        """Release files and devices. Safe to call twice."""
+
+    def info(self) -> dict:
+        """What `hpt4m info` prints."""
+        i = self.intrinsics
+        return {
+            "kind": self.kind,
+            "uri": self.uri,
+            "frames": self.frame_count if self.frame_count is not None else "live",
+            "resolution": f"{i.width}x{i.height}",
+            "fps": round(float(self.fps), 3),
+            "intrinsics": {k: round(v, 3) if isinstance(v, float) else v for k, v in i.to_dict().items()},
+            "registered": self.registered,
+            "seekable": self.seekable,
+            "ground_truth": self.has_truth,
+        }
+
+    def __iter__(self) -> Iterator[Frame]:
+        while True:
+            f = self.read()
+            if f is None:
+                return
+            yield f
+
+    def __enter__(self) -> "FrameSource":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

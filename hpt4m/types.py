@@ -1,0 +1,126 @@
+"""Per-frame data handed between the stages: frames, intrinsics, ground truth, head poses.
+
+Conventions (see README "Conventions"): metres and seconds; the camera frame is OpenCV's
+(x right, y down, z forward); the head frame is x forward (gaze), y left, z up; quaternions
+are (w, x, y, z); pixels are (u, v) = (column, row); depth 0 marks "no return".
+Later stages add their own result dataclasses (tracking, thermal, OOI) in their modules
+and the engine's FrameResult collects them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole camera model of one image stream."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @property
+    def K(self) -> NDArray[np.float64]:
+        """(3, 3) camera matrix."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    @property
+    def fov_deg(self) -> tuple[float, float]:
+        """(horizontal, vertical) field of view in degrees."""
+        return (
+            float(np.degrees(2 * np.arctan(self.width / (2 * self.fx)))),
+            float(np.degrees(2 * np.arctan(self.height / (2 * self.fy)))),
+        )
+
+    def scaled(self, width: int, height: int) -> "Intrinsics":
+        """The same camera resampled to another resolution."""
+        sx, sy = width / self.width, height / self.height
+        return Intrinsics(width, height, self.fx * sx, self.fy * sy, self.cx * sx, self.cy * sy)
+
+    @staticmethod
+    def from_fov(width: int, height: int, hfov_deg: float, vfov_deg: Optional[float] = None) -> "Intrinsics":
+        """Centred pinhole with the given field of view (square pixels when vfov is None)."""
+        fx = width / (2 * np.tan(np.radians(hfov_deg) / 2))
+        fy = fx if vfov_deg is None else height / (2 * np.tan(np.radians(vfov_deg) / 2))
+        return Intrinsics(width, height, float(fx), float(fy), (width - 1) / 2, (height - 1) / 2)
+
+    def to_dict(self) -> dict:
+        return {"width": self.width, "height": self.height, "fx": self.fx, "fy": self.fy, "cx": self.cx, "cy": self.cy}
+
+
+@dataclass
+class ObjectTruth:
+    """Ground truth for one object in the scene (simulator only)."""
+
+    name: str  # unique instance name, e.g. "bottle_2"
+    cls: str  # class name, e.g. "green_bottle"
+    position_camera: NDArray[np.float64]  # (3,) centre in the camera frame, metres
+    size: NDArray[np.float64]  # (3,) bounding-box extent, metres
+    visible_from_head: bool  # the subject's line of sight to it is unblocked (and within view)
+    visible_from_camera: bool  # some of it is in the camera image
+    is_ooi: bool = True  # an object of interest (False for furniture-like distractors)
+
+
+@dataclass
+class GroundTruth:
+    """What the simulator knows about one frame."""
+
+    T_camera_head: NDArray[np.float64]  # (4, 4) head frame -> camera frame
+    T_world_camera: NDArray[np.float64]  # (4, 4) camera frame -> simulator world (z up)
+    objects: list[ObjectTruth] = field(default_factory=list)
+    looking_at: Optional[str] = None  # instance name the subject intends to look at, if any
+    helmet_visible: bool = True
+
+    @property
+    def gaze_origin(self) -> NDArray[np.float64]:
+        """(3,) head centre in the camera frame."""
+        return self.T_camera_head[:3, 3].copy()
+
+    @property
+    def gaze_dir(self) -> NDArray[np.float64]:
+        """(3,) unit gaze direction (head +x) in the camera frame."""
+        return self.T_camera_head[:3, 0].copy()
+
+
+@dataclass
+class Frame:
+    """One RGB-D frame as every stage sees it."""
+
+    color: NDArray[np.uint8]  # (H, W, 3) RGB
+    depth: NDArray[np.float32]  # (H, W) metres; 0 marks no return
+    intrinsics: Intrinsics  # of the colour image; depth shares it when registered
+    timestamp: float  # seconds (source clock; monotonic within a source)
+    index: int  # 0-based frame number within the source
+    registered: bool = True  # depth is registered (pixel-aligned) to colour
+    T_world_camera: Optional[NDArray[np.float64]] = None  # (4, 4) camera pose when the source knows it
+    truth: Optional[GroundTruth] = None  # simulator ground truth
+
+    def __post_init__(self) -> None:
+        check_frame_arrays(self.color, self.depth)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.depth.shape  # type: ignore[return-value]
+
+
+def check_frame_arrays(color: np.ndarray, depth: np.ndarray) -> None:
+    """Raise FrameError unless colour is (H, W, 3) uint8 and depth (H, W) float32 of the same size."""
+    from .errors import FrameError
+
+    if color.ndim != 3 or color.shape[2] != 3 or color.dtype != np.uint8:
+        raise FrameError(f"colour image must be (H, W, 3) uint8 RGB, got {color.shape} {color.dtype}")
+    if depth.ndim != 2 or depth.dtype != np.float32:
+        raise FrameError(f"depth image must be (H, W) float32 metres, got {depth.shape} {depth.dtype}")
+    if color.shape[:2] != depth.shape:
+        raise FrameError(
+            f"depth and colour sizes differ: colour {color.shape[1]}x{color.shape[0]}, "
+            f"depth {depth.shape[1]}x{depth.shape[0]}; register or resize depth to the colour image first"
+        )

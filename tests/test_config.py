@@ -1,0 +1,81 @@
+"""Config schema and YAML loading."""
+
+import dataclasses
+
+import pytest
+import yaml
+
+from hpt4m.config import DEFAULT_CONFIG, Config, check_field, default_yaml_text, load_config, save_config, to_dict
+from hpt4m.errors import ConfigError
+
+
+def test_default_yaml_matches_schema():
+    # configs/default.yaml is generated from the dataclasses; a stale copy would hide a tunable.
+    assert DEFAULT_CONFIG.read_text() == default_yaml_text(), "run `python -m hpt4m.config` to regenerate configs/default.yaml"
+    assert load_config() == Config()
+
+
+def test_every_field_documented():
+    def walk(obj):
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if dataclasses.is_dataclass(v):
+                yield from walk(v)
+            else:
+                yield f
+
+    for f in walk(Config()):
+        assert f.metadata.get("doc"), f"config field {f.name} has no doc"
+
+
+def test_user_file_overrides_only_named_keys(tmp_path):
+    p = tmp_path / "user.yaml"
+    p.write_text("thermal:\n  heat_rate: 0.5\n")
+    cfg = load_config(p)
+    assert cfg.thermal.heat_rate == 0.5
+    assert cfg.thermal.cool_rate == Config().thermal.cool_rate
+    assert cfg.tracker == Config().tracker
+
+
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ("thermal: [1, 2", "malformed YAML at line"),
+        ("thermal:\n  heatrate: 0.5\n", "thermal.heatrate: unknown key"),
+        ("bogus: 1\n", "bogus: unknown key"),
+        ("thermal:\n  heat_rate: fast\n", "thermal.heat_rate: expected a number"),
+        ("thermal:\n  heat_rate: 99\n", "above the maximum 10.0"),
+        ("thermal:\n  envelope_diameter: -1\n", "below the minimum"),
+        ("tracker:\n  kind: magic\n", "not one of helmet, aruco"),
+        ("thermal: 3\n", "expected a mapping"),
+    ],
+)
+def test_bad_files_name_file_key_and_rule(tmp_path, text, fragment):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    with pytest.raises(ConfigError) as e:
+        load_config(p)
+    assert str(p) in str(e.value)
+    assert fragment in str(e.value)
+
+
+def test_missing_file():
+    with pytest.raises(ConfigError, match="not found"):
+        load_config("/no/such/config.yaml")
+
+
+def test_save_roundtrip_is_plain_yaml(tmp_path):
+    cfg = load_config(overrides={"thermal": {"slice_percent": 40.0}})
+    out = tmp_path / "saved.yaml"
+    save_config(cfg, out)
+    assert "!!python" not in out.read_text()
+    assert yaml.safe_load(out.read_text()) == to_dict(cfg)
+    assert load_config(out) == cfg
+
+
+def test_check_field_runtime():
+    from hpt4m.config import ThermalConfig
+
+    assert check_field(ThermalConfig, "heat_rate", 1) == 1.0
+    with pytest.raises(ConfigError, match="heat_rate"):
+        check_field(ThermalConfig, "heat_rate", -0.1)
