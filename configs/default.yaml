@@ -9,6 +9,7 @@ camera:  # The observing agent's RGB-D camera.
 tracker:  # Head pose tracking (helmet balls, or ArUco markers).
   kind: helmet  # Which tracker runs. [helmet | aruco]
   ball_radius: 0.0335  # Marker ball radius (a tennis ball). (m) [0.005..0.2]
+  balls: [{color: yellow, name: front, position: [0.165, 0.0, 0.04]}, {color: yellow, name: left, position: [0.0, 0.165, 0.04]}, {color: yellow, name: back, position: [-0.165, 0.0, 0.04]}, {color: yellow, name: right, position: [0.0, -0.165, 0.04]}, {color: yellow, name: crown, position: [0.0, 0.0, 0.215]}, {color: blue, name: face, position: [0.125, 0.0, 0.16]}]  # Helmet model: the marker balls in the head frame.
 
 thermal:  # Temporal thermal map on a world-frame voxel grid.
   voxel_size: 0.03  # Edge of one heat voxel. (m) [0.005..0.5]

@@ -55,11 +55,36 @@ class CameraConfig:
 
 
 @dataclass
+class HelmetBall:
+    """One marker ball of the helmet model, in the head frame (x forward, y left, z up)."""
+
+    name: str = param("front", "Ball name (front, left, back, right, crown, face, ...).")
+    color: str = param("yellow", "Ball colour.", choices=("yellow", "blue"))
+    position: list = param([0.0, 0.0, 0.0], "Ball centre [x, y, z] in the head frame.", unit="m")
+
+
+# The thesis helmet: four yellow balls round the brim at 90 degrees starting at the forehead, one yellow on
+# the crown, one blue on the face side (above the forehead ball). The head frame's origin is the head centre.
+DEFAULT_HELMET_BALLS = [
+    {"name": "front", "color": "yellow", "position": [0.165, 0.0, 0.04]},
+    {"name": "left", "color": "yellow", "position": [0.0, 0.165, 0.04]},
+    {"name": "back", "color": "yellow", "position": [-0.165, 0.0, 0.04]},
+    {"name": "right", "color": "yellow", "position": [0.0, -0.165, 0.04]},
+    {"name": "crown", "color": "yellow", "position": [0.0, 0.0, 0.215]},
+    {"name": "face", "color": "blue", "position": [0.125, 0.0, 0.16]},
+]
+
+
+@dataclass
 class TrackerConfig:
     """Head pose tracking (helmet balls, or ArUco markers)."""
 
     kind: str = param("helmet", "Which tracker runs.", choices=("helmet", "aruco"))
     ball_radius: float = param(0.0335, "Marker ball radius (a tennis ball).", min=0.005, max=0.2, unit="m")
+    balls: list[HelmetBall] = field(
+        default_factory=lambda: [HelmetBall(**b) for b in DEFAULT_HELMET_BALLS],
+        metadata={"doc": "Helmet model: the marker balls in the head frame.", "min": None, "max": None, "choices": None, "unit": ""},
+    )
 
 
 @dataclass

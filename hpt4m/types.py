@@ -124,3 +124,79 @@ def check_frame_arrays(color: np.ndarray, depth: np.ndarray) -> None:
             f"depth and colour sizes differ: colour {color.shape[1]}x{color.shape[0]}, "
             f"depth {depth.shape[1]}x{depth.shape[0]}; register or resize depth to the colour image first"
         )
+
+
+def truth_to_dict(truth: GroundTruth) -> dict:
+    """Plain-data (JSON/YAML-safe) form of ground truth, for recordings."""
+    return {
+        "T_camera_head": np.asarray(truth.T_camera_head).tolist(),
+        "T_world_camera": np.asarray(truth.T_world_camera).tolist(),
+        "looking_at": truth.looking_at,
+        "helmet_visible": bool(truth.helmet_visible),
+        "objects": [
+            {
+                "name": o.name,
+                "cls": o.cls,
+                "position_camera": np.asarray(o.position_camera).tolist(),
+                "size": np.asarray(o.size).tolist(),
+                "visible_from_head": bool(o.visible_from_head),
+                "visible_from_camera": bool(o.visible_from_camera),
+                "is_ooi": bool(o.is_ooi),
+            }
+            for o in truth.objects
+        ],
+    }
+
+
+def truth_from_dict(d: dict) -> GroundTruth:
+    """Inverse of truth_to_dict."""
+    return GroundTruth(
+        T_camera_head=np.asarray(d["T_camera_head"], dtype=np.float64),
+        T_world_camera=np.asarray(d["T_world_camera"], dtype=np.float64),
+        looking_at=d.get("looking_at"),
+        helmet_visible=bool(d.get("helmet_visible", True)),
+        objects=[
+            ObjectTruth(
+                name=o["name"],
+                cls=o["cls"],
+                position_camera=np.asarray(o["position_camera"], dtype=np.float64),
+                size=np.asarray(o["size"], dtype=np.float64),
+                visible_from_head=bool(o["visible_from_head"]),
+                visible_from_camera=bool(o["visible_from_camera"]),
+                is_ooi=bool(o.get("is_ooi", True)),
+            )
+            for o in d.get("objects", [])
+        ],
+    )
+
+
+@dataclass
+class HeadPose:
+    """A tracked head pose in the camera frame."""
+
+    T_camera_head: NDArray[np.float64]  # (4, 4) head frame -> camera frame
+    confidence: float  # 0..1
+    balls_used: int  # markers that went into the fit (ArUco: corners/4)
+    timestamp: float  # seconds, of the frame it came from
+
+    @property
+    def position(self) -> NDArray[np.float64]:
+        """(3,) head centre in the camera frame, metres."""
+        return self.T_camera_head[:3, 3]
+
+    @property
+    def gaze_dir(self) -> NDArray[np.float64]:
+        """(3,) unit gaze direction (head +x) in the camera frame."""
+        return self.T_camera_head[:3, 0]
+
+
+@dataclass
+class TrackResult:
+    """What a tracker returns for one frame: a pose, or None with the reason."""
+
+    pose: Optional[HeadPose]
+    reason: str = ""  # why there is no pose ("no helmet in view", "one ball", ...); "" when tracked
+    balls_px: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))  # (N, 3) found balls (u, v, radius px)
+    ball_labels: list[str] = field(default_factory=list)  # model ball name per row of balls_px ("" unlabelled)
+    helmet_box: Optional[tuple[int, int, int, int]] = None  # (u0, v0, u1, v1) helmet ROI in pixels
+    timings_ms: dict[str, float] = field(default_factory=dict)  # per pipeline step
