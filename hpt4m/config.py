@@ -96,6 +96,31 @@ class ThermalConfig:
     cool_rate: float = param(0.34, "Heat lost per second outside the gaze envelope.", min=0.0, max=10.0, unit="1/s")
     envelope_diameter: float = param(0.5, "Diameter of the cylindrical gaze envelope.", min=0.05, max=3.0, unit="m")
     slice_percent: float = param(75.0, "Gradient slice: keep voxels with heat >= (1 - s/100) * max heat.", min=1.0, max=100.0, unit="%")
+    mode: str = param("thermal", "Map kind: thermal (heat and cool, centre-weighted), accumulated (visited or not, "
+                      "no decay), instant (the current envelope only).", choices=("thermal", "accumulated", "instant"))
+    pose: str = param("tracked", "Head pose that drives the map: tracked (the tracker) or truth (simulator ground "
+                      "truth, to separate tracking from mapping errors).", choices=("tracked", "truth"))
+    max_range: float = param(4.0, "Gaze envelope length from the head.", min=0.1, max=20.0, unit="m")
+    rim_weight: float = param(0.3, "Heating weight at the envelope rim (1 on the centre line, linear in between).", min=0.0, max=1.0)
+    max_dt: float = param(0.2, "Longest time step applied at once; a pause longer than this counts as this.", min=0.001, max=10.0, unit="s")
+    motion_weighting: bool = param(True, "Scale heating down while the head turns fast (fixations heat, saccade-like turns do not).")
+    motion_threshold_deg: float = param(60.0, "Head angular speed below which heating is full (Tobii I-VT uses 30-100).", min=0.0, max=1000.0, unit="deg/s")
+    motion_falloff_deg: float = param(60.0, "Speed above the threshold over which heating falls linearly to zero.", min=0.1, max=1000.0, unit="deg/s")
+    occlusion: str = param("visibility", "Line-of-sight test: visibility (head-to-point segment checked against the depth "
+                           "image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat).",
+                           choices=("visibility", "nearest-blob", "none"))
+    occlusion_samples: int = param(24, "Samples per head-to-point segment in the visibility test.", min=2, max=256)
+    occlusion_margin: float = param(0.08, "Samples stop this far before the target point.", min=0.0, max=1.0, unit="m")
+    occlusion_head_margin: float = param(0.3, "Samples nearer the head than this are ignored (the helmet and head).", min=0.0, max=2.0, unit="m")
+    occlusion_tolerance: float = param(0.04, "A sample closer than this to the measured surface (or behind it) is blocked.", min=0.0, max=1.0, unit="m")
+    stride: int = param(2, "Pixel stride when unprojecting the depth image into the map.", min=1, max=16, unit="px")
+    body_radius: float = param(0.3, "Points within this radius of the head, or of the vertical column below it, are "
+                               "the subject's own and get no heat.", min=0.0, max=2.0, unit="m")
+    up_camera: list = param([0.0, -1.0, 0.0], "World up direction in the camera frame (a level camera: -y), for the body column.")
+    max_voxels: int = param(2_000_000, "Map size cap; beyond it the coldest least-recently-seen voxels are dropped.", min=1000, max=50_000_000)
+    roi_padding: int = param(8, "Padding round each ROI's box.", min=0, max=200, unit="px")
+    roi_min_voxels: int = param(3, "Clusters with fewer hot voxels give no ROI.", min=1, max=100000)
+    cold_threshold: float = param(0.01, "Heat below this shows the camera colour instead of the palette.", min=0.0, max=1.0)
 
 
 @dataclass
