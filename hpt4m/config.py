@@ -85,6 +85,40 @@ class TrackerConfig:
         default_factory=lambda: [HelmetBall(**b) for b in DEFAULT_HELMET_BALLS],
         metadata={"doc": "Helmet model: the marker balls in the head frame.", "min": None, "max": None, "choices": None, "unit": ""},
     )
+    # helmet pipeline: colour search (OpenCV HSV: hue 0..180, saturation and value 0..255)
+    search_downscale: int = param(4, "Downscale factor of the image for the orange helmet search.", min=1, max=16)
+    orange_hsv_min: list = param([4, 110, 50], "Helmet orange: lowest [hue, saturation, value] (OpenCV HSV).")
+    orange_hsv_max: list = param([21, 255, 255], "Helmet orange: highest [hue, saturation, value] (OpenCV HSV).")
+    yellow_hsv_min: list = param([23, 90, 50], "Yellow balls: lowest [hue, saturation, value] (OpenCV HSV).")
+    yellow_hsv_max: list = param([42, 255, 255], "Yellow balls: highest [hue, saturation, value] (OpenCV HSV).")
+    blue_hsv_min: list = param([96, 110, 30], "Blue ball: lowest [hue, saturation, value] (OpenCV HSV).")
+    blue_hsv_max: list = param([132, 255, 255], "Blue ball: highest [hue, saturation, value] (OpenCV HSV).")
+    helmet_size_min: float = param(0.12, "Smallest plausible extent of the orange helmet blob.", min=0.01, max=2.0, unit="m")
+    helmet_size_max: float = param(0.55, "Largest plausible extent of the orange helmet blob.", min=0.05, max=5.0, unit="m")
+    roi_pad: float = param(0.12, "Margin round the helmet blob so the ROI holds the balls.", min=0.0, max=1.0, unit="m")
+    iris: bool = param(True, "Adaptive 'iris' colour thresholds that follow auto-exposure, learned from recent balls.")
+    iris_rate: float = param(0.25, "Weight of the newest frame in the iris colour statistics (EMA).", min=0.0, max=1.0)
+    periscope_radius: float = param(0.24, "Periscope filter: blue is only searched this close to a found yellow ball.", min=0.02, max=1.0, unit="m")
+    # constellation fit and pose rejection
+    spacing_tolerance: float = param(0.03, "Largest mismatch of a ball-to-ball distance against the model.", min=0.001, max=0.2, unit="m")
+    max_fit_residual: float = param(0.014, "Largest RMS residual of the rigid fit to the helmet model.", min=0.001, max=0.2, unit="m")
+    max_turn_rate_deg: float = param(900.0, "Fastest plausible head rotation; faster jumps are rejected.", min=10.0, max=5000.0, unit="deg/s")
+    max_head_speed: float = param(3.0, "Fastest plausible head translation; faster jumps are rejected.", min=0.1, max=50.0, unit="m/s")
+    max_tilt_deg: float = param(75.0, "Largest angle of the head's up axis from the camera's up (-y) axis.", min=5.0, max=180.0, unit="deg")
+    lost_after: float = param(0.5, "Time without an accepted pose after which the previous pose no longer constrains the fit.", min=0.0, max=10.0, unit="s")
+    # temporal filter (One-Euro on position and rotation)
+    filter: bool = param(True, "Smooth the pose with a One-Euro filter.")
+    filter_min_cutoff: float = param(1.0, "One-Euro cutoff frequency at rest (lower = less jitter).", min=0.01, max=100.0, unit="Hz")
+    filter_beta: float = param(4.0, "One-Euro speed coefficient (higher = less lag when moving).", min=0.0, max=1000.0)
+    filter_d_cutoff: float = param(2.0, "One-Euro cutoff frequency of the speed estimate.", min=0.01, max=100.0, unit="Hz")
+    # ArUco tracker (kind: aruco)
+    aruco_dictionary: str = param("DICT_4X4_50", "cv2.aruco predefined dictionary of the markers.")
+    aruco_marker_length: float = param(0.06, "Side of one ArUco marker's black square.", min=0.005, max=1.0, unit="m")
+    aruco_markers: list = param(
+        [{"id": 0, "position": [0.17, 0.0, 0.06], "yaw_deg": 0.0}],
+        "ArUco markers on the helmet/glasses: id, centre [x, y, z] in the head frame, and the heading "
+        "(about head z, 0 = facing forward) of the marker's outward normal.",
+    )
 
 
 @dataclass
