@@ -70,3 +70,16 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
 server:  # The viser workbench.
   host: 127.0.0.1  # Address to bind; 0.0.0.0 shares the page on the network (no login!).
   port: 8080  # TCP port of the workbench page. [1..65535]
+  source: 'synthetic:search-room'  # Source played when `hpt4m serve` gets none (in a loop).
+  scenes: [search-room, yaw-sweep, turn-360, two-balls, bench, clustered]  # Simulator scenes the browser's source picker offers (names in configs/scenes/).
+  recordings_dir: recordings  # Folder whose recordings the source picker offers, and where record writes.
+  output_dir: output  # Folder for snapshots (PLY + PNG + parameters) and saved configs.
+  training_dir: training  # Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.
+  color_mode: thermal  # Cloud colouring: heat over the camera colours, camera colours, or heat only. [thermal | rgb | heat]
+  point_size: 0.012  # Size of one displayed point. (m) [0.001..0.1]
+  decimation: 0  # Display pixel stride; 0 = automatic, keeping at most max_points points. (px) [0..16]
+  max_points: 100000  # Automatic decimation keeps the displayed cloud at or under this many points. [1000..2000000]
+  max_update_hz: 30.0  # Most browser updates per second; the engine runs at the source's rate regardless. (Hz) [1.0..120.0]
+  geometry_hz: 5.0  # Most point-geometry resends per second when the depth changes (colours update every time). (Hz) [0.1..60.0]
+  events_shown: 12  # Events the log panel shows, newest first. [1..200]
+  yaw_window: 10.0  # Seconds of tracked/true yaw the plot shows. (s) [1.0..120.0]

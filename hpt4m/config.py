@@ -170,6 +170,21 @@ class ServerConfig:
 
     host: str = param("127.0.0.1", "Address to bind; 0.0.0.0 shares the page on the network (no login!).")
     port: int = param(8080, "TCP port of the workbench page.", min=1, max=65535)
+    source: str = param("synthetic:search-room", "Source played when `hpt4m serve` gets none (in a loop).")
+    scenes: list = param(["search-room", "yaw-sweep", "turn-360", "two-balls", "bench", "clustered"],
+                         "Simulator scenes the browser's source picker offers (names in configs/scenes/).")
+    recordings_dir: str = param("recordings", "Folder whose recordings the source picker offers, and where record writes.")
+    output_dir: str = param("output", "Folder for snapshots (PLY + PNG + parameters) and saved configs.")
+    training_dir: str = param("training", "Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.")
+    color_mode: str = param("thermal", "Cloud colouring: heat over the camera colours, camera colours, or heat only.",
+                            choices=("thermal", "rgb", "heat"))
+    point_size: float = param(0.012, "Size of one displayed point.", min=0.001, max=0.1, unit="m")
+    decimation: int = param(0, "Display pixel stride; 0 = automatic, keeping at most max_points points.", min=0, max=16, unit="px")
+    max_points: int = param(100_000, "Automatic decimation keeps the displayed cloud at or under this many points.", min=1000, max=2_000_000)
+    max_update_hz: float = param(30.0, "Most browser updates per second; the engine runs at the source's rate regardless.", min=1.0, max=120.0, unit="Hz")
+    geometry_hz: float = param(5.0, "Most point-geometry resends per second when the depth changes (colours update every time).", min=0.1, max=60.0, unit="Hz")
+    events_shown: int = param(12, "Events the log panel shows, newest first.", min=1, max=200)
+    yaw_window: float = param(10.0, "Seconds of tracked/true yaw the plot shows.", min=1.0, max=120.0, unit="s")
 
 
 @dataclass
