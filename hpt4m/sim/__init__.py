@@ -1,0 +1,62 @@
+"""Synthetic RGB-D scenes with ground truth: scene files -> meshes -> raycast renderer -> sensor model.
+
+    sim = Simulator(load_scene("yaw-sweep"))
+    frame = sim.frame(0)          # hpt4m.types.Frame with .truth
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from ..types import Frame, Intrinsics
+from .render import View, World, camera_pose, render_object_crop
+from .scene import Scene, load_scene, scene_names
+from .sensor import IrisModel, metered_brightness, sense_color, sense_depth
+from .trajectory import HeadTrajectory
+from .truth import ground_truth
+
+__all__ = ["Simulator", "Scene", "load_scene", "scene_names", "render_object_crop"]
+
+IRIS_METER_SIZE = (80, 60)  # the exposure meters a small image
+
+
+class Simulator:
+    """Renders frame i of a scene at t = i / fps, with sensor effects and ground truth."""
+
+    def __init__(self, scene: Scene, *, width: Optional[int] = None, height: Optional[int] = None):
+        self.scene = scene
+        c = scene.camera
+        self.fps = c.fps
+        self.world = World(scene)
+        base = Intrinsics.from_fov(c.width, c.height, c.hfov_deg, c.vfov_deg)
+        self.intrinsics = base.scaled(width or c.width, height or c.height) if (width or height) else base
+        if width and not height:
+            self.intrinsics = base.scaled(width, round(width * c.height / c.width))
+        if height and not width:
+            self.intrinsics = base.scaled(round(height * c.width / c.height), height)
+        self.T_world_camera = camera_pose(scene)
+        self.view = View(self.world, self.T_world_camera, self.intrinsics)
+        self.trajectory = HeadTrajectory(scene, self.world.object_centres)
+        self.frame_count = max(1, int(round(scene.trajectory.duration * self.fps)))
+        self._meter: Optional[View] = None
+        self.iris = IrisModel(scene.sensor.iris, self.fps, self._metered)
+
+    def _metered(self, i: int) -> float:
+        if self._meter is None:
+            self._meter = View(self.world, self.T_world_camera, self.intrinsics.scaled(*IRIS_METER_SIZE))
+        t = i / self.fps
+        return metered_brightness(self._meter.render(self.trajectory.state(t), self.world.lamp_states(t)).radiance)
+
+    def frame(self, i: int) -> Frame:
+        """Frame i (0-based) as the sensor would give it, with .truth."""
+        t = i / self.fps
+        state = self.trajectory.state(t)
+        out = self.view.render(state, self.world.lamp_states(t))
+        s = self.scene.sensor
+        color = sense_color(out, s, i, self.iris.gain(i))
+        depth = sense_depth(out, s, i)
+        truth = ground_truth(self.world, self.T_world_camera, state, out)
+        return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=t, index=i,
+                     registered=True, T_world_camera=self.T_world_camera.copy(), truth=truth)

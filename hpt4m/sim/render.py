@@ -1,0 +1,324 @@
+"""Raycast renderer: one ray per pixel of a pinhole camera into Open3D RaycastingScenes.
+
+The static world (room, furniture, objects, lamps) is one RaycastingScene, cast once per camera
+and cached; the subject is two rigid groups (head + helmet + balls, and body), each a prebuilt
+RaycastingScene into which the camera rays are transformed per frame, and only the rays inside the
+group's projected bounding box are cast. The nearest hit wins. Shading is ambient + diffuse from
+point lights (vectorised numpy), with interpolated vertex normals on curved parts so balls look round.
+The output is linear radiance before the sensor (1.0 = a white surface fully lit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+import open3d as o3d
+from numpy.typing import NDArray
+
+from ..geometry import euler_to_R, invert_T, look_at_R, make_T, transform_points
+from ..types import Intrinsics
+from .meshes import Part, body_parts, furniture_parts, helmet_parts, object_parts, room_parts, rgb, box, transform_parts
+from .scene import Scene
+from .trajectory import HeadState
+
+INVALID = o3d.t.geometry.RaycastingScene.INVALID_ID
+
+# owner codes in the per-pixel owner map (objects use their index 0..N-1)
+OWNER_NONE = -1  # room, furniture, lamps, no hit
+OWNER_HEAD = -2  # head, helmet and balls
+OWNER_BODY = -3
+
+
+class RaycastGroup:
+    """Parts rigid in one frame, in one RaycastingScene, with per-geometry materials."""
+
+    def __init__(self, parts: list[Part], owner_index: Optional[dict[str, int]] = None):
+        self.scene = o3d.t.geometry.RaycastingScene()
+        owner_index = owner_index or {}
+        n = len(parts)
+        self.color = np.zeros((n + 1, 3), np.float32)  # row n: no hit
+        self.emissive = np.zeros(n + 1, np.float32)
+        self.owner = np.full(n + 1, OWNER_NONE, np.int32)
+        tri_vn, offsets = [], []
+        off = 0
+        verts = []
+        for i, p in enumerate(parts):
+            gid = self.scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(p.mesh))
+            assert gid == i
+            self.color[i] = p.color
+            self.emissive[i] = p.emissive
+            self.owner[i] = owner_index.get(p.owner, OWNER_NONE) if p.owner is not None else OWNER_NONE
+            tri = np.asarray(p.mesh.triangles)
+            if p.smooth:
+                vn = np.asarray(p.mesh.vertex_normals)[tri]  # (T, 3, 3)
+            else:
+                tn = np.asarray(p.mesh.triangle_normals)
+                vn = np.repeat(tn[:, None, :], 3, axis=1)
+            tri_vn.append(vn.astype(np.float32))
+            offsets.append(off)
+            off += len(tri)
+            verts.append(np.asarray(p.mesh.vertices))
+        self.tri_vn = np.concatenate(tri_vn) if tri_vn else np.zeros((0, 3, 3), np.float32)
+        self.offsets = np.array(offsets + [0], np.int64)
+        allv = np.concatenate(verts) if verts else np.zeros((1, 3))
+        self.aabb = np.stack([allv.min(0), allv.max(0)])  # (2, 3) in the group frame
+
+    def cast(self, origins: NDArray, dirs: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """Cast rays (N, 3) origins and unit dirs in the group frame.
+
+        Returns (t (N,) float32 metres, inf where no hit; material row (N,) int64, len(parts) where
+        no hit; normal (N, 3) float32 in the group frame, unnormalised-free (unit), 0 where no hit).
+        """
+        rays = np.concatenate([origins, dirs], axis=1).astype(np.float32)
+        ans = self.scene.cast_rays(o3d.core.Tensor(rays))
+        t = ans["t_hit"].numpy()
+        gid = ans["geometry_ids"].numpy().astype(np.int64)
+        hit = gid != INVALID
+        n_parts = len(self.color) - 1
+        row = np.where(hit, gid, n_parts)
+        normal = np.zeros((len(t), 3), np.float32)
+        if hit.any():
+            pid = ans["primitive_ids"].numpy()[hit].astype(np.int64)
+            uv = ans["primitive_uvs"].numpy()[hit]
+            vn = self.tri_vn[self.offsets[gid[hit]] + pid]  # (M, 3, 3)
+            w0 = 1.0 - uv[:, 0] - uv[:, 1]
+            nn = w0[:, None] * vn[:, 0] + uv[:, 0:1] * vn[:, 1] + uv[:, 1:2] * vn[:, 2]
+            nn /= np.maximum(np.linalg.norm(nn, axis=1, keepdims=True), 1e-9)
+            normal[hit] = nn
+        return t, row, normal
+
+
+@dataclass
+class Lights:
+    ambient: float
+    positions: NDArray[np.float32]  # (L, 3)
+    intensities: NDArray[np.float32]  # (L,)
+
+
+def shade(points: NDArray, normals: NDArray, dirs: NDArray, albedo: NDArray, lights: Lights) -> tuple[NDArray, NDArray]:
+    """Ambient + diffuse radiance (N, 3) and cos of the incidence angle (N,) of hits seen along `dirs`.
+
+    Normals are flipped to face the viewer, so walls seen from inside are lit correctly.
+    """
+    cos_v = -(normals * dirs).sum(1)
+    normals = normals * np.where(cos_v < 0, -1.0, 1.0).astype(np.float32)[:, None]
+    k = np.full(len(points), lights.ambient, np.float32)
+    for lp, li in zip(lights.positions, lights.intensities):
+        lv = lp[None, :] - points
+        lv /= np.maximum(np.linalg.norm(lv, axis=1, keepdims=True), 1e-6)
+        k += li * np.maximum((normals * lv).sum(1), 0.0)
+    return albedo * k[:, None], np.abs(cos_v)
+
+
+def camera_pose(scene: Scene) -> NDArray[np.float64]:
+    """T_world_camera of the scene camera (OpenCV camera axes: x right, y down, z forward)."""
+    c = scene.camera
+    pos = np.asarray(c.position, dtype=np.float64)
+    if c.look_at is not None:
+        fwd = np.asarray(c.look_at, dtype=np.float64) - pos
+    else:
+        fwd = euler_to_R(np.radians(c.yaw_deg), np.radians(c.pitch_deg)) @ np.array([1.0, 0.0, 0.0])
+    R_head_like = look_at_R(fwd)  # columns: forward, left, up
+    R = np.stack([-R_head_like[:, 1], -R_head_like[:, 2], R_head_like[:, 0]], axis=1)  # x right, y down, z fwd
+    return make_T(R, pos)
+
+
+class World:
+    """The meshes of a scene, built once: static RaycastingScene, subject head and body groups."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.object_names = [o.name for o in scene.objects]
+        owner_index = {n: i for i, n in enumerate(self.object_names)}
+        static: list[Part] = room_parts(scene.room.size, scene.room.floor_color, scene.room.wall_color, scene.room.ceiling_color)
+        for f in scene.furniture:
+            T = make_T(euler_to_R(np.radians(f.yaw_deg)), f.position)
+            static += transform_parts(furniture_parts(f.kind, f.size, f.color), T, owner=f"furniture:{f.name}")
+        self.object_centres: dict[str, NDArray] = {}
+        self.object_sizes: dict[str, NDArray] = {}
+        self.object_samples: dict[str, NDArray] = {}
+        for o in scene.objects:
+            local = object_parts(o.cls)
+            allv = np.concatenate([np.asarray(p.mesh.vertices) for p in local])
+            lo, hi = allv.min(0), allv.max(0)
+            T = make_T(euler_to_R(np.radians(o.yaw_deg)), o.position)
+            c_local = (lo + hi) / 2
+            self.object_centres[o.name] = transform_points(T, c_local[None])[0]
+            self.object_sizes[o.name] = hi - lo
+            # sample points for line-of-sight tests: the centre and the 8 corners of the box shrunk to 60 %
+            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64)
+            samples = np.concatenate([c_local[None], c_local + 0.3 * corners * (hi - lo)])
+            self.object_samples[o.name] = transform_points(T, samples)
+            static += transform_parts(local, T, owner=o.name)
+        self.lamp_rows: list[int] = []
+        for lamp in scene.lamps:
+            p = box(lamp.size, lamp.position, (235, 235, 230))
+            p.owner = f"lamp:{lamp.name}"
+            self.lamp_rows.append(len(static))
+            static.append(p)
+        self.static = RaycastGroup(static, owner_index)
+        sub = scene.subject
+        self.head = RaycastGroup(helmet_parts(sub.balls, sub.ball_radius, sub.body.skin_color))
+        self.body = RaycastGroup(body_parts(sub.head_height, sub.body.shirt_color, sub.body.trousers_color, sub.body.skin_color)) if sub.body.enabled else None
+        self.lights = Lights(
+            scene.ambient,
+            np.array([l.position for l in scene.lights], np.float32).reshape(-1, 3),
+            np.array([l.intensity for l in scene.lights], np.float32),
+        )
+
+    def lamp_states(self, t: float) -> list[bool]:
+        return [any(a <= t < b for a, b in lamp.on) for lamp in self.scene.lamps]
+
+
+@dataclass
+class RenderOut:
+    """One rendered view before the sensor model."""
+
+    radiance: NDArray[np.float32]  # (H, W, 3) linear, 1.0 = white fully lit
+    depth: NDArray[np.float32]  # (H, W) metres along the optical axis, 0 = no hit
+    cos_incidence: NDArray[np.float32]  # (H, W) |cos| of the angle between ray and surface normal
+    owner: NDArray[np.int32]  # (H, W) object index, OWNER_HEAD, OWNER_BODY or OWNER_NONE
+    lamp_share: float  # fraction of pixels showing a lit lamp
+
+
+class View:
+    """A pinhole camera fixed in a World, with its static hits cached."""
+
+    def __init__(self, world: World, T_world_camera: NDArray, intr: Intrinsics):
+        self.world, self.T_world_camera, self.intr = world, T_world_camera, intr
+        H, W = intr.height, intr.width
+        u = (np.arange(W, dtype=np.float64) - intr.cx) / intr.fx
+        v = (np.arange(H, dtype=np.float64) - intr.cy) / intr.fy
+        d = np.stack(np.broadcast_arrays(u[None, :], v[:, None], np.ones((H, W))), axis=-1).reshape(-1, 3)
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        self.dir_z = d[:, 2].astype(np.float32)  # depth = t * dir_z for unit rays
+        self.dirs = (d @ T_world_camera[:3, :3].T).astype(np.float32)  # world frame
+        self.origin = T_world_camera[:3, 3].astype(np.float32)
+        origins = np.broadcast_to(self.origin, self.dirs.shape)
+        g = world.static
+        t, row, n = g.cast(origins, self.dirs)
+        hit = np.isfinite(t)
+        pts = origins + self.dirs * np.where(hit, t, 0)[:, None]
+        rad, cosi = shade(pts, n, self.dirs, g.color[row], world.lights)
+        rad[~hit] = 0
+        self.s_t = t
+        self.s_rad = rad.astype(np.float32)
+        self.s_cos = np.where(hit, cosi, 0).astype(np.float32)
+        self.s_owner = g.owner[row]
+        self.s_row = row
+        self.lamp_masks = [row == r for r in world.lamp_rows]
+        self.lamp_radiance = [np.float32(l.radiance) for l in world.scene.lamps]
+
+    def _roi(self, group: RaycastGroup, T_world_group: NDArray) -> NDArray[np.int64]:
+        """Flat pixel indices inside the projection of the group's bounding box (all pixels if it straddles the camera)."""
+        lo, hi = group.aabb
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        pc = transform_points(invert_T(self.T_world_camera) @ T_world_group, corners)
+        W, H = self.intr.width, self.intr.height
+        if (pc[:, 2] < 0.05).any():
+            if (pc[:, 2] < 0.05).all():
+                return np.zeros(0, np.int64)
+            return np.arange(W * H)
+        u = pc[:, 0] / pc[:, 2] * self.intr.fx + self.intr.cx
+        v = pc[:, 1] / pc[:, 2] * self.intr.fy + self.intr.cy
+        u0, u1 = int(max(np.floor(u.min()) - 1, 0)), int(min(np.ceil(u.max()) + 2, W))
+        v0, v1 = int(max(np.floor(v.min()) - 1, 0)), int(min(np.ceil(v.max()) + 2, H))
+        if u0 >= u1 or v0 >= v1:
+            return np.zeros(0, np.int64)
+        vv, uu = np.mgrid[v0:v1, u0:u1]
+        return (vv * W + uu).ravel()
+
+    def render(self, state: Optional[HeadState], lamp_on: list[bool]) -> RenderOut:
+        w = self.world
+        H, W = self.intr.height, self.intr.width
+        t = self.s_t.copy()
+        rad = self.s_rad.copy()
+        cosi = self.s_cos.copy()
+        owner = self.s_owner.copy()
+        lamp_px = 0
+        for m, on, L in zip(self.lamp_masks, lamp_on, self.lamp_radiance):
+            if on:
+                rad[m] = L
+                lamp_px += int(m.sum())
+        if state is not None:
+            groups = [(w.head, state.T_world_head, OWNER_HEAD)]
+            if w.body is not None:
+                groups.append((w.body, state.T_world_body, OWNER_BODY))
+            for g, T, code in groups:
+                idx = self._roi(g, T)
+                if len(idx) == 0:
+                    continue
+                R, p = T[:3, :3].astype(np.float32), T[:3, 3].astype(np.float32)
+                d_world = self.dirs[idx]
+                o_local = np.broadcast_to((self.origin - p) @ R, (len(idx), 3))
+                gt, grow, gn = g.cast(o_local, d_world @ R)
+                closer = gt < t[idx]
+                if not closer.any():
+                    continue
+                sel = idx[closer]
+                tt = gt[closer]
+                pts = self.origin + d_world[closer] * tt[:, None]
+                n_world = gn[closer] @ R.T
+                r, c = shade(pts, n_world, d_world[closer], g.color[grow[closer]], w.lights)
+                t[sel], rad[sel], cosi[sel], owner[sel] = tt, r, c, code
+        if lamp_px:
+            lit = np.zeros(H * W, bool)
+            for m, on in zip(self.lamp_masks, lamp_on):
+                if on:
+                    lit |= m
+            lamp_share = float((lit & (owner >= OWNER_NONE)).mean())  # the subject may cover the lamp
+        else:
+            lamp_share = 0.0
+        hit = np.isfinite(t)
+        depth = np.where(hit, t * self.dir_z, 0).astype(np.float32)
+        return RenderOut(rad.reshape(H, W, 3), depth.reshape(H, W), cosi.reshape(H, W), owner.reshape(H, W), lamp_share)
+
+
+def render_object_crop(
+    cls: str,
+    *,
+    size: tuple[int, int] = (96, 96),
+    distance: float = 0.6,
+    azimuth_deg: float = 0.0,
+    elevation_deg: float = 20.0,
+    hfov_deg: float = 30.0,
+    yaw_deg: float = 0.0,
+    light_dir: tuple[float, float, float] = (0.4, 0.3, 1.0),
+    ambient: float = 0.35,
+    diffuse: float = 0.7,
+    background=(128, 128, 128),
+) -> NDArray[np.uint8]:
+    """An RGB image (H, W, 3) uint8 of one object alone, seen from a viewpoint round it.
+
+    cls: an object class (hpt4m.sim.scene.OBJECT_CLASSES). The camera sits `distance` metres from the
+    object's bounding-box centre at `azimuth_deg` (0 = in front, on the object's +x side) and
+    `elevation_deg` above it, looking at the centre. `light_dir` is a directional light (world, z up);
+    `background` is an RGB colour or an (H, W, 3) uint8 image. size = (width, height).
+    """
+    parts = transform_parts(object_parts(cls), make_T(euler_to_R(np.radians(yaw_deg)), np.zeros(3)))
+    g = RaycastGroup(parts)
+    centre = g.aabb.mean(0)
+    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+    cam = centre + distance * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    Rh = look_at_R(centre - cam)
+    R = np.stack([-Rh[:, 1], -Rh[:, 2], Rh[:, 0]], axis=1)
+    W, H = size
+    intr = Intrinsics.from_fov(W, H, hfov_deg)
+    u = (np.arange(W) - intr.cx) / intr.fx
+    v = (np.arange(H) - intr.cy) / intr.fy
+    d = np.stack(np.broadcast_arrays(u[None, :], v[:, None], np.ones((H, W))), axis=-1).reshape(-1, 3)
+    d = (d / np.linalg.norm(d, axis=1, keepdims=True)) @ R.T
+    o = np.broadcast_to(cam, d.shape)
+    t, row, n = g.cast(o, d)
+    hit = np.isfinite(t)
+    L = np.asarray(light_dir, np.float32)
+    L = L / np.linalg.norm(L)
+    nf = n * np.where((n * d).sum(1) > 0, -1.0, 1.0)[:, None]
+    k = ambient + diffuse * np.maximum(nf @ L, 0)
+    img = np.clip(g.color[row] * k[:, None] * 255, 0, 255).reshape(H, W, 3)
+    bg = np.asarray(background, dtype=np.float64)
+    bg = np.broadcast_to(bg if bg.ndim == 3 else bg.reshape(1, 1, 3), (H, W, 3))
+    out = np.where(hit.reshape(H, W, 1), img, bg)
+    return out.astype(np.uint8)

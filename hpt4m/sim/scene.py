@@ -1,0 +1,330 @@
+"""Simulator scene files: the schema (typed dataclasses) and loading from YAML.
+
+A scene is a z-up world (metres) holding a static camera, a room with furniture, objects of
+interest, lights, and one subject wearing the marker helmet who moves along a trajectory.
+Positions of furniture and objects are the centre of their base (where they stand), in world
+coordinates. See configs/scenes/*.yaml for examples; unknown keys are rejected by name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Union
+
+from ..config import DEFAULT_HELMET_BALLS, SCENES_DIR, HelmetBall, build_section, param, read_yaml
+from ..errors import ConfigError, SceneError
+
+
+def _list_field(factory, doc: str):
+    return field(default_factory=factory, metadata={"doc": doc, "min": None, "max": None, "choices": None, "unit": ""})
+
+
+@dataclass
+class SceneCamera:
+    """The observing agent's camera, fixed in the world."""
+
+    position: list = param([0.0, 0.0, 1.2], "Camera centre [x, y, z] in the world.", unit="m")
+    look_at: Optional[list] = param(None, "World point [x, y, z] the optical axis points at; null = use yaw/pitch.")
+    yaw_deg: float = param(0.0, "Heading of the optical axis about world z (0 = +x) when look_at is null.", unit="deg")
+    pitch_deg: float = param(0.0, "Downward tilt of the optical axis when look_at is null.", min=-89.0, max=89.0, unit="deg")
+    width: int = param(640, "Image width.", min=16, max=4096, unit="px")
+    height: int = param(480, "Image height.", min=12, max=4096, unit="px")
+    fps: float = param(30.0, "Frame rate.", min=1.0, max=240.0, unit="Hz")
+    hfov_deg: float = param(58.0, "Horizontal field of view.", min=10.0, max=170.0, unit="deg")
+    vfov_deg: float = param(45.0, "Vertical field of view.", min=10.0, max=170.0, unit="deg")
+
+
+@dataclass
+class DepthNoise:
+    """Axial depth noise growing with the square of distance (Kinect v1 / Xtion)."""
+
+    enabled: bool = param(True, "Add depth noise.")
+    sigma_at_1m: float = param(0.0015, "Noise standard deviation at 1 m; sigma(z) = sigma_at_1m * z^2.", min=0.0, max=0.1, unit="m")
+    seed: int = param(1, "Random seed (combined with the frame index).")
+
+
+@dataclass
+class DepthQuantisation:
+    """Depth rounded to a step, as the sensor's 1 mm output."""
+
+    enabled: bool = param(True, "Quantise depth.")
+    step: float = param(0.001, "Quantisation step.", min=0.0001, max=0.1, unit="m")
+
+
+@dataclass
+class DepthRange:
+    """Where the sensor returns no depth: too near, too far, grazing surfaces."""
+
+    enabled: bool = param(True, "Drop returns outside the range and at grazing angles.")
+    min_range: float = param(0.5, "Nearest return.", min=0.0, max=5.0, unit="m")
+    max_range: float = param(4.0, "Farthest return.", min=0.5, max=20.0, unit="m")
+    grazing_deg: float = param(78.0, "Angle between ray and surface normal beyond which there is no return.", min=10.0, max=90.0, unit="deg")
+
+
+@dataclass
+class ColorNoise:
+    """Per-pixel Gaussian colour noise."""
+
+    enabled: bool = param(True, "Add colour noise.")
+    sigma: float = param(3.0, "Standard deviation in 8-bit levels.", min=0.0, max=50.0)
+    seed: int = param(2, "Random seed (combined with the frame index).")
+
+
+@dataclass
+class Iris:
+    """Auto-exposure: a gain that slowly follows the image's mean brightness (thesis 5.4)."""
+
+    enabled: bool = param(False, "Simulate auto-exposure.")
+    target: float = param(0.42, "Mean brightness (0..1 before clipping) the exposure steers to.", min=0.05, max=1.0)
+    time_constant: float = param(1.5, "Time constant of the gain's response.", min=0.01, max=30.0, unit="s")
+    min_gain: float = param(0.3, "Lowest gain.", min=0.01, max=1.0)
+    max_gain: float = param(2.0, "Highest gain.", min=1.0, max=10.0)
+
+
+@dataclass
+class Misregistration:
+    """Depth shifted relative to colour (thesis 5.3)."""
+
+    enabled: bool = param(False, "Shift depth relative to colour.")
+    shift_px: list = param([4, 2], "Shift [du, dv] of the depth image, in pixels.", unit="px")
+
+
+@dataclass
+class SceneSensor:
+    """Sensor model; every effect switchable."""
+
+    depth_noise: DepthNoise = field(default_factory=DepthNoise)
+    quantisation: DepthQuantisation = field(default_factory=DepthQuantisation)
+    range: DepthRange = field(default_factory=DepthRange)
+    color_noise: ColorNoise = field(default_factory=ColorNoise)
+    iris: Iris = field(default_factory=Iris)
+    misregistration: Misregistration = field(default_factory=Misregistration)
+
+
+@dataclass
+class Room:
+    """A box room: floor at z = 0 spanning [0, size_x] x [0, size_y]."""
+
+    size: list = param([6.0, 5.0, 2.8], "Room extent [x, y, height].", unit="m")
+    floor_color: list = param([140, 120, 100], "Floor albedo RGB 0..255.")
+    wall_color: list = param([200, 200, 195], "Wall albedo RGB 0..255.")
+    ceiling_color: list = param([225, 225, 225], "Ceiling albedo RGB 0..255.")
+
+
+@dataclass
+class Furniture:
+    """A piece of static furniture."""
+
+    name: str = param("table", "Instance name.")
+    kind: str = param("table", "Shape.", choices=("table", "box", "chair", "bench", "shelf"))
+    position: list = param([0.0, 0.0, 0.0], "Base centre [x, y, z] in the world.", unit="m")
+    yaw_deg: float = param(0.0, "Rotation about world z.", unit="deg")
+    size: list = param([1.2, 0.7, 0.75], "Extent [length x, depth y, height z] in its own frame.", unit="m")
+    color: Optional[list] = param(None, "Albedo RGB 0..255; null = the kind's default.")
+
+
+OBJECT_CLASSES = ("green_bottle", "red_ball", "green_cup", "orange_white_cup", "paddle", "screwdriver", "drill")
+
+
+@dataclass
+class SceneObject:
+    """An object of interest (or a distractor) standing in the scene."""
+
+    name: str = param("object", "Unique instance name.")
+    cls: str = param("green_bottle", "Class name.", choices=OBJECT_CLASSES)
+    position: list = param([0.0, 0.0, 0.0], "Base centre [x, y, z] in the world (z = the surface it stands on).", unit="m")
+    yaw_deg: float = param(0.0, "Rotation about world z.", unit="deg")
+    is_ooi: bool = param(True, "An object of interest (False for distractors).")
+
+
+@dataclass
+class Body:
+    """The subject's body below the head."""
+
+    enabled: bool = param(True, "Render a body (it occludes the scene as a real person does).")
+    shirt_color: list = param([95, 100, 100], "Shirt albedo RGB 0..255.")
+    trousers_color: list = param([70, 70, 78], "Trousers albedo RGB 0..255.")
+    skin_color: list = param([205, 165, 140], "Skin albedo RGB 0..255.")
+
+
+@dataclass
+class Subject:
+    """The person wearing the marker helmet."""
+
+    head_height: float = param(1.62, "Height of the head centre above the floor when standing.", min=0.5, max=2.2, unit="m")
+    ball_radius: float = param(0.0335, "Marker ball radius (tennis ball).", min=0.005, max=0.2, unit="m")
+    balls: list[HelmetBall] = _list_field(lambda: [HelmetBall(**b) for b in DEFAULT_HELMET_BALLS],
+                                          "Helmet balls in the head frame (default: the tracker's model).")
+    body: Body = field(default_factory=Body)
+
+
+@dataclass
+class Waypoint:
+    """One stop of a walk-and-look search."""
+
+    position: list = param([0.0, 0.0], "Head position [x, y] in the world.", unit="m")
+    look_at: Optional[str] = param(None, "Object the subject turns to and dwells on here; null = walk on.")
+    dwell: float = param(3.0, "Dwell time on look_at.", min=0.0, max=60.0, unit="s")
+
+
+@dataclass
+class Trajectory:
+    """How the head moves over time."""
+
+    kind: str = param("yaw_sweep", "Motion.", choices=("yaw_sweep", "turn", "look_targets", "search"))
+    duration: float = param(30.0, "Length of the scene.", min=0.5, max=600.0, unit="s")
+    position: list = param([2.0, 2.0], "Head position [x, y] (yaw_sweep, turn, look_targets; search starts here).", unit="m")
+    yaw_deg: float = param(0.0, "Base heading of the head (0 = world +x).", unit="deg")
+    pitch_deg: float = param(0.0, "Base pitch (positive looks down).", unit="deg")
+    amplitude_deg: float = param(30.0, "yaw_sweep: sweep from the base heading to base + amplitude (left).", unit="deg")
+    period: float = param(6.0, "yaw_sweep: period of one sweep; turn: time for 360 degrees.", min=0.1, max=600.0, unit="s")
+    targets: list[str] = param([], "look_targets: object names looked at in turn.")
+    dwell: float = param(3.0, "look_targets: dwell on each target.", min=0.0, max=60.0, unit="s")
+    transition: float = param(1.0, "Time to turn the head between two looks.", min=0.05, max=10.0, unit="s")
+    waypoints: list[Waypoint] = _list_field(list, "search: stops after the start position.")
+    walk_speed: float = param(0.6, "search: walking speed.", min=0.05, max=3.0, unit="m/s")
+    wobble_deg: float = param(1.0, "Amplitude of natural small yaw/pitch/roll motion.", min=0.0, max=10.0, unit="deg")
+    seed: int = param(7, "Seed of the wobble phases.")
+
+
+@dataclass
+class PointLight:
+    """A point light for diffuse shading."""
+
+    position: list = param([3.0, 2.5, 2.6], "Light position [x, y, z].", unit="m")
+    intensity: float = param(0.7, "Diffuse strength (1 = full albedo on a surface facing it).", min=0.0, max=5.0)
+
+
+@dataclass
+class Lamp:
+    """A bright emissive panel (ceiling light, window) that can drive the auto-exposure."""
+
+    name: str = param("lamp", "Instance name.")
+    position: list = param([3.0, 2.5, 2.79], "Panel centre [x, y, z].", unit="m")
+    size: list = param([0.6, 0.6, 0.02], "Panel extent [x, y, z] (axis-aligned box).", unit="m")
+    radiance: float = param(4.0, "Brightness when on (1 = a white surface fully lit).", min=0.0, max=50.0)
+    on: list = param([[0.0, 1.0e9]], "Intervals [t0, t1] (seconds) when the lamp is on.")
+
+
+@dataclass
+class Scene:
+    """A complete simulator scene."""
+
+    name: str = param("scene", "Scene name.")
+    description: str = param("", "What the scene reproduces.")
+    camera: SceneCamera = field(default_factory=SceneCamera)
+    sensor: SceneSensor = field(default_factory=SceneSensor)
+    room: Room = field(default_factory=Room)
+    furniture: list[Furniture] = _list_field(list, "Static furniture.")
+    objects: list[SceneObject] = _list_field(list, "Objects of interest and distractors.")
+    subject: Subject = field(default_factory=Subject)
+    trajectory: Trajectory = field(default_factory=Trajectory)
+    ambient: float = param(0.35, "Ambient light (fraction of albedo everywhere).", min=0.0, max=2.0)
+    lights: list[PointLight] = _list_field(lambda: [PointLight()], "Point lights.")
+    lamps: list[Lamp] = _list_field(list, "Bright emissive panels.")
+
+
+def scene_names() -> list[str]:
+    """Names of the shipped scenes (configs/scenes/*.yaml)."""
+    return sorted(p.stem for p in SCENES_DIR.glob("*.yaml"))
+
+
+def scene_path(name_or_path: Union[str, Path]) -> Path:
+    """configs/scenes/NAME.yaml for a shipped name, else the path itself."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml"):
+        return p
+    cand = SCENES_DIR / f"{name_or_path}.yaml"
+    if not cand.exists():
+        raise SceneError(f"synthetic:{name_or_path}: no such scene; shipped scenes: {', '.join(scene_names())}")
+    return cand
+
+
+def _vec(where: str, v, n: int) -> None:
+    if not (isinstance(v, list) and len(v) == n and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+        raise SceneError(f"{where}: expected a list of {n} numbers, got {v!r}")
+
+
+def _validate(s: Scene) -> None:
+    _vec("camera.position", s.camera.position, 3)
+    if s.camera.look_at is not None:
+        _vec("camera.look_at", s.camera.look_at, 3)
+    _vec("room.size", s.room.size, 3)
+    for k in ("floor_color", "wall_color", "ceiling_color"):
+        _vec(f"room.{k}", getattr(s.room, k), 3)
+    for i, f in enumerate(s.furniture):
+        _vec(f"furniture[{i}].position", f.position, 3)
+        _vec(f"furniture[{i}].size", f.size, 3)
+        if f.color is not None:
+            _vec(f"furniture[{i}].color", f.color, 3)
+    names = set()
+    for i, o in enumerate(s.objects):
+        _vec(f"objects[{i}].position", o.position, 3)
+        if o.name in names:
+            raise SceneError(f"objects[{i}].name: duplicate object name {o.name!r}; names must be unique")
+        names.add(o.name)
+    for i, b in enumerate(s.subject.balls):
+        _vec(f"subject.balls[{i}].position", b.position, 3)
+    if not s.subject.balls:
+        raise SceneError("subject.balls: expected at least one ball, got an empty list")
+    t = s.trajectory
+    _vec("trajectory.position", t.position, 2)
+    for i, name in enumerate(t.targets):
+        if name not in names:
+            raise SceneError(f"trajectory.targets[{i}]: {name!r} is not an object of this scene; objects: {', '.join(sorted(names))}")
+    if t.kind == "look_targets" and not t.targets:
+        raise SceneError("trajectory.targets: look_targets needs at least one target, got none")
+    for i, w in enumerate(t.waypoints):
+        _vec(f"trajectory.waypoints[{i}].position", w.position, 2)
+        if w.look_at is not None and w.look_at not in names:
+            raise SceneError(f"trajectory.waypoints[{i}].look_at: {w.look_at!r} is not an object of this scene; objects: {', '.join(sorted(names))}")
+    if t.kind == "search" and not t.waypoints:
+        raise SceneError("trajectory.waypoints: search needs at least one waypoint, got none")
+    for i, lamp in enumerate(s.lamps):
+        _vec(f"lamps[{i}].position", lamp.position, 3)
+        _vec(f"lamps[{i}].size", lamp.size, 3)
+        if not isinstance(lamp.on, list) or not all(isinstance(iv, list) and len(iv) == 2 for iv in lamp.on):
+            raise SceneError(f"lamps[{i}].on: expected a list of [t0, t1] intervals, got {lamp.on!r}")
+    for i, light in enumerate(s.lights):
+        _vec(f"lights[{i}].position", light.position, 3)
+    _vec("sensor.misregistration.shift_px", s.sensor.misregistration.shift_px, 2)
+
+
+def parse_scene(data, *, where: str = "scene") -> Scene:
+    """Build a Scene from parsed YAML data; SceneError names `where` and the key."""
+    try:
+        scene = build_section(Scene, data, "")
+        _validate(scene)
+    except ConfigError as e:
+        raise SceneError(f"{where}: {e}") from None
+    return scene
+
+
+def load_scene(name_or_path: Union[str, Path], *, overrides: Optional[dict] = None) -> Scene:
+    """Load a shipped scene by name or a scene file by path; `overrides` (a partial scene mapping) apply on top."""
+    path = scene_path(name_or_path)
+    try:
+        data = read_yaml(path)
+    except ConfigError as e:
+        raise SceneError(str(e)) from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise SceneError(f"{path}: expected a mapping of scene keys at the top level, got {type(data).__name__}")
+    if overrides:
+        data = _merge(data, overrides)
+    scene = parse_scene(data, where=str(path))
+    if scene.name == "scene":
+        scene.name = path.stem
+    return scene
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = v
+    return out

@@ -1,0 +1,47 @@
+"""Ground truth per frame: head pose, objects in the camera frame, line of sight from head and camera."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry import invert_T, transform_points
+from ..types import GroundTruth, ObjectTruth
+from .render import OWNER_HEAD, RenderOut, World
+from .trajectory import HeadState
+
+MIN_PIXELS = 3  # pixels of an object that make it "in the camera image"
+
+
+def visible_from(world: World, eye: NDArray, name: str) -> bool:
+    """Line of sight from `eye` (world) to any sample point of object `name`, against the static world
+    (the subject's own head and body are not in it). Blocked when something other than the object
+    itself is hit before the sample point."""
+    samples = world.object_samples[name]
+    d = samples - eye
+    dist = np.linalg.norm(d, axis=1)
+    d = d / dist[:, None]
+    t, row, _ = world.static.cast(np.broadcast_to(eye, d.shape), d)
+    own = world.static.owner[row] == world.object_names.index(name)
+    clear = own | (t >= dist - 0.01)
+    return bool(clear.any())
+
+
+def ground_truth(world: World, T_world_camera: NDArray, state: HeadState, out: RenderOut) -> GroundTruth:
+    """GroundTruth of one frame rendered from `out`."""
+    T_cw = invert_T(T_world_camera)
+    counts = np.bincount(out.owner[out.owner >= 0].ravel(), minlength=len(world.object_names))
+    eye = state.position
+    objs = []
+    for i, o in enumerate(world.scene.objects):
+        c = transform_points(T_cw, world.object_centres[o.name][None])[0]
+        objs.append(ObjectTruth(
+            name=o.name, cls=o.cls, position_camera=c, size=world.object_sizes[o.name].copy(),
+            visible_from_head=visible_from(world, eye, o.name),
+            visible_from_camera=bool(counts[i] >= MIN_PIXELS), is_ooi=o.is_ooi,
+        ))
+    helmet_visible = bool((out.owner == OWNER_HEAD).sum() >= MIN_PIXELS)
+    return GroundTruth(
+        T_camera_head=T_cw @ state.T_world_head, T_world_camera=np.array(T_world_camera, dtype=np.float64),
+        objects=objs, looking_at=state.looking_at, helmet_visible=helmet_visible,
+    )
