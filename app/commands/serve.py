@@ -1,0 +1,40 @@
+"""Serve the live workbench: a browser page showing the cloud, head pose, heat map and OOIs, with live tuning.
+
+With no SOURCE it plays the configured demo (synthetic:search-room) in a loop. Binds 127.0.0.1 unless
+--host says otherwise. Ctrl-C stops cleanly and finishes any recording.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from .common import config_from_args
+
+HELP = "live 3D workbench in the browser (default: the synthetic search-room demo)"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("source", nargs="?", help="source URI or path (default: server.source, synthetic:search-room)")
+    p.add_argument("--host", help="address to bind (default 127.0.0.1; 0.0.0.0 shares it on the network, no login)")
+    p.add_argument("--port", type=int, help="TCP port (default 8080); fails if it is taken")
+    p.add_argument("--verbose", action="store_true", help="print viser's connection log")
+
+
+def run(args) -> int:
+    from app.workbench import NO_LOGIN_WARNING, Workbench
+
+    cfg = config_from_args(args)
+    wb = Workbench(cfg, args.source, host=args.host, port=args.port, verbose=args.verbose)
+    wb.start()
+    try:
+        print(f"hpt4m serve: {wb.source_uri} at {wb.url}  (Ctrl-C to stop)", flush=True)
+        if wb.host not in ("127.0.0.1", "localhost", "::1"):
+            print(NO_LOGIN_WARNING.format(url=f"http://{wb.host}:{wb.server.get_port()}"), file=sys.stderr, flush=True)
+        while True:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        print("hpt4m serve: stopping", flush=True)
+    finally:
+        wb.stop()
+    return 0

@@ -1,0 +1,53 @@
+"""The "Status" folder: rates and per-stage timings, the tracker's state, the OOI, the events log, the yaw plot."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import viser.uplot as uplot
+
+from hpt4m.display import View
+
+if TYPE_CHECKING:
+    from app.workbench import Workbench
+
+
+class StatusPanel:
+    def __init__(self, wb: "Workbench") -> None:
+        self.wb = wb
+        gui = wb.server.gui
+        with gui.add_folder("Status"):
+            self.text = gui.add_markdown("starting…")
+            self.plot = gui.add_uplot(
+                data=(np.array([-1.0, 0.0]), np.array([np.nan, np.nan]), np.array([np.nan, np.nan])),
+                series=(uplot.Series(label="t (s)"),
+                        uplot.Series(label="tracked yaw (deg)", stroke="#e8590c", width=2),
+                        uplot.Series(label="true yaw (deg)", stroke="#1c7ed6", width=1, dash=[4, 4])),
+                scales={"x": uplot.Scale(time=False), "y": uplot.Scale(range=(-180, 180))},
+                title="head yaw", aspect=2.0,
+            )
+        with gui.add_folder("Events"):
+            self.events = gui.add_markdown("_no events yet_")
+
+    def update(self, view: View) -> None:
+        wb = self.wb
+        pose = view.pose
+        track = (f"balls **{pose.balls_used}** · confidence **{pose.confidence:.2f}**" if pose is not None
+                 else f"no pose{': ' + view.reason if view.reason else ''}")
+        stages = " · ".join(f"{k} {v:.1f}" for k, v in view.timings_ms.items()) or "—"
+        ooi = f"OOI **{view.ooi_type}** (evidence {view.ooi_evidence:.2f})" if view.ooi_type else "OOI: —"
+        engine = "" if wb.engine is not None else " · _engine not loaded: raw cloud_"
+        self.text.content = (
+            f"engine **{wb.engine_fps:.1f}** fps · browser **{wb.update_rate:.1f}** updates/s · "
+            f"{wb.scene.points_shown:,} points{engine}  \n"
+            f"stages (ms): {stages}  \n{track}  \n{ooi}"
+        )
+        t, tracked, truth = wb.yaw.arrays()
+        if len(t) >= 2:
+            self.plot.data = (t, tracked, truth)
+        self.events.content = wb.events.as_markdown()
+
+
+def build(wb: "Workbench") -> StatusPanel:
+    return StatusPanel(wb)

@@ -1,0 +1,441 @@
+"""The live workbench: owns the viser server, the engine thread and the UI thread.
+
+The engine thread reads the source at its own rate (or the playback speed), steps the engine and keeps only
+the latest result; it never waits for the browser. The UI thread takes that latest result and paces browser
+updates (server.max_update_hz). GUI callbacks (viser's thread pool) only change parameters through
+LiveParams, or call the actions below.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+import traceback
+from pathlib import Path
+from typing import Any, Optional, Union
+
+import numpy as np
+
+from hpt4m.config import CONFIG_DIR, REPO_ROOT, SCENES_DIR, save_config
+from hpt4m.display import (
+    EventLog,
+    LiveParams,
+    Pacer,
+    Playback,
+    RateMeter,
+    View,
+    YawHistory,
+    blend_colors,
+    draw_overlays,
+    head_yaw_deg,
+    safe_class_name,
+    source_choices,
+    timestamped_name,
+    view_from_result,
+    write_ply,
+)
+from hpt4m.errors import HPT4MError, SourceError
+from hpt4m.sources import FrameSource, open_source
+
+NO_LOGIN_WARNING = (
+    "WARNING: the workbench is shared on the network at {url} and has no login: anyone who can reach this "
+    "port can watch the camera and change the engine."
+)
+
+
+def check_port_free(host: str, port: int) -> None:
+    """Raise HPT4MError if something already listens on host:port (viser would silently take the next port)."""
+    if port == 0:
+        return
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((host, port))
+        except OSError as e:
+            raise HPT4MError(
+                f"port {port} on {host} is already in use ({e.strerror}); stop the other program or pass --port N"
+            ) from None
+
+
+def _make_engine(config: Any) -> Any:
+    """The engine, or None while hpt4m.engine does not exist yet (the workbench then shows the raw cloud)."""
+    try:
+        from hpt4m.engine import Engine
+    except ModuleNotFoundError as e:
+        if e.name != "hpt4m.engine":
+            raise
+        return None
+    return Engine(config)
+
+
+def _resolve(path: str) -> Path:
+    p = Path(path).expanduser()
+    return p if p.is_absolute() else Path.cwd() / p
+
+
+class Workbench:
+    """One workbench: `start()`, then `url`; `stop()` finishes any recording and frees the port."""
+
+    def __init__(self, config: Any, source: Union[str, FrameSource, None] = None, *,
+                 host: Optional[str] = None, port: Optional[int] = None, verbose: bool = False) -> None:
+        self.live = LiveParams(config)
+        cfg = self.live.config()
+        self.host = host if host is not None else cfg.server.host
+        self.port = port if port is not None else cfg.server.port
+        self.verbose = verbose
+        self._source_arg = source if source is not None else cfg.server.source
+        self.source: Optional[FrameSource] = None
+        self.source_uri = ""
+        self.engine: Any = None
+        self.playback: Optional[Playback] = None
+        self.applied: dict[str, Any] = {}  # engine parameters applied by the engine thread (last value each)
+        self.events = EventLog(cfg.server.events_shown)
+        self.yaw = YawHistory(cfg.server.yaw_window)
+        self.engine_fps = 0.0
+        self.update_rate = 0.0
+        self.updates_sent = 0
+        self.frames_processed = 0
+        self.recording_dir: Optional[Path] = None
+        self.message = None  # the Actions panel's markdown handle
+        self._engine_rate = RateMeter()
+        self._ui_rate = RateMeter()
+        self._lock = threading.Lock()  # guards _latest, _requests, source/engine swaps
+        self._latest: Optional[tuple[int, Any, Any]] = None  # (seq, frame, result)
+        self._seq = 0
+        self._requests: list[tuple[str, Any]] = []  # for the engine thread: ("reset",), ("source", uri)
+        self._recorder: Any = None
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self.server: Any = None
+        self.scene: Any = None
+        self.error: Optional[str] = None
+
+    # ------------------------------------------------------------ life cycle
+
+    @property
+    def url(self) -> str:
+        host = self.server.get_host() if self.server else self.host
+        host = "127.0.0.1" if host in ("0.0.0.0", "") else host
+        return f"http://{host}:{self.server.get_port() if self.server else self.port}"
+
+    def start(self) -> "Workbench":
+        import viser
+
+        from app import panels  # noqa: F401
+        from app.panels import actions, camera, display, engine, playback, status
+        from app.scene import SceneView
+
+        self._open(self._source_arg)
+        check_port_free(self.host, self.port)
+        self.server = viser.ViserServer(host=self.host, port=self.port, verbose=self.verbose)
+        if self.port and self.server.get_port() != self.port:  # lost a race for the port after our check
+            self.server.stop()
+            raise HPT4MError(f"port {self.port} on {self.host} was taken while starting; pass --port N")
+        self.server.gui.configure_theme(show_share_button=False, control_width="medium", dark_mode=False,
+                                        titlebar_content=None)
+        cfg = self.live.config()
+        self.scene = SceneView(self.server, envelope_length=cfg.thermal.max_range)
+        self._set_initial_camera()
+        self.status_panel = status.build(self)
+        self.playback_panel = playback.build(self)
+        engine.build(self)
+        display.build(self)
+        actions.build(self)
+        self.camera_panel = camera.build(self)
+        for name, target in (("hpt4m-engine", self._engine_loop), ("hpt4m-ui", self._ui_loop)):
+            t = threading.Thread(target=target, name=name, daemon=True)
+            t.start()
+            self._threads.append(t)
+        return self
+
+    def stop(self) -> None:
+        """Stop both threads, finish a recording, close the source, free the port. Safe to call twice."""
+        self._stop.set()
+        for t in self._threads:
+            t.join(timeout=5.0)
+        self._threads.clear()
+        if self.recording_dir is not None:
+            try:
+                self.stop_recording()
+            except HPT4MError:
+                pass
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+        if self.source is not None:
+            self.source.close()
+            self.source = None
+
+    def __enter__(self) -> "Workbench":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def _open(self, source: Union[str, FrameSource]) -> None:
+        """Open a source and a fresh engine for it (engine thread, or before it starts)."""
+        src = source if isinstance(source, FrameSource) else open_source(str(source))
+        old = self.source
+        self.source = src
+        self.source_uri = src.uri if isinstance(source, FrameSource) else str(source)
+        self.engine = _make_engine(self.live.config())
+        self.playback = Playback(frame_count=None if src.is_live else src.frame_count, fps=src.fps or 30.0,
+                                 seekable=src.seekable, loop=True)
+        self.yaw.clear()
+        if old is not None and old is not src:
+            old.close()
+        if self.scene is not None:
+            self.scene.invalidate()
+
+    def _set_initial_camera(self) -> None:
+        from hpt4m.display import DEFAULT_T_WORLD_CAMERA
+
+        T = DEFAULT_T_WORLD_CAMERA
+        frame = None
+        try:
+            if self.source is not None and self.source.seekable:
+                frame = self.source.read()
+                self.source.seek(0)
+        except HPT4MError:
+            frame = None
+        if frame is not None:
+            T = view_from_result(frame, None, self.live.config()).T_world_camera
+        p, f = T[:3, 3], T[:3, 2]
+        self.server.initial_camera.position = tuple(p - 1.6 * f + np.array([0.0, 0.0, 1.4]))
+        self.server.initial_camera.look_at = tuple(p + 2.2 * f - np.array([0.0, 0.0, 0.6]))
+        self.server.initial_camera.up = (0.0, 0.0, 1.0)
+
+    # ------------------------------------------------------------ parameters (GUI threads)
+
+    def set_param(self, path: str, value: Any) -> None:
+        """Validate and store a parameter; the engine thread applies engine ones before its next frame."""
+        try:
+            self.live.set(path, value)
+        except HPT4MError as e:
+            if self.message is not None:
+                self.message.content = f"**rejected:** {e}"
+
+    def set_layer(self, name: str, on: bool) -> None:
+        self.scene.layers[name] = bool(on)
+
+    def source_choices(self) -> list[str]:
+        cfg = self.live.config()
+        choices = source_choices(cfg.server.scenes, SCENES_DIR, _resolve(cfg.server.recordings_dir))
+        return choices if self.source_uri in choices else [self.source_uri] + choices
+
+    def switch_source(self, uri: str) -> None:
+        """Open another source from the picker; only the configured scenes and recordings are allowed."""
+        if uri not in self.source_choices():
+            raise HPT4MError(f"{uri}: not one of the configured scenes or recordings")
+        with self._lock:
+            self._requests.append(("source", uri))
+
+    # ------------------------------------------------------------ actions (GUI threads)
+
+    def reset_map(self) -> str:
+        with self._lock:
+            self._requests.append(("reset", None))
+        self.events.add(self._now(), "info", "map reset")
+        return ""
+
+    def _now(self) -> float:
+        latest = self._latest
+        return float(latest[1].timestamp) if latest else 0.0
+
+    def latest_view(self) -> Optional[View]:
+        latest = self._latest
+        if latest is None:
+            return None
+        return view_from_result(latest[1], latest[2], self.live.config())
+
+    def save_snapshot(self) -> Path:
+        """output_dir/snapshot-TIME/: cloud.ply (thermal colours), view.png (the 3D view when a browser is
+        connected), color.png (the frame with overlays), params.yaml (loads back with --config)."""
+        view = self.latest_view()
+        if view is None:
+            raise HPT4MError("no frame yet; wait for the source to deliver one")
+        cfg = self.live.config()
+        out = _resolve(cfg.server.output_dir) / timestamped_name("snapshot")
+        out.mkdir(parents=True, exist_ok=True)
+        import cv2
+
+        if view.map_points is not None and len(view.map_points):
+            write_ply(out / "cloud.ply", view.map_points, blend_colors(np.zeros((len(view.map_points), 3), np.uint8),
+                                                                    view.map_heat, "heat"), view.map_heat)
+        else:
+            frame = view.frame
+            from hpt4m.display import unproject_pixels
+
+            idx = np.flatnonzero(frame.depth.reshape(-1) > 0)
+            heat = None if view.pixel_heat is None else view.pixel_heat.reshape(-1)[idx]
+            cols = blend_colors(frame.color.reshape(-1, 3)[idx], heat, "thermal")
+            write_ply(out / "cloud.ply", unproject_pixels(frame.depth, frame.intrinsics, idx), cols,
+                      np.zeros(len(idx), np.float32) if heat is None else heat)
+        boxes = [(i.box_px, i.state, i.label) for i in view.instances if i.box_px is not None]
+        cv2.imwrite(str(out / "color.png"), cv2.cvtColor(draw_overlays(view.frame.color, boxes, view.discovered_text),
+                                                         cv2.COLOR_RGB2BGR))
+        clients = list(self.server.get_clients().values()) if self.server else []
+        if clients:
+            try:
+                render = clients[0].get_render(height=720, width=1280, transport_format="png")
+                cv2.imwrite(str(out / "view.png"), cv2.cvtColor(np.ascontiguousarray(render[..., :3]), cv2.COLOR_RGB2BGR))
+            except Exception:  # a client that does not answer in time: the other files still count
+                pass
+        save_config(cfg, out / "params.yaml")
+        return out
+
+    def save_config(self) -> Path:
+        cfg = self.live.config()
+        out = _resolve(cfg.server.output_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / f"{timestamped_name('config')}.yaml"
+        save_config(cfg, path)
+        return path
+
+    def capture_roi(self, class_name: str) -> Path:
+        """Save the current ROI crop as training_dir/CLASS/TIME.png for train-ooi."""
+        cls = safe_class_name(class_name)
+        view = self.latest_view()
+        roi = next((r for r in (view.rois if view else []) if r.crop is not None), None)
+        if roi is None:
+            raise HPT4MError("no ROI crop in the current frame; look at something until it heats up")
+        import cv2
+
+        out = _resolve(self.live.config().server.training_dir) / cls
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / f"{timestamped_name('crop')}.png"
+        cv2.imwrite(str(path), cv2.cvtColor(np.ascontiguousarray(roi.crop), cv2.COLOR_RGB2BGR))
+        return path
+
+    def start_recording(self) -> Path:
+        try:
+            from hpt4m.sources.recording import RecordingWriter
+        except ModuleNotFoundError as e:
+            raise HPT4MError(f"recording is not available yet ({e.name} missing)") from None
+        cfg = self.live.config()
+        out = _resolve(cfg.server.recordings_dir) / timestamped_name("rec")
+        writer = RecordingWriter(out, self.source.intrinsics, config=cfg)
+        with self._lock:
+            self._recorder = writer
+            self.recording_dir = out
+        self.events.add(self._now(), "info", f"recording to {out.name}")
+        return out
+
+    def stop_recording(self) -> Path:
+        with self._lock:
+            writer, out = self._recorder, self.recording_dir
+            self._recorder, self.recording_dir = None, None
+        if writer is None:
+            raise HPT4MError("not recording")
+        writer.close()
+        self.events.add(self._now(), "info", f"recording saved: {out.name}")
+        return out
+
+    # ------------------------------------------------------------ engine thread
+
+    def _engine_loop(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self._engine_tick()
+            except HPT4MError as e:
+                self.error = str(e)
+                self.events.add(self._now(), "alert", str(e))
+                time.sleep(0.5)
+            except Exception:  # keep serving; the trace goes to the log and the events panel
+                self.error = traceback.format_exc()
+                print(self.error)
+                self.events.add(self._now(), "alert", "engine error (see the terminal)")
+                time.sleep(0.5)
+
+    def _engine_tick(self) -> None:
+        with self._lock:
+            requests, self._requests = self._requests, []
+        for kind, arg in requests:
+            if kind == "source":
+                self._open(arg)
+                self.applied.clear()
+            elif kind == "reset" and self.engine is not None:
+                self.engine.reset_map()
+        for path, value in self.live.take_pending().items():
+            if path.split(".")[0] in ("server",):
+                continue
+            if self.engine is not None:
+                self.engine.set_param(path, value)
+            self.applied[path] = value
+        pb, src = self.playback, self.source
+        seek = pb.take_seek()
+        if seek is not None:
+            src.seek(seek)
+            self.scene.invalidate() if self.scene else None
+        wait = pb.due()
+        if wait > 0:
+            self._stop.wait(min(wait, 0.02))
+            return
+        frame = src.read()
+        if frame is None:
+            if pb.at_end():
+                src.seek(0)
+                if self.engine is not None:
+                    self.engine.reset_map()
+                self.events.add(0.0, "info", "looped to the start")
+            return
+        pb.consumed()
+        result = self.engine.step(frame) if self.engine is not None else None
+        with self._lock:
+            if self._recorder is not None:
+                self._recorder.write(frame)
+            self._seq += 1
+            self._latest = (self._seq, frame, result)
+        self.frames_processed += 1
+        self._engine_rate.tick()
+        self.engine_fps = self._engine_rate.rate()
+
+    # ------------------------------------------------------------ UI thread
+
+    def _ui_loop(self) -> None:
+        cfg = self.live.config().server
+        pacer = Pacer(cfg.max_update_hz)
+        slow = Pacer(5.0)  # panels (images, text, plot) need not follow every update
+        last_seq = -1
+        while not self._stop.is_set():
+            latest = self._latest
+            now = time.monotonic()
+            if latest is None or latest[0] == last_seq or not pacer.ready(now):
+                self._stop.wait(0.004)
+                continue
+            last_seq = latest[0]
+            try:
+                self._push(latest, slow.ready(now))
+            except Exception:
+                self.error = traceback.format_exc()
+                print(self.error)
+                self._stop.wait(0.5)
+
+    def _push(self, latest: tuple, panels_too: bool) -> None:
+        _, frame, result = latest
+        cfg = self.live.config()
+        view = view_from_result(frame, result, cfg)
+        for kind, text in view.events:
+            self.events.add(frame.timestamp, kind, text)
+        T_world_camera = view.T_world_camera
+        tracked = head_yaw_deg(T_world_camera @ view.pose.T_camera_head) if view.pose is not None else None
+        truth = head_yaw_deg(T_world_camera @ view.true_T_camera_head) if view.true_T_camera_head is not None else None
+        self.yaw.add(frame.timestamp, tracked, truth)
+        s = cfg.server
+        with self.server.atomic():
+            self.scene.update(view, color_mode=s.color_mode, point_size=s.point_size, decimation=s.decimation,
+                              max_points=s.max_points, envelope_diameter=cfg.thermal.envelope_diameter,
+                              depth_range=(cfg.camera.depth_min, cfg.camera.depth_max), geometry_hz=s.geometry_hz)
+            self.playback_panel.update(frame.index)
+            if panels_too:
+                self.camera_panel.update(view)
+                self.status_panel.update(view)
+        self.updates_sent += 1
+        self._ui_rate.tick()
+        self.update_rate = self._ui_rate.rate()
+
+
+def repo_paths() -> dict:
+    """Where the workbench looks for things (for `serve --help`)."""
+    return {"repo": REPO_ROOT, "configs": CONFIG_DIR, "scenes": SCENES_DIR}
