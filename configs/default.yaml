@@ -56,9 +56,9 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   occlusion_margin: 0.08  # Samples stop this far before the target point. (m) [0.0..1.0]
   occlusion_head_margin: 0.3  # Samples nearer the head than this are ignored (the helmet and head). (m) [0.0..2.0]
   occlusion_tolerance: 0.04  # A sample closer than this to the measured surface (or behind it) is blocked. (m) [0.0..1.0]
-  stride: 2  # Pixel stride when unprojecting the depth image into the map. (px) [1..16]
+  stride: 4  # Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m). (px) [1..16]
   body_radius: 0.3  # Points within this radius of the head, or of the vertical column below it, are the subject's own and get no heat. (m) [0.0..2.0]
-  up_camera: [0.0, -1.0, 0.0]  # World up direction in the camera frame (a level camera: -y), for the body column.
+  up_camera: [0.0, -1.0, 0.0]  # Up direction in the camera frame (a level camera: -y) for the body column, used when no camera pose is known; with a camera pose the world is taken as z-up (ROS, the simulator).
   max_voxels: 2000000  # Map size cap; beyond it the coldest least-recently-seen voxels are dropped. [1000..50000000]
   roi_padding: 8  # Padding round each ROI's box. (px) [0..200]
   roi_min_voxels: 3  # Clusters with fewer hot voxels give no ROI. [1..100000]
@@ -66,6 +66,10 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
 
 ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   classifier: classic  # Classifier that names the attended object. [classic | onnx]
+  model: static/models/ooi.onnx  # ONNX classifier model (relative to the repository root, or absolute); its card (classes, input size, normalisation) is the same name with .yaml.
+  onnx_threads: 2  # onnxruntime intra-op threads of the ONNX classifier. [1..64]
+  classic_min_fraction: 0.03  # Classic classifier: smallest red/green blob, as a fraction of the crop area, that counts as an object. [0.0..1.0]
+  classic_bottle_aspect: 1.8  # Classic classifier: long/short side ratio of a green blob's box at and above which it fully scores as a bottle (the green cup is about 1.2). [1.0..10.0]
 
 server:  # The viser workbench.
   host: 127.0.0.1  # Address to bind; 0.0.0.0 shares the page on the network (no login!).

@@ -147,10 +147,11 @@ class ThermalConfig:
     occlusion_margin: float = param(0.08, "Samples stop this far before the target point.", min=0.0, max=1.0, unit="m")
     occlusion_head_margin: float = param(0.3, "Samples nearer the head than this are ignored (the helmet and head).", min=0.0, max=2.0, unit="m")
     occlusion_tolerance: float = param(0.04, "A sample closer than this to the measured surface (or behind it) is blocked.", min=0.0, max=1.0, unit="m")
-    stride: int = param(2, "Pixel stride when unprojecting the depth image into the map.", min=1, max=16, unit="px")
+    stride: int = param(4, "Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m).", min=1, max=16, unit="px")
     body_radius: float = param(0.3, "Points within this radius of the head, or of the vertical column below it, are "
                                "the subject's own and get no heat.", min=0.0, max=2.0, unit="m")
-    up_camera: list = param([0.0, -1.0, 0.0], "World up direction in the camera frame (a level camera: -y), for the body column.")
+    up_camera: list = param([0.0, -1.0, 0.0], "Up direction in the camera frame (a level camera: -y) for the body column, "
+                            "used when no camera pose is known; with a camera pose the world is taken as z-up (ROS, the simulator).")
     max_voxels: int = param(2_000_000, "Map size cap; beyond it the coldest least-recently-seen voxels are dropped.", min=1000, max=50_000_000)
     roi_padding: int = param(8, "Padding round each ROI's box.", min=0, max=200, unit="px")
     roi_min_voxels: int = param(3, "Clusters with fewer hot voxels give no ROI.", min=1, max=100000)
@@ -162,6 +163,13 @@ class OOIConfig:
     """Objects of interest: classifiers, slice search and the OOI map."""
 
     classifier: str = param("classic", "Classifier that names the attended object.", choices=("classic", "onnx"))
+    model: str = param("static/models/ooi.onnx", "ONNX classifier model (relative to the repository root, or absolute); "
+                       "its card (classes, input size, normalisation) is the same name with .yaml.")
+    onnx_threads: int = param(2, "onnxruntime intra-op threads of the ONNX classifier.", min=1, max=64)
+    classic_min_fraction: float = param(0.03, "Classic classifier: smallest red/green blob, as a fraction of the crop "
+                                        "area, that counts as an object.", min=0.0, max=1.0)
+    classic_bottle_aspect: float = param(1.8, "Classic classifier: long/short side ratio of a green blob's box at and "
+                                         "above which it fully scores as a bottle (the green cup is about 1.2).", min=1.0, max=10.0)
 
 
 @dataclass
