@@ -32,9 +32,16 @@ def register_path_kind(name: str, probe: Callable[[Path], bool], opener: Callabl
     _PATH_KINDS.append((name, probe, opener))
 
 
+_LOADED = False
+
+
 def _load_builtin() -> None:
     # Each reader module registers itself on import; a reader whose module is absent is simply not offered.
+    # (A flag, not "registry empty": importing one reader module directly registers only that reader.)
     import importlib
+
+    global _LOADED
+    _LOADED = True
 
     for mod in ("synthetic", "openni2", "rosbag", "tum", "recording", "image_folder"):
         try:
@@ -46,7 +53,7 @@ def _load_builtin() -> None:
 
 def open_source(uri: str, **options: Any) -> FrameSource:
     """Open any frame source by URI or path (see the module docstring). Raises SourceError with the reason."""
-    if not _SCHEMES and not _PATH_KINDS:
+    if not _LOADED:
         _load_builtin()
     uri = str(uri)
     scheme, sep, rest = uri.partition(":")

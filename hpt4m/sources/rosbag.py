@@ -1,0 +1,287 @@
+"""ROS1 `.bag` and ROS2 bag (sqlite3 / MCAP) input through `rosbags`, and an MCAP ROS2 bag writer.
+
+Reads `sensor_msgs/Image` colour (rgb8, bgr8, rgba8, bgra8, mono8) and depth (16UC1 in mm, 32FC1 in metres) topics,
+`sensor_msgs/CameraInfo` for intrinsics; topics are auto-detected (or given: color_topic, depth_topic) and each
+colour image is paired with the depth image nearest in time (within max_dt seconds).
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any, Optional, Union
+
+import numpy as np
+
+from ..config import Config, save_config
+from ..errors import FrameError, SourceError
+from ..types import Frame, Intrinsics, check_frame_arrays
+from . import register_path_kind
+from .base import FrameSource
+
+log = logging.getLogger(__name__)
+
+COLOR_ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8")
+DEPTH_ENCODINGS = ("16UC1", "mono16", "32FC1")
+IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/Image")
+INFO_TYPES = ("sensor_msgs/msg/CameraInfo", "sensor_msgs/CameraInfo")
+
+
+def image_to_array(msg: Any) -> tuple[np.ndarray, str]:
+    """sensor_msgs/Image -> (array, 'color'|'depth'): (H, W, 3) uint8 RGB, or (H, W) float32 metres (0 = none)."""
+    enc, h, w, step = msg.encoding, int(msg.height), int(msg.width), int(msg.step)
+    data = np.asarray(msg.data, dtype=np.uint8)
+    big = bool(msg.is_bigendian)
+    chans = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono8": 1, "16UC1": 2, "mono16": 2, "32FC1": 4}
+    if enc not in chans:
+        raise FrameError(f"image encoding {enc!r} is not supported; use one of {', '.join(COLOR_ENCODINGS + DEPTH_ENCODINGS)}")
+    bpp = chans[enc]
+    if step < w * bpp or data.size < step * h:
+        raise FrameError(f"{enc} image {w}x{h} needs {w * bpp * h} bytes (step {step}), message has {data.size}")
+    rows = data[: step * h].reshape(h, step)[:, : w * bpp]
+    if enc in ("16UC1", "mono16"):
+        mm = rows.copy().view(">u2" if big else "<u2").reshape(h, w)
+        return (mm.astype(np.float32) / np.float32(1000.0)), "depth"
+    if enc == "32FC1":
+        m = rows.copy().view(">f4" if big else "<f4").reshape(h, w).astype(np.float32)
+        m[~np.isfinite(m) | (m < 0)] = 0.0
+        return m, "depth"
+    img = rows.reshape(h, w, bpp if bpp > 1 else 1)
+    if enc == "mono8":
+        img = np.repeat(img, 3, axis=2)
+    elif enc in ("bgr8", "bgra8"):
+        img = img[:, :, 2::-1]
+    else:
+        img = img[:, :, :3]
+    return np.ascontiguousarray(img), "color"
+
+
+def _is_bag(path: Path) -> bool:
+    if path.is_file():
+        return path.suffix == ".bag" or path.suffix in (".mcap", ".db3")
+    return path.is_dir() and ((path / "metadata.yaml").is_file() or any(path.glob("*.mcap")) or any(path.glob("*.db3")))
+
+
+class RosbagSource(FrameSource):
+    """Colour + depth frames from a ROS bag; seekable, frame count known."""
+
+    seekable = True
+
+    def __init__(self, path: Path, *, color_topic: Optional[str] = None, depth_topic: Optional[str] = None,
+                 max_dt: float = 0.02, realtime: bool = False) -> None:
+        super().__init__()
+        from rosbags.highlevel import AnyReader
+        from rosbags.typesys import Stores, get_typestore
+
+        self.uri = str(path)
+        self.realtime = realtime
+        target = path.parent if path.is_file() and path.suffix in (".mcap", ".db3") else path
+        try:
+            self._reader = AnyReader([target], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+            self._reader.open()
+        except Exception as e:  # rosbags raises its own family of errors for truncated/corrupt files
+            raise SourceError(f"{path}: cannot open as a ROS bag ({type(e).__name__}: {e}); is the file truncated or corrupt?") from None
+        self.kind = "rosbag1" if path.suffix == ".bag" else "rosbag2"
+        r = self._reader
+        images = [c for c in r.connections if c.msgtype in IMAGE_TYPES]
+        if not images:
+            types = sorted({c.msgtype for c in r.connections})
+            self._reader.close()
+            raise SourceError(f"{path}: the bag has no sensor_msgs/Image topics (it holds {', '.join(types) or 'nothing'}); "
+                              "an RGB-D source needs a colour and a depth image topic")
+        # classify each image topic by the encoding of its first message
+        enc: dict[str, str] = {}
+        for c in images:
+            for conn, _t, raw in r.messages(connections=[c]):
+                enc[c.topic] = r.deserialize(raw, conn.msgtype).encoding
+                break
+        colors = [t for t, e in enc.items() if e in COLOR_ENCODINGS]
+        depths = [t for t, e in enc.items() if e in DEPTH_ENCODINGS]
+        self.color_topic = color_topic or self._pick(colors, ("color", "rgb", "image"), "colour", enc, path)
+        self.depth_topic = depth_topic or self._pick(depths, ("depth",), "depth", enc, path)
+        for t in (self.color_topic, self.depth_topic):
+            if t not in enc:
+                raise SourceError(f"{path}: no image topic {t!r}; image topics are: {', '.join(sorted(enc))}")
+        # timestamps (header stamps, falling back to bag time) and message handles
+        self._msgs: dict[str, list[tuple[float, Any]]] = {}
+        for topic in (self.color_topic, self.depth_topic):
+            conns = [c for c in images if c.topic == topic]
+            lst = []
+            for conn, t, raw in r.messages(connections=conns):
+                lst.append((t * 1e-9, (conn, raw)))
+            self._msgs[topic] = lst
+        self._pairs = self._associate(max_dt)
+        if not self._pairs:
+            raise SourceError(f"{path}: no colour/depth messages within {max_dt} s of each other on "
+                              f"{self.color_topic} and {self.depth_topic}; raise max_dt if the clocks differ")
+        self.frame_count = len(self._pairs)
+        ts = np.array([p[0] for p in self._pairs])
+        self.fps = float(1 / np.median(np.diff(ts))) if len(ts) > 1 and np.median(np.diff(ts)) > 0 else 30.0
+        self._t0 = float(ts[0])
+        first = self._decode(self._pairs[0][1], "color")
+        h, w = first.shape[:2]
+        self.intrinsics, self.note = self._camera_info(w, h)
+        self._pos = 0
+
+    @staticmethod
+    def _pick(cands: list[str], words: tuple, what: str, enc: dict, path: Path) -> str:
+        if not cands:
+            raise SourceError(f"{path}: no {what} image topic (image topics and encodings: "
+                              f"{', '.join(f'{t} {e}' for t, e in sorted(enc.items()))}); give --{'color' if what == 'colour' else 'depth'}-topic")
+        for w in words:
+            for t in cands:
+                if w in t.lower():
+                    return t
+        return sorted(cands)[0]
+
+    def _associate(self, max_dt: float) -> list[tuple[float, Any, Any]]:
+        d = self._msgs[self.depth_topic]
+        if not d:
+            return []
+        dts = np.array([t for t, _ in d])
+        used, out = set(), []
+        for t, m in self._msgs[self.color_topic]:
+            j = int(np.argmin(np.abs(dts - t)))
+            if abs(dts[j] - t) <= max_dt and j not in used:
+                used.add(j)
+                out.append((t, m, d[j][1]))
+        return out
+
+    def _decode(self, handle: Any, want: str) -> np.ndarray:
+        conn, raw = handle
+        try:
+            msg = self._reader.deserialize(raw, conn.msgtype)
+        except Exception as e:
+            raise FrameError(f"{conn.topic}: corrupt message ({type(e).__name__}: {e})") from None
+        arr, kind = image_to_array(msg)
+        if kind != want:
+            raise FrameError(f"{conn.topic}: expected a {want} image, got encoding {msg.encoding}")
+        return arr
+
+    def _camera_info(self, w: int, h: int) -> tuple[Intrinsics, str]:
+        r = self._reader
+        infos = [c for c in r.connections if c.msgtype in INFO_TYPES]
+        prefix = self.color_topic.rsplit("/", 1)[0]
+        infos.sort(key=lambda c: (not c.topic.startswith(prefix), c.topic))
+        for c in infos:
+            for conn, _t, raw in r.messages(connections=[c]):
+                m = r.deserialize(raw, conn.msgtype)
+                K = np.asarray(getattr(m, "k", getattr(m, "K", None)), dtype=np.float64).reshape(3, 3)
+                intr = Intrinsics(int(m.width), int(m.height), float(K[0, 0]), float(K[1, 1]), float(K[0, 2]), float(K[1, 2]))
+                if (intr.width, intr.height) != (w, h) and intr.width > 0:
+                    intr = intr.scaled(w, h)
+                return intr, f"intrinsics from {c.topic}"
+        return Intrinsics.from_fov(w, h, 58.0, 45.0), "no CameraInfo topic: assuming a 58x45 deg PrimeSense field of view"
+
+    def _read(self) -> Optional[Frame]:
+        while self._pos < len(self._pairs):
+            i = self._pos
+            self._pos += 1
+            t, c, d = self._pairs[i]
+            try:
+                color, depth = self._decode(c, "color"), self._decode(d, "depth")
+                check_frame_arrays(color, depth)
+                return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=t - self._t0, index=i)
+            except FrameError as e:
+                self.skipped.append((i, str(e)))
+                log.warning("%s: skipping frame %d: %s", self.uri, i, e)
+        return None
+
+    def _seek(self, index: int) -> None:
+        self._pos = index
+
+    def info(self) -> dict:
+        d = super().info()
+        d["topics"] = f"color={self.color_topic} depth={self.depth_topic}"
+        d["note"] = self.note
+        return d
+
+    def close(self) -> None:
+        if getattr(self, "_reader", None) is not None:
+            self._reader.close()
+            self._reader = None
+
+
+def open_rosbag(path: Path, **options: Any) -> RosbagSource:
+    options = dict(options)
+    kw = {k: options.pop(k) for k in ("color_topic", "depth_topic", "max_dt", "realtime") if k in options}
+    if options:
+        raise SourceError(f"{path}: unknown option(s) for a ROS bag: {', '.join(options)}")
+    return RosbagSource(path, **kw)
+
+
+register_path_kind("rosbag", _is_bag, open_rosbag)
+
+
+# ---------------------------------------------------------------- writer
+
+
+class Rosbag2Writer:
+    """Write frames as an MCAP ROS2 bag (sensor_msgs/Image rgb8 + 16UC1 mm, sensor_msgs/CameraInfo).
+
+    Same API as RecordingWriter: `with Rosbag2Writer(out_dir, intrinsics) as w: w.write(frame)`.
+    Topics: /camera/color/image_raw, /camera/color/camera_info, /camera/depth/image_raw (registered to colour).
+    """
+
+    COLOR, INFO, DEPTH = "/camera/color/image_raw", "/camera/color/camera_info", "/camera/depth/image_raw"
+
+    def __init__(self, out_dir: Union[str, Path], intrinsics: Intrinsics, config: Optional[Config] = None, *,
+                 depth_encoding: str = "16UC1", **_: Any) -> None:
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import Stores, get_typestore
+
+        if depth_encoding not in ("16UC1", "32FC1"):
+            raise SourceError(f"depth_encoding {depth_encoding!r}: use 16UC1 (mm) or 32FC1 (m)")
+        self.out_dir = Path(out_dir)
+        if self.out_dir.exists():
+            raise SourceError(f"{self.out_dir}: already exists; a ROS2 bag needs a new folder")
+        self.intrinsics, self.depth_encoding, self.count = intrinsics, depth_encoding, 0
+        self._ts = get_typestore(Stores.ROS2_HUMBLE)
+        self._w = Writer(self.out_dir, version=8, storage_plugin=StoragePlugin.MCAP)
+        self._w.open()
+        self._c = {t: self._w.add_connection(t, ty, typestore=self._ts) for t, ty in (
+            (self.COLOR, "sensor_msgs/msg/Image"), (self.INFO, "sensor_msgs/msg/CameraInfo"), (self.DEPTH, "sensor_msgs/msg/Image"))}
+        self._config = config if config is not None else Config()
+
+    def _header(self, t_ns: int, frame_id: str) -> Any:
+        T = self._ts.types
+        return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9), frame_id=frame_id)
+
+    def write(self, frame: Frame) -> None:
+        T = self._ts.types
+        t_ns = int(round(frame.timestamp * 1e9))
+        h, w = frame.shape
+        hdr = self._header(t_ns, "camera_color_optical_frame")
+        Image = T["sensor_msgs/msg/Image"]
+        color = Image(header=hdr, height=h, width=w, encoding="rgb8", is_bigendian=0, step=w * 3,
+                      data=np.ascontiguousarray(frame.color).reshape(-1))
+        if self.depth_encoding == "16UC1":
+            from .recording import depth_to_mm
+
+            d = depth_to_mm(frame.depth).astype("<u2")
+            step = w * 2
+        else:
+            d, step = frame.depth.astype("<f4"), w * 4
+        depth = Image(header=hdr, height=h, width=w, encoding=self.depth_encoding, is_bigendian=0, step=step,
+                      data=np.frombuffer(d.tobytes(), dtype=np.uint8))
+        i = self.intrinsics
+        info = T["sensor_msgs/msg/CameraInfo"](
+            header=hdr, height=i.height, width=i.width, distortion_model="plumb_bob", d=np.zeros(5),
+            k=i.K.reshape(-1), r=np.eye(3).reshape(-1),
+            p=np.hstack([i.K, np.zeros((3, 1))]).reshape(-1), binning_x=0, binning_y=0,
+            roi=T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
+        for topic, msg in ((self.COLOR, color), (self.DEPTH, depth), (self.INFO, info)):
+            self._w.write(self._c[topic], t_ns, self._ts.serialize_cdr(msg, msg.__msgtype__))
+        self.count += 1
+
+    def close(self) -> None:
+        if self._w is not None:
+            self._w.close()
+            self._w = None
+            save_config(self._config, self.out_dir / "config.yaml")
+
+    def __enter__(self) -> "Rosbag2Writer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
