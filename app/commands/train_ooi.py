@@ -1,0 +1,42 @@
+"""Train the ONNX object-of-interest classifier (EfficientNet-Lite0, new head) on simulator crops and/or photos.
+
+Writes the model and its card (same name, .yaml): classes, input size, normalisation, training data,
+held-out accuracy per class, and the PyTorch-vs-onnxruntime score difference. Needs the `[train]` extra.
+Without --data it trains on --synthetic crops (default 300 per class); with --data alone on the photos.
+"""
+
+from __future__ import annotations
+
+from hpt4m.ooi.onnx_model import DEFAULT_MODEL
+
+HELP = "train the ONNX OOI classifier (needs the [train] extra)"
+DEFAULT_SYNTHETIC = 300
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--data", metavar="DIR", help="photo folder DIR/CLASS/*.jpg|png (alone, or mixed with --synthetic)")
+    p.add_argument("--synthetic", metavar="N_PER_CLASS", type=int, default=None,
+                   help=f"simulator crops per class (default {DEFAULT_SYNTHETIC} without --data, 0 with it)")
+    p.add_argument("--out", default=DEFAULT_MODEL, help=f"model file to write (default {DEFAULT_MODEL}); the card goes next to it")
+    p.add_argument("--epochs", type=int, default=200, help="epochs of head training on the precomputed features (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="random seed of data, split and training (default 0)")
+    p.add_argument("--input-size", type=int, default=224, help="network input side in pixels (default 224)")
+    p.add_argument("--held-out", type=float, default=0.2, help="fraction of each class kept for the accuracy check (default 0.2)")
+    p.add_argument("--debug-dir", default="/tmp/ooi_debug", help="where to save a contact sheet of training crops ('' = none)")
+
+
+def run(args) -> int:
+    from hpt4m.errors import ConfigError
+    from hpt4m.ooi.classify import resolve_model_path
+    from hpt4m.ooi.train import train_ooi
+
+    synthetic = args.synthetic if args.synthetic is not None else (0 if args.data else DEFAULT_SYNTHETIC)
+    if synthetic < 0 or args.epochs < 1 or not 32 <= args.input_size <= 512:
+        raise ConfigError("--synthetic must be >= 0, --epochs >= 1 and --input-size within 32..512")
+    card = train_ooi(
+        out=resolve_model_path(args.out), data_dir=args.data, synthetic_per_class=synthetic, epochs=args.epochs,
+        seed=args.seed, input_size=args.input_size, held_out=args.held_out, debug_dir=args.debug_dir or None,
+    )
+    acc = card["held_out_accuracy"]["overall"]
+    print(f"held-out accuracy {acc if acc is None else f'{acc:.3f}'}, torch/onnx max diff {card['torch_onnx_max_abs_diff']:.1e}")
+    return 0

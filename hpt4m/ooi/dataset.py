@@ -1,0 +1,314 @@
+"""Training crops for the OOI classifier: simulator renders of every object class, and user photo folders.
+
+Synthetic crops imitate the ROI crops the slice search cuts from the camera image: one object
+rendered by the simulator (hpt4m.sim.render.render_object_crop) at a random viewpoint, distance,
+size and lighting, over a random procedural background, then put through the camera (iris/exposure,
+white balance, noise, blur), partly occluded, jittered in position and scale and sometimes greyed
+outside an ROI-like ellipse. The `background` class is the same without an object. A user folder
+`DIR/CLASS/*.jpg|png` adds photos, the way the thesis retrained its model on its lab objects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Optional, Union
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ConfigError
+from .classify import BACKGROUND, MASK_GREY, MIN_CROP_PX
+
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
+MAX_PHOTO_PX = 320  # user photos are shrunk to this longer side on load (memory; the net sees 224 px)
+
+
+def object_classes() -> list[str]:
+    """The simulator's object classes, in its order."""
+    from ..sim.scene import OBJECT_CLASSES
+
+    return list(OBJECT_CLASSES)
+
+
+@dataclass
+class LabelledCrops:
+    """RGB crops with class labels."""
+
+    images: list[NDArray[np.uint8]]  # each (h, w, 3) uint8 RGB, sizes vary
+    labels: NDArray[np.int64]  # (N,) index into classes
+    classes: list[str]
+    description: dict = field(default_factory=dict)  # what they are, for the model card
+
+    def __len__(self) -> int:
+        return len(self.images)
+
+    def counts(self) -> dict[str, int]:
+        return {c: int((self.labels == i).sum()) for i, c in enumerate(self.classes)}
+
+    def subset(self, idx) -> "LabelledCrops":
+        idx = np.asarray(idx, dtype=np.int64)
+        return LabelledCrops([self.images[i] for i in idx], self.labels[idx], list(self.classes), dict(self.description))
+
+
+def merge(a: LabelledCrops, b: LabelledCrops) -> LabelledCrops:
+    """One set with the union of the classes (a's order first)."""
+    classes = list(a.classes) + [c for c in b.classes if c not in a.classes]
+    remap = np.array([classes.index(c) for c in b.classes], dtype=np.int64)
+    labels = np.concatenate([a.labels, remap[b.labels] if len(b) else np.zeros(0, np.int64)])
+    return LabelledCrops(a.images + b.images, labels, classes, {**a.description, **b.description})
+
+
+def stratified_split(labels: NDArray[np.int64], fraction: float, *, seed: int) -> tuple[NDArray, NDArray]:
+    """(train, held-out) index arrays; each class gives round(fraction * n) (at least 1 when n >= 2)."""
+    rng = np.random.default_rng(seed)
+    train, test = [], []
+    for c in np.unique(labels):
+        idx = rng.permutation(np.flatnonzero(labels == c))
+        k = int(round(fraction * len(idx)))
+        k = max(1, k) if len(idx) >= 2 else 0
+        test.extend(idx[:k])
+        train.extend(idx[k:])
+    return np.sort(np.array(train, np.int64)), np.sort(np.array(test, np.int64))
+
+
+# ---------------------------------------------------------------- procedural backgrounds
+
+
+def _rand_colour(rng: np.random.Generator, *, saturated: bool = False) -> NDArray[np.float64]:
+    """An RGB colour 0..255: mostly the greys, beiges and browns of rooms and tables."""
+    hsv = np.array([[[rng.uniform(0, 180), rng.uniform(0, 255 if saturated else 90), rng.uniform(40, 240)]]], np.uint8)
+    return cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)[0, 0].astype(np.float64)
+
+
+def random_background(rng: np.random.Generator, width: int, height: int) -> NDArray[np.uint8]:
+    """A (height, width, 3) uint8 RGB backdrop: flat, gradient, blotchy texture, an edge or stripes, plus clutter."""
+    kind = rng.integers(5)
+    c0, c1 = _rand_colour(rng), _rand_colour(rng)
+    yy, xx = np.mgrid[0:height, 0:width].astype(np.float64)
+    if kind == 0:
+        img = np.broadcast_to(c0, (height, width, 3)).copy()
+    elif kind == 1:
+        a = rng.uniform(0, 2 * np.pi)
+        s = (np.cos(a) * xx / width + np.sin(a) * yy / height)
+        s = (s - s.min()) / max(np.ptp(s), 1e-9)
+        img = c0 + s[..., None] * (c1 - c0)
+    elif kind == 2:
+        g = rng.uniform(0, 1, (rng.integers(2, 8), rng.integers(2, 8)))
+        s = cv2.resize(g, (width, height), interpolation=cv2.INTER_CUBIC).clip(0, 1)
+        img = c0 + s[..., None] * (c1 - c0)
+    elif kind == 3:  # a table edge or a wall corner
+        a = rng.uniform(0, np.pi)
+        d = np.cos(a) * (xx - width / 2) + np.sin(a) * (yy - height / 2) - rng.uniform(-0.4, 0.4) * width
+        img = np.where((d > 0)[..., None], c0, c1)
+    else:  # stripes (wood grain, blinds, shelves)
+        period = rng.uniform(6, 30)
+        a = rng.uniform(0, np.pi)
+        s = 0.5 + 0.5 * np.sin((np.cos(a) * xx + np.sin(a) * yy) * 2 * np.pi / period)
+        img = c0 + s[..., None] * (c1 - c0) * rng.uniform(0.2, 1.0)
+    img = img + rng.normal(0, rng.uniform(0, 8), img.shape)
+    out = np.clip(img, 0, 255).astype(np.uint8)
+    for _ in range(rng.integers(0, 4)):  # clutter at the edges: other things in the room
+        col = tuple(int(v) for v in _rand_colour(rng, saturated=rng.uniform() < 0.3))
+        cx, cy = int(rng.choice([rng.uniform(0, 0.2), rng.uniform(0.8, 1)]) * width), int(rng.uniform(0, 1) * height)
+        w2, h2 = int(rng.uniform(0.05, 0.3) * width), int(rng.uniform(0.05, 0.3) * height)
+        if rng.uniform() < 0.5:
+            cv2.rectangle(out, (cx - w2, cy - h2), (cx + w2, cy + h2), col, -1)
+        else:
+            cv2.ellipse(out, (cx, cy), (max(1, w2), max(1, h2)), rng.uniform(0, 180), 0, 360, col, -1)
+    return out
+
+
+# ---------------------------------------------------------------- the camera: exposure, noise, occlusion, jitter
+
+
+def camera_effects(img: NDArray[np.uint8], rng: np.random.Generator) -> NDArray[np.uint8]:
+    """Auto-exposure/iris gain and gamma, white balance, sensor noise and defocus blur."""
+    x = img.astype(np.float32) / 255.0
+    x = x * rng.uniform(0.6, 1.5) * rng.uniform(0.9, 1.1, 3).astype(np.float32)
+    x = np.clip(x, 0, 1) ** rng.uniform(0.8, 1.25)
+    x = x * 255.0 + rng.normal(0, rng.uniform(0, 6), x.shape).astype(np.float32)
+    out = np.clip(x, 0, 255).astype(np.uint8)
+    if rng.uniform() < 0.3:
+        out = cv2.GaussianBlur(out, (0, 0), rng.uniform(0.5, 1.3))
+    return out
+
+
+def occlude(img: NDArray[np.uint8], rng: np.random.Generator) -> NDArray[np.uint8]:
+    """Cover 10-35 % of the crop from one side with a flat or textured occluder."""
+    h, w = img.shape[:2]
+    out = img.copy()
+    frac = rng.uniform(0.1, 0.35)
+    side = rng.integers(4)
+    patch = random_background(rng, w, h)
+    if side == 0:
+        out[:, : int(frac * w)] = patch[:, : int(frac * w)]
+    elif side == 1:
+        out[:, w - int(frac * w):] = patch[:, w - int(frac * w):]
+    elif side == 2:
+        out[h - int(frac * h):] = patch[h - int(frac * h):]
+    else:  # a corner block
+        k = int(np.sqrt(frac) * min(h, w))
+        out[:k, :k] = patch[:k, :k]
+    return out
+
+
+def roi_mask_grey(img: NDArray[np.uint8], rng: np.random.Generator) -> NDArray[np.uint8]:
+    """Grey out everything outside a random ellipse round the centre, as a masked ROI crop looks."""
+    h, w = img.shape[:2]
+    m = np.zeros((h, w), np.uint8)
+    centre = (int(w / 2 + rng.uniform(-0.1, 0.1) * w), int(h / 2 + rng.uniform(-0.1, 0.1) * h))
+    axes = (int(rng.uniform(0.38, 0.6) * w), int(rng.uniform(0.38, 0.6) * h))
+    cv2.ellipse(m, centre, axes, rng.uniform(0, 180), 0, 360, 255, -1)
+    out = img.copy()
+    out[m == 0] = MASK_GREY
+    return out
+
+
+def jitter_crop(img: NDArray[np.uint8], rng: np.random.Generator, *, scale=(0.75, 1.0)) -> NDArray[np.uint8]:
+    """A random sub-window: 75-100 % of the size, aspect 3:4..4:3, shifted off centre."""
+    h, w = img.shape[:2]
+    s = rng.uniform(*scale)
+    aspect = np.exp(rng.uniform(np.log(0.75), np.log(1.33)))
+    cw = int(np.clip(w * s * np.sqrt(aspect), MIN_CROP_PX, w))
+    ch = int(np.clip(h * s / np.sqrt(aspect), MIN_CROP_PX, h))
+    x0, y0 = int(rng.integers(0, w - cw + 1)), int(rng.integers(0, h - ch + 1))
+    return img[y0:y0 + ch, x0:x0 + cw].copy()
+
+
+# ---------------------------------------------------------------- synthetic crops
+
+
+@lru_cache(maxsize=None)
+def object_extent(cls: str) -> float:
+    """Bounding-box diagonal of an object class's mesh, metres."""
+    from ..sim.meshes import object_parts
+
+    pts = np.concatenate([np.asarray(p.mesh.vertices) for p in object_parts(cls)])
+    return float(np.linalg.norm(pts.max(0) - pts.min(0)))
+
+
+def synthetic_crop(cls: str, rng: np.random.Generator) -> NDArray[np.uint8]:
+    """One randomised ROI-like crop (h, w, 3) uint8 RGB of class `cls` (an object class or `background`)."""
+    side = int(rng.integers(56, 144))  # ROI crops of objects 1-3 m from a VGA camera
+    w, h = int(side * rng.uniform(0.8, 1.25)), side
+    pad = 1.25  # render larger, then jitter-crop back
+    W, H = int(w * pad), int(h * pad)
+    bg = random_background(rng, W, H)
+    if cls == BACKGROUND:
+        img = bg
+    else:
+        from ..sim.render import render_object_crop
+
+        hfov = rng.uniform(20, 40)
+        fill = rng.uniform(0.45, 0.95) / pad  # object diagonal as a fraction of the rendered width
+        dist = object_extent(cls) / (2 * np.tan(np.radians(hfov) / 2) * fill)
+        L = np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(0.3, 1.5)])
+        img = render_object_crop(
+            cls, size=(W, H), distance=float(dist), azimuth_deg=float(rng.uniform(0, 360)),
+            elevation_deg=float(rng.uniform(-5, 60)), hfov_deg=float(hfov), yaw_deg=float(rng.uniform(-30, 30)),
+            light_dir=tuple(L), ambient=float(rng.uniform(0.2, 0.55)), diffuse=float(rng.uniform(0.45, 0.95)),
+            background=bg,
+        )
+    img = jitter_crop(img, rng, scale=(1 / pad * 0.95, 1.0))
+    img = camera_effects(img, rng)
+    if rng.uniform() < 0.25:
+        img = occlude(img, rng)
+    if rng.uniform() < 0.25:
+        img = roi_mask_grey(img, rng)
+    return img
+
+
+def synthetic_crops(n_per_class: int, *, seed: int = 0, classes: Optional[list[str]] = None) -> LabelledCrops:
+    """n_per_class randomised crops of every simulator object class and of `background`."""
+    classes = list(classes) if classes is not None else object_classes() + [BACKGROUND]
+    rng = np.random.default_rng(seed)
+    images, labels = [], []
+    for k in range(n_per_class):
+        for i, c in enumerate(classes):
+            images.append(synthetic_crop(c, rng))
+            labels.append(i)
+    desc = {"synthetic": {
+        "per_class": int(n_per_class), "seed": int(seed), "renderer": "hpt4m.sim.render.render_object_crop",
+        "randomised": "viewpoint, distance/size, object yaw, lighting, iris/exposure, white balance, noise, blur, "
+                      "procedural background and clutter, partial occlusion, crop jitter, ROI-ellipse greying",
+    }}
+    return LabelledCrops(images, np.array(labels, np.int64), classes, desc)
+
+
+# ---------------------------------------------------------------- user folders
+
+
+def read_image(path: Union[str, Path]) -> NDArray[np.uint8]:
+    """(h, w, 3) uint8 RGB of an image file; ConfigError names the file when it cannot be read."""
+    path = Path(path)
+    try:
+        data = np.fromfile(str(path), dtype=np.uint8)
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read image file: {e.strerror}") from None
+    bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    if bgr is None:
+        raise ConfigError(f"{path}: not a readable image (corrupt or not JPEG/PNG); fix or remove it")
+    if min(bgr.shape[:2]) < MIN_CROP_PX:
+        raise ConfigError(f"{path}: image is {bgr.shape[1]}x{bgr.shape[0]} px, too small (need {MIN_CROP_PX} px a side)")
+    s = MAX_PHOTO_PX / max(bgr.shape[:2])
+    if s < 1.0:
+        bgr = cv2.resize(bgr, (round(bgr.shape[1] * s), round(bgr.shape[0] * s)), interpolation=cv2.INTER_AREA)
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def load_folder(root: Union[str, Path]) -> LabelledCrops:
+    """Photos from `root/CLASS/*.jpg|jpeg|png`; the sub-folder names are the classes (sorted).
+
+    Raises ConfigError naming the folder or file: a missing root, no class folders, a class folder
+    with no images, an unreadable image.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise ConfigError(f"{root}: training folder not found; expected {root}/CLASS/*.jpg|png")
+    class_dirs = sorted(d for d in root.iterdir() if d.is_dir() and not d.name.startswith("."))
+    if not class_dirs:
+        raise ConfigError(f"{root}: no class folders; expected {root}/CLASS/*.jpg|png, one folder per class")
+    images, labels, classes = [], [], []
+    for d in class_dirs:
+        files = sorted(f for f in d.iterdir() if f.is_file() and f.suffix.lower() in IMAGE_SUFFIXES)
+        if not files:
+            raise ConfigError(f"{d}: class folder {d.name!r} has no .jpg/.jpeg/.png images; add some or remove the folder")
+        classes.append(d.name)
+        for f in files:
+            images.append(read_image(f))
+            labels.append(len(classes) - 1)
+    desc = {"folder": {"path": str(root), "images": {c: int(sum(1 for l in labels if l == i)) for i, c in enumerate(classes)}}}
+    return LabelledCrops(images, np.array(labels, np.int64), classes, desc)
+
+
+def augment_photo(img: NDArray[np.uint8], rng: np.random.Generator) -> NDArray[np.uint8]:
+    """Another view of a user photo: crop jitter, mirror, exposure and noise."""
+    out = jitter_crop(img, rng, scale=(0.7, 1.0))
+    if rng.uniform() < 0.5:
+        out = out[:, ::-1].copy()
+    return camera_effects(out, rng)
+
+
+# ---------------------------------------------------------------- looking at them
+
+
+def contact_sheet(crops: LabelledCrops, path: Union[str, Path], *, per_class: int = 10, tile: int = 72) -> Path:
+    """Write a PNG grid: one row per class (name on the left), up to per_class crops each."""
+    label_w = 130
+    rows = []
+    for i, c in enumerate(crops.classes):
+        idx = np.flatnonzero(crops.labels == i)[:per_class]
+        row = np.full((tile, label_w + per_class * tile, 3), 255, np.uint8)
+        cv2.putText(row, c, (4, tile // 2 + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
+        for j, k in enumerate(idx):
+            from .onnx_model import letterbox
+
+            row[:, label_w + j * tile: label_w + (j + 1) * tile] = letterbox(crops.images[k], tile, tile)
+        rows.append(row)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(path), cv2.cvtColor(np.vstack(rows), cv2.COLOR_RGB2BGR))
+    return path
