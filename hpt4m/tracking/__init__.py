@@ -1,0 +1,31 @@
+"""Head pose tracking: the orange six-ball helmet (default) or ArUco markers, behind one interface.
+
+    tracker = make_tracker(config.tracker)
+    result = tracker.update(frame)   # TrackResult: pose (HeadPose) or None with result.reason
+    tracker.reset()                  # after a seek or a new source
+
+Modules, one per step: masks (orange helmet ROI), balls (Hough circles), iris (adaptive colour
+ranges), lift (ball centres to 3D), constellation (labelling + rigid fit), filter (One-Euro),
+helmet (the pipeline), aruco (the marker tracker), debug (overlay drawing).
+"""
+
+from __future__ import annotations
+
+from ..config import TrackerConfig
+from ..errors import ConfigError
+from .base import Tracker
+
+__all__ = ["Tracker", "make_tracker"]
+
+
+def make_tracker(cfg: TrackerConfig) -> Tracker:
+    """The tracker config.tracker.kind names, built from that config section."""
+    if cfg.kind == "helmet":
+        from .helmet import HelmetTracker
+
+        return HelmetTracker(cfg)
+    if cfg.kind == "aruco":
+        from .aruco import ArucoTracker
+
+        return ArucoTracker(cfg)
+    raise ConfigError(f"tracker.kind: {cfg.kind!r} is not one of helmet, aruco")

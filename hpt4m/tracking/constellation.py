@@ -1,0 +1,234 @@
+"""Helmet pose from a ball constellation: label the balls against the model, rigid-fit, score.
+
+The yellow balls of the thesis helmet (four round the brim, one on the crown) are four-fold
+symmetric about the head's up axis, so their shape alone fixes the pose only up to 90° turns and
+mirror images. What breaks the tie: the blue face ball when it shows, which balls *can* be seen
+from the camera (a ball whose outward side faces away is hidden), the head being roughly upright,
+and the previous pose. Every assignment of observed yellow balls to model yellow balls is
+enumerated (at most 5!/0! = 120), pruned by ball-to-ball distances, fitted in one batched
+Kabsch, and scored.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry import rotation_angle
+
+
+@dataclass(frozen=True)
+class HelmetModel:
+    """Marker balls in the head frame, split by colour."""
+
+    names: tuple[str, ...]
+    colors: tuple[str, ...]
+    points: NDArray[np.float64]  # (M, 3) ball centres in the head frame, metres
+
+    @property
+    def yellow(self) -> NDArray[np.intp]:
+        return np.array([i for i, c in enumerate(self.colors) if c == "yellow"], dtype=np.intp)
+
+    @property
+    def blue(self) -> NDArray[np.intp]:
+        return np.array([i for i, c in enumerate(self.colors) if c == "blue"], dtype=np.intp)
+
+    @staticmethod
+    def from_config(balls: list) -> "HelmetModel":
+        """From config.tracker.balls (HelmetBall objects or plain dicts)."""
+        get = (lambda b, k: b[k]) if balls and isinstance(balls[0], dict) else getattr
+        return HelmetModel(
+            names=tuple(get(b, "name") for b in balls),
+            colors=tuple(get(b, "color") for b in balls),
+            points=np.array([get(b, "position") for b in balls], dtype=np.float64).reshape(-1, 3),
+        )
+
+
+@dataclass
+class Hypothesis:
+    """One labelling of the observed balls and its rigid fit."""
+
+    R: NDArray[np.float64]  # (3, 3) head -> camera rotation
+    t: NDArray[np.float64]  # (3,) head centre in the camera frame, metres
+    labels: NDArray[np.intp]  # (N,) model index per observed ball (yellow rows first, then blue); -1 = outlier
+    rms: float  # fit residual, metres
+    cost: float  # total score (lower is better)
+    terms: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def T(self) -> NDArray[np.float64]:
+        T = np.eye(4)
+        T[:3, :3] = self.R
+        T[:3, 3] = self.t
+        return T
+
+
+@dataclass
+class FitResult:
+    """Best hypothesis and how much better it is than the best *different* pose."""
+
+    best: Optional[Hypothesis]
+    margin: float  # cost gap to the best hypothesis whose rotation differs by > 30° (inf when none)
+    reason: str = ""  # why there is no hypothesis
+    candidates: int = 0  # labellings that survived the distance pruning
+
+
+@dataclass(frozen=True)
+class FitWeights:
+    """Scale of each scoring term (a term costs 1 at its scale)."""
+
+    sigma_fit: float = 0.006  # metres: typical ball-centre error
+    visible_missed: float = 2.5  # cost of a ball predicted plainly visible but not found
+    hidden_seen: float = 8.0  # cost of a found ball that would face away from the camera
+    dropped: float = 6.0  # cost of declaring one observed ball an outlier
+    prior_sigma_deg: float = 25.0  # rotation distance to the predicted pose that costs 1/2 * 1^2
+    visible_cos: float = 0.25  # ball outward side this much towards the camera: plainly visible
+    hidden_cos: float = -0.25  # this much away from the camera: cannot be seen
+
+
+def batched_kabsch(model: NDArray, observed: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """Rigid fits observed ≈ R_k @ model_k + t_k for K labellings at once.
+
+    model: (K, N, 3) model points per labelling; observed: (N, 3). Returns ((K, 3, 3) R,
+    (K, 3) t, (K,) rms residual).
+    """
+    mc = model.mean(axis=1, keepdims=True)
+    oc = observed.mean(axis=0, keepdims=True)
+    H = np.einsum("kni,nj->kij", model - mc, observed - oc)
+    U, _, Vt = np.linalg.svd(H)
+    d = np.sign(np.linalg.det(np.einsum("kji,kjl->kil", Vt, np.transpose(U, (0, 2, 1)))))
+    d[d == 0] = 1.0
+    D = np.zeros((len(model), 3, 3))
+    D[:, 0, 0] = 1.0
+    D[:, 1, 1] = 1.0
+    D[:, 2, 2] = d
+    R = np.transpose(Vt, (0, 2, 1)) @ D @ np.transpose(U, (0, 2, 1))
+    t = oc[0] - np.einsum("kij,kj->ki", R, mc[:, 0])
+    res = observed[None] - (np.einsum("kij,knj->kni", R, model) + t[:, None])
+    rms = np.sqrt((res**2).sum(-1).mean(-1))
+    return R, t, rms
+
+
+@lru_cache(maxsize=64)
+def _permutations(n_model: int, n_obs: int) -> NDArray[np.intp]:
+    return np.array(list(itertools.permutations(range(n_model), n_obs)), dtype=np.intp).reshape(-1, n_obs)
+
+
+def _pairwise(p: NDArray) -> NDArray:
+    return np.linalg.norm(p[:, None] - p[None], axis=-1)
+
+
+def fit_constellation(
+    model: HelmetModel,
+    yellow: NDArray,
+    blue: Optional[NDArray] = None,
+    *,
+    prior_R: Optional[NDArray] = None,
+    spacing_tolerance: float = 0.03,
+    max_tilt_deg: float = 75.0,
+    up_camera: NDArray = np.array([0.0, -1.0, 0.0]),
+    weights: FitWeights = FitWeights(),
+) -> FitResult:
+    """Label and fit the observed ball centres to the helmet model.
+
+    yellow: (N, 3) yellow ball centres in the camera frame, metres; blue: (3,) the blue ball
+    centre or None. prior_R: (3, 3) predicted head rotation (previous filtered pose) or None.
+    The head must be within max_tilt_deg of upright (head z against `up_camera`).
+    Returns the best hypothesis (labels: model index per row of [yellow; blue]) and the cost
+    margin to the best hypothesis with a clearly different rotation.
+    """
+    yellow = np.asarray(yellow, dtype=np.float64).reshape(-1, 3)
+    ymodel = model.yellow
+    bmodel = model.blue
+    has_blue = blue is not None and len(bmodel) > 0
+    obs = np.vstack([yellow, np.asarray(blue, dtype=np.float64).reshape(1, 3)]) if has_blue else yellow
+    n_obs = len(obs)
+    if n_obs < 3:
+        return FitResult(None, 0.0, reason="one ball" if n_obs <= 1 else "two balls")
+
+    # Subsets of the yellow observations to explain (all, or all but one outlier when there are
+    # enough left to fit), and the model balls they may be.
+    n_y = len(yellow)
+    subsets: list[tuple[int, ...]] = [tuple(range(n_y))]
+    if n_y + has_blue >= 4:
+        subsets += [tuple(i for i in range(n_y) if i != drop) for drop in range(n_y)]
+
+    D_obs = _pairwise(obs)
+    D_mod = _pairwise(model.points)
+    Rs, ts, rmss, label_rows, drops = [], [], [], [], []
+    for sub in subsets:
+        k = len(sub)
+        if k > len(ymodel) or k + has_blue < 3:
+            continue
+        perms = ymodel[_permutations(len(ymodel), k)]  # (P, k) model indices
+        if has_blue:
+            perms = np.hstack([perms, np.full((len(perms), 1), bmodel[0])])
+        rows = np.array(list(sub) + ([n_y] if has_blue else []), dtype=np.intp)
+        d_o = D_obs[np.ix_(rows, rows)]
+        d_m = D_mod[perms[:, :, None], perms[:, None, :]]
+        ok = np.abs(d_m - d_o[None]).max(axis=(1, 2)) <= spacing_tolerance
+        perms = perms[ok]
+        if not len(perms):
+            continue
+        R, t, rms = batched_kabsch(model.points[perms], obs[rows])
+        labels = np.full((len(perms), n_obs), -1, dtype=np.intp)
+        labels[:, rows] = perms
+        Rs.append(R)
+        ts.append(t)
+        rmss.append(rms)
+        label_rows.append(labels)
+        drops.append(np.full(len(perms), n_y - k))
+    if not Rs:
+        return FitResult(None, 0.0, reason="ball spacing matches no part of the helmet model")
+    R = np.concatenate(Rs)
+    t = np.concatenate(ts)
+    rms = np.concatenate(rmss)
+    labels = np.concatenate(label_rows)
+    drop = np.concatenate(drops)
+    K = len(R)
+
+    # Upright: the head's z axis in the camera frame against the camera's up.
+    up = np.asarray(up_camera, dtype=np.float64)
+    tilt_cos = np.einsum("ki,i->k", R[:, :, 2], up)
+    upright = tilt_cos >= np.cos(np.radians(max_tilt_deg))
+
+    # Visibility of every model ball under each hypothesis: outward side towards the camera?
+    centres = np.einsum("kij,mj->kmi", R, model.points) + t[:, None]  # (K, M, 3)
+    outward = np.einsum("kij,mj->kmi", R, model.points / np.linalg.norm(model.points, axis=1, keepdims=True))
+    to_cam = -centres / np.linalg.norm(centres, axis=-1, keepdims=True)
+    cosv = (outward * to_cam).sum(-1)  # (K, M)
+    seen = np.zeros((K, len(model.points)), dtype=bool)
+    ki, oi = np.nonzero(labels >= 0)
+    seen[ki, labels[ki, oi]] = True
+    visible_missed = ((cosv > weights.visible_cos) & ~seen).sum(1)
+    hidden_seen = ((cosv < weights.hidden_cos) & seen).sum(1)
+
+    n_used = (labels >= 0).sum(1)
+    cost = 0.5 * n_used * (rms / weights.sigma_fit) ** 2
+    cost = cost + weights.visible_missed * visible_missed + weights.hidden_seen * hidden_seen + weights.dropped * drop
+    if prior_R is not None:
+        c = (np.einsum("kij,ij->k", R, np.asarray(prior_R)) - 1.0) / 2.0
+        ang = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+        cost = cost + 0.5 * (ang / weights.prior_sigma_deg) ** 2
+    cost = np.where(upright, cost, np.inf)
+    order = np.argsort(cost)
+    b = int(order[0])
+    if not np.isfinite(cost[b]):
+        return FitResult(None, 0.0, reason="no upright pose fits the balls", candidates=K)
+    margin = np.inf
+    for j in order[1:]:
+        if not np.isfinite(cost[j]):
+            break
+        if rotation_angle(R[j], R[b]) > np.radians(30.0):
+            margin = float(cost[j] - cost[b])
+            break
+    best = Hypothesis(
+        R=R[b], t=t[b], labels=labels[b], rms=float(rms[b]), cost=float(cost[b]),
+        terms={"visible_missed": float(visible_missed[b]), "hidden_seen": float(hidden_seen[b]), "dropped": float(drop[b])},
+    )
+    return FitResult(best, margin, candidates=K)

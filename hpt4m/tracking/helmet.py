@@ -1,0 +1,262 @@
+"""Helmet head-pose tracking from RGB-D frames: the thesis pipeline (3.4.1), step by step.
+
+1. orange helmet blob on a downscaled image -> padded ROI;  2. yellow balls in the ROI (Hough,
+contours as fallback);  3. iris: colour ranges learned from recent balls;  4. periscope mask round
+the yellow balls;  5. blue ball inside it;  6. ball centres to 3D through depth;  7. labelled rigid
+fit to the helmet model, impossible poses rejected;  8. One-Euro filter.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Optional
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from ..config import TrackerConfig
+from ..geometry import rotation_angle
+from ..types import Frame, HeadPose, TrackResult
+from .balls import find_circles
+from .base import Tracker
+from .constellation import FitResult, HelmetModel, fit_constellation
+from .filter import PoseFilter
+from .iris import ColorRanges, Iris
+from .lift import lift_ball
+from .masks import HelmetBlob, clean_mask, find_helmet_blobs, hsv_mask, pad_box
+
+
+class _Attempt:
+    """What tracking one helmet candidate produced (internal)."""
+
+    def __init__(self) -> None:
+        self.reason = ""
+        self.T: Optional[NDArray[np.float64]] = None
+        self.fit: Optional[FitResult] = None
+        self.balls_px = np.zeros((0, 3))
+        self.labels: list[str] = []
+        self.box: Optional[tuple[int, int, int, int]] = None
+        self.samples: dict[str, Optional[NDArray]] = {}
+        self.n_used = 0
+
+
+def _median_hsv(hsv: NDArray[np.uint8], sel: NDArray[np.bool_]) -> Optional[NDArray[np.float64]]:
+    if sel.sum() < 5:
+        return None
+    return np.median(hsv[sel].reshape(-1, 3).astype(np.float64), axis=0)
+
+
+class HelmetTracker(Tracker):
+    """The orange-helmet, six-ball tracker. Built from config.tracker; holds the filter and iris state."""
+
+    def __init__(self, cfg: TrackerConfig) -> None:
+        self.cfg = cfg
+        self.model = HelmetModel.from_config(cfg.balls)
+        self.iris = Iris.from_config(cfg)
+        self.filter = PoseFilter(min_cutoff=cfg.filter_min_cutoff, beta=cfg.filter_beta, d_cutoff=cfg.filter_d_cutoff)
+        self.reset()
+
+    def reset(self) -> None:
+        self.filter.reset()
+        self.iris.reset()
+        self.last_accept_ts: Optional[float] = None
+        self.last_T: Optional[NDArray[np.float64]] = None  # last accepted raw fit
+        self._misses = 0
+
+    # ------------------------------------------------------------------ public
+    def update(self, frame: Frame) -> TrackResult:
+        t0 = time.perf_counter()
+        cfg = self.cfg
+        ts = frame.timestamp
+        recent = self.last_accept_ts is not None and ts - self.last_accept_ts <= cfg.lost_after
+        if not recent:
+            self.last_T = None
+        ranges = self.iris.ranges()
+        # Long lost with learned colours: every other frame try the base ranges, so that a wrong
+        # learned range cannot lock the tracker out.
+        if self.iris.learned and self._misses > 0 and self._misses % 2 == 1 and not recent:
+            ranges = self.iris.base
+        timings: dict[str, float] = {}
+        blobs, why = find_helmet_blobs(
+            frame.color, frame.depth, frame.intrinsics, lo=ranges.orange[0], hi=ranges.orange[1],
+            downscale=cfg.search_downscale, size_min=cfg.helmet_size_min, size_max=cfg.helmet_size_max,
+        )
+        timings["helmet"] = (time.perf_counter() - t0) * 1e3
+        prior_T = self.filter.predict(ts) if (recent and cfg.filter) else (self.last_T if recent else None)
+        best: Optional[_Attempt] = None
+        fail: Optional[_Attempt] = None
+        reasons: list[str] = []
+        for blob in blobs:
+            a = self._track_blob(frame, blob, ranges, prior_T, recent, timings)
+            if a.T is not None:
+                if best is None or a.fit.best.cost < best.fit.best.cost:  # type: ignore[union-attr]
+                    best = a
+                if prior_T is not None:
+                    break  # with a prior, the first helmet that fits is the one we were tracking
+            else:
+                reasons.append(a.reason)
+                if fail is None or (not fail.balls_px.size and a.balls_px.size):
+                    fail = a
+        if best is None:
+            self._misses += 1
+            reason = (fail.reason if fail is not None else "") or why
+            timings["total"] = (time.perf_counter() - t0) * 1e3
+            return TrackResult(
+                pose=None, reason=reason or "no helmet in view",
+                balls_px=fail.balls_px if fail is not None else np.zeros((0, 3)),
+                ball_labels=fail.labels if fail is not None else [],
+                helmet_box=fail.box if fail is not None else (blobs[0].box if blobs else None),
+                timings_ms=timings,
+            )
+        self._misses = 0
+        if not recent:
+            self.filter.reset()
+        T = self.filter.update(best.T, ts) if cfg.filter else best.T
+        self.last_T = best.T
+        self.last_accept_ts = ts
+        self.iris.learn(**best.samples)
+        fit = best.fit
+        h = fit.best  # type: ignore[union-attr]
+        conf = min(1.0, best.n_used / 4.0) * float(np.exp(-0.5 * (h.rms / cfg.max_fit_residual) ** 2 * 2.0))
+        if np.isfinite(fit.margin):
+            conf *= float(1.0 - np.exp(-max(fit.margin, 0.0) / 3.0))
+        timings["total"] = (time.perf_counter() - t0) * 1e3
+        return TrackResult(
+            pose=HeadPose(T_camera_head=T, confidence=float(np.clip(conf, 0.0, 1.0)), balls_used=best.n_used, timestamp=ts),
+            balls_px=best.balls_px, ball_labels=best.labels, helmet_box=best.box, timings_ms=timings,
+        )
+
+    # ------------------------------------------------------------------ steps
+    def _track_blob(self, frame: Frame, blob: HelmetBlob, ranges: ColorRanges, prior_T, recent: bool, timings: dict) -> _Attempt:
+        cfg = self.cfg
+        a = _Attempt()
+        t0 = time.perf_counter()
+        intr = frame.intrinsics
+        f = 0.5 * (intr.fx + intr.fy)
+        z = max(blob.depth, 0.1)
+        box = pad_box(blob.box, cfg.roi_pad * f / z, frame.shape)
+        a.box = box
+        u0, v0, u1, v1 = box
+        hsv = cv2.cvtColor(np.ascontiguousarray(frame.color[v0:v1, u0:u1]), cv2.COLOR_RGB2HSV)
+
+        # 2. yellow balls
+        r_exp = f * cfg.ball_radius / z
+        ymask = clean_mask(hsv_mask(hsv, *ranges.yellow), erode=1, dilate=1)
+        circles = find_circles(ymask, 0.55 * r_exp, 1.6 * r_exp)
+        if len(circles) > 6:  # keep the most ball-sized
+            circles = circles[np.argsort(np.abs(circles[:, 2] - r_exp))[:6]]
+        timings["yellow"] = timings.get("yellow", 0.0) + (time.perf_counter() - t0) * 1e3
+        t1 = time.perf_counter()
+        circles_full = circles + np.array([u0, v0, 0.0])
+        a.balls_px = circles_full
+        a.labels = [""] * len(circles_full)
+        if len(circles) == 0:
+            a.reason = "no balls on the helmet"
+            return a
+
+        # 6. lift to 3D
+        yellow_pts, keep, holes = [], [], 0
+        ymask_full = np.zeros(frame.shape, dtype=bool)
+        ymask_full[v0:v1, u0:u1] = ymask > 0
+        for i, (u, v, r) in enumerate(circles_full):
+            p, _ = lift_ball(frame.depth, intr, u, v, r, cfg.ball_radius, mask=ymask_full)
+            if p is None:
+                holes += 1
+                continue
+            if abs(p[2] - z) > 0.4:  # not on this helmet
+                continue
+            yellow_pts.append(p)
+            keep.append(i)
+        timings["lift"] = timings.get("lift", 0.0) + (time.perf_counter() - t1) * 1e3
+        t2 = time.perf_counter()
+
+        # 4./5. periscope filter and the blue ball
+        blue_pt = None
+        blue_px = None
+        if keep:
+            scope = np.zeros(hsv.shape[:2], dtype=np.uint8)
+            for i in keep:
+                u, v, r = circles[i]
+                rad = cfg.periscope_radius * f / max(yellow_pts[keep.index(i)][2], 0.1)
+                cv2.circle(scope, (int(round(u)), int(round(v))), int(round(rad)), 255, -1)
+                cv2.circle(scope, (int(round(u)), int(round(v))), int(round(1.1 * r)), 0, -1)  # the ball itself is not blue
+            bmask = cv2.bitwise_and(hsv_mask(hsv, *ranges.blue), scope)
+            bmask = clean_mask(bmask, erode=1, dilate=1)
+            bc = find_circles(bmask, 0.55 * r_exp, 1.6 * r_exp)
+            if len(bc):
+                j = int(np.argmin(np.abs(bc[:, 2] - r_exp)))
+                bu, bv, br = bc[j] + np.array([u0, v0, 0.0])
+                bmask_full = np.zeros(frame.shape, dtype=bool)
+                bmask_full[v0:v1, u0:u1] = bmask > 0
+                p, _ = lift_ball(frame.depth, intr, bu, bv, br, cfg.ball_radius, mask=bmask_full)
+                if p is not None and abs(p[2] - z) <= 0.4:
+                    blue_pt, blue_px = p, np.array([bu, bv, br])
+        timings["blue"] = timings.get("blue", 0.0) + (time.perf_counter() - t2) * 1e3
+        if blue_px is not None:
+            a.balls_px = np.vstack([circles_full, blue_px[None]])
+            a.labels = [""] * len(a.balls_px)
+
+        n_obs = len(yellow_pts) + (blue_pt is not None)
+        if n_obs < 3:
+            if holes and n_obs + holes >= 3:
+                a.reason = "depth hole on the balls"
+            else:
+                a.reason = "one ball" if n_obs + holes <= 1 else "two balls"
+            return a
+
+        # 7. constellation
+        t3 = time.perf_counter()
+        prior_R = prior_T[:3, :3] if prior_T is not None else None
+        fit = fit_constellation(
+            self.model, np.array(yellow_pts).reshape(-1, 3), blue_pt, prior_R=prior_R,
+            spacing_tolerance=cfg.spacing_tolerance, max_tilt_deg=cfg.max_tilt_deg,
+        )
+        timings["fit"] = timings.get("fit", 0.0) + (time.perf_counter() - t3) * 1e3
+        a.fit = fit
+        if fit.best is None:
+            a.reason = fit.reason
+            return a
+        h = fit.best
+        rows = keep + ([len(circles_full)] if blue_pt is not None else [])
+        for row, lab in zip(rows, h.labels):
+            if lab >= 0:
+                a.labels[row] = self.model.names[lab]
+        a.n_used = int((h.labels >= 0).sum())
+        if h.rms > cfg.max_fit_residual:
+            a.reason = f"fit residual {h.rms * 1e3:.0f} mm over {cfg.max_fit_residual * 1e3:.0f} mm"
+            return a
+        if prior_T is None and fit.margin < 3.0:
+            a.reason = "ambiguous constellation (no previous pose to choose)"
+            return a
+        if recent and self.last_T is not None and self.last_accept_ts is not None:
+            dt = max(frame.timestamp - self.last_accept_ts, 1e-3)
+            ang = np.degrees(rotation_angle(h.R, self.last_T[:3, :3]))
+            dist = float(np.linalg.norm(h.t - self.last_T[:3, 3]))
+            if ang / dt > cfg.max_turn_rate_deg and ang > 20.0:
+                a.reason = f"jump of {ang:.0f}° in {dt * 1e3:.0f} ms, faster than a head can turn"
+                return a
+            if dist / dt > cfg.max_head_speed and dist > 0.05:
+                a.reason = f"jump of {dist * 1e3:.0f} mm in {dt * 1e3:.0f} ms, faster than a head can move"
+                return a
+        a.T = h.T
+
+        # iris samples from this accepted frame (wide hue windows so the statistics can follow drift)
+        if self.iris.enabled:
+            H_, S_, V_ = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+            vv, uu = np.mgrid[0 : hsv.shape[0], 0 : hsv.shape[1]]
+            ydisk = np.zeros(hsv.shape[:2], dtype=bool)
+            near = np.zeros(hsv.shape[:2], dtype=bool)
+            for i in keep:
+                u, v, r = circles[i]
+                d2 = (uu - u) ** 2 + (vv - v) ** 2
+                ydisk |= d2 <= (0.6 * r) ** 2
+                near |= d2 <= (1.4 * r) ** 2
+            a.samples["yellow"] = _median_hsv(hsv, ydisk & (H_ >= 15) & (H_ <= 50) & (S_ >= 30))
+            bu0, bv0, bu1, bv1 = blob.box
+            inbox = (uu >= bu0 - u0) & (uu < bu1 - u0) & (vv >= bv0 - v0) & (vv < bv1 - v0)
+            a.samples["orange"] = _median_hsv(hsv, inbox & ~near & (H_ <= 45) & (S_ >= 80) & (V_ >= 25))
+            if blue_px is not None:
+                d2 = (uu - (blue_px[0] - u0)) ** 2 + (vv - (blue_px[1] - v0)) ** 2
+                a.samples["blue"] = _median_hsv(hsv, (d2 <= (0.6 * blue_px[2]) ** 2) & (H_ >= 90) & (H_ <= 140))
+        return a
