@@ -1,0 +1,251 @@
+"""Live OpenNI2 devices (`openni2:`, `openni2:URI`) and `.oni` playback through the `openni` package.
+
+Debian ships only libOpenNI2.so.0 and OpenNI2/Drivers in the multiarch lib dir, while `openni` wants a folder
+holding libOpenNI2.so *and* OpenNI2/Drivers; `library_dir()` builds such a folder of symlinks under the cache dir.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import sysconfig
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+
+from ..errors import DependencyError, FrameError, SourceError
+from ..types import Frame, Intrinsics
+from . import register_path_kind, register_scheme
+from .base import FrameSource
+
+log = logging.getLogger(__name__)
+INSTALL_HINT = "install it with `sudo apt-get install libopenni2-0` (or set OPENNI2_REDIST to a folder holding libOpenNI2.so)"
+_openni2 = None  # the initialised `openni.openni2` module
+
+
+def _candidate_dirs() -> list[Path]:
+    multiarch = sysconfig.get_config_var("MULTIARCH") or ""
+    dirs = [Path(os.environ["OPENNI2_REDIST"])] if os.environ.get("OPENNI2_REDIST") else []
+    for base in ("/usr/lib", "/usr/local/lib", "/lib"):
+        if multiarch:
+            dirs.append(Path(base) / multiarch)
+        dirs.append(Path(base))
+    return dirs
+
+
+def library_dir() -> Path:
+    """A folder with libOpenNI2.so and OpenNI2/Drivers for openni2.initialize(); DependencyError when absent."""
+    for d in _candidate_dirs():
+        if (d / "libOpenNI2.so").exists() and (d / "OpenNI2" / "Drivers").is_dir():
+            return d
+        so = d / "libOpenNI2.so.0"
+        if so.exists() and (d / "OpenNI2" / "Drivers").is_dir():
+            cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "hpt4m" / "openni2" / d.as_posix().strip("/").replace("/", "_")
+            cache.mkdir(parents=True, exist_ok=True)
+            for name, target in (("libOpenNI2.so", so), ("OpenNI2", d / "OpenNI2")):
+                link = cache / name
+                if link.is_symlink() and Path(os.readlink(link)) != target:
+                    link.unlink()
+                if not link.is_symlink():
+                    link.symlink_to(target)
+            return cache
+    raise DependencyError(f"the OpenNI2 library (libOpenNI2.so) is not installed; {INSTALL_HINT}")
+
+
+def _init():
+    global _openni2
+    if _openni2 is None:
+        try:
+            from openni import openni2
+        except ImportError:
+            raise DependencyError("the Python package `openni` is missing; `pip install openni`") from None
+        try:
+            openni2.initialize(str(library_dir()))
+        except DependencyError:
+            raise
+        except Exception as e:
+            raise DependencyError(f"cannot load OpenNI2 ({e}); {INSTALL_HINT}") from None
+        _openni2 = openni2
+    return _openni2
+
+
+class OpenNI2Source(FrameSource):
+    """A live OpenNI2 device or an .oni file; depth registered to colour when the device supports it."""
+
+    def __init__(self, uri: str, *, oni: Optional[Path] = None, realtime: bool = False, timeout: float = 2.0) -> None:
+        super().__init__()
+        o = _init()
+        self.uri = uri
+        self._timeout = timeout
+        self._dev = self._ds = self._cs = None
+        try:
+            if oni is not None:
+                self._dev = o.Device.open_file(str(oni).encode())
+            elif uri:
+                self._dev = o.Device(uri.encode())
+            else:
+                self._dev = o.Device.open_any()
+        except Exception as e:
+            what = f"{oni}: cannot play back the OpenNI2 recording" if oni else f"openni2:{uri}: cannot open the OpenNI2 device"
+            hint = "is the file truncated or corrupt?" if oni else "is it plugged in (try `openni2:Dummy`, OpenNI2's test device)?"
+            raise SourceError(f"{what} ({e}); {hint}") from None
+        d = self._dev
+        if not (d.has_sensor(o.SENSOR_DEPTH) and d.has_sensor(o.SENSOR_COLOR)):
+            self.close()
+            raise SourceError(f"{uri or oni}: needs both a depth and a colour stream")
+        self._ds, self._cs = d.create_depth_stream(), d.create_color_stream()
+        self.registered = False
+        if oni is None and d.is_image_registration_mode_supported(o.IMAGE_REGISTRATION_DEPTH_TO_COLOR):
+            d.set_image_registration_mode(o.IMAGE_REGISTRATION_DEPTH_TO_COLOR)
+            self.registered = True
+        dm, cm = self._ds.get_video_mode(), self._cs.get_video_mode()
+        self._depth_px = dm.pixelFormat
+        w, h = cm.resolutionX, cm.resolutionY
+        self.fps = float(cm.fps or 30)
+        try:
+            hfov, vfov = self._cs.get_horizontal_fov(), self._cs.get_vertical_fov()
+            self.intrinsics = Intrinsics.from_fov(w, h, float(np.degrees(hfov)), float(np.degrees(vfov)))
+            self.note = "intrinsics from the device's field of view"
+        except Exception:  # devices such as Dummy do not report a FOV
+            self.intrinsics = Intrinsics.from_fov(w, h, 58.0, 45.0)
+            self.note = "device reports no field of view: assuming PrimeSense 58x45 deg"
+        if oni is not None:
+            self.kind, self.realtime, self.seekable = "oni", realtime, True
+            pb = d.playback
+            self.frame_count = int(min(pb.get_number_of_frames(self._ds), pb.get_number_of_frames(self._cs)))
+            pb.set_repeat_enabled(False)
+            # -1 = manual: each read pulls the next frame, as fast as we read (base.read() paces with `realtime`)
+            pb.set_speed(ctypes.c_float(-1.0))
+        else:
+            self.kind, self.is_live = "openni2", True
+        self._index = 0
+        self._started = False
+        self._stopped = False
+
+    def _start(self) -> None:
+        if not self._started:
+            self._ds.start()
+            self._cs.start()
+            self._started = True
+
+    def _grab(self, stream: Any, what: str) -> Any:
+        o = _openni2
+        if self._dev is None:
+            return None
+        if o.wait_for_any_stream([stream], timeout=self._timeout) is None:
+            why = "the device stopped or was unplugged" if self.is_live else "OpenNI2 playback delivered no frame (a known OniFile driver problem with some recordings)"
+            raise SourceError(f"{self.uri}: no {what} frame in {self._timeout} s; {why}")
+        return stream.read_frame()
+
+    def _read(self) -> Optional[Frame]:
+        if self._dev is None:
+            return None
+        if self._stopped:
+            # reading a stopped OpenNI2 stream crashes the library, so the stop is reported here
+            raise SourceError(f"{self.uri}: the OpenNI2 stream was stopped (device disconnected?); reopen the source")
+        if self.frame_count is not None and self._index >= self.frame_count:
+            return None
+        self._start()
+        try:
+            df, cf = self._grab(self._ds, "depth"), self._grab(self._cs, "colour")
+        except SourceError:
+            raise
+        except Exception as e:
+            raise SourceError(f"{self.uri}: OpenNI2 stream stopped ({e})") from None
+        if df is None or cf is None:
+            return None
+        depth_mm = np.frombuffer(df.get_buffer_as_uint16(), dtype=np.uint16)
+        color = np.frombuffer(cf.get_buffer_as_uint8(), dtype=np.uint8)
+        try:
+            depth = (depth_mm.reshape(df.height, df.width).astype(np.float32) / np.float32(1000.0))
+            color = color[: cf.height * cf.width * 3].reshape(cf.height, cf.width, 3).copy()
+            f = Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=df.timestamp * 1e-6,
+                      index=self._index, registered=self.registered)
+        except (ValueError, FrameError) as e:
+            self.skipped.append((self._index, str(e)))
+            log.warning("%s: skipping frame %d: %s", self.uri, self._index, e)
+            self._index += 1
+            return self._read()
+        self._index += 1
+        return f
+
+    def _seek(self, index: int) -> None:
+        self._start()
+        pb = self._dev.playback
+        pb.seek(self._ds, index)
+        self._index = index
+
+    def stop(self) -> None:
+        """Stop the streams (as when the device goes away): later reads raise SourceError (live) or end."""
+        for s in (self._ds, self._cs):
+            if s is not None and self._started:
+                s.stop()
+        self._started = False
+        self._stopped = True
+
+    def close(self) -> None:
+        for s in (self._ds, self._cs):
+            if s is not None:
+                try:
+                    if self._started:
+                        s.stop()
+                    s.close()
+                except Exception:
+                    pass
+        self._ds = self._cs = None
+        if self._dev is not None:
+            try:
+                self._dev.close()
+            except Exception:
+                pass
+        self._dev = None
+        self._started = False
+
+    def info(self) -> dict:
+        d = super().info()
+        d["note"] = self.note
+        return d
+
+
+def record_oni(uri: str, path: Path, frames: int) -> None:
+    """Record `frames` frames of device `uri` (e.g. "Dummy") into an .oni file with OpenNI2's recorder."""
+    o = _init()
+    dev = o.Device(uri.encode())
+    ds, cs = dev.create_depth_stream(), dev.create_color_stream()
+    rec = o.Recorder(str(path).encode())
+    rec.attach(ds)
+    rec.attach(cs)
+    rec.start()
+    ds.start()
+    cs.start()
+    for _ in range(frames):
+        ds.read_frame()
+        cs.read_frame()
+    rec.stop()
+    rec.close()
+
+
+def open_device(rest: str, **options: Any) -> OpenNI2Source:
+    options = dict(options)
+    options.pop("realtime", None)
+    timeout = float(options.pop("timeout", 2.0))
+    if options:
+        raise SourceError(f"openni2:{rest}: unknown option(s) for a device: {', '.join(options)}")
+    return OpenNI2Source(rest, timeout=timeout)
+
+
+def open_oni(path: Path, **options: Any) -> OpenNI2Source:
+    realtime = bool(options.pop("realtime", False))
+    if options:
+        raise SourceError(f"{path}: unknown option(s) for an .oni file: {', '.join(options)}")
+    with open(path, "rb") as f:
+        magic = f.read(4)
+    if magic != b"NI10":
+        raise SourceError(f"{path}: not an OpenNI2 recording (starts with {magic!r}, expected b'NI10'); corrupt or truncated?")
+    return OpenNI2Source(str(path), oni=path, realtime=realtime)
+
+
+register_scheme("openni2", open_device)
+register_path_kind("oni", lambda p: p.is_file() and p.suffix.lower() == ".oni", open_oni)
