@@ -82,11 +82,17 @@ class RosbagSource(FrameSource):
         except Exception as e:  # rosbags raises its own family of errors for truncated/corrupt files
             raise SourceError(f"{path}: cannot open as a ROS bag ({type(e).__name__}: {e}); is the file truncated or corrupt?") from None
         self.kind = "rosbag1" if path.suffix == ".bag" else "rosbag2"
+        try:
+            self._setup(path, color_topic, depth_topic, max_dt)
+        except BaseException:
+            self.close()
+            raise
+
+    def _setup(self, path: Path, color_topic: Optional[str], depth_topic: Optional[str], max_dt: float) -> None:
         r = self._reader
         images = [c for c in r.connections if c.msgtype in IMAGE_TYPES]
         if not images:
             types = sorted({c.msgtype for c in r.connections})
-            self._reader.close()
             raise SourceError(f"{path}: the bag has no sensor_msgs/Image topics (it holds {', '.join(types) or 'nothing'}); "
                               "an RGB-D source needs a colour and a depth image topic")
         # classify each image topic by the encoding of its first message

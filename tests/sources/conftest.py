@@ -15,7 +15,7 @@ W, H = 64, 48
 def make_frame_arrays(i: int) -> tuple[np.ndarray, np.ndarray]:
     """Known colour (RGB, value depends on i) and depth (metres, a ramp plus i mm, with a hole)."""
     color = np.zeros((H, W, 3), np.uint8)
-    color[..., 0] = 10 * i
+    color[..., 0] = (10 * i) % 256
     color[..., 1] = np.arange(W, dtype=np.uint8)[None, :]
     color[..., 2] = 200
     depth = (1.0 + 0.01 * np.arange(W, dtype=np.float32)[None, :] + 0.001 * i) * np.ones((H, 1), np.float32)
