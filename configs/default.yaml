@@ -30,9 +30,9 @@ tracker:  # Head pose tracking (helmet balls, or ArUco markers).
   max_tilt_deg: 75.0  # Largest angle of the head's up axis from the camera's up (-y) axis. (deg) [5.0..180.0]
   lost_after: 0.5  # Time without an accepted pose after which the previous pose no longer constrains the fit. (s) [0.0..10.0]
   filter: true  # Smooth the pose with a One-Euro filter.
-  filter_min_cutoff: 1.0  # One-Euro cutoff frequency at rest (lower = less jitter). (Hz) [0.01..100.0]
+  filter_min_cutoff: 2.0  # One-Euro cutoff frequency at rest (lower = less jitter). (Hz) [0.01..100.0]
   filter_beta: 4.0  # One-Euro speed coefficient (higher = less lag when moving). [0.0..1000.0]
-  filter_d_cutoff: 2.0  # One-Euro cutoff frequency of the speed estimate. (Hz) [0.01..100.0]
+  filter_d_cutoff: 1.0  # One-Euro cutoff frequency of the speed estimate. (Hz) [0.01..100.0]
   aruco_dictionary: DICT_4X4_50  # cv2.aruco predefined dictionary of the markers.
   aruco_marker_length: 0.06  # Side of one ArUco marker's black square. (m) [0.005..1.0]
   aruco_markers: [{id: 0, position: [0.17, 0.0, 0.06], yaw_deg: 0.0}]  # ArUco markers on the helmet/glasses: id, centre [x, y, z] in the head frame, and the heading (about head z, 0 = facing forward) of the marker's outward normal.
@@ -53,9 +53,9 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   motion_falloff_deg: 60.0  # Speed above the threshold over which heating falls linearly to zero. (deg/s) [0.1..1000.0]
   occlusion: visibility  # Line-of-sight test: visibility (head-to-point segment checked against the depth image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat). [visibility | nearest-blob | none]
   occlusion_samples: 24  # Samples per head-to-point segment in the visibility test. [2..256]
-  occlusion_margin: 0.08  # Samples stop this far before the target point. (m) [0.0..1.0]
+  occlusion_margin: 0.15  # Samples stop this far before the target point (clear of its own surface). (m) [0.0..1.0]
   occlusion_head_margin: 0.3  # Samples nearer the head than this are ignored (the helmet and head). (m) [0.0..2.0]
-  occlusion_tolerance: 0.04  # A sample closer than this to the measured surface (or behind it) is blocked. (m) [0.0..1.0]
+  occlusion_tolerance: 0.03  # A sample closer than this to the measured surface (or behind it) is blocked. (m) [0.0..1.0]
   stride: 4  # Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m). (px) [1..16]
   body_radius: 0.3  # Points within this radius of the head, or of the vertical column below it, are the subject's own and get no heat. (m) [0.0..2.0]
   up_camera: [0.0, -1.0, 0.0]  # Up direction in the camera frame (a level camera: -y) for the body column, used when no camera pose is known; with a camera pose the world is taken as z-up (ROS, the simulator).

@@ -4,9 +4,10 @@ The engine: numpy, OpenCV, Open3D and onnxruntime only; it never imports a UI li
 """
 
 from .config import Config, load_config
+from .engine import Engine, FrameResult
 from .errors import ConfigError, HPT4MError, ModelError, SourceError
 from .types import Frame, GroundTruth, Intrinsics, ObjectTruth
 
-__all__ = ["Config", "load_config", "ConfigError", "HPT4MError", "ModelError", "SourceError",
+__all__ = ["Config", "load_config", "Engine", "FrameResult", "ConfigError", "HPT4MError", "ModelError", "SourceError",
            "Frame", "GroundTruth", "Intrinsics", "ObjectTruth"]
 __version__ = "0.1.0"

@@ -108,9 +108,9 @@ class TrackerConfig:
     lost_after: float = param(0.5, "Time without an accepted pose after which the previous pose no longer constrains the fit.", min=0.0, max=10.0, unit="s")
     # temporal filter (One-Euro on position and rotation)
     filter: bool = param(True, "Smooth the pose with a One-Euro filter.")
-    filter_min_cutoff: float = param(1.0, "One-Euro cutoff frequency at rest (lower = less jitter).", min=0.01, max=100.0, unit="Hz")
+    filter_min_cutoff: float = param(2.0, "One-Euro cutoff frequency at rest (lower = less jitter).", min=0.01, max=100.0, unit="Hz")
     filter_beta: float = param(4.0, "One-Euro speed coefficient (higher = less lag when moving).", min=0.0, max=1000.0)
-    filter_d_cutoff: float = param(2.0, "One-Euro cutoff frequency of the speed estimate.", min=0.01, max=100.0, unit="Hz")
+    filter_d_cutoff: float = param(1.0, "One-Euro cutoff frequency of the speed estimate.", min=0.01, max=100.0, unit="Hz")
     # ArUco tracker (kind: aruco)
     aruco_dictionary: str = param("DICT_4X4_50", "cv2.aruco predefined dictionary of the markers.")
     aruco_marker_length: float = param(0.06, "Side of one ArUco marker's black square.", min=0.005, max=1.0, unit="m")
@@ -144,9 +144,9 @@ class ThermalConfig:
                            "image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat).",
                            choices=("visibility", "nearest-blob", "none"))
     occlusion_samples: int = param(24, "Samples per head-to-point segment in the visibility test.", min=2, max=256)
-    occlusion_margin: float = param(0.08, "Samples stop this far before the target point.", min=0.0, max=1.0, unit="m")
+    occlusion_margin: float = param(0.15, "Samples stop this far before the target point (clear of its own surface).", min=0.0, max=1.0, unit="m")
     occlusion_head_margin: float = param(0.3, "Samples nearer the head than this are ignored (the helmet and head).", min=0.0, max=2.0, unit="m")
-    occlusion_tolerance: float = param(0.04, "A sample closer than this to the measured surface (or behind it) is blocked.", min=0.0, max=1.0, unit="m")
+    occlusion_tolerance: float = param(0.03, "A sample closer than this to the measured surface (or behind it) is blocked.", min=0.0, max=1.0, unit="m")
     stride: int = param(4, "Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m).", min=1, max=16, unit="px")
     body_radius: float = param(0.3, "Points within this radius of the head, or of the vertical column below it, are "
                                "the subject's own and get no heat.", min=0.0, max=2.0, unit="m")

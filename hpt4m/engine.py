@@ -1,0 +1,139 @@
+"""The engine: source frame -> head pose -> thermal map -> ROIs (-> OOIs), one `step(frame)` at a time.
+
+No UI imports: the workbench and the CLI verbs turn the FrameResult into pictures and files.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Optional, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .config import Config, check_field
+from .errors import ConfigError
+from .thermal import ROI, ThermalMap
+from .types import Frame, HeadPose, TrackResult
+
+
+class OOIStage(Protocol):
+    """The optional object-of-interest stage: sees every frame result after the ROIs are cut."""
+
+    def update(self, frame: Frame, result: "FrameResult") -> Any: ...
+
+
+@dataclass
+class FrameResult:
+    """Everything the engine made of one frame."""
+
+    frame: Frame
+    track: TrackResult  # what the tracker said (with pose: truth, a synthetic TrackResult)
+    pose: Optional[HeadPose]  # the head pose the map used, camera frame; None = the map only cooled
+    T_world_camera: NDArray[np.float64]  # (4, 4) camera pose the frame was mapped with
+    voxel_centres: NDArray[np.float32]  # (N, 3) warm voxel centres (heat > 0), world frame, metres
+    voxel_heat: NDArray[np.float32]  # (N,) their heat 0..1
+    voxel_colors: NDArray[np.uint8]  # (N, 3) their display colours (thermal palette)
+    points: NDArray[np.float32]  # (M, 3) current frame's subsampled cloud, world frame (subject removed)
+    point_heat: NDArray[np.float32]  # (M,) heat of each current point's voxel
+    point_colors: NDArray[np.uint8]  # (M, 3) display colours: palette where warm, camera colour where cold
+    point_uv: NDArray[np.intp]  # (M, 2) pixel (u, v) of each current point
+    rois: list[ROI]  # ROIs at the configured slice level, hottest first
+    timings_ms: dict[str, float] = field(default_factory=dict)  # per stage: track, thermal, rois, ooi, total
+    motion_factor: float = 1.0  # heating scale from head angular speed
+    ooi: Any = None  # what the OOI stage returned, when there is one
+
+
+class Engine:
+    """Composes tracker -> thermal map -> ROIs (-> OOI stage). Thread-safe: one lock guards step and parameters."""
+
+    def __init__(self, config: Optional[Config] = None, *, tracker: Any = None, ooi: Optional[OOIStage] = None) -> None:
+        self.config = copy.deepcopy(config) if config is not None else Config()
+        self._lock = threading.RLock()
+        self._tracker = tracker
+        self.ooi = ooi  # the OOI engineer's stage: an object with update(frame, result)
+        self.thermal = ThermalMap(self.config.thermal, self.config.camera)
+
+    # ------------------------------------------------------------ parameters
+    def set_param(self, name: str, value: Any) -> Any:
+        """Set one parameter by dotted name ("thermal.heat_rate"), validated like the config files; returns it coerced."""
+        section, _, key = name.partition(".")
+        if not key or "." in key:
+            raise ConfigError(f"{name}: expected SECTION.KEY, e.g. thermal.heat_rate")
+        with self._lock:
+            obj = getattr(self.config, section, None)
+            if obj is None or not dataclasses.is_dataclass(obj):
+                allowed = ", ".join(f.name for f in dataclasses.fields(self.config))
+                raise ConfigError(f"{name}: unknown section '{section}'; sections are: {allowed}")
+            value = check_field(type(obj), key, value, name)
+            setattr(obj, key, value)
+            if section == "tracker":
+                self._tracker = None  # rebuilt from the new settings on the next step
+        return value
+
+    def get_param(self, name: str) -> Any:
+        section, _, key = name.partition(".")
+        with self._lock:
+            return getattr(getattr(self.config, section), key)
+
+    def reset_map(self) -> None:
+        """Forget all heat (the tracker keeps its state)."""
+        with self._lock:
+            self.thermal.reset()
+
+    def reset(self) -> None:
+        """Forget heat and tracker state (a new source, a seek)."""
+        with self._lock:
+            self.thermal.reset()
+            if self._tracker is not None:
+                self._tracker.reset()
+
+    @property
+    def tracker(self) -> Any:
+        if self._tracker is None:
+            try:
+                from .tracking import make_tracker
+            except ModuleNotFoundError as e:
+                raise ConfigError(f"thermal.pose: tracked needs the tracker (hpt4m.tracking: {e}); "
+                                  "use thermal.pose: truth on simulated sources") from None
+            self._tracker = make_tracker(self.config.tracker)
+        return self._tracker
+
+    # ------------------------------------------------------------ the pipeline
+    def _pose(self, frame: Frame) -> tuple[TrackResult, Optional[HeadPose]]:
+        if self.config.thermal.pose == "truth":
+            if frame.truth is None:
+                return TrackResult(pose=None, reason="no ground truth in this frame (thermal.pose: truth)"), None
+            pose = HeadPose(np.asarray(frame.truth.T_camera_head, dtype=np.float64), 1.0, 0, frame.timestamp)
+            return TrackResult(pose=pose), pose
+        tr = self.tracker.update(frame)
+        return tr, tr.pose
+
+    def step(self, frame: Frame) -> FrameResult:
+        """Run every stage on one frame."""
+        with self._lock:
+            t0 = time.perf_counter()
+            track, pose = self._pose(frame)
+            t1 = time.perf_counter()
+            upd = self.thermal.update(frame, None if pose is None else pose.T_camera_head)
+            t2 = time.perf_counter()
+            rois = self.thermal.rois_at(self.config.thermal.slice_percent, frame)
+            t3 = time.perf_counter()
+            centres, heat, colors = self.thermal.voxels()
+            res = FrameResult(
+                frame=frame, track=track, pose=pose, T_world_camera=self.thermal.camera_pose(frame),
+                voxel_centres=centres, voxel_heat=heat, voxel_colors=colors, points=upd.points_world,
+                point_heat=upd.point_heat, point_colors=upd.point_colors, point_uv=upd.point_uv, rois=rois,
+                motion_factor=upd.motion_factor,
+            )
+            res.timings_ms = {"track": (t1 - t0) * 1e3, "thermal": (t2 - t1) * 1e3, "rois": (t3 - t2) * 1e3}
+            if self.ooi is not None:
+                t4 = time.perf_counter()
+                res.ooi = self.ooi.update(frame, res)
+                res.timings_ms["ooi"] = (time.perf_counter() - t4) * 1e3
+            res.timings_ms["total"] = (time.perf_counter() - t0) * 1e3
+            return res

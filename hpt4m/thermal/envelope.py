@@ -1,0 +1,29 @@
+"""The cylindrical gaze envelope: which points lie inside it and how strongly they are heated."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+def envelope_weights(
+    points: NDArray, origin: NDArray, direction: NDArray, *, diameter: float, max_range: float, rim_weight: float
+) -> tuple[NDArray[np.bool_], NDArray[np.float32]]:
+    """Test (N, 3) points against a cylinder of `diameter` along the ray origin + t * direction, 0 < t <= max_range.
+
+    Returns ((N,) inside, (N,) weight): weight falls linearly from 1 on the centre line to `rim_weight`
+    at the rim (the centre heats faster, as in the thesis); 0 outside. Points behind the head are outside.
+    """
+    p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    o = np.asarray(origin, dtype=np.float32).reshape(3)
+    d = np.asarray(direction, dtype=np.float64).reshape(3)
+    d = (d / np.linalg.norm(d)).astype(np.float32)
+    rel = p - o
+    t = rel @ d
+    r2 = np.einsum("ij,ij->i", rel, rel) - t * t
+    radius = np.float32(diameter / 2)
+    inside = (t > 0) & (t <= max_range) & (r2 <= radius * radius)
+    w = np.zeros(len(p), dtype=np.float32)
+    r = np.sqrt(np.maximum(r2[inside], 0)) / radius
+    w[inside] = 1.0 - (1.0 - rim_weight) * r
+    return inside, w

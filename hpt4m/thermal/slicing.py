@@ -1,0 +1,114 @@
+"""Gradient slicing: cut the hot core of the map at any level and turn its 3D clusters into image ROIs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..types import Intrinsics
+from .voxels import keys_to_coords, label_voxels
+
+
+@dataclass
+class ROI:
+    """One hot 3D cluster of a gradient slice, projected into the colour image."""
+
+    box: tuple[int, int, int, int]  # (u0, v0, u1, v1) pixels, u1/v1 exclusive, padded and clipped to the image
+    mask: NDArray[np.bool_]  # (v1 - v0, u1 - u0) box-local: pixels whose current point lies in the cluster
+    centroid_world: NDArray[np.float64]  # (3,) heat-weighted centre of the cluster, world frame, metres
+    total_heat: float  # sum of the cluster's voxel heat (ranking key)
+    n_voxels: int
+    slice_percent: float  # the slice level it was cut at, %
+    rank: int = 0  # 0 = hottest cluster of the slice
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) of the box, pixels."""
+        return self.box[2] - self.box[0], self.box[3] - self.box[1]
+
+
+def roi_crop(color: NDArray, roi: ROI, *, masked: bool = False, fill: int = 0) -> NDArray[np.uint8]:
+    """The colour crop (h, w, 3) uint8 of an ROI's box; with `masked`, pixels outside its mask are `fill`."""
+    u0, v0, u1, v1 = roi.box
+    crop = np.array(color[v0:v1, u0:u1], copy=True)
+    if masked:
+        crop[~roi.mask] = fill
+    return crop
+
+
+def slice_threshold(heat: NDArray, slice_percent: float) -> float:
+    """Heat threshold of slice s%: (1 - s/100) * max heat (never below a tiny epsilon)."""
+    if len(heat) == 0:
+        return np.inf
+    return max((1.0 - slice_percent / 100.0) * float(heat.max()), 1e-6)
+
+
+@dataclass
+class SliceView:
+    """What one frame's slicing needs, prepared once per frame so `cut` is cheap to call many times.
+
+    warm_*: the voxels with heat > 0 (keys, heat, centres world). uv/z: their projection into the frame's
+    camera. pix_*: current-frame pixels (full-res v, u) whose point lies in a warm voxel, with that
+    voxel's index into warm_*. stride: the unprojection stride (each pixel stands for stride x stride).
+    """
+
+    warm_keys: NDArray[np.int64]
+    warm_heat: NDArray[np.float32]
+    warm_centres: NDArray[np.float32]
+    uv: NDArray[np.float64]
+    z: NDArray[np.float64]
+    pix_v: NDArray[np.intp]
+    pix_u: NDArray[np.intp]
+    pix_warm: NDArray[np.intp]
+    stride: int
+    intrinsics: Intrinsics
+    padding: int
+    min_voxels: int
+
+    def cut(self, slice_percent: float) -> list[ROI]:
+        """ROIs of slice s%, ranked by total heat (hottest first)."""
+        thr = slice_threshold(self.warm_heat, slice_percent)
+        sel = np.flatnonzero(self.warm_heat >= thr)
+        if len(sel) == 0:
+            return []
+        labels = label_voxels(keys_to_coords(self.warm_keys[sel]))
+        n_lab = int(labels.max()) + 1
+        heat = self.warm_heat[sel].astype(np.float64)
+        totals = np.bincount(labels, weights=heat, minlength=n_lab)
+        counts = np.bincount(labels, minlength=n_lab)
+        cen = np.stack([np.bincount(labels, weights=heat * self.warm_centres[sel, k], minlength=n_lab) for k in range(3)], 1)
+        cen /= np.maximum(totals, 1e-12)[:, None]
+        # warm voxel -> cluster label (-1 outside the slice), for the pixel masks
+        warm_lab = np.full(len(self.warm_heat), -1, dtype=np.intp)
+        warm_lab[sel] = labels
+        pix_lab = warm_lab[self.pix_warm] if len(self.pix_warm) else np.zeros(0, dtype=np.intp)
+        W, H, s, pad = self.intrinsics.width, self.intrinsics.height, self.stride, self.padding
+        uv, z = self.uv[sel], self.z[sel]
+        rois: list[ROI] = []
+        for c in np.argsort(-totals, kind="stable"):
+            if counts[c] < self.min_voxels:
+                continue
+            m = labels == c
+            front = m & (z > 0) & np.isfinite(uv[:, 0])
+            pm = pix_lab == c
+            us = np.concatenate([uv[front, 0], self.pix_u[pm], self.pix_u[pm] + s - 1])
+            vs = np.concatenate([uv[front, 1], self.pix_v[pm], self.pix_v[pm] + s - 1])
+            if len(us) == 0:
+                continue
+            u0, u1 = int(np.floor(us.min())) - pad, int(np.ceil(us.max())) + 1 + pad
+            v0, v1 = int(np.floor(vs.min())) - pad, int(np.ceil(vs.max())) + 1 + pad
+            u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, W), min(v1, H)
+            if u1 <= u0 or v1 <= v0:
+                continue  # the cluster is outside this camera's view
+            mask = np.zeros((v1 - v0, u1 - u0), dtype=bool)
+            pv, pu = self.pix_v[pm] - v0, self.pix_u[pm] - u0
+            for dv in range(s):
+                for du in range(s):
+                    vv, uu = pv + dv, pu + du
+                    ok = (vv >= 0) & (vv < mask.shape[0]) & (uu >= 0) & (uu < mask.shape[1])
+                    mask[vv[ok], uu[ok]] = True
+            rois.append(ROI((u0, v0, u1, v1), mask, cen[c].astype(np.float64), float(totals[c]), int(counts[c]),
+                            float(slice_percent), rank=len(rois)))
+        return rois

@@ -1,0 +1,207 @@
+"""The thermal map on hand-made frames whose answer is known: a wall, a box, a board, a head at a known pose."""
+
+import numpy as np
+import pytest
+
+from hpt4m.config import Config
+from hpt4m.geometry import make_T
+from hpt4m.thermal import ThermalMap, point_keys
+from hpt4m.types import Frame
+from thermal_scenes import INTR, head_looking_at, pixel_point, wall_frame
+
+HEAD = np.array([-0.8, -0.2, 1.5])
+TARGET = pixel_point(320, 240, 3.0)
+
+
+def make_map(**over) -> ThermalMap:
+    cfg = Config()
+    for k, v in over.items():
+        setattr(cfg.thermal, k, v)
+    return ThermalMap(cfg.thermal, cfg.camera)
+
+
+def heat_at(m: ThermalMap, p) -> float:
+    idx = m.store.find(point_keys(np.asarray(p)[None], m.store.voxel_size))
+    return float(m.store.heat[idx[0]]) if idx[0] >= 0 else -1.0
+
+
+def stare(m, seconds, fps, T, *, t0=0.0, frame=None):
+    frame = frame or wall_frame()
+    n = int(round(seconds * fps))
+    for i in range(n + 1):
+        u = m.update(frame, T, t=t0 + i / fps)
+    return u
+
+
+def test_stare_heats_to_full_in_about_three_seconds():
+    m = make_map()
+    T = head_looking_at(HEAD, TARGET)
+    stare(m, 1.5, 30, T)
+    assert heat_at(m, TARGET) == pytest.approx(0.34 * 1.5, abs=0.02)  # centre line: heat_rate * t
+    stare(m, 1.5, 30, T, t0=1.5 + 1 / 30)
+    assert heat_at(m, TARGET) > 0.99
+
+
+def test_heating_is_time_based_not_frame_based():
+    T = head_looking_at(HEAD, TARGET)
+    a, b = make_map(), make_map()
+    stare(a, 1.0, 30, T)
+    stare(b, 1.0, 15, T)
+    assert heat_at(a, TARGET) == pytest.approx(heat_at(b, TARGET), abs=1e-4)
+
+
+def test_centre_heats_faster_than_rim_and_outside_stays_cold():
+    m = make_map()
+    T = head_looking_at(HEAD, TARGET)
+    stare(m, 1.0, 30, T)
+    d = T[:3, 0]
+    side = np.cross(d, [0.0, 1.0, 0.0])
+    side /= np.linalg.norm(side)
+    # points on the wall about 0.2 m (rim is 0.25) and 0.5 m from the gaze line
+    rim = TARGET + side * 0.2 / abs(side @ np.array([1.0, 0, 0]) or 1)
+    rim[2] = 3.0
+    far = TARGET + np.array([0.6, 0.0, 0.0])
+    assert 0 < heat_at(m, rim) < heat_at(m, TARGET)
+    assert heat_at(m, far) == 0.0
+
+
+def test_cools_after_gaze_leaves_and_clamps_at_zero():
+    m = make_map()
+    T = head_looking_at(HEAD, TARGET)
+    stare(m, 2.0, 30, T)
+    h0 = heat_at(m, TARGET)
+    away = head_looking_at(HEAD, HEAD + np.array([-1.0, 0.0, -1.0]))  # looking back past the camera
+    stare(m, 1.0, 30, away, t0=2.0 + 1 / 30)
+    assert heat_at(m, TARGET) == pytest.approx(h0 - 0.34 * (1.0 + 1 / 30), abs=0.02)
+    stare(m, 5.0, 30, away, t0=4.0)
+    assert heat_at(m, TARGET) == 0.0
+
+
+def test_only_points_in_front_of_the_head_heat():
+    m = make_map()
+    # head between camera and wall, looking back at the camera: the wall is behind the head
+    T = head_looking_at(np.array([0.0, 0.0, 2.0]), np.array([0.0, 0.0, 0.0]))
+    stare(m, 1.0, 30, T)
+    assert m.store.heat.max() == 0.0
+
+
+def test_no_pose_only_cools():
+    m = make_map()
+    T = head_looking_at(HEAD, TARGET)
+    stare(m, 1.0, 30, T)
+    h0 = m.store.heat.copy()
+    u = m.update(wall_frame(), None, t=1.0 + 0.1)
+    assert u.n_envelope == 0
+    assert np.allclose(m.store.heat, np.maximum(h0 - 0.34 * 0.1, 0), atol=1e-5)
+
+
+def test_huge_dt_after_a_pause_is_clamped():
+    m = make_map()
+    T = head_looking_at(HEAD, TARGET)
+    m.update(wall_frame(), T, t=0.0)
+    u = m.update(wall_frame(), T, t=3600.0)
+    assert u.dt == pytest.approx(m.cfg.max_dt)
+    assert heat_at(m, TARGET) == pytest.approx(0.34 * m.cfg.max_dt, rel=0.05)  # voxel centre ~1 cm off the line
+    u = m.update(wall_frame(), T, t=10.0)  # clock went backwards: nothing happens
+    assert u.dt == 0.0
+
+
+def test_nan_and_zero_depth_and_an_empty_frame():
+    m = make_map()
+    T = head_looking_at(HEAD, TARGET)
+    f = wall_frame()
+    f.depth[:100] = np.nan
+    f.depth[100:200] = 0.0
+    f.depth[200:210] = np.inf
+    u = m.update(f, T, t=0.0)
+    assert np.all(np.isfinite(u.points_world)) and len(u.points_world) > 0
+    empty = Frame(color=np.zeros((480, 640, 3), np.uint8), depth=np.zeros((480, 640), np.float32),
+                  intrinsics=INTR, timestamp=0.1, index=1)
+    u = m.update(empty, T, t=0.1)
+    assert len(u.points_world) == 0 and u.n_envelope == 0
+    assert m.rois_at(100) == [] or all(r.mask.shape == (r.box[3] - r.box[1], r.box[2] - r.box[0]) for r in m.rois_at(100))
+    assert m.update(f, np.full((4, 4), np.nan), t=0.2).n_envelope == 0  # a broken pose counts as none
+
+
+def test_heat_stays_on_the_object_when_someone_walks_in_front():
+    m = make_map()
+    box = (280, 200, 360, 280, 2.5)
+    target = pixel_point(320, 240, 2.5)
+    T = head_looking_at(HEAD, target)
+    stare(m, 3.5, 30, T, frame=wall_frame(box=box))
+    assert heat_at(m, target) > 0.99
+    # a person (depth 1.2 m) now hides the box from the camera; the pose is lost meanwhile
+    f = wall_frame(box=box)
+    f.depth[150:330, 250:390] = 1.2
+    u = m.update(f, None, t=3.2)
+    assert heat_at(m, target) > 0.9  # still on the box
+    person = (u.points_world[:, 2] < 1.5)
+    assert person.any() and u.point_heat[person].max() == 0.0  # the person's points are cold
+
+
+def test_camera_pose_per_frame_keeps_one_world_map():
+    m = make_map()
+    T = head_looking_at(HEAD, TARGET)
+    stare(m, 1.0, 30, T)
+    n0, h0 = len(m), heat_at(m, TARGET)
+    # the camera moved back 0.5 m: the wall now reads 3.5 m; the head pose is given in the new camera frame
+    T_wc = make_T(np.eye(3), [0.0, 0.0, -0.5])
+    f = wall_frame(wall_z=3.5)
+    f.T_world_camera = T_wc
+    T_new = T.copy()
+    T_new[2, 3] += 0.5
+    for i in range(10):
+        f.timestamp = 1.0 + (i + 1) / 30
+        m.update(f, T_new)
+    assert heat_at(m, TARGET) == pytest.approx(h0 + 0.34 * 10 / 30, abs=0.02)  # same world voxel kept heating
+    assert len(m) < n0 * 1.6  # mostly the same voxels (the wider view adds a border)
+
+
+def test_modes_accumulated_and_instant():
+    T = head_looking_at(HEAD, TARGET)
+    away = head_looking_at(HEAD, TARGET + np.array([1.2, 0.0, 0.0]))
+    acc, ins = make_map(mode="accumulated"), make_map(mode="instant")
+    for m in (acc, ins):
+        stare(m, 0.2, 30, T)
+        assert heat_at(m, TARGET) == 1.0  # no gradient, no build-up
+        stare(m, 0.5, 30, away, t0=0.3)
+    assert heat_at(acc, TARGET) == 1.0  # visited stays visited
+    assert heat_at(ins, TARGET) == 0.0  # only the current envelope
+    assert heat_at(ins, TARGET + np.array([1.2, 0.0, 0.0])) == 1.0
+    # switched at run time: thermal mode now cools the accumulated map
+    acc.cfg.mode = "thermal"
+    stare(acc, 1.0, 30, away, t0=0.8 + 1 / 30)
+    assert heat_at(acc, TARGET) == pytest.approx(1 - 0.34 * 1.0, abs=0.02)
+
+
+def test_head_motion_weighting_scales_heat_down_while_turning_fast():
+    def run(weighting, speed_deg):
+        m = make_map(motion_weighting=weighting, envelope_diameter=3.0)
+        for i in range(31):
+            a = np.radians(speed_deg * i / 30) * 0.01 * (1 if i % 2 else -1) + np.radians(speed_deg) / 30 * i * 0
+            # oscillate the yaw fast (speed_deg/s) around the target so the envelope stays on it
+            yaw = np.radians(speed_deg / 30) * (i % 2)
+            d = TARGET - HEAD
+            c, s = np.cos(yaw), np.sin(yaw)
+            d = np.array([c * d[0] + s * d[2], d[1], -s * d[0] + c * d[2]])
+            u = m.update(wall_frame(), head_looking_at(HEAD, HEAD + d), t=i / 30)
+        return heat_at(m, TARGET), u
+
+    h_still, _ = run(True, 0.0)
+    h_fast, u = run(True, 300.0)
+    h_fast_off, _ = run(False, 300.0)
+    assert u.head_speed_deg > 200 and u.motion_factor == 0.0
+    assert h_fast < 0.2 * h_still
+    assert h_fast_off > 0.8 * h_still
+
+
+def test_subject_body_points_get_no_heat_and_stay_out_of_the_map():
+    m = make_map()
+    # the subject's head and torso appear as a near patch around the head position
+    f = wall_frame()
+    head = pixel_point(320, 200, 1.5)
+    f.depth[150:480, 280:360] = 1.5
+    T = head_looking_at(head, head + np.array([0.0, 0.5, 1.0]))  # looking down-forward, past his own chest
+    u = m.update(f, T, t=0.0)
+    assert u.n_body > 0
+    assert not np.any(np.abs(u.points_world[:, 2] - 1.5) < 0.01)
