@@ -263,12 +263,12 @@ def body_parts(head_height: float, shirt, trousers, skin) -> list[Part]:
     return [
         _smooth(cylinder(0.05, 0.16, (-0.01, 0, h - 0.17), skin)),  # neck
         _smooth(cylinder(0.11, shoulder - hip, (-0.02, 0, (shoulder + hip) / 2), shirt, scale_y=1.8)),  # torso
-        _smooth(cylinder(0.045, 0.58, (-0.02, 0.245, shoulder - 0.29), shirt)),
-        _smooth(cylinder(0.045, 0.58, (-0.02, -0.245, shoulder - 0.29), shirt)),
+        cylinder(0.045, 0.58, (-0.02, 0.245, shoulder - 0.29), shirt, resolution=12),
+        cylinder(0.045, 0.58, (-0.02, -0.245, shoulder - 0.29), shirt, resolution=12),
         sphere(0.045, (-0.02, 0.245, shoulder - 0.62), skin, resolution=8),
         sphere(0.045, (-0.02, -0.245, shoulder - 0.62), skin, resolution=8),
-        _smooth(cylinder(0.07, hip, (-0.02, 0.1, hip / 2), trousers)),
-        _smooth(cylinder(0.07, hip, (-0.02, -0.1, hip / 2), trousers)),
+        cylinder(0.07, hip, (-0.02, 0.1, hip / 2), trousers, resolution=12),
+        cylinder(0.07, hip, (-0.02, -0.1, hip / 2), trousers, resolution=12),
         box((0.26, 0.1, 0.07), (0.03, 0.1, 0.035), (40, 40, 40)),
         box((0.26, 0.1, 0.07), (0.03, -0.1, 0.035), (40, 40, 40)),
     ]

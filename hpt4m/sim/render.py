@@ -41,6 +41,7 @@ class RaycastGroup:
         self.color = np.zeros((n + 1, 3), np.float32)  # row n: no hit
         self.emissive = np.zeros(n + 1, np.float32)
         self.owner = np.full(n + 1, OWNER_NONE, np.int32)
+        self.smooth = np.zeros(n + 1, bool)
         tri_vn, offsets = [], []
         off = 0
         verts = []
@@ -51,6 +52,7 @@ class RaycastGroup:
             self.emissive[i] = p.emissive
             self.owner[i] = owner_index.get(p.owner, OWNER_NONE) if p.owner is not None else OWNER_NONE
             tri = np.asarray(p.mesh.triangles)
+            self.smooth[i] = p.smooth
             if p.smooth:
                 vn = np.asarray(p.mesh.vertex_normals)[tri]  # (T, 3, 3)
             else:
@@ -69,7 +71,7 @@ class RaycastGroup:
         """Cast rays (N, 3) origins and unit dirs in the group frame.
 
         Returns (t (N,) float32 metres, inf where no hit; material row (N,) int64, len(parts) where
-        no hit; normal (N, 3) float32 in the group frame, unnormalised-free (unit), 0 where no hit).
+        no hit; normal (N, 3) float32 unit, in the group frame).
         """
         rays = np.concatenate([origins, dirs], axis=1).astype(np.float32)
         ans = self.scene.cast_rays(o3d.core.Tensor(rays))
@@ -78,15 +80,16 @@ class RaycastGroup:
         hit = gid != INVALID
         n_parts = len(self.color) - 1
         row = np.where(hit, gid, n_parts)
-        normal = np.zeros((len(t), 3), np.float32)
-        if hit.any():
-            pid = ans["primitive_ids"].numpy()[hit].astype(np.int64)
-            uv = ans["primitive_uvs"].numpy()[hit]
-            vn = self.tri_vn[self.offsets[gid[hit]] + pid]  # (M, 3, 3)
+        normal = ans["primitive_normals"].numpy()
+        sm = self.smooth[row]  # curved parts: interpolate the vertex normals (round balls, not facets)
+        if sm.any():
+            pid = ans["primitive_ids"].numpy()[sm].astype(np.int64)
+            uv = ans["primitive_uvs"].numpy()[sm]
+            vn = self.tri_vn[self.offsets[gid[sm]] + pid]  # (M, 3, 3)
             w0 = 1.0 - uv[:, 0] - uv[:, 1]
             nn = w0[:, None] * vn[:, 0] + uv[:, 0:1] * vn[:, 1] + uv[:, 1:2] * vn[:, 2]
             nn /= np.maximum(np.linalg.norm(nn, axis=1, keepdims=True), 1e-9)
-            normal[hit] = nn
+            normal[sm] = nn
         return t, row, normal
 
 
@@ -102,13 +105,13 @@ def shade(points: NDArray, normals: NDArray, dirs: NDArray, albedo: NDArray, lig
 
     Normals are flipped to face the viewer, so walls seen from inside are lit correctly.
     """
-    cos_v = -(normals * dirs).sum(1)
-    normals = normals * np.where(cos_v < 0, -1.0, 1.0).astype(np.float32)[:, None]
+    cos_v = -np.einsum("ij,ij->i", normals, dirs)
+    normals = normals * np.sign(cos_v + 1e-12)[:, None].astype(np.float32)
     k = np.full(len(points), lights.ambient, np.float32)
     for lp, li in zip(lights.positions, lights.intensities):
         lv = lp[None, :] - points
-        lv /= np.maximum(np.linalg.norm(lv, axis=1, keepdims=True), 1e-6)
-        k += li * np.maximum((normals * lv).sum(1), 0.0)
+        inv = 1.0 / np.sqrt(np.maximum(np.einsum("ij,ij->i", lv, lv), 1e-12))
+        k += li * np.maximum(np.einsum("ij,ij->i", normals, lv) * inv, 0.0)
     return albedo * k[:, None], np.abs(cos_v)
 
 
@@ -169,7 +172,7 @@ class World:
         )
 
     def lamp_states(self, t: float) -> list[bool]:
-        return [any(a <= t < b for a, b in lamp.on) for lamp in self.scene.lamps]
+        return [any(a <= t < b for a, b in lamp.on_intervals) for lamp in self.scene.lamps]
 
 
 @dataclass

@@ -204,7 +204,7 @@ class Lamp:
     position: list = param([3.0, 2.5, 2.79], "Panel centre [x, y, z].", unit="m")
     size: list = param([0.6, 0.6, 0.02], "Panel extent [x, y, z] (axis-aligned box).", unit="m")
     radiance: float = param(4.0, "Brightness when on (1 = a white surface fully lit).", min=0.0, max=50.0)
-    on: list = param([[0.0, 1.0e9]], "Intervals [t0, t1] (seconds) when the lamp is on.")
+    on_intervals: list = param([[0.0, 1.0e9]], "Intervals [t0, t1] (seconds) when the lamp is on.")
 
 
 @dataclass
@@ -284,8 +284,8 @@ def _validate(s: Scene) -> None:
     for i, lamp in enumerate(s.lamps):
         _vec(f"lamps[{i}].position", lamp.position, 3)
         _vec(f"lamps[{i}].size", lamp.size, 3)
-        if not isinstance(lamp.on, list) or not all(isinstance(iv, list) and len(iv) == 2 for iv in lamp.on):
-            raise SceneError(f"lamps[{i}].on: expected a list of [t0, t1] intervals, got {lamp.on!r}")
+        if not isinstance(lamp.on_intervals, list) or not all(isinstance(iv, list) and len(iv) == 2 for iv in lamp.on_intervals):
+            raise SceneError(f"lamps[{i}].on_intervals: expected a list of [t0, t1] intervals, got {lamp.on_intervals!r}")
     for i, light in enumerate(s.lights):
         _vec(f"lights[{i}].position", light.position, 3)
     _vec("sensor.misregistration.shift_px", s.sensor.misregistration.shift_px, 2)
