@@ -21,15 +21,15 @@ def _refine(mask: NDArray[np.uint8], u: float, v: float, r: float) -> tuple[floa
     v0, v1 = max(0, int(v - R)), min(H, int(v + R) + 2)
     if u0 >= u1 or v0 >= v1:
         return u, v, r, 0.0
-    patch = mask[v0:v1, u0:u1] > 0
-    uu, vv = np.meshgrid(np.arange(u0, u1), np.arange(v0, v1))
-    disk = (uu - u) ** 2 + (vv - v) ** 2 <= R * R
-    sel = patch & disk
-    n = int(sel.sum())
+    gu = np.arange(u0, u1, dtype=np.float64)
+    gv = np.arange(v0, v1, dtype=np.float64)
+    sel = (mask[v0:v1, u0:u1] > 0) & ((gu[None, :] - u) ** 2 + (gv[:, None] - v) ** 2 <= R * R)
+    vi, ui = np.nonzero(sel)
+    n = len(vi)
     if n == 0:
         return u, v, r, 0.0
     fill = n / max(1.0, np.pi * r * r)
-    return float(uu[sel].mean()), float(vv[sel].mean()), float(np.sqrt(n / np.pi)), float(fill)
+    return float(gu[ui].mean()), float(gv[vi].mean()), float(np.sqrt(n / np.pi)), float(fill)
 
 
 def find_circles(mask: NDArray[np.uint8], r_min: float, r_max: float, *, min_fill: float = 0.55, hough: bool = True) -> NDArray[np.float64]:

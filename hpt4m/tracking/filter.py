@@ -39,7 +39,7 @@ class PoseFilter:
     per radian so that one beta serves both (the head's radius: a 1 rad turn moves the face ~0.1 m).
     """
 
-    def __init__(self, *, min_cutoff: float = 1.0, beta: float = 4.0, d_cutoff: float = 2.0, rot_scale: float = 0.1) -> None:
+    def __init__(self, *, min_cutoff: float = 2.0, beta: float = 4.0, d_cutoff: float = 1.0, rot_scale: float = 0.1) -> None:
         self.min_cutoff = min_cutoff
         self.beta = beta
         self.d_cutoff = d_cutoff
@@ -72,17 +72,22 @@ class PoseFilter:
         dt = timestamp - self.timestamp
         if dt <= 1e-6:
             dt = 1.0 / 30.0
-        # raw speeds from the filtered state to the measurement
-        dp = T_meas[:3, 3] - self.T[:3, 3]
-        dw = rotvec(T_meas[:3, :3] @ self.T[:3, :3].T)  # camera-frame rotation step
+        # The filter runs on a constant-velocity prediction, so a steady head turn passes without
+        # lag; the One-Euro gain only decides how much of the innovation to believe.
+        pred = self.predict(timestamp)
+        assert pred is not None
+        dp = T_meas[:3, 3] - pred[:3, 3]
+        dw = rotvec(T_meas[:3, :3] @ pred[:3, :3].T)
+        raw_v = (T_meas[:3, 3] - self.T[:3, 3]) / dt
+        raw_w = rotvec(T_meas[:3, :3] @ self.T[:3, :3].T) / dt
         ad = _alpha(self.d_cutoff, dt)
-        self.v = self.v + ad * (dp / dt - self.v)
-        self.w = self.w + ad * (dw / dt - self.w)
+        self.v = self.v + ad * (raw_v - self.v)
+        self.w = self.w + ad * (raw_w - self.w)
         speed = float(np.linalg.norm(self.v) + self.rot_scale * np.linalg.norm(self.w))
         a = _alpha(self.min_cutoff + self.beta * speed, dt)
         T = np.eye(4)
-        T[:3, :3] = rotmat(a * dw) @ self.T[:3, :3]
-        T[:3, 3] = self.T[:3, 3] + a * dp
+        T[:3, :3] = rotmat(a * dw) @ pred[:3, :3]
+        T[:3, 3] = pred[:3, 3] + a * dp
         self.T = T
         self.timestamp = timestamp
         return T.copy()

@@ -157,10 +157,8 @@ class HelmetTracker(Tracker):
 
         # 6. lift to 3D
         yellow_pts, keep, holes = [], [], 0
-        ymask_full = np.zeros(frame.shape, dtype=bool)
-        ymask_full[v0:v1, u0:u1] = ymask > 0
         for i, (u, v, r) in enumerate(circles_full):
-            p, _ = lift_ball(frame.depth, intr, u, v, r, cfg.ball_radius, mask=ymask_full)
+            p, _ = lift_ball(frame.depth, intr, u, v, r, cfg.ball_radius, mask=ymask, mask_origin=(u0, v0))
             if p is None:
                 holes += 1
                 continue
@@ -187,9 +185,7 @@ class HelmetTracker(Tracker):
             if len(bc):
                 j = int(np.argmin(np.abs(bc[:, 2] - r_exp)))
                 bu, bv, br = bc[j] + np.array([u0, v0, 0.0])
-                bmask_full = np.zeros(frame.shape, dtype=bool)
-                bmask_full[v0:v1, u0:u1] = bmask > 0
-                p, _ = lift_ball(frame.depth, intr, bu, bv, br, cfg.ball_radius, mask=bmask_full)
+                p, _ = lift_ball(frame.depth, intr, bu, bv, br, cfg.ball_radius, mask=bmask, mask_origin=(u0, v0))
                 if p is not None and abs(p[2] - z) <= 0.4:
                     blue_pt, blue_px = p, np.array([bu, bv, br])
         timings["blue"] = timings.get("blue", 0.0) + (time.perf_counter() - t2) * 1e3
@@ -243,20 +239,33 @@ class HelmetTracker(Tracker):
 
         # iris samples from this accepted frame (wide hue windows so the statistics can follow drift)
         if self.iris.enabled:
-            H_, S_, V_ = hsv[..., 0], hsv[..., 1], hsv[..., 2]
-            vv, uu = np.mgrid[0 : hsv.shape[0], 0 : hsv.shape[1]]
-            ydisk = np.zeros(hsv.shape[:2], dtype=bool)
-            near = np.zeros(hsv.shape[:2], dtype=bool)
-            for i in keep:
-                u, v, r = circles[i]
-                d2 = (uu - u) ** 2 + (vv - v) ** 2
-                ydisk |= d2 <= (0.6 * r) ** 2
-                near |= d2 <= (1.4 * r) ** 2
-            a.samples["yellow"] = _median_hsv(hsv, ydisk & (H_ >= 15) & (H_ <= 50) & (S_ >= 30))
-            bu0, bv0, bu1, bv1 = blob.box
-            inbox = (uu >= bu0 - u0) & (uu < bu1 - u0) & (vv >= bv0 - v0) & (vv < bv1 - v0)
-            a.samples["orange"] = _median_hsv(hsv, inbox & ~near & (H_ <= 45) & (S_ >= 80) & (V_ >= 25))
-            if blue_px is not None:
-                d2 = (uu - (blue_px[0] - u0)) ** 2 + (vv - (blue_px[1] - v0)) ** 2
-                a.samples["blue"] = _median_hsv(hsv, (d2 <= (0.6 * blue_px[2]) ** 2) & (H_ >= 90) & (H_ <= 140))
+            a.samples = self._iris_samples(hsv, blob.box, (u0, v0), circles[keep], blue_px)
         return a
+
+    @staticmethod
+    def _iris_samples(hsv: NDArray[np.uint8], helmet_box, origin, yellow_px: NDArray, blue_px: Optional[NDArray]) -> dict:
+        """Median HSV of the found yellow balls, the blue ball and the helmet (ROI-local circles)."""
+        u0, v0 = origin
+        ys = []
+        for u, v, r in yellow_px:
+            rr = 0.6 * r
+            a0, a1 = int(max(0, v - rr)), int(min(hsv.shape[0], v + rr + 1))
+            b0, b1 = int(max(0, u - rr)), int(min(hsv.shape[1], u + rr + 1))
+            ys.append(hsv[a0:a1, b0:b1].reshape(-1, 3))
+        out: dict[str, Optional[NDArray]] = {}
+        y = np.concatenate(ys) if ys else np.zeros((0, 3), np.uint8)
+        y = y[(y[:, 0] >= 15) & (y[:, 0] <= 50) & (y[:, 1] >= 30)]
+        out["yellow"] = np.median(y, axis=0).astype(np.float64) if len(y) >= 5 else None
+        bu0, bv0, bu1, bv1 = helmet_box
+        box = hsv[max(0, bv0 - v0) : bv1 - v0 : 3, max(0, bu0 - u0) : bu1 - u0 : 3].reshape(-1, 3)
+        # the balls are not helmet: hue of orange or of an over-exposed orange, well saturated
+        o = box[(box[:, 0] <= 45) & (box[:, 1] >= 80) & (box[:, 2] >= 25)]
+        if len(y):
+            o = o[o[:, 0] < max(1.0, float(np.median(y[:, 0])) - 4)]
+        out["orange"] = np.median(o, axis=0).astype(np.float64) if len(o) >= 5 else None
+        if blue_px is not None:
+            u, v, r = blue_px[0] - u0, blue_px[1] - v0, 0.6 * blue_px[2]
+            b = hsv[int(max(0, v - r)) : int(v + r + 1), int(max(0, u - r)) : int(u + r + 1)].reshape(-1, 3)
+            b = b[(b[:, 0] >= 90) & (b[:, 0] <= 140)]
+            out["blue"] = np.median(b, axis=0).astype(np.float64) if len(b) >= 5 else None
+        return out

@@ -70,7 +70,8 @@ def find_helmet_blobs(
     """
     s = max(1, int(downscale))
     H, W = depth.shape
-    small = cv2.resize(color, (max(1, W // s), max(1, H // s)), interpolation=cv2.INTER_AREA) if s > 1 else color
+    # plain subsampling: the helmet is large, and this costs nothing next to a resize
+    small = np.ascontiguousarray(color[s // 2 :: s, s // 2 :: s]) if s > 1 else color
     hsv = cv2.cvtColor(small, cv2.COLOR_RGB2HSV)
     mask = clean_mask(hsv_mask(hsv, lo, hi), erode=1, dilate=2)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
@@ -78,7 +79,7 @@ def find_helmet_blobs(
         return [], "no helmet in view"
     order = np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1
     sy, sx = H / small.shape[0], W / small.shape[1]
-    dsmall = depth[:: s, :: s][: small.shape[0], : small.shape[1]] if s > 1 else depth
+    dsmall = depth[s // 2 :: s, s // 2 :: s] if s > 1 else depth
     blobs: list[HelmetBlob] = []
     why = "no helmet in view"
     f = 0.5 * (intr.fx + intr.fy)
