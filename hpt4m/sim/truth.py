@@ -27,17 +27,32 @@ def visible_from(world: World, eye: NDArray, name: str) -> bool:
     return bool(clear.any())
 
 
+def visible_all(world: World, eye: NDArray) -> list[bool]:
+    """visible_from for every object of the world, in one batched cast."""
+    names = world.object_names
+    if not names:
+        return []
+    samples = np.concatenate([world.object_samples[n] for n in names])
+    who = np.repeat(np.arange(len(names)), [len(world.object_samples[n]) for n in names])
+    d = samples - eye
+    dist = np.linalg.norm(d, axis=1)
+    d = d / dist[:, None]
+    t, row, _ = world.static.cast(np.broadcast_to(eye, d.shape), d)
+    clear = (world.static.owner[row] == who) | (t >= dist - 0.01)
+    return [bool(clear[who == i].any()) for i in range(len(names))]
+
+
 def ground_truth(world: World, T_world_camera: NDArray, state: HeadState, out: RenderOut) -> GroundTruth:
     """GroundTruth of one frame rendered from `out`."""
     T_cw = invert_T(T_world_camera)
     counts = np.bincount(out.owner[out.owner >= 0].ravel(), minlength=len(world.object_names))
-    eye = state.position
+    seen = visible_all(world, state.position)
     objs = []
     for i, o in enumerate(world.scene.objects):
         c = transform_points(T_cw, world.object_centres[o.name][None])[0]
         objs.append(ObjectTruth(
             name=o.name, cls=o.cls, position_camera=c, size=world.object_sizes[o.name].copy(),
-            visible_from_head=visible_from(world, eye, o.name),
+            visible_from_head=seen[i],
             visible_from_camera=bool(counts[i] >= MIN_PIXELS), is_ooi=o.is_ooi,
         ))
     helmet_visible = bool((out.owner == OWNER_HEAD).sum() >= MIN_PIXELS)
