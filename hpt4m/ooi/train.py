@@ -104,7 +104,7 @@ def onnx_features(session, crops: list[NDArray[np.uint8]], card: ModelCard, *, b
 
 
 def train_head(feats: NDArray[np.float32], labels: NDArray[np.int64], n_classes: int, *, epochs: int, seed: int,
-               lr: float = 3e-3, weight_decay: float = 1e-3, batch: int = 128):
+               lr: float = 3e-3, weight_decay: float = 1e-3, batch: int = 256):
     """A linear layer (torch.nn.Linear(1280, C)) trained with class-balanced cross-entropy on fixed features."""
     torch = _import_torch()[0]
     g = torch.Generator().manual_seed(seed)
@@ -199,7 +199,9 @@ def train_ooi(
         log(f"features: {len(train)} training crops in {time.perf_counter() - t0:.1f} s")
         del sess
     t0 = time.perf_counter()
+    torch.set_num_threads(1)  # tiny matmuls: one thread is faster than two fighting over shared cores
     head, last_loss = train_head(feats, train.labels, len(card.classes), epochs=epochs, seed=seed)
+    torch.set_num_threads(2)
     log(f"head: {epochs} epochs in {time.perf_counter() - t0:.1f} s, last loss {last_loss:.3f}")
 
     model = FullModel(backbone, head).eval()

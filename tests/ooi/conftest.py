@@ -1,0 +1,28 @@
+"""Shared OOI fixtures: a tiny model trained once per session through the real `hpt4m train-ooi` verb."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from hpt4m.config import STATIC_DIR
+
+SHIPPED_MODEL = STATIC_DIR / "models" / "ooi.onnx"
+
+
+@pytest.fixture(scope="session")
+def tiny_model(tmp_path_factory) -> Path:
+    """A model from a few training steps (2 synthetic crops per class, 3 epochs): real training and export."""
+    from app.cli import main
+
+    out = tmp_path_factory.mktemp("ooi_model") / "tiny.onnx"
+    rc = main(["train-ooi", "--synthetic", "2", "--epochs", "3", "--seed", "1", "--out", str(out), "--debug-dir", ""])
+    assert rc == 0
+    return out
+
+
+@pytest.fixture(scope="session")
+def any_model(tiny_model) -> Path:
+    """The shipped model when there is one (same network as the tiny one), else the tiny one."""
+    return SHIPPED_MODEL if SHIPPED_MODEL.is_file() else tiny_model
