@@ -76,6 +76,7 @@ class FitResult:
     margin: float  # cost gap to the best hypothesis whose rotation differs by > 30° (inf when none)
     reason: str = ""  # why there is no hypothesis
     candidates: int = 0  # labellings that survived the distance pruning
+    ranked: list[Hypothesis] = field(default_factory=list)  # the best few, best first (best included)
 
 
 @dataclass(frozen=True)
@@ -86,7 +87,7 @@ class FitWeights:
     visible_missed: float = 2.5  # cost of a ball predicted plainly visible but not found
     hidden_seen: float = 8.0  # cost of a found ball that would face away from the camera
     dropped: float = 6.0  # cost of declaring one observed ball an outlier
-    prior_sigma_deg: float = 25.0  # rotation distance to the predicted pose that costs 1/2 * 1^2
+    prior_sigma_deg: float = 12.0  # rotation distance to the predicted pose that costs 1/2 * 1^2
     visible_cos: float = 0.25  # ball outward side this much towards the camera: plainly visible
     hidden_cos: float = -0.25  # this much away from the camera: cannot be seen
 
@@ -133,6 +134,7 @@ def fit_constellation(
     max_tilt_deg: float = 75.0,
     up_camera: NDArray = np.array([0.0, -1.0, 0.0]),
     weights: FitWeights = FitWeights(),
+    n_ranked: int = 6,
 ) -> FitResult:
     """Label and fit the observed ball centres to the helmet model.
 
@@ -227,8 +229,11 @@ def fit_constellation(
         if rotation_angle(R[j], R[b]) > np.radians(30.0):
             margin = float(cost[j] - cost[b])
             break
-    best = Hypothesis(
-        R=R[b], t=t[b], labels=labels[b], rms=float(rms[b]), cost=float(cost[b]),
-        terms={"visible_missed": float(visible_missed[b]), "hidden_seen": float(hidden_seen[b]), "dropped": float(drop[b])},
-    )
-    return FitResult(best, margin, candidates=K)
+    def hyp(j: int) -> Hypothesis:
+        return Hypothesis(
+            R=R[j], t=t[j], labels=labels[j], rms=float(rms[j]), cost=float(cost[j]),
+            terms={"visible_missed": float(visible_missed[j]), "hidden_seen": float(hidden_seen[j]), "dropped": float(drop[j])},
+        )
+
+    ranked = [hyp(int(j)) for j in order[:n_ranked] if np.isfinite(cost[j])]
+    return FitResult(ranked[0], margin, candidates=K, ranked=ranked)

@@ -213,34 +213,51 @@ class HelmetTracker(Tracker):
         if fit.best is None:
             a.reason = fit.reason
             return a
-        h = fit.best
         rows = keep + ([len(circles_full)] if blue_pt is not None else [])
-        for row, lab in zip(rows, h.labels):
-            if lab >= 0:
-                a.labels[row] = self.model.names[lab]
-        a.n_used = int((h.labels >= 0).sum())
-        if h.rms > cfg.max_fit_residual:
-            a.reason = f"fit residual {h.rms * 1e3:.0f} mm over {cfg.max_fit_residual * 1e3:.0f} mm"
+        h, why_not = None, ""
+        for cand in fit.ranked:  # the best labelling that passes the checks
+            why_not = self._implausible(cand, frame.timestamp, recent)
+            if not why_not:
+                h = cand
+                break
+        if h is None:
+            h = fit.best
+            self._label(a, rows, h)
+            a.reason = why_not
             return a
+        if h is not fit.best:
+            fit.margin = 0.0 if prior_T is None else fit.margin
+        fit.best = h
+        self._label(a, rows, h)
         if prior_T is None and fit.margin < 3.0:
             a.reason = "ambiguous constellation (no previous pose to choose)"
             return a
-        if recent and self.last_T is not None and self.last_accept_ts is not None:
-            dt = max(frame.timestamp - self.last_accept_ts, 1e-3)
-            ang = np.degrees(rotation_angle(h.R, self.last_T[:3, :3]))
-            dist = float(np.linalg.norm(h.t - self.last_T[:3, 3]))
-            if ang / dt > cfg.max_turn_rate_deg and ang > 20.0:
-                a.reason = f"jump of {ang:.0f}° in {dt * 1e3:.0f} ms, faster than a head can turn"
-                return a
-            if dist / dt > cfg.max_head_speed and dist > 0.05:
-                a.reason = f"jump of {dist * 1e3:.0f} mm in {dt * 1e3:.0f} ms, faster than a head can move"
-                return a
         a.T = h.T
 
         # iris samples from this accepted frame (wide hue windows so the statistics can follow drift)
         if self.iris.enabled:
             a.samples = self._iris_samples(hsv, blob.box, (u0, v0), circles[keep], blue_px)
         return a
+
+    def _label(self, a: _Attempt, rows: list[int], h) -> None:
+        for row, lab in zip(rows, h.labels):
+            a.labels[row] = self.model.names[lab] if lab >= 0 else ""
+        a.n_used = int((h.labels >= 0).sum())
+
+    def _implausible(self, h, timestamp: float, recent: bool) -> str:
+        """Why a fitted pose is impossible ("" when it is possible)."""
+        cfg = self.cfg
+        if h.rms > cfg.max_fit_residual:
+            return f"fit residual {h.rms * 1e3:.0f} mm over {cfg.max_fit_residual * 1e3:.0f} mm"
+        if recent and self.last_T is not None and self.last_accept_ts is not None:
+            dt = max(timestamp - self.last_accept_ts, 1e-3)
+            ang = np.degrees(rotation_angle(h.R, self.last_T[:3, :3]))
+            dist = float(np.linalg.norm(h.t - self.last_T[:3, 3]))
+            if ang / dt > cfg.max_turn_rate_deg and ang > 20.0:
+                return f"jump of {ang:.0f}° in {dt * 1e3:.0f} ms, faster than a head can turn"
+            if dist / dt > cfg.max_head_speed and dist > 0.05:
+                return f"jump of {dist * 1e3:.0f} mm in {dt * 1e3:.0f} ms, faster than a head can move"
+        return ""
 
     @staticmethod
     def _iris_samples(hsv: NDArray[np.uint8], helmet_box, origin, yellow_px: NDArray, blue_px: Optional[NDArray]) -> dict:
