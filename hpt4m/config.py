@@ -143,12 +143,15 @@ class ThermalConfig:
     occlusion: str = param("visibility", "Line-of-sight test: visibility (head-to-point segment checked against the depth "
                            "image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat).",
                            choices=("visibility", "nearest-blob", "none"))
-    occlusion_samples: int = param(24, "Samples per head-to-point segment in the visibility test.", min=2, max=256)
+    occlusion_step: float = param(0.03, "Spacing of the samples along each head-to-point segment in the visibility test.", min=0.005, max=0.5, unit="m")
+    occlusion_no_return: str = param("free", "What a no-return depth pixel means to the visibility test: free (nothing "
+                                     "within depth_max) or unknown (blocks).", choices=("free", "unknown"))
+    occlusion_memory: float = param(2.0, "Map voxels observed this recently block the line of sight.", min=0.0, max=3600.0, unit="s")
     occlusion_margin: float = param(0.15, "Samples stop this far before the target point (clear of its own surface).", min=0.0, max=1.0, unit="m")
     occlusion_head_margin: float = param(0.3, "Samples nearer the head than this are ignored (the helmet and head).", min=0.0, max=2.0, unit="m")
     occlusion_tolerance: float = param(0.03, "A sample closer than this to the measured surface (or behind it) is blocked.", min=0.0, max=1.0, unit="m")
     stride: int = param(4, "Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m).", min=1, max=16, unit="px")
-    body_radius: float = param(0.3, "Points within this radius of the head, or of the vertical column below it, are "
+    body_radius: float = param(0.4, "Points within this radius of the head, or of the vertical column below it, are "
                                "the subject's own and get no heat.", min=0.0, max=2.0, unit="m")
     up_camera: list = param([0.0, -1.0, 0.0], "Up direction in the camera frame (a level camera: -y) for the body column, "
                             "used when no camera pose is known; with a camera pose the world is taken as z-up (ROS, the simulator).")

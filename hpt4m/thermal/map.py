@@ -16,7 +16,7 @@ from .envelope import envelope_weights
 from .occlusion import nearest_blob, visible_from
 from .palette import colorize
 from .slicing import ROI, SliceView
-from .voxels import VoxelStore, column_keys, keys_to_coords
+from .voxels import VoxelStore, column_keys, keys_to_coords, point_keys
 
 
 @dataclass
@@ -136,12 +136,8 @@ class ThermalMap:
         n_body = 0
         occ_depth = None
         if head_c is not None and cfg.occlusion == "visibility":
-            # unknown = 0, observed = depth, the subject's own body = free (he does not block his own view)
-            occ_depth = np.zeros(len(d), dtype=np.float32)
-            occ_depth[sel] = dv
-            if body is not None:
-                occ_depth[sel[body]] = np.inf
-            occ_depth = occ_depth.reshape(-(-intr.height // s), -(-intr.width // s))
+            occ_depth = self._occlusion_depth(d, sel, dv, body, (-(-intr.height // s), -(-intr.width // s)),
+                                              self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0)
         if body is not None:
             n_body = int(np.count_nonzero(body))
             if n_body:
@@ -191,9 +187,9 @@ class ThermalMap:
                 if cfg.occlusion == "visibility":
                     r = rep[cand]
                     tc = np.stack([xc[r], yc[r], zc[r]], axis=1)
-                    vis = visible_from(head_c, tc, occ_depth, intr, stride=s, samples=cfg.occlusion_samples,
+                    vis = visible_from(head_c, tc, occ_depth, intr, stride=s, step=cfg.occlusion_step,
                                        margin=cfg.occlusion_margin, head_margin=cfg.occlusion_head_margin,
-                                       tolerance=cfg.occlusion_tolerance)
+                                       tolerance=cfg.occlusion_tolerance, occupied=self._occupied_test(T_wc, t))
                     cand = cand[vis]
                 elif cfg.occlusion == "nearest-blob":
                     dist = np.linalg.norm(st.centres[idx[cand]] - head_w, axis=1)
@@ -235,6 +231,43 @@ class ThermalMap:
         tm["total"] = (time.perf_counter() - t0) * 1e3
         pw = np.stack([x, y, z], axis=1).astype(np.float32, copy=False)
         return ThermalUpdate(pw, point_heat, colors, uv, dt, factor, self._speed, n_env, len(heat_idx), n_body, tm)
+
+    @staticmethod
+    def _occlusion_depth(d: NDArray, sel: NDArray, dv: NDArray, body: Optional[NDArray], shape: tuple[int, int],
+                         no_return: float) -> NDArray:
+        """The strided depth image the visibility test reads: measured depth; 0 = never observed; +inf = free.
+
+        Small no-return gaps (the IR shadow beside a foreground edge) take the farther neighbour's depth;
+        other no-return pixels read `no_return` (depth_max: nothing within range; 0: unknown). The
+        subject's own body, dilated over its edge pixels, counts as free: he does not block his own view.
+        """
+        import cv2
+
+        occ = np.zeros(len(d), dtype=np.float32)
+        occ[sel] = dv
+        occ = occ.reshape(shape)
+        kernel = np.ones((5, 5), np.uint8)
+        holes = occ == 0
+        if holes.any():
+            occ = np.where(holes, cv2.dilate(occ, kernel), occ)
+            occ[occ == 0] = no_return
+        if body is not None and body.any():
+            bm = np.zeros(len(d), dtype=np.uint8)
+            bm[sel[body]] = 1
+            bm = cv2.dilate(bm.reshape(shape), kernel).astype(bool)
+            occ[bm] = np.inf
+        return occ
+
+    def _occupied_test(self, T_wc: NDArray, t: float):
+        """(K, 3) camera-frame points -> (K,) True inside a voxel observed within occlusion_memory seconds."""
+        st, since = self.store, t - self.cfg.occlusion_memory
+        R, tt = T_wc[:3, :3].astype(np.float32), T_wc[:3, 3].astype(np.float32)
+
+        def occupied(P: NDArray) -> NDArray:
+            idx = st.find(point_keys(P @ R.T + tt, st.voxel_size))
+            return (idx >= 0) & (st.last_seen[np.maximum(idx, 0)] >= since)
+
+        return occupied
 
     def _motion_factor(self, gaze_w: NDArray, raw_dt: float) -> float:
         """Heating scale 0..1 from the smoothed angular speed of the gaze direction."""

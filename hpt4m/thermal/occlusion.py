@@ -8,6 +8,8 @@ thesis's own heuristic, kept for comparison.
 
 from __future__ import annotations
 
+from typing import Callable, Optional
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -22,17 +24,21 @@ def visible_from(
     intr: Intrinsics,
     *,
     stride: int = 1,
-    samples: int = 24,
+    step: float = 0.03,
     margin: float = 0.15,
     head_margin: float = 0.3,
     tolerance: float = 0.03,
+    occupied: Optional[Callable[[NDArray], NDArray]] = None,
 ) -> NDArray[np.bool_]:
     """(N,) True where the segment from `origin` (3,) to each target (N, 3) crosses only observed free space.
 
     All in the camera frame. depth: the depth image subsampled by `stride` ((H/stride, W/stride) float32
-    metres; 0 = unknown, +inf = known free, e.g. the subject's own body). Samples start `head_margin`
-    from the head and stop `margin` before the target; a sample outside the image, in front of the
-    camera plane, on an unknown pixel, or within `tolerance` of the measured depth or behind it, blocks.
+    metres; 0 = never observed, +inf = known free, e.g. the subject's own body). Samples every `step`
+    metres start `head_margin` from the head and stop `margin` before the target. A sample blocks when it
+    is outside the image or behind the camera, on a never-observed pixel, within `tolerance` of the
+    measured depth or behind it, or -- with `occupied` ((K, 3) camera-frame samples -> (K,) bool, the
+    map's occupancy) -- inside an occupied voxel: that catches thin surfaces the camera sees from both
+    sides, like a table top with the floor visible below it.
     """
     tg = np.asarray(targets, dtype=np.float32).reshape(-1, 3)
     n = len(tg)
@@ -41,24 +47,34 @@ def visible_from(
     o = np.asarray(origin, dtype=np.float32).reshape(3)
     vec = tg - o
     length = np.linalg.norm(vec, axis=1)
-    span = length - margin - head_margin
-    has = span > 0
-    frac = np.linspace(0.0, 1.0, samples, dtype=np.float32)
-    s = head_margin + np.maximum(span, 0)[:, None] * frac[None, :]  # (N, K) distance from the head
+    span = np.maximum(length - margin - head_margin, 0)
+    count = np.where(span > 0, np.ceil(span / step).astype(np.intp) + 1, 0)  # ragged: samples per segment
+    total = int(count.sum())
+    if total == 0:
+        return np.ones(n, dtype=bool)
+    seg = np.repeat(np.arange(n), count)
+    first = np.cumsum(count) - count
+    k = np.arange(total) - first[seg]
+    s = np.minimum(head_margin + k * np.float32(step), head_margin + span[seg]).astype(np.float32)
     unit = vec / np.maximum(length, 1e-9)[:, None]
-    P = o[None, None, :] + unit[:, None, :] * s[:, :, None]  # (N, K, 3)
-    z = P[..., 2]
+    P = o[None, :] + unit[seg] * s[:, None]  # (total, 3)
+    z = P[:, 2]
     hs, ws = depth.shape
-    with np.errstate(divide="ignore", invalid="ignore"):
-        zs = np.where(z > 1e-3, z, np.float32(1e-3))
-        u = np.rint((P[..., 0] / zs * intr.fx + intr.cx) / stride)
-        v = np.rint((P[..., 1] / zs * intr.fy + intr.cy) / stride)
+    zs = np.maximum(z, np.float32(1e-3))
+    u = np.rint((P[:, 0] / zs * intr.fx + intr.cx) / stride)
+    v = np.rint((P[:, 1] / zs * intr.fy + intr.cy) / stride)
     inimg = (z > 1e-3) & (u >= 0) & (u < ws) & (v >= 0) & (v < hs)
     ui = np.where(inimg, u, 0).astype(np.intp)
     vi = np.where(inimg, v, 0).astype(np.intp)
     d = depth[vi, ui]
     blocked = ~inimg | (d <= 0) | (z > d - tolerance)
-    return ~np.any(blocked, axis=1) | ~has
+    if occupied is not None:
+        free = np.flatnonzero(~blocked)
+        if len(free):
+            blocked[free] = occupied(P[free])
+    hit = np.zeros(n, dtype=bool)
+    hit[seg[blocked]] = True
+    return ~hit
 
 
 def nearest_blob(coords: NDArray, distances: NDArray) -> NDArray[np.bool_]:
