@@ -32,10 +32,11 @@ from hpt4m.display import (
     safe_class_name,
     source_choices,
     timestamped_name,
+    unproject_pixels,
     view_from_result,
     write_ply,
 )
-from hpt4m.errors import HPT4MError, SourceError
+from hpt4m.errors import HPT4MError
 from hpt4m.sources import FrameSource, open_source
 
 NO_LOGIN_WARNING = (
@@ -260,18 +261,14 @@ class Workbench:
         out.mkdir(parents=True, exist_ok=True)
         import cv2
 
+        frame = view.frame
+        idx = np.flatnonzero(frame.depth.reshape(-1) > 0)
+        heat = np.zeros(len(idx), np.float32) if view.pixel_heat is None else view.pixel_heat.reshape(-1)[idx]
+        write_ply(out / "cloud.ply", unproject_pixels(frame.depth, frame.intrinsics, idx),
+                  blend_colors(frame.color.reshape(-1, 3)[idx], heat, "thermal", cold_threshold=cfg.thermal.cold_threshold),
+                  heat)
         if view.map_points is not None and len(view.map_points):
-            write_ply(out / "cloud.ply", view.map_points, blend_colors(np.zeros((len(view.map_points), 3), np.uint8),
-                                                                    view.map_heat, "heat"), view.map_heat)
-        else:
-            frame = view.frame
-            from hpt4m.display import unproject_pixels
-
-            idx = np.flatnonzero(frame.depth.reshape(-1) > 0)
-            heat = None if view.pixel_heat is None else view.pixel_heat.reshape(-1)[idx]
-            cols = blend_colors(frame.color.reshape(-1, 3)[idx], heat, "thermal")
-            write_ply(out / "cloud.ply", unproject_pixels(frame.depth, frame.intrinsics, idx), cols,
-                      np.zeros(len(idx), np.float32) if heat is None else heat)
+            write_ply(out / "voxels.ply", view.map_points, view.map_colors, view.map_heat)
         boxes = [(i.box_px, i.state, i.label) for i in view.instances if i.box_px is not None]
         cv2.imwrite(str(out / "color.png"), cv2.cvtColor(draw_overlays(view.frame.color, boxes, view.discovered_text),
                                                          cv2.COLOR_RGB2BGR))
@@ -367,7 +364,10 @@ class Workbench:
         seek = pb.take_seek()
         if seek is not None:
             src.seek(seek)
-            self.scene.invalidate() if self.scene else None
+            if self.engine is not None:
+                self.engine.reset()  # the tracker's filter and the map belong to the old time
+            if self.scene is not None:
+                self.scene.invalidate()
         wait = pb.due()
         if wait > 0:
             self._stop.wait(min(wait, 0.02))
@@ -377,7 +377,7 @@ class Workbench:
             if pb.at_end():
                 src.seek(0)
                 if self.engine is not None:
-                    self.engine.reset_map()
+                    self.engine.reset()
                 self.events.add(0.0, "info", "looped to the start")
             return
         pb.consumed()

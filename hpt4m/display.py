@@ -41,44 +41,45 @@ DEFAULT_T_WORLD_CAMERA = np.array(
 
 
 def heat_palette(heat: NDArray) -> NDArray[np.uint8]:
-    """(N,) heat in [0, 1] -> (N, 3) uint8 "ironbow" colours: dark blue, purple, red, orange, yellow, white."""
-    stops = np.array([0.0, 0.2, 0.45, 0.7, 0.9, 1.0])
-    cols = np.array([[10, 10, 90], [120, 20, 150], [220, 30, 40], [250, 130, 10], [255, 230, 40], [255, 255, 230]], float)
-    h = np.clip(np.asarray(heat, dtype=np.float32).reshape(-1), 0.0, 1.0)
-    out = np.empty((h.size, 3), np.float32)
-    for c in range(3):
-        out[:, c] = np.interp(h, stops, cols[:, c])
-    return out.astype(np.uint8)
+    """(N,) heat in [0, 1] -> (N, 3) uint8 colours on the engine's thermal palette (blue, cyan, green, yellow, red)."""
+    from .thermal.palette import heat_to_rgb
+
+    return heat_to_rgb(np.asarray(heat, np.float32).reshape(-1))
 
 
-def blend_colors(
-    rgb: NDArray[np.uint8],
-    heat: Optional[NDArray],
-    mode: str = "thermal",
-    *,
-    palette: Callable[[NDArray], NDArray[np.uint8]] = heat_palette,
-    floor: float = 0.02,
-) -> NDArray[np.uint8]:
+def blend_colors(rgb: NDArray[np.uint8], heat: Optional[NDArray], mode: str = "thermal", *,
+                 cold_threshold: float = 0.01) -> NDArray[np.uint8]:
     """Cloud colours for one colouring mode.
 
-    rgb: (N, 3) uint8 camera colours; heat: (N,) in [0, 1] or None (no map yet: treated as cold).
-    "thermal" lays the palette over the camera colours with opacity rising with heat (cold points keep
-    their camera colour, so the room stays readable); "heat" shows the palette alone; "rgb" the camera.
+    rgb: (N, 3) uint8 camera colours; heat: (N,) in [0, 1] or None (no map yet: all cold).
+    "thermal": the palette where heat >= cold_threshold, the camera colour elsewhere (the engine's rule, so
+    the room stays readable); "heat": the palette everywhere; "rgb": the camera colours.
     """
+    from .thermal.palette import colorize
+
     if mode not in COLOR_MODES:
         raise ConfigError(f"colour mode {mode!r}: expected one of {', '.join(COLOR_MODES)}")
     rgb = np.asarray(rgb, dtype=np.uint8).reshape(-1, 3)
     if mode == "rgb":
         return rgb
-    h = np.zeros(len(rgb), np.float32) if heat is None else np.clip(np.asarray(heat, np.float32).reshape(-1), 0, 1)
+    h = np.zeros(len(rgb), np.float32) if heat is None else np.asarray(heat, np.float32).reshape(-1)
     if len(h) != len(rgb):
         raise ValueError(f"heat has {len(h)} values for {len(rgb)} colours; pass one heat per point")
-    pal = palette(h).astype(np.float32)
     if mode == "heat":
-        return pal.astype(np.uint8)
-    # sqrt: weak heat should already show; below `floor` the camera colour is untouched
-    a = np.where(h > floor, np.sqrt(h) * 0.85 + 0.15, 0.0)[:, None]
-    return (rgb.astype(np.float32) * (1 - a) + pal * a).astype(np.uint8)
+        return heat_palette(h)
+    return colorize(h, rgb, cold_threshold=cold_threshold)
+
+
+def heat_image(shape: tuple[int, int], uv: NDArray, heat: NDArray, stride: int) -> NDArray[np.float32]:
+    """(H, W) per-pixel heat from the engine's subsampled points: (M, 2) pixel (u, v) with (M,) heat, taken
+    every `stride` pixels; each value fills its stride x stride cell, so any display decimation finds one."""
+    h, w = shape
+    s = max(1, int(stride))
+    small = np.zeros(((h + s - 1) // s, (w + s - 1) // s), np.float32)
+    uv = np.asarray(uv).reshape(-1, 2)
+    if len(uv):
+        small[uv[:, 1] // s, uv[:, 0] // s] = np.asarray(heat, np.float32).reshape(-1)
+    return np.repeat(np.repeat(small, s, axis=0), s, axis=1)[:h, :w]
 
 
 # ---------------------------------------------------------------- point sampling
@@ -551,8 +552,9 @@ class View:
     reason: str = ""  # why there is no pose
     true_T_camera_head: Optional[NDArray[np.float64]] = None
     pixel_heat: Optional[NDArray[np.float32]] = None  # (H, W) heat of each pixel's point in [0, 1], None = no map
-    map_points: Optional[NDArray[np.float32]] = None  # (M, 3) heat-map voxel centres, camera frame
+    map_points: Optional[NDArray[np.float32]] = None  # (M, 3) warm voxel centres, the engine's world frame
     map_heat: Optional[NDArray[np.float32]] = None  # (M,)
+    map_colors: Optional[NDArray[np.uint8]] = None  # (M, 3) their palette colours
     instances: list[InstanceView] = dataclasses.field(default_factory=list)
     rois: list[RoiView] = dataclasses.field(default_factory=list)
     frontiers: list[tuple[NDArray, NDArray]] = dataclasses.field(default_factory=list)  # (center, size) camera frame
@@ -592,9 +594,24 @@ def _g(obj: Any, *names: str, default: Any = None) -> Any:
     return default
 
 
+def _roi_view(roi: Any, frame: Any, T_camera_world: NDArray) -> RoiView:
+    """An engine ROI (pixel box + world centroid) as a camera-frame box: its pixel box at the centroid's depth."""
+    from .thermal.slicing import roi_crop
+
+    c = (T_camera_world[:3, :3] @ np.asarray(roi.centroid_world, np.float64)) + T_camera_world[:3, 3]
+    u0, v0, u1, v1 = (int(x) for x in roi.box)
+    intr = frame.intrinsics
+    z = max(float(c[2]), 0.1)
+    wx, wy = (u1 - u0) * z / intr.fx, (v1 - v0) * z / intr.fy
+    return RoiView(center=c, size=np.array([wx, wy, min(wx, wy)]), box_px=(u0, v0, u1, v1),
+                   crop=roi_crop(frame.color, roi), scores=dict(_g(roi, "scores", default={})))
+
+
 def view_from_result(frame: Any, result: Any = None, config: Any = None) -> View:
     """Adapt the engine's FrameResult (or None: frame only) to what the workbench draws. The only place that
     knows the result's field names, so the engine can grow without the workbench changing."""
+    from .geometry import invert_T
+
     v = View(frame=frame, T_world_camera=display_T_world_camera(frame, config))
     if frame.truth is not None:
         v.true_T_camera_head = np.asarray(frame.truth.T_camera_head, np.float64)
@@ -603,19 +620,19 @@ def view_from_result(frame: Any, result: Any = None, config: Any = None) -> View
     track = _g(result, "track")
     v.pose = _g(result, "pose", default=_g(track, "pose"))
     v.reason = _g(track, "reason", default="")
-    heat = _g(result, "pixel_heat", "heat_image")
-    if heat is not None:
-        v.pixel_heat = np.asarray(heat, np.float32)
-    mp = _g(result, "voxel_centers", "map_points")
-    if mp is not None:
-        v.map_points = np.asarray(mp, np.float32)
-        v.map_heat = np.asarray(_g(result, "voxel_heat", "map_heat", default=np.zeros(len(mp))), np.float32)
+    T_camera_world = invert_T(np.asarray(_g(result, "T_world_camera", default=np.eye(4)), np.float64))
+    uv, ph = _g(result, "point_uv"), _g(result, "point_heat")
+    if uv is not None and ph is not None:
+        uv = np.asarray(uv).reshape(-1, 2)
+        # the engine may scale its stride with the resolution: the grid its pixels lie on says which it used
+        stride = int(np.gcd.reduce(uv.reshape(-1))) if len(uv) and uv.any() else 1
+        v.pixel_heat = heat_image(frame.depth.shape, uv, ph, max(1, stride))
+    if _g(result, "voxel_centres") is not None:
+        v.map_points = np.asarray(result.voxel_centres, np.float32)
+        v.map_heat = np.asarray(result.voxel_heat, np.float32)
+        v.map_colors = np.asarray(_g(result, "voxel_colors", default=heat_palette(v.map_heat)), np.uint8)
     v.timings_ms = dict(_g(result, "timings_ms", default={}))
-    for r in _g(result, "rois", default=[]) or []:
-        v.rois.append(RoiView(center=np.asarray(_g(r, "center", default=np.zeros(3)), float),
-                              size=np.asarray(_g(r, "size", "extent", default=np.full(3, 0.1)), float),
-                              box_px=_g(r, "box_px", "box"), crop=_g(r, "crop", "image"),
-                              scores=dict(_g(r, "scores", "slice_scores", default={}))))
+    v.rois = [_roi_view(r, frame, T_camera_world) for r in (_g(result, "rois", default=[]) or [])]
     ooi = _g(result, "ooi")
     for inst in _g(ooi, "instances", default=[]) or []:
         v.instances.append(InstanceView(

@@ -1,0 +1,91 @@
+"""Fixtures for the workbench tests: one real server and one real headless Chromium per module."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hpt4m.config import SCENES_DIR, load_config
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+]
+
+
+def demo_scene() -> str:
+    """search-room when it ships, else the first scene there is."""
+    if (SCENES_DIR / "search-room.yaml").is_file():
+        return "synthetic:search-room"
+    return "synthetic:" + sorted(SCENES_DIR.glob("*.yaml"))[0].stem
+
+
+def make_config(tmp: Path, **server):
+    return load_config(overrides={"server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
+                                             "training_dir": str(tmp / "train"), **server}})
+
+
+@contextlib.contextmanager
+def running_workbench(tmp: Path, *, width: int = 320, height: int = 240, scene: str | None = None, **server):
+    from app.workbench import Workbench
+    from hpt4m.sources import open_source
+
+    src = open_source(scene or demo_scene(), width=width, height=height)
+    wb = Workbench(make_config(tmp, **server), src, port=0).start()
+    try:
+        wait_for(lambda: wb.updates_sent > 0, 30, "the first browser update")
+        yield wb
+    finally:
+        wb.stop()
+
+
+def wait_for(cond, timeout: float, what: str, period: float = 0.05):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        v = cond()
+        if v:
+            return v
+        time.sleep(period)
+    raise AssertionError(f"timed out after {timeout}s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def workbench(tmp_path_factory):
+    with running_workbench(tmp_path_factory.mktemp("wb")) as wb:
+        yield wb
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def open_page(browser, wb, *, width: int = 1400, height: int = 900):
+    page = browser.new_page(viewport={"width": width, "height": height})
+    page.goto(wb.url)
+    page.wait_for_selector("text=Heat rate", timeout=60_000)
+    return page
+
+
+def slider(page, label: str):
+    """The Mantine slider thumb of the GUI slider labelled `label`."""
+    for_id = page.locator("label", has_text=label).first.get_attribute("for")
+    return page.locator(f"[id='{for_id}'] [role=slider]")
+
+
+def screenshot_array(page) -> np.ndarray:
+    import cv2
+
+    png = page.screenshot()
+    return cv2.cvtColor(cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)

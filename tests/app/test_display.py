@@ -1,0 +1,168 @@
+"""hpt4m.display: the workbench's pure decisions, each checked against an answer known beforehand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hpt4m.config import Config
+from hpt4m.display import (
+    CloudSampler,
+    EventLog,
+    LiveParams,
+    Pacer,
+    Playback,
+    YawHistory,
+    auto_decimation,
+    blend_colors,
+    gaze_cylinder_pose,
+    heat_image,
+    param_spec,
+    safe_class_name,
+    source_choices,
+    unproject_pixels,
+    write_ply,
+)
+from hpt4m.errors import ConfigError
+from hpt4m.geometry import euler_to_R, make_T, quat_to_R
+from hpt4m.types import Intrinsics
+
+
+def test_blend_modes():
+    rgb = np.array([[10, 20, 30], [10, 20, 30]], np.uint8)
+    heat = np.array([0.0, 1.0])
+    assert (blend_colors(rgb, heat, "rgb") == rgb).all()
+    th = blend_colors(rgb, heat, "thermal")
+    assert (th[0] == rgb[0]).all() and (th[1] == [255, 0, 0]).all()  # cold keeps camera colour, hot is red
+    assert (blend_colors(rgb, heat, "heat")[0] == [0, 0, 255]).all()  # cold is palette blue
+    with pytest.raises(ConfigError):
+        blend_colors(rgb, heat, "sepia")
+
+
+def test_cloud_sampler_sends_geometry_once_for_a_static_camera():
+    intr = Intrinsics.from_fov(40, 30, 60)
+    depth = np.full((30, 40), 2.0, np.float32)
+    cs = CloudSampler(step=2, geometry_hz=1000)
+    first = cs.sample(depth, intr, now=0.0)
+    assert first.points is not None and len(first.points) == 20 * 15
+    assert np.allclose(first.points[:, 2], 2.0)
+    assert cs.sample(depth, intr, now=1.0).points is None  # nothing moved: colours only
+    moved = depth.copy()
+    moved[:, :20] = 1.0  # half the scene moved
+    assert cs.sample(moved, intr, now=2.0).points is not None
+    cs.set_step(4)
+    assert len(cs.sample(moved, intr, now=3.0).flat_idx) == 10 * 8
+
+
+def test_unproject_known_point():
+    intr = Intrinsics(100, 100, 50.0, 50.0, 50.0, 50.0)
+    depth = np.zeros((100, 100), np.float32)
+    depth[60, 75] = 2.0  # v=60, u=75
+    p = unproject_pixels(depth, intr, np.array([60 * 100 + 75]))
+    assert np.allclose(p, [[1.0, 0.4, 2.0]])
+
+
+def test_auto_decimation():
+    assert auto_decimation(320, 240, 100_000) == 1
+    assert auto_decimation(640, 480, 100_000) == 2
+    assert auto_decimation(1280, 720, 100_000) == 4
+
+
+def test_heat_image_fills_stride_cells():
+    uv = np.array([[4, 2], [0, 0]])
+    img = heat_image((6, 8), uv, np.array([0.5, 0.25]), 2)
+    assert img[2, 4] == img[3, 5] == 0.5 and img[0, 1] == 0.25 and img[5, 7] == 0
+
+
+def test_gaze_cylinder_spans_the_gaze():
+    T = make_T(euler_to_R(np.pi / 2), [1.0, 2.0, 3.0])  # head +x turned to +y
+    wxyz, pos = gaze_cylinder_pose(T, 4.0)
+    assert np.allclose(pos, [1.0, 4.0, 3.0])
+    assert np.allclose(quat_to_R(wxyz)[:, 2], [0.0, 1.0, 0.0])  # the cylinder's axis is the gaze
+
+
+def test_param_spec_reads_config_metadata():
+    s = param_spec("thermal.envelope_diameter")
+    assert (s.min, s.max, s.unit, s.default) == (0.05, 3.0, "m", 0.5)
+    with pytest.raises(ConfigError):
+        param_spec("thermal.nope")
+
+
+def test_live_params_validate_notify_and_hand_over_once():
+    live = LiveParams(Config())
+    heard = []
+    live.on_change(lambda p, v: heard.append((p, v)))
+    assert live.set("thermal.heat_rate", 1.0)
+    assert not live.set("thermal.heat_rate", 1.0)  # unchanged: no notification
+    with pytest.raises(ConfigError):
+        live.set("thermal.heat_rate", 99.0)
+    assert heard == [("thermal.heat_rate", 1.0)]
+    assert live.take_pending() == {"thermal.heat_rate": 1.0} and live.take_pending() == {}
+
+
+def test_playback_pause_step_seek_loop():
+    pb = Playback(frame_count=10, fps=10, seekable=True)
+    assert pb.due(now=0.0) == 0.0
+    pb.consumed(now=0.0)
+    assert pb.due(now=0.05) == pytest.approx(0.05)
+    pb.pause()
+    assert pb.due() == float("inf")
+    pb.step()
+    assert pb.due() == 0.0
+    pb.consumed()
+    assert pb.due() == float("inf")
+    pb.seek(42)
+    assert pb.take_seek() == 9 and pb.take_seek() is None
+    assert pb.at_end() is True
+    pb.loop = False
+    assert pb.at_end() is False and not pb.playing
+
+
+def test_pacer_limits_rate():
+    p = Pacer(10.0)
+    ready = sum(p.ready(now=t) for t in np.arange(0, 1.0, 0.001))
+    assert ready == 10
+
+
+def test_yaw_history_window_and_reset():
+    h = YawHistory(window_s=2.0)
+    for t in np.arange(0, 5, 0.5):
+        h.add(t, t * 10, None)
+    t, tracked, truth = h.arrays()
+    assert t[0] == -2.0 and t[-1] == 0.0 and np.isnan(truth).all()
+    h.add(0.0, 1.0)  # went back in time (seek/loop)
+    assert len(h.arrays()[0]) == 1
+
+
+def test_event_log_newest_first():
+    log = EventLog(keep=2)
+    for i in range(3):
+        log.add(i, "discovery", f"e{i}")
+    assert [e.text for e in log.newest_first()] == ["e2", "e1"]
+
+
+def test_ply_round_trip(tmp_path):
+    import open3d as o3d
+
+    pts = np.random.default_rng(0).normal(size=(50, 3)).astype(np.float32)
+    cols = np.full((50, 3), 200, np.uint8)
+    write_ply(tmp_path / "a.ply", pts, cols, np.linspace(0, 1, 50))
+    pc = o3d.io.read_point_cloud(str(tmp_path / "a.ply"))
+    assert np.allclose(np.asarray(pc.points), pts, atol=1e-6)
+    assert np.allclose(np.asarray(pc.colors), 200 / 255)
+
+
+def test_source_choices_only_configured(tmp_path):
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "scenes" / "a.yaml").write_text("x: 1")
+    (tmp_path / "rec" / "r1").mkdir(parents=True)
+    (tmp_path / "rec" / "r1" / "meta.yaml").write_text("x: 1")
+    (tmp_path / "rec" / "junk").mkdir()
+    assert source_choices(["a", "missing"], tmp_path / "scenes", tmp_path / "rec") == [
+        "synthetic:a", str(tmp_path / "rec" / "r1")]
+
+
+def test_safe_class_name():
+    assert safe_class_name(" red ball ") == "red_ball"
+    with pytest.raises(ConfigError):
+        safe_class_name("../")
