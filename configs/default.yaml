@@ -73,6 +73,35 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   classic_min_fraction: 0.03  # Classic classifier: smallest red/green blob, as a fraction of the crop area, that counts as an object. [0.0..1.0]
   classic_bottle_aspect: 1.8  # Classic classifier: long/short side ratio of a green blob's box at and above which it fully scores as a bottle (the green cup is about 1.2). [1.0..10.0]
 
+  stage: true  # Run the OOI stage (slice search, OOI map, candidates, frontiers) in the engine.
+  slice_levels: [100.0, 80.0, 60.0, 40.0, 20.0]  # Slice search: gradient-slice levels whose hottest ROI is classified; the best level and class win. (%)
+  search_mode: async  # Slice search off the frame loop (async: a worker takes the latest ROI) or in it (sync: for tests and evaluations). [async | sync]
+  search_every: 3  # Frames between slice-search requests. (frames) [1..1000]
+  search_masked: true  # Grey out the ROI box pixels outside the hot cluster before classifying.
+  confident_score: 0.5  # A classification counts as type evidence at or above this score. [0.0..1.0]
+  dwell_time: 1.0  # A confident run this long is a dwell (type evidence); an instance current this long is discovered. (s) [0.0..60.0]
+  dwell_gap: 0.5  # A dwell or current run survives gaps up to this long. (s) [0.0..10.0]
+  type_min_dwells: 1  # Confident dwells a class needs before it can be the subject's OOI type. [1..100]
+  candidate_every: 90  # Frames between object-candidate passes over the agent's own view (the camera is static, candidates are stable). (frames) [1..100000]
+  candidate_stride: 2  # Pixel stride of the candidate point cloud. (px) [1..16]
+  candidate_voxel: 0.02  # Voxel averaging of the candidate cloud. (m) [0.005..0.2]
+  plane_distance: 0.015  # RANSAC plane inlier distance (floor, walls, table tops are removed). (m) [0.001..0.2]
+  plane_noise_at_1m: 0.002  # Plane band growth with range squared (depth noise): a far wall's slab is removed whole. (m) [0.0..0.1]
+  plane_min_points: 200  # Planes with fewer voxels end the plane removal. [10..1000000]
+  max_planes: 12  # Most planes removed. [0..100]
+  cluster_eps: 0.05  # DBSCAN neighbourhood of the candidate clustering. (m) [0.005..1.0]
+  cluster_min_points: 8  # DBSCAN core size, and the smallest candidate, in voxels. [1..10000]
+  candidate_min_size: 0.04  # Smallest candidate (largest side). (m) [0.0..5.0]
+  candidate_max_size: 0.5  # Largest candidate (largest side). (m) [0.01..10.0]
+  candidate_depth_max: 6.0  # Farthest depth used for candidates. (m) [0.1..20.0]
+  candidate_min_score: 0.5  # Candidates scoring less than this make no instance. [0.0..1.0]
+  instance_radius: 0.3  # Candidates this close to an instance are that instance; evaluation matches truth objects within it too. (m) [0.01..5.0]
+  current_radius: 0.15  # An instance with a hot-slice voxel this close is current. (m) [0.01..2.0]
+  current_slice: 50.0  # Gradient slice that counts as the subject's hot slice for instance states. (%) [1.0..100.0]
+  current_min_heat: 0.2  # Hot-slice voxels also need at least this heat (a cooling map is not attention). [0.0..1.0]
+  lost_alert_after: 3.0  # Subject out of view this long while instances are undiscovered raises the alert. (s) [0.0..600.0]
+  frontier_cell: 0.2  # Cell of the frontier grid (reached vs seen). (m) [0.02..2.0]
+  frontier_every: 30  # Frames between frontier updates. (frames) [1..100000]
 server:  # The viser workbench.
   host: 127.0.0.1  # Address to bind; 0.0.0.0 shares the page on the network (no login!).
   port: 8080  # TCP port of the workbench page. [1..65535]

@@ -175,6 +175,42 @@ class OOIConfig:
                                          "above which it fully scores as a bottle (the green cup is about 1.2).", min=1.0, max=10.0)
 
 
+    # slice search, OOI map and search mission (hpt4m/ooi/stage.py)
+    stage: bool = param(True, "Run the OOI stage (slice search, OOI map, candidates, frontiers) in the engine.")
+    slice_levels: list = param([100.0, 80.0, 60.0, 40.0, 20.0], "Slice search: gradient-slice levels whose hottest ROI "
+                               "is classified; the best level and class win.", unit="%")
+    search_mode: str = param("async", "Slice search off the frame loop (async: a worker takes the latest ROI) or in it "
+                             "(sync: for tests and evaluations).", choices=("async", "sync"))
+    search_every: int = param(3, "Frames between slice-search requests.", min=1, max=1000, unit="frames")
+    search_masked: bool = param(True, "Grey out the ROI box pixels outside the hot cluster before classifying.")
+    confident_score: float = param(0.5, "A classification counts as type evidence at or above this score.", min=0.0, max=1.0)
+    dwell_time: float = param(1.0, "A confident run this long is a dwell (type evidence); an instance current this "
+                              "long is discovered.", min=0.0, max=60.0, unit="s")
+    dwell_gap: float = param(0.5, "A dwell or current run survives gaps up to this long.", min=0.0, max=10.0, unit="s")
+    type_min_dwells: int = param(1, "Confident dwells a class needs before it can be the subject's OOI type.", min=1, max=100)
+    candidate_every: int = param(90, "Frames between object-candidate passes over the agent's own view (the camera "
+                                 "is static, candidates are stable).", min=1, max=100000, unit="frames")
+    candidate_stride: int = param(2, "Pixel stride of the candidate point cloud.", min=1, max=16, unit="px")
+    candidate_voxel: float = param(0.02, "Voxel averaging of the candidate cloud.", min=0.005, max=0.2, unit="m")
+    plane_distance: float = param(0.015, "RANSAC plane inlier distance (floor, walls, table tops are removed).", min=0.001, max=0.2, unit="m")
+    plane_noise_at_1m: float = param(0.002, "Plane band growth with range squared (depth noise): a far wall's slab is "
+                                     "removed whole.", min=0.0, max=0.1, unit="m")
+    plane_min_points: int = param(200, "Planes with fewer voxels end the plane removal.", min=10, max=1000000)
+    max_planes: int = param(12, "Most planes removed.", min=0, max=100)
+    cluster_eps: float = param(0.05, "DBSCAN neighbourhood of the candidate clustering.", min=0.005, max=1.0, unit="m")
+    cluster_min_points: int = param(8, "DBSCAN core size, and the smallest candidate, in voxels.", min=1, max=10000)
+    candidate_min_size: float = param(0.04, "Smallest candidate (largest side).", min=0.0, max=5.0, unit="m")
+    candidate_max_size: float = param(0.5, "Largest candidate (largest side).", min=0.01, max=10.0, unit="m")
+    candidate_depth_max: float = param(6.0, "Farthest depth used for candidates.", min=0.1, max=20.0, unit="m")
+    candidate_min_score: float = param(0.5, "Candidates scoring less than this make no instance.", min=0.0, max=1.0)
+    instance_radius: float = param(0.3, "Candidates this close to an instance are that instance; evaluation matches "
+                                   "truth objects within it too.", min=0.01, max=5.0, unit="m")
+    current_radius: float = param(0.15, "An instance with a hot-slice voxel this close is current.", min=0.01, max=2.0, unit="m")
+    current_slice: float = param(50.0, "Gradient slice that counts as the subject's hot slice for instance states.", min=1.0, max=100.0, unit="%")
+    current_min_heat: float = param(0.2, "Hot-slice voxels also need at least this heat (a cooling map is not attention).", min=0.0, max=1.0)
+    lost_alert_after: float = param(3.0, "Subject out of view this long while instances are undiscovered raises the alert.", min=0.0, max=600.0, unit="s")
+    frontier_cell: float = param(0.2, "Cell of the frontier grid (reached vs seen).", min=0.02, max=2.0, unit="m")
+    frontier_every: int = param(30, "Frames between frontier updates.", min=1, max=100000, unit="frames")
 @dataclass
 class ServerConfig:
     """The viser workbench."""

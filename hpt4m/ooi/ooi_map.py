@@ -1,0 +1,258 @@
+"""The OOI map of a search mission: the subject's object type, every instance of it, their states, events.
+
+- Type: inferred over time from confident slice-search classifications during dwells (a run of searches
+  naming the same class with a score >= `confident_score` for at least `dwell_time`). The evidence per
+  class (accumulated score, confident dwells) is kept; the type is the class with the most accumulated
+  score among those with enough dwells, so it changes when the evidence does.
+- Instances: object candidates of the agent's own view, merged by world position; each has a class
+  (its accumulated votes) and a state: `undiscovered` (blue), `current` (red: in the subject's hot slice
+  now), `discovered` (green: was current for at least `dwell_time` in one run), with first-seen and
+  discovery times and the total time it was current.
+- Events (plain dicts, one JSON line each): ooi_type, instance_discovered, subject_lost (an alert when
+  the subject has been out of view for `lost_alert_after` while instances are undiscovered).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Union
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .candidates import Candidate
+from .classify import BACKGROUND
+from .slice_search import SliceSearchResult
+
+UNDISCOVERED, CURRENT, DISCOVERED = "undiscovered", "current", "discovered"
+STATE_COLORS = {UNDISCOVERED: (40, 90, 255), CURRENT: (255, 40, 40), DISCOVERED: (40, 200, 60)}  # RGB
+TABLE_COLUMNS = ("id", "cls", "x", "y", "z", "state", "first_seen_s", "discovered_s", "dwell_s", "score")
+
+
+@dataclass
+class MapParams:
+    """Knobs of the OOI map (the stage fills them from OOIConfig)."""
+
+    confident_score: float = 0.5  # a search result counts as evidence at or above this score
+    dwell_time: float = 1.0  # s, a confident run / a current run this long is a dwell / a discovery
+    dwell_gap: float = 0.5  # s, a run survives gaps up to this long
+    type_min_dwells: int = 1  # confident dwells a class needs before it can be the type
+    candidate_min_score: float = 0.5  # candidates scoring less (or background) make no instance
+    instance_radius: float = 0.3  # m, a candidate this close to an instance is that instance
+    current_radius: float = 0.15  # m, an instance with a hot-slice voxel this close is current
+    lost_alert_after: float = 3.0  # s without a head pose before the alert
+
+
+@dataclass
+class TypeEvidence:
+    """Evidence that one class is the subject's object type."""
+
+    score: float = 0.0  # accumulated score of confident search results during dwells
+    dwells: int = 0  # confident dwells
+    last_t: float = 0.0  # s, latest evidence
+
+    def to_dict(self) -> dict:
+        return {"score": round(self.score, 4), "dwells": self.dwells, "last_t": round(self.last_t, 3)}
+
+
+@dataclass
+class Instance:
+    """One object of the agent's view, with its discovery state."""
+
+    id: int
+    position_world: NDArray[np.float64]  # (3,) metres, running mean of its candidates' centroids
+    votes: dict[str, float] = field(default_factory=dict)  # summed candidate class scores
+    n_seen: int = 0  # candidate passes that found it
+    first_seen: float = 0.0  # s
+    discovered_at: Optional[float] = None  # s, when its current run reached the dwell time
+    dwell_total: float = 0.0  # s, total time current
+    is_current: bool = False
+    run: float = 0.0  # s, length of the current run
+    last_current: Optional[float] = None  # s
+
+    @property
+    def cls(self) -> str:
+        """Its class: the most votes other than background (background when it has no other)."""
+        votes = {c: s for c, s in self.votes.items() if c != BACKGROUND}
+        return max(votes, key=votes.get) if votes else BACKGROUND
+
+    @property
+    def score(self) -> float:
+        """Mean score of its class over the passes that saw it."""
+        return self.votes.get(self.cls, 0.0) / max(self.n_seen, 1)
+
+    @property
+    def state(self) -> str:
+        if self.is_current:
+            return CURRENT
+        return DISCOVERED if self.discovered_at is not None else UNDISCOVERED
+
+    def row(self) -> dict:
+        x, y, z = (round(float(a), 3) for a in self.position_world)
+        return {"id": self.id, "cls": self.cls, "x": x, "y": y, "z": z, "state": self.state,
+                "first_seen_s": round(self.first_seen, 3),
+                "discovered_s": None if self.discovered_at is None else round(self.discovered_at, 3),
+                "dwell_s": round(self.dwell_total, 3), "score": round(self.score, 4)}
+
+
+class OOIMap:
+    """Type inference, instances and their states, and the event log of one search mission."""
+
+    def __init__(self, params: MapParams = MapParams()) -> None:
+        self.p = params
+        self.evidence: dict[str, TypeEvidence] = {}
+        self.ooi_type: Optional[str] = None
+        self.instances_all: list[Instance] = []
+        self.events: list[dict] = []
+        self._run_cls: Optional[str] = None
+        self._run_start = self._run_last = 0.0
+        self._run_scores: list[float] = []
+        self._run_counted = False
+        self._lost_since: Optional[float] = None
+        self._alerted = False
+        self._next_id = 0
+
+    # ------------------------------------------------------------ type
+    def add_search(self, res: SliceSearchResult) -> None:
+        """Feed one slice-search result (in frame order) into the type evidence."""
+        t, c, s = res.timestamp, res.best_class, res.best_score
+        confident = c is not None and s >= self.p.confident_score
+        if self._run_cls is not None:
+            if t - self._run_last > self.p.dwell_gap or (confident and c != self._run_cls):
+                self._run_cls = None  # the run ended
+            elif not confident:
+                return  # a short unconfident gap does not end the run
+        if not confident:
+            return
+        if self._run_cls is None:
+            self._run_cls, self._run_start, self._run_scores, self._run_counted = c, t, [], False
+        self._run_last = t
+        self._run_scores.append(s)
+        if not self._run_counted and t - self._run_start >= self.p.dwell_time:
+            ev = self.evidence.setdefault(c, TypeEvidence())
+            ev.dwells += 1
+            ev.score += float(sum(self._run_scores))
+            ev.last_t = t
+            self._run_counted = True
+            self._update_type(t, res.frame_index)
+        elif self._run_counted:
+            ev = self.evidence[c]
+            ev.score += s
+            ev.last_t = t
+            self._update_type(t, res.frame_index)
+
+    def _update_type(self, t: float, frame_index: int) -> None:
+        ok = {c: e for c, e in self.evidence.items() if e.dwells >= self.p.type_min_dwells}
+        if not ok:
+            return
+        best = max(ok, key=lambda c: ok[c].score)
+        if best != self.ooi_type:
+            prev, self.ooi_type = self.ooi_type, best
+            self._event("ooi_type", t, frame_index, cls=best, previous=prev,
+                        evidence={c: e.to_dict() for c, e in self.evidence.items()})
+
+    # ------------------------------------------------------------ instances
+    def add_candidates(self, candidates: list[Candidate], t: float) -> None:
+        """Merge one pass of classified candidates into the instances (by world position)."""
+        for cand in candidates:
+            c, s = cand.best
+            if c is None or s < self.p.candidate_min_score or cand.scores.get(BACKGROUND, 0.0) > s:
+                continue
+            inst = self._nearest(cand.position_world)
+            if inst is None:
+                inst = Instance(self._next_id, np.asarray(cand.position_world, dtype=np.float64).copy(), first_seen=t)
+                self._next_id += 1
+                self.instances_all.append(inst)
+            else:
+                k = inst.n_seen
+                inst.position_world = (inst.position_world * k + cand.position_world) / (k + 1)
+            inst.n_seen += 1
+            for cc, ss in cand.scores.items():
+                inst.votes[cc] = inst.votes.get(cc, 0.0) + float(ss)
+
+    def _nearest(self, pos: NDArray) -> Optional[Instance]:
+        if not self.instances_all:
+            return None
+        d = [float(np.linalg.norm(i.position_world - pos)) for i in self.instances_all]
+        k = int(np.argmin(d))
+        return self.instances_all[k] if d[k] <= self.p.instance_radius else None
+
+    def update_attention(self, hot_centres: Optional[NDArray], t: float, dt: float, frame_index: int = -1) -> None:
+        """Mark instances near the hot slice's voxels (N, 3) world as current (None/empty: none are)."""
+        hot = None if hot_centres is None or len(hot_centres) == 0 else np.asarray(hot_centres, dtype=np.float64)
+        for inst in self.instances_all:
+            near = hot is not None and float(np.min(np.sum((hot - inst.position_world) ** 2, axis=1))) <= self.p.current_radius ** 2
+            inst.is_current = near
+            if near:
+                if inst.last_current is None or t - inst.last_current > self.p.dwell_gap:
+                    inst.run = 0.0
+                else:
+                    inst.run += t - inst.last_current
+                    inst.dwell_total += t - inst.last_current
+                inst.last_current = t
+                if inst.discovered_at is None and inst.run >= self.p.dwell_time:
+                    inst.discovered_at = t
+                    if inst.cls == self.ooi_type:
+                        self._event("instance_discovered", t, frame_index, **self._inst_info(inst))
+
+    def _inst_info(self, inst: Instance) -> dict:
+        return {"id": inst.id, "cls": inst.cls, "position": [round(float(a), 3) for a in inst.position_world],
+                "discovered": f"{self.n_discovered}/{len(self.instances)}"}
+
+    # ------------------------------------------------------------ subject
+    def update_subject(self, present: bool, t: float, frame_index: int = -1) -> None:
+        """Whether the subject's head is tracked now; raises the alert once per absence."""
+        self._last_t = t
+        if present:
+            self._lost_since, self._alerted = None, False
+            return
+        if self._lost_since is None:
+            self._lost_since = t
+        if not self._alerted and t - self._lost_since >= self.p.lost_alert_after and self.ooi_type is not None:
+            left = [i for i in self.instances if i.discovered_at is None]
+            if left:
+                self._alerted = True
+                self._event("subject_lost", t, frame_index, alert=True, lost_s=round(t - self._lost_since, 3),
+                            cls=self.ooi_type, undiscovered=[self._inst_info(i) for i in left])
+
+    @property
+    def lost_for(self) -> float:
+        """Seconds the subject has been out of view at the last update (0 when present)."""
+        return 0.0 if self._lost_since is None else max(self._last_t - self._lost_since, 0.0)
+
+    @property
+    def alert(self) -> bool:
+        return self._alerted
+
+    # ------------------------------------------------------------ results
+    @property
+    def instances(self) -> list[Instance]:
+        """Instances of the subject's type ([] while the type is unknown)."""
+        return [i for i in self.instances_all if self.ooi_type is not None and i.cls == self.ooi_type]
+
+    @property
+    def n_discovered(self) -> int:
+        return sum(i.discovered_at is not None for i in self.instances)
+
+    def table(self) -> list[dict]:
+        """One row per instance of the type: id, cls, x, y, z (world, m), state, first_seen_s, discovered_s, dwell_s."""
+        return [i.row() for i in self.instances]
+
+    def to_csv(self, path: Union[str, Path, None] = None) -> str:
+        """The instance table as CSV text (written to `path` when given)."""
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=TABLE_COLUMNS, lineterminator="\n")
+        w.writeheader()
+        for r in self.table():
+            w.writerow({k: ("" if v is None else v) for k, v in r.items()})
+        if path is not None:
+            Path(path).write_text(buf.getvalue())
+        return buf.getvalue()
+
+    def _event(self, kind: str, t: float, frame_index: int, **info) -> None:
+        self.events.append({"event": kind, "t": round(float(t), 3), "frame": int(frame_index), **info})
+
+    _last_t = 0.0

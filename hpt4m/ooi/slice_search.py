@@ -1,0 +1,279 @@
+"""Slice search: classify the attention ROI cut at several gradient-slice levels and keep the best (thesis 4.3).
+
+The 100% slice is the whole gaze envelope and, with objects clustered together, holds several of them;
+cutting the same map at 80, 60, 40, 20% sifts it down to the hottest core. Every level's hottest ROI is
+cropped (masked to its cluster) and all crops go to the classifier in one batch; the level and class with
+the best non-background score win.
+
+`slice_search(view, color, classifier)` is the pure step. `SliceSearcher` runs it off the frame loop: a
+worker thread takes the latest request (older unserved ones are dropped), so a slow classifier never
+stalls tracking; results come back tagged with the frame index they belong to. `mode="sync"` runs each
+request at once, for tests and evaluations.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Optional, Protocol, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ConfigError
+from ..thermal.slicing import ROI
+from .classify import BACKGROUND, MIN_CROP_PX, Classifier
+
+DEFAULT_LEVELS = (100.0, 80.0, 60.0, 40.0, 20.0)
+
+
+class Cutter(Protocol):
+    """Anything that cuts ROIs at a slice level: a thermal SliceView, or a test double built from boxes."""
+
+    def cut(self, slice_percent: float) -> list[ROI]: ...
+
+
+@dataclass
+class LevelResult:
+    """What one slice level gave: its hottest ROI (None when the level has none) and its class scores."""
+
+    level: float  # slice level, %
+    roi: Optional[ROI]
+    scores: dict[str, float] = field(default_factory=dict)  # {} when nothing was classified
+    reason: str = ""  # why there are no scores ("no ROI", "ROI 2x3 px is too small"); "" when classified
+
+    @property
+    def best(self) -> tuple[Optional[str], float]:
+        """(class, score) of the best non-background class, (None, 0) without scores."""
+        return best_class(self.scores)
+
+
+@dataclass
+class SliceSearchResult:
+    """The outcome of one slice search."""
+
+    frame_index: int  # the frame the ROI came from (results arrive later than that in async mode)
+    timestamp: float  # seconds, of that frame
+    levels: list[LevelResult]  # one per requested level, in request order
+    best_level: Optional[float] = None  # %, the level whose class won; None when nothing was classified
+    best_class: Optional[str] = None  # the winning non-background class
+    best_score: float = 0.0
+    reason: str = ""  # "" when classified, else why not ("no ROI at any level")
+    ms: float = 0.0  # time the search took (cut + crop + classify)
+
+    def table(self) -> dict[float, dict[str, float]]:
+        """{level: {class: score}} of the classified levels."""
+        return {lv.level: dict(lv.scores) for lv in self.levels if lv.scores}
+
+
+def best_class(scores: dict[str, float]) -> tuple[Optional[str], float]:
+    """(class, score) with the highest score other than background; (None, 0.0) for no scores."""
+    best, best_s = None, 0.0
+    for c, s in scores.items():
+        if c != BACKGROUND and (best is None or s > best_s):
+            best, best_s = c, float(s)
+    return best, best_s
+
+
+def check_levels(levels: Sequence[float]) -> tuple[float, ...]:
+    """Slice levels as floats in (0, 100]; ConfigError saying what came otherwise."""
+    out = tuple(float(x) for x in levels)
+    if not out or any(not (0.0 < x <= 100.0) for x in out):
+        raise ConfigError(f"slice levels must be a non-empty list of percentages in (0, 100], got {list(levels)}")
+    return out
+
+
+def crop_roi(color: NDArray[np.uint8], roi: ROI) -> tuple[Optional[NDArray[np.uint8]], Optional[NDArray[np.bool_]], str]:
+    """(crop, mask, "") of an ROI's box in `color` (H, W, 3), clipped to the image; (None, None, why) when the
+    clipped box is under MIN_CROP_PX on a side (an ROI at the image edge or off-screen) or its mask is empty."""
+    H, W = color.shape[:2]
+    u0, v0, u1, v1 = (int(x) for x in roi.box)
+    cu0, cv0, cu1, cv1 = max(u0, 0), max(v0, 0), min(u1, W), min(v1, H)
+    if cu1 - cu0 < MIN_CROP_PX or cv1 - cv0 < MIN_CROP_PX:
+        return None, None, f"ROI {max(cu1 - cu0, 0)}x{max(cv1 - cv0, 0)} px in the image is too small to classify"
+    crop = color[cv0:cv1, cu0:cu1]
+    mask = None
+    m = getattr(roi, "mask", None)
+    if m is not None and np.asarray(m).shape == (v1 - v0, u1 - u0):
+        mask = np.asarray(m, dtype=bool)[cv0 - v0 : cv1 - v0, cu0 - u0 : cu1 - u0]
+        if not mask.any():
+            return None, None, "ROI mask has no pixel in the image"
+    return crop, mask, ""
+
+
+def slice_search(
+    view: Optional[Cutter],
+    color: NDArray[np.uint8],
+    classifier: Classifier,
+    *,
+    levels: Sequence[float] = DEFAULT_LEVELS,
+    masked: bool = True,
+    frame_index: int = -1,
+    timestamp: float = 0.0,
+) -> SliceSearchResult:
+    """Classify the hottest ROI of each slice level of `view` in one batch; keep the best level and class.
+
+    view: the frame's slice view (thermal.ThermalMap.slice_view()); None = no map yet.
+    color: (H, W, 3) uint8 RGB of the frame the view was projected into.
+    masked: grey out the box pixels outside the ROI's cluster (what makes the levels differ inside one box).
+    Never raises for a missing, empty or off-screen ROI: those levels get a reason and no scores.
+    """
+    t0 = time.perf_counter()
+    levels = check_levels(levels)
+    results = [LevelResult(lv, None) for lv in levels]
+    crops, masks, which = [], [], []
+    for res in results:
+        rois = view.cut(res.level) if view is not None else []
+        if not rois:
+            res.reason = "no ROI"
+            continue
+        res.roi = rois[0]
+        crop, mask, why = crop_roi(color, res.roi)
+        if crop is None:
+            res.reason = why
+            continue
+        crops.append(crop)
+        masks.append(mask if masked else None)
+        which.append(res)
+    if crops:
+        for res, scores in zip(which, classifier.classify_batch(crops, masks)):
+            res.scores = scores
+    out = SliceSearchResult(frame_index, timestamp, results)
+    for res in results:
+        c, s = res.best
+        if c is not None and (out.best_class is None or s > out.best_score):
+            out.best_level, out.best_class, out.best_score = res.level, c, s
+    if out.best_class is None:
+        out.reason = "no ROI at any level" if all(r.roi is None for r in results) else (
+            "; ".join(sorted({r.reason for r in results if r.reason})) or "only background")
+    out.ms = (time.perf_counter() - t0) * 1e3
+    return out
+
+
+@dataclass
+class _Request:
+    view: Optional[Cutter]
+    color: NDArray[np.uint8]
+    frame_index: int
+    timestamp: float
+
+
+class SliceSearcher:
+    """Runs slice searches for a stream of frames, off the caller's thread (`mode="async"`) or inline ("sync").
+
+    submit(view, color, frame_index, timestamp) hands over the newest ROI; in async mode a pending request
+    not yet started is replaced (only the latest matters). latest() returns the newest finished result
+    (tagged with its frame index), poll() the finished results not yet collected, oldest first.
+    """
+
+    def __init__(self, classifier: Classifier, *, levels: Sequence[float] = DEFAULT_LEVELS, masked: bool = True,
+                 mode: str = "async") -> None:
+        if mode not in ("async", "sync"):
+            raise ConfigError(f"slice search mode must be async or sync, got {mode!r}")
+        self.classifier = classifier
+        self.levels = check_levels(levels)
+        self.masked = masked
+        self.mode = mode
+        self.errors: list[str] = []  # classifier failures in the worker (it keeps running)
+        self.dropped = 0  # requests replaced before they started
+        self._cv = threading.Condition()
+        self._pending: Optional[_Request] = None
+        self._done: list[SliceSearchResult] = []
+        self._latest: Optional[SliceSearchResult] = None
+        self._busy = False
+        self._closed = False
+        self._thread: Optional[threading.Thread] = None
+        if mode == "async":
+            self._thread = threading.Thread(target=self._work, name="hpt4m-slice-search", daemon=True)
+            self._thread.start()
+
+    def _run(self, req: _Request) -> SliceSearchResult:
+        return slice_search(req.view, req.color, self.classifier, levels=self.levels, masked=self.masked,
+                            frame_index=req.frame_index, timestamp=req.timestamp)
+
+    def _finish(self, res: SliceSearchResult) -> None:
+        self._done.append(res)
+        del self._done[:-64]  # an uncollected backlog is bounded
+        if self._latest is None or res.frame_index >= self._latest.frame_index:
+            self._latest = res
+
+    def _work(self) -> None:
+        while True:
+            with self._cv:
+                while self._pending is None and not self._closed:
+                    self._cv.wait()
+                if self._closed:
+                    return
+                req, self._pending, self._busy = self._pending, None, True
+            try:
+                res = self._run(req)
+            except Exception as e:  # a failing classifier must not kill the worker; the stage reports it
+                res = None
+                self.errors.append(f"frame {req.frame_index}: {type(e).__name__}: {e}")
+                del self.errors[:-16]
+            with self._cv:
+                self._busy = False
+                if res is not None:
+                    self._finish(res)
+                self._cv.notify_all()
+
+    def submit(self, view: Optional[Cutter], color: NDArray[np.uint8], frame_index: int, timestamp: float) -> Optional[SliceSearchResult]:
+        """Queue (async: returns None) or run (sync: returns the result) a search of this frame's ROIs."""
+        req = _Request(view, color, int(frame_index), float(timestamp))
+        if self.mode == "sync":
+            res = self._run(req)
+            with self._cv:
+                self._finish(res)
+            return res
+        with self._cv:
+            if self._closed:
+                raise RuntimeError("SliceSearcher is closed")
+            if self._pending is not None:
+                self.dropped += 1
+            self._pending = req
+            self._cv.notify_all()
+        return None
+
+    @property
+    def busy(self) -> bool:
+        """A request is running or waiting."""
+        with self._cv:
+            return self._busy or self._pending is not None
+
+    def latest(self) -> Optional[SliceSearchResult]:
+        with self._cv:
+            return self._latest
+
+    def poll(self) -> list[SliceSearchResult]:
+        """Finished results not collected yet, oldest first."""
+        with self._cv:
+            out, self._done = self._done, []
+            return out
+
+    def wait(self, timeout: float = 10.0) -> bool:
+        """Block until no request is running or waiting (True) or the timeout passes (False)."""
+        end = time.monotonic() + timeout
+        with self._cv:
+            while self._busy or self._pending is not None:
+                left = end - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cv.wait(left)
+            return True
+
+    def close(self) -> None:
+        """Stop the worker (a running search finishes first)."""
+        with self._cv:
+            self._closed = True
+            self._pending = None
+            self._cv.notify_all()
+        if self._thread is not None:
+            self._thread.join(timeout=10.0)
+            self._thread = None
+
+    def __enter__(self) -> "SliceSearcher":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

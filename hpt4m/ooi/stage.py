@@ -1,0 +1,203 @@
+"""The OOI stage the engine calls after the ROIs: slice search, OOI map, candidates and frontiers.
+
+`OOIStage(config, thermal=engine.thermal).update(frame, result) -> OOIResult` once per frame. The slice
+search runs on a worker thread (ooi.search_mode: async) so a slow classifier never stalls the frame loop,
+and the candidate pass over the agent's whole view, which costs about a second, runs on its own thread
+every `candidate_every` frames; their results are applied when ready, tagged with their frame. In sync
+mode both run inline, for tests and evaluations.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..config import Config
+from ..thermal.slicing import ROI, slice_threshold
+from ..types import Frame
+from .candidates import Candidate, CandidateParams, classify_candidates, find_candidates
+from .classify import Classifier, make_classifier
+from .frontiers import FrontierMap, FrontierResult
+from .ooi_map import Instance, MapParams, OOIMap, TypeEvidence
+from .slice_search import SliceSearcher, SliceSearchResult
+
+
+@dataclass
+class OOIResult:
+    """What the OOI stage made of one frame."""
+
+    frame_index: int
+    search: Optional[SliceSearchResult]  # the newest finished slice search (its own frame_index may be older)
+    ooi_type: Optional[str]  # the subject's inferred object type; None until there is evidence
+    evidence: dict[str, TypeEvidence]  # per class
+    instances: list[Instance]  # instances of the type, with states
+    n_discovered: int
+    events: list[dict] = field(default_factory=list)  # events raised at this frame
+    frontiers: Optional[FrontierResult] = None  # the latest frontier update
+    subject_lost_s: float = 0.0  # seconds without a head pose
+    alert: bool = False  # the subject left while instances are undiscovered
+    candidates_frame: int = -1  # frame of the candidate pass the instances come from (-1: none yet)
+    errors: list[str] = field(default_factory=list)  # worker failures (classifier errors), newest last
+
+    @property
+    def discovered_ratio(self) -> str:
+        """"2/3": discovered instances of the type / all of them."""
+        return f"{self.n_discovered}/{len(self.instances)}"
+
+
+class _FixedROIs:
+    """A cutter that returns the engine's ROIs at every level (no thermal map given: a one-level search)."""
+
+    def __init__(self, rois: list[ROI]) -> None:
+        self.rois = rois
+
+    def cut(self, slice_percent: float) -> list[ROI]:
+        return self.rois
+
+
+def map_params(cfg) -> MapParams:
+    """MapParams from an OOIConfig."""
+    return MapParams(confident_score=cfg.confident_score, dwell_time=cfg.dwell_time, dwell_gap=cfg.dwell_gap,
+                     type_min_dwells=cfg.type_min_dwells, candidate_min_score=cfg.candidate_min_score,
+                     instance_radius=cfg.instance_radius, current_radius=cfg.current_radius,
+                     lost_alert_after=cfg.lost_alert_after)
+
+
+def candidate_params(cfg, body_radius: float = 0.35) -> CandidateParams:
+    """CandidateParams from an OOIConfig."""
+    return CandidateParams(stride=cfg.candidate_stride, voxel=cfg.candidate_voxel, plane_distance=cfg.plane_distance,
+                           plane_noise_at_1m=cfg.plane_noise_at_1m, plane_min_points=cfg.plane_min_points,
+                           max_planes=cfg.max_planes, cluster_eps=cfg.cluster_eps,
+                           cluster_min_points=cfg.cluster_min_points, min_size=cfg.candidate_min_size,
+                           max_size=cfg.candidate_max_size, body_radius=body_radius, depth_max=cfg.candidate_depth_max)
+
+
+class OOIStage:
+    """Composes slice search, OOI map, object candidates and frontiers; implements the engine's OOIStage hook."""
+
+    def __init__(self, config: Optional[Config] = None, *, classifier: Optional[Classifier] = None,
+                 thermal: Any = None, mode: Optional[str] = None) -> None:
+        self.config = config if config is not None else Config()
+        cfg = self.config.ooi
+        self.classifier = classifier if classifier is not None else make_classifier(cfg)
+        self.thermal = thermal  # a ThermalMap: slice_view() gives every level; None = the engine's ROIs only
+        self.mode = mode or cfg.search_mode
+        self.searcher = SliceSearcher(self.classifier, levels=cfg.slice_levels, masked=cfg.search_masked, mode=self.mode)
+        self.map = OOIMap(map_params(cfg))
+        self.frontier_map = FrontierMap(cfg.frontier_cell)
+        self._frontiers: Optional[FrontierResult] = None
+        self._last_search = self._last_cand = self._last_frontier = None
+        self._last_t: Optional[float] = None
+        self._cand_thread: Optional[threading.Thread] = None
+        self._cand_ready: Optional[tuple[int, float, list[Candidate]]] = None
+        self._cand_frame = -1
+        self._cand_lock = threading.Lock()
+        self.errors: list[str] = []
+
+    # ------------------------------------------------------------ pieces
+    def _candidates(self, frame: Frame, T_wc: NDArray, T_ch: Optional[NDArray], up: NDArray) -> None:
+        try:
+            body = max(self.config.thermal.body_radius, 0.3)
+            cands = find_candidates(frame, T_wc, T_camera_head=T_ch, up_world=up,
+                                    params=candidate_params(self.config.ooi, body))
+            classify_candidates(cands, frame.color, self.classifier, masked=self.config.ooi.search_masked)
+        except Exception as e:  # keep the stage alive; report it
+            self.errors.append(f"candidates frame {frame.index}: {type(e).__name__}: {e}")
+            return
+        with self._cand_lock:
+            self._cand_ready = (frame.index, frame.timestamp, cands)
+
+    def _up_world(self, T_wc: NDArray) -> NDArray:
+        if np.allclose(T_wc, np.eye(4)):  # no camera pose: the configured up direction, camera frame
+            return np.asarray(self.config.thermal.up_camera, dtype=np.float64)
+        return np.array([0.0, 0.0, 1.0])
+
+    def hot_centres(self, result: Any) -> NDArray:
+        """(N, 3) world centres of the subject's hot slice: heat >= the current_slice threshold and current_min_heat."""
+        heat = np.asarray(result.voxel_heat)
+        if len(heat) == 0:
+            return np.zeros((0, 3))
+        cfg = self.config.ooi
+        thr = max(slice_threshold(heat, cfg.current_slice), cfg.current_min_heat)
+        return np.asarray(result.voxel_centres)[heat >= thr]
+
+    # ------------------------------------------------------------ the hook
+    def update(self, frame: Frame, result: Any) -> OOIResult:
+        """One frame: submit a slice search, apply finished work, update states, events and frontiers."""
+        cfg = self.config.ooi
+        t, idx = float(frame.timestamp), int(frame.index)
+        dt = 0.0 if self._last_t is None else max(t - self._last_t, 0.0)
+        self._last_t = t
+        n_events = len(self.map.events)
+        pose = getattr(result, "pose", None)
+        T_wc = np.asarray(getattr(result, "T_world_camera", np.eye(4)), dtype=np.float64)
+
+        # slice search of the attention ROI
+        rois = list(getattr(result, "rois", []) or [])
+        if pose is not None and rois and (self._last_search is None or idx - self._last_search >= cfg.search_every):
+            view = self.thermal.slice_view() if self.thermal is not None else None
+            self.searcher.submit(view if view is not None else _FixedROIs(rois), frame.color, idx, t)
+            self._last_search = idx
+        for res in self.searcher.poll():
+            self.map.add_search(res)
+
+        # candidates from the agent's own view, at a low rate
+        if self._cand_thread is None or not self._cand_thread.is_alive():
+            if self._last_cand is None or idx - self._last_cand >= cfg.candidate_every:
+                self._last_cand = idx
+                T_ch = None if pose is None else np.asarray(pose.T_camera_head)
+                args = (frame, T_wc, T_ch, self._up_world(T_wc))
+                if self.mode == "sync":
+                    self._candidates(*args)
+                else:
+                    self._cand_thread = threading.Thread(target=self._candidates, args=args, daemon=True,
+                                                         name="hpt4m-candidates")
+                    self._cand_thread.start()
+        with self._cand_lock:
+            ready, self._cand_ready = self._cand_ready, None
+        if ready is not None:
+            self._cand_frame = ready[0]
+            self.map.add_candidates(ready[2], ready[1])
+            if self.map.ooi_type is None:
+                pass  # instances wait for the type; their states are tracked meanwhile
+
+        # instance states, subject presence
+        self.map.update_attention(self.hot_centres(result) if pose is not None else None, t, dt, idx)
+        self.map.update_subject(pose is not None, t, idx)
+
+        # frontiers
+        if self._last_frontier is None or idx - self._last_frontier >= cfg.frontier_every:
+            self._last_frontier = idx
+            self.frontier_map.add_reached(getattr(result, "voxel_centres", None))
+            self._frontiers = self.frontier_map.frontiers(getattr(result, "points", None))
+
+        insts = self.map.instances
+        return OOIResult(
+            frame_index=idx, search=self.searcher.latest(), ooi_type=self.map.ooi_type,
+            evidence=dict(self.map.evidence), instances=insts,
+            n_discovered=sum(i.discovered_at is not None for i in insts), events=self.map.events[n_events:],
+            frontiers=self._frontiers, subject_lost_s=self.map.lost_for, alert=self.map.alert,
+            candidates_frame=self._cand_frame, errors=(self.errors + self.searcher.errors)[-8:],
+        )
+
+    def finish(self, timeout: float = 30.0) -> None:
+        """Wait for the running search and candidate pass (evaluations call this before reading the map)."""
+        self.searcher.wait(timeout)
+        for res in self.searcher.poll():
+            self.map.add_search(res)
+        if self._cand_thread is not None:
+            self._cand_thread.join(timeout)
+
+    def close(self) -> None:
+        self.searcher.close()
+        if self._cand_thread is not None:
+            self._cand_thread.join(timeout=30.0)
+
+
+def make_ooi_stage(config: Config, thermal: Any = None) -> Optional[OOIStage]:
+    """The stage the engine builds by default (None when ooi.stage is off)."""
+    return OOIStage(config, thermal=thermal) if config.ooi.stage else None
