@@ -1,4 +1,8 @@
-"""Live OpenNI2 devices (`openni2:`, `openni2:URI`) and `.oni` playback through the `openni` package.
+"""Live OpenNI2 devices (`openni2:`, `openni2:URI`) through the `openni` package; `.oni` files.
+
+`.oni` files are read by HPT4M's own reader (oni_file.py), always: Debian's OniFile driver delivers no frame
+from recordings without an `xnCropping` record, which OpenNI2's Recorder omits for devices such as Dummy
+(details in oni_file.py). Recordings are still made with the real OpenNI2 Recorder (`record_oni`).
 
 Debian ships only libOpenNI2.so.0 and OpenNI2/Drivers in the multiarch lib dir, while `openni` wants a folder
 holding libOpenNI2.so *and* OpenNI2/Drivers; `library_dir()` builds such a folder of symlinks under the cache dir.
@@ -72,7 +76,11 @@ def _init():
 
 
 class OpenNI2Source(FrameSource):
-    """A live OpenNI2 device or an .oni file; depth registered to colour when the device supports it."""
+    """A live OpenNI2 device; depth registered to colour when the device supports it.
+
+    `oni=` (OpenNI2's own playback) is kept for recordings that carry cropping records, but nothing in HPT4M
+    uses it: open_oni() reads every .oni file with oni_file.OniFileSource (see the module docstring).
+    """
 
     def __init__(self, uri: str, *, oni: Optional[Path] = None, realtime: bool = False, timeout: float = 2.0) -> None:
         super().__init__()
@@ -209,8 +217,12 @@ class OpenNI2Source(FrameSource):
         return d
 
 
-def record_oni(uri: str, path: Path, frames: int) -> None:
-    """Record `frames` frames of device `uri` (e.g. "Dummy") into an .oni file with OpenNI2's recorder."""
+def record_oni(uri: str, path: Path, frames: int) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """Record `frames` frames of device `uri` (e.g. "Dummy") into an .oni file with OpenNI2's recorder.
+
+    Returns what the device delivered meanwhile: (timestamp µs, depth uint16 (H, W), colour uint8 (H, W, 3)) per
+    frame pair, so a recording can be checked against the live frames.
+    """
     o = _init()
     dev = o.Device(uri.encode())
     ds, cs = dev.create_depth_stream(), dev.create_color_stream()
@@ -220,11 +232,15 @@ def record_oni(uri: str, path: Path, frames: int) -> None:
     rec.start()
     ds.start()
     cs.start()
+    live = []
     for _ in range(frames):
-        ds.read_frame()
-        cs.read_frame()
+        df, cf = ds.read_frame(), cs.read_frame()
+        depth = np.frombuffer(df.get_buffer_as_uint16(), dtype=np.uint16)[: df.height * df.width]
+        color = np.frombuffer(cf.get_buffer_as_uint8(), dtype=np.uint8)[: cf.height * cf.width * 3]
+        live.append((int(df.timestamp), depth.reshape(df.height, df.width).copy(), color.reshape(cf.height, cf.width, 3).copy()))
     rec.stop()
     rec.close()
+    return live
 
 
 def open_device(rest: str, **options: Any) -> OpenNI2Source:
@@ -236,15 +252,14 @@ def open_device(rest: str, **options: Any) -> OpenNI2Source:
     return OpenNI2Source(rest, timeout=timeout)
 
 
-def open_oni(path: Path, **options: Any) -> OpenNI2Source:
+def open_oni(path: Path, **options: Any):
+    """An .oni file, read by oni_file.OniFileSource (not OpenNI2's playback; see the module docstring)."""
+    from .oni_file import OniFileSource
+
     realtime = bool(options.pop("realtime", False))
     if options:
         raise SourceError(f"{path}: unknown option(s) for an .oni file: {', '.join(options)}")
-    with open(path, "rb") as f:
-        magic = f.read(4)
-    if magic != b"NI10":
-        raise SourceError(f"{path}: not an OpenNI2 recording (starts with {magic!r}, expected b'NI10'); corrupt or truncated?")
-    return OpenNI2Source(str(path), oni=path, realtime=realtime)
+    return OniFileSource(Path(path), realtime=realtime)
 
 
 register_scheme("openni2", open_device)

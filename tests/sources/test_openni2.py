@@ -79,3 +79,118 @@ def test_corrupt_oni_refused(tmp_path):
     bad.write_bytes(b"garbage" * 10)
     r = subprocess.run([sys.executable, "-m", "app.cli", "info", str(bad)], cwd=REPO, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "not an OpenNI2 recording" in r.stderr
+
+
+# --- .oni playback: recorded by OpenNI2's Recorder, read back by hpt4m.sources.oni_file (OpenNI2's OniFile
+# driver delivers no frame from Dummy recordings; see that module's docstring)
+
+N_REC = 10
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """A .oni of N_REC Dummy frames plus the live frames the device delivered while recording (live.npz)."""
+    d = tmp_path_factory.mktemp("oni")
+    oni, live = d / "dummy.oni", d / "live.npz"
+    r = py(f"""
+import os
+import numpy as np
+from pathlib import Path
+from hpt4m.sources.openni2 import record_oni
+frames = record_oni('Dummy', Path({str(oni)!r}), {N_REC})
+np.savez({str(live)!r}, ts=np.array([f[0] for f in frames]), depth=np.stack([f[1] for f in frames]),
+         color=np.stack([f[2] for f in frames]))
+os._exit(0)
+""")
+    assert r.returncode == 0, r.stderr
+    return oni, live
+
+
+def test_oni_playback_matches_live_frames(recorded):
+    import numpy as np
+
+    from hpt4m.sources import open_source
+
+    oni, live = recorded
+    ref = np.load(live)
+    with open_source(oni) as s:
+        # the recorder starts/stops depth and colour independently: a pair more or less than was read live
+        assert s.kind == "oni" and s.seekable and N_REC - 1 <= s.frame_count <= N_REC + 1
+        assert (s.intrinsics.width, s.intrinsics.height) == (320, 240) and s.fps == 30.0
+        frames = list(s)
+        assert len(frames) == s.frame_count and not s.skipped
+    # The recorder rebases timestamps to its first recorded frame (and may miss the first live frame), so
+    # align the start once: recorded frame 0 is live frame j0, then every later frame must match exactly.
+    rec_us = [round(f.timestamp * 1e6) for f in frames]
+    depth_m = ref["depth"].astype(np.float32) / np.float32(1000.0)
+    j0 = next(j for j in range(2) if np.array_equal(frames[0].depth, depth_m[j]))
+    by_ts = {int(t) - int(ref["ts"][j0]): i for i, t in enumerate(ref["ts"])}
+    matched = 0
+    for k, f in enumerate(frames):
+        assert f.index == k and f.depth.dtype == np.float32 and f.color.dtype == np.uint8
+        i = by_ts.get(rec_us[k])  # the live frame at this time
+        if i is None:
+            assert k >= len(ref["ts"]) - j0  # only a trailing frame recorded after the last live read
+            continue
+        assert np.array_equal(f.depth, depth_m[i]), f"frame {k} differs from live frame {i}"
+        assert np.array_equal(f.color, ref["color"][i])
+        matched += 1
+    assert matched >= N_REC - 1 and (ref["depth"] == 0).any() and (ref["depth"] > 0).any()
+    assert not np.array_equal(depth_m[0], depth_m[1])  # the Dummy pattern moves: a shifted match would fail
+    assert all(b.timestamp > a.timestamp for a, b in zip(frames, frames[1:]))
+
+
+def test_oni_seek_and_realtime_pacing(recorded):
+    import time
+
+    import numpy as np
+
+    from hpt4m.errors import SourceError
+    from hpt4m.sources import open_source
+
+    oni, _ = recorded
+    with open_source(oni) as s:
+        frames = list(s)
+        for k in (5, 0, len(frames) - 1, 2):
+            s.seek(k)
+            f = s.read()
+            assert f.index == k and f.timestamp == frames[k].timestamp and np.array_equal(f.depth, frames[k].depth)
+        with pytest.raises(SourceError, match="out of range"):
+            s.seek(len(frames))
+    span = frames[-1].timestamp - frames[0].timestamp
+    assert span > 0.1
+    with open_source(oni, realtime=True) as s:
+        t0 = time.monotonic()
+        n = sum(1 for _ in s)
+        took = time.monotonic() - t0
+    assert n == len(frames) and took >= 0.5 * span
+
+
+def test_truncated_oni_plays_frames_before_the_cut(recorded, tmp_path):
+    from hpt4m.errors import SourceError
+    from hpt4m.sources import open_source
+
+    oni, _ = recorded
+    data = oni.read_bytes()
+    cut = tmp_path / "cut.oni"
+    cut.write_bytes(data[: len(data) // 4])  # the data records fill only the first half of the file
+    with open_source(cut) as s:
+        frames = list(s)
+        assert 2 <= len(frames) < N_REC and len(frames) == s.frame_count
+        lost = [i for i, _ in s.skipped]
+        assert lost == list(range(len(frames), len(frames) + len(lost))) and lost
+        assert "truncated" in s.skipped[0][1]
+    head = tmp_path / "head.oni"
+    head.write_bytes(data[:1400])  # header and both streams' property records, no frame
+    with pytest.raises(SourceError, match="no complete depth and colour frames"):
+        open_source(head)
+
+
+def test_info_cli_on_recorded_oni(recorded):
+    oni, _ = recorded
+    r = subprocess.run([sys.executable, "-m", "app.cli", "info", str(oni), "--json"], cwd=REPO,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)
+    assert info["kind"] == "oni" and info["resolution"] == "320x240" and info["seekable"] is True
+    assert N_REC - 1 <= info["frames"] <= N_REC + 1 and info["codecs"] == {"depth": "16zT", "colour": "NONE"}
