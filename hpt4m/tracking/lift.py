@@ -86,7 +86,7 @@ def lift_ball(
         s_med = float(np.median(s[keep]))
         p = p[keep]
     c = s_med * d
-    if sphere_fit and mask is not None and len(p) >= 12:
+    if sphere_fit and mask is not None and len(p) >= 12 and r_px >= 5.0:  # smaller caps are too flat to fit
         c = fit_sphere(p, ball_radius, c)
     return c, ""
 

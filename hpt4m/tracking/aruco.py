@@ -1,0 +1,126 @@
+"""Head pose from ArUco markers on the helmet or on head-worn glasses (thesis 4.3.2), via cv2.aruco.
+
+Every configured marker has a pose in the head frame: its centre, and the heading of its outward
+normal about head z (0 = facing forward). The marker's own frame is OpenCV's (x right, y up as
+seen from the front, z out of the face). All detected markers' corners go into one PnP solve for
+T_camera_head; the depth image then corrects the translation (a small marker's PnP distance is
+poor, the depth camera's is not). The same One-Euro filter as the helmet tracker smooths the pose.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Optional
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from ..config import TrackerConfig
+from ..errors import ConfigError
+from ..geometry import rot_z, transform_points
+from ..types import Frame, HeadPose, TrackResult
+from .base import Tracker
+from .filter import PoseFilter
+
+# marker frame -> head frame for a marker facing forward: marker x = head y... as seen from the
+# front the viewer's right is the head's left (+y), up is +z, and the face normal is +x.
+_R_HEAD_MARKER_FRONT = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def marker_corners_head(position, yaw_deg: float, length: float) -> NDArray[np.float64]:
+    """(4, 3) corners of one marker in the head frame, in cv2.aruco's order (TL, TR, BR, BL)."""
+    h = length / 2.0
+    local = np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
+    R = rot_z(np.radians(yaw_deg)) @ _R_HEAD_MARKER_FRONT
+    return local @ R.T + np.asarray(position, dtype=np.float64)
+
+
+def aruco_dictionary(name: str):
+    """cv2.aruco predefined dictionary by name (e.g. DICT_4X4_50); ConfigError when unknown."""
+    code = getattr(cv2.aruco, name, None)
+    if not name.startswith("DICT_") or code is None:
+        known = ", ".join(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
+        raise ConfigError(f"tracker.aruco_dictionary: unknown ArUco dictionary {name!r}; known: {known}")
+    return cv2.aruco.getPredefinedDictionary(code)
+
+
+class ArucoTracker(Tracker):
+    """ArUco-marker head tracker behind the same interface as the helmet tracker."""
+
+    def __init__(self, cfg: TrackerConfig) -> None:
+        self.cfg = cfg
+        self.dictionary = aruco_dictionary(cfg.aruco_dictionary)
+        params = cv2.aruco.DetectorParameters()
+        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        self.detector = cv2.aruco.ArucoDetector(self.dictionary, params)
+        self.markers: dict[int, NDArray[np.float64]] = {}
+        for i, m in enumerate(cfg.aruco_markers):
+            try:
+                self.markers[int(m["id"])] = marker_corners_head(m["position"], float(m.get("yaw_deg", 0.0)), cfg.aruco_marker_length)
+            except (KeyError, TypeError, ValueError) as e:
+                raise ConfigError(f"tracker.aruco_markers[{i}]: expected {{id, position: [x, y, z], yaw_deg}}, got {m!r} ({e})") from None
+        self.filter = PoseFilter(min_cutoff=cfg.filter_min_cutoff, beta=cfg.filter_beta, d_cutoff=cfg.filter_d_cutoff)
+        self.reset()
+
+    def reset(self) -> None:
+        self.filter.reset()
+        self.last_ts: Optional[float] = None
+
+    def update(self, frame: Frame) -> TrackResult:
+        t0 = time.perf_counter()
+        gray = cv2.cvtColor(frame.color, cv2.COLOR_RGB2GRAY)
+        corners, ids, _ = self.detector.detectMarkers(gray)
+        timings = {"detect": (time.perf_counter() - t0) * 1e3}
+        obj, img, centres = [], [], []
+        if ids is not None:
+            for c, i in zip(corners, ids.reshape(-1)):
+                if int(i) in self.markers:
+                    obj.append(self.markers[int(i)])
+                    img.append(c.reshape(4, 2))
+                    centres.append(c.reshape(4, 2).mean(0))
+        if not obj:
+            return TrackResult(pose=None, reason="no ArUco marker in view", timings_ms=timings)
+        K = frame.intrinsics.K
+        objp = np.concatenate(obj).astype(np.float64)
+        imgp = np.concatenate(img).astype(np.float64)
+        # IPPE on the largest marker, then all corners together
+        big = int(np.argmax([cv2.contourArea(q.astype(np.float32)) for q in img]))
+        ok, rvec, tvec = cv2.solvePnP(obj[big], img[big].astype(np.float64), K, None, flags=cv2.SOLVEPNP_IPPE)
+        if not ok:
+            return TrackResult(pose=None, reason="PnP failed on the ArUco markers", timings_ms=timings)
+        if len(obj) > 1:
+            ok, rvec, tvec = cv2.solvePnP(objp, imgp, K, None, rvec, tvec, useExtrinsicGuess=True, flags=cv2.SOLVEPNP_ITERATIVE)
+        R = cv2.Rodrigues(rvec)[0]
+        t = tvec.reshape(3)
+        proj = cv2.projectPoints(objp, rvec, tvec, K, None)[0].reshape(-1, 2)
+        reproj = float(np.sqrt(((proj - imgp) ** 2).sum(1).mean()))
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = t
+        # depth correction: move the pose so the markers' centres sit on the measured depth
+        shifts = []
+        for o, q in zip(obj, img):
+            c_pnp = transform_points(T, o.mean(0)[None])[0]
+            poly = np.zeros(frame.shape, dtype=np.uint8)
+            cv2.fillConvexPoly(poly, q.astype(np.int32), 1)
+            z = frame.depth[poly > 0]
+            z = z[np.isfinite(z) & (z > 0)]
+            if len(z) >= 5:
+                zc = float(np.median(z))
+                shifts.append(c_pnp * (zc / c_pnp[2] - 1.0))  # along the ray through the marker centre
+        if shifts:
+            T[:3, 3] += np.mean(shifts, axis=0)
+        ts = frame.timestamp
+        if self.last_ts is None or ts - self.last_ts > self.cfg.lost_after:
+            self.filter.reset()
+        self.last_ts = ts
+        T_out = self.filter.update(T, ts) if self.cfg.filter else T
+        conf = float(np.clip(np.exp(-reproj / 2.0) * min(1.0, 0.5 + 0.25 * len(obj)), 0.0, 1.0))
+        timings["total"] = (time.perf_counter() - t0) * 1e3
+        centres_a = np.array(centres)
+        balls_px = np.column_stack([centres_a, np.full(len(centres_a), 0.5 * np.sqrt(cv2.contourArea(img[big].astype(np.float32))))])
+        return TrackResult(
+            pose=HeadPose(T_camera_head=T_out, confidence=conf, balls_used=len(obj), timestamp=ts),
+            balls_px=balls_px, ball_labels=[f"aruco {i}" for i in range(len(obj))], timings_ms=timings,
+        )
