@@ -167,7 +167,10 @@ class OOIStage:
 
         # instance states, subject presence
         self.map.update_attention(self.hot_centres(result) if pose is not None else None, t, dt, idx)
-        self.map.update_subject(pose is not None, t, idx)
+        # a ground-truth pose exists even when the subject has left; then the helmet's visibility decides
+        present = pose is not None and not (self.config.thermal.pose == "truth" and frame.truth is not None
+                                            and not frame.truth.helmet_visible)
+        self.map.update_subject(present, t, idx)
 
         # frontiers
         if self._last_frontier is None or idx - self._last_frontier >= cfg.frontier_every:

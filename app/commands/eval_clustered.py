@@ -1,0 +1,69 @@
+"""Evaluate clustered-OOI discrimination (thesis 4.3): slice search vs the 100% slice vs the instantaneous ROI.
+
+    hpt4m eval clustered synthetic:clustered --json out.json [--classifier onnx] [--model M.onnx] [--pose truth]
+
+Per dwell episode, the subject's object against the class chosen by (i) slice search, (ii) the 100% slice
+(the non-thermal map) and (iii) the instantaneous ROI; prints each accuracy and the thesis Table 1 style
+table (mean score of each class at each slice level while the subject looks at one object).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from .common import add_source_arguments, config_from_args, source_options
+
+HELP = "clustered OOIs vs ground truth: slice search / 100% slice / instant ROI accuracy, Table 1"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_source_arguments(p)
+    p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
+    p.add_argument("--frames", type=int, help="only the first N frames")
+    p.add_argument("--pose", choices=("tracked", "truth"), help="override thermal.pose")
+    p.add_argument("--classifier", choices=("classic", "onnx"), default="onnx", help="classifier (default onnx)")
+    p.add_argument("--model", help="override ooi.model (an ONNX model with its .yaml card)")
+    p.add_argument("--every", type=int, default=5, help="sample every N-th frame of a dwell (default 5)")
+    p.add_argument("--settle", type=float, default=1.5, help="skip this long at the start of each dwell (s, default 1.5)")
+    p.add_argument("--min-dwell", type=float, default=2.0, help="shortest episode (s, default 2)")
+    p.add_argument("--no-mask", action="store_true", help="classify whole ROI boxes (no greying outside the cluster)")
+    p.add_argument("--width", type=int, help="synthetic sources: render at this width (height keeps 4:3)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from hpt4m.config import save_config
+    from hpt4m.evaluation.clustered import METHODS, clustered_metrics, format_table, run_clustered
+    from hpt4m.sources import open_source
+
+    cfg = config_from_args(args)
+    if args.pose:
+        cfg.thermal.pose = args.pose
+    cfg.ooi.classifier = args.classifier
+    if args.model:
+        cfg.ooi.model = args.model
+    opts = source_options(args)
+    if args.width and (args.source.startswith("synthetic:") or args.source.endswith((".yaml", ".yml"))):
+        opts["width"], opts["height"] = args.width, args.width * 3 // 4
+    source = open_source(args.source, **opts)
+    try:
+        episodes, seconds = run_clustered(source, cfg, frames=args.frames, min_dwell=args.min_dwell, settle=args.settle,
+                                          every=args.every, masked=False if args.no_mask else None)
+    finally:
+        source.close()
+    levels = sorted({100.0, *map(float, cfg.ooi.slice_levels)})
+    m = clustered_metrics(episodes, levels)
+    metrics = {"source": args.source, "pose": cfg.thermal.pose, "classifier": cfg.ooi.classifier,
+               "model": cfg.ooi.model if cfg.ooi.classifier == "onnx" else None, "masked": not args.no_mask,
+               "seconds": round(seconds, 1), **m}
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(metrics, indent=2) + "\n")
+    save_config(cfg, out.with_suffix(".config.yaml"))
+    for target, rows in m["table"].items():
+        print(format_table(rows, levels, target) + "\n")
+    acc = m["accuracy"]
+    print(f"{args.source}: {m['episodes']} episodes, accuracy " + ", ".join(
+        f"{k} {'-' if acc[k] is None else f'{100 * acc[k]:.0f}%'}" for k in METHODS) + f" -> {out}")
+    return 0

@@ -1,0 +1,73 @@
+"""Evaluate the search mission (thesis 4.1): OOI type, discovery precision / recall, the hidden object's alert.
+
+    hpt4m eval search synthetic:search-room --json out.json [--pose truth] [--frames N] [--max-range 6]
+
+Writes ooi_type / true_type / type_right, precision, recall (discovered = the subject dwelt >= 1 s on it
+while it was visible from the head), hidden_flagged, the instance table and the events; the CSV of the
+instance table and the events JSON lines go next to it (out.instances.csv, out.events.jsonl).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from .common import add_source_arguments, config_from_args, source_options
+
+HELP = "search mission vs ground truth: OOI type, discovery precision / recall, hidden object flagged"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_source_arguments(p)
+    p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
+    p.add_argument("--frames", type=int, help="only the first N frames")
+    p.add_argument("--pose", choices=("tracked", "truth"), help="override thermal.pose (truth: mapping without tracking errors)")
+    p.add_argument("--classifier", choices=("classic", "onnx"), help="override ooi.classifier")
+    p.add_argument("--model", help="override ooi.model (an ONNX model with its .yaml card)")
+    p.add_argument("--max-range", type=float, metavar="M",
+                   help="synthetic sources: sensor depth range, and camera.depth_max (metres)")
+    p.add_argument("--width", type=int, help="synthetic sources: render at this width (height keeps 4:3)")
+    p.add_argument("--dwell", type=float, default=1.0, help="truth dwell time that counts as a discovery (s, default 1)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from hpt4m.config import save_config
+    from hpt4m.evaluation.search import run_search, search_metrics
+    from hpt4m.sources import open_source
+
+    cfg = config_from_args(args)
+    if args.pose:
+        cfg.thermal.pose = args.pose
+    if args.classifier:
+        cfg.ooi.classifier = args.classifier
+    if args.model:
+        cfg.ooi.model = args.model
+    opts = source_options(args)
+    if args.source.startswith("synthetic:") or args.source.endswith((".yaml", ".yml")):
+        if args.max_range:
+            opts["sensor"] = {"range": {"max_range": float(args.max_range)}}
+        if args.width:
+            opts["width"], opts["height"] = args.width, args.width * 3 // 4
+    if args.max_range:
+        cfg.camera.depth_max = float(args.max_range)
+    source = open_source(args.source, **opts)
+    try:
+        run_ = run_search(source, cfg, frames=args.frames)
+    finally:
+        source.close()
+    metrics = {"source": args.source, "pose": cfg.thermal.pose, "classifier": cfg.ooi.classifier,
+               "frames": run_.frames, "seconds": round(run_.seconds, 1),
+               **search_metrics(run_.stage, run_.records, run_.objects, dwell=args.dwell, radius=cfg.ooi.instance_radius),
+               "events": run_.stage.map.events}
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(metrics, indent=2, default=float) + "\n")
+    run_.stage.map.to_csv(out.with_suffix(".instances.csv"))
+    out.with_suffix(".events.jsonl").write_text("".join(json.dumps(e, default=float) + "\n" for e in run_.stage.map.events))
+    save_config(cfg, out.with_suffix(".config.yaml"))
+    print(f"{args.source}: type {metrics['ooi_type']} ({'right' if metrics['type_right'] else 'WRONG'}, truth "
+          f"{metrics['true_type']}), precision {metrics['precision']}, recall {metrics['recall']}, discovered "
+          f"{metrics['discovered_ratio']}, hidden flagged {metrics['hidden_flagged']}, {run_.frames} frames in "
+          f"{metrics['seconds']} s -> {out}")
+    return 0

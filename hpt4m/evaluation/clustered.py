@@ -1,0 +1,162 @@
+"""Evaluate clustered-OOI discrimination (thesis 4.3, Table 1) against simulator ground truth.
+
+Per dwell episode (a run of GroundTruth.looking_at on one object lasting at least `min_dwell`), the
+frames from `settle` seconds into it are sampled; at each the subject's object is compared with the class
+chosen by (i) slice search over the thermal map (best level and class), (ii) the 100% slice alone (the
+whole envelope: what a non-thermal accumulated map gives) and (iii) the instantaneous ROI (the current
+gaze envelope only: non-temporal, non-thermal). An episode's choice per method is the majority over its
+samples; accuracy is over episodes. The Table-1 style table is the mean score of each class at each
+slice level while the subject looks at one object.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..config import Config
+from ..ooi.slice_search import best_class, slice_search
+
+METHODS = ("slice_search", "slice_100", "instant_roi")
+
+
+@dataclass
+class Sample:
+    """One sampled frame of an episode."""
+
+    frame_index: int
+    target_cls: str
+    chosen: dict[str, Optional[str]]  # method -> chosen class (None: nothing classified)
+    level_scores: dict[float, dict[str, float]]  # slice level -> class scores of its hottest ROI
+    best_level: Optional[float] = None
+
+
+@dataclass
+class Episode:
+    target: str  # instance name
+    target_cls: str
+    start: float
+    end: float
+    samples: list[Sample] = field(default_factory=list)
+
+    def chosen(self, method: str) -> Optional[str]:
+        votes = Counter(s.chosen[method] for s in self.samples if s.chosen[method] is not None)
+        return votes.most_common(1)[0][0] if votes else None
+
+
+def episodes_from_truth(looking: Sequence[tuple[float, Optional[str]]], *, min_dwell: float = 2.0) -> list[tuple[str, float, float]]:
+    """(name, start s, end s) of the runs of one looking_at value lasting >= min_dwell (from (t, looking_at) pairs)."""
+    out, name, start, last = [], None, 0.0, 0.0
+    for t, la in list(looking) + [(float("inf"), None)]:
+        if la != name:
+            if name is not None and last - start >= min_dwell:
+                out.append((name, start, last))
+            name, start = la, t
+        last = t
+    return out
+
+
+def clustered_metrics(episodes: list[Episode], levels: Sequence[float]) -> dict:
+    """Accuracy per method over episodes (and over samples), and the Table-1 style table per target class."""
+    eps = [e for e in episodes if e.samples]
+    acc = {m: (sum(e.chosen(m) == e.target_cls for e in eps) / len(eps) if eps else None) for m in METHODS}
+    samples = [s for e in eps for s in e.samples]
+    acc_s = {m: (sum(s.chosen[m] == s.target_cls for s in samples) / len(samples) if samples else None) for m in METHODS}
+    tables: dict[str, dict[str, dict[str, float]]] = {}
+    for cls in sorted({s.target_cls for s in samples}):
+        rows: dict[str, dict[str, float]] = {}
+        mine = [s for s in samples if s.target_cls == cls]
+        classes = sorted({c for s in mine for sc in s.level_scores.values() for c in sc})
+        for c in classes:
+            rows[c] = {}
+            for lv in levels:
+                vals = [s.level_scores[lv].get(c, 0.0) for s in mine if lv in s.level_scores]
+                rows[c][f"{lv:g}"] = round(float(np.mean(vals)), 4) if vals else None
+        tables[cls] = rows
+    level_wins = Counter(f"{s.best_level:g}" for s in samples if s.best_level is not None)
+    return {
+        "episodes": len(eps), "samples": len(samples),
+        "accuracy": {m: None if v is None else round(v, 4) for m, v in acc.items()},
+        "sample_accuracy": {m: None if v is None else round(v, 4) for m, v in acc_s.items()},
+        "per_episode": [{"target": e.target, "cls": e.target_cls, "start": round(e.start, 2), "end": round(e.end, 2),
+                         "samples": len(e.samples), **{m: e.chosen(m) for m in METHODS}} for e in eps],
+        "best_level_counts": dict(level_wins),
+        "table": tables,
+    }
+
+
+def format_table(rows: dict[str, dict[str, float]], levels: Sequence[float], target: str) -> str:
+    """Thesis Table 1 layout: one row per class, one column per slice level (ascending)."""
+    lv = sorted(levels)
+    head = f"{'Current OOI=' + target:<28}" + "".join(f"{f'{x:g}%':>9}" for x in lv)
+    lines = [head]
+    for c, vals in rows.items():
+        lines.append(f"{c:<28}" + "".join(f"{(vals.get(f'{x:g}') or 0.0):>9.4f}" for x in lv))
+    return "\n".join(lines)
+
+
+def run_clustered(source, config: Config, *, classifier=None, frames: Optional[int] = None, min_dwell: float = 2.0,
+                  settle: float = 1.5, every: int = 5, masked: Optional[bool] = None) -> tuple[list[Episode], float]:
+    """Play `source` through an Engine (no OOI stage), sampling dwell frames; returns (episodes, seconds)."""
+    from ..engine import Engine
+    from ..ooi.classify import make_classifier
+    from ..thermal import ThermalMap
+
+    cfg = copy.deepcopy(config)
+    clf = classifier if classifier is not None else make_classifier(cfg.ooi)
+    levels = tuple(float(x) for x in cfg.ooi.slice_levels)
+    if 100.0 not in levels:
+        levels = (100.0,) + levels
+    masked = cfg.ooi.search_masked if masked is None else masked
+    engine = Engine(cfg)
+    inst_cfg = copy.deepcopy(cfg.thermal)
+    inst_cfg.mode = "instant"
+    instant = ThermalMap(inst_cfg, cfg.camera)
+    t0 = time.perf_counter()
+    looking: list[tuple[float, Optional[str]]] = []
+    cls_of: dict[str, str] = {}
+    run_start: dict[str, float] = {}
+    episodes: list[Episode] = []
+    cur: Optional[Episode] = None
+    n = 0
+    for frame in source:
+        if frames is not None and n >= frames:
+            break
+        n += 1
+        res = engine.step(frame)
+        tr = frame.truth
+        if tr is None:
+            continue
+        for o in tr.objects:
+            cls_of[o.name] = o.cls
+        la = tr.looking_at
+        looking.append((frame.timestamp, la))
+        if la is None or la not in cls_of:
+            cur = None
+            continue
+        if cur is None or cur.target != la:
+            cur = Episode(la, cls_of[la], frame.timestamp, frame.timestamp)
+            episodes.append(cur)
+        cur.end = frame.timestamp
+        if frame.timestamp - cur.start < settle or frame.index % every or res.pose is None:
+            continue
+        search = slice_search(engine.thermal.slice_view(), frame.color, clf, levels=levels, masked=masked,
+                              frame_index=frame.index, timestamp=frame.timestamp)
+        s100 = next(lv for lv in search.levels if lv.level == 100.0)
+        instant.update(frame, res.pose.T_camera_head)
+        ins = slice_search(instant.slice_view(), frame.color, clf, levels=(100.0,), masked=masked)
+        cur.samples.append(Sample(frame.index, cur.target_cls,
+                                  {"slice_search": search.best_class, "slice_100": s100.best[0], "instant_roi": ins.best_class},
+                                  {lv.level: lv.scores for lv in search.levels if lv.scores}, search.best_level))
+    keep = {(name, round(s, 3)) for name, s, _ in episodes_from_truth(looking, min_dwell=min_dwell)}
+    episodes = [e for e in episodes if (e.target, round(e.start, 3)) in keep]
+    return episodes, time.perf_counter() - t0
+
+
+__all__ = ["run_clustered", "clustered_metrics", "format_table", "episodes_from_truth", "Episode", "Sample",
+           "METHODS", "best_class"]

@@ -1,0 +1,117 @@
+"""OOI map: type from confident dwells (and changing with the evidence), instance states, alert, table."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import numpy as np
+
+from hpt4m.ooi.candidates import Candidate
+from hpt4m.ooi.ooi_map import CURRENT, DISCOVERED, UNDISCOVERED, MapParams, OOIMap
+from hpt4m.ooi.slice_search import SliceSearchResult
+
+FPS = 30.0
+
+
+def search(i: int, cls, score: float) -> SliceSearchResult:
+    return SliceSearchResult(i, i / FPS, [], best_level=60.0 if cls else None, best_class=cls, best_score=score)
+
+
+def feed(m: OOIMap, start: int, n: int, cls, score: float) -> int:
+    for i in range(start, start + n):
+        m.add_search(search(i, cls, score))
+    return start + n
+
+
+def cand(pos, cls="green_bottle", score=0.9) -> Candidate:
+    scores = {"green_bottle": 0.0, "red_ball": 0.0, "background": 1.0 - score}
+    scores[cls] = score
+    return Candidate(np.asarray(pos, dtype=float), np.array([0.1, 0.1, 0.3]), (0, 0, 10, 10), np.ones((10, 10), bool), 50, scores)
+
+
+def test_type_needs_a_confident_dwell_and_follows_the_evidence():
+    m = OOIMap(MapParams(dwell_time=1.0, confident_score=0.5))
+    i = feed(m, 0, 20, "green_bottle", 0.9)  # 0.63 s: not a dwell yet
+    assert m.ooi_type is None
+    i = feed(m, i, 11, "green_bottle", 0.9)  # t = 1.0 s after the first
+    assert m.ooi_type == "green_bottle" and m.evidence["green_bottle"].dwells == 1
+    i = feed(m, i, 60, "red_ball", 0.3)  # unconfident: no evidence
+    assert "red_ball" not in m.evidence
+    i = feed(m, i, 300, "red_ball", 0.95)  # ten seconds on red balls outweigh one second of bottle
+    assert m.ooi_type == "red_ball" and m.evidence["red_ball"].score > m.evidence["green_bottle"].score
+    kinds = [(e["event"], e["cls"]) for e in m.events]
+    assert kinds == [("ooi_type", "green_bottle"), ("ooi_type", "red_ball")]
+    assert m.events[1]["previous"] == "green_bottle" and "green_bottle" in m.events[1]["evidence"]
+
+
+def test_a_short_gap_keeps_the_dwell_and_a_long_one_ends_it():
+    m = OOIMap(MapParams(dwell_time=1.0, dwell_gap=0.5))
+    i = feed(m, 0, 20, "green_bottle", 0.9)
+    i = feed(m, i, 6, None, 0.0)  # 0.2 s without a class
+    feed(m, i, 12, "green_bottle", 0.9)
+    assert m.ooi_type == "green_bottle"
+    m = OOIMap(MapParams(dwell_time=1.0, dwell_gap=0.5))
+    feed(m, 0, 20, "green_bottle", 0.9)
+    feed(m, 60, 20, "green_bottle", 0.9)  # two 0.63 s runs 1.3 s apart
+    assert m.ooi_type is None
+
+
+def test_instances_merge_by_position_and_change_state():
+    m = OOIMap(MapParams(dwell_time=1.0, instance_radius=0.3, current_radius=0.15))
+    m.add_candidates([cand([1, 0, 0]), cand([3, 0, 0]), cand([5, 0, 0], score=0.2), cand([6, 0, 0], "red_ball")], t=0.0)
+    m.add_candidates([cand([1.1, 0, 0]), cand([3, 0.05, 0])], t=3.0)
+    assert len(m.instances_all) == 3  # the weak one made none; the red ball is its own
+    assert m.instances == []  # no type yet
+    feed(m, 0, 40, "green_bottle", 0.9)
+    a, b = m.instances
+    assert np.allclose(a.position_world, [1.05, 0, 0]) and a.n_seen == 2 and a.first_seen == 0.0
+    hot = np.array([[1.0, 0.05, 0.1], [9, 9, 9]])
+    for k in range(45):  # 1.5 s with the hot slice on instance a
+        m.update_attention(hot, 10 + k / FPS, 1 / FPS, k)
+    assert a.state == CURRENT and b.state == UNDISCOVERED
+    assert a.discovered_at is not None and abs(a.discovered_at - (10 + 30 / FPS)) < 1e-6
+    assert abs(a.dwell_total - 44 / FPS) < 1e-6
+    m.update_attention(None, 12.0, 0.5)
+    assert a.state == DISCOVERED and m.n_discovered == 1
+    ev = [e for e in m.events if e["event"] == "instance_discovered"]
+    assert len(ev) == 1 and ev[0]["id"] == a.id and ev[0]["discovered"] == "1/2"
+
+
+def test_table_and_csv():
+    m = OOIMap()
+    m.add_candidates([cand([1, 2, 0.5])], t=0.5)
+    feed(m, 0, 40, "green_bottle", 0.9)
+    rows = m.table()
+    assert rows[0]["cls"] == "green_bottle" and rows[0]["state"] == UNDISCOVERED and rows[0]["discovered_s"] is None
+    parsed = list(csv.DictReader(io.StringIO(m.to_csv())))
+    assert parsed[0]["x"] == "1.0" and parsed[0]["y"] == "2.0" and parsed[0]["discovered_s"] == ""
+    assert list(parsed[0]) == ["id", "cls", "x", "y", "z", "state", "first_seen_s", "discovered_s", "dwell_s", "score"]
+
+
+def test_alert_when_the_subject_leaves_with_instances_undiscovered():
+    m = OOIMap(MapParams(lost_alert_after=3.0))
+    m.add_candidates([cand([1, 0, 0])], t=0.0)
+    m.update_subject(False, 0.0)
+    m.update_subject(False, 5.0)
+    assert m.events == []  # no type yet: nothing to alert about
+    feed(m, 0, 40, "green_bottle", 0.9)
+    m.update_subject(True, 6.0)
+    for k in range(200):  # 6.6 s out of view
+        m.update_subject(False, 7.0 + k / FPS)
+    alerts = [e for e in m.events if e["event"] == "subject_lost"]
+    assert len(alerts) == 1 and alerts[0]["alert"] and alerts[0]["undiscovered"][0]["id"] == 0
+    assert alerts[0]["lost_s"] >= 3.0 and m.alert and m.lost_for > 6.0
+    m.update_subject(True, 20.0)
+    assert not m.alert and m.lost_for == 0.0
+
+
+def test_no_alert_when_all_are_discovered():
+    m = OOIMap(MapParams(lost_alert_after=1.0, dwell_time=0.5))
+    m.add_candidates([cand([1, 0, 0])], t=0.0)
+    feed(m, 0, 40, "green_bottle", 0.9)
+    for k in range(30):
+        m.update_attention(np.array([[1.0, 0, 0]]), k / FPS, 1 / FPS)
+    for k in range(100):
+        m.update_subject(False, 2 + k / FPS)
+    assert not any(e["event"] == "subject_lost" for e in m.events)

@@ -1,0 +1,156 @@
+"""Slice search: the best level and class win; bad ROIs give reasons, not crashes; the worker runs off-thread."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import cv2
+import numpy as np
+import pytest
+
+from hpt4m.config import OOIConfig
+from hpt4m.errors import ConfigError
+from hpt4m.ooi.classify import Classifier, make_classifier
+from hpt4m.ooi.slice_search import SliceSearcher, crop_roi, slice_search
+from hpt4m.thermal.slicing import ROI
+
+H, W = 240, 320
+
+
+def scene() -> np.ndarray:
+    """Grey image, a red ball at (110, 120) and a green bottle standing at u 170..190 (20 px apart)."""
+    img = np.full((H, W, 3), 150, dtype=np.uint8)
+    cv2.circle(img, (110, 120), 22, (220, 20, 20), -1)
+    cv2.rectangle(img, (170, 80), (190, 160), (20, 160, 30), -1)
+    return img
+
+
+def roi(box, level) -> ROI:
+    u0, v0, u1, v1 = box
+    return ROI(box, np.ones((max(v1 - v0, 0), max(u1 - u0, 0)), dtype=bool), np.zeros(3), 1.0, 10, level)
+
+
+class Levels:
+    """A cutter from fixed boxes per level (the map's part is tested in tests/thermal)."""
+
+    def __init__(self, boxes: dict[float, tuple]) -> None:
+        self.boxes = boxes
+
+    def cut(self, level: float) -> list[ROI]:
+        b = self.boxes.get(level)
+        return [] if b is None else [roi(b, level)]
+
+
+@pytest.fixture(scope="module")
+def classic() -> Classifier:
+    return make_classifier(OOIConfig(classifier="classic"))
+
+
+def test_tighter_slice_isolates_the_ball(classic):
+    # 100%: ball and bottle together; 60% and below: the ball alone
+    boxes = {100.0: (70, 60, 210, 180), 80.0: (80, 70, 200, 170), 60.0: (84, 94, 136, 146), 40.0: (92, 102, 128, 138)}
+    res = slice_search(Levels(boxes), scene(), classic, levels=(100, 80, 60, 40, 20))
+    assert res.best_class == "red_ball" and res.best_level in (60.0, 40.0)
+    assert res.best_score > 0.5
+    by = {lv.level: lv for lv in res.levels}
+    assert by[20.0].roi is None and by[20.0].reason == "no ROI" and by[20.0].scores == {}
+    assert set(res.table()) == {100.0, 80.0, 60.0, 40.0}
+
+
+def test_no_view_no_roi(classic):
+    res = slice_search(None, scene(), classic)
+    assert res.best_class is None and res.best_level is None and res.reason == "no ROI at any level"
+    res = slice_search(Levels({}), scene(), classic)
+    assert res.best_class is None and all(lv.reason == "no ROI" for lv in res.levels)
+
+
+@pytest.mark.parametrize("box", [(W - 1, 10, W + 40, 50), (400, 300, 450, 350), (10, 10, 11, 11), (5, 5, 5, 5), (-50, -50, -10, -10)])
+def test_degenerate_rois_are_skipped(classic, box):
+    res = slice_search(Levels({100.0: box}), scene(), classic, levels=(100,))
+    assert res.best_class is None
+    assert "too small" in res.levels[0].reason
+
+
+def test_roi_at_the_edge_is_clipped(classic):
+    # a box hanging over the left edge still classifies its in-image part
+    img = np.full((H, W, 3), 150, dtype=np.uint8)
+    cv2.circle(img, (20, 120), 18, (220, 20, 20), -1)
+    crop, mask, why = crop_roi(img, roi((-20, 95, 45, 145), 100.0))
+    assert why == "" and crop.shape == (50, 45, 3) and mask.shape == (50, 45)
+    res = slice_search(Levels({100.0: (-20, 95, 45, 145)}), img, classic, levels=(100,))
+    assert res.best_class == "red_ball"
+
+
+def test_empty_mask_is_skipped(classic):
+    r = roi((10, 10, 60, 60), 100.0)
+    r.mask[:] = False
+
+    class One:
+        def cut(self, level):
+            return [r]
+
+    res = slice_search(One(), scene(), classic, levels=(100,))
+    assert res.best_class is None and "mask" in res.levels[0].reason
+
+
+def test_bad_levels():
+    with pytest.raises(ConfigError, match="percentages"):
+        slice_search(None, scene(), make_classifier(OOIConfig()), levels=(0, 50))
+    with pytest.raises(ConfigError, match="async or sync"):
+        SliceSearcher(make_classifier(OOIConfig()), mode="later")
+
+
+class SlowClassifier(Classifier):
+    """The classic classifier, made slow: what a heavy network does to the frame loop."""
+
+    def __init__(self, inner: Classifier, delay: float) -> None:
+        self.inner, self.delay, self.classes = inner, delay, inner.classes
+        self.calls = 0
+        self.threads: set[str] = set()
+
+    def _scores(self, crops):
+        self.calls += 1
+        self.threads.add(threading.current_thread().name)
+        time.sleep(self.delay)
+        return self.inner._scores(crops)
+
+
+def test_async_never_blocks_and_serves_the_latest(classic):
+    slow = SlowClassifier(classic, 0.15)
+    boxes = Levels({100.0: (84, 94, 136, 146)})
+    with SliceSearcher(slow, levels=(100,), mode="async") as s:
+        t0 = time.perf_counter()
+        for i in range(10):
+            assert s.submit(boxes, scene(), i, i / 30) is None
+        assert time.perf_counter() - t0 < 0.1  # ten submissions while one search takes 150 ms
+        assert s.wait(5.0)
+        latest = s.latest()
+        assert latest is not None and latest.frame_index == 9 and latest.best_class == "red_ball"
+        assert s.dropped >= 5 and slow.calls < 10
+        done = s.poll()
+        assert [r.frame_index for r in done] == sorted(r.frame_index for r in done) and done[-1].frame_index == 9
+        assert s.poll() == []
+    assert slow.threads == {"hpt4m-slice-search"}
+
+
+def test_sync_runs_inline(classic):
+    s = SliceSearcher(classic, levels=(100, 60), mode="sync")
+    res = s.submit(Levels({100.0: (84, 94, 136, 146)}), scene(), 7, 0.2)
+    assert res is not None and res.frame_index == 7 and res.best_class == "red_ball" and s.latest() is res
+    s.close()
+
+
+def test_async_survives_a_failing_classifier(classic):
+    class Broken(Classifier):
+        classes = classic.classes
+
+        def _scores(self, crops):
+            raise RuntimeError("model exploded")
+
+    with SliceSearcher(Broken(), levels=(100,)) as s:
+        s.submit(Levels({100.0: (84, 94, 136, 146)}), scene(), 1, 0.0)
+        assert s.wait(5.0)
+        assert s.latest() is None and "model exploded" in s.errors[-1]
+        s.submit(Levels({}), scene(), 2, 0.1)  # the worker is still alive
+        assert s.wait(5.0) and s.latest().frame_index == 2
