@@ -98,6 +98,24 @@ class ArucoTracker(Tracker):
         T = np.eye(4)
         T[:3, :3] = R
         T[:3, 3] = t
+        # depth correction of the tilt: a near-frontal marker's PnP normal is poorly conditioned,
+        # the plane fitted to the depth inside the largest marker is not
+        n_depth = _plane_normal(frame, img[big])
+        if n_depth is not None:
+            o = obj[big]
+            n_head = np.cross(o[1] - o[0], o[3] - o[0])
+            n_pnp = R @ (n_head / np.linalg.norm(n_head))
+            if n_depth @ n_pnp < 0:
+                n_depth = -n_depth
+            axis = np.cross(n_pnp, n_depth)
+            ang = float(np.arctan2(np.linalg.norm(axis), n_pnp @ n_depth))
+            if 1e-6 < ang < np.radians(25.0):
+                R = cv2.Rodrigues(axis / np.linalg.norm(axis) * ang)[0] @ R
+                # keep the marker centre where PnP put it
+                c_head = o.mean(0)
+                t = (T[:3, :3] @ c_head + t) - R @ c_head
+                T[:3, :3] = R
+                T[:3, 3] = t
         # depth correction: move the pose so the markers' centres sit on the measured depth
         shifts = []
         for o, q in zip(obj, img):
@@ -124,3 +142,22 @@ class ArucoTracker(Tracker):
             pose=HeadPose(T_camera_head=T_out, confidence=conf, balls_used=len(obj), timestamp=ts),
             balls_px=balls_px, ball_labels=[f"aruco {i}" for i in range(len(obj))], timings_ms=timings,
         )
+
+
+def _plane_normal(frame: Frame, quad: NDArray) -> Optional[NDArray[np.float64]]:
+    """Unit normal of the depth points inside the inner 70% of an image quadrilateral (None if too few)."""
+    c = quad.mean(0)
+    inner = (c + 0.7 * (quad - c)).astype(np.int32)
+    poly = np.zeros(frame.shape, dtype=np.uint8)
+    cv2.fillConvexPoly(poly, inner, 1)
+    vi, ui = np.nonzero((poly > 0) & (frame.depth > 0))
+    if len(vi) < 30:
+        return None
+    intr = frame.intrinsics
+    z = frame.depth[vi, ui].astype(np.float64)
+    P = np.stack([(ui - intr.cx) / intr.fx * z, (vi - intr.cy) / intr.fy * z, z], 1)
+    P -= P.mean(0)
+    _, sv, Vt = np.linalg.svd(P, full_matrices=False)
+    if sv[1] < 1e-6:
+        return None
+    return Vt[2]
