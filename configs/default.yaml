@@ -46,7 +46,8 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   mode: thermal  # Map kind: thermal (heat and cool, centre-weighted), accumulated (visited or not, no decay), instant (the current envelope only). [thermal | accumulated | instant]
   pose: tracked  # Head pose that drives the map: tracked (the tracker) or truth (simulator ground truth, to separate tracking from mapping errors). [tracked | truth]
   max_range: 4.0  # Gaze envelope length from the head. (m) [0.1..20.0]
-  rim_weight: 0.3  # Heating weight at the envelope rim (1 on the centre line, linear in between). [0.0..1.0]
+  rim_weight: 0.2  # Heating weight at the envelope rim (1 on the centre line). [0.0..1.0]
+  falloff_power: 2.0  # Shape of the weight between centre and rim: rim + (1 - rim) * (1 - r/R)**power (1 = linear; higher keeps the hot core narrow). [0.1..10.0]
   max_dt: 0.2  # Longest time step applied at once; a pause longer than this counts as this. (s) [0.001..10.0]
   motion_weighting: true  # Scale heating down while the head turns fast (fixations heat, saccade-like turns do not).
   motion_threshold_deg: 60.0  # Head angular speed below which heating is full (Tobii I-VT uses 30-100). (deg/s) [0.0..1000.0]

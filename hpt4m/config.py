@@ -135,7 +135,9 @@ class ThermalConfig:
     pose: str = param("tracked", "Head pose that drives the map: tracked (the tracker) or truth (simulator ground "
                       "truth, to separate tracking from mapping errors).", choices=("tracked", "truth"))
     max_range: float = param(4.0, "Gaze envelope length from the head.", min=0.1, max=20.0, unit="m")
-    rim_weight: float = param(0.3, "Heating weight at the envelope rim (1 on the centre line, linear in between).", min=0.0, max=1.0)
+    rim_weight: float = param(0.2, "Heating weight at the envelope rim (1 on the centre line).", min=0.0, max=1.0)
+    falloff_power: float = param(2.0, "Shape of the weight between centre and rim: rim + (1 - rim) * (1 - r/R)**power "
+                                 "(1 = linear; higher keeps the hot core narrow).", min=0.1, max=10.0)
     max_dt: float = param(0.2, "Longest time step applied at once; a pause longer than this counts as this.", min=0.001, max=10.0, unit="s")
     motion_weighting: bool = param(True, "Scale heating down while the head turns fast (fixations heat, saccade-like turns do not).")
     motion_threshold_deg: float = param(60.0, "Head angular speed below which heating is full (Tobii I-VT uses 30-100).", min=0.0, max=1000.0, unit="deg/s")

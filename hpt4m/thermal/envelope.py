@@ -7,11 +7,12 @@ from numpy.typing import NDArray
 
 
 def envelope_weights(
-    points: NDArray, origin: NDArray, direction: NDArray, *, diameter: float, max_range: float, rim_weight: float
+    points: NDArray, origin: NDArray, direction: NDArray, *, diameter: float, max_range: float, rim_weight: float,
+    falloff_power: float = 1.0,
 ) -> tuple[NDArray[np.bool_], NDArray[np.float32]]:
     """Test (N, 3) points against a cylinder of `diameter` along the ray origin + t * direction, 0 < t <= max_range.
 
-    Returns ((N,) inside, (N,) weight): weight falls linearly from 1 on the centre line to `rim_weight`
+    Returns ((N,) inside, (N,) weight): weight falls from 1 on the centre line to `rim_weight` as (1 - r/R)**falloff_power
     at the rim (the centre heats faster, as in the thesis); 0 outside. Points behind the head are outside.
     """
     p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
@@ -25,5 +26,5 @@ def envelope_weights(
     inside = (t > 0) & (t <= max_range) & (r2 <= radius * radius)
     w = np.zeros(len(p), dtype=np.float32)
     r = np.sqrt(np.maximum(r2[inside], 0)) / radius
-    w[inside] = 1.0 - (1.0 - rim_weight) * r
+    w[inside] = rim_weight + (1.0 - rim_weight) * (1.0 - np.minimum(r, 1.0)) ** np.float32(falloff_power)
     return inside, w

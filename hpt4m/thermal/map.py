@@ -55,6 +55,7 @@ class ThermalMap:
         self._speed = 0.0
         self._view: Optional[dict] = None
         self._slice_view: Optional[SliceView] = None
+        self.last_timings_ms: dict[str, float] = {}
 
     def __len__(self) -> int:
         return len(self.store)
@@ -179,7 +180,8 @@ class ThermalMap:
             head_w = (T_wc[:3, :3] @ head_c + T_wc[:3, 3]).astype(np.float32)
             gaze_w = (T_wc[:3, :3] @ gaze_c).astype(np.float32)
             factor = self._motion_factor(gaze_w, raw_dt)
-            env_kw = dict(diameter=cfg.envelope_diameter, max_range=cfg.max_range, rim_weight=cfg.rim_weight)
+            env_kw = dict(diameter=cfg.envelope_diameter, max_range=cfg.max_range, rim_weight=cfg.rim_weight,
+                          falloff_power=cfg.falloff_power)
             inside, w = envelope_weights(st.centres[idx], head_w, gaze_w, **env_kw)
             cand = np.flatnonzero(inside)
             n_env = len(cand)
@@ -226,6 +228,7 @@ class ThermalMap:
         point_heat = np.where(point_idx >= 0, st.heat[np.maximum(point_idx, 0)], np.float32(0)).astype(np.float32)
         colors = colorize(point_heat, col, cold_threshold=cfg.cold_threshold)
         tm["induce"] = (time.perf_counter() - t3) * 1e3
+        self.last_timings_ms = tm
         self._view = {"T_wc": T_wc, "intr": intr, "uv": uv, "point_idx": point_idx, "stride": s}
         self._slice_view = None
         tm["total"] = (time.perf_counter() - t0) * 1e3

@@ -5,7 +5,7 @@ import pytest
 
 from hpt4m.config import Config
 from hpt4m.geometry import make_T
-from hpt4m.thermal import ThermalMap, point_keys
+from hpt4m.thermal import ThermalMap, envelope_weights, point_keys
 from hpt4m.types import Frame
 from thermal_scenes import INTR, head_looking_at, pixel_point, wall_frame
 
@@ -25,6 +25,14 @@ def heat_at(m: ThermalMap, p) -> float:
     return float(m.store.heat[idx[0]]) if idx[0] >= 0 else -1.0
 
 
+def weight_at(m: ThermalMap, p, T) -> float:
+    """Envelope weight of the voxel holding p (its centre is up to a voxel off the gaze line)."""
+    c = m.store.centres[m.store.find(point_keys(np.asarray(p)[None], m.store.voxel_size))]
+    _, w = envelope_weights(c, T[:3, 3], T[:3, 0], diameter=m.cfg.envelope_diameter, max_range=m.cfg.max_range,
+                            rim_weight=m.cfg.rim_weight, falloff_power=m.cfg.falloff_power)
+    return float(w[0])
+
+
 def stare(m, seconds, fps, T, *, t0=0.0, frame=None):
     frame = frame or wall_frame()
     n = int(round(seconds * fps))
@@ -37,8 +45,8 @@ def test_stare_heats_to_full_in_about_three_seconds():
     m = make_map()
     T = head_looking_at(HEAD, TARGET)
     stare(m, 1.5, 30, T)
-    assert heat_at(m, TARGET) == pytest.approx(0.34 * 1.5, abs=0.02)  # centre line: heat_rate * t
-    stare(m, 1.5, 30, T, t0=1.5 + 1 / 30)
+    assert heat_at(m, TARGET) == pytest.approx(0.34 * 1.5 * weight_at(m, TARGET, T), abs=1e-3)  # heat_rate * w * t
+    stare(m, 2.0, 30, T, t0=1.5 + 1 / 30)
     assert heat_at(m, TARGET) > 0.99
 
 
@@ -101,7 +109,7 @@ def test_huge_dt_after_a_pause_is_clamped():
     m.update(wall_frame(), T, t=0.0)
     u = m.update(wall_frame(), T, t=3600.0)
     assert u.dt == pytest.approx(m.cfg.max_dt)
-    assert heat_at(m, TARGET) == pytest.approx(0.34 * m.cfg.max_dt, rel=0.05)  # voxel centre ~1 cm off the line
+    assert heat_at(m, TARGET) == pytest.approx(0.34 * m.cfg.max_dt * weight_at(m, TARGET, T), abs=1e-4)
     u = m.update(wall_frame(), T, t=10.0)  # clock went backwards: nothing happens
     assert u.dt == 0.0
 
@@ -153,7 +161,7 @@ def test_camera_pose_per_frame_keeps_one_world_map():
     for i in range(10):
         f.timestamp = 1.0 + (i + 1) / 30
         m.update(f, T_new)
-    assert heat_at(m, TARGET) == pytest.approx(h0 + 0.34 * 10 / 30, abs=0.02)  # same world voxel kept heating
+    assert heat_at(m, TARGET) == pytest.approx(h0 + 0.34 * 10 / 30 * weight_at(m, TARGET, T), abs=2e-3)  # same voxel
     assert len(m) < n0 * 1.6  # mostly the same voxels (the wider view adds a border)
 
 

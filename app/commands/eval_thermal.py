@@ -1,0 +1,55 @@
+"""Evaluate the thermal map against simulator ground truth: landing error, switch time, x-ray heat per occlusion option."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from app.commands.common import add_source_arguments, config_from_args, source_options
+
+HELP = "thermal map: landing error, switch time, x-ray heat fraction for each occlusion option"
+
+
+def add_arguments(p) -> None:
+    add_source_arguments(p)
+    p.add_argument("--json", dest="json_out", required=True, help="write the metrics here")
+    p.add_argument("--pose", choices=("truth", "tracked"), default="tracked", help="head pose driving the map")
+    p.add_argument("--occlusion", action="append", choices=("visibility", "nearest-blob", "none"),
+                   help="occlusion option(s) to run (default: all three)")
+    p.add_argument("--frames", type=int, default=0, help="stop after N frames (0 = all)")
+    p.add_argument("--settle", type=float, default=1.5, help="seconds into a dwell before landing error counts")
+
+
+def run(args) -> int:
+    from tqdm import tqdm
+
+    from hpt4m.errors import SourceError
+    from hpt4m.evaluation.thermal import OCCLUSIONS, evaluate_thermal, sim_caster
+    from hpt4m.sources import open_source
+
+    cfg = config_from_args(args)
+    with open_source(args.source, **source_options(args)) as src:
+        if not src.has_truth:
+            raise SourceError(f"{args.source}: eval thermal needs ground truth (a synthetic: source or a recording of one)")
+        total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
+
+        def frames():
+            for i, f in enumerate(src):
+                if args.frames and i >= args.frames:
+                    return
+                yield f
+
+        bar = tqdm(total=total, file=sys.stderr, unit="frame", desc="eval thermal")
+        res = evaluate_thermal(frames(), cfg, pose=args.pose, occlusions=args.occlusion or OCCLUSIONS,
+                               cast=sim_caster(src), settle_s=args.settle, progress=lambda: bar.update(1))
+        bar.close()
+    res["source"] = args.source
+    Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.json_out).write_text(json.dumps(res, indent=2))
+    for occ, r in res["occlusion"].items():
+        le, sw = r["landing_error_m"], r["switch_time_s"]
+        fmt = lambda v, k=1.0, d=3: "-" if v is None else f"{v * k:.{d}f}"
+        print(f"{occ:13s} landing {fmt(le['mean'], 100, 1)} cm mean / {fmt(le['max'], 100, 1)} cm max   "
+              f"switch {fmt(sw['mean'], 1, 2)} s   x-ray {fmt(r['xray_heat_fraction'], 100, 2)} %")
+    return 0

@@ -1,0 +1,167 @@
+"""Thermal map metrics against simulator ground truth: landing error, switch time, x-ray heat.
+
+Pure metric functions plus `evaluate_thermal`, which runs one tracker (or the true pose) and one
+thermal map per occlusion option over the same frames, so the options are compared on equal input.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Optional, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..config import Config
+from ..geometry import transform_points
+from ..thermal import ThermalMap, slice_threshold
+from ..types import Frame
+
+OCCLUSIONS = ("visibility", "nearest-blob", "none")
+
+
+def top_slice_centroid(centres: NDArray, heat: NDArray, slice_percent: float = 25.0) -> Optional[NDArray]:
+    """Heat-weighted centroid (3,) of the voxels in the top `slice_percent` % slice, or None when cold."""
+    if len(heat) == 0 or float(heat.max()) <= 0:
+        return None
+    m = heat >= slice_threshold(heat, slice_percent)
+    w = heat[m].astype(np.float64)
+    return (centres[m].astype(np.float64) * w[:, None]).sum(0) / w.sum()
+
+
+def object_heat(centres: NDArray, heat: NDArray, centre: NDArray, radius: float) -> float:
+    """Hottest voxel within `radius` of an object's centre (0 when none)."""
+    if len(heat) == 0:
+        return 0.0
+    near = np.einsum("ij,ij->i", centres - centre, centres - centre) <= radius * radius
+    return float(heat[near].max()) if near.any() else 0.0
+
+
+def hidden_from(eye: NDArray, points: NDArray, cast: Callable[[NDArray, NDArray], NDArray], *, tolerance: float) -> NDArray[np.bool_]:
+    """(N,) True where the straight line from `eye` (3,) to each point (N, 3) hits something `tolerance` before it.
+
+    cast(origins (N, 3), unit dirs (N, 3)) -> (N,) hit distance (inf: no hit), e.g. the simulator's
+    static-world ray caster (the subject's own body is not in it).
+    """
+    if len(points) == 0:
+        return np.zeros(0, dtype=bool)
+    d = np.asarray(points, dtype=np.float64) - eye
+    dist = np.linalg.norm(d, axis=1)
+    t = cast(np.broadcast_to(eye, d.shape).astype(np.float32), (d / np.maximum(dist, 1e-9)[:, None]).astype(np.float32))
+    return np.asarray(t) < dist - tolerance
+
+
+@dataclass
+class _Track:
+    """Per-occlusion-option accumulators."""
+
+    errors: list[float] = field(default_factory=list)
+    hidden_heat: float = 0.0
+    total_heat: float = 0.0
+    switches: list[float] = field(default_factory=list)
+    unfinished: int = 0
+    pending: Optional[tuple[str, str, float]] = None  # (old, new, time gaze left old)
+
+
+def _stats(v: Sequence[float]) -> dict:
+    if not len(v):
+        return {"mean": None, "max": None, "n": 0}
+    a = np.asarray(v, dtype=np.float64)
+    return {"mean": float(a.mean()), "max": float(a.max()), "n": int(len(a))}
+
+
+def evaluate_thermal(
+    frames: Iterable[Frame],
+    cfg: Config,
+    *,
+    pose: str = "tracked",
+    occlusions: Sequence[str] = OCCLUSIONS,
+    cast: Optional[Callable[[NDArray, NDArray], NDArray]] = None,
+    settle_s: float = 1.5,
+    tracker=None,
+    progress: Optional[Callable[[], None]] = None,
+) -> dict:
+    """Run the map once per occlusion option over `frames` (with .truth) and measure it.
+
+    landing_error_m: during each dwell (looking_at unchanged for settle_s), distance from the heat-weighted
+    centroid of the top 25 % slice to the looked-at object's centre. switch_time_s: after the gaze leaves an
+    object for a new one, until the new one is hotter. xray_heat_fraction: share of all heat (summed over
+    frames) on voxels the ground truth hides from the head (needs `cast`, the static world's ray caster).
+    """
+    maps, tracks = {}, {}
+    for occ in occlusions:
+        c = copy.deepcopy(cfg)
+        c.thermal.occlusion = occ
+        maps[occ] = ThermalMap(c.thermal, c.camera)
+        tracks[occ] = _Track()
+    if pose == "tracked" and tracker is None:
+        from ..tracking import make_tracker
+
+        tracker = make_tracker(cfg.tracker)
+    vs = cfg.thermal.voxel_size
+    since, current, n, n_pose = 0.0, None, 0, 0
+    for f in frames:
+        truth = f.truth
+        if truth is None:
+            continue
+        n += 1
+        if pose == "truth":
+            T = truth.T_camera_head
+        else:
+            r = tracker.update(f)
+            T = None if r.pose is None else r.pose.T_camera_head
+        n_pose += T is not None
+        look = truth.looking_at
+        if look != current:
+            for tr in tracks.values():
+                if current is not None:  # the gaze leaves `current`: a switch starts (its target may follow)
+                    if tr.pending is not None:
+                        tr.unfinished += 1
+                    tr.pending = (current, look or "", f.timestamp)
+                elif tr.pending is not None and tr.pending[1] == "":
+                    tr.pending = (tr.pending[0], look, tr.pending[2])
+            since, current = f.timestamp, look
+        T_wc = np.asarray(f.T_world_camera if f.T_world_camera is not None else truth.T_world_camera, dtype=np.float64)
+        objs = {o.name: o for o in truth.objects}
+        eye_w = transform_points(T_wc, truth.T_camera_head[:3, 3][None])[0]
+        for occ, m in maps.items():
+            m.update(f, T)
+            tr = tracks[occ]
+            centres, heat, _ = m.voxels()
+            if current is not None and current in objs and f.timestamp - since >= settle_s:
+                c = top_slice_centroid(centres, heat, 25.0)
+                if c is not None:
+                    centre_w = transform_points(T_wc, objs[current].position_camera[None])[0]
+                    tr.errors.append(float(np.linalg.norm(c - centre_w)))
+            if tr.pending is not None and tr.pending[1] and tr.pending[0] in objs and tr.pending[1] in objs:
+                old, new, t_left = tr.pending
+                rad = lambda o: 0.5 * float(np.max(objs[o].size)) + vs
+                h_new = object_heat(centres, heat, transform_points(T_wc, objs[new].position_camera[None])[0], rad(new))
+                h_old = object_heat(centres, heat, transform_points(T_wc, objs[old].position_camera[None])[0], rad(old))
+                if h_new > h_old:
+                    tr.switches.append(f.timestamp - t_left)
+                    tr.pending = None
+            if cast is not None and len(heat):
+                hid = hidden_from(eye_w, centres, cast, tolerance=2 * vs)
+                tr.hidden_heat += float(heat[hid].sum())
+                tr.total_heat += float(heat.sum())
+        if progress is not None:
+            progress()
+    out = {"frames": n, "pose": pose, "pose_rate": n_pose / max(n, 1), "settle_s": settle_s, "occlusion": {}}
+    for occ, tr in tracks.items():
+        out["occlusion"][occ] = {
+            "landing_error_m": _stats(tr.errors),
+            "switch_time_s": {**_stats(tr.switches), "unfinished": tr.unfinished + (tr.pending is not None)},
+            "xray_heat_fraction": (tr.hidden_heat / tr.total_heat) if tr.total_heat > 0 else (0.0 if cast else None),
+        }
+    return out
+
+
+def sim_caster(source) -> Optional[Callable[[NDArray, NDArray], NDArray]]:
+    """The static-world ray caster of a synthetic source (hit distance per ray), or None for other sources."""
+    sim = getattr(source, "sim", None)
+    if sim is None:
+        return None
+    static = sim.world.static
+    return lambda o, d: static.cast(o, d)[0]

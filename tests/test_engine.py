@@ -1,0 +1,106 @@
+"""The engine: stages composed, parameters set at run time with validation, pose from truth, no-pose frames."""
+
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent / "thermal"))
+
+from hpt4m import ConfigError, Engine, FrameResult  # noqa: E402
+from hpt4m.config import Config  # noqa: E402
+from hpt4m.types import GroundTruth  # noqa: E402
+from thermal_scenes import head_looking_at, pixel_point, wall_frame  # noqa: E402
+
+HEAD = np.array([-0.8, -0.2, 1.5])
+T = head_looking_at(HEAD, pixel_point(320, 240, 2.5))  # the box face
+
+
+def truth_frame(i):
+    f = wall_frame(i / 30, i, box=(280, 200, 360, 280, 2.5))
+    f.truth = GroundTruth(T_camera_head=T, T_world_camera=np.eye(4))
+    return f
+
+
+def truth_engine(**thermal) -> Engine:
+    cfg = Config()
+    cfg.thermal.pose = "truth"
+    for k, v in thermal.items():
+        setattr(cfg.thermal, k, v)
+    return Engine(cfg)
+
+
+def test_step_returns_a_frame_result_with_heat_rois_and_timings():
+    eng = truth_engine()
+    for i in range(60):
+        r = eng.step(truth_frame(i))
+    assert isinstance(r, FrameResult)
+    assert r.pose is not None and np.allclose(r.pose.T_camera_head, T)
+    assert len(r.voxel_heat) > 0 and r.voxel_heat.max() > 0.5
+    assert len(r.points) == len(r.point_heat) == len(r.point_colors)
+    assert r.rois and r.rois[0].total_heat >= r.rois[-1].total_heat
+    u0, v0, u1, v1 = r.rois[0].box
+    assert u0 <= 320 < u1 and v0 <= 240 < v1  # the ROI holds the stared-at pixel
+    assert {"track", "thermal", "rois", "total"} <= set(r.timings_ms)
+
+
+def test_set_param_validates_and_applies_live():
+    eng = truth_engine()
+    assert eng.set_param("thermal.heat_rate", 1) == 1.0
+    assert eng.thermal.cfg.heat_rate == 1.0
+    with pytest.raises(ConfigError, match="above the maximum"):
+        eng.set_param("thermal.heat_rate", 99.0)
+    with pytest.raises(ConfigError, match="not one of"):
+        eng.set_param("thermal.occlusion", "x-ray")
+    with pytest.raises(ConfigError, match="unknown key"):
+        eng.set_param("thermal.heat_rat", 0.5)
+    with pytest.raises(ConfigError, match="unknown section"):
+        eng.set_param("thermo.heat_rate", 0.5)
+    eng.step(truth_frame(0))
+    eng.step(truth_frame(6))  # 0.2 s at heat rate 1
+    assert eng.thermal.store.heat.max() > 0.15
+
+
+def test_set_param_from_another_thread_while_stepping():
+    eng = truth_engine()
+    stop = threading.Event()
+
+    def slider():
+        v = 0.1
+        while not stop.is_set():
+            eng.set_param("thermal.slice_percent", v * 100)
+            v = 1.0 if v < 0.5 else 0.1
+    th = threading.Thread(target=slider)
+    th.start()
+    try:
+        for i in range(15):
+            eng.step(truth_frame(i))
+    finally:
+        stop.set()
+        th.join()
+
+
+def test_reset_map_and_frames_without_truth_pose():
+    eng = truth_engine()
+    for i in range(10):
+        eng.step(truth_frame(i))
+    eng.reset_map()
+    assert len(eng.thermal) == 0
+    r = eng.step(wall_frame(1.0, 11))  # no truth: no pose, the map only cools
+    assert r.pose is None and "no ground truth" in r.track.reason and r.voxel_heat.size == 0
+
+
+def test_ooi_hook_sees_each_result():
+    seen = []
+
+    class Stage:
+        def update(self, frame, result):
+            seen.append((frame.index, len(result.rois)))
+            return "ok"
+
+    eng = truth_engine()
+    eng.ooi = Stage()
+    r = eng.step(truth_frame(0))
+    assert r.ooi == "ok" and seen == [(0, 0)] and "ooi" in r.timings_ms
