@@ -170,7 +170,7 @@ def train_ooi(
     torch.set_num_threads(2)
     if not 0.0 <= held_out < 1.0:
         raise ConfigError(f"held_out: {held_out} must be in [0, 1)")
-    t_start = time.perf_counter()
+    t_start, cpu_start = time.perf_counter(), time.process_time()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
 
@@ -235,7 +235,8 @@ def train_ooi(
         "training": {
             "data": data.description, "classes_train": train.counts(), "classes_held_out": test.counts(),
             "held_out_fraction": held_out, "epochs": epochs, "seed": seed, "photo_views": photo_views,
-            "seconds": round(time.perf_counter() - t_start, 1), "torch": str(torch.__version__), "onnx": str(onnx.__version__),
+            "seconds": round(time.perf_counter() - t_start, 1), "cpu_seconds": round(time.process_time() - cpu_start, 1),
+            "threads": 2, "torch": str(torch.__version__), "onnx": str(onnx.__version__),
         },
         "held_out_accuracy": accuracy,
         "torch_onnx_max_abs_diff": diff,

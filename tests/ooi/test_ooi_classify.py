@@ -50,3 +50,13 @@ def test_factory_builds_the_configured_classifier(any_model):
     cfg = load_config(overrides={"ooi": {"classifier": "onnx", "model": str(any_model)}})
     clf = make_classifier(cfg.ooi)
     assert isinstance(clf, OnnxClassifier) and BACKGROUND in clf.classes
+
+
+def test_classifiers_do_not_import_torch():
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; from hpt4m.ooi import make_classifier, OnnxClassifier; "
+            "from hpt4m.config import load_config; make_classifier(load_config().ooi).classify(np.zeros((9, 9, 3), np.uint8)); "
+            "assert 'torch' not in sys.modules, 'torch imported'")
+    subprocess.run([sys.executable, "-c", code], check=True)
