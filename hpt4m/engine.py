@@ -57,6 +57,10 @@ class Engine:
         self._tracker = tracker
         self.ooi = ooi  # the OOI engineer's stage: an object with update(frame, result)
         self.thermal = ThermalMap(self.config.thermal, self.config.camera)
+        if self.ooi is None and self.config.ooi.stage:  # the default OOI stage (ooi.stage: false to skip)
+            from .ooi.stage import make_ooi_stage
+
+            self.ooi = make_ooi_stage(self.config, self.thermal)
 
     # ------------------------------------------------------------ parameters
     def set_param(self, name: str, value: Any) -> Any:
@@ -91,6 +95,8 @@ class Engine:
             self.thermal.reset()
             if self._tracker is not None:
                 self._tracker.reset()
+            if hasattr(self.ooi, "reset"):
+                self.ooi.reset()
 
     @property
     def tracker(self) -> Any:

@@ -17,6 +17,10 @@ HELP = "run the engine headless: pose/timing CSV, thermal cloud PLY, ROI crops, 
 # Extra per-run writers, e.g. the OOI stage's per-instance CSV: hook(out_dir, engine, results_summary) -> None
 EXTRA_WRITERS: list[Callable] = []
 
+from hpt4m.ooi.stage import write_ooi_outputs  # noqa: E402  (instances.csv, events.jsonl)
+
+EXTRA_WRITERS.append(write_ooi_outputs)
+
 
 def add_arguments(p) -> None:
     add_source_arguments(p)

@@ -113,6 +113,7 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
     if 100.0 not in levels:
         levels = (100.0,) + levels
     masked = cfg.ooi.search_masked if masked is None else masked
+    cfg.ooi.stage = False  # this evaluation runs its own searches
     engine = Engine(cfg)
     inst_cfg = copy.deepcopy(cfg.thermal)
     inst_cfg.mode = "instant"

@@ -9,6 +9,7 @@ subject never discovered stayed undiscovered in the map and was listed by a subj
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass, field
 from typing import Optional
@@ -143,6 +144,8 @@ def run_search(source, config: Config, *, frames: Optional[int] = None, progress
     from ..engine import Engine
     from ..ooi.stage import OOIStage
 
+    config = copy.deepcopy(config)
+    config.ooi.stage = False  # the engine's default (async) stage is replaced by a synchronous one
     engine = Engine(config)
     stage = OOIStage(engine.config, thermal=engine.thermal, mode="sync")
     engine.ooi = stage

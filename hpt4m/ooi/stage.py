@@ -187,6 +187,18 @@ class OOIStage:
             candidates_frame=self._cand_frame, errors=(self.errors + self.searcher.errors)[-8:],
         )
 
+    def reset(self) -> None:
+        """Forget the mission (a new source): type, instances, events, frontiers; the worker keeps running."""
+        self.finish()
+        self.searcher.poll()
+        self.map = OOIMap(map_params(self.config.ooi))
+        self.frontier_map.reset()
+        self._frontiers = None
+        self._last_search = self._last_cand = self._last_frontier = self._last_t = None
+        with self._cand_lock:
+            self._cand_ready = None
+        self._cand_frame = -1
+
     def finish(self, timeout: float = 30.0) -> None:
         """Wait for the running search and candidate pass (evaluations call this before reading the map)."""
         self.searcher.wait(timeout)
@@ -199,6 +211,26 @@ class OOIStage:
         self.searcher.close()
         if self._cand_thread is not None:
             self._cand_thread.join(timeout=30.0)
+
+
+def write_ooi_outputs(out_dir, engine: Any, summary: dict) -> None:
+    """`hpt4m process` writer: instances.csv (the per-instance table) and events.jsonl; adds "ooi" to the summary."""
+    import json
+    from pathlib import Path
+
+    stage = getattr(engine, "ooi", None)
+    if not isinstance(stage, OOIStage):
+        return
+    stage.finish()
+    out = Path(out_dir)
+    stage.map.to_csv(out / "instances.csv")
+    (out / "events.jsonl").write_text("".join(json.dumps(e, default=float) + "\n" for e in stage.map.events))
+    insts = stage.map.instances
+    summary["ooi"] = {"ooi_type": stage.map.ooi_type,
+                      "evidence": {c: e.to_dict() for c, e in stage.map.evidence.items()},
+                      "discovered": f"{sum(i.discovered_at is not None for i in insts)}/{len(insts)}",
+                      "alert": stage.map.alert, "events": len(stage.map.events)}
+    summary.setdefault("files", []).extend(["instances.csv", "events.jsonl"])
 
 
 def make_ooi_stage(config: Config, thermal: Any = None) -> Optional[OOIStage]:
