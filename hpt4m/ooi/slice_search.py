@@ -123,6 +123,7 @@ def slice_search(
     levels = check_levels(levels)
     results = [LevelResult(lv, None) for lv in levels]
     crops, masks, which = [], [], []
+    same: list[tuple[LevelResult, int]] = []  # levels whose crop equals an earlier level's: classified once
     for res in results:
         rois = view.cut(res.level) if view is not None else []
         if not rois:
@@ -133,12 +134,19 @@ def slice_search(
         if crop is None:
             res.reason = why
             continue
+        mask = mask if masked else None
+        k = next((j for j, w in enumerate(which) if w.roi.box == res.roi.box and _same_mask(masks[j], mask)), None)
+        if k is not None:
+            same.append((res, k))
+            continue
         crops.append(crop)
-        masks.append(mask if masked else None)
+        masks.append(mask)
         which.append(res)
     if crops:
         for res, scores in zip(which, classifier.classify_batch(crops, masks)):
             res.scores = scores
+        for res, k in same:
+            res.scores = dict(which[k].scores)
     out = SliceSearchResult(frame_index, timestamp, results)
     for res in results:
         c, s = res.best
@@ -149,6 +157,12 @@ def slice_search(
             "; ".join(sorted({r.reason for r in results if r.reason})) or "only background")
     out.ms = (time.perf_counter() - t0) * 1e3
     return out
+
+
+def _same_mask(a: Optional[NDArray], b: Optional[NDArray]) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    return a.shape == b.shape and bool(np.array_equal(a, b))
 
 
 @dataclass

@@ -106,11 +106,12 @@ class SlowClassifier(Classifier):
 
     def __init__(self, inner: Classifier, delay: float) -> None:
         self.inner, self.delay, self.classes = inner, delay, inner.classes
-        self.calls = 0
+        self.calls = self.n_crops = 0
         self.threads: set[str] = set()
 
     def _scores(self, crops):
         self.calls += 1
+        self.n_crops += len(crops)
         self.threads.add(threading.current_thread().name)
         time.sleep(self.delay)
         return self.inner._scores(crops)
@@ -154,3 +155,12 @@ def test_async_survives_a_failing_classifier(classic):
         assert s.latest() is None and "model exploded" in s.errors[-1]
         s.submit(Levels({}), scene(), 2, 0.1)  # the worker is still alive
         assert s.wait(5.0) and s.latest().frame_index == 2
+
+
+def test_equal_crops_are_classified_once(classic):
+    slow = SlowClassifier(classic, 0.0)
+    box = (84, 94, 136, 146)
+    res = slice_search(Levels({100.0: (70, 60, 210, 180), 60.0: box, 40.0: box, 20.0: box}), scene(), slow,
+                       levels=(100, 60, 40, 20))
+    assert slow.n_crops == 2 and len(res.table()) == 4
+    assert res.levels[1].scores == res.levels[3].scores and res.best_class == "red_ball"
