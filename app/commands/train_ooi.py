@@ -17,10 +17,13 @@ def add_arguments(p) -> None:
     p.add_argument("--data", metavar="DIR", help="photo folder DIR/CLASS/*.jpg|png (alone, or mixed with --synthetic)")
     p.add_argument("--synthetic", metavar="N_PER_CLASS", type=int, default=None,
                    help=f"simulator crops per class (default {DEFAULT_SYNTHETIC} without --data, 0 with it)")
+    p.add_argument("--backdrops", metavar="DIR", help="room photos (any depth under DIR) used as the background of half "
+                   "the synthetic crops, to look more like a real camera")
     p.add_argument("--out", default=DEFAULT_MODEL, help=f"model file to write (default {DEFAULT_MODEL}); the card goes next to it")
     p.add_argument("--epochs", type=int, default=200, help="epochs of head training on the precomputed features (default 200)")
     p.add_argument("--seed", type=int, default=0, help="random seed of data, split and training (default 0)")
-    p.add_argument("--input-size", type=int, default=224, help="network input side in pixels (default 224)")
+    p.add_argument("--input-size", type=int, default=192, help="network input side in pixels (default 192: ROI crops are "
+                   "rarely bigger, and five crops classify well within 50 ms on two cores)")
     p.add_argument("--held-out", type=float, default=0.2, help="fraction of each class kept for the accuracy check (default 0.2)")
     p.add_argument("--debug-dir", default="/tmp/ooi_debug", help="where to save a contact sheet of training crops ('' = none)")
 
@@ -34,7 +37,7 @@ def run(args) -> int:
     if synthetic < 0 or args.epochs < 1 or not 32 <= args.input_size <= 512:
         raise ConfigError("--synthetic must be >= 0, --epochs >= 1 and --input-size within 32..512")
     card = train_ooi(
-        out=resolve_model_path(args.out), data_dir=args.data, synthetic_per_class=synthetic, epochs=args.epochs,
+        out=resolve_model_path(args.out), data_dir=args.data, synthetic_per_class=synthetic, backdrops_dir=args.backdrops, epochs=args.epochs,
         seed=args.seed, input_size=args.input_size, held_out=args.held_out, debug_dir=args.debug_dir or None,
     )
     acc = card["held_out_accuracy"]["overall"]

@@ -114,7 +114,8 @@ class ClassicClassifier(Classifier):
         rb = largest_blob(red, hough=True)
         if rb is not None:
             size = _ramp(rb.fraction, 0.5 * self.min_fraction, self.min_fraction)
-            roundness = 0.5 * _ramp(rb.circularity, 0.55, 0.8) + 0.5 * float(rb.hough_round)
+            # both cues must agree: a Hough circle also "fits" a red-brown wooden table top
+            roundness = _ramp(rb.circularity, 0.55, 0.8) * (0.6 + 0.4 * float(rb.hough_round))
             compact = 1.0 - _ramp(rb.elongation, 1.4, 2.0)
             ball = size * roundness * compact
         gb = largest_blob(green, hough=False)

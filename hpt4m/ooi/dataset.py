@@ -190,13 +190,33 @@ def object_extent(cls: str) -> float:
     return float(np.linalg.norm(pts.max(0) - pts.min(0)))
 
 
-def synthetic_crop(cls: str, rng: np.random.Generator) -> NDArray[np.uint8]:
-    """One randomised ROI-like crop (h, w, 3) uint8 RGB of class `cls` (an object class or `background`)."""
+def backdrop_window(photos: list[NDArray[np.uint8]], rng: np.random.Generator, width: int, height: int) -> NDArray[np.uint8]:
+    """A random window of a random photo, resized to (height, width, 3): a real room behind the object."""
+    img = photos[int(rng.integers(len(photos)))]
+    h, w = img.shape[:2]
+    side = rng.uniform(0.15, 0.6) * min(h, w)  # an ROI of a VGA frame is a tenth to a half of it
+    ch = int(np.clip(side, MIN_CROP_PX, h))
+    cw = int(np.clip(side * width / height, MIN_CROP_PX, w))
+    x0, y0 = int(rng.integers(0, w - cw + 1)), int(rng.integers(0, h - ch + 1))
+    win = img[y0:y0 + ch, x0:x0 + cw]
+    if rng.uniform() < 0.5:
+        win = win[:, ::-1]
+    return cv2.resize(np.ascontiguousarray(win), (width, height), interpolation=cv2.INTER_AREA)
+
+
+def synthetic_crop(cls: str, rng: np.random.Generator, backdrops: Optional[list[NDArray[np.uint8]]] = None) -> NDArray[np.uint8]:
+    """One randomised ROI-like crop (h, w, 3) uint8 RGB of class `cls` (an object class or `background`).
+
+    backdrops: optional photos of rooms; half the crops then use a window of one as the background.
+    """
     side = int(rng.integers(56, 144))  # ROI crops of objects 1-3 m from a VGA camera
     w, h = int(side * rng.uniform(0.8, 1.25)), side
     pad = 1.25  # render larger, then jitter-crop back
     W, H = int(w * pad), int(h * pad)
-    bg = random_background(rng, W, H)
+    if backdrops and rng.uniform() < 0.5:
+        bg = backdrop_window(backdrops, rng, W, H)
+    else:
+        bg = random_background(rng, W, H)
     if cls == BACKGROUND:
         img = bg
     else:
@@ -221,27 +241,34 @@ def synthetic_crop(cls: str, rng: np.random.Generator) -> NDArray[np.uint8]:
     return img
 
 
-def synthetic_crops(n_per_class: int, *, seed: int = 0, classes: Optional[list[str]] = None) -> LabelledCrops:
-    """n_per_class randomised crops of every simulator object class and of `background`."""
+def synthetic_crops(n_per_class: int, *, seed: int = 0, classes: Optional[list[str]] = None,
+                    backdrops_dir: Optional[Union[str, Path]] = None) -> LabelledCrops:
+    """n_per_class randomised crops of every simulator object class and of `background`.
+
+    backdrops_dir: optional folder (searched recursively) of room photos to use as backgrounds.
+    """
     classes = list(classes) if classes is not None else object_classes() + [BACKGROUND]
     rng = np.random.default_rng(seed)
+    backdrops, names = load_backdrops(backdrops_dir) if backdrops_dir is not None else (None, [])
     images, labels = [], []
     for k in range(n_per_class):
         for i, c in enumerate(classes):
-            images.append(synthetic_crop(c, rng))
+            images.append(synthetic_crop(c, rng, backdrops))
             labels.append(i)
     desc = {"synthetic": {
         "per_class": int(n_per_class), "seed": int(seed), "renderer": "hpt4m.sim.render.render_object_crop",
         "randomised": "viewpoint, distance/size, object yaw, lighting, iris/exposure, white balance, noise, blur, "
                       "procedural background and clutter, partial occlusion, crop jitter, ROI-ellipse greying",
     }}
+    if backdrops_dir is not None:
+        desc["synthetic"]["backdrops"] = {"path": str(backdrops_dir), "photos": names, "share": 0.5}
     return LabelledCrops(images, np.array(labels, np.int64), classes, desc)
 
 
 # ---------------------------------------------------------------- user folders
 
 
-def read_image(path: Union[str, Path]) -> NDArray[np.uint8]:
+def read_image(path: Union[str, Path], *, max_px: int = MAX_PHOTO_PX) -> NDArray[np.uint8]:
     """(h, w, 3) uint8 RGB of an image file; ConfigError names the file when it cannot be read."""
     path = Path(path)
     try:
@@ -253,7 +280,7 @@ def read_image(path: Union[str, Path]) -> NDArray[np.uint8]:
         raise ConfigError(f"{path}: not a readable image (corrupt or not JPEG/PNG); fix or remove it")
     if min(bgr.shape[:2]) < MIN_CROP_PX:
         raise ConfigError(f"{path}: image is {bgr.shape[1]}x{bgr.shape[0]} px, too small (need {MIN_CROP_PX} px a side)")
-    s = MAX_PHOTO_PX / max(bgr.shape[:2])
+    s = max_px / max(bgr.shape[:2])
     if s < 1.0:
         bgr = cv2.resize(bgr, (round(bgr.shape[1] * s), round(bgr.shape[0] * s)), interpolation=cv2.INTER_AREA)
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
@@ -282,6 +309,19 @@ def load_folder(root: Union[str, Path]) -> LabelledCrops:
             labels.append(len(classes) - 1)
     desc = {"folder": {"path": str(root), "images": {c: int(sum(1 for l in labels if l == i)) for i, c in enumerate(classes)}}}
     return LabelledCrops(images, np.array(labels, np.int64), classes, desc)
+
+
+def load_backdrops(root: Union[str, Path]) -> tuple[list[NDArray[np.uint8]], list[str]]:
+    """Every .jpg/.jpeg/.png under `root` (recursively, following links) and their paths relative to it.
+
+    ConfigError when there is none or one is unreadable."""
+    root = Path(root)
+    if not root.is_dir():
+        raise ConfigError(f"{root}: backdrop folder not found")
+    files = sorted(f for f in root.rglob("*") if f.is_file() and f.suffix.lower() in IMAGE_SUFFIXES)
+    if not files:
+        raise ConfigError(f"{root}: no .jpg/.jpeg/.png backdrop photos in it")
+    return [read_image(f, max_px=640) for f in files], [str(f.relative_to(root)) for f in files]
 
 
 def augment_photo(img: NDArray[np.uint8], rng: np.random.Generator) -> NDArray[np.uint8]:

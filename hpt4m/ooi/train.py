@@ -130,11 +130,12 @@ def train_head(feats: NDArray[np.float32], labels: NDArray[np.int64], n_classes:
     return head.eval(), float(loss.detach())
 
 
-def gather_data(data_dir: Optional[Union[str, Path]], synthetic_per_class: int, *, seed: int) -> tuple[LabelledCrops, int]:
+def gather_data(data_dir: Optional[Union[str, Path]], synthetic_per_class: int, *, seed: int,
+                backdrops_dir: Optional[Union[str, Path]] = None) -> tuple[LabelledCrops, int]:
     """Synthetic crops, a user folder, or both (classes merged by name); and how many are synthetic (they come first)."""
     parts = []
     if synthetic_per_class > 0:
-        parts.append(synthetic_crops(synthetic_per_class, seed=seed))
+        parts.append(synthetic_crops(synthetic_per_class, seed=seed, backdrops_dir=backdrops_dir))
     if data_dir is not None:
         parts.append(load_folder(data_dir))
     if not parts:
@@ -152,9 +153,10 @@ def train_ooi(
     out: Union[str, Path],
     data_dir: Optional[Union[str, Path]] = None,
     synthetic_per_class: int = 0,
+    backdrops_dir: Optional[Union[str, Path]] = None,
     epochs: int = 200,
     seed: int = 0,
-    input_size: int = 224,
+    input_size: int = 192,
     held_out: float = 0.2,
     photo_views: int = 4,
     debug_dir: Optional[Union[str, Path]] = None,
@@ -165,6 +167,7 @@ def train_ooi(
 
     held_out: fraction of each class kept out of training and scored with the exported ONNX model.
     photo_views: training views per user photo (the photo and photo_views - 1 augmented copies).
+    backdrops_dir: optional folder of room photos; half the synthetic crops use a window of one as background.
     """
     torch, _, _ = _import_torch()
     torch.set_num_threads(2)
@@ -174,7 +177,7 @@ def train_ooi(
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
 
-    data, n_synthetic = gather_data(data_dir, synthetic_per_class, seed=seed)
+    data, n_synthetic = gather_data(data_dir, synthetic_per_class, seed=seed, backdrops_dir=backdrops_dir)
     log(f"data: {len(data)} crops, {data.counts()}")
     if debug_dir is not None:
         log(f"contact sheet: {contact_sheet(data, Path(debug_dir) / 'train_contact_sheet.png')}")

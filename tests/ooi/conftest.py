@@ -17,7 +17,8 @@ def tiny_model(tmp_path_factory) -> Path:
     from app.cli import main
 
     out = tmp_path_factory.mktemp("ooi_model") / "tiny.onnx"
-    rc = main(["train-ooi", "--synthetic", "2", "--epochs", "3", "--seed", "1", "--out", str(out), "--debug-dir", ""])
+    rc = main(["train-ooi", "--synthetic", "2", "--epochs", "3", "--seed", "1", "--input-size", "160",
+               "--out", str(out), "--debug-dir", ""])
     assert rc == 0
     return out
 

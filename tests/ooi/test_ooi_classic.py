@@ -46,3 +46,13 @@ def test_randomised_crops():
     for c in clf.classes:
         k = clf.classes.index(c)
         assert (pred[truth == k] == k).mean() >= 0.6, c
+
+
+def test_red_brown_table_top_is_not_a_ball():
+    """A wooden table fills the crop with red-brown: a Hough circle fits it, but it is not round."""
+    rng = np.random.default_rng(1)
+    crop = np.zeros((120, 160, 3), np.uint8)
+    crop[:] = (150, 70, 45)
+    crop[:40] = (90, 80, 75)  # the wall behind the table edge
+    crop = np.clip(crop + rng.normal(0, 6, crop.shape), 0, 255).astype(np.uint8)
+    assert top(ClassicClassifier().classify(crop)) == BACKGROUND

@@ -76,3 +76,19 @@ def test_contact_sheet(tmp_path):
     p = contact_sheet(synthetic_crops(3, seed=2), tmp_path / "sheet.png", per_class=3, tile=40)
     img = cv2.imread(str(p))
     assert img.shape[0] == 8 * 40 and img.shape[1] == 130 + 3 * 40
+
+
+def test_backdrops_are_used_and_recorded(tmp_path):
+    photo = np.zeros((200, 300, 3), np.uint8)
+    photo[:, :, 0] = 255  # pure blue in BGR: a colour no procedural backdrop makes
+    (tmp_path / "rooms" / "a").mkdir(parents=True)
+    cv2.imwrite(str(tmp_path / "rooms" / "a" / "room.png"), photo)
+    d = synthetic_crops(4, seed=0, classes=[BACKGROUND], backdrops_dir=tmp_path / "rooms")
+    assert d.description["synthetic"]["backdrops"]["photos"] == ["a/room.png"]
+    blue = [((im[..., 2] > 150) & (im[..., 0] < 80)).mean() > 0.3 for im in d.images]
+    assert any(blue) and not all(blue)  # about half the crops stand in front of the photo
+
+
+def test_empty_backdrop_folder(tmp_path):
+    with pytest.raises(ConfigError, match="no .jpg/.jpeg/.png backdrop photos"):
+        synthetic_crops(1, backdrops_dir=tmp_path)

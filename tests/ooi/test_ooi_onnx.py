@@ -33,7 +33,7 @@ def copy_model(src: Path, dst_dir: Path) -> Path:
 def test_tiny_training_writes_a_consistent_card(tiny_model):
     card = yaml.safe_load(tiny_model.with_suffix(".yaml").read_text())
     assert card["classes"] == object_classes() + [BACKGROUND]
-    assert card["input"]["width"] == card["input"]["height"] == 224
+    assert card["input"]["width"] == card["input"]["height"] == 160
     assert card["torch_onnx_max_abs_diff"] < 1e-4
     assert set(card["held_out_accuracy"]["per_class"]) == set(card["classes"])
     assert card["training"]["data"]["synthetic"]["per_class"] == 2
