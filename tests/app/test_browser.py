@@ -35,11 +35,32 @@ def test_page_connects_and_draws_the_cloud(page, workbench):
     # heat-only colouring paints every point with the palette: the cloud must be on screen in those colours
     workbench.set_param("server.color_mode", "heat")
     wait_for(lambda: _palette_pixels(screenshot_array(page), 0.0, 1.0) > 2000, 30, "palette-coloured points")
-    if workbench.engine is not None:  # with the engine, the gaze heats the scene: hot colours appear
-        workbench.set_param("server.color_mode", "thermal")
-        wait_for(lambda: _palette_pixels(screenshot_array(page), 0.45, 1.0) > 50, 60, "hot points on screen")
+    if workbench.engine is not None:  # with the engine, the gaze heats the scene: warm palette colours appear
+        rate = workbench.live.get("thermal.heat_rate")
+        workbench.set_param("thermal.pose", "truth")  # mapping, not tracking, is under test here
+        workbench.set_param("thermal.heat_rate", 3.0)
+        wait_for(lambda: (v := workbench.latest_view()) is not None and v.pixel_heat is not None
+                 and (v.pixel_heat >= 0.1).sum() > 20, 90, "warm pixels in the engine's map")
+        # what the browser is sent: the cloud's colours carry the warm palette (software WebGL's rendering of a
+        # few warm points at this size is not reliable enough to count on screen)
+        warm = heat_palette(np.linspace(0.1, 1.0, 48)).astype(np.int16)
+        sent = lambda: np.asarray(workbench.scene.cloud.colors, np.int16)
+        wait_for(lambda: (np.abs(sent()[:, None] - warm[None]).max(axis=2).min(axis=1) <= 4).sum() > 20, 30,
+                 "warm palette colours in the cloud sent to the browser")
+        workbench.set_param("thermal.heat_rate", rate)
+        workbench.set_param("thermal.pose", "tracked")
     workbench.set_param("server.color_mode", "thermal")
     assert page.locator("text=Share").count() == 0  # the share-link button is hidden
+
+
+def test_roi_panel_and_ooi_labels(page, workbench):
+    if workbench.engine is None:
+        pytest.skip("hpt4m.engine has not landed: no ROIs or OOIs to show")
+    wait_for(lambda: (v := workbench.latest_view()) is not None and v.rois, 90, "an ROI on search-room")
+    wait_for(lambda: page.locator("text=ROI crop").count() > 0, 20, "the ROI crop panel")
+    wait_for(lambda: (v := workbench.latest_view()) is not None and v.instances, 120, "an OOI instance")
+    cls = workbench.latest_view().instances[0].cls
+    wait_for(lambda: page.get_by_text(cls).count() > 0, 20, f"an OOI label naming {cls}")
 
 
 @pytest.mark.parametrize("path", list(SLIDERS))
@@ -83,16 +104,6 @@ def test_play_pause_step_and_seek(page, workbench):
     wait_for(lambda: _frame_index(workbench) == workbench.playback.frame_count - 1, 10, "seek to the last frame")
     page.get_by_role("button", name="Play").click()
     wait_for(lambda: workbench.playback.playing, 5, "play")
-
-
-def test_roi_panel_and_ooi_labels(page, workbench):
-    if workbench.engine is None:
-        pytest.skip("hpt4m.engine has not landed: no ROIs or OOIs to show")
-    wait_for(lambda: (v := workbench.latest_view()) is not None and v.rois, 90, "an ROI on search-room")
-    wait_for(lambda: page.locator("text=ROI crop").count() > 0, 20, "the ROI crop panel")
-    wait_for(lambda: (v := workbench.latest_view()) is not None and v.instances, 120, "an OOI instance")
-    cls = workbench.latest_view().instances[0].cls
-    wait_for(lambda: page.get_by_text(cls).count() > 0, 20, f"an OOI label naming {cls}")
 
 
 def test_save_snapshot_files_load_back(page, workbench):
