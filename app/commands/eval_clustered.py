@@ -22,6 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_source_arguments(p)
     p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
     p.add_argument("--frames", type=int, help="only the first N frames")
+    p.add_argument("--step", type=int, default=1, help="process every N-th frame (seeking sources; default 1)")
     p.add_argument("--pose", choices=("tracked", "truth"), help="override thermal.pose")
     p.add_argument("--classifier", choices=("classic", "onnx"), default="onnx", help="classifier (default onnx)")
     p.add_argument("--model", help="override ooi.model (an ONNX model with its .yaml card)")
@@ -49,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     source = open_source(args.source, **opts)
     try:
         episodes, seconds = run_clustered(source, cfg, frames=args.frames, min_dwell=args.min_dwell, settle=args.settle,
-                                          every=args.every, masked=False if args.no_mask else None)
+                                          every=args.every, step=args.step, masked=False if args.no_mask else None)
     finally:
         source.close()
     levels = sorted({100.0, *map(float, cfg.ooi.slice_levels)})

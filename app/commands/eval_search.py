@@ -22,6 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_source_arguments(p)
     p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
     p.add_argument("--frames", type=int, help="only the first N frames")
+    p.add_argument("--step", type=int, default=1, help="process every N-th frame (seeking sources; default 1)")
     p.add_argument("--pose", choices=("tracked", "truth"), help="override thermal.pose (truth: mapping without tracking errors)")
     p.add_argument("--classifier", choices=("classic", "onnx"), help="override ooi.classifier")
     p.add_argument("--model", help="override ooi.model (an ONNX model with its .yaml card)")
@@ -53,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
         cfg.camera.depth_max = float(args.max_range)
     source = open_source(args.source, **opts)
     try:
-        run_ = run_search(source, cfg, frames=args.frames)
+        run_ = run_search(source, cfg, frames=args.frames, step=args.step)
     finally:
         source.close()
     metrics = {"source": args.source, "pose": cfg.thermal.pose, "classifier": cfg.ooi.classifier,

@@ -101,10 +101,11 @@ def format_table(rows: dict[str, dict[str, float]], levels: Sequence[float], tar
 
 
 def run_clustered(source, config: Config, *, classifier=None, frames: Optional[int] = None, min_dwell: float = 2.0,
-                  settle: float = 1.5, every: int = 5, masked: Optional[bool] = None) -> tuple[list[Episode], float]:
-    """Play `source` through an Engine (no OOI stage), sampling dwell frames; returns (episodes, seconds)."""
+                  settle: float = 1.5, every: int = 5, step: int = 1, masked: Optional[bool] = None) -> tuple[list[Episode], float]:
+    """Play `source` (every `step`-th frame) through an Engine, sampling dwell frames; returns (episodes, seconds)."""
     from ..engine import Engine
     from ..ooi.classify import make_classifier
+    from .search import frames_of
     from ..thermal import ThermalMap
 
     cfg = copy.deepcopy(config)
@@ -125,7 +126,7 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
     episodes: list[Episode] = []
     cur: Optional[Episode] = None
     n = 0
-    for frame in source:
+    for frame in frames_of(source, step):
         if frames is not None and n >= frames:
             break
         n += 1
@@ -144,7 +145,7 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
             cur = Episode(la, cls_of[la], frame.timestamp, frame.timestamp)
             episodes.append(cur)
         cur.end = frame.timestamp
-        if frame.timestamp - cur.start < settle or frame.index % every or res.pose is None:
+        if frame.timestamp - cur.start < settle or (frame.index // max(step, 1)) % every or res.pose is None:
             continue
         search = slice_search(engine.thermal.slice_view(), frame.color, clf, levels=levels, masked=masked,
                               frame_index=frame.index, timestamp=frame.timestamp)

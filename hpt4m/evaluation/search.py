@@ -139,8 +139,23 @@ class SearchRun:
     seconds: float = 0.0
 
 
-def run_search(source, config: Config, *, frames: Optional[int] = None, progress=None) -> SearchRun:
-    """Play `source` through an Engine with a synchronous OOI stage; collect the truth it needs."""
+def frames_of(source, step: int = 1):
+    """The frames of a source, every `step`-th one (seeking past the others: a simulator skips rendering them)."""
+    if step <= 1:
+        yield from source
+        return
+    i, n = 0, source.frame_count
+    while n is None or i < n:
+        source.seek(i)
+        f = source.read()
+        if f is None:
+            return
+        yield f
+        i += step
+
+
+def run_search(source, config: Config, *, frames: Optional[int] = None, step: int = 1, progress=None) -> SearchRun:
+    """Play `source` (every `step`-th frame) through an Engine with a synchronous OOI stage; collect the truth."""
     from ..engine import Engine
     from ..ooi.stage import OOIStage
 
@@ -152,7 +167,7 @@ def run_search(source, config: Config, *, frames: Optional[int] = None, progress
     run = SearchRun(stage)
     t0 = time.perf_counter()
     try:
-        for frame in source:
+        for frame in frames_of(source, step):
             if frames is not None and run.frames >= frames:
                 break
             res = engine.step(frame)

@@ -1,0 +1,106 @@
+"""The OOI stage under bad input (no pose for long, no ROI, ROIs off-screen or 1 px) and inside the engine."""
+
+from __future__ import annotations
+
+import time
+
+import cv2
+import numpy as np
+import pytest
+
+from hpt4m.config import Config
+from hpt4m.engine import Engine, FrameResult
+from hpt4m.ooi.stage import OOIResult, OOIStage
+from hpt4m.sources import open_source
+from hpt4m.thermal.slicing import ROI
+from hpt4m.types import Frame, HeadPose, Intrinsics, TrackResult
+
+W, H = 96, 72
+INTR = Intrinsics.from_fov(W, H, 60.0)
+
+
+def frame(i: int) -> Frame:
+    img = np.full((H, W, 3), 150, np.uint8)
+    cv2.circle(img, (40, 36), 10, (220, 20, 20), -1)
+    return Frame(img, np.zeros((H, W), np.float32), INTR, i / 30.0, i)
+
+
+def result(f: Frame, *, pose: bool, rois: list[ROI]) -> FrameResult:
+    p = HeadPose(np.eye(4), 1.0, 6, f.timestamp) if pose else None
+    z3 = np.zeros((0, 3), np.float32)
+    return FrameResult(f, TrackResult(p, "" if pose else "no helmet in view"), p, np.eye(4), z3, np.zeros(0, np.float32),
+                       np.zeros((0, 3), np.uint8), z3, np.zeros(0, np.float32), np.zeros((0, 3), np.uint8),
+                       np.zeros((0, 2), np.intp), rois)
+
+
+def roi(box) -> ROI:
+    u0, v0, u1, v1 = box
+    return ROI(box, np.ones((max(v1 - v0, 0), max(u1 - u0, 0)), bool), np.zeros(3), 1.0, 5, 75.0)
+
+
+@pytest.fixture
+def stage():
+    cfg = Config()
+    cfg.ooi.classifier = "classic"
+    cfg.ooi.search_every = 1
+    s = OOIStage(cfg, mode="sync")
+    yield s
+    s.close()
+
+
+def test_no_pose_for_a_long_time(stage):
+    out = None
+    for i in range(300):  # 10 s without the subject
+        out = stage.update(frame(i), result(frame(i), pose=False, rois=[]))
+    assert isinstance(out, OOIResult)
+    assert out.search is None and out.ooi_type is None and out.instances == [] and out.discovered_ratio == "0/0"
+    assert out.subject_lost_s == pytest.approx(299 / 30.0) and not out.alert and out.errors == []
+
+
+@pytest.mark.parametrize("box", [(200, 200, 260, 240), (W - 1, 0, W + 30, 30), (10, 10, 11, 11), (0, 0, 0, 0)])
+def test_rois_off_screen_or_tiny(stage, box):
+    f = frame(0)
+    out = stage.update(f, result(f, pose=True, rois=[roi(box)]))
+    assert out.search is not None and out.search.best_class is None and "too small" in out.search.reason
+    assert out.errors == []
+
+
+def test_no_roi_then_a_good_one(stage):
+    f = frame(0)
+    assert stage.update(f, result(f, pose=True, rois=[])).search is None
+    f = frame(1)
+    out = stage.update(f, result(f, pose=True, rois=[roi((26, 22, 54, 50))]))
+    assert out.search.frame_index == 1 and out.search.best_class == "red_ball"
+
+
+def test_async_update_returns_at_once_and_applies_later():
+    cfg = Config()
+    cfg.ooi.classifier = "classic"
+    cfg.ooi.search_every = 1
+    s = OOIStage(cfg, mode="async")
+    try:
+        f = frame(0)
+        t0 = time.perf_counter()
+        s.update(f, result(f, pose=True, rois=[roi((26, 22, 54, 50))]))
+        assert time.perf_counter() - t0 < 0.5
+        s.finish()
+        f = frame(1)
+        out = s.update(f, result(f, pose=True, rois=[]))
+        assert out.search is not None and out.search.frame_index == 0 and out.search.best_class == "red_ball"
+    finally:
+        s.close()
+
+
+def test_engine_builds_the_stage_by_default():
+    cfg = Config()
+    cfg.thermal.pose = "truth"
+    eng = Engine(cfg)
+    assert isinstance(eng.ooi, OOIStage)
+    with open_source("synthetic:clustered", width=160, height=120) as src:
+        for _ in range(3):
+            res = eng.step(src.read())
+    assert isinstance(res.ooi, OOIResult) and res.ooi.frame_index == 2 and "ooi" in res.timings_ms
+    eng.reset()
+    eng.ooi.close()
+    cfg.ooi.stage = False
+    assert Engine(cfg).ooi is None
