@@ -640,13 +640,19 @@ def view_from_result(frame: Any, result: Any = None, config: Any = None) -> View
             state=str(_g(inst, "state", default="undiscovered")), confidence=float(_g(inst, "confidence", default=0.0)),
             center=np.asarray(_g(inst, "center", "position_camera", default=np.zeros(3)), float),
             size=np.asarray(_g(inst, "size", default=np.full(3, 0.15)), float), box_px=_g(inst, "box_px", "box")))
-    for fr in _g(ooi, "frontiers", default=[]) or []:
+    frontiers = _g(ooi, "frontiers", default=[])
+    frontiers = _g(frontiers, "frontiers", default=frontiers)  # a FrontierResult holds its list
+    for fr in frontiers if isinstance(frontiers, (list, tuple)) else []:
         v.frontiers.append((np.asarray(_g(fr, "center", default=np.zeros(3)), float),
                             np.asarray(_g(fr, "size", default=np.full(3, 0.5)), float)))
     for e in _g(ooi, "events", default=[]) or []:
         v.events.append((str(_g(e, "kind", default="info")), str(_g(e, "text", default=e))))
     v.ooi_type = str(_g(ooi, "ooi_type", "type", default=""))
-    v.ooi_evidence = float(_g(ooi, "evidence", default=0.0))
+    ev = _g(ooi, "evidence", default=0.0)
+    ev = _g(ev, "score", "confidence", "probability", default=ev)  # a TypeEvidence: its score
+    if isinstance(ev, dict):  # per class: the best
+        ev = max((float(_g(x, "score", "confidence", default=x)) for x in ev.values()), default=0.0)
+    v.ooi_evidence = float(ev) if isinstance(ev, (int, float)) else 0.0
     return v
 
 
