@@ -95,7 +95,7 @@ def test_labels_that_do_not_match_the_outputs(tmp_path, tiny_model):
 def test_card_input_size_must_match_the_model(tmp_path, tiny_model):
     m = copy_model(tiny_model, tmp_path)
     card = yaml.safe_load(m.with_suffix(".yaml").read_text())
-    card["input"]["width"] = 160
+    card["input"]["width"] += 32
     m.with_suffix(".yaml").write_text(yaml.safe_dump(card))
     with pytest.raises(ModelError, match=r"m\.yaml does not match .*the model takes"):
         OnnxClassifier(m)
