@@ -48,6 +48,11 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   max_range: 4.0  # Gaze envelope length from the head. (m) [0.1..20.0]
   rim_weight: 0.2  # Heating weight at the envelope rim (1 on the centre line). [0.0..1.0]
   falloff_power: 2.0  # Shape of the weight between centre and rim: rim + (1 - rim) * (1 - r/R)**power (1 = linear; higher keeps the hot core narrow). [0.1..10.0]
+  falloff: power  # Weight profile across the envelope: power (rim + (1 - rim) * (1 - r/R)**falloff_power; 1 = linear, 2 = quadratic) or gaussian (rim + (1 - rim) * exp(-r**2 / (2 * falloff_width**2)): a narrow hot core on what the gaze line hits). [power | gaussian]
+  falloff_width: 0.08  # Gaussian falloff: the core's standard deviation. (m) [0.005..2.0]
+  live_time: 0.6  # A voxel observed this recently is still present: it heats in the envelope though this frame's pixel sampling missed it (the sampling grid shifts each frame). (s) [0.0..10.0]
+  sample_jitter: true  # Shift the stride's sampling grid every frame so that, over stride**2 frames, every pixel reaches the map (small objects get all their voxels).
+  free_margin: 0.1  # A warm voxel the camera now sees through (the measured surface at least this far behind it, round its pixel) was transient, e.g. a person passing: its heat is cleared. (m) [0.0..5.0]
   max_dt: 0.2  # Longest time step applied at once; a pause longer than this counts as this. (s) [0.001..10.0]
   motion_weighting: true  # Scale heating down while the head turns fast (fixations heat, saccade-like turns do not).
   motion_threshold_deg: 60.0  # Head angular speed below which heating is full (Tobii I-VT uses 30-100). (deg/s) [0.0..1000.0]
@@ -55,7 +60,7 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   occlusion: visibility  # Line-of-sight test: visibility (head-to-point segment checked against the depth image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat). [visibility | nearest-blob | none]
   occlusion_step: 0.03  # Spacing of the samples along each head-to-point segment in the visibility test. (m) [0.005..0.5]
   occlusion_no_return: free  # What a no-return depth pixel means to the visibility test: free (nothing within depth_max) or unknown (blocks). [free | unknown]
-  occlusion_memory: 2.0  # Map voxels observed this recently block the line of sight. (s) [0.0..3600.0]
+  occlusion_memory: 2.0  # Map voxels observed this recently block the line of sight (with this frame's points, in the head's first-surface test). (s) [0.0..3600.0]
   occlusion_margin: 0.15  # Samples stop this far before the target point (clear of its own surface). (m) [0.0..1.0]
   occlusion_head_margin: 0.3  # Samples nearer the head than this are ignored (the helmet and head). (m) [0.0..2.0]
   occlusion_tolerance: 0.03  # A sample closer than this to the measured surface (or behind it) is blocked. (m) [0.0..1.0]

@@ -138,6 +138,17 @@ class ThermalConfig:
     rim_weight: float = param(0.2, "Heating weight at the envelope rim (1 on the centre line).", min=0.0, max=1.0)
     falloff_power: float = param(2.0, "Shape of the weight between centre and rim: rim + (1 - rim) * (1 - r/R)**power "
                                  "(1 = linear; higher keeps the hot core narrow).", min=0.1, max=10.0)
+    falloff: str = param("power", "Weight profile across the envelope: power (rim + (1 - rim) * (1 - r/R)**falloff_power; "
+                         "1 = linear, 2 = quadratic) or gaussian (rim + (1 - rim) * exp(-r**2 / (2 * falloff_width**2)): "
+                         "a narrow hot core on what the gaze line hits).", choices=("power", "gaussian"))
+    falloff_width: float = param(0.08, "Gaussian falloff: the core's standard deviation.", min=0.005, max=2.0, unit="m")
+    live_time: float = param(0.6, "A voxel observed this recently is still present: it heats in the envelope though this "
+                             "frame's pixel sampling missed it (the sampling grid shifts each frame).", min=0.0, max=10.0, unit="s")
+    sample_jitter: bool = param(True, "Shift the stride's sampling grid every frame so that, over stride**2 frames, "
+                                "every pixel reaches the map (small objects get all their voxels).")
+    free_margin: float = param(0.1, "A warm voxel the camera now sees through (the measured surface at least this far "
+                               "behind it, round its pixel) was transient, e.g. a person passing: its heat is cleared.",
+                               min=0.0, max=5.0, unit="m")
     max_dt: float = param(0.2, "Longest time step applied at once; a pause longer than this counts as this.", min=0.001, max=10.0, unit="s")
     motion_weighting: bool = param(True, "Scale heating down while the head turns fast (fixations heat, saccade-like turns do not).")
     motion_threshold_deg: float = param(60.0, "Head angular speed below which heating is full (Tobii I-VT uses 30-100).", min=0.0, max=1000.0, unit="deg/s")
@@ -148,7 +159,8 @@ class ThermalConfig:
     occlusion_step: float = param(0.03, "Spacing of the samples along each head-to-point segment in the visibility test.", min=0.005, max=0.5, unit="m")
     occlusion_no_return: str = param("free", "What a no-return depth pixel means to the visibility test: free (nothing "
                                      "within depth_max) or unknown (blocks).", choices=("free", "unknown"))
-    occlusion_memory: float = param(2.0, "Map voxels observed this recently block the line of sight.", min=0.0, max=3600.0, unit="s")
+    occlusion_memory: float = param(2.0, "Map voxels observed this recently block the line of sight (with this frame's "
+                                    "points, in the head's first-surface test).", min=0.0, max=3600.0, unit="s")
     occlusion_margin: float = param(0.15, "Samples stop this far before the target point (clear of its own surface).", min=0.0, max=1.0, unit="m")
     occlusion_head_margin: float = param(0.3, "Samples nearer the head than this are ignored (the helmet and head).", min=0.0, max=2.0, unit="m")
     occlusion_tolerance: float = param(0.03, "A sample closer than this to the measured surface (or behind it) is blocked.", min=0.0, max=1.0, unit="m")

@@ -127,7 +127,7 @@ class Engine:
             t1 = time.perf_counter()
             upd = self.thermal.update(frame, None if pose is None else pose.T_camera_head)
             t2 = time.perf_counter()
-            rois = self.thermal.rois_at(self.config.thermal.slice_percent, frame)
+            rois = self.thermal.rois_at(self.config.thermal.slice_percent)
             t3 = time.perf_counter()
             centres, heat, colors = self.thermal.voxels()
             res = FrameResult(

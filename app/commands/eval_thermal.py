@@ -17,7 +17,9 @@ def add_arguments(p) -> None:
     p.add_argument("--pose", choices=("truth", "tracked"), default="tracked", help="head pose driving the map")
     p.add_argument("--occlusion", action="append", choices=("visibility", "nearest-blob", "none"),
                    help="occlusion option(s) to run (default: all three)")
-    p.add_argument("--frames", type=int, default=0, help="stop after N frames (0 = all)")
+    p.add_argument("--frames", type=int, default=0, help="stop after N source frames (0 = all)")
+    p.add_argument("--stride", type=int, default=1, help="use every Nth frame (seekable sources skip the rest unread; "
+                   "heating is time-based, so a stride of 2 is a 15 fps run)")
     p.add_argument("--settle", type=float, default=1.5, help="seconds into a dwell before landing error counts")
 
 
@@ -32,24 +34,38 @@ def run(args) -> int:
     with open_source(args.source, **source_options(args)) as src:
         if not src.has_truth:
             raise SourceError(f"{args.source}: eval thermal needs ground truth (a synthetic: source or a recording of one)")
-        total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
+        stride = max(1, args.stride)
+        n_src = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
+        total = -(-n_src // stride) if n_src else None
 
         def frames():
+            if stride > 1 and src.seekable and n_src:
+                for i in range(0, n_src, stride):
+                    src.seek(i)
+                    f = src.read()
+                    if f is None:
+                        return
+                    yield f
+                return
             for i, f in enumerate(src):
                 if args.frames and i >= args.frames:
                     return
-                yield f
+                if i % stride == 0:
+                    yield f
 
         bar = tqdm(total=total, file=sys.stderr, unit="frame", desc="eval thermal")
         res = evaluate_thermal(frames(), cfg, pose=args.pose, occlusions=args.occlusion or OCCLUSIONS,
                                cast=sim_caster(src), settle_s=args.settle, progress=lambda: bar.update(1))
         bar.close()
     res["source"] = args.source
+    res["stride"] = stride
+    res["source_frames"] = n_src
     Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json_out).write_text(json.dumps(res, indent=2))
     for occ, r in res["occlusion"].items():
         le, sw = r["landing_error_m"], r["switch_time_s"]
         fmt = lambda v, k=1.0, d=3: "-" if v is None else f"{v * k:.{d}f}"
-        print(f"{occ:13s} landing {fmt(le['mean'], 100, 1)} cm mean / {fmt(le['max'], 100, 1)} cm max   "
+        print(f"{occ:13s} landing {fmt(le['mean'], 100, 1)} cm mean / {fmt(le['max'], 100, 1)} cm max "
+              f"(floor {fmt(r['landing_floor_m']['mean'], 100, 1)} cm)   "
               f"switch {fmt(sw['mean'], 1, 2)} s   x-ray {fmt(r['xray_heat_fraction'], 100, 2)} %")
     return 0

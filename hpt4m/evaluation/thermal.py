@@ -20,6 +20,21 @@ from ..types import Frame
 
 OCCLUSIONS = ("visibility", "nearest-blob", "none")
 
+DEFINITIONS = {
+    "landing_error_m": "per frame of a dwell (truth.looking_at names one object and has not changed for settle_s "
+                       "seconds, so the map has had time to switch): distance from the heat-weighted centroid of the "
+                       "top 25 % gradient slice (heat >= 0.75 * max) to the looked-at object's centre (the centre of "
+                       "its bounding box, world frame); mean and max over those frames",
+    "landing_floor_m": "the same distance for the unweighted centroid of every voxel the map holds within the object's "
+                       "radius + one voxel (every 10th landing frame): what a map that heated all of the object's "
+                       "observed surface evenly would score. Heat lies on surfaces, so a solid object's centre is "
+                       "never reached; landing errors near this floor are as good as the voxels allow",
+    "switch_time_s": "from the frame the gaze leaves an object for another (looking_at changes) until the new "
+                     "object's hottest voxel (within its radius + one voxel) is hotter than the old one's",
+    "xray_heat_fraction": "heat summed over all frames on voxels that the static world's ray caster hides from the head "
+                          "(something is hit more than 2 voxels before the voxel), over all heat summed",
+}
+
 
 def top_slice_centroid(centres: NDArray, heat: NDArray, slice_percent: float = 25.0) -> Optional[NDArray]:
     """Heat-weighted centroid (3,) of the voxels in the top `slice_percent` % slice, or None when cold."""
@@ -57,6 +72,7 @@ class _Track:
     """Per-occlusion-option accumulators."""
 
     errors: list[float] = field(default_factory=list)
+    floors: list[float] = field(default_factory=list)  # the same metric for the object's whole observed surface
     hidden_heat: float = 0.0
     total_heat: float = 0.0
     switches: list[float] = field(default_factory=list)
@@ -134,6 +150,12 @@ def evaluate_thermal(
                 if c is not None:
                     centre_w = transform_points(T_wc, objs[current].position_camera[None])[0]
                     tr.errors.append(float(np.linalg.norm(c - centre_w)))
+                    if len(tr.errors) % 10 == 1:  # every voxel the map holds of the object, equally weighted
+                        allc, _, _ = m.voxels(min_heat=-1.0)
+                        r = 0.5 * float(np.max(objs[current].size)) + vs
+                        on = np.einsum("ij,ij->i", allc - centre_w, allc - centre_w) <= r * r
+                        if on.any():
+                            tr.floors.append(float(np.linalg.norm(allc[on].mean(0) - centre_w)))
             if tr.pending is not None and tr.pending[1] and tr.pending[0] in objs and tr.pending[1] in objs:
                 old, new, t_left = tr.pending
                 rad = lambda o: 0.5 * float(np.max(objs[o].size)) + vs
@@ -148,10 +170,12 @@ def evaluate_thermal(
                 tr.total_heat += float(heat.sum())
         if progress is not None:
             progress()
-    out = {"frames": n, "pose": pose, "pose_rate": n_pose / max(n, 1), "settle_s": settle_s, "occlusion": {}}
+    out = {"frames": n, "pose": pose, "pose_rate": n_pose / max(n, 1), "settle_s": settle_s, "definitions": DEFINITIONS,
+           "occlusion": {}}
     for occ, tr in tracks.items():
         out["occlusion"][occ] = {
             "landing_error_m": _stats(tr.errors),
+            "landing_floor_m": _stats(tr.floors),
             "switch_time_s": {**_stats(tr.switches), "unfinished": tr.unfinished + (tr.pending is not None)},
             "xray_heat_fraction": (tr.hidden_heat / tr.total_heat) if tr.total_heat > 0 else (0.0 if cast else None),
         }

@@ -8,12 +8,15 @@ from numpy.typing import NDArray
 
 def envelope_weights(
     points: NDArray, origin: NDArray, direction: NDArray, *, diameter: float, max_range: float, rim_weight: float,
-    falloff_power: float = 1.0,
+    falloff_power: float = 1.0, falloff: str = "power", falloff_width: float = 0.08,
 ) -> tuple[NDArray[np.bool_], NDArray[np.float32]]:
     """Test (N, 3) points against a cylinder of `diameter` along the ray origin + t * direction, 0 < t <= max_range.
 
-    Returns ((N,) inside, (N,) weight): weight falls from 1 on the centre line to `rim_weight` as (1 - r/R)**falloff_power
-    at the rim (the centre heats faster, as in the thesis); 0 outside. Points behind the head are outside.
+    Returns ((N,) inside, (N,) weight): weight falls from 1 on the centre line to `rim_weight` at the rim (the
+    centre heats faster, as in the thesis); 0 outside. Points behind the head are outside. Profiles of r, the
+    distance from the centre line (R = diameter / 2):
+      falloff="power":    rim + (1 - rim) * (1 - r/R)**falloff_power  (1 linear, 2 quadratic)
+      falloff="gaussian": rim + (1 - rim) * exp(-r**2 / (2 * falloff_width**2))  (width in metres)
     """
     p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
     o = np.asarray(origin, dtype=np.float32).reshape(3)
@@ -25,6 +28,12 @@ def envelope_weights(
     radius = np.float32(diameter / 2)
     inside = (t > 0) & (t <= max_range) & (r2 <= radius * radius)
     w = np.zeros(len(p), dtype=np.float32)
-    r = np.sqrt(np.maximum(r2[inside], 0)) / radius
-    w[inside] = rim_weight + (1.0 - rim_weight) * (1.0 - np.minimum(r, 1.0)) ** np.float32(falloff_power)
+    r2i = np.maximum(r2[inside], 0)
+    if falloff == "gaussian":
+        core = np.exp(-r2i / np.float32(2 * falloff_width**2))
+    elif falloff == "power":
+        core = (1.0 - np.minimum(np.sqrt(r2i) / radius, 1.0)) ** np.float32(falloff_power)
+    else:
+        raise ValueError(f"falloff must be 'power' or 'gaussian', got {falloff!r}")
+    w[inside] = rim_weight + (1.0 - rim_weight) * core
     return inside, w

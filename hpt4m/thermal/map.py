@@ -13,10 +13,10 @@ from ..errors import FrameError
 from ..geometry import invert_T
 from ..types import Frame, Intrinsics
 from .envelope import envelope_weights
-from .occlusion import nearest_blob, visible_from
+from .occlusion import first_surface, nearest_blob, visible_from
 from .palette import colorize
 from .slicing import ROI, SliceView
-from .voxels import VoxelStore, column_keys, keys_to_coords, point_keys
+from .voxels import VoxelStore, column_keys, keys_to_coords
 
 
 @dataclass
@@ -50,6 +50,9 @@ class ThermalMap:
     def reset(self) -> None:
         """Forget all heat and geometry."""
         self.store = VoxelStore(self.cfg.voxel_size)
+        self._warm = np.zeros(0, dtype=np.intp)  # sorted slots with heat > 0: cooling and slicing touch only these
+        self._n_updates = 0
+        self._slot_memo: dict = {}  # per sampling grid: [store epoch, (G,) key, (G,) slot] of each grid pixel's last point
         self._last_t: Optional[float] = None
         self._prev_gaze: Optional[NDArray] = None
         self._speed = 0.0
@@ -63,7 +66,10 @@ class ThermalMap:
     def voxels(self, min_heat: float = 0.0) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.uint8]]:
         """Voxels with heat > min_heat (all when min_heat < 0): ((N, 3) centres world, (N,) heat, (N, 3) display colours)."""
         st = self.store
-        m = st.heat > min_heat
+        if min_heat < 0:
+            m = st.occupied()
+        else:
+            m = self._warm[st.heat[self._warm] > min_heat]
         return st.centres[m], st.heat[m], colorize(st.heat[m], st.color[m], cold_threshold=self.cfg.cold_threshold)
 
     def camera_pose(self, frame: Frame) -> NDArray[np.float64]:
@@ -78,16 +84,19 @@ class ThermalMap:
         return np.eye(4)
 
     # ------------------------------------------------------------ update
-    def _grid(self, intr: Intrinsics, stride: int) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
-        """Per camera and stride: flat full-res pixel index, ray x/z, ray y/z, u, v of the strided grid (all flat)."""
-        key = (intr, stride)
+    def _grid(self, intr: Intrinsics, stride: int, phase: int) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, tuple]:
+        """Per camera, stride and grid phase (0..stride**2-1): flat full-res pixel index, ray x/z, ray y/z, u, v of the
+        strided grid (all flat), and the grid's ((rows, cols), (u0, v0) first pixel)."""
+        key = (intr, stride, phase)
         g = self._grid_cache.get(key)
         if g is None:
-            v, u = np.mgrid[0 : intr.height : stride, 0 : intr.width : stride]
+            v0, u0 = divmod(phase, stride)
+            v, u = np.mgrid[v0 : intr.height : stride, u0 : intr.width : stride]
+            shape = v.shape
             u, v = u.ravel().astype(np.intp), v.ravel().astype(np.intp)
             gx = ((u - intr.cx) / intr.fx).astype(np.float32)
             gy = ((v - intr.cy) / intr.fy).astype(np.float32)
-            g = self._grid_cache[key] = (v * intr.width + u, gx, gy, u, v)
+            g = self._grid_cache[key] = (v * intr.width + u, gx, gy, u, v, (shape, (u0, v0)))
         return g
 
     def update(self, frame: Frame, T_camera_head: Optional[NDArray], *, t: Optional[float] = None) -> ThermalUpdate:
@@ -110,8 +119,10 @@ class ThermalMap:
 
         # --- unproject on a strided grid, world frame, subject removed (columns kept apart: faster than (N, 3))
         s = cfg.stride
+        phase = self._n_updates % (s * s) if cfg.sample_jitter else 0
+        self._n_updates += 1
         intr = frame.intrinsics
-        flat, gx, gy, gu, gv = self._grid(intr, s)
+        flat, gx, gy, gu, gv, (gshape, goff) = self._grid(intr, s, phase)
         d = frame.depth.ravel()[flat]
         with np.errstate(invalid="ignore"):
             valid = (d > max(self.camera.depth_min, 1e-6)) & (d <= self.camera.depth_max)  # NaN compares False
@@ -119,6 +130,7 @@ class ThermalMap:
         dv = d[sel]
         x, y, z = gx[sel] * dv, gy[sel] * dv, dv
         T_wc = self.camera_pose(frame)
+        identity = bool(np.array_equal(T_wc, np.eye(4)))
         head_c = gaze_c = None
         body = None
         if T_camera_head is not None:
@@ -126,7 +138,7 @@ class ThermalMap:
             if T_ch.shape == (4, 4) and np.all(np.isfinite(T_ch)):
                 head_c, gaze_c = T_ch[:3, 3].astype(np.float32), T_ch[:3, 0].astype(np.float32)
                 if cfg.body_radius > 0 and len(sel):
-                    up = np.asarray(cfg.up_camera, dtype=np.float32) if np.array_equal(T_wc, np.eye(4)) else \
+                    up = np.asarray(cfg.up_camera, dtype=np.float32) if identity else \
                         T_wc[2, :3].astype(np.float32)  # world +z seen from the camera: row 2 of R_wc
                     up = up / max(float(np.linalg.norm(up)), 1e-9)
                     rx, ry, rz = x - head_c[0], y - head_c[1], z - head_c[2]
@@ -135,42 +147,50 @@ class ThermalMap:
                     rb2 = np.float32(cfg.body_radius**2)
                     body = (r2 <= rb2) | ((h < 0) & (r2 - h * h <= rb2))
         n_body = 0
-        occ_depth = None
-        if head_c is not None and cfg.occlusion == "visibility":
-            occ_depth = self._occlusion_depth(d, sel, dv, body, (-(-intr.height // s), -(-intr.width // s)),
-                                              self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0)
+        sel_all, dv_all, body_all = sel, dv, body  # the depth images below need every valid pixel
         if body is not None:
             n_body = int(np.count_nonzero(body))
             if n_body:
                 keep = ~body
                 sel, x, y, z = sel[keep], x[keep], y[keep], z[keep]
         col = frame.color.reshape(-1, 3)[flat[sel]]
-        uv = np.stack([gu[sel], gv[sel]], axis=1)
         xc, yc, zc = x, y, z
-        if not np.array_equal(T_wc, np.eye(4)):
+        if not identity:
             R, tt = T_wc[:3, :3].astype(np.float32), T_wc[:3, 3].astype(np.float32)
             x, y, z = (R[0, 0] * x + R[0, 1] * y + R[0, 2] * z + tt[0], R[1, 0] * x + R[1, 1] * y + R[1, 2] * z + tt[1],
                        R[2, 0] * x + R[2, 1] * y + R[2, 2] * z + tt[2])
         tm["unproject"] = (time.perf_counter() - t0) * 1e3
 
-        # --- voxel-reduce and integrate
+        # --- integrate: one hash lookup per point, insertions only for new voxels
         t1 = time.perf_counter()
         keys = column_keys(x, y, z, st.voxel_size)
-        order = np.argsort(keys, kind="stable")
-        sk = keys[order]
-        start = np.empty(len(sk), dtype=bool)
-        start[:1] = True
-        np.not_equal(sk[1:], sk[:-1], out=start[1:])
-        ku = sk[start]
-        inv = np.empty(len(sk), dtype=np.intp)
-        inv[order] = np.cumsum(start) - 1
-        cnt = np.diff(np.append(np.flatnonzero(start), len(sk)))
-        rep = order[start]  # one measured point per voxel: the occlusion test's target (not the voxel centre)
-        idx = st.integrate(ku, col[rep], cnt, t)
+        # a static camera sees the same voxel at the same pixel frame after frame: reuse that pixel's slot
+        memo = self._slot_memo.get((intr, s, phase))
+        if memo is None or memo[0] != st.epoch or len(memo[1]) != len(d):
+            memo = self._slot_memo[(intr, s, phase)] = [st.epoch, np.full(len(d), -1, np.int64), np.full(len(d), -1, np.intp)]
+        mk, ms = memo[1][sel], memo[2][sel]
+        known = np.where(mk == keys, ms, -1)
+        slots, rebuilt = st.integrate(keys, col, t, known)
+        memo[0] = st.epoch
+        memo[1][sel], memo[2][sel] = keys, slots
+        if rebuilt:
+            self._warm = np.flatnonzero(st.heat > 0)
         tm["integrate"] = (time.perf_counter() - t1) * 1e3
 
-        # --- envelope, occlusion, motion weighting
+        # --- transient voxels, envelope, occlusion, motion weighting
         t2 = time.perf_counter()
+        warm = self._warm
+        unseen = warm[st.last_seen[warm] < t]  # warm voxels this frame did not observe
+        T_cw = None
+        measured = None
+        if len(unseen) and cfg.free_margin > 0 and len(sel_all):
+            # the camera sees through a warm voxel now: whatever was there (a person passing) has gone
+            T_cw = invert_T(T_wc)
+            gone = unseen[self._seen_through(st.centres[unseen], T_cw, frame.depth, intr)]
+            if len(gone):
+                st.heat[gone] = 0.0
+                st.last_seen[gone] = -np.inf  # known empty: it blocks no line of sight
+                unseen = unseen[st.heat[unseen] > 0]
         heat_idx = np.zeros(0, dtype=np.intp)
         heat_w = np.zeros(0, dtype=np.float32)
         hold_idx = np.zeros(0, dtype=np.intp)
@@ -181,96 +201,141 @@ class ThermalMap:
             gaze_w = (T_wc[:3, :3] @ gaze_c).astype(np.float32)
             factor = self._motion_factor(gaze_w, raw_dt)
             env_kw = dict(diameter=cfg.envelope_diameter, max_range=cfg.max_range, rim_weight=cfg.rim_weight,
-                          falloff_power=cfg.falloff_power)
-            inside, w = envelope_weights(st.centres[idx], head_w, gaze_w, **env_kw)
-            cand = np.flatnonzero(inside)
+                          falloff_power=cfg.falloff_power, falloff=cfg.falloff, falloff_width=cfg.falloff_width)
+            # candidates: this frame's points in the envelope grown by half a voxel diagonal (one voxel each,
+            # a measured point standing for it), then the voxel centres tested exactly
+            pad = 0.87 * st.voxel_size
+            gn = gaze_w / max(float(np.linalg.norm(gaze_w)), 1e-9)
+            rx, ry, rz = x - head_w[0], y - head_w[1], z - head_w[2]
+            ta = rx * gn[0] + ry * gn[1] + rz * gn[2]
+            rr = np.float32(cfg.envelope_diameter / 2 + pad)
+            pi = np.flatnonzero((ta > -pad) & (ta <= cfg.max_range + pad) & (rx * rx + ry * ry + rz * rz - ta * ta <= rr * rr))
+            obs, first = np.unique(slots[pi], return_index=True)
+            rep = pi[first]
+            inside, w_obs = envelope_weights(st.centres[obs], head_w, gaze_w, **env_kw)
+            obs, rep, w_obs = obs[inside], rep[inside], w_obs[inside]
+            # warm voxels not observed now: still present if seen within live_time (the sampling grid moved on),
+            # else held -- out of the camera's view or hidden behind the subject, the camera cannot tell whether
+            # the subject still sees them
+            inside, w_un = envelope_weights(st.centres[unseen], head_w, gaze_w, **env_kw)
+            un, w_un = unseen[inside], w_un[inside]
+            live = st.last_seen[un] >= t - cfg.live_time
+            hold_idx = un[~live]
+            un, w_un = un[live], w_un[live]
+            cand = np.concatenate([obs, un])
+            cw = np.concatenate([w_obs, w_un])
             n_env = len(cand)
             if len(cand):
                 if cfg.occlusion == "visibility":
-                    r = rep[cand]
-                    tc = np.stack([xc[r], yc[r], zc[r]], axis=1)
-                    vis = visible_from(head_c, tc, occ_depth, intr, stride=s, step=cfg.occlusion_step,
-                                       margin=cfg.occlusion_margin, head_margin=cfg.occlusion_head_margin,
-                                       tolerance=cfg.occlusion_tolerance, occupied=self._occupied_test(T_wc, t))
-                    cand = cand[vis]
+                    if T_cw is None:
+                        T_cw = invert_T(T_wc)
+                    c_un = st.centres[un].astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+                    tc = np.concatenate([np.stack([xc[rep], yc[rep], zc[rep]], axis=1), c_un.astype(np.float32)])
+                    if measured is None:
+                        measured = np.zeros(len(d), dtype=np.float32)
+                        measured[sel_all] = dv_all
+                    occ_depth = self._occlusion_depth(measured, sel_all, body_all, gshape,
+                                                      self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0)
+                    # first the map's own surfaces from the head (cheap, on the envelope's voxels), then the
+                    # survivors' lines of sight against the depth image (space the camera never saw blocks)
+                    recent = unseen[st.last_seen[unseen] >= t - cfg.occlusion_memory]
+                    vis = first_surface(head_w, gaze_w, st.centres[cand], voxel_size=st.voxel_size,
+                                        thickness=cfg.occlusion_tolerance + st.voxel_size, occluders=st.centres[recent])
+                    vi = np.flatnonzero(vis)
+                    vis[vi] = visible_from(head_c, tc[vi], occ_depth, intr, stride=s, offset=goff, step=cfg.occlusion_step,
+                                           margin=cfg.occlusion_margin, head_margin=cfg.occlusion_head_margin,
+                                           tolerance=cfg.occlusion_tolerance)
+                    cand, cw = cand[vis], cw[vis]
                 elif cfg.occlusion == "nearest-blob":
-                    dist = np.linalg.norm(st.centres[idx[cand]] - head_w, axis=1)
-                    cand = cand[nearest_blob(keys_to_coords(ku[cand]), dist)]
-            heat_idx, heat_w = idx[cand], w[cand]
-            # warm voxels in the envelope but not observed now (out of the camera's view, hidden behind
-            # the subject) hold their heat: the camera cannot tell whether the subject still sees them
-            warm = np.flatnonzero((st.heat > 0) & (st.last_seen < t))
-            if len(warm):
-                win, _ = envelope_weights(st.centres[warm], head_w, gaze_w, **env_kw)
-                hold_idx = warm[win]
+                    dist = np.linalg.norm(st.centres[cand] - head_w, axis=1)
+                    keep = nearest_blob(keys_to_coords(st.keys[cand]), dist)
+                    cand, cw = cand[keep], cw[keep]
+            heat_idx, heat_w = cand, cw
         else:
             self._prev_gaze = None
         tm["envelope"] = (time.perf_counter() - t2) * 1e3
 
-        # --- induction
+        # --- induction, on the warm voxels and the heated ones only (every other voxel is cold and stays so)
         t3 = time.perf_counter()
         if cfg.mode == "thermal":
-            held = st.heat[hold_idx]
             if dt > 0:
-                st.heat -= np.float32(cfg.cool_rate * dt)
-                st.heat[heat_idx] += np.float32(cfg.cool_rate * dt) + np.float32(cfg.heat_rate * dt * factor) * heat_w
-                np.clip(st.heat, 0.0, 1.0, out=st.heat)
-            st.heat[hold_idx] = held
+                held = st.heat[hold_idx]
+                act = np.union1d(warm, heat_idx)
+                h = st.heat[act] - np.float32(cfg.cool_rate * dt)
+                h[np.searchsorted(act, heat_idx)] += np.float32(cfg.cool_rate * dt) + np.float32(cfg.heat_rate * dt * factor) * heat_w
+                np.clip(h, 0.0, 1.0, out=h)
+                st.heat[act] = h
+                st.heat[hold_idx] = held
+                warm = act[st.heat[act] > 0]
         elif cfg.mode == "accumulated":
             st.heat[heat_idx] = 1.0
+            warm = np.union1d(warm, heat_idx)
         else:  # instant
-            st.heat[:] = 0.0
+            st.heat[warm] = 0.0
             st.heat[heat_idx] = 1.0
+            warm = np.unique(heat_idx)
+        self._warm = warm
         if len(st) > cfg.max_voxels:
             self._shrink(cfg.max_voxels)
-            idx = st.find(ku)
-        point_idx = idx[inv]
-        point_heat = np.where(point_idx >= 0, st.heat[np.maximum(point_idx, 0)], np.float32(0)).astype(np.float32)
+            slots = st.find(column_keys(x, y, z, st.voxel_size))
+        point_heat = st.heat[slots]
         colors = colorize(point_heat, col, cold_threshold=cfg.cold_threshold)
         tm["induce"] = (time.perf_counter() - t3) * 1e3
         self.last_timings_ms = tm
-        self._view = {"T_wc": T_wc, "intr": intr, "uv": uv, "point_idx": point_idx, "stride": s}
+        uv = np.stack([gu[sel], gv[sel]], axis=1)
+        self._view = {"T_wc": T_wc, "intr": intr, "uv": uv, "point_idx": slots, "stride": s}
         self._slice_view = None
-        tm["total"] = (time.perf_counter() - t0) * 1e3
         pw = np.stack([x, y, z], axis=1).astype(np.float32, copy=False)
+        tm["total"] = (time.perf_counter() - t0) * 1e3
         return ThermalUpdate(pw, point_heat, colors, uv, dt, factor, self._speed, n_env, len(heat_idx), n_body, tm)
 
+    def _seen_through(self, centres: NDArray, T_cw: NDArray, depth: NDArray, intr: Intrinsics) -> NDArray[np.bool_]:
+        """(K,) True where the camera now measures a surface at least free_margin behind the voxel centre (K, 3)
+        world, at every full-resolution pixel of the voxel's footprint (so a voxel at an object's edge is not
+        carved by the background beside it). depth: the frame's (H, W) depth; no return never carves."""
+        p = centres.astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+        z = p[:, 2]
+        zs = np.maximum(z, 1e-3)
+        u = np.rint(p[:, 0] / zs * intr.fx + intr.cx).astype(np.intp)
+        v = np.rint(p[:, 1] / zs * intr.fy + intr.cy).astype(np.intp)
+        r = int(np.clip(np.ceil(0.5 * self.cfg.voxel_size * intr.fx / max(float(np.median(zs)), 0.3)), 1, 6))
+        H, W = depth.shape
+        ok = (z > 1e-3) & (u >= r) & (u < W - r) & (v >= r) & (v < H - r)
+        out = np.zeros(len(p), dtype=bool)
+        i = np.flatnonzero(ok)
+        if len(i) == 0:
+            return out
+        off = np.arange(-r, r + 1)
+        win = depth[v[i, None, None] + off[None, :, None], u[i, None, None] + off[None, None, :]].reshape(len(i), -1)
+        with np.errstate(invalid="ignore"):
+            known = np.all(win > 0, axis=1)  # NaN and 0 (no return) compare False: unknown, keep the voxel
+            out[i] = known & (win.min(axis=1) > z[i] + self.cfg.free_margin)
+        return out
+
     @staticmethod
-    def _occlusion_depth(d: NDArray, sel: NDArray, dv: NDArray, body: Optional[NDArray], shape: tuple[int, int],
+    def _occlusion_depth(measured: NDArray, sel: NDArray, body: Optional[NDArray], shape: tuple[int, int],
                          no_return: float) -> NDArray:
         """The strided depth image the visibility test reads: measured depth; 0 = never observed; +inf = free.
 
-        Small no-return gaps (the IR shadow beside a foreground edge) take the farther neighbour's depth;
-        other no-return pixels read `no_return` (depth_max: nothing within range; 0: unknown). The
-        subject's own body, dilated over its edge pixels, counts as free: he does not block his own view.
+        measured: (rows * cols,) strided depth, 0 = no return. Small no-return gaps (the IR shadow beside a
+        foreground edge) take the farther neighbour's depth; other no-return pixels read `no_return`
+        (depth_max: nothing within range; 0: unknown). The subject's own body (`body` over the valid pixels
+        `sel`), dilated over its edge pixels, counts as free: he does not block his own view.
         """
         import cv2
 
-        occ = np.zeros(len(d), dtype=np.float32)
-        occ[sel] = dv
-        occ = occ.reshape(shape)
+        occ = measured.reshape(shape).copy()
         kernel = np.ones((5, 5), np.uint8)
         holes = occ == 0
         if holes.any():
             occ = np.where(holes, cv2.dilate(occ, kernel), occ)
             occ[occ == 0] = no_return
         if body is not None and body.any():
-            bm = np.zeros(len(d), dtype=np.uint8)
+            bm = np.zeros(len(measured), dtype=np.uint8)
             bm[sel[body]] = 1
             bm = cv2.dilate(bm.reshape(shape), kernel).astype(bool)
             occ[bm] = np.inf
         return occ
-
-    def _occupied_test(self, T_wc: NDArray, t: float):
-        """(K, 3) camera-frame points -> (K,) True inside a voxel observed within occlusion_memory seconds."""
-        st, since = self.store, t - self.cfg.occlusion_memory
-        R, tt = T_wc[:3, :3].astype(np.float32), T_wc[:3, 3].astype(np.float32)
-
-        def occupied(P: NDArray) -> NDArray:
-            idx = st.find(point_keys(P @ R.T + tt, st.voxel_size))
-            return (idx >= 0) & (st.last_seen[np.maximum(idx, 0)] >= since)
-
-        return occupied
 
     def _motion_factor(self, gaze_w: NDArray, raw_dt: float) -> float:
         """Heating scale 0..1 from the smoothed angular speed of the gaze direction."""
@@ -289,18 +354,19 @@ class ThermalMap:
     def _shrink(self, n_max: int) -> None:
         st = self.store
         # keep every warm voxel, then the most recently seen cold ones
-        score = st.last_seen + np.where(st.heat > 0, 1e12, 0.0)
-        keep = np.zeros(len(st), dtype=bool)
-        keep[np.argpartition(-score, n_max - 1)[:n_max]] = True
-        st.keep(keep)
+        occ = st.occupied()
+        score = st.last_seen[occ] + np.where(st.heat[occ] > 0, 1e12, 0.0)
+        keep = occ[np.argpartition(-score, n_max - 1)[:n_max]]
+        st.rebuild(keep)
+        self._warm = np.flatnonzero(st.heat > 0)
 
     # ------------------------------------------------------------ slicing
     def slice_view(self) -> Optional[SliceView]:
         """The last update's slicing data (built on first use, then cached until the next update)."""
         if self._slice_view is None and self._view is not None:
             v, st = self._view, self.store
-            warm = np.flatnonzero(st.heat > 0)
-            lut = np.full(len(st) + 1, -1, dtype=np.intp)
+            warm = self._warm
+            lut = np.full(st.capacity + 1, -1, dtype=np.intp)
             lut[warm] = np.arange(len(warm))
             pw = lut[v["point_idx"]]  # point_idx -1 maps to lut[-1] = -1
             has = pw >= 0
@@ -316,11 +382,10 @@ class ThermalMap:
                                          self.cfg.roi_padding, self.cfg.roi_min_voxels)
         return self._slice_view
 
-    def rois_at(self, slice_percent: Optional[float] = None, frame: Optional[Frame] = None) -> list[ROI]:
+    def rois_at(self, slice_percent: Optional[float] = None) -> list[ROI]:
         """ROIs of gradient slice s% (default cfg.slice_percent) in the last updated frame, hottest first.
 
-        Re-cutting at another level reuses the map and the frame's projection; `frame` is accepted for
-        symmetry with the OOI stage and must be the frame last given to update() (it is not re-projected).
+        Re-cutting at another level reuses the map and that frame's projection (slice_view()).
         """
         sv = self.slice_view()
         if sv is None:

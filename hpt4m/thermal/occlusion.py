@@ -24,6 +24,7 @@ def visible_from(
     intr: Intrinsics,
     *,
     stride: int = 1,
+    offset: tuple[int, int] = (0, 0),
     step: float = 0.03,
     margin: float = 0.15,
     head_margin: float = 0.3,
@@ -32,8 +33,9 @@ def visible_from(
 ) -> NDArray[np.bool_]:
     """(N,) True where the segment from `origin` (3,) to each target (N, 3) crosses only observed free space.
 
-    All in the camera frame. depth: the depth image subsampled by `stride` ((H/stride, W/stride) float32
-    metres; 0 = never observed, +inf = known free, e.g. the subject's own body). Samples every `step`
+    All in the camera frame. depth: the depth image subsampled by `stride` from pixel `offset` (u0, v0)
+    (depth[i, j] is pixel (u0 + j * stride, v0 + i * stride); float32 metres; 0 = never observed, +inf = known
+    free, e.g. the subject's own body). Samples every `step`
     metres start `head_margin` from the head and stop `margin` before the target. A sample blocks when it
     is outside the image or behind the camera, on a never-observed pixel, within `tolerance` of the
     measured depth or behind it, or -- with `occupied` ((K, 3) camera-frame samples -> (K,) bool, the
@@ -61,8 +63,8 @@ def visible_from(
     z = P[:, 2]
     hs, ws = depth.shape
     zs = np.maximum(z, np.float32(1e-3))
-    u = np.rint((P[:, 0] / zs * intr.fx + intr.cx) / stride)
-    v = np.rint((P[:, 1] / zs * intr.fy + intr.cy) / stride)
+    u = np.rint((P[:, 0] / zs * intr.fx + intr.cx - offset[0]) / stride)
+    v = np.rint((P[:, 1] / zs * intr.fy + intr.cy - offset[1]) / stride)
     inimg = (z > 1e-3) & (u >= 0) & (u < ws) & (v >= 0) & (v < hs)
     ui = np.where(inimg, u, 0).astype(np.intp)
     vi = np.where(inimg, v, 0).astype(np.intp)
@@ -89,3 +91,65 @@ def nearest_blob(coords: NDArray, distances: NDArray) -> NDArray[np.bool_]:
     best = np.full(labels.max() + 1, np.inf)
     np.minimum.at(best, labels, distances)
     return labels == int(np.argmin(best))
+
+
+def first_surface(
+    origin: NDArray, direction: NDArray, points: NDArray, *, voxel_size: float, thickness: float, occluders: Optional[NDArray] = None,
+    max_bins: int = 512,
+) -> NDArray[np.bool_]:
+    """(N,) True where a point (N, 3) lies on the first surface the eye at `origin` (3,) sees along its ray.
+
+    A small depth buffer from the eye: each point (and each extra occluder (K, 3), e.g. recently seen map
+    voxels) is binned by its angular offset from `direction` (bins of one voxel at the farthest point),
+    splatted over the bins its voxel covers, and keeps the nearest distance per bin. A point more than
+    `thickness` behind its bin's nearest surface is hidden: the table top hides the floor below it even
+    when the camera sees both, the ball hides the bench behind it. All arrays in one frame (world).
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    n = len(p)
+    if n == 0:
+        return np.zeros(0, dtype=bool)
+    allp = p if occluders is None or len(occluders) == 0 else np.concatenate([p, np.asarray(occluders, np.float64).reshape(-1, 3)])
+    o = np.asarray(origin, dtype=np.float64).reshape(3)
+    d = np.asarray(direction, dtype=np.float64).reshape(3)
+    d = d / np.linalg.norm(d)
+    e1 = np.cross(d, [0.0, 0.0, 1.0] if abs(d[2]) < 0.9 else [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d, e1)
+    rel = allp - o
+    t = rel @ d
+    front = t > 1e-3
+    ts = np.where(front, t, 1.0)
+    a, b = (rel @ e1) / ts, (rel @ e2) / ts  # tangent of the angle off the gaze line
+    dist = np.linalg.norm(rel, axis=1)
+    t_far = float(t[:n][front[:n]].max()) if front[:n].any() else 1.0
+    cell = voxel_size / max(t_far, 1e-3)
+    a0, b0 = a[front].min(), b[front].min()
+    ia = np.floor((a - a0) / cell).astype(np.intp)
+    ib = np.floor((b - b0) / cell).astype(np.intp)
+    na, nb = int(ia[front].max()) + 1, int(ib[front].max()) + 1
+    if na * nb > max_bins * max_bins:  # a huge fan of angles (points near the eye): coarser bins
+        f = np.sqrt(na * nb / (max_bins * max_bins))
+        cell *= f
+        ia, ib = np.floor((a - a0) / cell).astype(np.intp), np.floor((b - b0) / cell).astype(np.intp)
+        na, nb = int(ia[front].max()) + 1, int(ib[front].max()) + 1
+    P = 2  # the footprint's largest radius in bins, and the buffer's border
+    zbuf = np.full((na + 2 * P, nb + 2 * P), np.inf)
+    # each voxel covers about (voxel / distance) / cell bins: splat it over its footprint (a 1-, 3- or 5-wide square)
+    fi = np.flatnonzero(front)
+    # (rounded down: a grazing surface's nearer voxels must not hide its farther ones)
+    foot = np.minimum(np.floor(0.5 * voxel_size / ts[fi] / cell + 0.3), P).astype(np.intp)
+    ii, jj, dd = [ia[fi] + P], [ib[fi] + P], [dist[fi]]
+    for k in range(1, int(foot.max()) + 1 if len(fi) else 0):
+        sel = fi[foot >= k]
+        for da in range(-k, k + 1):
+            for db in range(-k, k + 1):
+                if max(abs(da), abs(db)) == k:
+                    ii.append(ia[sel] + (da + P))
+                    jj.append(ib[sel] + (db + P))
+                    dd.append(dist[sel])
+    np.minimum.at(zbuf, (np.concatenate(ii), np.concatenate(jj)), np.concatenate(dd))
+    vis = np.ones(n, dtype=bool)
+    f = np.flatnonzero(front[:n])
+    vis[f] = dist[f] <= zbuf[ia[f] + P, ib[f] + P] + thickness
+    return vis

@@ -1,10 +1,15 @@
-"""A sparse world-frame voxel store without dicts: sorted int64 keys with parallel per-voxel arrays.
+"""A sparse world-frame voxel store without dicts: an open-addressing hash table of int64 voxel keys.
 
-Integer voxel coordinates (each within +-2**20 voxels of the origin) pack into one int64 key; the keys
-are kept sorted so that lookups are one np.searchsorted and insertions one np.insert.
+Integer voxel coordinates (each within +-2**20 voxels of the origin) pack into one non-negative int64
+key. The store keeps per-slot arrays (heat, colour, time last observed, centre) in a power-of-two table
+with linear probing: a lookup or an insertion of M keys is O(M) whatever the map's size (no sort, no
+np.insert). Slots never move until the table grows or is pruned (`rebuild`), so a slot index is a
+voxel's handle between two rebuilds.
 """
 
 from __future__ import annotations
+
+from typing import Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -92,56 +97,130 @@ def label_voxels(coords: NDArray) -> NDArray[np.intp]:
     return out
 
 
-class VoxelStore:
-    """Per-voxel heat, last-seen colour, point count and time last observed, keyed by sorted int64 keys."""
+_EMPTY = np.int64(-1)
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)  # Fibonacci hashing: spreads neighbouring keys over the table
 
-    def __init__(self, voxel_size: float) -> None:
+
+class VoxelStore:
+    """Per-voxel heat, last-seen colour and time last observed in a hash table keyed by int64 voxel keys.
+
+    Arrays are indexed by slot (capacity C): keys (C,) int64 (-1 = empty), heat (C,) float32 0..1,
+    color (C, 3) uint8, last_seen (C,) float64 seconds (-inf = never, or seen to be empty), centres
+    (C, 3) float32 metres. Empty slots hold heat 0. The table doubles when it is half full.
+    """
+
+    def __init__(self, voxel_size: float, capacity: int = 1 << 16) -> None:
         self.voxel_size = float(voxel_size)
+        self._capacity0 = max(16, 1 << int(np.ceil(np.log2(max(capacity, 16)))))
         self.clear()
 
     def clear(self) -> None:
-        self.keys = np.zeros(0, dtype=np.int64)
-        self.heat = np.zeros(0, dtype=np.float32)
-        self.color = np.zeros((0, 3), dtype=np.uint8)
-        self.count = np.zeros(0, dtype=np.int32)
-        self.last_seen = np.zeros(0, dtype=np.float64)
-        self.centres = np.zeros((0, 3), dtype=np.float32)
+        self._alloc(self._capacity0)
+        self.n = 0
+        self.epoch = 0  # counts rebuilds: slots remembered from an older epoch are stale
+
+    def _alloc(self, capacity: int) -> None:
+        self.bits = int(capacity).bit_length() - 1
+        self.keys = np.full(capacity, _EMPTY, dtype=np.int64)
+        self.heat = np.zeros(capacity, dtype=np.float32)
+        self.color = np.zeros((capacity, 3), dtype=np.uint8)
+        self.last_seen = np.full(capacity, -np.inf, dtype=np.float64)
+        self.centres = np.zeros((capacity, 3), dtype=np.float32)
 
     def __len__(self) -> int:
+        return self.n
+
+    @property
+    def capacity(self) -> int:
         return len(self.keys)
 
+    def _hash(self, keys: NDArray) -> NDArray[np.intp]:
+        return ((keys.astype(np.uint64) * _GOLDEN) >> np.uint64(64 - self.bits)).astype(np.intp)
+
     def find(self, keys: NDArray) -> NDArray[np.intp]:
-        """Indices of `keys` in the store, -1 where absent."""
-        n = len(self.keys)
-        if n == 0:
-            return np.full(len(keys), -1, dtype=np.intp)
-        pos = np.searchsorted(self.keys, keys)
-        pc = np.minimum(pos, n - 1)
-        return np.where(self.keys[pc] == keys, pc, -1)
+        """Slots of `keys` (M,) int64 in the store, -1 where absent."""
+        keys = np.asarray(keys, dtype=np.int64).ravel()
+        found = np.full(len(keys), -1, dtype=np.intp)
+        todo = np.arange(len(keys))
+        s = self._hash(keys)
+        kk = keys
+        mask = self.capacity - 1
+        while len(todo):
+            k = self.keys[s]
+            hit = k == kk
+            go = ~hit & (k != _EMPTY)
+            found[todo[hit]] = s[hit]
+            todo, s, kk = todo[go], (s[go] + 1) & mask, kk[go]
+        return found
 
-    def integrate(self, keys: NDArray, color: NDArray, count: NDArray, t: float) -> NDArray[np.intp]:
-        """Observe unique sorted `keys` (M,) with colours (M, 3) and point counts (M,) at time t.
+    def occupied(self) -> NDArray[np.intp]:
+        """Slots of every voxel in the store (O(capacity): for exports, not per frame)."""
+        return np.flatnonzero(self.keys != _EMPTY)
 
-        Inserts new voxels, refreshes colour and count, stamps last_seen; returns their (M,) indices.
+    def _insert_new(self, keys: NDArray) -> NDArray[np.intp]:
+        """Insert unique keys (M,) that are not in the table (no growth check); returns their slots."""
+        slots = np.full(len(keys), -1, dtype=np.intp)
+        todo = np.arange(len(keys))
+        s = self._hash(keys)
+        kk = keys
+        mask = self.capacity - 1
+        while len(todo):
+            free = self.keys[s] == _EMPTY
+            fs, fk = s[free], kk[free]
+            self.keys[fs] = fk  # where several claim one slot, one write wins; the others probe on
+            won = np.zeros(len(todo), dtype=bool)
+            won[np.flatnonzero(free)[self.keys[fs] == fk]] = True
+            slots[todo[won]] = s[won]
+            go = ~won
+            todo, s, kk = todo[go], (s[go] + 1) & mask, kk[go]
+        self.n += len(keys)
+        return slots
+
+    def rebuild(self, keep: NDArray[np.intp], capacity: Optional[int] = None) -> None:
+        """Keep only the voxels in slots `keep`, re-hashed into a table of `capacity` (default: fits them at <= 1/2 load)."""
+        keep = np.asarray(keep, dtype=np.intp)
+        if capacity is None:
+            capacity = self._capacity0
+            while capacity < 2 * len(keep):
+                capacity *= 2
+        old = (self.keys[keep], self.heat[keep], self.color[keep], self.last_seen[keep], self.centres[keep])
+        self.epoch += 1
+        self._alloc(capacity)
+        self.n = 0
+        s = self._insert_new(old[0])
+        self.heat[s], self.color[s], self.last_seen[s], self.centres[s] = old[1:]
+
+    def integrate(self, keys: NDArray, color: NDArray, t: float, known: Optional[NDArray] = None) -> tuple[NDArray[np.intp], bool]:
+        """Observe points with voxel `keys` (M,) (repeats allowed) and colours (M, 3) at time t.
+
+        known: optional (M,) slots already known for some points (-1 = look it up), e.g. from the same pixel's
+        key in an earlier frame. Inserts new voxels, refreshes colour (the last point of a voxel wins) and
+        stamps last_seen. Returns ((M,) slot of each point, whether the table was rebuilt: older slots are stale).
         """
-        idx = self.find(keys)
+        keys = np.asarray(keys, dtype=np.int64)
+        if known is None:
+            idx = self.find(keys)
+        else:
+            idx = np.array(known, dtype=np.intp, copy=True)
+            look = np.flatnonzero(idx < 0)
+            if len(look):
+                idx[look] = self.find(keys[look])
         missing = idx < 0
+        grown = False
         if missing.any():
-            new = keys[missing]
-            at = np.searchsorted(self.keys, new)
-            self.keys = np.insert(self.keys, at, new)
-            self.heat = np.insert(self.heat, at, np.float32(0))
-            self.color = np.insert(self.color, at, 0, axis=0)
-            self.count = np.insert(self.count, at, 0)
-            self.last_seen = np.insert(self.last_seen, at, t)
-            self.centres = np.insert(self.centres, at, keys_to_centres(new, self.voxel_size).astype(np.float32), axis=0)
-            idx = np.searchsorted(self.keys, keys)
+            new = np.unique(keys[missing])
+            if 2 * (self.n + len(new)) > self.capacity:
+                cap = self.capacity
+                while 2 * (self.n + len(new)) > cap:
+                    cap *= 2
+                self.rebuild(self.occupied(), cap)
+                grown = True
+                idx = self.find(keys)
+                missing = idx < 0
+            ns = self._insert_new(new)
+            self.heat[ns] = 0.0
+            self.centres[ns] = keys_to_centres(new, self.voxel_size).astype(np.float32)
+            idx[missing] = ns[np.searchsorted(new, keys[missing])]
         self.color[idx] = color
-        self.count[idx] = np.minimum(self.count[idx].astype(np.int64) + count, np.iinfo(np.int32).max)
         self.last_seen[idx] = t
-        return idx
-
-    def keep(self, mask: NDArray) -> None:
-        """Drop every voxel where mask is False."""
-        for name in ("keys", "heat", "color", "count", "last_seen", "centres"):
-            setattr(self, name, getattr(self, name)[mask])
+        return idx, grown

@@ -5,7 +5,7 @@ import pytest
 
 from hpt4m.config import Config
 from hpt4m.geometry import make_T
-from hpt4m.thermal import ThermalMap, envelope_weights, point_keys
+from hpt4m.thermal import ThermalMap, VoxelStore, envelope_weights, first_surface, point_keys
 from hpt4m.types import Frame
 from thermal_scenes import INTR, head_looking_at, pixel_point, wall_frame
 
@@ -141,7 +141,7 @@ def test_heat_stays_on_the_object_when_someone_walks_in_front():
     # a person (depth 1.2 m) now hides the box from the camera; the pose is lost meanwhile
     f = wall_frame(box=box)
     f.depth[150:330, 250:390] = 1.2
-    u = m.update(f, None, t=3.2)
+    u = m.update(f, None, t=3.5 + 0.1)
     assert heat_at(m, target) > 0.9  # still on the box
     person = (u.points_world[:, 2] < 1.5)
     assert person.any() and u.point_heat[person].max() == 0.0  # the person's points are cold
@@ -213,3 +213,91 @@ def test_subject_body_points_get_no_heat_and_stay_out_of_the_map():
     u = m.update(f, T, t=0.0)
     assert u.n_body > 0
     assert not np.any(np.abs(u.points_world[:, 2] - 1.5) < 0.01)
+
+
+def test_a_person_crossing_the_gaze_leaves_no_heat_behind_and_the_object_keeps_its_own():
+    m = make_map()
+    box = (280, 200, 360, 280, 2.5)
+    target = pixel_point(320, 240, 2.5)
+    T = head_looking_at(HEAD, target)
+    u = stare(m, 3.5, 30, T, frame=wall_frame(box=box))
+    assert heat_at(m, target) > 0.99
+    # someone walks through the gaze at 1.9 m (between head and box, and between camera and box) for 1 s
+    t = 3.5
+    for i in range(30):
+        t += 1 / 30
+        f = wall_frame(box=box)
+        f.depth[150:330, 230 + 4 * i : 300 + 4 * i] = 1.9
+        u = m.update(f, T, t=t)
+    assert heat_at(m, target) > 0.9  # hidden from the camera meanwhile: held, not moved to the person
+    for i in range(15):  # the person has gone: the camera sees through the voxels he occupied
+        t += 1 / 30
+        u = m.update(wall_frame(box=box), T, t=t)
+    centres, heat, _ = m.voxels()
+    assert heat_at(m, target) > 0.9
+    assert not np.any((centres[:, 2] < 2.2) & (heat > 0))  # no heat left floating where he walked
+    rois = m.rois_at(25.0)
+    assert rois and abs(rois[0].centroid_world[2] - 2.5) < 0.05
+
+
+def test_gaussian_falloff_has_a_narrow_core_and_the_rim_floor():
+    o, d = np.zeros(3), np.array([0.0, 0.0, 1.0])
+    r = np.array([0.0, 0.05, 0.1, 0.2, 0.249, 0.3])
+    pts = np.stack([r, np.zeros_like(r), np.full_like(r, 2.0)], 1)
+    inside, w = envelope_weights(pts, o, d, diameter=0.5, max_range=4.0, rim_weight=0.2, falloff="gaussian", falloff_width=0.05)
+    assert inside.tolist() == [True] * 5 + [False]
+    assert w[0] == pytest.approx(1.0) and w[1] == pytest.approx(0.2 + 0.8 * np.exp(-0.5), abs=1e-4)
+    assert np.all(np.diff(w[:5]) < 0) and w[4] == pytest.approx(0.2, abs=1e-3) and w[5] == 0.0
+    _, wp = envelope_weights(pts, o, d, diameter=0.5, max_range=4.0, rim_weight=0.2, falloff_power=1.0)
+    assert wp[2] == pytest.approx(0.2 + 0.8 * 0.6, abs=1e-4)  # linear power profile
+
+
+def test_voxel_store_finds_what_it_stored_across_growth_and_rebuilds():
+    rng = np.random.default_rng(1)
+    st = VoxelStore(0.03, capacity=16)
+    truth = {}
+    for step in range(6):
+        keys = point_keys(rng.normal(0, 1.0, (3000, 3)), 0.03)  # repeats and re-observations
+        slots, _ = st.integrate(keys, np.full((len(keys), 3), step, np.uint8), float(step))
+        assert np.array_equal(st.keys[slots], keys)
+        truth.update({int(k): step for k in keys})
+    assert len(st) == len(truth) and 2 * len(st) <= st.capacity
+    probe = np.array(list(truth), dtype=np.int64)
+    found = st.find(probe)
+    assert np.all(found >= 0) and np.array_equal(st.last_seen[found], [truth[int(k)] for k in probe])
+    absent = point_keys(rng.normal(0, 1.0, (500, 3)) + 100.0, 0.03)
+    assert np.all(st.find(absent) == -1)
+    recent = st.last_seen[found] >= 4
+    st.rebuild(found[recent])
+    assert len(st) == recent.sum() and np.all(st.find(probe[recent]) >= 0) and np.all(st.find(probe[~recent]) == -1)
+
+
+def test_first_surface_hides_the_floor_under_a_table_top_and_keeps_the_top():
+    eye = np.array([0.0, 0.0, 1.6])
+    xs, ys = np.meshgrid(np.arange(1.0, 1.6, 0.03), np.arange(-0.3, 0.3, 0.03))
+    top = np.stack([xs.ravel(), ys.ravel(), np.full(xs.size, 0.75)], 1)
+    fx, fy = np.meshgrid(np.arange(1.5, 3.2, 0.03), np.arange(-0.3, 0.3, 0.03))
+    floor = np.stack([fx.ravel(), fy.ravel(), np.zeros(fx.size)], 1)
+    gaze = np.array([1.3, 0.0, 0.75]) - eye
+    vis = first_surface(eye, gaze, np.concatenate([top, floor]), voxel_size=0.03, thickness=0.06)
+    assert vis[: len(top)].all()
+    floor_vis = vis[len(top):]
+    # the ray to a floor point at x crosses the table plane (z = 0.75) at x * 0.85 / 1.6: over the table
+    # (x 1.0..1.57) the point is hidden, short of the table's near edge it is seen
+    cross = floor[:, 0] * 0.85 / 1.6
+    under = (cross >= 1.0 + 0.03) & (cross <= 1.57 - 0.03)
+    assert under.sum() > 100 and not floor_vis[under].any()
+    assert floor_vis[cross < 1.0 - 0.06].all()
+
+
+def test_jittered_sampling_brings_a_thin_object_into_the_map():
+    f = wall_frame()
+    f.depth[:, 322] = 2.0  # one pixel column, nearer than the wall: the stride-4 grid of phase 0 misses it
+    T = head_looking_at(HEAD, pixel_point(322, 240, 2.0))
+    still = make_map(sample_jitter=False)
+    moving = make_map()
+    for m in (still, moving):
+        stare(m, 1.0, 30, T, frame=f)
+    near = lambda m: int(np.sum(m.voxels(min_heat=-1)[0][:, 2] < 2.2))
+    assert near(still) == 0 and near(moving) > 0
+    assert moving.voxels()[1][moving.voxels()[0][:, 2] < 2.2].max() > 0.2  # and it heats like the wall does

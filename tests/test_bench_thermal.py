@@ -1,0 +1,60 @@
+"""Benchmarks of the thermal update and an engine step on 640x480 two-balls frames (truth pose).
+
+Run with `pytest --benchmark-enable tests/test_bench_thermal.py`; they time real work and assert only what
+the work produced, never a duration (the machine is shared: compare medians, not single runs).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from hpt4m.config import Config
+from hpt4m.engine import Engine
+from hpt4m.sim import Simulator, load_scene
+from hpt4m.thermal import ThermalMap
+
+
+@pytest.fixture(scope="module")
+def dwell_frames():
+    """Twelve frames 2 s into the first dwell on the left ball (the envelope is on the ball and the bench)."""
+    sim = Simulator(load_scene("two-balls"))
+    return [sim.frame(i) for i in range(60, 72)]
+
+
+def _warm_map(frames, cfg):
+    m = ThermalMap(cfg.thermal, cfg.camera)
+    for f in frames:
+        m.update(f, f.truth.T_camera_head)
+    return m
+
+
+def test_bench_thermal_update(benchmark, dwell_frames):
+    cfg = Config()
+    m = _warm_map(dwell_frames, cfg)
+    state = {"k": 0, "t": dwell_frames[-1].timestamp}
+
+    def step():
+        f = dwell_frames[state["k"] % len(dwell_frames)]
+        state["k"] += 1
+        state["t"] += 1 / 30
+        return m.update(f, f.truth.T_camera_head, t=state["t"])
+
+    u = benchmark(step)
+    assert u.n_heated > 0 and len(u.points_world) > 5000
+
+
+def test_bench_engine_step(benchmark, dwell_frames):
+    cfg = Config()
+    cfg.thermal.pose = "truth"
+    eng = Engine(cfg)
+    for f in dwell_frames:
+        eng.step(f)
+    state = {"k": 0}
+
+    def step():
+        f = dwell_frames[state["k"] % len(dwell_frames)]
+        state["k"] += 1
+        return eng.step(f)
+
+    r = benchmark(step)
+    assert r.pose is not None and len(r.voxel_heat) > 0
