@@ -312,7 +312,7 @@ def load_folder(root: Union[str, Path]) -> LabelledCrops:
 
 
 def load_backdrops(root: Union[str, Path]) -> tuple[list[NDArray[np.uint8]], list[str]]:
-    """Every .jpg/.jpeg/.png under `root` (recursively, following links) and their paths relative to it.
+    """Every .jpg/.jpeg/.png under `root` (recursively, following links) and their paths (relative, or a link's target).
 
     ConfigError when there is none or one is unreadable."""
     root = Path(root)
@@ -321,7 +321,8 @@ def load_backdrops(root: Union[str, Path]) -> tuple[list[NDArray[np.uint8]], lis
     files = sorted(f for f in root.rglob("*") if f.is_file() and f.suffix.lower() in IMAGE_SUFFIXES)
     if not files:
         raise ConfigError(f"{root}: no .jpg/.jpeg/.png backdrop photos in it")
-    return [read_image(f, max_px=640) for f in files], [str(f.relative_to(root)) for f in files]
+    names = [str(f.resolve()) if f.is_symlink() else str(f.relative_to(root)) for f in files]  # where a link's photo really is
+    return [read_image(f, max_px=640) for f in files], names
 
 
 def augment_photo(img: NDArray[np.uint8], rng: np.random.Generator) -> NDArray[np.uint8]:
