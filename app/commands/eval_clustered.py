@@ -30,6 +30,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--settle", type=float, default=1.5, help="skip this long at the start of each dwell (s, default 1.5)")
     p.add_argument("--min-dwell", type=float, default=2.0, help="shortest episode (s, default 2)")
     p.add_argument("--no-mask", action="store_true", help="classify whole ROI boxes (no greying outside the cluster)")
+    p.add_argument("--reset-each-dwell", action="store_true",
+                   help="diagnostic: forget the heat whenever the subject turns to a new object")
     p.add_argument("--width", type=int, help="synthetic sources: render at this width (height keeps 4:3)")
 
 
@@ -50,14 +52,15 @@ def run(args: argparse.Namespace) -> int:
     source = open_source(args.source, **opts)
     try:
         episodes, seconds = run_clustered(source, cfg, frames=args.frames, min_dwell=args.min_dwell, settle=args.settle,
-                                          every=args.every, step=args.step, masked=False if args.no_mask else None)
+                                          every=args.every, step=args.step, masked=False if args.no_mask else None,
+                                          reset_each_dwell=args.reset_each_dwell)
     finally:
         source.close()
     levels = sorted({100.0, *map(float, cfg.ooi.slice_levels)})
     m = clustered_metrics(episodes, levels)
     metrics = {"source": args.source, "pose": cfg.thermal.pose, "classifier": cfg.ooi.classifier,
                "model": cfg.ooi.model if cfg.ooi.classifier == "onnx" else None, "masked": not args.no_mask,
-               "seconds": round(seconds, 1), **m}
+               "reset_each_dwell": args.reset_each_dwell, "seconds": round(seconds, 1), **m}
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(metrics, indent=2) + "\n")

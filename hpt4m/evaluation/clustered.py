@@ -86,6 +86,9 @@ def clustered_metrics(episodes: list[Episode], levels: Sequence[float]) -> dict:
         "per_episode": [{"target": e.target, "cls": e.target_cls, "start": round(e.start, 2), "end": round(e.end, 2),
                          "samples": len(e.samples), **{m: e.chosen(m) for m in METHODS}} for e in eps],
         "best_level_counts": dict(level_wins),
+        "samples_detail": [{"frame": s.frame_index, "target": s.target_cls, "best_level": s.best_level, **s.chosen,
+                            "levels": {f"{lv:g}": {c: round(v, 4) for c, v in sc.items()} for lv, sc in s.level_scores.items()}}
+                           for s in samples],
         "table": tables,
     }
 
@@ -101,8 +104,13 @@ def format_table(rows: dict[str, dict[str, float]], levels: Sequence[float], tar
 
 
 def run_clustered(source, config: Config, *, classifier=None, frames: Optional[int] = None, min_dwell: float = 2.0,
-                  settle: float = 1.5, every: int = 5, step: int = 1, masked: Optional[bool] = None) -> tuple[list[Episode], float]:
-    """Play `source` (every `step`-th frame) through an Engine, sampling dwell frames; returns (episodes, seconds)."""
+                  settle: float = 1.5, every: int = 5, step: int = 1, masked: Optional[bool] = None,
+                  reset_each_dwell: bool = False) -> tuple[list[Episode], float]:
+    """Play `source` (every `step`-th frame) through an Engine, sampling dwell frames; returns (episodes, seconds).
+
+    reset_each_dwell: forget the heat when the subject turns to a new object (a diagnostic: it shows what slice
+    search does on a map holding one dwell, apart from the heat earlier dwells leave on neighbouring objects).
+    """
     from ..engine import Engine
     from ..ooi.classify import make_classifier
     from .search import frames_of
@@ -144,6 +152,8 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
         if cur is None or cur.target != la:
             cur = Episode(la, cls_of[la], frame.timestamp, frame.timestamp)
             episodes.append(cur)
+            if reset_each_dwell:
+                engine.reset_map()
         cur.end = frame.timestamp
         if frame.timestamp - cur.start < settle or (frame.index // max(step, 1)) % every or res.pose is None:
             continue

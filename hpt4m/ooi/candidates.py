@@ -59,7 +59,13 @@ class CandidateParams:
     depth_max: float = 6.0  # m
 
 
-def find_candidates(
+def find_candidates(frame: Frame, T_world_camera: NDArray, **kw) -> list[Candidate]:
+    """Object-sized clusters of `frame`'s depth image after plane removal, largest first (see
+    `find_candidates_and_support` for the arguments)."""
+    return find_candidates_and_support(frame, T_world_camera, **kw)[0]
+
+
+def find_candidates_and_support(
     frame: Frame,
     T_world_camera: NDArray,
     *,
@@ -67,8 +73,9 @@ def find_candidates(
     up_world: NDArray = np.array([0.0, 0.0, 1.0]),
     params: CandidateParams = CandidateParams(),
     seed: int = 0,
-) -> list[Candidate]:
-    """Object-sized clusters of `frame`'s depth image after plane removal, largest first.
+) -> tuple[list[Candidate], NDArray[np.bool_]]:
+    """(object-sized clusters of `frame`'s depth image after plane removal, largest first; the (H, W) bool
+    support mask: pixels on the removed planes, floor, walls, table tops).
 
     T_world_camera: (4, 4) camera pose. T_camera_head: (4, 4) head pose (camera frame) or None; clusters
     near the head or the vertical body column under it (along `up_world`) are dropped as the subject.
@@ -87,8 +94,9 @@ def find_candidates(
     d = depth[::s, ::s]
     valid = np.isfinite(d) & (d > p.depth_min) & (d <= p.depth_max)
     u, v, d = u[valid].astype(np.intp), v[valid].astype(np.intp), d[valid].astype(np.float64)
+    support = np.zeros(frame.depth.shape, dtype=bool)
     if len(d) < p.cluster_min_points:
-        return []
+        return [], support
     pc = np.stack([(u - intr.cx) / intr.fx * d, (v - intr.cy) / intr.fy * d, d], axis=1)
     T = np.asarray(T_world_camera, dtype=np.float64)
     pw = pc @ T[:3, :3].T + T[:3, 3]
@@ -120,9 +128,15 @@ def find_candidates(
         alive[idx[dist < tol[idx]]] = False
         alive[idx[np.asarray(inliers, dtype=np.intp)]] = False
 
+    on_plane = ~alive[inv]
+    for dv in range(s):
+        for du in range(s):
+            vv, uu = v[on_plane] + dv, u[on_plane] + du
+            ok = (vv < intr.height) & (uu < intr.width)
+            support[vv[ok], uu[ok]] = True
     idx = np.flatnonzero(alive)
     if len(idx) < p.cluster_min_points:
-        return []
+        return [], support
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(vox[idx]))
     labels = np.asarray(pcd.cluster_dbscan(eps=p.cluster_eps, min_points=p.cluster_min_points, print_progress=False))
     vox_label = np.full(nv, -1, dtype=np.intp)
@@ -163,7 +177,7 @@ def find_candidates(
                 mask[vv[ok], uu[ok]] = True
         out.append(Candidate(cen, ext, (u0, v0, u1, v1), mask, len(members)))
     out.sort(key=lambda c: -c.n_points)
-    return out
+    return out, support
 
 
 def _is_subject(pts: NDArray, head: NDArray, up: NDArray, radius: float) -> bool:

@@ -84,22 +84,45 @@ def check_levels(levels: Sequence[float]) -> tuple[float, ...]:
     return out
 
 
-def crop_roi(color: NDArray[np.uint8], roi: ROI) -> tuple[Optional[NDArray[np.uint8]], Optional[NDArray[np.bool_]], str]:
+def crop_roi(color: NDArray[np.uint8], roi: ROI, *, support: Optional[NDArray[np.bool_]] = None, close_px: int = 5,
+             pad: int = 4) -> tuple[Optional[NDArray[np.uint8]], Optional[NDArray[np.bool_]], str]:
     """(crop, mask, "") of an ROI's box in `color` (H, W, 3), clipped to the image; (None, None, why) when the
-    clipped box is under MIN_CROP_PX on a side (an ROI at the image edge or off-screen) or its mask is empty."""
+    clipped box is under MIN_CROP_PX on a side (an ROI at the image edge or off-screen) or its mask is empty.
+
+    support: optional (H, W) bool of supporting-surface pixels (floor, walls, table tops: the candidate
+    finder's planes). The hot slice spreads over the table an object stands on; those pixels leave the
+    mask (closed over `close_px` first, the map's mask being a strided sample) and the crop shrinks to the
+    rest plus `pad` px, so the classifier sees the objects in the hot region rather than the table.
+    """
     H, W = color.shape[:2]
     u0, v0, u1, v1 = (int(x) for x in roi.box)
     cu0, cv0, cu1, cv1 = max(u0, 0), max(v0, 0), min(u1, W), min(v1, H)
     if cu1 - cu0 < MIN_CROP_PX or cv1 - cv0 < MIN_CROP_PX:
         return None, None, f"ROI {max(cu1 - cu0, 0)}x{max(cv1 - cv0, 0)} px in the image is too small to classify"
-    crop = color[cv0:cv1, cu0:cu1]
     mask = None
     m = getattr(roi, "mask", None)
     if m is not None and np.asarray(m).shape == (v1 - v0, u1 - u0):
         mask = np.asarray(m, dtype=bool)[cv0 - v0 : cv1 - v0, cu0 - u0 : cu1 - u0]
         if not mask.any():
             return None, None, "ROI mask has no pixel in the image"
-    return crop, mask, ""
+    if support is not None and np.asarray(support).shape == (H, W):
+        import cv2
+
+        full = np.ones((cv1 - cv0, cu1 - cu0), dtype=bool) if mask is None else mask
+        if close_px > 1:
+            k = np.ones((close_px, close_px), np.uint8)
+            full = cv2.morphologyEx(full.astype(np.uint8), cv2.MORPH_CLOSE, k).astype(bool)
+        full = full & ~np.asarray(support, dtype=bool)[cv0:cv1, cu0:cu1]
+        vs, us = np.nonzero(full)
+        if len(vs) == 0:
+            return None, None, "ROI lies on supporting surfaces only"
+        a0, b0 = max(int(us.min()) - pad, 0), max(int(vs.min()) - pad, 0)
+        a1, b1 = min(int(us.max()) + 1 + pad, full.shape[1]), min(int(vs.max()) + 1 + pad, full.shape[0])
+        if a1 - a0 < MIN_CROP_PX or b1 - b0 < MIN_CROP_PX:
+            return None, None, f"ROI off its supporting surface is {a1 - a0}x{b1 - b0} px, too small to classify"
+        mask = full[b0:b1, a0:a1]
+        cu0, cv0, cu1, cv1 = cu0 + a0, cv0 + b0, cu0 + a1, cv0 + b1
+    return color[cv0:cv1, cu0:cu1], mask, ""
 
 
 def slice_search(
@@ -111,12 +134,14 @@ def slice_search(
     masked: bool = True,
     frame_index: int = -1,
     timestamp: float = 0.0,
+    support: Optional[NDArray[np.bool_]] = None,
 ) -> SliceSearchResult:
     """Classify the hottest ROI of each slice level of `view` in one batch; keep the best level and class.
 
     view: the frame's slice view (thermal.ThermalMap.slice_view()); None = no map yet.
     color: (H, W, 3) uint8 RGB of the frame the view was projected into.
     masked: grey out the box pixels outside the ROI's cluster (what makes the levels differ inside one box).
+    support: (H, W) bool supporting-surface pixels to cut out of every ROI (see `crop_roi`); None = keep all.
     Never raises for a missing, empty or off-screen ROI: those levels get a reason and no scores.
     """
     t0 = time.perf_counter()
@@ -130,12 +155,14 @@ def slice_search(
             res.reason = "no ROI"
             continue
         res.roi = rois[0]
-        crop, mask, why = crop_roi(color, res.roi)
+        crop, mask, why = crop_roi(color, res.roi, support=support)
         if crop is None:
             res.reason = why
             continue
         mask = mask if masked else None
-        k = next((j for j, w in enumerate(which) if w.roi.box == res.roi.box and _same_mask(masks[j], mask)), None)
+        # crops are views into `color`: the same start address and shape is the same region
+        k = next((j for j, w in enumerate(which) if crops[j].shape == crop.shape and _addr(crops[j]) == _addr(crop)
+                  and _same_mask(masks[j], mask)), None)
         if k is not None:
             same.append((res, k))
             continue
@@ -159,6 +186,10 @@ def slice_search(
     return out
 
 
+def _addr(a: NDArray) -> int:
+    return int(a.__array_interface__["data"][0])
+
+
 def _same_mask(a: Optional[NDArray], b: Optional[NDArray]) -> bool:
     if a is None or b is None:
         return a is None and b is None
@@ -171,6 +202,7 @@ class _Request:
     color: NDArray[np.uint8]
     frame_index: int
     timestamp: float
+    support: Optional[NDArray[np.bool_]] = None
 
 
 class SliceSearcher:
@@ -204,7 +236,7 @@ class SliceSearcher:
 
     def _run(self, req: _Request) -> SliceSearchResult:
         return slice_search(req.view, req.color, self.classifier, levels=self.levels, masked=self.masked,
-                            frame_index=req.frame_index, timestamp=req.timestamp)
+                            frame_index=req.frame_index, timestamp=req.timestamp, support=req.support)
 
     def _finish(self, res: SliceSearchResult) -> None:
         self._done.append(res)
@@ -232,9 +264,10 @@ class SliceSearcher:
                     self._finish(res)
                 self._cv.notify_all()
 
-    def submit(self, view: Optional[Cutter], color: NDArray[np.uint8], frame_index: int, timestamp: float) -> Optional[SliceSearchResult]:
+    def submit(self, view: Optional[Cutter], color: NDArray[np.uint8], frame_index: int, timestamp: float,
+               support: Optional[NDArray[np.bool_]] = None) -> Optional[SliceSearchResult]:
         """Queue (async: returns None) or run (sync: returns the result) a search of this frame's ROIs."""
-        req = _Request(view, color, int(frame_index), float(timestamp))
+        req = _Request(view, color, int(frame_index), float(timestamp), support)
         if self.mode == "sync":
             res = self._run(req)
             with self._cv:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hpt4m.config import OOIConfig
-from hpt4m.ooi.candidates import CandidateParams, classify_candidates, find_candidates
+from hpt4m.ooi.candidates import CandidateParams, classify_candidates, find_candidates, find_candidates_and_support
 from hpt4m.ooi.classify import make_classifier
 from hpt4m.ooi.frontiers import FrontierMap
 from hpt4m.sources import open_source
@@ -48,7 +48,8 @@ def test_flat_and_empty_views_give_no_candidates():
     color = np.full((120, 160, 3), 120, np.uint8)
     assert find_candidates(Frame(color, np.zeros((120, 160), np.float32), intr, 0.0, 0), np.eye(4)) == []
     wall = Frame(color, np.full((120, 160), 2.0, np.float32), intr, 0.0, 0)  # one plane
-    assert find_candidates(wall, np.eye(4)) == []
+    cands, support = find_candidates_and_support(wall, np.eye(4))
+    assert cands == [] and support.shape == (120, 160) and support.mean() > 0.95
 
 
 def test_frontiers_cover_the_unreached_half():

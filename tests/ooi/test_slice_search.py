@@ -26,7 +26,7 @@ def scene() -> np.ndarray:
     return img
 
 
-def roi(box, level) -> ROI:
+def roi(box, level=100.0) -> ROI:
     u0, v0, u1, v1 = box
     return ROI(box, np.ones((max(v1 - v0, 0), max(u1 - u0, 0)), dtype=bool), np.zeros(3), 1.0, 10, level)
 
@@ -164,3 +164,18 @@ def test_equal_crops_are_classified_once(classic):
                        levels=(100, 60, 40, 20))
     assert slow.n_crops == 2 and len(res.table()) == 4
     assert res.levels[1].scores == res.levels[3].scores and res.best_class == "red_ball"
+
+
+def test_supporting_surface_leaves_the_crop(classic):
+    # a hot ROI over the ball and the "table" under it: with the table as support the crop is the ball's
+    img = scene()
+    support = np.zeros((H, W), bool)
+    support[150:, :] = True
+    support[:, :60] = True
+    crop, mask, why = crop_roi(img, roi((40, 90, 140, 220)), support=support)
+    assert why == "" and crop.shape[0] <= 150 - 90 + 4 and crop.shape[1] <= 140 - 60 + 4
+    assert not mask[-1].all() or crop.shape[0] < 130
+    _, _, why = crop_roi(img, roi((0, 160, 50, 230)), support=support)
+    assert why == "ROI lies on supporting surfaces only"
+    res = slice_search(Levels({100.0: (40, 90, 140, 220)}), img, classic, levels=(100,), support=support)
+    assert res.best_class == "red_ball"
