@@ -138,6 +138,8 @@ class OOIStage:
 
         # slice search of the attention ROI
         rois = list(getattr(result, "rois", []) or [])
+        if self._last_search is not None and idx < self._last_search:
+            self._last_search = None
         if pose is not None and rois and (self._last_search is None or idx - self._last_search >= cfg.search_every):
             view = self.thermal.slice_view() if self.thermal is not None else None
             self.searcher.submit(view if view is not None else _FixedROIs(rois), frame.color, idx, t)
@@ -145,8 +147,11 @@ class OOIStage:
         for res in self.searcher.poll():
             self.map.add_search(res)
 
-        # candidates from the agent's own view, at a low rate
-        if self._cand_thread is None or not self._cand_thread.is_alive():
+        # candidates from the agent's own view, at a low rate, and only with a head pose: without one the
+        # subject's body and helmet cannot be told from the objects
+        if self._last_cand is not None and idx < self._last_cand:
+            self._last_cand = None  # the source looped or seeked back
+        if pose is not None and (self._cand_thread is None or not self._cand_thread.is_alive()):
             if self._last_cand is None or idx - self._last_cand >= cfg.candidate_every:
                 self._last_cand = idx
                 T_ch = None if pose is None else np.asarray(pose.T_camera_head)
@@ -162,8 +167,6 @@ class OOIStage:
         if ready is not None:
             self._cand_frame = ready[0]
             self.map.add_candidates(ready[2], ready[1])
-            if self.map.ooi_type is None:
-                pass  # instances wait for the type; their states are tracked meanwhile
 
         # instance states, subject presence
         self.map.update_attention(self.hot_centres(result) if pose is not None else None, t, dt, idx)
@@ -173,7 +176,7 @@ class OOIStage:
         self.map.update_subject(present, t, idx)
 
         # frontiers
-        if self._last_frontier is None or idx - self._last_frontier >= cfg.frontier_every:
+        if self._last_frontier is None or not 0 <= idx - self._last_frontier < cfg.frontier_every:
             self._last_frontier = idx
             self.frontier_map.add_reached(getattr(result, "voxel_centres", None))
             self._frontiers = self.frontier_map.frontiers(getattr(result, "points", None))
