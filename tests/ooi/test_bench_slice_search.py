@@ -48,8 +48,13 @@ def median_ms(fn, n: int = 15) -> float:
 
 
 @pytest.fixture(scope="module")
-def onnx_clf(any_model):
-    return make_classifier(OOIConfig(classifier="onnx", model=str(any_model)))
+def onnx_clf(request):
+    from hpt4m.config import STATIC_DIR
+
+    SHIPPED_MODEL = STATIC_DIR / "models" / "ooi.onnx"
+    # the shipped model when there is one (no training run); else conftest's tiny one, the same network
+    model = SHIPPED_MODEL if SHIPPED_MODEL.is_file() else request.getfixturevalue("tiny_model")
+    return make_classifier(OOIConfig(classifier="onnx", model=str(model)))
 
 
 def test_onnx_one_roi(onnx_clf, benchmark):
