@@ -196,7 +196,8 @@ class OOIConfig:
     search_mode: str = param("async", "Slice search off the frame loop (async: a worker takes the latest ROI) or in it "
                              "(sync: for tests and evaluations).", choices=("async", "sync"))
     search_every: int = param(3, "Frames between slice-search requests.", min=1, max=1000, unit="frames")
-    search_masked: bool = param(True, "Grey out the ROI box pixels outside the hot cluster before classifying.")
+    search_masked: bool = param(False, "Slice search: grey out the ROI box pixels outside the hot cluster before "
+                                "classifying (off: whole boxes, which scored better on synthetic:clustered).")
     confident_score: float = param(0.5, "A classification counts as type evidence at or above this score.", min=0.0, max=1.0)
     dwell_time: float = param(1.0, "A confident run this long is a dwell (type evidence); an instance current this "
                               "long is discovered.", min=0.0, max=60.0, unit="s")

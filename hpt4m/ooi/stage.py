@@ -104,7 +104,7 @@ class OOIStage:
             body = max(self.config.thermal.body_radius, 0.3)
             cands = find_candidates(frame, T_wc, T_camera_head=T_ch, up_world=up,
                                     params=candidate_params(self.config.ooi, body))
-            classify_candidates(cands, frame.color, self.classifier, masked=self.config.ooi.search_masked)
+            classify_candidates(cands, frame.color, self.classifier, masked=True)  # the cluster alone, not the table
         except Exception as e:  # keep the stage alive; report it
             self.errors.append(f"candidates frame {frame.index}: {type(e).__name__}: {e}")
             return
