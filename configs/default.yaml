@@ -78,7 +78,6 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   onnx_threads: 2  # onnxruntime intra-op threads of the ONNX classifier. [1..64]
   classic_min_fraction: 0.03  # Classic classifier: smallest red/green blob, as a fraction of the crop area, that counts as an object. [0.0..1.0]
   classic_bottle_aspect: 1.8  # Classic classifier: long/short side ratio of a green blob's box at and above which it fully scores as a bottle (the green cup is about 1.2). [1.0..10.0]
-
   stage: true  # Run the OOI stage (slice search, OOI map, candidates, frontiers) in the engine.
   slice_levels: [100.0, 80.0, 60.0, 40.0, 20.0]  # Slice search: gradient-slice levels whose hottest ROI is classified; the best level and class win. (%)
   search_mode: async  # Slice search off the frame loop (async: a worker takes the latest ROI) or in it (sync: for tests and evaluations). [async | sync]
@@ -108,6 +107,7 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   lost_alert_after: 3.0  # Subject out of view this long while instances are undiscovered raises the alert. (s) [0.0..600.0]
   frontier_cell: 0.2  # Cell of the frontier grid (reached vs seen). (m) [0.02..2.0]
   frontier_every: 30  # Frames between frontier updates. (frames) [1..100000]
+
 server:  # The viser workbench.
   host: 127.0.0.1  # Address to bind; 0.0.0.0 shares the page on the network (no login!).
   port: 8080  # TCP port of the workbench page. [1..65535]
