@@ -187,8 +187,6 @@ class OOIConfig:
                                         "area, that counts as an object.", min=0.0, max=1.0)
     classic_bottle_aspect: float = param(1.8, "Classic classifier: long/short side ratio of a green blob's box at and "
                                          "above which it fully scores as a bottle (the green cup is about 1.2).", min=1.0, max=10.0)
-
-
     # slice search, OOI map and search mission (hpt4m/ooi/stage.py)
     stage: bool = param(True, "Run the OOI stage (slice search, OOI map, candidates, frontiers) in the engine.")
     slice_levels: list = param([100.0, 80.0, 60.0, 40.0, 20.0], "Slice search: gradient-slice levels whose hottest ROI "
@@ -226,6 +224,8 @@ class OOIConfig:
     lost_alert_after: float = param(3.0, "Subject out of view this long while instances are undiscovered raises the alert.", min=0.0, max=600.0, unit="s")
     frontier_cell: float = param(0.2, "Cell of the frontier grid (reached vs seen).", min=0.02, max=2.0, unit="m")
     frontier_every: int = param(30, "Frames between frontier updates.", min=1, max=100000, unit="frames")
+
+
 @dataclass
 class ServerConfig:
     """The viser workbench."""
