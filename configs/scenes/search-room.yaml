@@ -2,6 +2,9 @@
 # each bottle it discovers. One bottle (bottle_hidden) stands in the corner behind a storage box, a
 # table and a chair, never in the subject's line of sight; the camera, on the left wall, sees all four.
 # The window on the far wall drives the auto-exposure as the subject walks in front of it (thesis 5.4).
+# At the end the subject walks out of the camera's view past the camera (thesis 4.1: leaving without
+# having scanned the hidden bottle is what the observing agent must flag). The far bottles are 4.5-5.2 m
+# from the camera, so the depth range is 6 m (an Xtion still returns depth there, with ~4 cm noise).
 name: search-room
 description: "Walk-and-look search for green bottles (thesis 4.1); one bottle hidden from the subject."
 camera:
@@ -11,7 +14,7 @@ room:
   size: [5.0, 4.6, 2.8]
 sensor:
   iris: {enabled: true}
-  range: {max_range: 4.5}
+  range: {max_range: 6.0}
 furniture:
   - {name: table_a, kind: table, position: [3.2, 4.0, 0.0], size: [1.0, 0.6, 0.75]}
   - {name: table_b, kind: table, position: [4.6, 2.8, 0.0], yaw_deg: 90, size: [0.8, 0.6, 0.75]}
@@ -27,7 +30,7 @@ subject:
   head_height: 1.65
 trajectory:
   kind: search
-  duration: 45.0
+  duration: 40.0
   position: [1.2, 3.7]
   yaw_deg: 0.0
   walk_speed: 0.6
@@ -35,9 +38,10 @@ trajectory:
   waypoints:
     - {position: [2.6, 3.0], look_at: bottle_1, dwell: 3.0}
     - {position: [3.6, 3.3], look_at: bottle_2, dwell: 3.0}
-    - {position: [3.7, 2.7], look_at: bottle_3, dwell: 3.0}
+    - {position: [3.8, 2.1], look_at: bottle_3, dwell: 3.0}  # beside, not in, the camera's line to it
     - {position: [2.6, 2.9]}
-    - {position: [1.6, 2.7]}
+    - {position: [1.5, 3.7]}
+    - {position: [0.6, 4.3]}  # out of the camera's view, the way it came in
   wobble_deg: 1.0
 ambient: 0.35
 lights:
