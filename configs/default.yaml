@@ -29,6 +29,9 @@ tracker:  # Head pose tracking (helmet balls, or ArUco markers).
   max_head_speed: 3.0  # Fastest plausible head translation; faster jumps are rejected. (m/s) [0.1..50.0]
   max_tilt_deg: 75.0  # Largest angle of the head's up axis from the camera's up (-y) axis. (deg) [5.0..180.0]
   lost_after: 0.5  # Time without an accepted pose after which the previous pose no longer constrains the fit. (s) [0.0..10.0]
+  negative_evidence: true  # Score pose hypotheses by the balls they put plainly in view that the frame shows absent (the blue face ball tells front from back when it is not seen).
+  shell_radius: 0.14  # Negative evidence: radius of the sphere standing in for the helmet shell, which hides the balls behind it. (m) [0.01..0.5]
+  shell_centre: [0.0, 0.0, 0.04]  # Negative evidence: centre [x, y, z] of that sphere in the head frame.
   filter: true  # Smooth the pose with a One-Euro filter.
   filter_min_cutoff: 2.0  # One-Euro cutoff frequency at rest (lower = less jitter). (Hz) [0.01..100.0]
   filter_beta: 4.0  # One-Euro speed coefficient (higher = less lag when moving). [0.0..1000.0]

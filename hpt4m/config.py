@@ -106,6 +106,11 @@ class TrackerConfig:
     max_head_speed: float = param(3.0, "Fastest plausible head translation; faster jumps are rejected.", min=0.1, max=50.0, unit="m/s")
     max_tilt_deg: float = param(75.0, "Largest angle of the head's up axis from the camera's up (-y) axis.", min=5.0, max=180.0, unit="deg")
     lost_after: float = param(0.5, "Time without an accepted pose after which the previous pose no longer constrains the fit.", min=0.0, max=10.0, unit="s")
+    negative_evidence: bool = param(True, "Score pose hypotheses by the balls they put plainly in view that the frame shows absent "
+                                    "(the blue face ball tells front from back when it is not seen).")
+    shell_radius: float = param(0.14, "Negative evidence: radius of the sphere standing in for the helmet shell, which hides the "
+                                "balls behind it.", min=0.01, max=0.5, unit="m")
+    shell_centre: list = param([0.0, 0.0, 0.04], "Negative evidence: centre [x, y, z] of that sphere in the head frame.")
     # temporal filter (One-Euro on position and rotation)
     filter: bool = param(True, "Smooth the pose with a One-Euro filter.")
     filter_min_cutoff: float = param(2.0, "One-Euro cutoff frequency at rest (lower = less jitter).", min=0.01, max=100.0, unit="Hz")

@@ -2,7 +2,7 @@
 
     hpt4m eval tracking synthetic:yaw-sweep --json out.json [--plot yaw.png] [--frames N] [--no-iris]
 
-Writes frames, tracked_fraction, yaw_error_deg / angular_error_deg {mean, std, p95},
+Writes frames, tracked_fraction (and of the frames with the helmet in view), yaw_error_deg / angular_error_deg {mean, std, p95},
 position_error_mm {mean, p95}, front_back_flips (frames over 90° off) and ms_per_frame
 {median, p95}. Yaw is the head's heading about the simulator world's up axis.
 """
@@ -70,7 +70,8 @@ def run(args: argparse.Namespace) -> int:
         plot_yaw(err, args.plot, title=f"{args.source}: tracked vs true yaw")
     y, a = metrics["yaw_error_deg"], metrics["angular_error_deg"]
     print(
-        f"{args.source}: {metrics['frames']} frames, tracked {100 * metrics['tracked_fraction']:.1f}%, "
+        f"{args.source}: {metrics['frames']} frames, tracked {100 * metrics['tracked_fraction']:.1f}% "
+        f"({100 * metrics['tracked_fraction_of_visible']:.1f}% of {metrics['helmet_visible_frames']} with the helmet in view), "
         f"yaw error {y['mean']}° ± {y['std']}°, rotation error {a['mean']}° (p95 {a['p95']}°), "
         f"flips {metrics['front_back_flips']}, {metrics['ms_per_frame']['median']} ms/frame -> {out}"
     )

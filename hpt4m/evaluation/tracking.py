@@ -52,6 +52,7 @@ class TrackingErrors:
     position_error_mm: NDArray[np.float64]  # (N,) NaN when untracked
     ms: NDArray[np.float64]  # (N,)
     reasons: list[str] = field(default_factory=list)
+    helmet_visible: Optional[NDArray[np.bool_]] = None  # (N,) the simulator saw the helmet in the image
 
 
 def frame_errors(records: Iterable[TrackingRecord]) -> TrackingErrors:
@@ -69,7 +70,7 @@ def frame_errors(records: Iterable[TrackingRecord]) -> TrackingErrors:
         ye[i] = np.degrees(wrap_angle(np.radians(yk[i] - yt[i])))
         ae[i] = np.degrees(rotation_angle(r.T_tracked[:3, :3], r.T_true[:3, :3]))
         pe[i] = 1e3 * float(np.linalg.norm(r.T_tracked[:3, 3] - r.T_true[:3, 3]))
-    return TrackingErrors(t, yt, yk, ye, ae, pe, ms, [r.reason for r in recs])
+    return TrackingErrors(t, yt, yk, ye, ae, pe, ms, [r.reason for r in recs], np.array([r.helmet_visible for r in recs], dtype=bool))
 
 
 def _stats(x: NDArray, *, keys=("mean", "std", "p95")) -> dict:
@@ -85,10 +86,12 @@ def summarize(err: TrackingErrors, *, good_deg: float = 5.0) -> dict:
     """The metrics of `hpt4m eval tracking` (plain data, JSON-safe).
 
     yaw_error_deg is of the absolute yaw error; front_back_flips counts frames whose full rotation
-    error is over 90°; tracked_within_5deg_fraction counts frames with a pose within good_deg.
+    error is over 90°; tracked_within_5deg_fraction counts frames with a pose within good_deg;
+    tracked_fraction_of_visible counts only the frames where the helmet is in the image at all.
     """
     n = len(err.t)
     tracked = np.isfinite(err.angular_error_deg)
+    vis = err.helmet_visible if err.helmet_visible is not None else np.ones(n, dtype=bool)
     reasons: dict[str, int] = {}
     for r, ok in zip(err.reasons, tracked):
         if not ok:
@@ -97,6 +100,8 @@ def summarize(err: TrackingErrors, *, good_deg: float = 5.0) -> dict:
     return {
         "frames": int(n),
         "tracked_fraction": round(float(tracked.mean()) if n else 0.0, 4),
+        "helmet_visible_frames": int(vis.sum()),
+        "tracked_fraction_of_visible": round(float(tracked[vis].mean()) if vis.any() else 0.0, 4),
         "tracked_within_5deg_fraction": round(float((tracked & (np.nan_to_num(err.angular_error_deg, nan=1e9) <= good_deg)).mean()) if n else 0.0, 4),
         "yaw_error_deg": _stats(np.abs(err.yaw_error_deg)),
         "yaw_signed_error_deg": _stats(err.yaw_error_deg, keys=("mean", "std")),

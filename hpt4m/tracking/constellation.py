@@ -2,11 +2,12 @@
 
 The yellow balls of the thesis helmet (four round the brim, one on the crown) are four-fold
 symmetric about the head's up axis, so their shape alone fixes the pose only up to 90° turns and
-mirror images. What breaks the tie: the blue face ball when it shows, which balls *can* be seen
-from the camera (a ball whose outward side faces away is hidden), the head being roughly upright,
-and the previous pose. Every assignment of observed yellow balls to model yellow balls is
-enumerated (at most 5!/0! = 120), pruned by ball-to-ball distances, fitted in one batched
-Kabsch, and scored.
+mirror images. What breaks the tie: the blue face ball when it shows; when it does not, the
+negative evidence that a hypothesis putting it plainly in view, where the detector looked and saw
+nothing blue, is wrong (evidence.py); which balls *can* be seen from the camera (a ball whose
+outward side faces away is hidden); the head being roughly upright; and the previous pose. Every
+assignment of observed yellow balls to model yellow balls is enumerated (at most 5!/0! = 120),
+pruned by ball-to-ball distances, fitted in one batched Kabsch, and scored.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import rotation_angle
+from .evidence import SearchedArea, Torso, outward_cos, ray_clearance
 
 
 @dataclass(frozen=True)
@@ -84,12 +86,18 @@ class FitWeights:
     """Scale of each scoring term (a term costs 1 at its scale)."""
 
     sigma_fit: float = 0.006  # metres: typical ball-centre error
-    visible_missed: float = 2.5  # cost of a ball predicted plainly visible but not found
+    visible_missed: float = 2.5  # cost of a yellow ball predicted plainly visible but missing
+    blue_missed: float = 8.0  # cost of the blue ball predicted plainly visible but missing (needs a SearchedArea)
     hidden_seen: float = 8.0  # cost of a found ball that would face away from the camera
     dropped: float = 6.0  # cost of declaring one observed ball an outlier
     prior_sigma_deg: float = 12.0  # rotation distance to the predicted pose that costs 1/2 * 1^2
-    visible_cos: float = 0.25  # ball outward side this much towards the camera: plainly visible
+    visible_cos: float = -0.45  # plainly visible: outward side (from the shell centre) at most this far past profile
+    visible_clearance: float = 0.01  # metres the camera ray to a plainly visible ball clears the shell by
     hidden_cos: float = -0.25  # this much away from the camera: cannot be seen
+    body_turned: float = 6.0  # cost of a head turned on the neck further than max_neck_deg from a broad torso
+    body_broad: float = 0.45  # metres: a torso at least this wide is seen front- or back-on (its surface = the shoulder line)
+    max_neck_deg: float = 60.0  # largest turn of the head on the body that costs nothing
+    evidence_window: float = 30.0  # negative evidence is weighed for hypotheses this close to the best
 
 
 def batched_kabsch(model: NDArray, observed: NDArray) -> tuple[NDArray, NDArray, NDArray]:
@@ -135,12 +143,25 @@ def fit_constellation(
     up_camera: NDArray = np.array([0.0, -1.0, 0.0]),
     weights: FitWeights = FitWeights(),
     n_ranked: int = 6,
+    searched: Optional[SearchedArea] = None,
+    shell_centre: NDArray = np.array([0.0, 0.0, 0.04]),
+    shell_radius: float = 0.14,
+    torso: Optional[Torso] = None,
 ) -> FitResult:
     """Label and fit the observed ball centres to the helmet model.
 
     yellow: (N, 3) yellow ball centres in the camera frame, metres; blue: (3,) the blue ball
     centre or None. prior_R: (3, 3) predicted head rotation (previous filtered pose) or None.
     The head must be within max_tilt_deg of upright (head z against `up_camera`).
+    searched: where this frame was searched for each colour (evidence.SearchedArea): a ball a
+    hypothesis puts plainly in view (outside the helmet shell, a sphere of `shell_radius` round
+    `shell_centre` in the head frame) but which is missing there costs the hypothesis. Without it,
+    yellow counts as searched everywhere and a missing blue ball is no evidence.
+    torso: the torso under the head (evidence.find_torso) or None: when it is broad (seen
+    front/back-on, so its visible surface is the shoulder line), a hypothesis whose head is turned
+    on the neck further than max_neck_deg from the body's heading (either way round) costs. With
+    the blue ball's absence, this tells the back of a head bent forward from the same head turned
+    90° and rolled, which hide the blue ball alike.
     Returns the best hypothesis (labels: model index per row of [yellow; blue]) and the cost
     margin to the best hypothesis with a clearly different rotation.
     """
@@ -199,25 +220,55 @@ def fit_constellation(
     tilt_cos = np.einsum("ki,i->k", R[:, :, 2], up)
     upright = tilt_cos >= np.cos(np.radians(max_tilt_deg))
 
-    # Visibility of every model ball under each hypothesis: outward side towards the camera?
-    centres = np.einsum("kij,mj->kmi", R, model.points) + t[:, None]  # (K, M, 3)
-    outward = np.einsum("kij,mj->kmi", R, model.points / np.linalg.norm(model.points, axis=1, keepdims=True))
-    to_cam = -centres / np.linalg.norm(centres, axis=-1, keepdims=True)
-    cosv = (outward * to_cam).sum(-1)  # (K, M)
-    seen = np.zeros((K, len(model.points)), dtype=bool)
+    # Visibility of every model ball under each hypothesis: does the helmet hide it from the
+    # camera, and does its outward side face away?
+    M = len(model.points)
+    clear, _ = ray_clearance(R, t, model.points, shell_centre=shell_centre, shell_radius=shell_radius)
+    cos_shell = outward_cos(R, t, model.points, centre=shell_centre)
+    seen = np.zeros((K, M), dtype=bool)
     ki, oi = np.nonzero(labels >= 0)
     seen[ki, labels[ki, oi]] = True
-    visible_missed = ((cosv > weights.visible_cos) & ~seen).sum(1)
-    hidden_seen = ((cosv < weights.hidden_cos) & seen).sum(1)
+    # A found ball whose outward side (from the head centre) faces away is suspect even where the
+    # shell would not hide it: seen past profile or from under the brim, the brim cuts it and its
+    # centre lifts poorly; better dropped (this keeps the yaw-sweep error at 0.22°, not 0.39°).
+    cos_head = outward_cos(R, t, model.points, centre=np.zeros(3))
+    hidden_seen = ((cos_head < weights.hidden_cos) & seen).sum(1)
+    body = np.zeros(K)
+    if torso is not None and torso.width >= weights.body_broad:
+        heading = R[:, :, 0] - np.outer(R[:, :, 0] @ up, up)  # head +x, level
+        heading /= np.maximum(np.linalg.norm(heading, axis=1, keepdims=True), 1e-9)
+        # |sin| of the heading against the shoulder line = |cos| of the neck turn
+        along = np.abs(heading @ torso.across)
+        body = (np.sqrt(np.maximum(1.0 - along**2, 0.0)) < np.cos(np.radians(weights.max_neck_deg))).astype(np.float64)
 
     n_used = (labels >= 0).sum(1)
     cost = 0.5 * n_used * (rms / weights.sigma_fit) ** 2
-    cost = cost + weights.visible_missed * visible_missed + weights.hidden_seen * hidden_seen + weights.dropped * drop
+    cost = cost + weights.hidden_seen * hidden_seen + weights.dropped * drop + weights.body_turned * body
     if prior_R is not None:
         c = (np.einsum("kij,ij->k", R, np.asarray(prior_R)) - 1.0) / 2.0
         ang = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
         cost = cost + 0.5 * (ang / weights.prior_sigma_deg) ** 2
     cost = np.where(upright, cost, np.inf)
+
+    # Negative evidence: balls a hypothesis puts plainly in view that the frame shows absent. Only
+    # for hypotheses near the best so far (it only adds cost: leaving it off a far one can only
+    # lower the margin, never make a wrong pose win).
+    near = cost <= np.min(cost) + weights.evidence_window
+    unseen = (clear > weights.visible_clearance) & (cos_shell > weights.visible_cos) & ~seen & near[:, None]
+    centres = np.einsum("kij,mj->kmi", R, model.points) + t[:, None]  # (K, M, 3)
+    missing = np.zeros((K, M), dtype=bool)
+    is_yellow = np.array([c == "yellow" for c in model.colors])
+    if searched is None:
+        missing = unseen & is_yellow[None]
+    else:
+        for m in range(M):
+            rows_m = np.nonzero(unseen[:, m])[0]
+            if len(rows_m):
+                missing[rows_m, m] = searched.missing(model.colors[m], centres[rows_m, m])
+    visible_missed = missing[:, is_yellow].sum(1)
+    blue_missed = missing[:, ~is_yellow].sum(1)
+
+    cost = cost + weights.visible_missed * visible_missed + weights.blue_missed * blue_missed
     order = np.argsort(cost)
     b = int(order[0])
     if not np.isfinite(cost[b]):
@@ -232,7 +283,8 @@ def fit_constellation(
     def hyp(j: int) -> Hypothesis:
         return Hypothesis(
             R=R[j], t=t[j], labels=labels[j], rms=float(rms[j]), cost=float(cost[j]),
-            terms={"visible_missed": float(visible_missed[j]), "hidden_seen": float(hidden_seen[j]), "dropped": float(drop[j])},
+            terms={"visible_missed": float(visible_missed[j]), "blue_missed": float(blue_missed[j]),
+                   "hidden_seen": float(hidden_seen[j]), "dropped": float(drop[j]), "body": float(body[j])},
         )
 
     ranked = [hyp(int(j)) for j in order[:n_ranked] if np.isfinite(cost[j])]

@@ -3,7 +3,9 @@
 1. orange helmet blob on a downscaled image -> padded ROI;  2. yellow balls in the ROI (Hough,
 contours as fallback);  3. iris: colour ranges learned from recent balls;  4. periscope mask round
 the yellow balls;  5. blue ball inside it;  6. ball centres to 3D through depth;  7. labelled rigid
-fit to the helmet model, impossible poses rejected;  8. One-Euro filter.
+fit to the helmet model, scored also by the balls a pose puts in view that the frame shows absent
+(negative evidence: the blue ball not seen tells the back of the head from a side or the front),
+impossible poses rejected;  8. One-Euro filter.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from ..types import Frame, HeadPose, TrackResult
 from .balls import find_circles
 from .base import Tracker
 from .constellation import FitResult, HelmetModel, fit_constellation
+from .evidence import SearchedArea, find_torso
 from .filter import PoseFilter
 from .iris import ColorRanges, Iris
 from .lift import lift_ball
@@ -45,6 +48,13 @@ def _median_hsv(hsv: NDArray[np.uint8], sel: NDArray[np.bool_]) -> Optional[NDAr
     if sel.sum() < 5:
         return None
     return np.median(hsv[sel].reshape(-1, 3).astype(np.float64), axis=0)
+
+
+def _loose(rng: tuple, hue_pad: float) -> tuple[NDArray, NDArray]:
+    """A colour range widened (hue by hue_pad, saturation/value floors halved) so that a ball the
+    detector's range missed still shows in it: absence in the loose range is absence indeed."""
+    lo, hi = np.asarray(rng[0], dtype=np.float64), np.asarray(rng[1], dtype=np.float64)
+    return (np.array([lo[0] - hue_pad, 0.5 * lo[1], 0.5 * lo[2]]), np.array([hi[0] + hue_pad, 255.0, 255.0]))
 
 
 class HelmetTracker(Tracker):
@@ -172,6 +182,7 @@ class HelmetTracker(Tracker):
         # 4./5. periscope filter and the blue ball
         blue_pt = None
         blue_px = None
+        scope = None
         if keep:
             scope = np.zeros(hsv.shape[:2], dtype=np.uint8)
             for i in keep:
@@ -204,9 +215,21 @@ class HelmetTracker(Tracker):
         # 7. constellation
         t3 = time.perf_counter()
         prior_R = prior_T[:3, :3] if prior_T is not None else None
+        searched = None
+        if cfg.negative_evidence and scope is not None:
+            searched = SearchedArea.build(
+                hsv, frame.depth[v0:v1, u0:u1], (u0, v0), intr,
+                {"yellow": np.full(hsv.shape[:2], 255, np.uint8), "blue": scope},
+                {"yellow": _loose(ranges.yellow, 5.0), "blue": _loose(ranges.blue, 10.0)}, cfg.ball_radius,
+            )
+        torso = None
+        if cfg.negative_evidence and prior_R is None:  # only a cold start needs the body's heading
+            # the yellow balls' centroid is some 8 cm above the head centre
+            torso = find_torso(frame.depth, intr, np.mean(yellow_pts, axis=0) + np.array([0.0, 0.08, 0.0]))
         fit = fit_constellation(
-            self.model, np.array(yellow_pts).reshape(-1, 3), blue_pt, prior_R=prior_R,
-            spacing_tolerance=cfg.spacing_tolerance, max_tilt_deg=cfg.max_tilt_deg,
+            self.model, np.array(yellow_pts).reshape(-1, 3), blue_pt, prior_R=prior_R, torso=torso,
+            spacing_tolerance=cfg.spacing_tolerance, max_tilt_deg=cfg.max_tilt_deg, searched=searched,
+            shell_centre=np.asarray(cfg.shell_centre, dtype=np.float64), shell_radius=cfg.shell_radius,
         )
         timings["fit"] = timings.get("fit", 0.0) + (time.perf_counter() - t3) * 1e3
         a.fit = fit

@@ -39,6 +39,12 @@ def turn_frames():
     return _frames("turn-360", range(130, 200, 2))
 
 
+@pytest.fixture(scope="session")
+def away_frames():
+    """Cold-start frames of subjects facing away from the camera, head bent to a bench (no blue ball in view)."""
+    return _frames("two-balls", [100, 300]) + _frames("bench", [0])
+
+
 def ball_pixels(frame, cfg):
     """(M, 2) true pixel centres of the model balls and (M,) their radii in pixels."""
     from hpt4m.geometry import project_points, transform_points

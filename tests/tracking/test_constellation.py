@@ -9,6 +9,8 @@ from hypothesis import strategies as st
 from hpt4m.config import DEFAULT_HELMET_BALLS
 from hpt4m.geometry import euler_to_R, kabsch, make_T, rotation_angle, transform_points
 from hpt4m.tracking.constellation import HelmetModel, batched_kabsch, fit_constellation
+from hpt4m.tracking.evidence import SearchedArea, Torso, ray_clearance
+from hpt4m.types import Intrinsics
 
 MODEL = HelmetModel.from_config(DEFAULT_HELMET_BALLS)
 # camera frame (x right, y down, z forward) from a z-up world whose x axis is the optical axis
@@ -94,3 +96,60 @@ def test_one_outlier_is_dropped():
     res = fit_constellation(MODEL, obs, c[MODEL.blue[0]])
     assert res.best is not None and res.best.labels[len(yellow)] == -1
     assert np.degrees(rotation_angle(res.best.R, T[:3, :3])) < 0.5
+
+
+def _searched(depth_m: float) -> SearchedArea:
+    """A 640x480 frame searched everywhere that shows no blue (and yellow everywhere, so that no
+    yellow ball counts as missing), with every pixel's depth at depth_m."""
+    h, w = 480, 640
+    intr = Intrinsics(w, h, 525.0, 525.0, 319.5, 239.5)
+    hsv = np.zeros((h, w, 3), np.uint8)
+    hsv[..., 0], hsv[..., 1], hsv[..., 2] = 30, 200, 200  # yellow
+    return SearchedArea.build(
+        hsv, np.full((h, w), depth_m, np.float32), (0, 0), intr,
+        {"yellow": np.full((h, w), 255, np.uint8), "blue": np.full((h, w), 255, np.uint8)},
+        {"yellow": ([20, 50, 30], [50, 255, 255]), "blue": ([85, 50, 20], [145, 255, 255])}, 0.0335,
+    )
+
+
+def test_back_view_is_resolved_by_the_missing_blue_ball():
+    """From behind, every turned pose would show the blue ball; with the frame showing none, the back view wins."""
+    T = head_pose(30.0)
+    vis, c = visible_balls(T)
+    yellow = [i for i in vis if MODEL.colors[i] == "yellow"]
+    res = fit_constellation(MODEL, c[yellow], None, searched=_searched(4.0))
+    assert res.best is not None and res.margin >= 3.0
+    assert np.degrees(rotation_angle(res.best.R, T[:3, :3])) < 0.5
+    assert res.best.terms["blue_missed"] == 0
+
+
+def test_back_view_stays_ambiguous_when_something_hides_where_blue_would_be():
+    """A surface nearer than any ball in front of the whole helmet: absence proves nothing."""
+    T = head_pose(30.0)
+    vis, c = visible_balls(T)
+    yellow = [i for i in vis if MODEL.colors[i] == "yellow"]
+    res = fit_constellation(MODEL, c[yellow], None, searched=_searched(1.0))
+    assert res.best is not None and res.margin < 3.0
+
+
+def test_ray_clearance_front_and_back():
+    """Facing the camera the front and face balls show and the back ball is hidden; from behind the reverse."""
+    names = list(MODEL.names)
+    for yaw, shown, hidden in ((180.0, ("front", "face"), ("back",)), (0.0, ("back",), ("front", "face"))):
+        T = head_pose(yaw)
+        cl = ray_clearance(T[None, :3, :3], T[None, :3, 3], MODEL.points, shell_centre=np.array([0, 0, 0.04]), shell_radius=0.14)[0][0]
+        assert all(cl[names.index(n)] > 0.01 for n in shown) and all(cl[names.index(n)] < -0.01 for n in hidden)
+
+
+def test_torso_heading_rules_out_a_head_turned_90_degrees_on_the_neck():
+    """A broad torso across the view: of the two 90°-apart readings of the yellow balls, the one with the head side-on costs."""
+    T = head_pose(10.0)  # facing away
+    c = transform_points(T, MODEL.points)
+    yellow = [MODEL.names.index(n) for n in ("left", "back", "right", "crown")]
+    res = fit_constellation(MODEL, c[yellow], None, torso=Torso(width=0.55, across=np.array([1.0, 0.0, 0.0])), n_ranked=8)
+    errs = [np.degrees(rotation_angle(h.R, T[:3, :3])) for h in res.ranked]
+    side = [h for h, e in zip(res.ranked, errs) if 60.0 < e < 120.0 and h.R[:, 2] @ T[:3, 2] > 0.99]  # turned about the head axis
+    assert side and all(h.terms["body"] == 1 for h in side)
+    assert all(h.terms["body"] == 0 for h, e in zip(res.ranked, errs) if (e < 1.0 or e > 170.0) and (h.labels >= 0).all())
+    res0 = fit_constellation(MODEL, c[yellow], None, n_ranked=8)
+    assert res.margin >= res0.margin

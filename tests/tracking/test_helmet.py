@@ -47,10 +47,51 @@ def test_tracks_round_to_the_back_of_the_head(turn_frames, tracker_cfg):
     assert min(used) == 3  # from behind only three balls show, and it still tracks
 
 
-def test_back_of_head_without_history_gives_no_pose(turn_frames, tracker_cfg):
-    """Acquiring from behind is ambiguous (the yellow balls are 90° symmetric): no pose, not a guess."""
+def test_back_of_head_without_history_gives_the_true_pose(turn_frames, tracker_cfg):
+    """Acquiring from behind: the yellow balls are 90° symmetric, but every turned pose would show
+    the blue ball (in front, or in profile), and the frame shows none there."""
     tr = make_tracker(tracker_cfg)
     r = tr.update(turn_frames[-1])
+    assert r.pose is not None, r.reason
+    assert _err_deg(r, turn_frames[-1]) <= 5.0
+
+
+def test_facing_away_cold_start_gives_the_true_pose(away_frames, tracker_cfg):
+    """two-balls and bench: the subject faces away the whole time, head bent down to the bench."""
+    for f in away_frames:
+        r = make_tracker(tracker_cfg).update(f)
+        assert r.pose is not None, r.reason
+        assert _err_deg(r, f) <= 5.0
+
+
+def _hide_blue_of_turned_pose(frame, cfg, turn_deg: float):
+    """The frame with a near grey occluder where the blue ball would be were the head turned by turn_deg."""
+    from hpt4m.geometry import project_points, rot_z, transform_points
+
+    T = frame.truth.T_camera_head.copy()
+    T[:3, :3] = T[:3, :3] @ rot_z(np.radians(turn_deg))
+    face = [i for i, b in enumerate(cfg.balls) if b.color == "blue"]
+    c = transform_points(T, np.array([cfg.balls[i].position for i in face]))
+    uv, z = project_points(c, frame.intrinsics)
+    col, dep = frame.color.copy(), frame.depth.copy()
+    for (u, v), zz in zip(uv, z):
+        r = int(2.0 * frame.intrinsics.fx * cfg.ball_radius / zz)
+        cv2.circle(col, (int(u), int(v)), r, (110, 110, 110), -1)
+        cv2.circle(dep, (int(u), int(v)), r, float(zz - 0.3), -1)
+    return _with(frame, color=col, depth=dep)
+
+
+def test_back_of_head_with_the_front_hypothesis_unverifiable_gives_no_pose(turn_frames, tracker_cfg):
+    """Something in front of where the blue ball of the facing-the-camera pose would show: there is
+    no negative evidence against that pose, front and back stay ambiguous, and there is no pose."""
+    f = _hide_blue_of_turned_pose(turn_frames[-1], tracker_cfg, 180.0)
+    r = make_tracker(tracker_cfg).update(f)
+    assert r.pose is None and "ambiguous" in r.reason
+
+
+def test_back_of_head_without_negative_evidence_gives_no_pose(turn_frames, tracker_cfg):
+    cfg = dataclasses.replace(tracker_cfg, negative_evidence=False)
+    r = make_tracker(cfg).update(turn_frames[-1])
     assert r.pose is None and "ambiguous" in r.reason
 
 
