@@ -97,7 +97,7 @@ class FitWeights:
     body_turned: float = 6.0  # cost of a head turned on the neck further than max_neck_deg from a broad torso
     body_broad: float = 0.45  # metres: a torso at least this wide is seen front- or back-on (its surface = the shoulder line)
     max_neck_deg: float = 60.0  # largest turn of the head on the body that costs nothing
-    evidence_window: float = 30.0  # negative evidence is weighed for hypotheses this close to the best
+    evidence_window: float = 21.0  # negative evidence is weighed for hypotheses this close to the best (over its largest total, 20.5)
 
 
 def batched_kabsch(model: NDArray, observed: NDArray) -> tuple[NDArray, NDArray, NDArray]:
