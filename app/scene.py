@@ -1,8 +1,10 @@
-"""FrameResult -> named viser scene nodes: the cloud, the helmet, the gaze envelope, OOIs, ROIs, frontiers.
+"""FrameResult -> named viser scene nodes: the cloud, the helmet, the gaze envelope, voxels, OOIs, ROIs, frontiers.
 
 Node names never change; what is absent is hidden with `.visible` (viser keeps a removed node's messages for
-clients that connect later). All nodes but the grid hang under /camera, whose pose is T_world_camera, so
-everything below is in the camera frame (OpenCV), as the engine gives it.
+clients that connect later). One display frame, the map's world: /world carries T_display_world (identity when
+the camera pose is known; it stands the camera frame upright otherwise), /world/camera carries T_world_camera
+and holds what the engine gives in the camera frame (cloud, frustum, head, gaze); the voxels, ROIs, OOI boxes
+and frontiers hang directly under /world in world coordinates.
 """
 
 from __future__ import annotations
@@ -23,7 +25,9 @@ from hpt4m.display import (
 N_INSTANCES = 24  # fixed pools of nodes, shown or hidden
 N_ROIS = 8
 N_FRONTIERS = 8
-LAYERS = ("cloud", "helmet", "gaze", "frustum", "grid", "ooi", "rois", "frontiers", "truth")
+LAYERS = ("cloud", "helmet", "gaze", "frustum", "grid", "voxels", "ooi", "rois", "frontiers", "truth")
+LAYERS_OFF = ("voxels",)  # off until asked for: the warm voxels repeat what the cloud's colours show
+LABEL_STEP = 0.25  # m, extra height of a label per label below it in the image (keeps neighbours readable)
 
 
 class SceneView:
@@ -35,46 +39,58 @@ class SceneView:
         s = server.scene
         s.set_up_direction("+z")
         self.grid = s.add_grid("/grid", width=12.0, height=12.0, cell_size=0.5, section_size=1.0, plane="xy")
-        self.camera = s.add_frame("/camera", show_axes=False)
-        self.cloud = s.add_point_cloud("/camera/cloud", points=np.zeros((1, 3), np.float32),
+        self.world = s.add_frame("/world", show_axes=False)
+        self.camera = s.add_frame("/world/camera", show_axes=False)
+        self.cloud = s.add_point_cloud("/world/camera/cloud", points=np.zeros((1, 3), np.float32),
                                        colors=np.zeros((1, 3), np.uint8), point_size=0.012,
                                        precision="float32", point_shape="square", point_shading="flat")
-        self.frustum = s.add_camera_frustum("/camera/frustum", fov=1.0, aspect=4 / 3, scale=0.25,
+        self.frustum = s.add_camera_frustum("/world/camera/frustum", fov=1.0, aspect=4 / 3, scale=0.25,
                                             color=(40, 40, 40), thickness=0.01)
-        self.head = s.add_frame("/camera/head", axes_length=0.25, axes_radius=0.012, visible=False)
-        self.helmet = s.add_icosphere("/camera/head/helmet", radius=0.15, color=(255, 130, 20), opacity=0.55,
+        self.head = s.add_frame("/world/camera/head", axes_length=0.25, axes_radius=0.012, visible=False)
+        self.helmet = s.add_icosphere("/world/camera/head/helmet", radius=0.15, color=(255, 130, 20), opacity=0.55,
                                       position=(0.0, 0.0, 0.05))
-        self.gaze = s.add_cylinder("/camera/gaze", radius=0.25, height=envelope_length, color=(255, 200, 40),
+        self.gaze = s.add_cylinder("/world/camera/gaze", radius=0.25, height=envelope_length, color=(255, 200, 40),
                                    opacity=0.18, visible=False, cast_shadow=False, receive_shadow=False)
-        self.truth_head = s.add_frame("/camera/truth_head", axes_length=0.18, axes_radius=0.005, visible=False)
+        self.truth_head = s.add_frame("/world/camera/truth_head", axes_length=0.18, axes_radius=0.005, visible=False)
+        self.voxels = s.add_point_cloud("/world/voxels", points=np.zeros((1, 3), np.float32),
+                                        colors=np.zeros((1, 3), np.uint8), point_size=0.02, precision="float32",
+                                        point_shape="square", point_shading="flat", visible=False)
         self.inst_boxes, self.inst_labels = [], []
         for k in range(N_INSTANCES):
-            self.inst_boxes.append(s.add_box(f"/camera/ooi/{k}", color=STATE_COLORS["undiscovered"],
+            self.inst_boxes.append(s.add_box(f"/world/ooi/{k}", color=STATE_COLORS["undiscovered"],
                                              dimensions=(0.1, 0.1, 0.1), wireframe=True, visible=False))
-            self.inst_labels.append(s.add_label(f"/camera/ooi/{k}/label", text="", position=(0.0, 0.0, 0.0),
-                                                visible=False))
-        self.rois = [s.add_box(f"/camera/roi/{k}", color=(255, 255, 255), dimensions=(0.1, 0.1, 0.1),
+            self.inst_labels.append(s.add_label(f"/world/ooi/{k}/label", text="", position=(0.0, 0.0, 0.0),
+                                                anchor="bottom-center", font_screen_scale=0.9, visible=False))
+        self.rois = [s.add_box(f"/world/roi/{k}", color=(255, 255, 255), dimensions=(0.1, 0.1, 0.1),
                                wireframe=True, visible=False) for k in range(N_ROIS)]
-        self.frontiers = [s.add_box(f"/camera/frontier/{k}", color=(120, 120, 255), dimensions=(0.1, 0.1, 0.1),
-                                    opacity=0.15, visible=False, cast_shadow=False, receive_shadow=False)
+        # frontiers can span the whole room: wireframes, so they never veil the cloud or the gaze
+        self.frontiers = [s.add_box(f"/world/frontier/{k}", color=(150, 150, 230), dimensions=(0.1, 0.1, 0.1),
+                                    wireframe=True, visible=False, cast_shadow=False, receive_shadow=False)
                           for k in range(N_FRONTIERS)]
         self.sampler = CloudSampler()
-        self.layers = {name: True for name in LAYERS}
+        self.layers = {name: name not in LAYERS_OFF for name in LAYERS}
         self._intrinsics = None
         self._T_world_camera = None
+        self._T_display_world = None
         self.points_shown = 0
 
     # ------------------------------------------------------------ per update
 
     def update(self, view: View, *, color_mode: str, point_size: float, decimation: int, max_points: int,
-               envelope_diameter: float, depth_range: tuple[float, float], geometry_hz: float) -> None:
+               envelope_diameter: float, depth_range: tuple[float, float], geometry_hz: float,
+               map_too: bool = True) -> None:
+        """One View into the nodes. map_too: also the slower things (voxels, ROIs, OOIs, frontiers)."""
         frame = view.frame
         intr = frame.intrinsics
         L = self.layers
+        if self._T_display_world is None or not np.allclose(self._T_display_world, view.T_display_world):
+            self._T_display_world = view.T_display_world.copy()
+            self.world.wxyz, self.world.position = T_to_wxyz_position(view.T_display_world)
         if self._T_world_camera is None or not np.allclose(self._T_world_camera, view.T_world_camera):
             self._T_world_camera = view.T_world_camera.copy()
             self.camera.wxyz, self.camera.position = T_to_wxyz_position(view.T_world_camera)
-            ahead = view.T_world_camera[:3, 3] + 2.5 * view.T_world_camera[:3, 2]
+            T_dc = view.T_display_world @ view.T_world_camera
+            ahead = T_dc[:3, 3] + 2.5 * T_dc[:3, 2]
             self.grid.position = (float(ahead[0]), float(ahead[1]), 0.0)  # the floor round what the camera sees
         if self._intrinsics != intr:
             self._intrinsics = intr
@@ -100,7 +116,7 @@ class SceneView:
         if self.cloud.point_size != point_size:
             self.cloud.point_size = point_size
 
-        # helmet and gaze envelope
+        # helmet and gaze envelope (camera frame, under /world/camera)
         pose = view.pose
         if pose is not None:
             self.head.wxyz, self.head.position = T_to_wxyz_position(pose.T_camera_head)
@@ -116,24 +132,43 @@ class SceneView:
             self.truth_head.visible = True
         else:
             self.truth_head.visible = False
+        if map_too:
+            self._update_map(view)
 
-        # OOI instances, ROIs, frontiers from fixed pools
+    def _update_map(self, view: View) -> None:
+        """Voxels, OOI instances, ROIs, frontiers: world frame, under /world, from fixed pools."""
+        L = self.layers
+        show_vox = L["voxels"] and view.map_points is not None and len(view.map_points) > 0
+        self.voxels.visible = show_vox
+        if show_vox:
+            self.voxels.points = np.asarray(view.map_points, np.float32)
+            self.voxels.colors = np.asarray(view.map_colors, np.uint8)
+        up = view.up_world
+        intr = view.frame.intrinsics
+        placed: list[tuple[float, float]] = []  # image (u, v) of the labels placed so far
         for k, (box, label) in enumerate(zip(self.inst_boxes, self.inst_labels)):
             inst = view.instances[k] if k < len(view.instances) and L["ooi"] else None
             if inst is None:
                 box.visible = label.visible = False
                 continue
-            box.position = inst.center
+            box.position = inst.center_world
             box.dimensions = tuple(float(x) for x in inst.size)
             box.color = STATE_COLORS.get(inst.state, (255, 255, 255))
-            label.position = (0.0, -float(inst.size[1]) / 2 - 0.05, 0.0)  # above the box (camera y is down)
+            # labels that line up as the sensor sees them (the usual viewpoint) would print over each other:
+            # each goes up one step per label already placed near it in the image
+            below = 0
+            if inst.box_px is not None:
+                u, v = (inst.box_px[0] + inst.box_px[2]) / 2, (inst.box_px[1] + inst.box_px[3]) / 2
+                below = sum(abs(u - pu) < 0.3 * intr.width and abs(v - pv) < 0.15 * intr.height for pu, pv in placed)
+                placed.append((u, v))
+            label.position = tuple(up * (float(inst.size.max()) / 2 + 0.04 + LABEL_STEP * below))
             label.text = inst.label
             box.visible = label.visible = True
         for k, node in enumerate(self.rois):
             roi = view.rois[k] if k < len(view.rois) and L["rois"] else None
             node.visible = roi is not None
             if roi is not None:
-                node.position, node.dimensions = roi.center, tuple(float(x) for x in roi.size)
+                node.position, node.dimensions = roi.center_world, tuple(float(x) for x in roi.size)
         for k, node in enumerate(self.frontiers):
             fr = view.frontiers[k] if k < len(view.frontiers) and L["frontiers"] else None
             node.visible = fr is not None

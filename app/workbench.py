@@ -28,6 +28,7 @@ from hpt4m.display import (
     YawHistory,
     blend_colors,
     draw_overlays,
+    event_line,
     head_yaw_deg,
     safe_class_name,
     source_choices,
@@ -201,10 +202,12 @@ class Workbench:
         except HPT4MError:
             frame = None
         if frame is not None:
-            T = view_from_result(frame, None, self.live.config()).T_world_camera
+            v = view_from_result(frame, None, self.live.config())
+            T = v.T_display_world @ v.T_world_camera
         p, f = T[:3, 3], T[:3, 2]
-        self.server.initial_camera.position = tuple(p - 1.6 * f + np.array([0.0, 0.0, 1.4]))
-        self.server.initial_camera.look_at = tuple(p + 2.2 * f - np.array([0.0, 0.0, 0.6]))
+        # behind and above the sensor, looking where it looks: the room as the camera sees it, the camera in front
+        self.server.initial_camera.position = tuple(p - 1.0 * f + np.array([0.0, 0.0, 1.0]))
+        self.server.initial_camera.look_at = tuple(p + 2.5 * f - np.array([0.0, 0.0, 0.7]))
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
 
     # ------------------------------------------------------------ parameters (GUI threads)
@@ -251,7 +254,7 @@ class Workbench:
         return view_from_result(latest[1], latest[2], self.live.config())
 
     def save_snapshot(self) -> Path:
-        """output_dir/snapshot-TIME/: cloud.ply (thermal colours), view.png (the 3D view when a browser is
+        """output_dir/snapshot-TIME/: cloud.ply (thermal colours) and voxels.ply, both in the map's world frame, view.png (the 3D view when a browser is
         connected), color.png (the frame with overlays), params.yaml (loads back with --config)."""
         view = self.latest_view()
         if view is None:
@@ -264,7 +267,10 @@ class Workbench:
         frame = view.frame
         idx = np.flatnonzero(frame.depth.reshape(-1) > 0)
         heat = np.zeros(len(idx), np.float32) if view.pixel_heat is None else view.pixel_heat.reshape(-1)[idx]
-        write_ply(out / "cloud.ply", unproject_pixels(frame.depth, frame.intrinsics, idx),
+        from hpt4m.geometry import transform_points
+
+        points_world = transform_points(view.T_world_camera, unproject_pixels(frame.depth, frame.intrinsics, idx))
+        write_ply(out / "cloud.ply", points_world,
                   blend_colors(frame.color.reshape(-1, 3)[idx], heat, "thermal", cold_threshold=cfg.thermal.cold_threshold),
                   heat)
         if view.map_points is not None and len(view.map_points):
@@ -364,6 +370,7 @@ class Workbench:
         seek = pb.take_seek()
         if seek is not None:
             src.seek(seek)
+            self.events.add(seek / (src.fps or 30.0), "info", f"seek to frame {seek}: map and OOIs reset")
             if self.engine is not None:
                 self.engine.reset()  # the tracker's filter and the map belong to the old time
             if self.scene is not None:
@@ -382,6 +389,9 @@ class Workbench:
             return
         pb.consumed()
         result = self.engine.step(frame) if self.engine is not None else None
+        if result is not None and result.ooi is not None:  # every frame's events, not just the frames shown
+            for e in result.ooi.events:
+                self.events.add(*event_line(e))
         with self._lock:
             if self._recorder is not None:
                 self._recorder.write(frame)
@@ -397,36 +407,47 @@ class Workbench:
         cfg = self.live.config().server
         pacer = Pacer(cfg.max_update_hz)
         slow = Pacer(5.0)  # panels (images, text, plot) need not follow every update
-        last_seq = -1
+        last_seq, last_fresh = -1, 0.0
         while not self._stop.is_set():
             latest = self._latest
             now = time.monotonic()
-            if latest is None or latest[0] == last_seq or not pacer.ready(now):
+            fresh = latest is not None and latest[0] != last_seq
+            stalled = latest is not None and not fresh and now - last_fresh > 0.3  # paused, or a stalled source
+            if not (fresh and pacer.ready(now)) and not (stalled and slow.ready(now)):
                 self._stop.wait(0.004)
                 continue
-            last_seq = latest[0]
             try:
-                self._push(latest, slow.ready(now))
+                if fresh:
+                    last_seq, last_fresh = latest[0], now
+                    self._push(latest, slow.ready(now))
+                else:  # no new frame (paused): the panels still follow the controls
+                    self._refresh_panels(latest)
             except Exception:
                 self.error = traceback.format_exc()
                 print(self.error)
                 self._stop.wait(0.5)
 
+    def _refresh_panels(self, latest: tuple) -> None:
+        _, frame, result = latest
+        view = view_from_result(frame, result, self.live.config())
+        with self.server.atomic():
+            self.playback_panel.update(frame.index)
+            self.status_panel.update(view, plot=False)
+
     def _push(self, latest: tuple, panels_too: bool) -> None:
         _, frame, result = latest
         cfg = self.live.config()
         view = view_from_result(frame, result, cfg)
-        for kind, text in view.events:
-            self.events.add(frame.timestamp, kind, text)
-        T_world_camera = view.T_world_camera
-        tracked = head_yaw_deg(T_world_camera @ view.pose.T_camera_head) if view.pose is not None else None
-        truth = head_yaw_deg(T_world_camera @ view.true_T_camera_head) if view.true_T_camera_head is not None else None
+        T_display_camera = view.T_display_world @ view.T_world_camera
+        tracked = head_yaw_deg(T_display_camera @ view.pose.T_camera_head) if view.pose is not None else None
+        truth = head_yaw_deg(T_display_camera @ view.true_T_camera_head) if view.true_T_camera_head is not None else None
         self.yaw.add(frame.timestamp, tracked, truth)
         s = cfg.server
         with self.server.atomic():
             self.scene.update(view, color_mode=s.color_mode, point_size=s.point_size, decimation=s.decimation,
                               max_points=s.max_points, envelope_diameter=cfg.thermal.envelope_diameter,
-                              depth_range=(cfg.camera.depth_min, cfg.camera.depth_max), geometry_hz=s.geometry_hz)
+                              depth_range=(cfg.camera.depth_min, cfg.camera.depth_max), geometry_hz=s.geometry_hz,
+                              map_too=panels_too)
             self.playback_panel.update(frame.index)
             if panels_too:
                 self.camera_panel.update(view)

@@ -1,8 +1,9 @@
 """Display decisions for the workbench: colouring, decimation, pacing, playback, live parameters, histories.
 
 Everything here is pure numpy/OpenCV (no UI library): the workbench in app/ only wires these
-to viser. Points are in the camera frame (OpenCV: x right, y down, z forward) unless a name
-says otherwise; colours are (N, 3) uint8 RGB; heat is float in [0, 1].
+to viser. Cloud points are in the camera frame (OpenCV: x right, y down, z forward); map things
+(voxels, ROIs, OOI instances, frontiers) in the map's world frame, as the engine gives them (see
+View); colours are (N, 3) uint8 RGB; heat is float in [0, 1].
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import TYPE_CHECKING, Any, Callable, Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,6 +24,12 @@ from numpy.typing import NDArray
 from .errors import ConfigError
 from .geometry import R_to_euler, R_to_quat
 from .types import Intrinsics
+
+if TYPE_CHECKING:
+    from .engine import FrameResult
+    from .ooi.stage import OOIResult
+    from .thermal.slicing import ROI
+    from .types import Frame
 
 COLOR_MODES = ("thermal", "rgb", "heat")
 """Cloud colouring: heat blended over the camera colours, camera colours only, heat palette only."""
@@ -270,11 +277,12 @@ class EventLog:
             return list(reversed(self._events))
 
     def as_markdown(self) -> str:
-        icon = {"discovery": "✅", "alert": "⚠️"}
+        """One line per event, newest first: "`  12.3 s` discovered green_bottle #2 (2/3)"; alerts in bold.
+        (No emoji: headless and minimal browsers lack the font.)"""
         ev = self.newest_first()
         if not ev:
             return "_no events yet_"
-        return "\n".join(f"- `{e.t:7.2f}s` {icon.get(e.kind, '•')} {e.text}" for e in ev)
+        return "  \n".join(f"`{e.t:6.1f} s` " + (f"**alert: {e.text}**" if e.kind == "alert" else e.text) for e in ev)
 
 
 # ---------------------------------------------------------------- live parameters
@@ -513,146 +521,187 @@ def safe_class_name(name: str) -> str:
 
 # ---------------------------------------------------------------- what the workbench shows of one frame
 
+INSTANCE_BOX = 0.25
+"""Side of the cube drawn round an OOI instance (the OOI map keeps a position, not an extent), metres."""
+
 
 @dataclass
 class InstanceView:
     """One OOI instance as drawn: a box with a label coloured by state."""
 
-    name: str
+    id: int
     cls: str
     state: str  # "current" | "discovered" | "undiscovered"
-    confidence: float  # 0..1
-    center: NDArray[np.float64]  # (3,) camera frame, metres
+    score: float  # 0..1, mean classifier score of its class
+    center_world: NDArray[np.float64]  # (3,) map world frame, metres
     size: NDArray[np.float64]  # (3,) extent, metres
     box_px: Optional[tuple[int, int, int, int]] = None  # (u0, v0, u1, v1) in the colour frame, if in view
 
     @property
     def label(self) -> str:
-        return f"{self.cls} {self.confidence:.0%} ({self.state})"
+        return f"{self.cls} #{self.id} · {self.state}"  # the colour says the state too; the score is in the panel
 
 
 @dataclass
 class RoiView:
-    """One hot ROI cluster: its box in 3D and in the image, its crop and class scores per slice level."""
+    """One hot ROI cluster: its box in 3D and in the image, its crop."""
 
-    center: NDArray[np.float64]  # (3,) camera frame
-    size: NDArray[np.float64]  # (3,) extent, metres
-    box_px: Optional[tuple[int, int, int, int]] = None
-    crop: Optional[NDArray[np.uint8]] = None  # (h, w, 3) RGB
-    scores: dict = dataclasses.field(default_factory=dict)  # slice percent -> {class: score}
+    center_world: NDArray[np.float64]  # (3,) heat-weighted centre, map world frame
+    size: NDArray[np.float64]  # (3,) extent, metres (the pixel box at the centre's depth)
+    box_px: tuple[int, int, int, int]  # (u0, v0, u1, v1)
+    crop: NDArray[np.uint8]  # (h, w, 3) RGB
 
 
 @dataclass
 class View:
-    """Everything the workbench draws for one frame; built by view_from_result from whatever the engine returned."""
+    """Everything the workbench draws for one frame, built by view_from_result.
+
+    One display frame: the map's world frame (the engine's T_world_camera maps camera points into it).
+    Camera-frame things (cloud, head pose, gaze) hang under T_world_camera; world things (voxels, ROIs, OOIs,
+    frontiers) are given in the world frame. T_display_world puts that world upright (z up) in the viewer.
+    """
 
     frame: Any  # hpt4m.types.Frame
-    T_world_camera: NDArray[np.float64]  # (4, 4) camera frame -> display world (z up)
-    pose: Any = None  # HeadPose or None
+    T_world_camera: NDArray[np.float64]  # (4, 4) camera frame -> map world
+    T_display_world: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.eye(4))  # map world -> viewer (z up)
+    pose: Any = None  # HeadPose (camera frame) or None
     reason: str = ""  # why there is no pose
     true_T_camera_head: Optional[NDArray[np.float64]] = None
     pixel_heat: Optional[NDArray[np.float32]] = None  # (H, W) heat of each pixel's point in [0, 1], None = no map
-    map_points: Optional[NDArray[np.float32]] = None  # (M, 3) warm voxel centres, the engine's world frame
+    map_points: Optional[NDArray[np.float32]] = None  # (M, 3) warm voxel centres, map world frame
     map_heat: Optional[NDArray[np.float32]] = None  # (M,)
     map_colors: Optional[NDArray[np.uint8]] = None  # (M, 3) their palette colours
     instances: list[InstanceView] = dataclasses.field(default_factory=list)
     rois: list[RoiView] = dataclasses.field(default_factory=list)
-    frontiers: list[tuple[NDArray, NDArray]] = dataclasses.field(default_factory=list)  # (center, size) camera frame
-    events: list[tuple[str, str]] = dataclasses.field(default_factory=list)  # (kind, text) new this frame
+    frontiers: list[tuple[NDArray, NDArray]] = dataclasses.field(default_factory=list)  # (centre, extent) world
+    coverage_percent: Optional[float] = None  # share of the seen cells the gaze has reached
+    events: list[tuple[float, str, str]] = dataclasses.field(default_factory=list)  # (t s, kind, text) new this frame
+    search_scores: dict = dataclasses.field(default_factory=dict)  # latest slice search: level % -> {class: score}
     timings_ms: dict = dataclasses.field(default_factory=dict)
     ooi_type: str = ""
-    ooi_evidence: float = 0.0
+    ooi_evidence: float = 0.0  # 0..1: the type's share of all accumulated type evidence
+    ooi_dwells: int = 0  # confident dwells on the type
+    alert: bool = False  # the subject left with instances undiscovered
+    n_discovered: int = 0
 
     @property
     def discovered_text(self) -> str:
-        oois = [i for i in self.instances]
-        if not oois:
+        if not self.instances:
             return ""
-        k = sum(i.state == "discovered" for i in oois)
-        return f"discovered {k}/{len(oois)}"
+        return f"discovered {self.n_discovered}/{len(self.instances)}"
+
+    @property
+    def up_world(self) -> NDArray[np.float64]:
+        """(3,) the viewer's up (+z) expressed in the map world frame."""
+        return np.asarray(self.T_display_world, np.float64)[2, :3].copy()
 
 
 def display_T_world_camera(frame: Any, config: Any = None) -> NDArray[np.float64]:
     """Camera pose for display: the frame's own, else the config's camera.T_world_camera, else a level camera 1.2 m up."""
-    if getattr(frame, "T_world_camera", None) is not None:
+    if frame.T_world_camera is not None:
         return np.asarray(frame.T_world_camera, np.float64)
-    truth = getattr(frame, "truth", None)
-    if truth is not None and truth.T_world_camera is not None:
-        return np.asarray(truth.T_world_camera, np.float64)
-    T = getattr(getattr(config, "camera", None), "T_world_camera", None)
+    if frame.truth is not None and frame.truth.T_world_camera is not None:
+        return np.asarray(frame.truth.T_world_camera, np.float64)
+    T = None if config is None else config.camera.T_world_camera
     if T:
         return np.asarray(T, np.float64).reshape(4, 4)
     return DEFAULT_T_WORLD_CAMERA.copy()
 
 
-def _g(obj: Any, *names: str, default: Any = None) -> Any:
-    for n in names:
-        if obj is not None and hasattr(obj, n):
-            v = getattr(obj, n)
-            if v is not None:
-                return v
-    return default
+def event_line(event: dict) -> tuple[float, str, str]:
+    """An OOI map event (hpt4m.ooi.ooi_map: a plain dict) -> (t seconds, kind, one readable line).
+
+    kind is "discovery", "alert" or "info"; the line reads like "discovered green_bottle #2 (2/3)".
+    """
+    t, name = float(event.get("t", 0.0)), str(event.get("event", "?"))
+    if name == "instance_discovered":
+        return t, "discovery", f"discovered {event['cls']} #{event['id']} ({event['discovered']})"
+    if name == "ooi_type":
+        prev = event.get("previous")
+        return t, "info", f"object type: {event['cls']}" + (f" (was {prev})" if prev else "")
+    if name == "subject_lost":
+        left = ", ".join(f"#{u['id']}" for u in event.get("undiscovered", []))
+        return t, "alert", f"subject lost for {event['lost_s']:.1f} s; {event['cls']} {left} undiscovered"
+    rest = ", ".join(f"{k} {v}" for k, v in event.items() if k not in ("event", "t", "frame"))
+    return t, "info", f"{name.replace('_', ' ')}{': ' + rest if rest else ''}"
 
 
-def _roi_view(roi: Any, frame: Any, T_camera_world: NDArray) -> RoiView:
-    """An engine ROI (pixel box + world centroid) as a camera-frame box: its pixel box at the centroid's depth."""
+def project_box(T_camera_world: NDArray, intrinsics: Intrinsics, center_world: NDArray,
+                size: float) -> Optional[tuple[int, int, int, int]]:
+    """Pixel box (u0, v0, u1, v1) of a cube of side `size` m centred at a world point; None when behind the
+    camera or outside the image."""
+    c = T_camera_world[:3, :3] @ np.asarray(center_world, np.float64) + T_camera_world[:3, 3]
+    if c[2] <= 0.05:
+        return None
+    u, v = intrinsics.fx * c[0] / c[2] + intrinsics.cx, intrinsics.fy * c[1] / c[2] + intrinsics.cy
+    hu, hv = intrinsics.fx * size / 2 / c[2], intrinsics.fy * size / 2 / c[2]
+    u0, v0 = max(0, int(u - hu)), max(0, int(v - hv))
+    u1, v1 = min(intrinsics.width - 1, int(u + hu)), min(intrinsics.height - 1, int(v + hv))
+    return (u0, v0, u1, v1) if u1 > u0 and v1 > v0 else None
+
+
+def _roi_view(roi: "ROI", frame: Any, T_camera_world: NDArray) -> RoiView:
+    """An engine ROI (pixel box + world centroid) as a world box: its pixel box's size at the centroid's depth."""
     from .thermal.slicing import roi_crop
 
-    c = (T_camera_world[:3, :3] @ np.asarray(roi.centroid_world, np.float64)) + T_camera_world[:3, 3]
+    z = max(float((T_camera_world[:3, :3] @ roi.centroid_world + T_camera_world[:3, 3])[2]), 0.1)
     u0, v0, u1, v1 = (int(x) for x in roi.box)
     intr = frame.intrinsics
-    z = max(float(c[2]), 0.1)
     wx, wy = (u1 - u0) * z / intr.fx, (v1 - v0) * z / intr.fy
-    return RoiView(center=c, size=np.array([wx, wy, min(wx, wy)]), box_px=(u0, v0, u1, v1),
-                   crop=roi_crop(frame.color, roi), scores=dict(_g(roi, "scores", default={})))
+    return RoiView(center_world=np.asarray(roi.centroid_world, np.float64), size=np.array([wx, wx, wy]),
+                   box_px=(u0, v0, u1, v1), crop=roi_crop(frame.color, roi))
 
 
-def view_from_result(frame: Any, result: Any = None, config: Any = None) -> View:
-    """Adapt the engine's FrameResult (or None: frame only) to what the workbench draws. The only place that
-    knows the result's field names, so the engine can grow without the workbench changing."""
+def _add_ooi(v: View, ooi: "OOIResult", T_camera_world: NDArray) -> None:
+    for inst in ooi.instances:
+        v.instances.append(InstanceView(
+            id=inst.id, cls=inst.cls, state=inst.state, score=float(np.clip(inst.score, 0.0, 1.0)),
+            center_world=np.asarray(inst.position_world, np.float64), size=np.full(3, INSTANCE_BOX),
+            box_px=project_box(T_camera_world, v.frame.intrinsics, inst.position_world, INSTANCE_BOX)))
+    v.n_discovered = ooi.n_discovered
+    if ooi.frontiers is not None:
+        v.coverage_percent = ooi.frontiers.coverage_percent
+        v.frontiers = [(np.asarray(f.centroid_world, float), np.asarray(f.extent, float)) for f in ooi.frontiers.frontiers]
+    v.events = [event_line(e) for e in ooi.events]
+    if ooi.search is not None:
+        v.search_scores = ooi.search.table()
+    v.alert = ooi.alert
+    if ooi.ooi_type is not None:
+        v.ooi_type = ooi.ooi_type
+        total = sum(e.score for e in ooi.evidence.values())
+        ev = ooi.evidence.get(ooi.ooi_type)
+        if ev is not None:
+            v.ooi_evidence = float(ev.score / total) if total > 0 else 0.0
+            v.ooi_dwells = ev.dwells
+
+
+def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, config: Any = None, *,
+                     stride: Optional[int] = None) -> View:
+    """The engine's FrameResult (None: the frame alone) as what the workbench draws.
+
+    stride: the engine's thermal.stride (its points each stand for a stride x stride pixel cell); default
+    the config's. The frame's display pose (display_T_world_camera) puts the map world upright when the
+    engine mapped without a camera pose (T_world_camera = identity: its world is the camera frame).
+    """
     from .geometry import invert_T
 
-    v = View(frame=frame, T_world_camera=display_T_world_camera(frame, config))
+    T_display_camera = display_T_world_camera(frame, config)
+    T_wc = T_display_camera if result is None else np.asarray(result.T_world_camera, np.float64)
+    v = View(frame=frame, T_world_camera=T_wc, T_display_world=T_display_camera @ invert_T(T_wc))
     if frame.truth is not None:
         v.true_T_camera_head = np.asarray(frame.truth.T_camera_head, np.float64)
     if result is None:
         return v
-    track = _g(result, "track")
-    v.pose = _g(result, "pose", default=_g(track, "pose"))
-    v.reason = _g(track, "reason", default="")
-    T_camera_world = invert_T(np.asarray(_g(result, "T_world_camera", default=np.eye(4)), np.float64))
-    uv, ph = _g(result, "point_uv"), _g(result, "point_heat")
-    if uv is not None and ph is not None:
-        uv = np.asarray(uv).reshape(-1, 2)
-        # the engine may scale its stride with the resolution: the grid its pixels lie on says which it used
-        stride = int(np.gcd.reduce(uv.reshape(-1))) if len(uv) and uv.any() else 1
-        v.pixel_heat = heat_image(frame.depth.shape, uv, ph, max(1, stride))
-    if _g(result, "voxel_centres") is not None:
-        v.map_points = np.asarray(result.voxel_centres, np.float32)
-        v.map_heat = np.asarray(result.voxel_heat, np.float32)
-        v.map_colors = np.asarray(_g(result, "voxel_colors", default=heat_palette(v.map_heat)), np.uint8)
-    v.timings_ms = dict(_g(result, "timings_ms", default={}))
-    v.rois = [_roi_view(r, frame, T_camera_world) for r in (_g(result, "rois", default=[]) or [])]
-    ooi = _g(result, "ooi")
-    for inst in _g(ooi, "instances", default=[]) or []:
-        v.instances.append(InstanceView(
-            name=str(_g(inst, "name", "id", default="?")), cls=str(_g(inst, "cls", "class_name", default="?")),
-            state=str(_g(inst, "state", default="undiscovered")), confidence=float(_g(inst, "confidence", default=0.0)),
-            center=np.asarray(_g(inst, "center", "position_camera", default=np.zeros(3)), float),
-            size=np.asarray(_g(inst, "size", default=np.full(3, 0.15)), float), box_px=_g(inst, "box_px", "box")))
-    frontiers = _g(ooi, "frontiers", default=[])
-    frontiers = _g(frontiers, "frontiers", default=frontiers)  # a FrontierResult holds its list
-    for fr in frontiers if isinstance(frontiers, (list, tuple)) else []:
-        v.frontiers.append((np.asarray(_g(fr, "center", default=np.zeros(3)), float),
-                            np.asarray(_g(fr, "size", default=np.full(3, 0.5)), float)))
-    for e in _g(ooi, "events", default=[]) or []:
-        v.events.append((str(_g(e, "kind", default="info")), str(_g(e, "text", default=e))))
-    v.ooi_type = str(_g(ooi, "ooi_type", "type", default=""))
-    ev = _g(ooi, "evidence", default=0.0)
-    ev = _g(ev, "score", "confidence", "probability", default=ev)  # a TypeEvidence: its score
-    if isinstance(ev, dict):  # per class: the best
-        ev = max((float(_g(x, "score", "confidence", default=x)) for x in ev.values()), default=0.0)
-    v.ooi_evidence = float(ev) if isinstance(ev, (int, float)) else 0.0
+    v.pose, v.reason = result.pose, result.track.reason
+    if stride is None:
+        stride = config.thermal.stride if config is not None else 1
+    v.pixel_heat = heat_image(frame.depth.shape, result.point_uv, result.point_heat, stride)
+    v.map_points, v.map_heat, v.map_colors = result.voxel_centres, result.voxel_heat, result.voxel_colors
+    v.timings_ms = dict(result.timings_ms)
+    T_cw = invert_T(T_wc)
+    v.rois = [_roi_view(r, frame, T_cw) for r in result.rois]
+    if result.ooi is not None:
+        _add_ooi(v, result.ooi, T_cw)
     return v
 
 

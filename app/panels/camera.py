@@ -25,17 +25,18 @@ class CameraPanel:
         boxes = [(i.box_px, i.state, i.label) for i in view.instances if i.box_px is not None]
         boxes += [(r.box_px, "roi", "ROI") for r in view.rois if r.box_px is not None]
         self.color.image = draw_overlays(view.frame.color, boxes, view.discovered_text)
-        roi = next((r for r in view.rois if r.crop is not None), None)
+        roi = view.rois[0] if view.rois else None
         self.crop.visible = roi is not None
-        if roi is None:
-            return
-        self.crop.image = roi.crop
-        if roi.scores:
+        if roi is not None:
+            self.crop.image = roi.crop
+        if view.search_scores:  # the newest slice search (it may lag the frame by its run time)
             lines = ["| slice | class scores |", "|---|---|"]
-            for level, scores in sorted(roi.scores.items(), key=lambda kv: float(kv[0])):
+            for level, scores in sorted(view.search_scores.items(), key=lambda kv: -float(kv[0])):
                 best = sorted(scores.items(), key=lambda kv: -kv[1])[:3]
-                lines.append(f"| {level}% | " + ", ".join(f"{c} {s:.2f}" for c, s in best) + " |")
+                lines.append(f"| {level:g}% | " + ", ".join(f"{c} {s:.2f}" for c, s in best) + " |")
             self.scores.content = "\n".join(lines)
+        elif roi is None:
+            self.scores.content = "_no ROI yet_"
 
 
 def build(wb: "Workbench") -> CameraPanel:

@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING
 
 from hpt4m.display import COLOR_MODES, param_spec
 
-from app.scene import LAYERS
+from app.scene import LAYERS, LAYERS_OFF
 
 if TYPE_CHECKING:
     from app.workbench import Workbench
@@ -23,7 +23,7 @@ def build(wb: "Workbench") -> None:
         decimation = gui.add_slider("Decimation (px, 0 = auto)", min=dec.min, max=dec.max, step=1,
                                     initial_value=wb.live.get("server.decimation"))
         with gui.add_folder("Layers"):
-            layers = {name: gui.add_checkbox(name, initial_value=True) for name in LAYERS}
+            layers = {name: gui.add_checkbox(name, initial_value=name not in LAYERS_OFF) for name in LAYERS}
 
     for path, handle in (("server.color_mode", colouring), ("server.point_size", point_size),
                          ("server.decimation", decimation)):

@@ -30,13 +30,22 @@ class StatusPanel:
         with gui.add_folder("Events"):
             self.events = gui.add_markdown("_no events yet_")
 
-    def update(self, view: View) -> None:
+    def update(self, view: View, *, plot: bool = True) -> None:
+        """plot: also the yaw plot (False while paused: its data have not changed)."""
         wb = self.wb
         pose = view.pose
         track = (f"balls **{pose.balls_used}** · confidence **{pose.confidence:.2f}**" if pose is not None
                  else f"no pose{': ' + view.reason if view.reason else ''}")
         stages = " · ".join(f"{k} {v:.1f}" for k, v in view.timings_ms.items()) or "—"
-        ooi = f"OOI **{view.ooi_type}** (evidence {view.ooi_evidence:.2f})" if view.ooi_type else "OOI: —"
+        if view.ooi_type:
+            ooi = (f"OOI **{view.ooi_type}** · evidence {view.ooi_evidence:.2f} ({view.ooi_dwells} dwell{'' if view.ooi_dwells == 1 else 's'}) · "
+                   f"{view.discovered_text or 'no instances yet'}")
+        else:
+            ooi = "OOI: _type not known yet_"
+        if view.coverage_percent is not None:
+            ooi += f" · gaze coverage {view.coverage_percent:.0f}%"
+        if view.alert:
+            ooi += "  \n⚠️ **subject left with objects undiscovered**"
         engine = "" if wb.engine is not None else " · _engine not loaded: raw cloud_"
         self.text.content = (
             f"engine **{wb.engine_fps:.1f}** fps · browser **{wb.update_rate:.1f}** updates/s · "
@@ -44,7 +53,7 @@ class StatusPanel:
             f"stages (ms): {stages}  \n{track}  \n{ooi}"
         )
         t, tracked, truth = wb.yaw.arrays()
-        if len(t) >= 2:
+        if plot and len(t) >= 2:
             self.plot.data = (t, tracked, truth)
         self.events.content = wb.events.as_markdown()
 

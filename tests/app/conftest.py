@@ -27,7 +27,10 @@ def demo_scene() -> str:
 
 
 def make_config(tmp: Path, **server):
-    return load_config(overrides={"server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
+    """The test workbench's config: output folders under tmp, the true head pose (mapping and display are
+    under test here, not tracking; the tracker has its own tests)."""
+    return load_config(overrides={"thermal": {"pose": "truth"},
+                                  "server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
                                              "training_dir": str(tmp / "train"), **server}})
 
 
@@ -57,7 +60,8 @@ def wait_for(cond, timeout: float, what: str, period: float = 0.05):
 
 @pytest.fixture(scope="module")
 def workbench(tmp_path_factory):
-    with running_workbench(tmp_path_factory.mktemp("wb")) as wb:
+    # every second pixel (about 14k points): software WebGL on a loaded CPU draws that several times a second
+    with running_workbench(tmp_path_factory.mktemp("wb"), decimation=2) as wb:
         yield wb
 
 
@@ -71,11 +75,23 @@ def browser():
         b.close()
 
 
-def open_page(browser, wb, *, width: int = 1400, height: int = 900):
+def open_page(browser, wb, *, width: int = 960, height: int = 640):
     page = browser.new_page(viewport={"width": width, "height": height})
     page.goto(wb.url)
     page.wait_for_selector("text=Heat rate", timeout=60_000)
     return page
+
+
+def dismiss_notifications(page, wait_s: float = 10.0) -> None:
+    """Close viser's "Software WebGL rendering detected" toast (it shows a few seconds after connecting, over
+    the top left of the view, with an orange stripe that would pass for warm palette colours)."""
+    close = page.locator("#webgl-software-rendering button.mantine-Notification-closeButton")
+    try:
+        close.wait_for(timeout=wait_s * 1000)
+        close.click(timeout=2000)
+        close.wait_for(state="detached", timeout=5000)
+    except Exception:  # a GPU browser shows no toast; one that closed itself meanwhile is gone too
+        pass
 
 
 def slider(page, label: str):
@@ -84,8 +100,12 @@ def slider(page, label: str):
     return page.locator(f"[id='{for_id}'] [role=slider]")
 
 
-def screenshot_array(page) -> np.ndarray:
+def decode_png(png: bytes) -> np.ndarray:
+    """(H, W, 3) uint8 RGB of PNG bytes."""
     import cv2
 
-    png = page.screenshot()
     return cv2.cvtColor(cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+
+
+def screenshot_array(page) -> np.ndarray:
+    return decode_png(page.screenshot())

@@ -15,22 +15,22 @@ from .conftest import running_workbench, wait_for
 N_POINTS = 100_000
 
 
-def _count_colour_updates(url: str, seconds: float, stats: dict) -> None:
-    """Connect as viser's browser client does and count /camera/cloud colour updates received."""
+def _count_colour_updates(url: str, node: str, seconds: float, stats: dict) -> None:
+    """Connect as viser's browser client does and count colour updates of the cloud node received."""
     import viser
     from websockets.sync.client import connect
 
     dctx = zstandard.ZstdDecompressor()
     ws_url = url.replace("http://", "ws://")
     with connect(ws_url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=20) as ws:
-        t0 = None
-        while True:
+        t0, give_up = None, time.monotonic() + 3 * seconds + 20
+        while time.monotonic() < give_up:
             raw = ws.recv(timeout=10)
             n_inner = int.from_bytes(raw[0:8], "little")
             n_comp = int.from_bytes(raw[8:16], "little")
             body = msgspec.msgpack.decode(dctx.decompress(raw[16:16 + n_comp], max_output_size=n_inner))
             for m in body["messages"]:
-                if m.get("type") == "SceneNodeUpdateMessage" and m.get("name") == "/camera/cloud" \
+                if m.get("type") == "SceneNodeUpdateMessage" and m.get("name") == node \
                         and "colors" in m.get("updates", {}):
                     now = time.monotonic()
                     if t0 is None:
@@ -51,9 +51,9 @@ def test_colour_updates_delivered_at_100k_points(tmp_path):
         time.sleep(1.0)
         fps_before = wb.engine_fps
         stats = {"updates": 0, "bytes": 0, "seconds": 0.0}
-        t = threading.Thread(target=_count_colour_updates, args=(wb.url, 5.0, stats))
+        t = threading.Thread(target=_count_colour_updates, args=(wb.url, wb.scene.cloud.name, 5.0, stats))
         t.start()
-        t.join(30)
+        t.join(60)
         rate = stats["updates"] / max(stats["seconds"], 1e-6)
         print(f"\nworkbench bench: {wb.scene.points_shown} points, {rate:.1f} colour updates/s delivered "
               f"({stats['bytes'] / max(stats['seconds'], 1e-6) / 1e6:.1f} MB/s), engine {wb.engine_fps:.1f} fps "

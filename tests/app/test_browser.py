@@ -11,7 +11,7 @@ import pytest
 from app.panels.engine import SLIDERS, slider_label
 from hpt4m.display import heat_palette
 
-from .conftest import open_page, screenshot_array, slider, wait_for
+from .conftest import decode_png, dismiss_notifications, open_page, slider, wait_for
 
 pytestmark = pytest.mark.browser
 
@@ -23,48 +23,87 @@ def page(browser, workbench):
     p.close()
 
 
-def _palette_pixels(img: np.ndarray, heat_lo: float, heat_hi: float) -> int:
-    """Pixels within a few levels of the heat palette between two heat values."""
-    pal = heat_palette(np.linspace(heat_lo, heat_hi, 24)).astype(np.int16)
-    px = img[::2, ::2].reshape(-1, 1, 3).astype(np.int16)
-    return int((np.abs(px - pal[None]).max(axis=2).min(axis=1) <= 12).sum())
+@pytest.fixture(scope="module")
+def second(browser, workbench):
+    """A second client, connected while the first one changes things."""
+    p = open_page(browser, workbench, width=800, height=480)
+    yield p
+    p.close()
+
+
+def _palette_pixels(img: np.ndarray, heat_lo: float, heat_hi: float, tol: int = 16) -> int:
+    """Pixels within `tol` levels of the heat palette between two heat values."""
+    pal = heat_palette(np.linspace(heat_lo, heat_hi, 32)).astype(np.int16)
+    px = img.reshape(-1, 1, 3).astype(np.int16)
+    return int((np.abs(px - pal[None]).max(axis=2).min(axis=1) <= tol).sum())
+
+
+def _canvas(page) -> np.ndarray:
+    """A screenshot of the 3D view only (the control panel on the right cut off)."""
+    vp = page.viewport_size
+    png = page.screenshot(clip={"x": 0, "y": 0, "width": vp["width"] - 420, "height": vp["height"]})
+    return decode_png(png)
+
+
+BOTTLE_1_DWELL = 140  # search-room frame (30 fps) in the subject's 3 s look at bottle_1
+HIDDEN = ("helmet", "gaze", "ooi", "rois", "frontiers", "frustum")  # drawn in warm colours of their own
 
 
 def test_page_connects_and_draws_the_cloud(page, workbench):
     wait_for(lambda: page.locator("text=Connected").count() > 0, 30, "the page to connect")
-    # heat-only colouring paints every point with the palette: the cloud must be on screen in those colours
-    workbench.set_param("server.color_mode", "heat")
-    wait_for(lambda: _palette_pixels(screenshot_array(page), 0.0, 1.0) > 2000, 30, "palette-coloured points")
-    if workbench.engine is not None:  # with the engine, the gaze heats the scene: warm palette colours appear
-        rate = workbench.live.get("thermal.heat_rate")
-        workbench.set_param("thermal.pose", "truth")  # mapping, not tracking, is under test here
-        workbench.set_param("thermal.heat_rate", 3.0)
-        wait_for(lambda: (v := workbench.latest_view()) is not None and v.pixel_heat is not None
-                 and (v.pixel_heat >= 0.1).sum() > 20, 90, "warm pixels in the engine's map")
-        # what the browser is sent: the cloud's colours carry the warm palette (software WebGL's rendering of a
-        # few warm points at this size is not reliable enough to count on screen)
-        warm = heat_palette(np.linspace(0.1, 1.0, 48)).astype(np.int16)
-        sent = lambda: np.asarray(workbench.scene.cloud.colors, np.int16)
-        wait_for(lambda: (np.abs(sent()[:, None] - warm[None]).max(axis=2).min(axis=1) <= 4).sum() > 20, 30,
-                 "warm palette colours in the cloud sent to the browser")
-        workbench.set_param("thermal.heat_rate", rate)
-        workbench.set_param("thermal.pose", "tracked")
-    workbench.set_param("server.color_mode", "thermal")
+    dismiss_notifications(page)
     assert page.locator("text=Share").count() == 0  # the share-link button is hidden
+    saved = {p: workbench.live.get(p) for p in ("thermal.heat_rate", "server.point_size")}
+    for layer in HIDDEN:
+        workbench.set_layer(layer, False)
+    try:
+        # the camera colours first: the room alone shows (almost) no warm palette colours
+        workbench.set_param("server.color_mode", "rgb")
+        workbench.set_param("server.point_size", 0.03)
+        sent = workbench.updates_sent
+        wait_for(lambda: workbench.updates_sent > sent + 10 and workbench.scene.points_shown > 10_000, 30,
+                 "the cloud in camera colours")
+        cold = _palette_pixels(_canvas(page), 0.65, 1.0)
+        # then the subject's look at bottle_1 at the highest heat rate: yellows and reds must appear on screen
+        workbench.set_param("thermal.heat_rate", 10.0)
+        workbench.set_param("server.color_mode", "thermal")
+        workbench.playback.seek(BOTTLE_1_DWELL)
+        wait_for(lambda: (v := workbench.latest_view()) is not None and (v.pixel_heat >= 0.65).sum() > 100, 60,
+                 "warm pixels in the engine's map")
+        warm = wait_for(lambda: (n := _palette_pixels(_canvas(page), 0.65, 1.0)) > cold + 300 and n, 60,
+                        "yellow and red points on screen")
+        assert warm > cold + 300, (warm, cold)
+    finally:
+        for p, value in saved.items():
+            workbench.set_param(p, value)
+        for layer in HIDDEN:
+            workbench.set_layer(layer, True)
 
 
 def test_roi_panel_and_ooi_labels(page, workbench):
-    if workbench.engine is None:
-        pytest.skip("hpt4m.engine has not landed: no ROIs or OOIs to show")
     wait_for(lambda: (v := workbench.latest_view()) is not None and v.rois, 90, "an ROI on search-room")
     wait_for(lambda: page.locator("text=ROI crop").count() > 0, 20, "the ROI crop panel")
     wait_for(lambda: (v := workbench.latest_view()) is not None and v.instances, 120, "an OOI instance")
-    cls = workbench.latest_view().instances[0].cls
-    wait_for(lambda: page.get_by_text(cls).count() > 0, 20, f"an OOI label naming {cls}")
+    inst = workbench.latest_view().instances[0]
+    # labels are drawn in WebGL, not the DOM: the scene's label node is checked, and the panels' text in the page
+    label = workbench.scene.inst_labels[0]
+    wait_for(lambda: label.visible and label.text.startswith(f"{inst.cls} #{inst.id} · "), 10, "the OOI label node")
+    box = workbench.scene.inst_boxes[0]
+    assert np.allclose(box.position, workbench.latest_view().instances[0].center_world, atol=0.05)
+    wait_for(lambda: page.get_by_text(f"object type: {inst.cls}").count() > 0, 20, "the type event in the log")
+    wait_for(lambda: page.get_by_text(f"OOI {inst.cls}").count() > 0, 20, "the OOI type in the status panel")
+
+
+@pytest.fixture
+def paused(workbench):
+    """Playback paused: no new frames, so the browsers are not kept busy drawing (parameters still apply)."""
+    workbench.playback.pause()
+    yield
+    workbench.playback.play()
 
 
 @pytest.mark.parametrize("path", list(SLIDERS))
-def test_slider_reaches_engine_and_second_client(page, browser, workbench, path):
+def test_slider_reaches_engine_and_second_client(page, second, workbench, paused, path):
     before = workbench.live.get(path)
     thumb = slider(page, slider_label(path))
     thumb.focus()
@@ -73,14 +112,10 @@ def test_slider_reaches_engine_and_second_client(page, browser, workbench, path)
     expected = before + 3 * SLIDERS[path][1]
     wait_for(lambda: abs(workbench.live.get(path) - expected) < 1e-6, 10, f"{path} to become {expected}")
     wait_for(lambda: abs(workbench.applied.get(path, -1) - expected) < 1e-6, 10, f"the engine to apply {path}")
-    if workbench.engine is not None and hasattr(workbench.engine, "get_param"):
-        assert abs(workbench.engine.get_param(path) - expected) < 1e-6
-    second = open_page(browser, workbench)
-    try:
-        now = float(slider(second, slider_label(path)).get_attribute("aria-valuenow"))
-        assert abs(now - expected) < 1e-6
-    finally:
-        second.close()
+    assert abs(workbench.engine.get_param(path) - expected) < 1e-6
+    other = slider(second, slider_label(path))
+    wait_for(lambda: abs(float(other.get_attribute("aria-valuenow")) - expected) < 1e-6, 10,
+             f"the second client's {path} slider to show {expected}")
 
 
 def _frame_index(wb) -> int:
@@ -106,7 +141,7 @@ def test_play_pause_step_and_seek(page, workbench):
     wait_for(lambda: workbench.playback.playing, 5, "play")
 
 
-def test_save_snapshot_files_load_back(page, workbench):
+def test_save_snapshot_files_load_back(page, workbench, paused):
     import cv2
     import open3d as o3d
 

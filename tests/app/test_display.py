@@ -166,3 +166,74 @@ def test_safe_class_name():
     assert safe_class_name(" red ball ") == "red_ball"
     with pytest.raises(ConfigError):
         safe_class_name("../")
+
+
+def test_event_lines_read_as_sentences():
+    from hpt4m.display import event_line
+
+    assert event_line({"event": "instance_discovered", "t": 12.34, "frame": 370, "id": 2, "cls": "green_bottle",
+                       "position": [1, 2, 3], "discovered": "2/3"}) == (12.34, "discovery",
+                                                                          "discovered green_bottle #2 (2/3)")
+    assert event_line({"event": "ooi_type", "t": 5.0, "frame": 1, "cls": "green_bottle", "previous": None,
+                       "evidence": {}})[1:] == ("info", "object type: green_bottle")
+    t, kind, text = event_line({"event": "subject_lost", "t": 20.0, "frame": 1, "alert": True, "lost_s": 3.0,
+                                "cls": "green_bottle", "undiscovered": [{"id": 1}, {"id": 3}]})
+    assert kind == "alert" and text == "subject lost for 3.0 s; green_bottle #1, #3 undiscovered"
+    log = EventLog()
+    log.add(12.34, "discovery", "discovered green_bottle #2 (2/3)")
+    assert log.as_markdown() == "`  12.3 s` discovered green_bottle #2 (2/3)"
+
+
+def test_project_box_centres_on_the_point():
+    from hpt4m.display import project_box
+
+    intr = Intrinsics(320, 240, 200.0, 200.0, 160.0, 120.0)
+    T_cw = make_T(np.eye(3), [0.0, 0.0, 0.0])
+    assert project_box(T_cw, intr, np.array([0.0, 0.0, 2.0]), 0.2) == (150, 110, 170, 130)
+    assert project_box(T_cw, intr, np.array([0.0, 0.0, -2.0]), 0.2) is None  # behind the camera
+
+
+def test_view_without_a_camera_pose_stands_the_camera_frame_upright():
+    from hpt4m.display import DEFAULT_T_WORLD_CAMERA, view_from_result
+    from hpt4m.engine import Engine
+    from hpt4m.types import Frame
+
+    cfg = Config()
+    cfg.ooi.stage = False
+    intr = Intrinsics.from_fov(40, 30, 60)
+    frame = Frame(np.zeros((30, 40, 3), np.uint8), np.full((30, 40), 2.0, np.float32), intr, 0.0, 0)
+    v = view_from_result(frame, Engine(cfg).step(frame), cfg)
+    assert np.allclose(v.T_world_camera, np.eye(4))  # the engine mapped in the camera frame
+    assert np.allclose(v.T_display_world, DEFAULT_T_WORLD_CAMERA)
+    assert np.allclose(v.up_world, [0.0, -1.0, 0.0])  # the camera's "up" is -y (OpenCV y points down)
+
+
+def test_view_of_search_room_puts_the_ooi_on_the_bottle():
+    """A real engine with its OOI stage on search-room: the first instance is bottle_1, in the world frame."""
+    from hpt4m.config import load_config
+    from hpt4m.display import view_from_result
+    from hpt4m.engine import Engine
+    from hpt4m.geometry import invert_T, transform_points
+    from hpt4m.sources import open_source
+
+    cfg = load_config(overrides={"thermal": {"pose": "truth"}, "ooi": {"search_mode": "sync"}})
+    engine, src = Engine(cfg), open_source("synthetic:search-room", width=320, height=240)
+    for _ in range(200):  # the subject dwells on bottle_1 from about 4 s on
+        frame = src.read()
+        result = engine.step(frame)
+        if result.ooi.instances:
+            break
+    v = view_from_result(frame, result, cfg)
+    assert np.allclose(v.T_display_world, np.eye(4))  # the simulator knows the camera pose: world is z up
+    assert v.instances, "no OOI instance after 200 frames of search-room"
+    truth = {o.name: transform_points(frame.truth.T_world_camera, o.position_camera[None])[0]
+             for o in frame.truth.objects}
+    inst = v.instances[0]
+    assert np.linalg.norm(inst.center_world - truth["bottle_1"]) < 0.15
+    c = transform_points(invert_T(v.T_world_camera), truth["bottle_1"][None])[0]
+    u, w = frame.intrinsics.fx * c[0] / c[2] + frame.intrinsics.cx, frame.intrinsics.fy * c[1] / c[2] + frame.intrinsics.cy
+    u0, v0, u1, v1 = inst.box_px
+    assert u0 <= u <= u1 and v0 <= w <= v1
+    assert 0.0 <= inst.score <= 1.0 and 0.0 < v.ooi_evidence <= 1.0 and v.ooi_type == "green_bottle"
+    assert inst.label.startswith("green_bottle #0 · ")
+    engine.ooi.close()
