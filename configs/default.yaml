@@ -51,8 +51,9 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   max_range: 4.0  # Gaze envelope length from the head. (m) [0.1..20.0]
   rim_weight: 0.2  # Heating weight at the envelope rim (1 on the centre line). [0.0..1.0]
   falloff_power: 2.0  # Shape of the weight between centre and rim: rim + (1 - rim) * (1 - r/R)**power (1 = linear; higher keeps the hot core narrow). [0.1..10.0]
-  falloff: power  # Weight profile across the envelope: power (rim + (1 - rim) * (1 - r/R)**falloff_power; 1 = linear, 2 = quadratic) or gaussian (rim + (1 - rim) * exp(-r**2 / (2 * falloff_width**2)): a narrow hot core on what the gaze line hits). [power | gaussian]
+  falloff: power  # Weight profile across the envelope: power (rim + (1 - rim) * (1 - r/R)**falloff_power; 1 = linear, 2 = quadratic) or gaussian (rim + (1 - rim) * exp(-r**2 / (2 * falloff_width**2)): a narrow hot core on what the gaze line hits) or flat (1 within falloff_core of the centre line, then the power profile to the rim: the whole visible cap of an attended object heats evenly). [power | gaussian | flat]
   falloff_width: 0.08  # Gaussian falloff: the core's standard deviation. (m) [0.005..2.0]
+  falloff_core: 0.05  # Flat falloff: radius of the core round the centre line where the weight is 1. (m) [0.0..1.5]
   live_time: 0.6  # A voxel observed this recently is still present: it heats in the envelope though this frame's pixel sampling missed it (the sampling grid shifts each frame). (s) [0.0..10.0]
   sample_jitter: true  # Shift the stride's sampling grid every frame so that, over stride**2 frames, every pixel reaches the map (small objects get all their voxels).
   free_margin: 0.1  # A warm voxel the camera now sees through (the measured surface at least this far behind it, round its pixel) was transient, e.g. a person passing: its heat is cleared. (m) [0.0..5.0]
@@ -64,9 +65,11 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   occlusion_step: 0.03  # Spacing of the samples along each head-to-point segment in the visibility test. (m) [0.005..0.5]
   occlusion_no_return: free  # What a no-return depth pixel means to the visibility test: free (nothing within depth_max) or unknown (blocks). [free | unknown]
   occlusion_memory: 2.0  # Map voxels observed this recently block the line of sight (with this frame's points, in the head's first-surface test). (s) [0.0..3600.0]
-  occlusion_margin: 0.15  # Samples stop this far before the target point (clear of its own surface). (m) [0.0..1.0]
+  occlusion_margin: 0.07  # Samples stop this far before the target point (clear of its own surface). (m) [0.0..1.0]
   occlusion_head_margin: 0.3  # Samples nearer the head than this are ignored (the helmet and head). (m) [0.0..2.0]
   occlusion_tolerance: 0.03  # A sample closer than this to the measured surface (or behind it) is blocked. (m) [0.0..1.0]
+  occlusion_surface_gap: 0.1  # First-surface test from the head: a voxel more than this behind the nearest map surface along its line of sight is hidden (larger spares an object's base from the table top just in front of it). (m) [0.0..2.0]
+  occlusion_body_reach: 1.5  # Behind the subject's own body (as the camera sees it) space counts as free only within this distance of his head (what lies right in front of his face); farther the camera has not looked there, and a line of sight through it is blocked. (m) [0.0..20.0]
   stride: 4  # Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m). (px) [1..16]
   body_radius: 0.4  # Points within this radius of the head, or of the vertical column below it, are the subject's own and get no heat. (m) [0.0..2.0]
   up_camera: [0.0, -1.0, 0.0]  # Up direction in the camera frame (a level camera: -y) for the body column, used when no camera pose is known; with a camera pose the world is taken as z-up (ROS, the simulator).

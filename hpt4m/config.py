@@ -145,8 +145,11 @@ class ThermalConfig:
                                  "(1 = linear; higher keeps the hot core narrow).", min=0.1, max=10.0)
     falloff: str = param("power", "Weight profile across the envelope: power (rim + (1 - rim) * (1 - r/R)**falloff_power; "
                          "1 = linear, 2 = quadratic) or gaussian (rim + (1 - rim) * exp(-r**2 / (2 * falloff_width**2)): "
-                         "a narrow hot core on what the gaze line hits).", choices=("power", "gaussian"))
+                         "a narrow hot core on what the gaze line hits) or flat (1 within falloff_core of the centre "
+                         "line, then the power profile to the rim: the whole visible cap of an attended object heats "
+                         "evenly).", choices=("power", "gaussian", "flat"))
     falloff_width: float = param(0.08, "Gaussian falloff: the core's standard deviation.", min=0.005, max=2.0, unit="m")
+    falloff_core: float = param(0.05, "Flat falloff: radius of the core round the centre line where the weight is 1.", min=0.0, max=1.5, unit="m")
     live_time: float = param(0.6, "A voxel observed this recently is still present: it heats in the envelope though this "
                              "frame's pixel sampling missed it (the sampling grid shifts each frame).", min=0.0, max=10.0, unit="s")
     sample_jitter: bool = param(True, "Shift the stride's sampling grid every frame so that, over stride**2 frames, "
@@ -166,9 +169,16 @@ class ThermalConfig:
                                      "within depth_max) or unknown (blocks).", choices=("free", "unknown"))
     occlusion_memory: float = param(2.0, "Map voxels observed this recently block the line of sight (with this frame's "
                                     "points, in the head's first-surface test).", min=0.0, max=3600.0, unit="s")
-    occlusion_margin: float = param(0.15, "Samples stop this far before the target point (clear of its own surface).", min=0.0, max=1.0, unit="m")
+    occlusion_margin: float = param(0.07, "Samples stop this far before the target point (clear of its own surface).", min=0.0, max=1.0, unit="m")
     occlusion_head_margin: float = param(0.3, "Samples nearer the head than this are ignored (the helmet and head).", min=0.0, max=2.0, unit="m")
     occlusion_tolerance: float = param(0.03, "A sample closer than this to the measured surface (or behind it) is blocked.", min=0.0, max=1.0, unit="m")
+    occlusion_surface_gap: float = param(0.1, "First-surface test from the head: a voxel more than this behind the "
+                                         "nearest map surface along its line of sight is hidden (larger spares an object's "
+                                         "base from the table top just in front of it).", min=0.0, max=2.0, unit="m")
+    occlusion_body_reach: float = param(1.5, "Behind the subject's own body (as the camera sees it) space counts as "
+                                        "free only within this distance of his head (what lies right in front of his "
+                                        "face); farther the camera has not looked there, and a line of sight through it "
+                                        "is blocked.", min=0.0, max=20.0, unit="m")
     stride: int = param(4, "Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m).", min=1, max=16, unit="px")
     body_radius: float = param(0.4, "Points within this radius of the head, or of the vertical column below it, are "
                                "the subject's own and get no heat.", min=0.0, max=2.0, unit="m")

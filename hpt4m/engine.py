@@ -35,7 +35,7 @@ class FrameResult:
     track: TrackResult  # what the tracker said (with pose: truth, a synthetic TrackResult)
     pose: Optional[HeadPose]  # the head pose the map used, camera frame; None = the map only cooled
     T_world_camera: NDArray[np.float64]  # (4, 4) camera pose the frame was mapped with
-    voxel_centres: NDArray[np.float32]  # (N, 3) warm voxel centres (heat > 0), world frame, metres
+    voxel_centres: NDArray[np.float32]  # (N, 3) warm voxels (heat > 0): each one's mean observed point, world frame, metres
     voxel_heat: NDArray[np.float32]  # (N,) their heat 0..1
     voxel_colors: NDArray[np.uint8]  # (N, 3) their display colours (thermal palette)
     points: NDArray[np.float32]  # (M, 3) current frame's subsampled cloud, world frame (subject removed)

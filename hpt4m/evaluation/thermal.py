@@ -19,6 +19,7 @@ from ..thermal import ThermalMap, slice_threshold
 from ..types import Frame
 
 OCCLUSIONS = ("visibility", "nearest-blob", "none")
+XRAY_MARGIN = 0.02  # the truth ray stops this short of a voxel's surface point (a grazing ray may touch its own surface)
 
 DEFINITIONS = {
     "landing_error_m": "per frame of a dwell (truth.looking_at names one object and has not changed for settle_s "
@@ -31,8 +32,13 @@ DEFINITIONS = {
                        "never reached; landing errors near this floor are as good as the voxels allow",
     "switch_time_s": "from the frame the gaze leaves an object for another (looking_at changes) until the new "
                      "object's hottest voxel (within its radius + one voxel) is hotter than the old one's",
-    "xray_heat_fraction": "heat summed over all frames on voxels that the static world's ray caster hides from the head "
-                          "(something is hit more than 2 voxels before the voxel), over all heat summed",
+    "xray_heat_fraction": "heat summed over all frames on voxels hidden from the head, over all heat summed. A voxel is "
+                          "hidden when the static world's ray caster (the subject's own body is not in it), cast from "
+                          "the true eye to the voxel's mean observed point (the surface the camera measured in it, not "
+                          "the grid centre, which can sit inside a table top), hits something more than "
+                          f"{XRAY_MARGIN * 100:.0f} cm before that point and outside the voxel's own cube grown by "
+                          f"{XRAY_MARGIN * 100:.0f} cm (a hit inside it is a surface of that voxel the eye sees: an edge "
+                          "voxel holds two faces and its mean point lies behind the visible one)",
 }
 
 
@@ -53,18 +59,31 @@ def object_heat(centres: NDArray, heat: NDArray, centre: NDArray, radius: float)
     return float(heat[near].max()) if near.any() else 0.0
 
 
-def hidden_from(eye: NDArray, points: NDArray, cast: Callable[[NDArray, NDArray], NDArray], *, tolerance: float) -> NDArray[np.bool_]:
+def hidden_from(eye: NDArray, points: NDArray, cast: Callable[[NDArray, NDArray], NDArray], *, tolerance: float,
+                voxel_size: Optional[float] = None) -> NDArray[np.bool_]:
     """(N,) True where the straight line from `eye` (3,) to each point (N, 3) hits something `tolerance` before it.
 
     cast(origins (N, 3), unit dirs (N, 3)) -> (N,) hit distance (inf: no hit), e.g. the simulator's
-    static-world ray caster (the subject's own body is not in it).
+    static-world ray caster (the subject's own body is not in it). With `voxel_size`, the points are voxels'
+    mean points and a hit inside the point's own voxel (its cube grown by `tolerance`) does not hide it: the eye
+    then sees a surface of that voxel (a voxel on a box's edge holds two faces, and its mean point lies inside
+    the box, behind the face the eye sees).
     """
     if len(points) == 0:
         return np.zeros(0, dtype=bool)
-    d = np.asarray(points, dtype=np.float64) - eye
+    p = np.asarray(points, dtype=np.float64)
+    d = p - eye
     dist = np.linalg.norm(d, axis=1)
-    t = cast(np.broadcast_to(eye, d.shape).astype(np.float32), (d / np.maximum(dist, 1e-9)[:, None]).astype(np.float32))
-    return np.asarray(t) < dist - tolerance
+    u = d / np.maximum(dist, 1e-9)[:, None]
+    t = np.asarray(cast(np.broadcast_to(eye, d.shape).astype(np.float32), u.astype(np.float32)), dtype=np.float64)
+    hid = t < dist - tolerance
+    if voxel_size is not None and hid.any():
+        i = np.flatnonzero(hid)
+        lo = np.floor(p[i] / voxel_size) * voxel_size - tolerance
+        hit = eye + u[i] * t[i, None]
+        own = np.all((hit >= lo) & (hit <= lo + voxel_size + 2 * tolerance), axis=1)
+        hid[i[own]] = False
+    return hid
 
 
 @dataclass
@@ -165,7 +184,7 @@ def evaluate_thermal(
                     tr.switches.append(f.timestamp - t_left)
                     tr.pending = None
             if cast is not None and len(heat):
-                hid = hidden_from(eye_w, centres, cast, tolerance=2 * vs)
+                hid = hidden_from(eye_w, centres, cast, tolerance=XRAY_MARGIN, voxel_size=vs)
                 tr.hidden_heat += float(heat[hid].sum())
                 tr.total_heat += float(heat.sum())
         if progress is not None:

@@ -8,7 +8,7 @@ from numpy.typing import NDArray
 
 def envelope_weights(
     points: NDArray, origin: NDArray, direction: NDArray, *, diameter: float, max_range: float, rim_weight: float,
-    falloff_power: float = 1.0, falloff: str = "power", falloff_width: float = 0.08,
+    falloff_power: float = 1.0, falloff: str = "power", falloff_width: float = 0.08, falloff_core: float = 0.0,
 ) -> tuple[NDArray[np.bool_], NDArray[np.float32]]:
     """Test (N, 3) points against a cylinder of `diameter` along the ray origin + t * direction, 0 < t <= max_range.
 
@@ -17,6 +17,9 @@ def envelope_weights(
     distance from the centre line (R = diameter / 2):
       falloff="power":    rim + (1 - rim) * (1 - r/R)**falloff_power  (1 linear, 2 quadratic)
       falloff="gaussian": rim + (1 - rim) * exp(-r**2 / (2 * falloff_width**2))  (width in metres)
+      falloff="flat":     1 within the core radius c = falloff_core (metres), then the power profile over the
+                          rest: rim + (1 - rim) * (1 - (r - c)/(R - c))**falloff_power  (the whole visible cap of an
+                          attended object heats evenly)
     """
     p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
     o = np.asarray(origin, dtype=np.float32).reshape(3)
@@ -33,7 +36,11 @@ def envelope_weights(
         core = np.exp(-r2i / np.float32(2 * falloff_width**2))
     elif falloff == "power":
         core = (1.0 - np.minimum(np.sqrt(r2i) / radius, 1.0)) ** np.float32(falloff_power)
+    elif falloff == "flat":
+        c = np.float32(min(max(falloff_core, 0.0), float(radius)))
+        span = max(radius - c, np.float32(1e-6))
+        core = (1.0 - np.clip((np.sqrt(r2i) - c) / span, 0.0, 1.0)) ** np.float32(falloff_power)
     else:
-        raise ValueError(f"falloff must be 'power' or 'gaussian', got {falloff!r}")
+        raise ValueError(f"falloff must be 'power', 'gaussian' or 'flat', got {falloff!r}")
     w[inside] = rim_weight + (1.0 - rim_weight) * core
     return inside, w

@@ -64,13 +64,14 @@ class ThermalMap:
         return len(self.store)
 
     def voxels(self, min_heat: float = 0.0) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.uint8]]:
-        """Voxels with heat > min_heat (all when min_heat < 0): ((N, 3) centres world, (N,) heat, (N, 3) display colours)."""
+        """Voxels with heat > min_heat (all when min_heat < 0): ((N, 3) mean observed points world -- each voxel's
+        surface point, see VoxelStore.points --, (N,) heat, (N, 3) display colours)."""
         st = self.store
         if min_heat < 0:
             m = st.occupied()
         else:
             m = self._warm[st.heat[self._warm] > min_heat]
-        return st.centres[m], st.heat[m], colorize(st.heat[m], st.color[m], cold_threshold=self.cfg.cold_threshold)
+        return st.points(m), st.heat[m], colorize(st.heat[m], st.color[m], cold_threshold=self.cfg.cold_threshold)
 
     def camera_pose(self, frame: Frame) -> NDArray[np.float64]:
         """T_world_camera for a frame: the frame's own, else the config's, else identity."""
@@ -170,7 +171,7 @@ class ThermalMap:
             memo = self._slot_memo[(intr, s, phase)] = [st.epoch, np.full(len(d), -1, np.int64), np.full(len(d), -1, np.intp)]
         mk, ms = memo[1][sel], memo[2][sel]
         known = np.where(mk == keys, ms, -1)
-        slots, rebuilt = st.integrate(keys, col, t, known)
+        slots, rebuilt = st.integrate(keys, col, t, known, xyz=(x, y, z))
         memo[0] = st.epoch
         memo[1][sel], memo[2][sel] = keys, slots
         if rebuilt:
@@ -186,7 +187,7 @@ class ThermalMap:
         if len(unseen) and cfg.free_margin > 0 and len(sel_all):
             # the camera sees through a warm voxel now: whatever was there (a person passing) has gone
             T_cw = invert_T(T_wc)
-            gone = unseen[self._seen_through(st.centres[unseen], T_cw, frame.depth, intr)]
+            gone = unseen[self._seen_through(st.points(unseen), T_cw, frame.depth, intr)]
             if len(gone):
                 st.heat[gone] = 0.0
                 st.last_seen[gone] = -np.inf  # known empty: it blocks no line of sight
@@ -201,9 +202,10 @@ class ThermalMap:
             gaze_w = (T_wc[:3, :3] @ gaze_c).astype(np.float32)
             factor = self._motion_factor(gaze_w, raw_dt)
             env_kw = dict(diameter=cfg.envelope_diameter, max_range=cfg.max_range, rim_weight=cfg.rim_weight,
-                          falloff_power=cfg.falloff_power, falloff=cfg.falloff, falloff_width=cfg.falloff_width)
+                          falloff_power=cfg.falloff_power, falloff=cfg.falloff, falloff_width=cfg.falloff_width,
+                          falloff_core=cfg.falloff_core)
             # candidates: this frame's points in the envelope grown by half a voxel diagonal (one voxel each,
-            # a measured point standing for it), then the voxel centres tested exactly
+            # a measured point standing for it), then the voxels' mean points tested exactly
             pad = 0.87 * st.voxel_size
             gn = gaze_w / max(float(np.linalg.norm(gaze_w)), 1e-9)
             rx, ry, rz = x - head_w[0], y - head_w[1], z - head_w[2]
@@ -212,12 +214,12 @@ class ThermalMap:
             pi = np.flatnonzero((ta > -pad) & (ta <= cfg.max_range + pad) & (rx * rx + ry * ry + rz * rz - ta * ta <= rr * rr))
             obs, first = np.unique(slots[pi], return_index=True)
             rep = pi[first]
-            inside, w_obs = envelope_weights(st.centres[obs], head_w, gaze_w, **env_kw)
+            inside, w_obs = envelope_weights(st.points(obs), head_w, gaze_w, **env_kw)
             obs, rep, w_obs = obs[inside], rep[inside], w_obs[inside]
             # warm voxels not observed now: still present if seen within live_time (the sampling grid moved on),
             # else held -- out of the camera's view or hidden behind the subject, the camera cannot tell whether
             # the subject still sees them
-            inside, w_un = envelope_weights(st.centres[unseen], head_w, gaze_w, **env_kw)
+            inside, w_un = envelope_weights(st.points(unseen), head_w, gaze_w, **env_kw)
             un, w_un = unseen[inside], w_un[inside]
             live = st.last_seen[un] >= t - cfg.live_time
             hold_idx = un[~live]
@@ -229,25 +231,25 @@ class ThermalMap:
                 if cfg.occlusion == "visibility":
                     if T_cw is None:
                         T_cw = invert_T(T_wc)
-                    c_un = st.centres[un].astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+                    c_un = st.points(un).astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
                     tc = np.concatenate([np.stack([xc[rep], yc[rep], zc[rep]], axis=1), c_un.astype(np.float32)])
                     if measured is None:
                         measured = np.zeros(len(d), dtype=np.float32)
                         measured[sel_all] = dv_all
-                    occ_depth = self._occlusion_depth(measured, sel_all, body_all, gshape,
-                                                      self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0)
+                    occ_depth, behind = self._occlusion_depth(measured, sel_all, body_all, gshape,
+                                                              self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0)
                     # first the map's own surfaces from the head (cheap, on the envelope's voxels), then the
                     # survivors' lines of sight against the depth image (space the camera never saw blocks)
                     recent = unseen[st.last_seen[unseen] >= t - cfg.occlusion_memory]
-                    vis = first_surface(head_w, gaze_w, st.centres[cand], voxel_size=st.voxel_size,
-                                        thickness=cfg.occlusion_tolerance + st.voxel_size, occluders=st.centres[recent])
+                    vis = first_surface(head_w, gaze_w, st.points(cand), voxel_size=st.voxel_size,
+                                        thickness=cfg.occlusion_surface_gap, occluders=st.points(recent))
                     vi = np.flatnonzero(vis)
                     vis[vi] = visible_from(head_c, tc[vi], occ_depth, intr, stride=s, offset=goff, step=cfg.occlusion_step,
                                            margin=cfg.occlusion_margin, head_margin=cfg.occlusion_head_margin,
-                                           tolerance=cfg.occlusion_tolerance)
+                                           tolerance=cfg.occlusion_tolerance, behind=behind, reach=cfg.occlusion_body_reach)
                     cand, cw = cand[vis], cw[vis]
                 elif cfg.occlusion == "nearest-blob":
-                    dist = np.linalg.norm(st.centres[cand] - head_w, axis=1)
+                    dist = np.linalg.norm(st.points(cand) - head_w, axis=1)
                     keep = nearest_blob(keys_to_coords(st.keys[cand]), dist)
                     cand, cw = cand[keep], cw[keep]
             heat_idx, heat_w = cand, cw
@@ -314,13 +316,14 @@ class ThermalMap:
 
     @staticmethod
     def _occlusion_depth(measured: NDArray, sel: NDArray, body: Optional[NDArray], shape: tuple[int, int],
-                         no_return: float) -> NDArray:
+                         no_return: float) -> tuple[NDArray, Optional[NDArray]]:
         """The strided depth image the visibility test reads: measured depth; 0 = never observed; +inf = free.
 
         measured: (rows * cols,) strided depth, 0 = no return. Small no-return gaps (the IR shadow beside a
         foreground edge) take the farther neighbour's depth; other no-return pixels read `no_return`
         (depth_max: nothing within range; 0: unknown). The subject's own body (`body` over the valid pixels
-        `sel`), dilated over its edge pixels, counts as free: he does not block his own view.
+        `sel`), dilated over its edge pixels, counts as free: he does not block his own view. Returns (depth image,
+        the body's depth on those pixels (+inf elsewhere; None without a body): behind it the camera has not looked).
         """
         import cv2
 
@@ -330,12 +333,15 @@ class ThermalMap:
         if holes.any():
             occ = np.where(holes, cv2.dilate(occ, kernel), occ)
             occ[occ == 0] = no_return
+        behind = None
         if body is not None and body.any():
-            bm = np.zeros(len(measured), dtype=np.uint8)
-            bm[sel[body]] = 1
-            bm = cv2.dilate(bm.reshape(shape), kernel).astype(bool)
-            occ[bm] = np.inf
-        return occ
+            bm = np.zeros(len(measured), dtype=np.float32)
+            bm[sel[body]] = measured[sel[body]]
+            bm = cv2.dilate(bm.reshape(shape), kernel)  # the body's (farthest) depth, over its edge pixels too
+            on = bm > 0
+            occ[on] = np.inf
+            behind = np.where(on, bm, np.float32(np.inf))
+        return occ, behind
 
     def _motion_factor(self, gaze_w: NDArray, raw_dt: float) -> float:
         """Heating scale 0..1 from the smoothed angular speed of the gaze direction."""
@@ -371,13 +377,14 @@ class ThermalMap:
             pw = lut[v["point_idx"]]  # point_idx -1 maps to lut[-1] = -1
             has = pw >= 0
             T_cw = invert_T(v["T_wc"])
-            pcam = st.centres[warm].astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+            wp = st.points(warm)
+            pcam = wp.astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
             intr: Intrinsics = v["intr"]
             z = pcam[:, 2]
             with np.errstate(divide="ignore", invalid="ignore"):
                 uvp = np.stack([np.where(z > 0, pcam[:, 0] / z * intr.fx + intr.cx, np.nan),
                                 np.where(z > 0, pcam[:, 1] / z * intr.fy + intr.cy, np.nan)], axis=1)
-            self._slice_view = SliceView(st.keys[warm], st.heat[warm], st.centres[warm], uvp, z,
+            self._slice_view = SliceView(st.keys[warm], st.heat[warm], wp, uvp, z,
                                          v["uv"][has, 1], v["uv"][has, 0], pw[has], v["stride"], intr,
                                          self.cfg.roi_padding, self.cfg.roi_min_voxels)
         return self._slice_view

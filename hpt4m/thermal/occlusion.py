@@ -30,6 +30,8 @@ def visible_from(
     head_margin: float = 0.3,
     tolerance: float = 0.03,
     occupied: Optional[Callable[[NDArray], NDArray]] = None,
+    behind: Optional[NDArray] = None,
+    reach: float = np.inf,
 ) -> NDArray[np.bool_]:
     """(N,) True where the segment from `origin` (3,) to each target (N, 3) crosses only observed free space.
 
@@ -40,7 +42,10 @@ def visible_from(
     is outside the image or behind the camera, on a never-observed pixel, within `tolerance` of the
     measured depth or behind it, or -- with `occupied` ((K, 3) camera-frame samples -> (K,) bool, the
     map's occupancy) -- inside an occupied voxel: that catches thin surfaces the camera sees from both
-    sides, like a table top with the floor visible below it.
+    sides, like a table top with the floor visible below it. `behind` (the depth image's shape, +inf where
+    unused): the depth of the subject's own body, which `depth` reads as free; a sample farther than `reach`
+    from the origin and behind it blocks -- the camera has not looked there (the table top that his body hides
+    from the camera), while the space right in front of his face stays free.
     """
     tg = np.asarray(targets, dtype=np.float32).reshape(-1, 3)
     n = len(tg)
@@ -70,6 +75,8 @@ def visible_from(
     vi = np.where(inimg, v, 0).astype(np.intp)
     d = depth[vi, ui]
     blocked = ~inimg | (d <= 0) | (z > d - tolerance)
+    if behind is not None and np.isfinite(reach):
+        blocked |= (s > reach) & (z > behind[vi, ui])
     if occupied is not None:
         free = np.flatnonzero(~blocked)
         if len(free):

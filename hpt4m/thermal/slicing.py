@@ -49,7 +49,7 @@ def slice_threshold(heat: NDArray, slice_percent: float) -> float:
 class SliceView:
     """What one frame's slicing needs, prepared once per frame so `cut` is cheap to call many times.
 
-    warm_*: the voxels with heat > 0 (keys, heat, centres world). uv/z: their projection into the frame's
+    warm_*: the voxels with heat > 0 (keys, heat, mean observed points world). uv/z: their projection into the frame's
     camera. pix_*: current-frame pixels (full-res v, u) whose point lies in a warm voxel, with that
     voxel's index into warm_*. stride: the unprojection stride (each pixel stands for stride x stride).
     """

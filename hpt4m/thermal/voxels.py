@@ -1,7 +1,8 @@
 """A sparse world-frame voxel store without dicts: an open-addressing hash table of int64 voxel keys.
 
 Integer voxel coordinates (each within +-2**20 voxels of the origin) pack into one non-negative int64
-key. The store keeps per-slot arrays (heat, colour, time last observed, centre) in a power-of-two table
+key. The store keeps per-slot arrays (heat, colour, time last observed, grid centre, running sum of the
+observed points) in a power-of-two table
 with linear probing: a lookup or an insertion of M keys is O(M) whatever the map's size (no sort, no
 np.insert). Slots never move until the table grows or is pruned (`rebuild`), so a slot index is a
 voxel's handle between two rebuilds.
@@ -106,8 +107,13 @@ class VoxelStore:
 
     Arrays are indexed by slot (capacity C): keys (C,) int64 (-1 = empty), heat (C,) float32 0..1,
     color (C, 3) uint8, last_seen (C,) float64 seconds (-inf = never, or seen to be empty), centres
-    (C, 3) float32 metres. Empty slots hold heat 0. The table doubles when it is half full.
+    (C, 3) float32 metres (the grid cell's centre), and the running sum of the observed points' offsets
+    from it (sum_x/y/z (C,) float32, count (C,) float32): `points(slots)` is each voxel's mean observed
+    point -- on the surface the camera measured, not inside a table top as a grid centre can be. Empty
+    slots hold heat 0. The table doubles when it is half full.
     """
+
+    COUNT_CAP = 1024.0  # a voxel's sums halve past this many points: recent observations keep their say
 
     def __init__(self, voxel_size: float, capacity: int = 1 << 16) -> None:
         self.voxel_size = float(voxel_size)
@@ -126,6 +132,17 @@ class VoxelStore:
         self.color = np.zeros((capacity, 3), dtype=np.uint8)
         self.last_seen = np.full(capacity, -np.inf, dtype=np.float64)
         self.centres = np.zeros((capacity, 3), dtype=np.float32)
+        self.sum_x = np.zeros(capacity, dtype=np.float32)
+        self.sum_y = np.zeros(capacity, dtype=np.float32)
+        self.sum_z = np.zeros(capacity, dtype=np.float32)
+        self.count = np.zeros(capacity, dtype=np.float32)
+
+    def points(self, slots: NDArray) -> NDArray[np.float32]:
+        """(N, 3) mean observed point of the voxels in `slots` (N,), metres (the grid centre where none was observed)."""
+        slots = np.asarray(slots, dtype=np.intp)
+        n = np.maximum(self.count[slots], np.float32(1.0))
+        off = np.stack([self.sum_x[slots] / n, self.sum_y[slots] / n, self.sum_z[slots] / n], axis=1)
+        return self.centres[slots] + off
 
     def __len__(self) -> int:
         return self.n
@@ -183,19 +200,24 @@ class VoxelStore:
             capacity = self._capacity0
             while capacity < 2 * len(keep):
                 capacity *= 2
-        old = (self.keys[keep], self.heat[keep], self.color[keep], self.last_seen[keep], self.centres[keep])
+        old = (self.keys[keep], self.heat[keep], self.color[keep], self.last_seen[keep], self.centres[keep],
+               self.sum_x[keep], self.sum_y[keep], self.sum_z[keep], self.count[keep])
         self.epoch += 1
         self._alloc(capacity)
         self.n = 0
         s = self._insert_new(old[0])
-        self.heat[s], self.color[s], self.last_seen[s], self.centres[s] = old[1:]
+        (self.heat[s], self.color[s], self.last_seen[s], self.centres[s], self.sum_x[s], self.sum_y[s], self.sum_z[s],
+         self.count[s]) = old[1:]
 
-    def integrate(self, keys: NDArray, color: NDArray, t: float, known: Optional[NDArray] = None) -> tuple[NDArray[np.intp], bool]:
+    def integrate(self, keys: NDArray, color: NDArray, t: float, known: Optional[NDArray] = None,
+                  xyz: Optional[tuple[NDArray, NDArray, NDArray]] = None) -> tuple[NDArray[np.intp], bool]:
         """Observe points with voxel `keys` (M,) (repeats allowed) and colours (M, 3) at time t.
 
         known: optional (M,) slots already known for some points (-1 = look it up), e.g. from the same pixel's
-        key in an earlier frame. Inserts new voxels, refreshes colour (the last point of a voxel wins) and
-        stamps last_seen. Returns ((M,) slot of each point, whether the table was rebuilt: older slots are stale).
+        key in an earlier frame. xyz: the points' (M,) x, y, z columns, metres, for the voxels' mean points.
+        Inserts new voxels, refreshes colour (the last point of a voxel wins), adds the points to their voxels'
+        sums and stamps last_seen. Returns ((M,) slot of each point, whether the table was rebuilt: older
+        slots are stale).
         """
         keys = np.asarray(keys, dtype=np.int64)
         if known is None:
@@ -220,7 +242,21 @@ class VoxelStore:
             ns = self._insert_new(new)
             self.heat[ns] = 0.0
             self.centres[ns] = keys_to_centres(new, self.voxel_size).astype(np.float32)
+            self.sum_x[ns] = self.sum_y[ns] = self.sum_z[ns] = self.count[ns] = 0.0
             idx[missing] = ns[np.searchsorted(new, keys[missing])]
+        if xyz is not None and len(idx):
+            # offsets from the cell centre, from the coordinates themselves (no gather of the centres)
+            vs, inv, half = np.float32(self.voxel_size), np.float32(1.0 / self.voxel_size), np.float32(0.5 * self.voxel_size)
+            for acc, col in ((self.sum_x, xyz[0]), (self.sum_y, xyz[1]), (self.sum_z, xyz[2])):
+                col = np.asarray(col, dtype=np.float32)
+                off = np.clip(col - (np.floor(col * inv) + np.float32(0.5)) * vs, -half, half)
+                np.add.at(acc, idx, off)  # 1-D float32 add.at: numpy's fast path
+            np.add.at(self.count, idx, np.ones(len(idx), dtype=np.float32))
+            full = idx[self.count[idx] > self.COUNT_CAP]
+            if len(full):
+                full = np.unique(full)
+                for acc in (self.sum_x, self.sum_y, self.sum_z, self.count):
+                    acc[full] *= np.float32(0.5)
         self.color[idx] = color
         self.last_seen[idx] = t
         return idx, grown

@@ -26,8 +26,8 @@ def heat_at(m: ThermalMap, p) -> float:
 
 
 def weight_at(m: ThermalMap, p, T) -> float:
-    """Envelope weight of the voxel holding p (its centre is up to a voxel off the gaze line)."""
-    c = m.store.centres[m.store.find(point_keys(np.asarray(p)[None], m.store.voxel_size))]
+    """Envelope weight of the voxel holding p (its mean observed point is up to a voxel off the gaze line)."""
+    c = m.store.points(m.store.find(point_keys(np.asarray(p)[None], m.store.voxel_size)))
     _, w = envelope_weights(c, T[:3, 3], T[:3, 0], diameter=m.cfg.envelope_diameter, max_range=m.cfg.max_range,
                             rim_weight=m.cfg.rim_weight, falloff_power=m.cfg.falloff_power)
     return float(w[0])
@@ -52,7 +52,8 @@ def test_stare_heats_to_full_in_about_three_seconds():
 
 def test_heating_is_time_based_not_frame_based():
     T = head_looking_at(HEAD, TARGET)
-    a, b = make_map(), make_map()
+    # a fixed sampling grid: with jitter each rate would see other pixels, and the voxel's mean point would differ
+    a, b = make_map(sample_jitter=False), make_map(sample_jitter=False)
     stare(a, 1.0, 30, T)
     stare(b, 1.0, 15, T)
     assert heat_at(a, TARGET) == pytest.approx(heat_at(b, TARGET), abs=1e-4)
@@ -229,7 +230,9 @@ def test_a_person_crossing_the_gaze_leaves_no_heat_behind_and_the_object_keeps_i
         f = wall_frame(box=box)
         f.depth[150:330, 230 + 4 * i : 300 + 4 * i] = 1.9
         u = m.update(f, T, t=t)
-    assert heat_at(m, target) > 0.9  # hidden from the camera meanwhile: held, not moved to the person
+    # while he stands in the subject's line of sight the box cools (the camera still sees it: tested, blocked); once
+    # he hides it from the camera too it is held, not moved to the person
+    assert heat_at(m, target) > 0.75
     for i in range(15):  # the person has gone: the camera sees through the voxels he occupied
         t += 1 / 30
         u = m.update(wall_frame(box=box), T, t=t)
