@@ -133,7 +133,10 @@ def test_oni_playback_matches_live_frames(recorded):
             assert k >= len(ref["ts"]) - j0  # only a trailing frame recorded after the last live read
             continue
         assert np.array_equal(f.depth, depth_m[i]), f"frame {k} differs from live frame {i}"
-        assert np.array_equal(f.color, ref["color"][i])
+        # colour is a separate stream: under load the live reader and the recorder can pair a depth frame
+        # with colour frames one apart, so the recorded colour must be one of the live neighbours, exactly
+        near = ref["color"][max(i - 1, 0) : i + 2]
+        assert any(np.array_equal(f.color, c) for c in near), f"frame {k} colour matches no live frame near {i}"
         matched += 1
     assert matched >= N_REC - 1 and (ref["depth"] == 0).any() and (ref["depth"] > 0).any()
     assert not np.array_equal(depth_m[0], depth_m[1])  # the Dummy pattern moves: a shifted match would fail
