@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from typing import Iterator, Optional
 
+from ..errors import FrameError
 from ..types import Frame, Intrinsics
+
+log = logging.getLogger(__name__)
 
 
 class FrameSource:
@@ -93,3 +97,36 @@ class FrameSource:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class IndexedFrameSource(FrameSource):
+    """A finite, seekable source whose frame i can be loaded on its own (files, bags, recordings).
+
+    Subclasses set frame_count and implement load(i); a frame that fails to load with one of
+    `skip_errors` is recorded in `skipped`, logged, and passed over instead of ending the stream.
+    """
+
+    seekable = True
+    skip_errors: tuple[type[BaseException], ...] = (FrameError,)
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._pos = 0
+
+    def load(self, i: int) -> Frame:
+        """Frame `i`; raises FrameError (or another of skip_errors) when it is unusable."""
+        raise NotImplementedError
+
+    def _read(self) -> Optional[Frame]:
+        while self._pos < (self.frame_count or 0):
+            i = self._pos
+            self._pos += 1
+            try:
+                return self.load(i)
+            except self.skip_errors as e:
+                self.skipped.append((i, str(e)))
+                log.warning("%s: skipping frame %d: %s", self.uri, i, e)
+        return None
+
+    def _seek(self, index: int) -> None:
+        self._pos = index

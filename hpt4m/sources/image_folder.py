@@ -24,7 +24,7 @@ import yaml
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
 from . import register_path_kind
-from .base import FrameSource
+from .base import FrameSource, IndexedFrameSource
 
 log = logging.getLogger(__name__)
 
@@ -123,10 +123,8 @@ def resolve_intrinsics(folder: Path, width: int, height: int, options: dict, def
                   "(fx, fy, cx, cy) in the folder or pass fx/fy/cx/cy options")
 
 
-class PairedFileSource(FrameSource):
+class PairedFileSource(IndexedFrameSource):
     """Frames from a list of (timestamp, colour file, depth file); a corrupt pair is skipped and logged."""
-
-    seekable = True
 
     def __init__(self, uri: str, items: Sequence[tuple[float, Path, Path]], intrinsics: Intrinsics, *,
                  depth_decoder: Callable[[np.ndarray], np.ndarray], fps: Optional[float] = None,
@@ -146,7 +144,6 @@ class PairedFileSource(FrameSource):
             dt = np.diff(ts)
             fps = float(1.0 / np.median(dt)) if len(dt) and np.median(dt) > 0 else 30.0
         self.fps = fps
-        self._pos = 0
 
     def load(self, i: int) -> Frame:
         """Frame `i` (FrameError if its files are missing, corrupt or of different sizes)."""
@@ -159,20 +156,6 @@ class PairedFileSource(FrameSource):
                              f"{self.intrinsics.width}x{self.intrinsics.height}")
         return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=float(t), index=i,
                      registered=self.registered)
-
-    def _read(self) -> Optional[Frame]:
-        while self._pos < len(self._items):
-            i = self._pos
-            self._pos += 1
-            try:
-                return self.load(i)
-            except FrameError as e:
-                self.skipped.append((i, str(e)))
-                log.warning("%s: skipping frame %d: %s", self.uri, i, e)
-        return None
-
-    def _seek(self, index: int) -> None:
-        self._pos = index
 
     def info(self) -> dict:
         d = super().info()

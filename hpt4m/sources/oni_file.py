@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics
-from .base import FrameSource
+from .base import IndexedFrameSource
 
 log = logging.getLogger(__name__)
 
@@ -294,20 +294,21 @@ class OniFile:
         raise FrameError(f"colour frame of {raw.size} bytes does not fit pixel format {fmt} at {w}x{h}")
 
 
-class OniFileSource(FrameSource):
+class OniFileSource(IndexedFrameSource):
     """Frames of an .oni recording: depth frames in order, each with the colour frame nearest in time."""
+
+    skip_errors = (FrameError, ValueError, OSError)  # a damaged record decodes to bad sizes or short reads
 
     def __init__(self, path: Path, *, realtime: bool = False) -> None:
         super().__init__()
         self.uri = str(path)
-        self.kind, self.realtime, self.seekable = "oni", realtime, True
+        self.kind, self.realtime = "oni", realtime
         self._oni = OniFile(Path(path))
         try:
             self._setup()
         except Exception:
             self._oni.close()
             raise
-        self._index = 0
 
     def _setup(self) -> None:
         oni = self._oni
@@ -360,26 +361,15 @@ class OniFileSource(FrameSource):
         """Raw depth of frame i as stored (uint16; millimetres for DEPTH_1_MM)."""
         return self._oni.decode(self._d, int(self._d_idx[i]))
 
-    def _read(self) -> Optional[Frame]:
-        while self._index < (self.frame_count or 0):
-            i = self._index
-            self._index += 1
-            try:
-                raw = self.depth_mm(i)
-                scale = np.float32(10000.0 if self._d.frames[int(self._d_idx[i])][4][3] == DEPTH_100_UM else 1000.0)
-                depth = raw.astype(np.float32) / scale
-                color = self._oni.decode(self._c, self.colour_index(i))
-                if depth.shape != color.shape[:2]:
-                    depth = cv2.resize(depth, (color.shape[1], color.shape[0]), interpolation=cv2.INTER_NEAREST)
-                return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=float(self._d_ts[i]) * 1e-6,
-                             index=i, registered=self.registered)
-            except (FrameError, ValueError, OSError) as e:
-                self.skipped.append((i, str(e)))
-                log.warning("%s: skipping frame %d: %s", self.uri, i, e)
-        return None
-
-    def _seek(self, index: int) -> None:
-        self._index = index
+    def load(self, i: int) -> Frame:
+        raw = self.depth_mm(i)
+        scale = np.float32(10000.0 if self._d.frames[int(self._d_idx[i])][4][3] == DEPTH_100_UM else 1000.0)
+        depth = raw.astype(np.float32) / scale
+        color = self._oni.decode(self._c, self.colour_index(i))
+        if depth.shape != color.shape[:2]:
+            depth = cv2.resize(depth, (color.shape[1], color.shape[0]), interpolation=cv2.INTER_NEAREST)
+        return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=float(self._d_ts[i]) * 1e-6,
+                     index=i, registered=self.registered)
 
     def close(self) -> None:
         self._oni.close()

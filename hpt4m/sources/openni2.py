@@ -10,7 +10,6 @@ holding libOpenNI2.so *and* OpenNI2/Drivers; `library_dir()` builds such a folde
 
 from __future__ import annotations
 
-import ctypes
 import logging
 import os
 import sysconfig
@@ -51,9 +50,12 @@ def library_dir() -> Path:
             for name, target in (("libOpenNI2.so", so), ("OpenNI2", d / "OpenNI2")):
                 link = cache / name
                 if link.is_symlink() and Path(os.readlink(link)) != target:
-                    link.unlink()
+                    link.unlink(missing_ok=True)
                 if not link.is_symlink():
-                    link.symlink_to(target)
+                    try:
+                        link.symlink_to(target)
+                    except FileExistsError:  # another process made it at the same moment
+                        pass
             return cache
     raise DependencyError(f"the OpenNI2 library (libOpenNI2.so) is not installed; {INSTALL_HINT}")
 
@@ -78,34 +80,30 @@ def _init():
 class OpenNI2Source(FrameSource):
     """A live OpenNI2 device; depth registered to colour when the device supports it.
 
-    `oni=` (OpenNI2's own playback) is kept for recordings that carry cropping records, but nothing in HPT4M
-    uses it: open_oni() reads every .oni file with oni_file.OniFileSource (see the module docstring).
+    .oni files are read by oni_file.OniFileSource, not by OpenNI2's own playback (see the module docstring).
     """
 
-    def __init__(self, uri: str, *, oni: Optional[Path] = None, realtime: bool = False, timeout: float = 2.0) -> None:
+    def __init__(self, uri: str, *, timeout: float = 2.0) -> None:
         super().__init__()
         o = _init()
         self.uri = uri
         self._timeout = timeout
         self._dev = self._ds = self._cs = None
         try:
-            if oni is not None:
-                self._dev = o.Device.open_file(str(oni).encode())
-            elif uri:
+            if uri:
                 self._dev = o.Device(uri.encode())
             else:
                 self._dev = o.Device.open_any()
         except Exception as e:
-            what = f"{oni}: cannot play back the OpenNI2 recording" if oni else f"openni2:{uri}: cannot open the OpenNI2 device"
-            hint = "is the file truncated or corrupt?" if oni else "is it plugged in (try `openni2:Dummy`, OpenNI2's test device)?"
-            raise SourceError(f"{what} ({e}); {hint}") from None
+            raise SourceError(f"openni2:{uri}: cannot open the OpenNI2 device ({e}); "
+                              "is it plugged in (try `openni2:Dummy`, OpenNI2's test device)?") from None
         d = self._dev
         if not (d.has_sensor(o.SENSOR_DEPTH) and d.has_sensor(o.SENSOR_COLOR)):
             self.close()
-            raise SourceError(f"{uri or oni}: needs both a depth and a colour stream")
+            raise SourceError(f"openni2:{uri}: needs both a depth and a colour stream")
         self._ds, self._cs = d.create_depth_stream(), d.create_color_stream()
         self.registered = False
-        if oni is None and d.is_image_registration_mode_supported(o.IMAGE_REGISTRATION_DEPTH_TO_COLOR):
+        if d.is_image_registration_mode_supported(o.IMAGE_REGISTRATION_DEPTH_TO_COLOR):
             d.set_image_registration_mode(o.IMAGE_REGISTRATION_DEPTH_TO_COLOR)
             self.registered = True
         dm, cm = self._ds.get_video_mode(), self._cs.get_video_mode()
@@ -119,15 +117,7 @@ class OpenNI2Source(FrameSource):
         except Exception:  # devices such as Dummy do not report a FOV
             self.intrinsics = Intrinsics.from_fov(w, h, 58.0, 45.0)
             self.note = "device reports no field of view: assuming PrimeSense 58x45 deg"
-        if oni is not None:
-            self.kind, self.realtime, self.seekable = "oni", realtime, True
-            pb = d.playback
-            self.frame_count = int(min(pb.get_number_of_frames(self._ds), pb.get_number_of_frames(self._cs)))
-            pb.set_repeat_enabled(False)
-            # -1 = manual: each read pulls the next frame, as fast as we read (base.read() paces with `realtime`)
-            pb.set_speed(ctypes.c_float(-1.0))
-        else:
-            self.kind, self.is_live = "openni2", True
+        self.kind, self.is_live = "openni2", True
         self._index = 0
         self._started = False
         self._stopped = False
@@ -143,8 +133,7 @@ class OpenNI2Source(FrameSource):
         if self._dev is None:
             return None
         if o.wait_for_any_stream([stream], timeout=self._timeout) is None:
-            why = "the device stopped or was unplugged" if self.is_live else "OpenNI2 playback delivered no frame (a known OniFile driver problem with some recordings)"
-            raise SourceError(f"{self.uri}: no {what} frame in {self._timeout} s; {why}")
+            raise SourceError(f"{self.uri}: no {what} frame in {self._timeout} s; the device stopped or was unplugged")
         return stream.read_frame()
 
     def _read(self) -> Optional[Frame]:
@@ -153,8 +142,6 @@ class OpenNI2Source(FrameSource):
         if self._stopped:
             # reading a stopped OpenNI2 stream crashes the library, so the stop is reported here
             raise SourceError(f"{self.uri}: the OpenNI2 stream was stopped (device disconnected?); reopen the source")
-        if self.frame_count is not None and self._index >= self.frame_count:
-            return None
         self._start()
         try:
             df, cf = self._grab(self._ds, "depth"), self._grab(self._cs, "colour")
@@ -178,12 +165,6 @@ class OpenNI2Source(FrameSource):
             return self._read()
         self._index += 1
         return f
-
-    def _seek(self, index: int) -> None:
-        self._start()
-        pb = self._dev.playback
-        pb.seek(self._ds, index)
-        self._index = index
 
     def stop(self) -> None:
         """Stop the streams (as when the device goes away): later reads raise SourceError (live) or end."""

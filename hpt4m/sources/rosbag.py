@@ -17,7 +17,7 @@ from ..config import Config, save_config
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
 from . import register_path_kind
-from .base import FrameSource
+from .base import FrameSource, IndexedFrameSource
 
 log = logging.getLogger(__name__)
 
@@ -62,7 +62,7 @@ def _is_bag(path: Path) -> bool:
     return path.is_dir() and ((path / "metadata.yaml").is_file() or any(path.glob("*.mcap")) or any(path.glob("*.db3")))
 
 
-class RosbagSource(FrameSource):
+class RosbagSource(IndexedFrameSource):
     """Colour + depth frames from a ROS bag; seekable, frame count known."""
 
     seekable = True
@@ -127,7 +127,6 @@ class RosbagSource(FrameSource):
         first = self._decode(self._pairs[0][1], "color")
         h, w = first.shape[:2]
         self.intrinsics, self.note = self._camera_info(w, h)
-        self._pos = 0
 
     @staticmethod
     def _pick(cands: list[str], words: tuple, what: str, enc: dict, path: Path) -> str:
@@ -179,22 +178,11 @@ class RosbagSource(FrameSource):
                 return intr, f"intrinsics from {c.topic}"
         return Intrinsics.from_fov(w, h, 58.0, 45.0), "no CameraInfo topic: assuming a 58x45 deg PrimeSense field of view"
 
-    def _read(self) -> Optional[Frame]:
-        while self._pos < len(self._pairs):
-            i = self._pos
-            self._pos += 1
-            t, c, d = self._pairs[i]
-            try:
-                color, depth = self._decode(c, "color"), self._decode(d, "depth")
-                check_frame_arrays(color, depth)
-                return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=t - self._t0, index=i)
-            except FrameError as e:
-                self.skipped.append((i, str(e)))
-                log.warning("%s: skipping frame %d: %s", self.uri, i, e)
-        return None
-
-    def _seek(self, index: int) -> None:
-        self._pos = index
+    def load(self, i: int) -> Frame:
+        t, c, d = self._pairs[i]
+        color, depth = self._decode(c, "color"), self._decode(d, "depth")
+        check_frame_arrays(color, depth)
+        return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=t - self._t0, index=i)
 
     def info(self) -> dict:
         d = super().info()
