@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 
-# verb -> module under app.commands (a verb whose module does not exist yet is not offered)
+from app.commands import add_verb_parsers
+
+# verb -> module under app.commands
 VERBS = {
     "info": "info",
     "record": "record",
@@ -24,16 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--config", help="YAML file overriding configs/default.yaml (only the keys it names)")
     sub = parser.add_subparsers(dest="verb", metavar="VERB")
     sub.required = True
-    for verb, mod_name in VERBS.items():
-        try:
-            mod = importlib.import_module(f"app.commands.{mod_name}")
-        except ModuleNotFoundError as e:
-            if e.name == f"app.commands.{mod_name}":
-                continue
-            raise
-        p = sub.add_parser(verb, help=mod.HELP, description=mod.__doc__)
-        mod.add_arguments(p)
-        p.set_defaults(_run=mod.run)
+    add_verb_parsers(sub, VERBS)
     return parser
 
 
