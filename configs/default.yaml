@@ -50,6 +50,7 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   pose: tracked  # Head pose that drives the map: tracked (the tracker) or truth (simulator ground truth, to separate tracking from mapping errors). [tracked | truth]
   max_range: 4.0  # Gaze envelope length from the head. (m) [0.1..20.0]
   rim_weight: 0.2  # Heating weight at the envelope rim (1 on the centre line). [0.0..1.0]
+  periphery_cooling: true  # Inside the envelope a voxel of weight w gains heat_rate * w and loses cool_rate * (1 - w) * heat per second: it relaxes toward heat_rate * w / (cool_rate * (1 - w)) (capped at 1), so the centre line still heats to full in 1/heat_rate s while the periphery settles low instead of saturating over a long dwell. Off: every envelope voxel only gains heat_rate * w.
   falloff_power: 2.0  # Shape of the weight between centre and rim: rim + (1 - rim) * (1 - r/R)**power (1 = linear; higher keeps the hot core narrow). [0.1..10.0]
   falloff: power  # Weight profile across the envelope: power (rim + (1 - rim) * (1 - r/R)**falloff_power; 1 = linear, 2 = quadratic) or gaussian (rim + (1 - rim) * exp(-r**2 / (2 * falloff_width**2)): a narrow hot core on what the gaze line hits) or flat (1 within falloff_core of the centre line, then the power profile to the rim: the whole visible cap of an attended object heats evenly). [power | gaussian | flat]
   falloff_width: 0.08  # Gaussian falloff: the core's standard deviation. (m) [0.005..2.0]
@@ -85,7 +86,8 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   classic_min_fraction: 0.03  # Classic classifier: smallest red/green blob, as a fraction of the crop area, that counts as an object. [0.0..1.0]
   classic_bottle_aspect: 1.8  # Classic classifier: long/short side ratio of a green blob's box at and above which it fully scores as a bottle (the green cup is about 1.2). [1.0..10.0]
   stage: true  # Run the OOI stage (slice search, OOI map, candidates, frontiers) in the engine.
-  slice_levels: [100.0, 80.0, 60.0, 40.0, 20.0]  # Slice search: gradient-slice levels whose hottest ROI is classified; the best level and class win. (%)
+  slice_levels: [100.0, 80.0, 60.0, 40.0, 20.0]  # Slice search: gradient-slice levels whose hottest ROI is classified; slice_select picks the winning level and class. (%)
+  slice_select: tightest  # Slice search: which level wins. tightest: the tightest level whose best class scores at least confident_score (the hottest core is what the subject attends; looser levels only when it is not recognised), else the best score; best: the highest score at any level (a confident neighbour in a loose slice outscores the attended object). [tightest | best]
   search_mode: async  # Slice search off the frame loop (async: a worker takes the latest ROI) or in it (sync: for tests and evaluations). [async | sync]
   search_every: 3  # Frames between slice-search requests. (frames) [1..1000]
   search_masked: false  # Slice search: grey out the ROI box pixels outside the hot cluster before classifying (off: whole boxes, which scored better on synthetic:clustered).

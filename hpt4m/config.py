@@ -141,6 +141,11 @@ class ThermalConfig:
                       "truth, to separate tracking from mapping errors).", choices=("tracked", "truth"))
     max_range: float = param(4.0, "Gaze envelope length from the head.", min=0.1, max=20.0, unit="m")
     rim_weight: float = param(0.2, "Heating weight at the envelope rim (1 on the centre line).", min=0.0, max=1.0)
+    periphery_cooling: bool = param(True, "Inside the envelope a voxel of weight w gains heat_rate * w and loses "
+                                    "cool_rate * (1 - w) * heat per second: it relaxes toward heat_rate * w / (cool_rate * "
+                                    "(1 - w)) (capped at 1), so the centre line still heats to full in 1/heat_rate s while "
+                                    "the periphery settles low instead of saturating over a long dwell. Off: every "
+                                    "envelope voxel only gains heat_rate * w.")
     falloff_power: float = param(2.0, "Shape of the weight between centre and rim: rim + (1 - rim) * (1 - r/R)**power "
                                  "(1 = linear; higher keeps the hot core narrow).", min=0.1, max=10.0)
     falloff: str = param("power", "Weight profile across the envelope: power (rim + (1 - rim) * (1 - r/R)**falloff_power; "
@@ -205,7 +210,12 @@ class OOIConfig:
     # slice search, OOI map and search mission (hpt4m/ooi/stage.py)
     stage: bool = param(True, "Run the OOI stage (slice search, OOI map, candidates, frontiers) in the engine.")
     slice_levels: list = param([100.0, 80.0, 60.0, 40.0, 20.0], "Slice search: gradient-slice levels whose hottest ROI "
-                               "is classified; the best level and class win.", unit="%")
+                               "is classified; slice_select picks the winning level and class.", unit="%")
+    slice_select: str = param("tightest", "Slice search: which level wins. tightest: the tightest level whose best "
+                              "class scores at least confident_score (the hottest core is what the subject attends; "
+                              "looser levels only when it is not recognised), else the best score; best: the highest "
+                              "score at any level (a confident neighbour in a loose slice outscores the attended "
+                              "object).", choices=("tightest", "best"))
     search_mode: str = param("async", "Slice search off the frame loop (async: a worker takes the latest ROI) or in it "
                              "(sync: for tests and evaluations).", choices=("async", "sync"))
     search_every: int = param(3, "Frames between slice-search requests.", min=1, max=1000, unit="frames")

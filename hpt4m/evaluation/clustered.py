@@ -2,7 +2,7 @@
 
 Per dwell episode (a run of GroundTruth.looking_at on one object lasting at least `min_dwell`), the
 frames from `settle` seconds into it are sampled; at each the subject's object is compared with the class
-chosen by (i) slice search over the thermal map (best level and class), (ii) the 100% slice alone (the
+chosen by (i) slice search over the thermal map (the level and class ooi.slice_select picks), (ii) the 100% slice alone (the
 whole envelope: what a non-thermal accumulated map gives) and (iii) the instantaneous ROI (the current
 gaze envelope only: non-temporal, non-thermal). An episode's choice per method is the majority over its
 samples; accuracy is over episodes. The Table-1 style table is the mean score of each class at each
@@ -158,7 +158,8 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
         if frame.timestamp - cur.start < settle or (frame.index // max(step, 1)) % every or res.pose is None:
             continue
         search = slice_search(engine.thermal.slice_view(), frame.color, clf, levels=levels, masked=masked,
-                              frame_index=frame.index, timestamp=frame.timestamp)
+                              frame_index=frame.index, timestamp=frame.timestamp, select=cfg.ooi.slice_select,
+                              confident=cfg.ooi.confident_score)
         s100 = next(lv for lv in search.levels if lv.level == 100.0)
         instant.update(frame, res.pose.T_camera_head)
         ins = slice_search(instant.slice_view(), frame.color, clf, levels=(100.0,), masked=masked)

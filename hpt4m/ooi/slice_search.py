@@ -2,8 +2,10 @@
 
 The 100% slice is the whole gaze envelope and, with objects clustered together, holds several of them;
 cutting the same map at 80, 60, 40, 20% sifts it down to the hottest core. Every level's hottest ROI is
-cropped (masked to its cluster) and all crops go to the classifier in one batch; the level and class with
-the best non-background score win.
+cropped (masked to its cluster) and all crops go to the classifier in one batch. The winner (`select`):
+"tightest", the tightest level whose best non-background class is confident (score >= `confident`) -- the
+hottest core is what the subject attends, a looser slice also holds its confident neighbours -- falling
+back to the best score at any level; or "best", the highest non-background score at any level.
 
 `slice_search(view, color, classifier)` is the pure step. `SliceSearcher` runs it off the frame loop: a
 worker thread takes the latest request (older unserved ones are dropped), so a slow classifier never
@@ -26,6 +28,7 @@ from ..thermal.slicing import ROI
 from .classify import BACKGROUND, MIN_CROP_PX, Classifier
 
 DEFAULT_LEVELS = (100.0, 80.0, 60.0, 40.0, 20.0)
+SELECT = ("tightest", "best")
 
 
 class Cutter(Protocol):
@@ -135,6 +138,8 @@ def slice_search(
     frame_index: int = -1,
     timestamp: float = 0.0,
     support: Optional[NDArray[np.bool_]] = None,
+    select: str = "tightest",
+    confident: float = 0.5,
 ) -> SliceSearchResult:
     """Classify the hottest ROI of each slice level of `view` in one batch; keep the best level and class.
 
@@ -142,10 +147,13 @@ def slice_search(
     color: (H, W, 3) uint8 RGB of the frame the view was projected into.
     masked: grey out the box pixels outside the ROI's cluster (what makes the levels differ inside one box).
     support: (H, W) bool supporting-surface pixels to cut out of every ROI (see `crop_roi`); None = keep all.
+    select: "tightest" (the tightest level whose best class scores >= `confident`, else the best score) or "best".
     Never raises for a missing, empty or off-screen ROI: those levels get a reason and no scores.
     """
     t0 = time.perf_counter()
     levels = check_levels(levels)
+    if select not in SELECT:
+        raise ConfigError(f"slice search select must be one of {', '.join(SELECT)}, got {select!r}")
     results = [LevelResult(lv, None) for lv in levels]
     crops, masks, which = [], [], []
     same: list[tuple[LevelResult, int]] = []  # levels whose crop equals an earlier level's: classified once
@@ -179,6 +187,12 @@ def slice_search(
         c, s = res.best
         if c is not None and (out.best_class is None or s > out.best_score):
             out.best_level, out.best_class, out.best_score = res.level, c, s
+    if select == "tightest":
+        for res in sorted(results, key=lambda r: r.level):
+            c, s = res.best
+            if c is not None and s >= confident:
+                out.best_level, out.best_class, out.best_score = res.level, c, s
+                break
     if out.best_class is None:
         out.reason = "no ROI at any level" if all(r.roi is None for r in results) else (
             "; ".join(sorted({r.reason for r in results if r.reason})) or "only background")
@@ -214,13 +228,16 @@ class SliceSearcher:
     """
 
     def __init__(self, classifier: Classifier, *, levels: Sequence[float] = DEFAULT_LEVELS, masked: bool = True,
-                 mode: str = "async") -> None:
+                 mode: str = "async", select: str = "tightest", confident: float = 0.5) -> None:
         if mode not in ("async", "sync"):
             raise ConfigError(f"slice search mode must be async or sync, got {mode!r}")
         self.classifier = classifier
         self.levels = check_levels(levels)
         self.masked = masked
         self.mode = mode
+        if select not in SELECT:
+            raise ConfigError(f"slice search select must be one of {', '.join(SELECT)}, got {select!r}")
+        self.select, self.confident = select, float(confident)
         self.errors: list[str] = []  # classifier failures in the worker (it keeps running)
         self.dropped = 0  # requests replaced before they started
         self._cv = threading.Condition()
@@ -236,7 +253,8 @@ class SliceSearcher:
 
     def _run(self, req: _Request) -> SliceSearchResult:
         return slice_search(req.view, req.color, self.classifier, levels=self.levels, masked=self.masked,
-                            frame_index=req.frame_index, timestamp=req.timestamp, support=req.support)
+                            frame_index=req.frame_index, timestamp=req.timestamp, support=req.support,
+                            select=self.select, confident=self.confident)
 
     def _finish(self, res: SliceSearchResult) -> None:
         self._done.append(res)

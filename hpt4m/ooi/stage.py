@@ -86,7 +86,8 @@ class OOIStage:
         self.classifier = classifier if classifier is not None else make_classifier(cfg)
         self.thermal = thermal  # a ThermalMap: slice_view() gives every level; None = the engine's ROIs only
         self.mode = mode or cfg.search_mode
-        self.searcher = SliceSearcher(self.classifier, levels=cfg.slice_levels, masked=cfg.search_masked, mode=self.mode)
+        self.searcher = SliceSearcher(self.classifier, levels=cfg.slice_levels, masked=cfg.search_masked, mode=self.mode,
+                                      select=cfg.slice_select, confident=cfg.confident_score)
         self.map = OOIMap(map_params(cfg))
         self.frontier_map = FrontierMap(cfg.frontier_cell)
         self._frontiers: Optional[FrontierResult] = None

@@ -264,7 +264,18 @@ class ThermalMap:
                 held = st.heat[hold_idx]
                 act = np.union1d(warm, heat_idx)
                 h = st.heat[act] - np.float32(cfg.cool_rate * dt)
-                h[np.searchsorted(act, heat_idx)] += np.float32(cfg.cool_rate * dt) + np.float32(cfg.heat_rate * dt * factor) * heat_w
+                j = np.searchsorted(act, heat_idx)
+                if cfg.periphery_cooling:
+                    # dh/dt = heat_rate * f * w - cool_rate * (1 - w) * h, integrated exactly over dt (the same heat
+                    # at any frame rate): the rim of a long dwell settles at heat_rate * f * w / (cool_rate * (1 - w))
+                    # instead of saturating beside the attended object; the centre line (w = 1) gains heat_rate * f
+                    k = np.float32(cfg.cool_rate) * (1.0 - heat_w)
+                    e = np.exp(-k * np.float32(dt))
+                    with np.errstate(divide="ignore", invalid="ignore"):
+                        span = np.where(k > 1e-9, (1.0 - e) / k, np.float32(dt))  # integral of exp(-k s) over dt
+                    h[j] = st.heat[heat_idx] * e + np.float32(cfg.heat_rate * factor) * heat_w * span
+                else:
+                    h[j] += np.float32(cfg.cool_rate * dt) + np.float32(cfg.heat_rate * dt * factor) * heat_w
                 np.clip(h, 0.0, 1.0, out=h)
                 st.heat[act] = h
                 st.heat[hold_idx] = held

@@ -179,3 +179,26 @@ def test_supporting_surface_leaves_the_crop(classic):
     assert why == "ROI lies on supporting surfaces only"
     res = slice_search(Levels({100.0: (40, 90, 140, 220)}), img, classic, levels=(100,), support=support)
     assert res.best_class == "red_ball"
+
+
+class ByWidth(Classifier):
+    """A classifier that knows the answer: wide crops (the loose slices, ball and bottle) read as a confident
+    red ball, narrow ones (the tight core, the bottle alone) as a less confident green bottle."""
+
+    classes = ["background", "red_ball", "green_bottle"]
+
+    def _scores(self, crops):
+        return np.array([[0.0, 0.95, 0.05] if c.shape[1] > 60 else [0.1, 0.2, 0.7] for c in crops], dtype=np.float32)
+
+
+def test_tightest_confident_level_wins_over_a_confident_neighbour_in_a_loose_slice():
+    boxes = {100.0: (70, 60, 210, 180), 80.0: (80, 70, 200, 170), 40.0: (165, 75, 195, 165)}
+    tight = slice_search(Levels(boxes), scene(), ByWidth(), levels=(100, 80, 40, 20))
+    assert (tight.best_level, tight.best_class, tight.best_score) == (40.0, "green_bottle", pytest.approx(0.7))
+    best = slice_search(Levels(boxes), scene(), ByWidth(), levels=(100, 80, 40, 20), select="best")
+    assert best.best_class == "red_ball" and best.best_level in (100.0, 80.0)
+    # the tight core unrecognised (below `confident`): the best score at any level
+    low = slice_search(Levels(boxes), scene(), ByWidth(), levels=(100, 80, 40, 20), confident=0.8)
+    assert low.best_class == "red_ball"
+    with pytest.raises(ConfigError, match="tightest"):
+        slice_search(Levels(boxes), scene(), ByWidth(), select="first")

@@ -41,13 +41,44 @@ def stare(m, seconds, fps, T, *, t0=0.0, frame=None):
     return u
 
 
-def test_stare_heats_to_full_in_about_three_seconds():
-    m = make_map()
+@pytest.mark.parametrize("periphery_cooling", [False, True])
+def test_stare_heats_to_full_in_about_three_seconds(periphery_cooling):
+    m = make_map(periphery_cooling=periphery_cooling)
     T = head_looking_at(HEAD, TARGET)
     stare(m, 1.5, 30, T)
-    assert heat_at(m, TARGET) == pytest.approx(0.34 * 1.5 * weight_at(m, TARGET, T), abs=1e-3)  # heat_rate * w * t
+    w = weight_at(m, TARGET, T)
+    if periphery_cooling:  # dh/dt = heat_rate * w - cool_rate * (1 - w) * h from h = 0
+        k = 0.34 * (1 - w)
+        expected = 0.34 * w / k * (1 - np.exp(-k * 1.5))
+    else:
+        expected = 0.34 * 1.5 * w  # heat_rate * w * t
+    assert heat_at(m, TARGET) == pytest.approx(expected, abs=1e-3)
     stare(m, 2.0, 30, T, t0=1.5 + 1 / 30)
     assert heat_at(m, TARGET) > 0.99
+
+
+def test_periphery_cooling_settles_the_rim_low_and_keeps_the_centre_line_at_three_seconds():
+    T = head_looking_at(HEAD, TARGET)
+    d = T[:3, 0]
+    # the centre line: exactly heat_rate * t, full after 1 / heat_rate s, either way
+    on = make_map(periphery_cooling=True, falloff="flat", falloff_core=0.1)
+    stare(on, 1.5, 30, T)
+    assert heat_at(on, TARGET) == pytest.approx(0.34 * 1.5, abs=1e-3)
+    stare(on, 1.6, 30, T, t0=1.5 + 1 / 30)
+    assert heat_at(on, TARGET) > 0.99
+    # near the rim: saturates after a long dwell without it, settles at heat_rate * w / (cool_rate * (1 - w)) with it
+    side = np.cross(d, [0.0, 1.0, 0.0])
+    side /= np.linalg.norm(side)
+    rim = TARGET + side * 0.2 / abs(side @ np.array([1.0, 0, 0]) or 1)
+    rim[2] = 3.0
+    off, on = make_map(periphery_cooling=False), make_map(periphery_cooling=True)
+    stare(off, 20.0, 15, T)
+    stare(on, 20.0, 15, T)
+    w = weight_at(on, rim, T)
+    assert 0 < w < 0.4
+    assert heat_at(off, rim) == 1.0
+    assert heat_at(on, rim) == pytest.approx(w / (1 - w), abs=0.02)
+    assert heat_at(on, TARGET) == 1.0
 
 
 def test_heating_is_time_based_not_frame_based():
@@ -105,7 +136,7 @@ def test_no_pose_only_cools():
 
 
 def test_huge_dt_after_a_pause_is_clamped():
-    m = make_map()
+    m = make_map(periphery_cooling=False)  # the linear law: heat = heat_rate * w * dt
     T = head_looking_at(HEAD, TARGET)
     m.update(wall_frame(), T, t=0.0)
     u = m.update(wall_frame(), T, t=3600.0)
@@ -149,7 +180,7 @@ def test_heat_stays_on_the_object_when_someone_walks_in_front():
 
 
 def test_camera_pose_per_frame_keeps_one_world_map():
-    m = make_map()
+    m = make_map(periphery_cooling=False)  # the linear law: + heat_rate * w * t on the same voxel
     T = head_looking_at(HEAD, TARGET)
     stare(m, 1.0, 30, T)
     n0, h0 = len(m), heat_at(m, TARGET)
