@@ -1,6 +1,6 @@
 """Evaluate the search mission (thesis 4.1): OOI type, discovery precision / recall, the hidden object's alert.
 
-    hpt4m eval search synthetic:search-room --json out.json [--pose truth] [--frames N] [--max-range 6]
+    hpt4m eval search synthetic:search-room --json out.json [--pose truth] [--frames N] [--max-range M]
 
 Writes ooi_type / true_type / type_right, precision, recall (discovered = the subject dwelt >= 1 s on it
 while it was visible from the head), hidden_flagged, the instance table and the events; the CSV of the
@@ -27,7 +27,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--classifier", choices=("classic", "onnx"), help="override ooi.classifier")
     p.add_argument("--model", help="override ooi.model (an ONNX model with its .yaml card)")
     p.add_argument("--max-range", type=float, metavar="M",
-                   help="synthetic sources: sensor depth range, and camera.depth_max (metres)")
+                   help="synthetic sources: override the scene's sensor depth range (metres); camera.depth_max "
+                        "follows the sensor range either way")
     p.add_argument("--width", type=int, help="synthetic sources: render at this width (height keeps 4:3)")
     p.add_argument("--dwell", type=float, default=1.0, help="truth dwell time that counts as a discovery (s, default 1)")
 
@@ -53,6 +54,11 @@ def run(args: argparse.Namespace) -> int:
     if args.max_range:
         cfg.camera.depth_max = float(args.max_range)
     source = open_source(args.source, **opts)
+    rng = getattr(getattr(getattr(source, "scene", None), "sensor", None), "range", None)
+    if not args.max_range and rng is not None and rng.enabled:
+        # the engine keeps what the camera returns: a scene whose sensor reaches past camera.depth_max (the far
+        # bottles of search-room, 4.5-5.2 m away) would otherwise lose its far objects' heat
+        cfg.camera.depth_max = float(rng.max_range)
     try:
         run_ = run_search(source, cfg, frames=args.frames, step=args.step)
     finally:

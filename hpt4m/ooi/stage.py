@@ -160,7 +160,10 @@ class OOIStage:
                 if self.mode == "sync":
                     self._candidates(*args)
                 else:
-                    self._cand_thread = threading.Thread(target=self._candidates, args=args, daemon=True,
+                    # not a daemon: a pass is short, and the interpreter waits for it at exit instead of killing
+                    # it inside OpenCV / Open3D (which aborts the process: "terminate called without an active
+                    # exception", seen when a verb ends without closing the stage)
+                    self._cand_thread = threading.Thread(target=self._candidates, args=args, daemon=False,
                                                          name="hpt4m-candidates")
                     self._cand_thread.start()
         with self._cand_lock:
