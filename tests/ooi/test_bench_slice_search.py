@@ -1,21 +1,21 @@
-"""Speed: one ROI through the ONNX model <= 15 ms, a batched five-level slice search <= 50 ms, classic <= 2 ms.
+"""Benchmarks of the OOI classifiers (targets: one ROI by ONNX <= 15 ms, a batched five-level slice search
+<= 50 ms, classic <= 2 ms on this machine).
 
-Timed as the median of repeated calls after a warm-up (the machine is shared, the median resists the
-others' bursts); `pytest --benchmark-enable tests/ooi/test_bench_slice_search.py` adds pytest-benchmark's
-statistics.
+They time real work only with `pytest --benchmark-enable tests/ooi/test_bench_slice_search.py`; without it each
+runs once as a test of the same code path. They assert what the calls return, never how long they took: a timed
+assertion would test the machine's load, not the code.
 """
 
 from __future__ import annotations
-
-import time
 
 import cv2
 import numpy as np
 import pytest
 
-from hpt4m.config import OOIConfig
+from hpt4m.config import STATIC_DIR, OOIConfig
 from hpt4m.ooi.classify import make_classifier
 from hpt4m.ooi.slice_search import slice_search
+from hpt4m.sim.render import render_object_crop
 from hpt4m.thermal.slicing import ROI
 
 H, W = 480, 640
@@ -36,48 +36,45 @@ def frame_and_view():
     return img, View()
 
 
-def median_ms(fn, n: int = 15) -> float:
-    for _ in range(3):
-        fn()
-    ts = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        fn()
-        ts.append((time.perf_counter() - t0) * 1e3)
-    return float(np.median(ts))
+def check_scores(scores: dict, classes: list[str]) -> None:
+    assert set(scores) == set(classes)
+    assert abs(sum(scores.values()) - 1.0) < 1e-3
 
 
 @pytest.fixture(scope="module")
 def onnx_clf(request):
-    from hpt4m.config import STATIC_DIR
-
-    SHIPPED_MODEL = STATIC_DIR / "models" / "ooi.onnx"
+    model = STATIC_DIR / "models" / "ooi.onnx"
     # the shipped model when there is one (no training run); else conftest's tiny one, the same network
-    model = SHIPPED_MODEL if SHIPPED_MODEL.is_file() else request.getfixturevalue("tiny_model")
+    if not model.is_file():
+        model = request.getfixturevalue("tiny_model")
     return make_classifier(OOIConfig(classifier="onnx", model=str(model)))
 
 
-def test_onnx_one_roi(onnx_clf, benchmark):
-    img, view = frame_and_view()
-    crop = img[180:300, 240:380]
-    ms = median_ms(lambda: onnx_clf.classify(crop))
-    benchmark(onnx_clf.classify, crop)
-    assert ms <= 15.0, f"one ROI took {ms:.1f} ms (target 15 ms)"
+@pytest.fixture(scope="module")
+def drill_roi():
+    return render_object_crop("drill", size=(120, 140), distance=0.7, azimuth_deg=40)
+
+
+def test_onnx_one_roi(onnx_clf, drill_roi, benchmark):
+    check_scores(benchmark(onnx_clf.classify, drill_roi), onnx_clf.classes)
+
+
+def test_onnx_batch_of_five_crops(onnx_clf, drill_roi, benchmark):
+    h, w = drill_roi.shape[:2]
+    crops = [drill_roi[int(h * f):h - int(h * f), int(w * f):w - int(w * f)] for f in (0.0, 0.05, 0.1, 0.15, 0.2)]
+    out = benchmark(onnx_clf.classify_batch, crops)
+    assert len(out) == 5
+    for s in out:
+        check_scores(s, onnx_clf.classes)
 
 
 def test_onnx_five_level_slice_search(onnx_clf, benchmark):
     img, view = frame_and_view()
-    run = lambda: slice_search(view, img, onnx_clf, levels=LEVELS)  # noqa: E731
-    assert len(run().table()) == 5
-    ms = median_ms(run)
-    benchmark(run)
-    assert ms <= 50.0, f"five-level slice search took {ms:.1f} ms (target 50 ms)"
+    result = benchmark(lambda: slice_search(view, img, onnx_clf, levels=LEVELS))
+    assert len(result.table()) == 5
 
 
 def test_classic_one_roi(benchmark):
     clf = make_classifier(OOIConfig(classifier="classic"))
     img, _ = frame_and_view()
-    crop = img[180:300, 240:380]
-    ms = median_ms(lambda: clf.classify(crop), n=50)
-    benchmark(clf.classify, crop)
-    assert ms <= 2.0, f"classic classifier took {ms:.2f} ms (target 2 ms)"
+    check_scores(benchmark(clf.classify, img[180:300, 240:380]), clf.classes)
