@@ -184,6 +184,11 @@ class ThermalConfig:
                                         "free only within this distance of his head (what lies right in front of his "
                                         "face); farther the camera has not looked there, and a line of sight through it "
                                         "is blocked.", min=0.0, max=20.0, unit="m")
+    occlusion_background: bool = param(True, "A static camera remembers the depth it last measured at each pixel not "
+                                       "covered by the subject; behind his body the visibility test reads that "
+                                       "background (behind it blocks, in front is free) instead of occlusion_body_reach, "
+                                       "which applies only where no background has been seen yet. Forgotten when the "
+                                       "camera moves.")
     stride: int = param(4, "Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m).", min=1, max=16, unit="px")
     body_radius: float = param(0.4, "Points within this radius of the head, or of the vertical column below it, are "
                                "the subject's own and get no heat.", min=0.0, max=2.0, unit="m")

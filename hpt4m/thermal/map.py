@@ -53,6 +53,8 @@ class ThermalMap:
         self._warm = np.zeros(0, dtype=np.intp)  # sorted slots with heat > 0: cooling and slicing touch only these
         self._n_updates = 0
         self._slot_memo: dict = {}  # per sampling grid: [store epoch, (G,) key, (G,) slot] of each grid pixel's last point
+        self._background: dict = {}  # per sampling grid: (G,) depth last measured off the subject (0: not yet), static camera
+        self._bg_pose: Optional[NDArray] = None  # T_world_camera the background was measured from
         self._last_t: Optional[float] = None
         self._prev_gaze: Optional[NDArray] = None
         self._speed = 0.0
@@ -149,6 +151,24 @@ class ThermalMap:
                     body = (r2 <= rb2) | ((h < 0) & (r2 - h * h <= rb2))
         n_body = 0
         sel_all, dv_all, body_all = sel, dv, body  # the depth images below need every valid pixel
+        measured = bg_prev = None
+        if cfg.occlusion == "visibility" and cfg.occlusion_background:
+            # what the static camera has seen off the subject: body pixels keep the depth measured there before he
+            # stepped in front; every other pixel takes this frame's depth (0 where no return)
+            if self._bg_pose is None or not np.array_equal(self._bg_pose, T_wc):
+                self._background.clear()
+                self._bg_pose = T_wc.copy()
+            measured = np.zeros(len(d), dtype=np.float32)
+            measured[sel_all] = dv_all
+            bkey = (intr, s, phase)
+            bg_prev = self._background.get(bkey)
+            if bg_prev is None or len(bg_prev) != len(d):
+                bg_prev = np.zeros(len(d), dtype=np.float32)
+            bg_new = measured.copy()
+            if body is not None and body.any():
+                bi = sel_all[body]
+                bg_new[bi] = bg_prev[bi]
+            self._background[bkey] = bg_prev = bg_new  # the occlusion test reads this frame's background
         if body is not None:
             n_body = int(np.count_nonzero(body))
             if n_body:
@@ -183,7 +203,6 @@ class ThermalMap:
         warm = self._warm
         unseen = warm[st.last_seen[warm] < t]  # warm voxels this frame did not observe
         T_cw = None
-        measured = None
         if len(unseen) and cfg.free_margin > 0 and len(sel_all):
             # the camera sees through a warm voxel now: whatever was there (a person passing) has gone
             T_cw = invert_T(T_wc)
@@ -237,7 +256,8 @@ class ThermalMap:
                         measured = np.zeros(len(d), dtype=np.float32)
                         measured[sel_all] = dv_all
                     occ_depth, behind = self._occlusion_depth(measured, sel_all, body_all, gshape,
-                                                              self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0)
+                                                              self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0,
+                                                              background=bg_prev, tolerance=cfg.occlusion_tolerance)
                     # first the map's own surfaces from the head (cheap, on the envelope's voxels), then the
                     # survivors' lines of sight against the depth image (space the camera never saw blocks)
                     recent = unseen[st.last_seen[unseen] >= t - cfg.occlusion_memory]
@@ -327,7 +347,8 @@ class ThermalMap:
 
     @staticmethod
     def _occlusion_depth(measured: NDArray, sel: NDArray, body: Optional[NDArray], shape: tuple[int, int],
-                         no_return: float) -> tuple[NDArray, Optional[NDArray]]:
+                         no_return: float, *, background: Optional[NDArray] = None,
+                         tolerance: float = 0.03) -> tuple[NDArray, Optional[NDArray]]:
         """The strided depth image the visibility test reads: measured depth; 0 = never observed; +inf = free.
 
         measured: (rows * cols,) strided depth, 0 = no return. Small no-return gaps (the IR shadow beside a
@@ -335,6 +356,9 @@ class ThermalMap:
         (depth_max: nothing within range; 0: unknown). The subject's own body (`body` over the valid pixels
         `sel`), dilated over its edge pixels, counts as free: he does not block his own view. Returns (depth image,
         the body's depth on those pixels (+inf elsewhere; None without a body): behind it the camera has not looked).
+        background: (rows * cols,) depth a static camera measured earlier at each pixel, before the subject covered
+        it (0: never seen). On body pixels whose background lies behind the body, the image reads that background
+        instead of free, and `behind` is +inf there: the camera has looked behind him after all.
         """
         import cv2
 
@@ -352,6 +376,12 @@ class ThermalMap:
             on = bm > 0
             occ[on] = np.inf
             behind = np.where(on, bm, np.float32(np.inf))
+            if background is not None:
+                bg = background.reshape(shape)
+                seen = on & (bg > bm + np.float32(tolerance))  # a surface measured there beyond the body's depth
+                if seen.any():
+                    occ[seen] = bg[seen]
+                    behind[seen] = np.inf
         return occ, behind
 
     def _motion_factor(self, gaze_w: NDArray, raw_dt: float) -> float:

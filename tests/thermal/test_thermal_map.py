@@ -335,3 +335,74 @@ def test_jittered_sampling_brings_a_thin_object_into_the_map():
     near = lambda m: int(np.sum(m.voxels(min_heat=-1)[0][:, 2] < 2.2))
     assert near(still) == 0 and near(moving) > 0
     assert moving.voxels()[1][moving.voxels()[0][:, 2] < 2.2].max() > 0.2  # and it heats like the wall does
+
+
+
+def _walk_in_and_stare(m, targets, *, box, person=(250, 460)):
+    """A static scene -- a wall at 4.5 m, optionally a box face -- seen empty, then the subject (a blob at 1.8 m,
+    u in `person`, head at its top) walks in from the left and, standing, stares 2 s at each target (pixels on the
+    wall) in turn. Returns each target's heat after its stare and his head (camera frame)."""
+    def frame(right=None):
+        f = wall_frame(wall_z=4.5, box=box)
+        if right is not None:
+            f.depth[120:480, max(right - (person[1] - person[0]), 0) : right] = 1.8
+        return f
+
+    t = 0.0
+    for _ in range(20):  # the empty scene: the camera sees the background at every pixel of every sampling phase
+        m.update(frame(), None, t=t)
+        t += 1 / 30
+    w = person[1] - person[0]
+    for right in range(w // 2, person[1], 10):  # tracked as he walks in, looking up at the top of the wall
+        h = pixel_point(right - w / 2, 150, 1.8) + np.array([0.0, 0.0, 0.15])  # his face, behind his front
+        m.update(frame(right), head_looking_at(h, pixel_point(right - w / 2, 10, 4.5)), t=t)
+        t += 1 / 30
+    head = pixel_point((person[0] + person[1]) / 2, 150, 1.8) + np.array([0.0, 0.0, 0.15])
+    heat = []
+    for px in targets:
+        target = pixel_point(*px, 4.5)
+        T = head_looking_at(head, target)
+        u = stare(m, 2.0, 30, T, t0=t, frame=frame(person[1]))
+        assert u.n_body > 0
+        heat.append(heat_at(m, target))
+        t += 2.0 + 1 / 30
+        away = head_looking_at(head, pixel_point((person[0] + person[1]) / 2, 10, 4.5))
+        for _ in range(150):  # he looks up at the top of the wall for a while: the target cools
+            m.update(frame(person[1]), away, t=t)
+            t += 1 / 30
+    return heat, head
+
+
+@pytest.mark.parametrize("background", [True, False])
+def test_a_static_camera_remembers_what_it_saw_behind_the_subject_once_he_stands_in_front(background):
+    # both lines of sight pass behind his body in the image, beyond occlusion_body_reach from his head; the box
+    # face (3.0 m) that hides the second target from him was seen before he stepped in front of it
+    open_px, hidden_px = (225, 300), (470, 300)
+    box = (395, 215, 450, 280, 3.0)
+    m = make_map(occlusion_background=background, max_range=4.0)
+    (h_open, h_hidden), head = _walk_in_and_stare(m, [open_px, hidden_px], box=box)
+    assert np.linalg.norm(pixel_point(*open_px, 4.5) - head) > m.cfg.occlusion_body_reach + 1.0
+    assert h_hidden == 0.0  # behind the box seen earlier: cold
+    if background:
+        assert h_open > 0.5  # through space the camera saw before he stood in front of it
+    else:
+        assert h_open == 0.0  # the reach rule alone blocks it
+
+
+def test_the_remembered_background_is_what_blocks_and_a_moved_camera_forgets_it():
+    # without the box the second target heats: the box (seen only before) is what kept it cold above
+    m = make_map(max_range=4.0)
+    (h_open, h_hidden), _ = _walk_in_and_stare(m, [(225, 300), (470, 300)], box=None)
+    assert h_open > 0.5 and h_hidden > 0.5
+    # a camera that moves between frames has no background: the reach rule applies again
+    m = make_map(max_range=4.0)
+    orig = m.camera_pose
+    n = [0]
+
+    def jittered(frame):
+        n[0] += 1
+        return make_T(np.eye(3), np.array([0.0, 0.0, 1e-4 * (n[0] % 2)])) @ orig(frame)
+
+    m.camera_pose = jittered
+    (h_open,), _ = _walk_in_and_stare(m, [(225, 300)], box=None)
+    assert h_open == 0.0
