@@ -168,6 +168,8 @@ class Workbench:
         if self.source is not None:
             self.source.close()
             self.source = None
+        if self.engine is not None:
+            self.engine.close()
 
     def __enter__(self) -> "Workbench":
         return self.start()
@@ -181,6 +183,8 @@ class Workbench:
         old = self.source
         self.source = src
         self.source_uri = src.uri if isinstance(source, FrameSource) else str(source)
+        if self.engine is not None:
+            self.engine.close()  # the old engine's OOI threads
         self.engine = _make_engine(self.live.config())
         self.playback = Playback(frame_count=None if src.is_live else src.frame_count, fps=src.fps or 30.0,
                                  seekable=src.seekable, loop=True)

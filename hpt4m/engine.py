@@ -89,6 +89,18 @@ class Engine:
         with self._lock:
             self.thermal.reset()
 
+    def close(self) -> None:
+        """Stop the OOI stage's worker threads. Call before the process exits: a thread still inside
+        onnxruntime/Open3D at interpreter shutdown aborts the process ("terminate called ...")."""
+        if hasattr(self.ooi, "close"):
+            self.ooi.close()
+
+    def __enter__(self) -> "Engine":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
     def reset(self) -> None:
         """Forget heat and tracker state (a new source, a seek)."""
         with self._lock:

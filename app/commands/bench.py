@@ -40,17 +40,20 @@ def run(args) -> int:
             if len(frames) >= n:
                 break
     engine = Engine(cfg)
-    bar = tqdm(total=len(frames), file=sys.stderr, unit="frame", desc="bench")
-    res = bench_engine(engine, frames, warmup=args.warmup, progress=lambda: bar.update(1))
-    bar.close()
-    res["source"] = args.source
-    res["resolution"] = f"{frames[0].intrinsics.width}x{frames[0].intrinsics.height}" if frames else None
-    text = json.dumps(res, indent=2)
-    if args.json_out:
-        Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json_out).write_text(text)
-    for k, v in res["stages_ms"].items():
-        if v:
-            print(f"{k:22s} median {v['median']:7.2f} ms   p95 {v['p95']:7.2f} ms")
-    print(f"pipeline {res['pipeline_fps']:.1f} fps (median total)" if res["pipeline_fps"] else "no timed frames")
+    try:
+        bar = tqdm(total=len(frames), file=sys.stderr, unit="frame", desc="bench")
+        res = bench_engine(engine, frames, warmup=args.warmup, progress=lambda: bar.update(1))
+        bar.close()
+        res["source"] = args.source
+        res["resolution"] = f"{frames[0].intrinsics.width}x{frames[0].intrinsics.height}" if frames else None
+        text = json.dumps(res, indent=2)
+        if args.json_out:
+            Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json_out).write_text(text)
+        for k, v in res["stages_ms"].items():
+            if v:
+                print(f"{k:22s} median {v['median']:7.2f} ms   p95 {v['p95']:7.2f} ms")
+        print(f"pipeline {res['pipeline_fps']:.1f} fps (median total)" if res["pipeline_fps"] else "no timed frames")
+    finally:
+        engine.close()  # join the OOI threads before exit
     return 0

@@ -47,51 +47,54 @@ def run(args) -> int:
     (out / "rois").mkdir(parents=True, exist_ok=True)
     save_config(cfg, out / "config.yaml")
     engine = Engine(cfg)
-    stages = ("track", "thermal", "rois", "ooi", "total")
-    n, n_pose, last = 0, 0, None
-    tot = {k: 0.0 for k in stages}
-    with open_source(args.source, **source_options(args)) as src, open(out / "frames.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["index", "timestamp", "tracked", "reason", "x", "y", "z", "qw", "qx", "qy", "qz", "confidence",
-                    "warm_voxels", "rois", "motion_factor"] + [f"{k}_ms" for k in stages])
-        total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
-        for f in tqdm(src, total=total, file=sys.stderr, unit="frame", desc="process"):
-            if args.frames and n >= args.frames:
-                break
-            r = engine.step(f)
-            n += 1
-            p = r.pose
-            pose_cols = [""] * 8
-            if p is not None:
-                n_pose += 1
-                q = R_to_quat(p.T_camera_head[:3, :3])
-                pose_cols = [*np.round(p.T_camera_head[:3, 3], 5), *np.round(q, 6), round(p.confidence, 4)]
-            w.writerow([f.index, f"{f.timestamp:.6f}", int(p is not None), r.track.reason, *pose_cols, len(r.voxel_heat),
-                        len(r.rois), round(r.motion_factor, 3)] + [f"{r.timings_ms.get(k, 0.0):.3f}" for k in stages])
-            for k in stages:
-                tot[k] += r.timings_ms.get(k, 0.0)
-            if args.crops_every and f.index % args.crops_every == 0:
-                _save_crops(out / "rois", f, r, roi_crop, cv2)
-            last = r
-    if last is not None:
-        _save_crops(out / "rois", last.frame, last, roi_crop, cv2)
-        img = thermal_overlay(last.frame.color, last.frame.intrinsics, last.T_world_camera, last.voxel_centres,
-                              last.voxel_heat, voxel_size=cfg.thermal.voxel_size, rois=last.rois)
-        cv2.imwrite(str(out / "overlay_last.png"), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
-    centres, heat, colors = engine.thermal.voxels(min_heat=-1.0)  # every voxel: cold ones keep their camera colour
-    write_thermal_ply(out / "thermal.ply", centres, colors, heat)
-    summary = {
-        "source": args.source, "frames": n, "pose_rate": n_pose / max(n, 1), "voxels": int(len(heat)),
-        "warm_voxels": int((heat > 0).sum()), "max_heat": float(heat.max()) if len(heat) else 0.0,
-        "mean_ms": {k: v / max(n, 1) for k, v in tot.items()},
-        "rois_last_frame": [{"box": list(r.box), "total_heat": r.total_heat, "n_voxels": r.n_voxels,
-                             "centroid_world": [float(x) for x in r.centroid_world]} for r in (last.rois if last else [])],
-        "files": ["frames.csv", "thermal.ply", "rois/", "overlay_last.png", "config.yaml"],
-    }
-    for hook in EXTRA_WRITERS:
-        hook(out, engine, summary)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    print(f"processed {n} frames -> {out} ({summary['warm_voxels']} warm voxels, pose {100 * summary['pose_rate']:.0f}% of frames)")
+    try:
+        stages = ("track", "thermal", "rois", "ooi", "total")
+        n, n_pose, last = 0, 0, None
+        tot = {k: 0.0 for k in stages}
+        with open_source(args.source, **source_options(args)) as src, open(out / "frames.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["index", "timestamp", "tracked", "reason", "x", "y", "z", "qw", "qx", "qy", "qz", "confidence",
+                        "warm_voxels", "rois", "motion_factor"] + [f"{k}_ms" for k in stages])
+            total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
+            for f in tqdm(src, total=total, file=sys.stderr, unit="frame", desc="process"):
+                if args.frames and n >= args.frames:
+                    break
+                r = engine.step(f)
+                n += 1
+                p = r.pose
+                pose_cols = [""] * 8
+                if p is not None:
+                    n_pose += 1
+                    q = R_to_quat(p.T_camera_head[:3, :3])
+                    pose_cols = [*np.round(p.T_camera_head[:3, 3], 5), *np.round(q, 6), round(p.confidence, 4)]
+                w.writerow([f.index, f"{f.timestamp:.6f}", int(p is not None), r.track.reason, *pose_cols, len(r.voxel_heat),
+                            len(r.rois), round(r.motion_factor, 3)] + [f"{r.timings_ms.get(k, 0.0):.3f}" for k in stages])
+                for k in stages:
+                    tot[k] += r.timings_ms.get(k, 0.0)
+                if args.crops_every and f.index % args.crops_every == 0:
+                    _save_crops(out / "rois", f, r, roi_crop, cv2)
+                last = r
+        if last is not None:
+            _save_crops(out / "rois", last.frame, last, roi_crop, cv2)
+            img = thermal_overlay(last.frame.color, last.frame.intrinsics, last.T_world_camera, last.voxel_centres,
+                                  last.voxel_heat, voxel_size=cfg.thermal.voxel_size, rois=last.rois)
+            cv2.imwrite(str(out / "overlay_last.png"), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+        centres, heat, colors = engine.thermal.voxels(min_heat=-1.0)  # every voxel: cold ones keep their camera colour
+        write_thermal_ply(out / "thermal.ply", centres, colors, heat)
+        summary = {
+            "source": args.source, "frames": n, "pose_rate": n_pose / max(n, 1), "voxels": int(len(heat)),
+            "warm_voxels": int((heat > 0).sum()), "max_heat": float(heat.max()) if len(heat) else 0.0,
+            "mean_ms": {k: v / max(n, 1) for k, v in tot.items()},
+            "rois_last_frame": [{"box": list(r.box), "total_heat": r.total_heat, "n_voxels": r.n_voxels,
+                                 "centroid_world": [float(x) for x in r.centroid_world]} for r in (last.rois if last else [])],
+            "files": ["frames.csv", "thermal.ply", "rois/", "overlay_last.png", "config.yaml"],
+        }
+        for hook in EXTRA_WRITERS:
+            hook(out, engine, summary)
+        (out / "summary.json").write_text(json.dumps(summary, indent=2))
+        print(f"processed {n} frames -> {out} ({summary['warm_voxels']} warm voxels, pose {100 * summary['pose_rate']:.0f}% of frames)")
+    finally:
+        engine.close()  # join the OOI threads before exit
     return 0
 
 
