@@ -27,3 +27,14 @@ def source_options(args: argparse.Namespace) -> dict:
 
 def config_from_args(args: argparse.Namespace) -> Config:
     return load_config(getattr(args, "config", None))
+
+
+def add_ooi_eval_arguments(p: argparse.ArgumentParser) -> None:
+    """Options shared by `eval search` and `eval clustered`."""
+    add_source_arguments(p)
+    p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
+    p.add_argument("--frames", type=int, help="only the first N frames")
+    p.add_argument("--step", type=int, default=1, help="process every N-th frame (seeking sources; default 1)")
+    p.add_argument("--pose", choices=("tracked", "truth"), help="override thermal.pose (truth: mapping without tracking errors)")
+    p.add_argument("--model", help="override ooi.model (an ONNX model with its .yaml card)")
+    p.add_argument("--width", type=int, help="synthetic sources: render at this width (height keeps 4:3)")

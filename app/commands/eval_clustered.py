@@ -13,26 +13,20 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import add_source_arguments, config_from_args, source_options
+from .common import add_ooi_eval_arguments, config_from_args, source_options
 
 HELP = "clustered OOIs vs ground truth: slice search / 100% slice / instant ROI accuracy, Table 1"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    add_source_arguments(p)
-    p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
-    p.add_argument("--frames", type=int, help="only the first N frames")
-    p.add_argument("--step", type=int, default=1, help="process every N-th frame (seeking sources; default 1)")
-    p.add_argument("--pose", choices=("tracked", "truth"), help="override thermal.pose")
+    add_ooi_eval_arguments(p)
     p.add_argument("--classifier", choices=("classic", "onnx"), default="onnx", help="classifier (default onnx)")
-    p.add_argument("--model", help="override ooi.model (an ONNX model with its .yaml card)")
     p.add_argument("--every", type=int, default=5, help="sample every N-th frame of a dwell (default 5)")
     p.add_argument("--settle", type=float, default=1.5, help="skip this long at the start of each dwell (s, default 1.5)")
     p.add_argument("--min-dwell", type=float, default=2.0, help="shortest episode (s, default 2)")
     p.add_argument("--no-mask", action="store_true", help="classify whole ROI boxes (no greying outside the cluster)")
     p.add_argument("--reset-each-dwell", action="store_true",
                    help="diagnostic: forget the heat whenever the subject turns to a new object")
-    p.add_argument("--width", type=int, help="synthetic sources: render at this width (height keeps 4:3)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -13,23 +13,17 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import add_source_arguments, config_from_args, source_options
+from .common import add_ooi_eval_arguments, config_from_args, source_options
 
 HELP = "search mission vs ground truth: OOI type, discovery precision / recall, hidden object flagged"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    add_source_arguments(p)
-    p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
-    p.add_argument("--frames", type=int, help="only the first N frames")
-    p.add_argument("--step", type=int, default=1, help="process every N-th frame (seeking sources; default 1)")
-    p.add_argument("--pose", choices=("tracked", "truth"), help="override thermal.pose (truth: mapping without tracking errors)")
+    add_ooi_eval_arguments(p)
     p.add_argument("--classifier", choices=("classic", "onnx"), help="override ooi.classifier")
-    p.add_argument("--model", help="override ooi.model (an ONNX model with its .yaml card)")
     p.add_argument("--max-range", type=float, metavar="M",
                    help="synthetic sources: override the scene's sensor depth range (metres); camera.depth_max "
                         "follows the sensor range either way")
-    p.add_argument("--width", type=int, help="synthetic sources: render at this width (height keeps 4:3)")
     p.add_argument("--dwell", type=float, default=1.0, help="truth dwell time that counts as a discovery (s, default 1)")
 
 
