@@ -17,7 +17,7 @@ from typing import Any, Optional, Union
 
 import numpy as np
 
-from hpt4m.config import CONFIG_DIR, REPO_ROOT, SCENES_DIR, save_config
+from hpt4m.config import SCENES_DIR, save_config
 from hpt4m.display import (
     EventLog,
     LiveParams,
@@ -124,7 +124,6 @@ class Workbench:
     def start(self) -> "Workbench":
         import viser
 
-        from app import panels  # noqa: F401
         from app.panels import actions, camera, display, engine, playback, status
         from app.scene import SceneView
 
@@ -459,8 +458,3 @@ class Workbench:
         self.updates_sent += 1
         self._ui_rate.tick()
         self.update_rate = self._ui_rate.rate()
-
-
-def repo_paths() -> dict:
-    """Where the workbench looks for things (for `serve --help`)."""
-    return {"repo": REPO_ROOT, "configs": CONFIG_DIR, "scenes": SCENES_DIR}

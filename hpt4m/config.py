@@ -293,10 +293,6 @@ class Config:
 # ---------------------------------------------------------------- validation
 
 
-def _type_name(tp: Any) -> str:
-    return getattr(tp, "__name__", str(tp)).replace("typing.", "")
-
-
 def _check_value(value: Any, tp: Any, where: str) -> Any:
     """Coerce/validate one YAML value against a type annotation; raise ConfigError naming `where`."""
     origin = typing.get_origin(tp)

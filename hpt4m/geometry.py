@@ -135,28 +135,6 @@ def kabsch(model: NDArray, observed: NDArray, weights: NDArray | None = None) ->
     return R, t, rms
 
 
-def pixel_grid(intr: Intrinsics) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-    """Normalised ray coordinates ((H, W) x/z, (H, W) y/z) of every pixel; cache it per camera."""
-    u = (np.arange(intr.width, dtype=np.float32) - intr.cx) / intr.fx
-    v = (np.arange(intr.height, dtype=np.float32) - intr.cy) / intr.fy
-    return np.broadcast_to(u[None, :], (intr.height, intr.width)), np.broadcast_to(v[:, None], (intr.height, intr.width))
-
-
-def unproject_depth(depth: NDArray, intr: Intrinsics, *, stride: int = 1) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
-    """Back-project a depth image to camera-frame points.
-
-    depth: (H, W) float32 metres, 0 = no return. Returns ((H', W', 3) float32 points,
-    (H', W') bool valid mask) where H' = ceil(H / stride); invalid points are 0.
-    """
-    gx, gy = pixel_grid(intr)
-    d = depth[::stride, ::stride]
-    gx, gy = gx[::stride, ::stride], gy[::stride, ::stride]
-    valid = np.isfinite(d) & (d > 0)
-    d = np.where(valid, d, 0).astype(np.float32)
-    pts = np.stack([gx * d, gy * d, d], axis=-1)
-    return pts, valid
-
-
 def unproject_pixels(uv: NDArray, z: NDArray, intr: Intrinsics) -> NDArray[np.float64]:
     """(N, 2) pixels (u, v) at depths (N,) metres -> (N, 3) camera-frame points."""
     uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)

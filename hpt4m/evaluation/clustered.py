@@ -130,7 +130,6 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
     t0 = time.perf_counter()
     looking: list[tuple[float, Optional[str]]] = []
     cls_of: dict[str, str] = {}
-    run_start: dict[str, float] = {}
     episodes: list[Episode] = []
     cur: Optional[Episode] = None
     n = 0

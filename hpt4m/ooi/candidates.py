@@ -16,6 +16,7 @@ from typing import Optional
 import numpy as np
 from numpy.typing import NDArray
 
+from ..geometry import transform_points, unproject_pixels
 from ..types import Frame
 from .classify import MIN_CROP_PX, Classifier
 from .slice_search import best_class
@@ -97,9 +98,8 @@ def find_candidates_and_support(
     support = np.zeros(frame.depth.shape, dtype=bool)
     if len(d) < p.cluster_min_points:
         return [], support
-    pc = np.stack([(u - intr.cx) / intr.fx * d, (v - intr.cy) / intr.fy * d, d], axis=1)
     T = np.asarray(T_world_camera, dtype=np.float64)
-    pw = pc @ T[:3, :3].T + T[:3, 3]
+    pw = transform_points(T, unproject_pixels(np.stack([u, v], 1), d, intr))
 
     # voxel averaging; `inv` maps every pixel point to its voxel
     keys = np.floor(pw / p.voxel).astype(np.int64)

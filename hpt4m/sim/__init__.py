@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from typing import Optional
 
-import numpy as np
-
 from ..types import Frame, Intrinsics
 from .render import View, World, camera_pose, render_object_crop
 from .scene import Scene, load_scene, scene_names

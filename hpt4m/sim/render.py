@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from ..geometry import euler_to_R, invert_T, look_at_R, make_T, transform_points
 from ..types import Intrinsics
-from .meshes import Part, body_parts, furniture_parts, helmet_parts, object_parts, room_parts, rgb, box, transform_parts
+from .meshes import Part, body_parts, box, furniture_parts, helmet_parts, object_parts, room_parts, transform_parts
 from .scene import Scene
 from .trajectory import HeadState
 

@@ -24,7 +24,7 @@ import yaml
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
 from . import register_path_kind
-from .base import FrameSource, IndexedFrameSource
+from .base import IndexedFrameSource
 
 log = logging.getLogger(__name__)
 

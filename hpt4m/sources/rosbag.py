@@ -17,7 +17,7 @@ from ..config import Config, save_config
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
 from . import register_path_kind
-from .base import FrameSource, IndexedFrameSource
+from .base import IndexedFrameSource
 
 log = logging.getLogger(__name__)
 

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from ..config import TrackerConfig
 from ..errors import ConfigError
-from ..geometry import rot_z, transform_points
+from ..geometry import rot_z, transform_points, unproject_pixels
 from ..types import Frame, HeadPose, TrackResult
 from .base import Tracker
 from .filter import PoseFilter
@@ -155,7 +155,7 @@ def _plane_normal(frame: Frame, quad: NDArray) -> Optional[NDArray[np.float64]]:
         return None
     intr = frame.intrinsics
     z = frame.depth[vi, ui].astype(np.float64)
-    P = np.stack([(ui - intr.cx) / intr.fx * z, (vi - intr.cy) / intr.fy * z, z], 1)
+    P = unproject_pixels(np.stack([ui, vi], 1), z, intr)
     P -= P.mean(0)
     _, sv, Vt = np.linalg.svd(P, full_matrices=False)
     if sv[1] < 1e-6:

@@ -44,12 +44,6 @@ class _Attempt:
         self.n_used = 0
 
 
-def _median_hsv(hsv: NDArray[np.uint8], sel: NDArray[np.bool_]) -> Optional[NDArray[np.float64]]:
-    if sel.sum() < 5:
-        return None
-    return np.median(hsv[sel].reshape(-1, 3).astype(np.float64), axis=0)
-
-
 def _loose(rng: tuple, hue_pad: float) -> tuple[NDArray, NDArray]:
     """A colour range widened (hue by hue_pad, saturation/value floors halved) so that a ball the
     detector's range missed still shows in it: absence in the loose range is absence indeed."""

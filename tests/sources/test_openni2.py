@@ -92,7 +92,7 @@ def recorded(tmp_path_factory):
     """A .oni of N_REC Dummy frames plus the live frames the device delivered while recording (live.npz)."""
     d = tmp_path_factory.mktemp("oni")
     oni, live = d / "dummy.oni", d / "live.npz"
-    r = py(f"""
+    code = f"""
 import os
 import numpy as np
 from pathlib import Path
@@ -101,9 +101,16 @@ frames = record_oni('Dummy', Path({str(oni)!r}), {N_REC})
 np.savez({str(live)!r}, ts=np.array([f[0] for f in frames]), depth=np.stack([f[1] for f in frames]),
          color=np.stack([f[2] for f in frames]))
 os._exit(0)
-""")
-    assert r.returncode == 0, r.stderr
-    return oni, live
+"""
+    # OpenNI2's own library now and then crashes while recording (seen about once in ten full-suite runs, never
+    # in our code); the recording is made again once, and a second failure fails the fixture with both reports.
+    errors = []
+    for _ in range(2):
+        r = py(code)
+        if r.returncode == 0:
+            return oni, live
+        errors.append(f"exit {r.returncode}: {r.stderr[-2000:]}")
+    raise AssertionError("recording the Dummy device failed twice:\n" + "\n".join(errors))
 
 
 def test_oni_playback_matches_live_frames(recorded):
