@@ -180,6 +180,10 @@ class ThermalConfig:
     occlusion_surface_gap: float = param(0.1, "First-surface test from the head: a voxel more than this behind the "
                                          "nearest map surface along its line of sight is hidden (larger spares an object's "
                                          "base from the table top just in front of it).", min=0.0, max=2.0, unit="m")
+    occlusion_backface: float = param(0.0, "Back-face test: a voxel whose mean surface normal (from the depth image, "
+                                      "averaged over frames) makes a cosine below this with the direction to the head "
+                                      "faces away from him and gets no heat (the far face of a box, the back of a bottle "
+                                      "the camera sees from the side); -1 turns the test off.", min=-1.0, max=1.0)
     occlusion_body_reach: float = param(1.5, "Behind the subject's own body (as the camera sees it) space counts as "
                                         "free only within this distance of his head (what lies right in front of his "
                                         "face); farther the camera has not looked there, and a line of sight through it "

@@ -13,6 +13,7 @@ from ..errors import FrameError
 from ..geometry import invert_T
 from ..types import Frame, Intrinsics
 from .envelope import envelope_weights
+from .normals import facing, grid_normals
 from .occlusion import first_surface, nearest_blob, visible_from
 from .palette import colorize
 from .slicing import ROI, SliceView
@@ -231,6 +232,11 @@ class ThermalMap:
             ta = rx * gn[0] + ry * gn[1] + rz * gn[2]
             rr = np.float32(cfg.envelope_diameter / 2 + pad)
             pi = np.flatnonzero((ta > -pad) & (ta <= cfg.max_range + pad) & (rx * rx + ry * ry + rz * rz - ta * ta <= rr * rr))
+            if cfg.occlusion == "visibility" and cfg.occlusion_backface > -1 and len(pi):
+                # surface normals of the envelope's points, summed into their voxels (the back-face test below)
+                dgrid = np.where(valid, d, np.float32(0)).astype(np.float32).reshape(gshape)
+                n_c = grid_normals(dgrid, gx.reshape(gshape), gy.reshape(gshape), sel[pi], spacing=s / intr.fx)
+                st.add_normals(slots[pi], n_c if identity else n_c @ T_wc[:3, :3].T.astype(np.float32))
             obs, first = np.unique(slots[pi], return_index=True)
             rep = pi[first]
             inside, w_obs = envelope_weights(st.points(obs), head_w, gaze_w, **env_kw)
@@ -246,6 +252,12 @@ class ThermalMap:
             cand = np.concatenate([obs, un])
             cw = np.concatenate([w_obs, w_un])
             n_env = len(cand)
+            if len(cand) and cfg.occlusion == "visibility" and cfg.occlusion_backface > -1:
+                # a surface facing away from the head is hidden from it (the far face of a box the camera sees)
+                front = facing(st.normals(cand), st.points(cand), head_w) >= np.float32(cfg.occlusion_backface)
+                nb = len(obs)
+                obs, rep, un = obs[front[:nb]], rep[front[:nb]], un[front[nb:]]
+                cand, cw = cand[front], cw[front]
             if len(cand):
                 if cfg.occlusion == "visibility":
                     if T_cw is None:

@@ -136,6 +136,7 @@ class VoxelStore:
         self.sum_y = np.zeros(capacity, dtype=np.float32)
         self.sum_z = np.zeros(capacity, dtype=np.float32)
         self.count = np.zeros(capacity, dtype=np.float32)
+        self.normal_sum = np.zeros((capacity, 3), dtype=np.float32)  # summed unit surface normals (world), 0: unknown
 
     def points(self, slots: NDArray) -> NDArray[np.float32]:
         """(N, 3) mean observed point of the voxels in `slots` (N,), metres (the grid centre where none was observed)."""
@@ -143,6 +144,26 @@ class VoxelStore:
         n = np.maximum(self.count[slots], np.float32(1.0))
         off = np.stack([self.sum_x[slots] / n, self.sum_y[slots] / n, self.sum_z[slots] / n], axis=1)
         return self.centres[slots] + off
+
+    NORMAL_CAP = 256.0  # a voxel's normal sum halves past this length: recent observations keep their say
+
+    def add_normals(self, slots: NDArray, normals: NDArray) -> None:
+        """Add unit normals (M, 3) (zero rows: unknown, they add nothing) to the voxels in `slots` (M,)."""
+        slots = np.asarray(slots, dtype=np.intp)
+        if len(slots) == 0:
+            return
+        nrm = np.asarray(normals, dtype=np.float32)
+        u, inv = np.unique(slots, return_inverse=True)  # sum per voxel first: touches only those rows
+        add = np.stack([np.bincount(inv, weights=nrm[:, k], minlength=len(u)) for k in range(3)], axis=1)
+        self.normal_sum[u] += add.astype(np.float32)
+        big = u[np.einsum("ij,ij->i", self.normal_sum[u], self.normal_sum[u]) > self.NORMAL_CAP**2]
+        self.normal_sum[big] *= np.float32(0.5)
+
+    def normals(self, slots: NDArray) -> NDArray[np.float32]:
+        """(N, 3) mean unit surface normal (world) of the voxels in `slots`; zeros where none was observed."""
+        s = self.normal_sum[np.asarray(slots, dtype=np.intp)]
+        n = np.linalg.norm(s, axis=1, keepdims=True)
+        return np.where(n > 1e-6, s / np.maximum(n, 1e-6), 0.0).astype(np.float32)
 
     def __len__(self) -> int:
         return self.n
@@ -201,13 +222,13 @@ class VoxelStore:
             while capacity < 2 * len(keep):
                 capacity *= 2
         old = (self.keys[keep], self.heat[keep], self.color[keep], self.last_seen[keep], self.centres[keep],
-               self.sum_x[keep], self.sum_y[keep], self.sum_z[keep], self.count[keep])
+               self.sum_x[keep], self.sum_y[keep], self.sum_z[keep], self.count[keep], self.normal_sum[keep])
         self.epoch += 1
         self._alloc(capacity)
         self.n = 0
         s = self._insert_new(old[0])
         (self.heat[s], self.color[s], self.last_seen[s], self.centres[s], self.sum_x[s], self.sum_y[s], self.sum_z[s],
-         self.count[s]) = old[1:]
+         self.count[s], self.normal_sum[s]) = old[1:]
 
     def integrate(self, keys: NDArray, color: NDArray, t: float, known: Optional[NDArray] = None,
                   xyz: Optional[tuple[NDArray, NDArray, NDArray]] = None) -> tuple[NDArray[np.intp], bool]:
@@ -243,6 +264,7 @@ class VoxelStore:
             self.heat[ns] = 0.0
             self.centres[ns] = keys_to_centres(new, self.voxel_size).astype(np.float32)
             self.sum_x[ns] = self.sum_y[ns] = self.sum_z[ns] = self.count[ns] = 0.0
+            self.normal_sum[ns] = 0.0
             idx[missing] = ns[np.searchsorted(new, keys[missing])]
         if xyz is not None and len(idx):
             # offsets from the cell centre, from the coordinates themselves (no gather of the centres)
