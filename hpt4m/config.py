@@ -184,6 +184,10 @@ class ThermalConfig:
                                       "averaged over frames) makes a cosine below this with the direction to the head "
                                       "faces away from him and gets no heat (the far face of a box, the back of a bottle "
                                       "the camera sees from the side); -1 turns the test off.", min=-1.0, max=1.0)
+    occlusion_backface_core: float = param(0.15, "The back-face test spares voxels within this distance of the gaze "
+                                           "line: there a back face is the far side of the fixated object itself (the "
+                                           "camera may see nothing else of it when the subject faces the camera), and "
+                                           "attention takes in the object whole. 0: no exception.", min=0.0, max=1.0, unit="m")
     occlusion_body_reach: float = param(1.5, "Behind the subject's own body (as the camera sees it) space counts as "
                                         "free only within this distance of his head (what lies right in front of his "
                                         "face); farther the camera has not looked there, and a line of sight through it "

@@ -253,8 +253,16 @@ class ThermalMap:
             cw = np.concatenate([w_obs, w_un])
             n_env = len(cand)
             if len(cand) and cfg.occlusion == "visibility" and cfg.occlusion_backface > -1:
-                # a surface facing away from the head is hidden from it (the far face of a box the camera sees)
-                front = facing(st.normals(cand), st.points(cand), head_w) >= np.float32(cfg.occlusion_backface)
+                # a surface facing away from the head is hidden from it (the far face of a box the camera sees) --
+                # except in the gaze's core, where it is the far side of the fixated object itself: attention takes
+                # in the object as a whole, and its far side is all the camera may have of it (subject facing camera)
+                pc = st.points(cand)
+                front = facing(st.normals(cand), pc, head_w) >= np.float32(cfg.occlusion_backface)
+                if cfg.occlusion_backface_core > 0 and not front.all():
+                    rel = pc - head_w
+                    along = rel @ gn
+                    core = np.einsum("ij,ij->i", rel, rel) - along * along <= np.float32(cfg.occlusion_backface_core**2)
+                    front |= core
                 nb = len(obs)
                 obs, rep, un = obs[front[:nb]], rep[front[:nb]], un[front[nb:]]
                 cand, cw = cand[front], cw[front]

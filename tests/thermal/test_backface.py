@@ -73,16 +73,21 @@ def floor_frame(t: float, index: int) -> Frame:
     return Frame(color=color, depth=depth.astype(np.float32), intrinsics=INTR, timestamp=t, index=index)
 
 
-def heated_after_stare(head, target, backface: float) -> int:
+def stare_at_floor(head, target, backface: float, core: float = 0.0) -> ThermalMap:
     cfg = Config()
     cfg.thermal.occlusion_backface = backface
+    cfg.thermal.occlusion_backface_core = core
     cfg.thermal.occlusion_margin = 1.0  # the segment test stops short of the floor: only the back-face test is left
     cfg.thermal.body_radius = 0.0
     m = ThermalMap(cfg.thermal, cfg.camera)
     T = head_looking_at(head, target)
     for i in range(31):
         m.update(floor_frame(i / 30, i), T, t=i / 30)
-    return len(m.voxels()[1])
+    return m
+
+
+def heated_after_stare(head, target, backface: float) -> int:
+    return len(stare_at_floor(head, target, backface).voxels()[1])
 
 
 @pytest.mark.parametrize("backface", [0.0, -1.0])
@@ -94,3 +99,12 @@ def test_a_head_under_the_floor_sees_its_back_face_and_heats_nothing_with_the_te
     # the camera sees the floor's upper face; from below, that face points away from the head
     assert heated_after_stare([0, 1.6, 2.0], [0, 1.0, 2.6], -1.0) > 20  # off: x-ray heat through the floor
     assert heated_after_stare([0, 1.6, 2.0], [0, 1.0, 2.6], 0.0) == 0
+
+
+def test_the_gaze_core_keeps_the_fixated_objects_far_side():
+    head, target = np.array([0, 1.6, 2.0]), np.array([0, 1.0, 2.6])
+    pts, heat, _ = stare_at_floor(head, target, 0.0, core=0.1).voxels()
+    g = (target - head) / np.linalg.norm(target - head)
+    rel = pts - head
+    r = np.sqrt(np.maximum(np.einsum("ij,ij->i", rel, rel) - (rel @ g) ** 2, 0))
+    assert len(heat) > 3 and r.max() <= 0.1 + 1e-6  # heat only within the core, none in the periphery
