@@ -353,3 +353,224 @@ def contact_sheet(crops: LabelledCrops, path: Union[str, Path], *, per_class: in
     path.parent.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(path), cv2.cvtColor(np.vstack(rows), cv2.COLOR_RGB2BGR))
     return path
+
+
+# ---------------------------------------------------------------- scene crops: random table-top clutter
+
+
+SCENE_IMAGE = (640, 480)  # the scene camera's resolution and field of view (an Xtion, like the scenes)
+SCENE_FOV = (58.0, 45.0)
+SCENE_MIN_OBJECT_PX = 40  # an object showing fewer pixels gives no crop (hidden or tiny)
+
+
+def random_table(rng: np.random.Generator, room_size) -> "Furniture":
+    """A table of random size and colour in the middle of the room, at a random yaw."""
+    from ..sim.scene import Furniture
+
+    size = [float(rng.uniform(0.6, 1.6)), float(rng.uniform(0.5, 1.0)), float(rng.uniform(0.45, 0.95))]
+    colour = [int(v) for v in _rand_colour(rng)]
+    pos = [room_size[0] / 2, room_size[1] / 2, 0.0]
+    return Furniture(name="table", kind="table", position=pos, yaw_deg=float(rng.uniform(0, 360)), size=size, color=colour)
+
+
+def place_on_table(rng: np.random.Generator, table, classes: list[str], *, spacing=(0.12, 0.35)) -> list[tuple[float, float]]:
+    """World (x, y) of each object: the first anywhere on the top, each next one `spacing` metres from a random
+    earlier one and at least spacing[0] from all (clutter, not a grid); objects that find no room are left out."""
+    from ..geometry import euler_to_R
+
+    R = euler_to_R(np.radians(table.yaw_deg))[:2, :2]
+    half = np.array(table.size[:2]) / 2 - 0.06  # keep bases on the top
+    placed: list[np.ndarray] = []  # table-frame (x, y)
+    for _ in classes:
+        for _try in range(30):
+            if not placed:
+                p = rng.uniform(-half, half)
+            else:
+                a, r = rng.uniform(0, 2 * np.pi), rng.uniform(*spacing)
+                p = placed[int(rng.integers(len(placed)))] + r * np.array([np.cos(a), np.sin(a)])
+            if (np.abs(p) <= half).all() and all(np.linalg.norm(p - q) >= spacing[0] for q in placed):
+                placed.append(p)
+                break
+    centre = np.array(table.position[:2])
+    return [tuple(float(v) for v in centre + R @ p) for p in placed]
+
+
+def random_camera(rng: np.random.Generator, target: np.ndarray, *, distance=(0.7, 3.5), elevation_deg=(10.0, 60.0)):
+    """(position, look_at) of a camera `distance` from `target`, `elevation_deg` above it, at any azimuth,
+    aimed near the target (so the objects fall anywhere in the frame, not only at its centre)."""
+    d, e, a = rng.uniform(*distance), np.radians(rng.uniform(*elevation_deg)), rng.uniform(0, 2 * np.pi)
+    pos = target + d * np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    look = target + rng.normal(0, 0.08 * d, 3)
+    return pos, look
+
+
+def random_table_scene(rng: np.random.Generator, classes: list[str], *, n_objects=(2, 6)):
+    """A Scene: a room, a random table, 2-6 objects of `classes` (drawn by the caller) at random yaws, random
+    lights and ambient, and a random camera looking at the table top; no subject."""
+    from ..sim.scene import PointLight, Room, Scene, SceneCamera, SceneObject
+
+    n = int(rng.integers(n_objects[0], n_objects[1] + 1))
+    picked = [classes[int(i)] for i in rng.integers(len(classes), size=n)]
+    room = Room(size=[9.0, 9.0, 3.0], floor_color=[int(v) for v in _rand_colour(rng)],
+                wall_color=[int(v) for v in _rand_colour(rng)], ceiling_color=[220, 220, 220])
+    table = random_table(rng, room.size)
+    top = table.size[2]
+    spots = place_on_table(rng, table, picked)
+    objects = [SceneObject(name=f"o{i}", cls=c, position=[x, y, top], yaw_deg=float(rng.uniform(0, 360)))
+               for i, (c, (x, y)) in enumerate(zip(picked, spots))]
+    if objects:  # aim at the clutter
+        target = np.array([np.mean([o.position[0] for o in objects]), np.mean([o.position[1] for o in objects]), top + 0.05])
+    else:
+        target = np.array([*table.position[:2], top])
+    pos, look = random_camera(rng, target)
+    room.size[2] = float(max(3.0, pos[2] + 0.4))  # high cameras stay under the ceiling
+    cx, cy = room.size[0] / 2, room.size[1] / 2
+    lights = [PointLight(position=[float(cx + rng.uniform(-2, 2)), float(cy + rng.uniform(-2, 2)), float(rng.uniform(1.8, 2.9))],
+                         intensity=float(rng.uniform(0.15, 0.6))) for _ in range(int(rng.integers(1, 4)))]
+    camera = SceneCamera(position=[float(v) for v in pos], look_at=[float(v) for v in look], width=SCENE_IMAGE[0],
+                         height=SCENE_IMAGE[1], hfov_deg=SCENE_FOV[0], vfov_deg=SCENE_FOV[1])
+    scene = Scene(name="table-clutter", camera=camera, room=room, furniture=[table], objects=objects,
+                  ambient=float(rng.uniform(0.2, 0.5)), lights=lights)
+    scene.subject.body.enabled = False
+    return scene
+
+
+def render_scene_image(scene, rng: np.random.Generator) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
+    """(colour (H, W, 3) uint8 RGB, owner (H, W) int32 object index or < 0) of the scene camera, through the
+    sensor model: colour noise of a random strength and the auto-exposure gain settled on this view."""
+    from ..sim.render import View, World, camera_pose
+    from ..sim.sensor import metered_brightness, sense_color
+    from ..types import Intrinsics
+
+    c = scene.camera
+    view = View(World(scene), camera_pose(scene), Intrinsics.from_fov(c.width, c.height, c.hfov_deg, c.vfov_deg))
+    out = view.render(None, [])
+    iris = scene.sensor.iris
+    gain = float(np.clip(rng.uniform(0.35, 0.5) / max(metered_brightness(out.radiance), 1e-3), iris.min_gain, iris.max_gain))
+    scene.sensor.color_noise.sigma = float(rng.uniform(1.0, 6.0))
+    color = sense_color(out, scene.sensor, int(rng.integers(1 << 30)), gain)
+    return color, out.owner
+
+
+def padded_box(box, rng: np.random.Generator, shape, *, pad=(0.0, 0.6), jitter: float = 0.15) -> tuple[int, int, int, int]:
+    """(u0, v0, u1, v1) of `box` grown by a random 0-60 % of its size and shifted up to `jitter` of it, clipped."""
+    u0, v0, u1, v1 = box
+    w, h = u1 - u0, v1 - v0
+    p = rng.uniform(*pad)
+    cu = (u0 + u1) / 2 + rng.uniform(-jitter, jitter) * w
+    cv = (v0 + v1) / 2 + rng.uniform(-jitter, jitter) * h
+    hw = max(w * (1 + p) / 2, MIN_CROP_PX)
+    hh = max(h * (1 + p) / 2, MIN_CROP_PX)
+    H, W = shape[:2]
+    return (int(max(cu - hw, 0)), int(max(cv - hh, 0)), int(min(np.ceil(cu + hw), W)), int(min(np.ceil(cv + hh), H)))
+
+
+def grey_outside_object(crop: NDArray[np.uint8], obj: NDArray[np.bool_], rng: np.random.Generator) -> NDArray[np.uint8]:
+    """Grey (MASK_GREY) outside the object's pixels dilated by a random amount, sometimes joined by a blob
+    round it: the runtime mask is the hot cluster, which covers the object and spills onto its surroundings."""
+    h, w = obj.shape
+    r = int(rng.uniform(0, 0.25) * max(h, w))
+    m = obj.astype(np.uint8)
+    if r > 0:
+        m = cv2.dilate(m, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1)))
+    if rng.uniform() < 0.4:
+        vs, us = np.nonzero(obj)
+        centre = (int(us.mean()), int(vs.mean()))
+        axes = (int(rng.uniform(0.3, 0.6) * w), int(rng.uniform(0.3, 0.6) * h))
+        cv2.ellipse(m, centre, axes, rng.uniform(0, 180), 0, 360, 1, -1)
+    out = crop.copy()
+    out[m == 0] = MASK_GREY
+    return out
+
+
+def object_crops(color: NDArray[np.uint8], owner: NDArray[np.int32], scene, rng: np.random.Generator, *,
+                 mask_share: float = 0.3) -> list[tuple[NDArray[np.uint8], str]]:
+    """(crop, class) for each object showing at least SCENE_MIN_OBJECT_PX pixels: its visible box, padded and
+    jittered (neighbours intrude as they do in ROI boxes), greyed outside a dilated object mask in `mask_share`."""
+    out = []
+    for i, o in enumerate(scene.objects):
+        vs, us = np.nonzero(owner == i)
+        if len(vs) < SCENE_MIN_OBJECT_PX:
+            continue
+        u0, v0, u1, v1 = padded_box((us.min(), vs.min(), us.max() + 1, vs.max() + 1), rng, color.shape)
+        if min(u1 - u0, v1 - v0) < MIN_CROP_PX:
+            continue
+        crop = color[v0:v1, u0:u1]
+        if rng.uniform() < mask_share:
+            crop = grey_outside_object(crop, owner[v0:v1, u0:u1] == i, rng)
+        out.append((np.ascontiguousarray(crop), o.cls))
+    return out
+
+
+def background_crop(color: NDArray[np.uint8], owner: NDArray[np.int32], rng: np.random.Generator, *,
+                    tries: int = 20, max_object_share: float = 0.1) -> Optional[NDArray[np.uint8]]:
+    """A box on the table, floor or wall holding no object's centre and few object pixels; None if none found."""
+    H, W = owner.shape
+    ids = [i for i in np.unique(owner) if i >= 0]
+    centres = [np.argwhere(owner == i).mean(0) for i in ids]  # (v, u)
+    anchors = np.argwhere(owner == -1)  # room and table pixels
+    for _ in range(tries):
+        side = rng.uniform(24, 160)
+        w, h = int(side * rng.uniform(0.75, 1.33)), int(side)
+        v, u = anchors[int(rng.integers(len(anchors)))] if len(anchors) else (rng.integers(H), rng.integers(W))
+        u0, v0 = int(np.clip(u - w // 2, 0, max(W - w, 0))), int(np.clip(v - h // 2, 0, max(H - h, 0)))
+        u1, v1 = min(u0 + w, W), min(v0 + h, H)
+        if any(v0 <= c[0] < v1 and u0 <= c[1] < u1 for c in centres):
+            continue
+        if (owner[v0:v1, u0:u1] >= 0).mean() > max_object_share:
+            continue
+        return color[v0:v1, u0:u1].copy()
+    return None
+
+
+def scene_crops(n_per_class: int, *, seed: int = 0, classes: Optional[list[str]] = None, camera_share: float = 0.3,
+                log=None) -> LabelledCrops:
+    """n_per_class crops of each object class and of `background`, cut from camera images of random table-top
+    clutter rendered by the simulator (hpt4m.sim World/View + sensor model), as the slice search cuts its ROIs.
+
+    Each scene: a random table (size, colour, yaw) in a room of random colours, 2-6 objects 12-35 cm apart at
+    random yaws, 1-3 random lights, ambient 0.2-0.5, a camera 0.7-3.5 m away at 10-60 deg elevation and any
+    azimuth, colour noise and auto-exposure. Object classes are drawn favouring the ones still short of
+    n_per_class; crops beyond n_per_class are dropped. camera_share: crops also put through `camera_effects`.
+    """
+    if not isinstance(n_per_class, (int, np.integer)) or n_per_class < 0:
+        raise ConfigError(f"scene crops per class must be an integer >= 0, got {n_per_class!r}")
+    objs = list(classes) if classes is not None else object_classes()
+    unknown = [c for c in objs if c not in object_classes()]
+    if unknown or not objs:
+        raise ConfigError(f"scene crops: classes must be simulator object classes ({', '.join(object_classes())}), "
+                          f"got {objs!r}")
+    all_classes = objs + [BACKGROUND]
+    rng = np.random.default_rng(seed)
+    got: dict[str, list] = {c: [] for c in all_classes}
+    n_scenes = 0
+    while any(len(v) < n_per_class for v in got.values()):
+        short = [c for c in objs if len(got[c]) < n_per_class] or objs
+        scene = random_table_scene(rng, short)
+        color, owner = render_scene_image(scene, rng)
+        n_scenes += 1
+        crops = object_crops(color, owner, scene, rng)
+        bg = background_crop(color, owner, rng)
+        if bg is not None:
+            crops.append((bg, BACKGROUND))
+        for crop, c in crops:
+            if len(got[c]) < n_per_class:
+                got[c].append(camera_effects(crop, rng) if rng.uniform() < camera_share else crop)
+        if log is not None and n_scenes % 100 == 0:
+            log(f"scene crops: {n_scenes} scenes, {sum(map(len, got.values()))} crops")
+        if n_scenes > 50 * max(n_per_class, 1) * len(all_classes):  # a scene gives ~4 crops; this means a bug
+            raise RuntimeError(f"scene crops: {n_scenes} scenes gave only {({c: len(v) for c, v in got.items()})}")
+    images, labels = [], []
+    for k in range(n_per_class):  # interleaved like synthetic_crops
+        for i, c in enumerate(all_classes):
+            images.append(got[c][k])
+            labels.append(i)
+    desc = {"scene": {
+        "per_class": int(n_per_class), "seed": int(seed), "scenes": n_scenes,
+        "renderer": "hpt4m.sim.render World/View (RaycastingScene) + hpt4m.sim.sensor colour noise and auto-exposure",
+        "randomised": "table size/colour/yaw, room colours, 2-6 objects 12-35 cm apart (random classes and yaws), "
+                      "1-3 lights and ambient, camera 0.7-3.5 m at 10-60 deg elevation and any azimuth, box padding "
+                      "0-60 % and jitter (neighbours intrude), greying outside a dilated object mask, camera effects",
+        "image_px": list(SCENE_IMAGE), "fov_deg": list(SCENE_FOV),
+    }}
+    return LabelledCrops(images, np.array(labels, np.int64), all_classes, desc)
