@@ -17,10 +17,16 @@ def add_arguments(p) -> None:
     p.add_argument("--data", metavar="DIR", help="photo folder DIR/CLASS/*.jpg|png (alone, or mixed with --synthetic)")
     p.add_argument("--synthetic", metavar="N_PER_CLASS", type=int, default=None,
                    help=f"simulator crops per class (default {DEFAULT_SYNTHETIC} without --data, 0 with it)")
+    p.add_argument("--scene-per-class", metavar="N", type=int, default=0,
+                   help="crops per class cut from simulator camera images of random table-top clutter (objects on a "
+                        "table seen from 0.7-3.5 m, neighbours in the box), like the slice search's ROI crops (default 0)")
     p.add_argument("--backdrops", metavar="DIR", help="room photos (any depth under DIR) used as the background of half "
                    "the synthetic crops, to look more like a real camera")
     p.add_argument("--out", default=DEFAULT_MODEL, help=f"model file to write (default {DEFAULT_MODEL}); the card goes next to it")
     p.add_argument("--epochs", type=int, default=200, help="epochs of head training on the precomputed features (default 200)")
+    p.add_argument("--tune-blocks", type=int, default=0, metavar="K", help="also fine-tune the backbone's last K blocks "
+                   "(0..4) and its head conv on cached trunk outputs (default 0: frozen backbone, linear head)")
+    p.add_argument("--tune-epochs", type=int, default=12, help="epochs of fine-tuning with --tune-blocks > 0 (default 12)")
     p.add_argument("--seed", type=int, default=0, help="random seed of data, split and training (default 0)")
     p.add_argument("--input-size", type=int, default=192, help="network input side in pixels (default 192: ROI crops are "
                    "rarely bigger, and five crops classify well within 50 ms on two cores)")
@@ -34,11 +40,13 @@ def run(args) -> int:
     from hpt4m.ooi.train import train_ooi
 
     synthetic = args.synthetic if args.synthetic is not None else (0 if args.data else DEFAULT_SYNTHETIC)
-    if synthetic < 0 or args.epochs < 1 or not 32 <= args.input_size <= 512:
-        raise ConfigError("--synthetic must be >= 0, --epochs >= 1 and --input-size within 32..512")
+    if synthetic < 0 or args.scene_per_class < 0 or args.epochs < 1 or not 32 <= args.input_size <= 512:
+        raise ConfigError("--synthetic and --scene-per-class must be >= 0, --epochs >= 1 and --input-size within 32..512")
     card = train_ooi(
-        out=resolve_model_path(args.out), data_dir=args.data, synthetic_per_class=synthetic, backdrops_dir=args.backdrops, epochs=args.epochs,
+        out=resolve_model_path(args.out), data_dir=args.data, synthetic_per_class=synthetic, scene_per_class=args.scene_per_class,
+        backdrops_dir=args.backdrops, epochs=args.epochs,
         seed=args.seed, input_size=args.input_size, held_out=args.held_out, debug_dir=args.debug_dir or None,
+        tune_blocks=args.tune_blocks, tune_epochs=args.tune_epochs,
     )
     acc = card["held_out_accuracy"]["overall"]
     print(f"held-out accuracy {acc if acc is None else f'{acc:.3f}'}, torch/onnx max diff {card['torch_onnx_max_abs_diff']:.1e}")
