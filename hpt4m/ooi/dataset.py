@@ -483,10 +483,20 @@ def grey_outside_object(crop: NDArray[np.uint8], obj: NDArray[np.bool_], rng: np
     return out
 
 
+@dataclass
+class SceneCrop:
+    """A crop cut from a rendered scene image, with where it came from."""
+
+    image: NDArray[np.uint8]  # (h, w, 3) uint8 RGB
+    cls: str  # the object's class, or background
+    box: tuple[int, int, int, int]  # (u0, v0, u1, v1) in the scene image
+    index: int = -1  # the object's index in scene.objects; -1 for background
+
+
 def object_crops(color: NDArray[np.uint8], owner: NDArray[np.int32], scene, rng: np.random.Generator, *,
-                 mask_share: float = 0.3) -> list[tuple[NDArray[np.uint8], str]]:
-    """(crop, class) for each object showing at least SCENE_MIN_OBJECT_PX pixels: its visible box, padded and
-    jittered (neighbours intrude as they do in ROI boxes), greyed outside a dilated object mask in `mask_share`."""
+                 mask_share: float = 0.3) -> list[SceneCrop]:
+    """A crop of each object showing at least SCENE_MIN_OBJECT_PX pixels: its visible box, padded and jittered
+    (neighbours intrude as they do in ROI boxes), greyed outside a dilated object mask in `mask_share` of them."""
     out = []
     for i, o in enumerate(scene.objects):
         vs, us = np.nonzero(owner == i)
@@ -498,12 +508,12 @@ def object_crops(color: NDArray[np.uint8], owner: NDArray[np.int32], scene, rng:
         crop = color[v0:v1, u0:u1]
         if rng.uniform() < mask_share:
             crop = grey_outside_object(crop, owner[v0:v1, u0:u1] == i, rng)
-        out.append((np.ascontiguousarray(crop), o.cls))
+        out.append(SceneCrop(np.ascontiguousarray(crop), o.cls, (u0, v0, u1, v1), i))
     return out
 
 
 def background_crop(color: NDArray[np.uint8], owner: NDArray[np.int32], rng: np.random.Generator, *,
-                    tries: int = 20, max_object_share: float = 0.1) -> Optional[NDArray[np.uint8]]:
+                    tries: int = 20, max_object_share: float = 0.1) -> Optional[SceneCrop]:
     """A box on the table, floor or wall holding no object's centre and few object pixels; None if none found."""
     H, W = owner.shape
     ids = [i for i in np.unique(owner) if i >= 0]
@@ -519,7 +529,7 @@ def background_crop(color: NDArray[np.uint8], owner: NDArray[np.int32], rng: np.
             continue
         if (owner[v0:v1, u0:u1] >= 0).mean() > max_object_share:
             continue
-        return color[v0:v1, u0:u1].copy()
+        return SceneCrop(color[v0:v1, u0:u1].copy(), BACKGROUND, (u0, v0, u1, v1))
     return None
 
 
@@ -552,10 +562,10 @@ def scene_crops(n_per_class: int, *, seed: int = 0, classes: Optional[list[str]]
         crops = object_crops(color, owner, scene, rng)
         bg = background_crop(color, owner, rng)
         if bg is not None:
-            crops.append((bg, BACKGROUND))
-        for crop, c in crops:
-            if len(got[c]) < n_per_class:
-                got[c].append(camera_effects(crop, rng) if rng.uniform() < camera_share else crop)
+            crops.append(bg)
+        for sc in crops:
+            if len(got[sc.cls]) < n_per_class:
+                got[sc.cls].append(camera_effects(sc.image, rng) if rng.uniform() < camera_share else sc.image)
         if log is not None and n_scenes % 100 == 0:
             log(f"scene crops: {n_scenes} scenes, {sum(map(len, got.values()))} crops")
         if n_scenes > 50 * max(n_per_class, 1) * len(all_classes):  # a scene gives ~4 crops; this means a bug

@@ -54,3 +54,30 @@ def test_missing_torch_gives_the_install_hint(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "torch", None)  # what an install without the [train] extra looks like
     with pytest.raises(DependencyError, match=r"pip install -e '\.\[train\]'"):
         train_ooi(out=tmp_path / "m.onnx", synthetic_per_class=1, log=lambda s: None)
+
+
+def test_scene_crops_and_fine_tuned_blocks(tmp_path):
+    out = tmp_path / "m.onnx"
+    card = train_ooi(out=out, synthetic_per_class=1, scene_per_class=2, epochs=2, tune_blocks=1, tune_epochs=1, seed=0,
+                     input_size=96, held_out=0.34, check_crops=2, log=lambda s: None)
+    data = card["training"]["data"]
+    assert data["synthetic"]["per_class"] == 1 and data["scene"]["per_class"] == 2 and data["scene"]["scenes"] >= 1
+    assert card["backbone"]["tuned_blocks"] == 1 and card["training"]["epochs"] == 1
+    assert sum(card["training"]["classes_train"].values()) + sum(card["training"]["classes_held_out"].values()) == 8 * 3
+    assert set(card["held_out_accuracy"]["per_source"]) == {"object", "scene"}
+    assert card["torch_onnx_max_abs_diff"] <= 1e-4
+    scores = OnnxClassifier(out).classify(np.zeros((30, 30, 3), np.uint8))
+    assert len(scores) == 8 and abs(sum(scores.values()) - 1.0) < 1e-4
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--scene-per-class", "-1"], "--scene-per-class must be >= 0"),
+    (["--tune-blocks", "9"], "tune_blocks"),
+])
+def test_cli_rejects_bad_scene_and_tuning_options(tmp_path, capsys, args, match):
+    from app.cli import main
+
+    assert main(["train-ooi", "--synthetic", "1", "--out", str(tmp_path / "m.onnx"), "--debug-dir", "", *args]) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err
+    assert not (tmp_path / "m.onnx").exists()
