@@ -361,6 +361,7 @@ def contact_sheet(crops: LabelledCrops, path: Union[str, Path], *, per_class: in
 SCENE_IMAGE = (640, 480)  # the scene camera's resolution and field of view (an Xtion, like the scenes)
 SCENE_FOV = (58.0, 45.0)
 SCENE_MIN_OBJECT_PX = 40  # an object showing fewer pixels gives no crop (hidden or tiny)
+SCENE_MIN_KEPT = 0.3  # a shrunk box must keep this share of its object's visible pixels to be labelled with it
 
 
 def random_table(rng: np.random.Generator, room_size) -> "Furniture":
@@ -452,8 +453,11 @@ def render_scene_image(scene, rng: np.random.Generator) -> tuple[NDArray[np.uint
     return color, out.owner
 
 
-def padded_box(box, rng: np.random.Generator, shape, *, pad=(0.0, 0.6), jitter: float = 0.15) -> tuple[int, int, int, int]:
-    """(u0, v0, u1, v1) of `box` grown by a random 0-60 % of its size and shifted up to `jitter` of it, clipped."""
+def padded_box(box, rng: np.random.Generator, shape, *, pad=(-0.3, 0.6), jitter: float = 0.15) -> tuple[int, int, int, int]:
+    """(u0, v0, u1, v1) of `box` grown by a random -30..60 % of its size and shifted up to `jitter` of it, clipped.
+
+    Padded boxes take in the neighbours, as loose slices do; shrunk ones cut the object, as a tight (20 %)
+    slice's hot core often does."""
     u0, v0, u1, v1 = box
     w, h = u1 - u0, v1 - v0
     p = rng.uniform(*pad)
@@ -494,7 +498,7 @@ class SceneCrop:
 
 
 def object_crops(color: NDArray[np.uint8], owner: NDArray[np.int32], scene, rng: np.random.Generator, *,
-                 mask_share: float = 0.3) -> list[SceneCrop]:
+                 mask_share: float = 0.5) -> list[SceneCrop]:
     """A crop of each object showing at least SCENE_MIN_OBJECT_PX pixels: its visible box, padded and jittered
     (neighbours intrude as they do in ROI boxes), greyed outside a dilated object mask in `mask_share` of them."""
     out = []
@@ -503,7 +507,8 @@ def object_crops(color: NDArray[np.uint8], owner: NDArray[np.int32], scene, rng:
         if len(vs) < SCENE_MIN_OBJECT_PX:
             continue
         u0, v0, u1, v1 = padded_box((us.min(), vs.min(), us.max() + 1, vs.max() + 1), rng, color.shape)
-        if min(u1 - u0, v1 - v0) < MIN_CROP_PX:
+        kept = ((us >= u0) & (us < u1) & (vs >= v0) & (vs < v1)).mean()
+        if min(u1 - u0, v1 - v0) < MIN_CROP_PX or kept < SCENE_MIN_KEPT:
             continue
         crop = color[v0:v1, u0:u1]
         if rng.uniform() < mask_share:
@@ -580,7 +585,8 @@ def scene_crops(n_per_class: int, *, seed: int = 0, classes: Optional[list[str]]
         "renderer": "hpt4m.sim.render World/View (RaycastingScene) + hpt4m.sim.sensor colour noise and auto-exposure",
         "randomised": "table size/colour/yaw, room colours, 2-6 objects 12-35 cm apart (random classes and yaws), "
                       "1-3 lights and ambient, camera 0.7-3.5 m at 10-60 deg elevation and any azimuth, box padding "
-                      "0-60 % and jitter (neighbours intrude), greying outside a dilated object mask, camera effects",
+                      "-30..60 % and jitter (neighbours intrude), half greyed outside a dilated object mask, "
+                      "camera effects",
         "image_px": list(SCENE_IMAGE), "fov_deg": list(SCENE_FOV),
     }}
     return LabelledCrops(images, np.array(labels, np.int64), all_classes, desc)

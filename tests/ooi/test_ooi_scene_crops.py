@@ -8,7 +8,7 @@ import pytest
 from hpt4m.errors import ConfigError
 from hpt4m.ooi import BACKGROUND
 from hpt4m.ooi.classify import MASK_GREY, MIN_CROP_PX
-from hpt4m.ooi.dataset import (SCENE_MIN_OBJECT_PX, background_crop, grey_outside_object, object_classes, object_crops,
+from hpt4m.ooi.dataset import (SCENE_MIN_KEPT, background_crop, grey_outside_object, object_classes, object_crops,
                                place_on_table, random_table, random_table_scene, render_scene_image, scene_crops)
 
 
@@ -74,7 +74,7 @@ def test_object_crops_show_their_object_and_often_a_neighbour():
             u0, v0, u1, v1 = sc.box
             box_owner = owner[v0:v1, u0:u1]
             assert sc.cls == scene.objects[sc.index].cls and sc.image.shape == (v1 - v0, u1 - u0, 3)
-            assert (box_owner == sc.index).sum() >= SCENE_MIN_OBJECT_PX
+            assert (box_owner == sc.index).sum() >= SCENE_MIN_KEPT * (owner == sc.index).sum()
             total += 1
             with_neighbour += bool(((box_owner >= 0) & (box_owner != sc.index)).any())
     assert total >= 6
