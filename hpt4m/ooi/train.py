@@ -134,7 +134,8 @@ def onnx_features(session, crops: list[NDArray[np.uint8]], card: ModelCard, *, b
 
 
 def train_head(feats: NDArray[np.float32], labels: NDArray[np.int64], n_classes: int, *, epochs: int, seed: int,
-               lr: float = 3e-3, weight_decay: float = 1e-3, batch: int = 256, top=None, top_lr: float = 3e-4):
+               lr: float = 3e-3, weight_decay: float = 1e-3, batch: int = 256, top=None, top_lr: float = 3e-4,
+               log: Optional[Callable[[str], None]] = None):
     """A linear layer (torch.nn.Linear(1280, C)) trained with class-balanced cross-entropy on fixed trunk
     outputs; with `top` (the Top module) its weights are trained too, at the smaller `top_lr` (fine-tuning
     pretrained layers), its batch norms keeping their ImageNet statistics (eval mode: small batches would
@@ -155,7 +156,7 @@ def train_head(feats: NDArray[np.float32], labels: NDArray[np.int64], n_classes:
     X, Y = torch.from_numpy(feats), torch.from_numpy(labels)
     drop = torch.nn.Dropout(0.2)
     loss = torch.tensor(0.0)
-    for _ in range(epochs):
+    for epoch in range(epochs):
         perm = torch.randperm(len(X), generator=g)
         for i in range(0, len(X), batch):
             idx = perm[i:i + batch]
@@ -165,6 +166,8 @@ def train_head(feats: NDArray[np.float32], labels: NDArray[np.int64], n_classes:
             loss.backward()
             opt.step()
         sched.step()
+        if log is not None and top is not None:  # fine-tuning epochs are slow enough to report
+            log(f"epoch {epoch + 1}/{epochs}: loss {float(loss.detach()):.3f}")
     if top is not None:
         top.eval()
     return head.eval(), float(loss.detach())
@@ -267,7 +270,8 @@ def train_ooi(
         torch.set_num_threads(2)
         n_epochs = epochs
     else:
-        head, last_loss = train_head(feats, train.labels, len(card.classes), epochs=tune_epochs, seed=seed, top=top, batch=64)
+        head, last_loss = train_head(feats, train.labels, len(card.classes), epochs=tune_epochs, seed=seed, top=top, batch=64,
+                                     log=log)
         n_epochs = tune_epochs
     log(f"head{f' + last {tune_blocks} block(s)' if tune_blocks else ''}: {n_epochs} epochs in "
         f"{time.perf_counter() - t0:.1f} s, last loss {last_loss:.3f}")
