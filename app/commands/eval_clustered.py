@@ -53,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
     levels = sorted({100.0, *map(float, cfg.ooi.slice_levels)})
     m = clustered_metrics(episodes, levels)
     metrics = {"source": args.source, "pose": cfg.thermal.pose, "classifier": cfg.ooi.classifier,
-               "model": cfg.ooi.model if cfg.ooi.classifier == "onnx" else None, "masked": not args.no_mask,
+               "model": cfg.ooi.model if cfg.ooi.classifier == "onnx" else None,
+               "masked": False if args.no_mask else bool(cfg.ooi.search_masked),  # what run_clustered used
                "reset_each_dwell": args.reset_each_dwell, "seconds": round(seconds, 1), **m}
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)

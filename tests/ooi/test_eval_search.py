@@ -77,3 +77,17 @@ def test_search_run_finds_the_type_and_the_first_bottle():
     kinds = [e["event"] for e in run.stage.map.events]
     assert kinds[:2] == ["ooi_type", "instance_discovered"]
     json.dumps(m)  # plain data
+
+
+@pytest.mark.parametrize("masked_cfg, flags, expected", [(False, [], False), (True, [], True), (True, ["--no-mask"], False)])
+def test_eval_clustered_reports_the_masking_it_used(tmp_path, masked_cfg, flags, expected):
+    import json
+
+    from app.cli import main
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(f"ooi:\n  search_masked: {str(masked_cfg).lower()}\n")
+    out = tmp_path / "cl.json"
+    assert main(["--config", str(cfg), "eval", "clustered", "synthetic:clustered", "--frames", "2", "--classifier",
+                 "classic", "--json", str(out), *flags]) == 0
+    assert json.loads(out.read_text())["masked"] is expected
