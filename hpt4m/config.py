@@ -218,11 +218,9 @@ class OOIConfig:
                                "is classified; slice_select picks the winning level and class.", unit="%")
     slice_select: str = param("tightest", "Slice search: which level wins. tightest: the tightest level whose best "
                               "class scores at least confident_score (the hottest core is what the subject attends; "
-                              "looser levels only when it is not recognised), else the best score; core: the tightest "
-                              "level whose top class is not background, confident or not (a tight core of the attended "
-                              "object often scores low while a looser slice's neighbour scores high); best: the highest "
+                              "looser levels only when it is not recognised), else the best score; best: the highest "
                               "score at any level (a confident neighbour in a loose slice outscores the attended "
-                              "object).", choices=("tightest", "core", "best"))
+                              "object).", choices=("tightest", "best"))
     search_mode: str = param("async", "Slice search off the frame loop (async: a worker takes the latest ROI) or in it "
                              "(sync: for tests and evaluations).", choices=("async", "sync"))
     search_every: int = param(3, "Frames between slice-search requests.", min=1, max=1000, unit="frames")

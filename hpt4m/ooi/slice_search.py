@@ -5,11 +5,7 @@ cutting the same map at 80, 60, 40, 20% sifts it down to the hottest core. Every
 cropped (masked to its cluster) and all crops go to the classifier in one batch. The winner (`select`):
 "tightest", the tightest level whose best non-background class is confident (score >= `confident`) -- the
 hottest core is what the subject attends, a looser slice also holds its confident neighbours -- falling
-back to the best score at any level; "core", the tightest level that shows an object at all (its top class is
-not background), confident or not: in a cluster the attended object's core crop is cut tight and often scores
-below `confident` while a looser slice holds a neighbour that scores high, so a confidence threshold hands the
-choice to the neighbour; only a core that shows just the surface under the object (background on top) passes
-the choice outwards; or "best", the highest non-background score at any level.
+back to the best score at any level; or "best", the highest non-background score at any level.
 
 `slice_search(view, color, classifier)` is the pure step. `SliceSearcher` runs it off the frame loop: a
 worker thread takes the latest request (older unserved ones are dropped), so a slow classifier never
@@ -32,7 +28,7 @@ from ..thermal.slicing import ROI
 from .classify import BACKGROUND, MIN_CROP_PX, Classifier
 
 DEFAULT_LEVELS = (100.0, 80.0, 60.0, 40.0, 20.0)
-SELECT = ("tightest", "core", "best")
+SELECT = ("tightest", "best")
 
 
 class Cutter(Protocol):
@@ -151,8 +147,7 @@ def slice_search(
     color: (H, W, 3) uint8 RGB of the frame the view was projected into.
     masked: grey out the box pixels outside the ROI's cluster (what makes the levels differ inside one box).
     support: (H, W) bool supporting-surface pixels to cut out of every ROI (see `crop_roi`); None = keep all.
-    select: "tightest" (the tightest level whose best class scores >= `confident`, else the best score), "core" (the
-    tightest level whose top class is not background, else the best score) or "best".
+    select: "tightest" (the tightest level whose best class scores >= `confident`, else the best score) or "best".
     Never raises for a missing, empty or off-screen ROI: those levels get a reason and no scores.
     """
     t0 = time.perf_counter()
@@ -192,27 +187,17 @@ def slice_search(
         c, s = res.best
         if c is not None and (out.best_class is None or s > out.best_score):
             out.best_level, out.best_class, out.best_score = res.level, c, s
-    if select != "best":
+    if select == "tightest":
         for res in sorted(results, key=lambda r: r.level):
-            if _level_wins(res, select, confident):
-                out.best_level, (out.best_class, out.best_score) = res.level, res.best
+            c, s = res.best
+            if c is not None and s >= confident:
+                out.best_level, out.best_class, out.best_score = res.level, c, s
                 break
     if out.best_class is None:
         out.reason = "no ROI at any level" if all(r.roi is None for r in results) else (
             "; ".join(sorted({r.reason for r in results if r.reason})) or "only background")
     out.ms = (time.perf_counter() - t0) * 1e3
     return out
-
-
-def _level_wins(res: LevelResult, select: str, confident: float) -> bool:
-    """Whether a level, walked from the tightest outwards, takes the choice: "tightest" when its best class is
-    confident, "core" when its top class (background included) is an object."""
-    c, s = res.best
-    if c is None:
-        return False
-    if select == "tightest":
-        return s >= confident
-    return max(res.scores, key=res.scores.get) != BACKGROUND
 
 
 def _addr(a: NDArray) -> int:

@@ -202,26 +202,3 @@ def test_tightest_confident_level_wins_over_a_confident_neighbour_in_a_loose_sli
     assert low.best_class == "red_ball"
     with pytest.raises(ConfigError, match="tightest"):
         slice_search(Levels(boxes), scene(), ByWidth(), select="first")
-
-
-class CoreThenTable(Classifier):
-    """Wide crops read as a confident red ball, mid-width ones as an unconfident green bottle (the attended
-    object's core), the narrowest as mostly background (the table under it)."""
-
-    classes = ["background", "red_ball", "green_bottle"]
-
-    def _scores(self, crops):
-        def row(w):
-            return [0.0, 0.95, 0.05] if w > 60 else ([0.3, 0.25, 0.45] if w > 20 else [0.8, 0.05, 0.15])
-        return np.array([row(c.shape[1]) for c in crops], dtype=np.float32)
-
-
-def test_core_select_takes_the_tightest_level_showing_an_object_confident_or_not():
-    boxes = {100.0: (70, 60, 210, 180), 60.0: (165, 75, 195, 165), 20.0: (175, 100, 190, 140)}
-    core = slice_search(Levels(boxes), scene(), CoreThenTable(), levels=(100, 60, 20), select="core")
-    # 20 %: background on top, passed outwards; 60 %: the bottle at 0.45 wins over the ball's 0.95 at 100 %
-    assert (core.best_level, core.best_class, core.best_score) == (60.0, "green_bottle", pytest.approx(0.45))
-    tight = slice_search(Levels(boxes), scene(), CoreThenTable(), levels=(100, 60, 20), select="tightest")
-    assert tight.best_class == "red_ball"  # no level but the ball's is confident
-    only_table = slice_search(Levels({20.0: boxes[20.0]}), scene(), CoreThenTable(), levels=(20,), select="core")
-    assert (only_table.best_class, only_table.best_score) == ("green_bottle", pytest.approx(0.15))  # fallback: best score
