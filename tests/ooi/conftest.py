@@ -13,11 +13,11 @@ SHIPPED_MODEL = STATIC_DIR / "models" / "ooi.onnx"
 
 @pytest.fixture(scope="session")
 def tiny_model(tmp_path_factory) -> Path:
-    """A model from a few training steps (2 object + 1 scene crop per class, 3 epochs): real training and export."""
+    """A model from a few training steps (2 object + 1 scene crop per class, last block tuned 2 epochs): real training and export."""
     from app.cli import main
 
     out = tmp_path_factory.mktemp("ooi_model") / "tiny.onnx"
-    rc = main(["train-ooi", "--synthetic", "2", "--scene-per-class", "1", "--epochs", "3", "--seed", "1", "--input-size", "160",
+    rc = main(["train-ooi", "--synthetic", "2", "--scene-per-class", "1", "--tune-epochs", "2", "--seed", "1", "--input-size", "160",
                "--out", str(out), "--debug-dir", ""])
     assert rc == 0
     return out
