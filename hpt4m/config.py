@@ -188,6 +188,13 @@ class ThermalConfig:
                                            "line: there a back face is the far side of the fixated object itself (the "
                                            "camera may see nothing else of it when the subject faces the camera), and "
                                            "attention takes in the object whole. 0: no exception.", min=0.0, max=1.0, unit="m")
+    occlusion_shadow_near: float = param(0.25, "Within this distance of a target the visibility test lets its line of "
+                                         "sight through space deeper than occlusion_shadow_band behind the measured "
+                                         "surface (the shadow a tall object casts from the camera over the air in front "
+                                         "of a flat one behind it); 0: all space behind a surface blocks.", min=0.0,
+                                         max=2.0, unit="m")
+    occlusion_shadow_band: float = param(0.1, "Depth behind a measured surface that counts as the inside of its solid "
+                                         "(blocks) near a target; see occlusion_shadow_near.", min=0.0, max=2.0, unit="m")
     occlusion_body_reach: float = param(1.5, "Behind the subject's own body (as the camera sees it) space counts as "
                                         "free only within this distance of his head (what lies right in front of his "
                                         "face); farther the camera has not looked there, and a line of sight through it "

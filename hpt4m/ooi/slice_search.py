@@ -1,8 +1,9 @@
 """Slice search: classify the attention ROI cut at several gradient-slice levels and keep the best (thesis 4.3).
 
 The 100% slice is the whole gaze envelope and, with objects clustered together, holds several of them;
-cutting the same map at 80, 60, 40, 20% sifts it down to the hottest core. Every level's hottest ROI is
-cropped (masked to its cluster) and all crops go to the classifier in one batch. The winner (`select`):
+cutting the same map at 80, 60, 40, 20% sifts it down to the hottest core. Every level's attended ROI (the
+cluster taking the most of this frame's heating -- heat left on a neighbour from an earlier look is memory, not
+the current object -- or the hottest when nothing heats now) is cropped (masked to its cluster) and all crops go to the classifier in one batch. The winner (`select`):
 "tightest", the tightest level whose best non-background class is confident (score >= `confident`) -- the
 hottest core is what the subject attends, a looser slice also holds its confident neighbours -- falling
 back to the best score at any level; or "best", the highest non-background score at any level.
@@ -24,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
-from ..thermal.slicing import ROI
+from ..thermal.slicing import ROI, attended
 from .classify import BACKGROUND, MIN_CROP_PX, Classifier
 
 DEFAULT_LEVELS = (100.0, 80.0, 60.0, 40.0, 20.0)
@@ -39,7 +40,7 @@ class Cutter(Protocol):
 
 @dataclass
 class LevelResult:
-    """What one slice level gave: its hottest ROI (None when the level has none) and its class scores."""
+    """What one slice level gave: its attended ROI (None when the level has none) and its class scores."""
 
     level: float  # slice level, %
     roi: Optional[ROI]
@@ -141,7 +142,7 @@ def slice_search(
     select: str = "tightest",
     confident: float = 0.5,
 ) -> SliceSearchResult:
-    """Classify the hottest ROI of each slice level of `view` in one batch; keep the best level and class.
+    """Classify the attended ROI (`thermal.slicing.attended`) of each slice level of `view` in one batch; keep the best level and class.
 
     view: the frame's slice view (thermal.ThermalMap.slice_view()); None = no map yet.
     color: (H, W, 3) uint8 RGB of the frame the view was projected into.
@@ -162,7 +163,7 @@ def slice_search(
         if not rois:
             res.reason = "no ROI"
             continue
-        res.roi = rois[0]
+        res.roi = attended(rois)
         crop, mask, why = crop_roi(color, res.roi, support=support)
         if crop is None:
             res.reason = why

@@ -286,7 +286,8 @@ class ThermalMap:
                     vi = np.flatnonzero(vis)
                     vis[vi] = visible_from(head_c, tc[vi], occ_depth, intr, stride=s, offset=goff, step=cfg.occlusion_step,
                                            margin=cfg.occlusion_margin, head_margin=cfg.occlusion_head_margin,
-                                           tolerance=cfg.occlusion_tolerance, behind=behind, reach=cfg.occlusion_body_reach)
+                                           tolerance=cfg.occlusion_tolerance, behind=behind, reach=cfg.occlusion_body_reach,
+                                           shadow_near=cfg.occlusion_shadow_near, shadow_band=cfg.occlusion_shadow_band)
                     cand, cw = cand[vis], cw[vis]
                 elif cfg.occlusion == "nearest-blob":
                     dist = np.linalg.norm(st.points(cand) - head_w, axis=1)
@@ -336,7 +337,7 @@ class ThermalMap:
         tm["induce"] = (time.perf_counter() - t3) * 1e3
         self.last_timings_ms = tm
         uv = np.stack([gu[sel], gv[sel]], axis=1)
-        self._view = {"T_wc": T_wc, "intr": intr, "uv": uv, "point_idx": slots, "stride": s}
+        self._view = {"T_wc": T_wc, "intr": intr, "uv": uv, "point_idx": slots, "stride": s, "heated": (heat_idx, heat_w)}
         self._slice_view = None
         pw = np.stack([x, y, z], axis=1).astype(np.float32, copy=False)
         tm["total"] = (time.perf_counter() - t0) * 1e3
@@ -445,9 +446,14 @@ class ThermalMap:
             with np.errstate(divide="ignore", invalid="ignore"):
                 uvp = np.stack([np.where(z > 0, pcam[:, 0] / z * intr.fx + intr.cx, np.nan),
                                 np.where(z > 0, pcam[:, 1] / z * intr.fy + intr.cy, np.nan)], axis=1)
+            cur = np.zeros(len(warm), dtype=np.float32)  # this frame's heating weight per warm voxel
+            hi, hw = v["heated"]
+            if len(hi):
+                j = lut[hi]
+                cur[j[j >= 0]] = hw[j >= 0]
             self._slice_view = SliceView(st.keys[warm], st.heat[warm], wp, uvp, z,
                                          v["uv"][has, 1], v["uv"][has, 0], pw[has], v["stride"], intr,
-                                         self.cfg.roi_padding, self.cfg.roi_min_voxels)
+                                         self.cfg.roi_padding, self.cfg.roi_min_voxels, current_weight=cur)
         return self._slice_view
 
     def rois_at(self, slice_percent: Optional[float] = None) -> list[ROI]:

@@ -32,6 +32,8 @@ def visible_from(
     occupied: Optional[Callable[[NDArray], NDArray]] = None,
     behind: Optional[NDArray] = None,
     reach: float = np.inf,
+    shadow_near: float = 0.0,
+    shadow_band: float = np.inf,
 ) -> NDArray[np.bool_]:
     """(N,) True where the segment from `origin` (3,) to each target (N, 3) crosses only observed free space.
 
@@ -45,7 +47,10 @@ def visible_from(
     sides, like a table top with the floor visible below it. `behind` (the depth image's shape, +inf where
     unused): the depth of the subject's own body, which `depth` reads as free; a sample farther than `reach`
     from the origin and behind it blocks -- the camera has not looked there (the table top that his body hides
-    from the camera), while the space right in front of his face stays free.
+    from the camera), while the space right in front of his face stays free. Within `shadow_near` of the target
+    a sample behind the measured surface blocks only within `shadow_band` of it (inside the solid that surface
+    bounds); deeper it lies in the shadow that surface casts away from the camera -- the air in front of a flat
+    object behind a tall one -- which the caller's first-surface and back-face tests guard instead.
     """
     tg = np.asarray(targets, dtype=np.float32).reshape(-1, 3)
     n = len(tg)
@@ -74,7 +79,11 @@ def visible_from(
     ui = np.where(inimg, u, 0).astype(np.intp)
     vi = np.where(inimg, v, 0).astype(np.intp)
     d = depth[vi, ui]
-    blocked = ~inimg | (d <= 0) | (z > d - tolerance)
+    behind_surface = z > d - tolerance
+    if shadow_near > 0 and np.isfinite(shadow_band):
+        shadow = (length[seg] - s <= shadow_near) & (z > d + shadow_band)
+        behind_surface &= ~shadow
+    blocked = ~inimg | (d <= 0) | behind_surface
     if behind is not None and np.isfinite(reach):
         blocked |= (s > reach) & (z > behind[vi, ui])
     if occupied is not None:

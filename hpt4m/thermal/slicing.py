@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +23,7 @@ class ROI:
     n_voxels: int
     slice_percent: float  # the slice level it was cut at, %
     rank: int = 0  # 0 = hottest cluster of the slice
+    attention: float = 0.0  # the cluster's share of this frame's heating: envelope weights of its voxels heated now
 
     @property
     def size(self) -> tuple[int, int]:
@@ -66,6 +68,7 @@ class SliceView:
     intrinsics: Intrinsics
     padding: int
     min_voxels: int
+    current_weight: Optional[NDArray] = None  # (len(warm_heat),) envelope weight each warm voxel was heated with now
 
     def cut(self, slice_percent: float) -> list[ROI]:
         """ROIs of slice s%, ranked by total heat (hottest first)."""
@@ -86,6 +89,9 @@ class SliceView:
         pix_lab = warm_lab[self.pix_warm] if len(self.pix_warm) else np.zeros(0, dtype=np.intp)
         W, H, s, pad = self.intrinsics.width, self.intrinsics.height, self.stride, self.padding
         uv, z = self.uv[sel], self.z[sel]
+        attention = np.zeros(n_lab)
+        if self.current_weight is not None:
+            attention = np.bincount(labels, weights=self.current_weight[sel].astype(np.float64), minlength=n_lab)
         rois: list[ROI] = []
         for c in np.argsort(-totals, kind="stable"):
             if counts[c] < self.min_voxels:
@@ -110,5 +116,14 @@ class SliceView:
                     ok = (vv >= 0) & (vv < mask.shape[0]) & (uu >= 0) & (uu < mask.shape[1])
                     mask[vv[ok], uu[ok]] = True
             rois.append(ROI((u0, v0, u1, v1), mask, cen[c].astype(np.float64), float(totals[c]), int(counts[c]),
-                            float(slice_percent), rank=len(rois)))
+                            float(slice_percent), rank=len(rois), attention=float(attention[c])))
         return rois
+
+
+def attended(rois: list[ROI]) -> Optional[ROI]:
+    """The ROI the subject attends now: the cluster that takes the most of this frame's heating (a hotter cluster
+    left from an earlier look is memory, not the current object); the hottest when nothing heats now; None for
+    no ROI."""
+    if not rois:
+        return None
+    return max(rois, key=lambda r: (r.attention, -r.rank))

@@ -406,3 +406,23 @@ def test_the_remembered_background_is_what_blocks_and_a_moved_camera_forgets_it(
     m.camera_pose = jittered
     (h_open,), _ = _walk_in_and_stare(m, [(225, 300)], box=None)
     assert h_open == 0.0
+
+
+def test_the_attended_roi_is_the_cluster_heated_now_not_the_hottest():
+    from hpt4m.thermal.slicing import attended
+
+    depth = np.full((480, 640), 3.0, dtype=np.float32)
+    depth[200:260, 100:160] = 2.0
+    depth[200:260, 480:540] = 2.0
+    frame = Frame(color=np.full((480, 640, 3), 128, np.uint8), depth=depth, intrinsics=INTR, timestamp=0.0, index=0)
+    head = np.array([0.0, -0.2, 0.5])
+    a, b = pixel_point(130, 230, 2.0), pixel_point(510, 230, 2.0)
+    m = make_map(envelope_diameter=0.3)
+    stare(m, 3.0, 30, head_looking_at(head, a), frame=frame)
+    stare(m, 0.5, 30, head_looking_at(head, b), t0=3.1, frame=frame)
+    rois = m.slice_view().cut(100.0)
+    assert len(rois) >= 2
+    assert np.linalg.norm(rois[0].centroid_world - a) < 0.2  # the old look is still the hottest cluster
+    cur = attended(rois)
+    assert np.linalg.norm(cur.centroid_world - b) < 0.2 and cur.attention > 0 and rois[0].attention == 0
+    assert attended([]) is None

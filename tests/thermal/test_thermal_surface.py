@@ -77,3 +77,20 @@ def test_xray_truth_spares_a_hit_inside_the_voxel_itself():
     assert not hidden_from(eye, below, cast, tolerance=0.005, voxel_size=0.03)[0]
     assert hidden_from(eye, below, cast, tolerance=0.005)[0]  # without the voxel rule it would count
     assert hidden_from(eye, deep, cast, tolerance=0.02, voxel_size=0.03)[0]
+
+
+def test_air_in_a_tall_objects_camera_shadow_lets_the_gaze_reach_a_flat_object_behind_it():
+    # a tall object 1 m from the camera covers u 200..340; the wall behind is at 3 m
+    depth = np.full((INTR.height, INTR.width), 3.0, dtype=np.float32)
+    depth[:, 200:340] = 1.0
+    kw = dict(step=0.03, margin=0.05, head_margin=0.1, tolerance=0.03)
+    shadowed = pixel_point(220, 240, 1.4)  # 40 cm behind the tall object from the camera: in its shadow
+    head = pixel_point(600, 240, 1.4)  # off to the side, the line of sight runs through the shadow
+    assert not visible_from(head, shadowed[None], depth, INTR, **kw)[0]  # every unseen space blocks
+    assert visible_from(head, shadowed[None], depth, INTR, shadow_near=0.5, shadow_band=0.1, **kw)[0]
+    inside = pixel_point(220, 240, 1.06)  # 6 cm behind its surface: inside the tall object's solid
+    head_in = pixel_point(600, 240, 1.06)
+    assert not visible_from(head_in, inside[None], depth, INTR, shadow_near=0.5, shadow_band=0.1, **kw)[0]
+    far_head = pixel_point(600, 240, 1.4)
+    far_target = pixel_point(210, 240, 1.4)  # shadowed space farther than shadow_near from the target still blocks
+    assert not visible_from(far_head, far_target[None], depth, INTR, shadow_near=0.1, shadow_band=0.1, **kw)[0]
