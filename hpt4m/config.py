@@ -241,6 +241,8 @@ class OOIConfig:
     search_every: int = param(3, "Frames between slice-search requests.", min=1, max=1000, unit="frames")
     search_masked: bool = param(False, "Slice search: grey out the ROI box pixels outside the hot cluster before "
                                 "classifying (off: whole boxes, which scored better on synthetic:clustered).")
+    crop_context: float = param(0.0, "Slice search: grow each ROI box by this fraction of its longer side before "
+                                "cropping (a tight slice picks the object but may hold only a part of it).", min=0.0, max=2.0)
     confident_score: float = param(0.5, "A classification counts as type evidence at or above this score.", min=0.0, max=1.0)
     dwell_time: float = param(1.0, "A confident run this long is a dwell (type evidence); an instance current this "
                               "long is discovered.", min=0.0, max=60.0, unit="s")

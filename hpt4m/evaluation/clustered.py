@@ -158,10 +158,10 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
             continue
         search = slice_search(engine.thermal.slice_view(), frame.color, clf, levels=levels, masked=masked,
                               frame_index=frame.index, timestamp=frame.timestamp, select=cfg.ooi.slice_select,
-                              confident=cfg.ooi.confident_score)
+                              confident=cfg.ooi.confident_score, context=cfg.ooi.crop_context)
         s100 = next(lv for lv in search.levels if lv.level == 100.0)
         instant.update(frame, res.pose.T_camera_head)
-        ins = slice_search(instant.slice_view(), frame.color, clf, levels=(100.0,), masked=masked)
+        ins = slice_search(instant.slice_view(), frame.color, clf, levels=(100.0,), masked=masked, context=cfg.ooi.crop_context)
         cur.samples.append(Sample(frame.index, cur.target_cls,
                                   {"slice_search": search.best_class, "slice_100": s100.best[0], "instant_roi": ins.best_class},
                                   {lv.level: lv.scores for lv in search.levels if lv.scores}, search.best_level))

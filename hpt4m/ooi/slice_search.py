@@ -89,7 +89,7 @@ def check_levels(levels: Sequence[float]) -> tuple[float, ...]:
 
 
 def crop_roi(color: NDArray[np.uint8], roi: ROI, *, support: Optional[NDArray[np.bool_]] = None, close_px: int = 5,
-             pad: int = 4) -> tuple[Optional[NDArray[np.uint8]], Optional[NDArray[np.bool_]], str]:
+             pad: int = 4, context: float = 0.0) -> tuple[Optional[NDArray[np.uint8]], Optional[NDArray[np.bool_]], str]:
     """(crop, mask, "") of an ROI's box in `color` (H, W, 3), clipped to the image; (None, None, why) when the
     clipped box is under MIN_CROP_PX on a side (an ROI at the image edge or off-screen) or its mask is empty.
 
@@ -97,14 +97,22 @@ def crop_roi(color: NDArray[np.uint8], roi: ROI, *, support: Optional[NDArray[np
     finder's planes). The hot slice spreads over the table an object stands on; those pixels leave the
     mask (closed over `close_px` first, the map's mask being a strided sample) and the crop shrinks to the
     rest plus `pad` px, so the classifier sees the objects in the hot region rather than the table.
+    context: grow the box on every side by this fraction of its longer side (the mask grows with False): a tight
+    slice picks the object but may hold only a part of it, and a classifier needs the object's outline.
     """
     H, W = color.shape[:2]
     u0, v0, u1, v1 = (int(x) for x in roi.box)
+    m0 = getattr(roi, "mask", None)
+    if context > 0:
+        g = int(round(context * max(u1 - u0, v1 - v0)))
+        if m0 is not None and np.asarray(m0).shape == (v1 - v0, u1 - u0):
+            m0 = np.pad(np.asarray(m0, dtype=bool), g)
+        u0, v0, u1, v1 = u0 - g, v0 - g, u1 + g, v1 + g
     cu0, cv0, cu1, cv1 = max(u0, 0), max(v0, 0), min(u1, W), min(v1, H)
     if cu1 - cu0 < MIN_CROP_PX or cv1 - cv0 < MIN_CROP_PX:
         return None, None, f"ROI {max(cu1 - cu0, 0)}x{max(cv1 - cv0, 0)} px in the image is too small to classify"
     mask = None
-    m = getattr(roi, "mask", None)
+    m = m0
     if m is not None and np.asarray(m).shape == (v1 - v0, u1 - u0):
         mask = np.asarray(m, dtype=bool)[cv0 - v0 : cv1 - v0, cu0 - u0 : cu1 - u0]
         if not mask.any():
@@ -141,6 +149,7 @@ def slice_search(
     support: Optional[NDArray[np.bool_]] = None,
     select: str = "tightest",
     confident: float = 0.5,
+    context: float = 0.0,
 ) -> SliceSearchResult:
     """Classify the attended ROI (`thermal.slicing.attended`) of each slice level of `view` in one batch; keep the best level and class.
 
@@ -149,6 +158,7 @@ def slice_search(
     masked: grey out the box pixels outside the ROI's cluster (what makes the levels differ inside one box).
     support: (H, W) bool supporting-surface pixels to cut out of every ROI (see `crop_roi`); None = keep all.
     select: "tightest" (the tightest level whose best class scores >= `confident`, else the best score) or "best".
+    context: grow each crop's box by this fraction of its longer side (see `crop_roi`).
     Never raises for a missing, empty or off-screen ROI: those levels get a reason and no scores.
     """
     t0 = time.perf_counter()
@@ -164,7 +174,7 @@ def slice_search(
             res.reason = "no ROI"
             continue
         res.roi = attended(rois)
-        crop, mask, why = crop_roi(color, res.roi, support=support)
+        crop, mask, why = crop_roi(color, res.roi, support=support, context=context)
         if crop is None:
             res.reason = why
             continue
@@ -229,7 +239,7 @@ class SliceSearcher:
     """
 
     def __init__(self, classifier: Classifier, *, levels: Sequence[float] = DEFAULT_LEVELS, masked: bool = True,
-                 mode: str = "async", select: str = "tightest", confident: float = 0.5) -> None:
+                 mode: str = "async", select: str = "tightest", confident: float = 0.5, context: float = 0.0) -> None:
         if mode not in ("async", "sync"):
             raise ConfigError(f"slice search mode must be async or sync, got {mode!r}")
         self.classifier = classifier
@@ -238,7 +248,7 @@ class SliceSearcher:
         self.mode = mode
         if select not in SELECT:
             raise ConfigError(f"slice search select must be one of {', '.join(SELECT)}, got {select!r}")
-        self.select, self.confident = select, float(confident)
+        self.select, self.confident, self.context = select, float(confident), float(context)
         self.errors: list[str] = []  # classifier failures in the worker (it keeps running)
         self.dropped = 0  # requests replaced before they started
         self._cv = threading.Condition()
@@ -255,7 +265,7 @@ class SliceSearcher:
     def _run(self, req: _Request) -> SliceSearchResult:
         return slice_search(req.view, req.color, self.classifier, levels=self.levels, masked=self.masked,
                             frame_index=req.frame_index, timestamp=req.timestamp, support=req.support,
-                            select=self.select, confident=self.confident)
+                            select=self.select, confident=self.confident, context=self.context)
 
     def _finish(self, res: SliceSearchResult) -> None:
         self._done.append(res)

@@ -87,7 +87,7 @@ class OOIStage:
         self.thermal = thermal  # a ThermalMap: slice_view() gives every level; None = the engine's ROIs only
         self.mode = mode or cfg.search_mode
         self.searcher = SliceSearcher(self.classifier, levels=cfg.slice_levels, masked=cfg.search_masked, mode=self.mode,
-                                      select=cfg.slice_select, confident=cfg.confident_score)
+                                      select=cfg.slice_select, confident=cfg.confident_score, context=cfg.crop_context)
         self.map = OOIMap(map_params(cfg))
         self.frontier_map = FrontierMap(cfg.frontier_cell)
         self._frontiers: Optional[FrontierResult] = None

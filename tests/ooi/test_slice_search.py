@@ -202,3 +202,20 @@ def test_tightest_confident_level_wins_over_a_confident_neighbour_in_a_loose_sli
     assert low.best_class == "red_ball"
     with pytest.raises(ConfigError, match="tightest"):
         slice_search(Levels(boxes), scene(), ByWidth(), select="first")
+
+
+def test_crop_context_grows_the_box_and_pads_the_mask_and_stops_at_the_image_edge():
+    from hpt4m.thermal.slicing import ROI
+
+    color = np.zeros((100, 200, 3), np.uint8)
+    color[40:60, 90:130] = 255
+    mask = np.zeros((20, 40), bool)
+    mask[5:15, 10:30] = True
+    roi = ROI((90, 40, 130, 60), mask, np.zeros(3), 1.0, 3, 20.0)
+    crop, m, why = crop_roi(color, roi, context=0.25)  # 10 px more on every side
+    assert why == "" and crop.shape == (40, 60, 3) and m.shape == (40, 60)
+    assert m.sum() == mask.sum() and m[15:25, 20:40].all() and not m[:10].any()
+    assert (crop[10:30, 10:50] == 255).all() and (crop[:10] == 0).all()
+    edge = ROI((0, 0, 40, 20), np.ones((20, 40), bool), np.zeros(3), 1.0, 3, 20.0)
+    crop, m, _ = crop_roi(color, edge, context=0.5)  # grows 20 px: clipped at the top-left corner
+    assert crop.shape == (40, 60, 3) and m.shape == (40, 60) and m[:20, :40].all() and not m[20:].any()
