@@ -232,12 +232,15 @@ class ThermalMap:
             ta = rx * gn[0] + ry * gn[1] + rz * gn[2]
             rr = np.float32(cfg.envelope_diameter / 2 + pad)
             pi = np.flatnonzero((ta > -pad) & (ta <= cfg.max_range + pad) & (rx * rx + ry * ry + rz * rz - ta * ta <= rr * rr))
+            obs, first, inv = np.unique(slots[pi], return_index=True, return_inverse=True)
             if cfg.occlusion == "visibility" and cfg.occlusion_backface > -1 and len(pi):
-                # surface normals of the envelope's points, summed into their voxels (the back-face test below)
-                dgrid = np.where(valid, d, np.float32(0)).astype(np.float32).reshape(gshape)
-                n_c = grid_normals(dgrid, gx.reshape(gshape), gy.reshape(gshape), sel[pi], spacing=s / intr.fx)
-                st.add_normals(slots[pi], n_c if identity else n_c @ T_wc[:3, :3].T.astype(np.float32))
-            obs, first = np.unique(slots[pi], return_index=True)
+                # surface normals of the envelope's points outside the gaze core (where the back-face test below
+                # applies), summed into their voxels
+                out = np.flatnonzero(rx[pi] ** 2 + ry[pi] ** 2 + rz[pi] ** 2 - ta[pi] ** 2 > np.float32(cfg.occlusion_backface_core**2))
+                if len(out):
+                    dgrid = np.where(valid, d, np.float32(0)).astype(np.float32).reshape(gshape)
+                    n_c = grid_normals(dgrid, gx.reshape(gshape), gy.reshape(gshape), sel[pi[out]], spacing=s / intr.fx)
+                    st.add_normals(obs, n_c if identity else n_c @ T_wc[:3, :3].T.astype(np.float32), inverse=inv[out])
             rep = pi[first]
             inside, w_obs = envelope_weights(st.points(obs), head_w, gaze_w, **env_kw)
             obs, rep, w_obs = obs[inside], rep[inside], w_obs[inside]

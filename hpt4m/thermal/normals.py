@@ -27,35 +27,37 @@ def grid_normals(depth: NDArray, gx: NDArray, gy: NDArray, cells: NDArray, *, sp
     rows, cols = depth.shape
     cells = np.asarray(cells, dtype=np.intp)
     r, c = np.divmod(cells, cols)
-    z = depth.ravel()[cells]
-    p = np.stack([gx.ravel()[cells] * z, gy.ravel()[cells] * z, z], axis=1)
+    dflat, xflat, yflat = depth.ravel(), gx.ravel(), gy.ravel()
+    z = dflat[cells]
+    px, py = xflat[cells] * z, yflat[cells] * z
     limit = np.float32(max_slope * spacing) * z  # largest plausible depth step to the next grid cell
 
-    def axis_step(dr: int, dc: int) -> tuple[NDArray, NDArray]:
-        best, best_dz = None, None
+    def axis_step(dr: int, dc: int) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """(dx, dy, dz) to the better neighbour along one image axis, pointing along +axis, and whether it is usable."""
+        best = None
         for sgn in (1, -1):
             rr, cc = r + sgn * dr, c + sgn * dc
             ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
             j = np.where(ok, rr * cols + cc, 0)
-            zn = np.where(ok, depth.ravel()[j], 0)
-            q = np.stack([gx.ravel()[j] * zn, gy.ravel()[j] * zn, zn], axis=1)
+            zn = np.where(ok, dflat[j], 0)
             dz = np.where(zn > 0, np.abs(zn - z), np.inf)
-            v = (q - p) * np.float32(sgn)  # points along +axis either way
+            f = np.float32(sgn)
+            v = ((xflat[j] * zn - px) * f, (yflat[j] * zn - py) * f, (zn - z) * f)
             if best is None:
                 best, best_dz = v, dz
             else:
                 take = dz < best_dz
-                best = np.where(take[:, None], v, best)
+                best = tuple(np.where(take, a, b) for a, b in zip(v, best))
                 best_dz = np.where(take, dz, best_dz)
-        return best, best_dz <= limit
+        return (*best, best_dz <= limit)
 
-    du, ok_u = axis_step(0, 1)
-    dv, ok_v = axis_step(1, 0)
-    n = np.cross(du, dv)
-    norm = np.linalg.norm(n, axis=1)
+    ux, uy, uz, ok_u = axis_step(0, 1)
+    vx, vy, vz, ok_v = axis_step(1, 0)
+    n = np.stack([uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx], axis=1)
+    norm = np.sqrt(np.einsum("ij,ij->i", n, n))
     ok = ok_u & ok_v & (norm > 1e-12) & (z > 0)
     n = np.where(ok[:, None], n / np.maximum(norm, 1e-12)[:, None], 0.0)
-    flip = np.einsum("ij,ij->i", n, p) > 0  # face the camera: it saw this side
+    flip = n[:, 0] * px + n[:, 1] * py + n[:, 2] * z > 0  # face the camera: it saw this side
     n[flip] *= -1
     return n.astype(np.float32)
 

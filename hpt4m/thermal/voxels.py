@@ -147,13 +147,17 @@ class VoxelStore:
 
     NORMAL_CAP = 256.0  # a voxel's normal sum halves past this length: recent observations keep their say
 
-    def add_normals(self, slots: NDArray, normals: NDArray) -> None:
-        """Add unit normals (M, 3) (zero rows: unknown, they add nothing) to the voxels in `slots` (M,)."""
+    def add_normals(self, slots: NDArray, normals: NDArray, *, inverse: Optional[NDArray] = None) -> None:
+        """Add unit normals (M, 3) (zero rows: unknown, they add nothing) to the voxels in `slots` (M,); or, with
+        `inverse` (M,), to the voxels slots[inverse] (slots then unique, e.g. from np.unique's return_inverse)."""
         slots = np.asarray(slots, dtype=np.intp)
-        if len(slots) == 0:
-            return
         nrm = np.asarray(normals, dtype=np.float32)
-        u, inv = np.unique(slots, return_inverse=True)  # sum per voxel first: touches only those rows
+        if len(nrm) == 0:
+            return
+        if inverse is None:
+            u, inv = np.unique(slots, return_inverse=True)  # sum per voxel first: touches only those rows
+        else:
+            u, inv = slots, np.asarray(inverse, dtype=np.intp)
         add = np.stack([np.bincount(inv, weights=nrm[:, k], minlength=len(u)) for k in range(3)], axis=1)
         self.normal_sum[u] += add.astype(np.float32)
         big = u[np.einsum("ij,ij->i", self.normal_sum[u], self.normal_sum[u]) > self.NORMAL_CAP**2]
