@@ -96,6 +96,7 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   search_mode: async  # Slice search off the frame loop (async: a worker takes the latest ROI) or in it (sync: for tests and evaluations). [async | sync]
   search_every: 3  # Frames between slice-search requests. (frames) [1..1000]
   search_masked: false  # Slice search: grey out the ROI box pixels outside the hot cluster before classifying (off: whole boxes, which scored better on synthetic:clustered).
+  snap_to_objects: true  # Slice search: crop the object candidates a level's hot pixels touch (their own outlines, planes removed) instead of the hot region's box, which at a tight level may hold only a part of the object.
   crop_context: 0.0  # Slice search: grow each ROI box by this fraction of its longer side before cropping (a tight slice picks the object but may hold only a part of it). [0.0..2.0]
   confident_score: 0.5  # A classification counts as type evidence at or above this score. [0.0..1.0]
   dwell_time: 1.0  # A confident run this long is a dwell (type evidence); an instance current this long is discovered. (s) [0.0..60.0]

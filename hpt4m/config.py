@@ -241,6 +241,9 @@ class OOIConfig:
     search_every: int = param(3, "Frames between slice-search requests.", min=1, max=1000, unit="frames")
     search_masked: bool = param(False, "Slice search: grey out the ROI box pixels outside the hot cluster before "
                                 "classifying (off: whole boxes, which scored better on synthetic:clustered).")
+    snap_to_objects: bool = param(True, "Slice search: crop the object candidates a level's hot pixels touch (their "
+                                  "own outlines, planes removed) instead of the hot region's box, which at a tight level "
+                                  "may hold only a part of the object.")
     crop_context: float = param(0.0, "Slice search: grow each ROI box by this fraction of its longer side before "
                                 "cropping (a tight slice picks the object but may hold only a part of it).", min=0.0, max=2.0)
     confident_score: float = param(0.5, "A classification counts as type evidence at or above this score.", min=0.0, max=1.0)

@@ -132,6 +132,7 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
     cls_of: dict[str, str] = {}
     episodes: list[Episode] = []
     cur: Optional[Episode] = None
+    objects = None
     n = 0
     for frame in frames_of(source, step):
         if frames is not None and n >= frames:
@@ -156,7 +157,13 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
         cur.end = frame.timestamp
         if frame.timestamp - cur.start < settle or (frame.index // max(step, 1)) % every or res.pose is None:
             continue
-        search = slice_search(engine.thermal.slice_view(), frame.color, clf, levels=levels, masked=masked,
+        if objects is None and cfg.ooi.snap_to_objects:  # the agent's object candidates, once: the camera is static
+            from ..ooi.candidates import find_candidates
+            from ..ooi.stage import candidate_params
+
+            objects = find_candidates(frame, res.T_world_camera, T_camera_head=res.pose.T_camera_head,
+                                      params=candidate_params(cfg.ooi, cfg.thermal.body_radius))
+        search = slice_search(engine.thermal.slice_view(), frame.color, clf, levels=levels, masked=masked, objects=objects,
                               frame_index=frame.index, timestamp=frame.timestamp, select=cfg.ooi.slice_select,
                               confident=cfg.ooi.confident_score, context=cfg.ooi.crop_context)
         s100 = next(lv for lv in search.levels if lv.level == 100.0)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional, Protocol, Sequence
 
 import numpy as np
@@ -88,6 +88,46 @@ def check_levels(levels: Sequence[float]) -> tuple[float, ...]:
     return out
 
 
+def snap_to_objects(roi: ROI, objects: Sequence, *, min_px: int = 4,
+                    min_fraction: float = 0.1) -> Optional[tuple[tuple[int, int, int, int], NDArray[np.bool_]]]:
+    """(box, box-local mask) spanning the ROI and the objects its hot pixels cover, or None when they cover none.
+
+    objects: things with .box (u0, v0, u1, v1) and a box-local .mask, e.g. the candidate finder's clusters (planes
+    removed, so the table an object stands on is none of them). The slice selects what the subject attends; the
+    objects' own outlines delimit the crop, so a tight slice that holds only the base of a drill still shows
+    the drill. An object counts when at least `min_px` and `min_fraction` of its pixels are hot (a neighbour
+    the slice only grazes does not). The ROI's own box stays in: a flat object lies in the removed table plane
+    and is no candidate.
+    """
+    m = getattr(roi, "mask", None)
+    u0, v0, u1, v1 = (int(x) for x in roi.box)
+    if m is None or np.asarray(m).shape != (v1 - v0, u1 - u0) or not objects:
+        return None
+    m = np.asarray(m, dtype=bool)
+    hit = []
+    for ob in objects:
+        a0, b0, a1, b1 = (int(x) for x in ob.box)
+        i0, j0, i1, j1 = max(u0, a0), max(v0, b0), min(u1, a1), min(v1, b1)
+        if i1 <= i0 or j1 <= j0:
+            continue
+        om = np.asarray(ob.mask, dtype=bool)
+        if om.shape != (b1 - b0, a1 - a0):
+            continue
+        hot = int(np.count_nonzero(m[j0 - v0 : j1 - v0, i0 - u0 : i1 - u0] & om[j0 - b0 : j1 - b0, i0 - a0 : i1 - a0]))
+        if hot >= max(min_px, min_fraction * int(np.count_nonzero(om))):
+            hit.append(ob)
+    if not hit:
+        return None
+    box = (min([u0] + [int(o.box[0]) for o in hit]), min([v0] + [int(o.box[1]) for o in hit]),
+           max([u1] + [int(o.box[2]) for o in hit]), max([v1] + [int(o.box[3]) for o in hit]))
+    mask = np.zeros((box[3] - box[1], box[2] - box[0]), dtype=bool)
+    mask[v0 - box[1] : v1 - box[1], u0 - box[0] : u1 - box[0]] = m
+    for o in hit:
+        a0, b0, a1, b1 = (int(x) for x in o.box)
+        mask[b0 - box[1] : b1 - box[1], a0 - box[0] : a1 - box[0]] |= np.asarray(o.mask, dtype=bool)
+    return box, mask
+
+
 def crop_roi(color: NDArray[np.uint8], roi: ROI, *, support: Optional[NDArray[np.bool_]] = None, close_px: int = 5,
              pad: int = 4, context: float = 0.0) -> tuple[Optional[NDArray[np.uint8]], Optional[NDArray[np.bool_]], str]:
     """(crop, mask, "") of an ROI's box in `color` (H, W, 3), clipped to the image; (None, None, why) when the
@@ -150,6 +190,7 @@ def slice_search(
     select: str = "tightest",
     confident: float = 0.5,
     context: float = 0.0,
+    objects: Optional[Sequence] = None,
 ) -> SliceSearchResult:
     """Classify the attended ROI (`thermal.slicing.attended`) of each slice level of `view` in one batch; keep the best level and class.
 
@@ -159,6 +200,8 @@ def slice_search(
     support: (H, W) bool supporting-surface pixels to cut out of every ROI (see `crop_roi`); None = keep all.
     select: "tightest" (the tightest level whose best class scores >= `confident`, else the best score) or "best".
     context: grow each crop's box by this fraction of its longer side (see `crop_roi`).
+    objects: the agent's object candidates (.box, .mask); a level's crop then spans the objects its hot pixels
+    touch (`snap_to_objects`), the ROI box when they touch none.
     Never raises for a missing, empty or off-screen ROI: those levels get a reason and no scores.
     """
     t0 = time.perf_counter()
@@ -174,7 +217,9 @@ def slice_search(
             res.reason = "no ROI"
             continue
         res.roi = attended(rois)
-        crop, mask, why = crop_roi(color, res.roi, support=support, context=context)
+        snapped = snap_to_objects(res.roi, objects) if objects else None
+        target = res.roi if snapped is None else replace(res.roi, box=snapped[0], mask=snapped[1])
+        crop, mask, why = crop_roi(color, target, support=None if snapped else support, context=context)
         if crop is None:
             res.reason = why
             continue
@@ -228,6 +273,7 @@ class _Request:
     frame_index: int
     timestamp: float
     support: Optional[NDArray[np.bool_]] = None
+    objects: Optional[Sequence] = None
 
 
 class SliceSearcher:
@@ -265,7 +311,7 @@ class SliceSearcher:
     def _run(self, req: _Request) -> SliceSearchResult:
         return slice_search(req.view, req.color, self.classifier, levels=self.levels, masked=self.masked,
                             frame_index=req.frame_index, timestamp=req.timestamp, support=req.support,
-                            select=self.select, confident=self.confident, context=self.context)
+                            select=self.select, confident=self.confident, context=self.context, objects=req.objects)
 
     def _finish(self, res: SliceSearchResult) -> None:
         self._done.append(res)
@@ -294,9 +340,9 @@ class SliceSearcher:
                 self._cv.notify_all()
 
     def submit(self, view: Optional[Cutter], color: NDArray[np.uint8], frame_index: int, timestamp: float,
-               support: Optional[NDArray[np.bool_]] = None) -> Optional[SliceSearchResult]:
+               support: Optional[NDArray[np.bool_]] = None, objects: Optional[Sequence] = None) -> Optional[SliceSearchResult]:
         """Queue (async: returns None) or run (sync: returns the result) a search of this frame's ROIs."""
-        req = _Request(view, color, int(frame_index), float(timestamp), support)
+        req = _Request(view, color, int(frame_index), float(timestamp), support, objects)
         if self.mode == "sync":
             res = self._run(req)
             with self._cv:

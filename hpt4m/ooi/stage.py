@@ -96,6 +96,7 @@ class OOIStage:
         self._cand_thread: Optional[threading.Thread] = None
         self._cand_ready: Optional[tuple[int, float, list[Candidate]]] = None
         self._cand_frame = -1
+        self._objects: list[Candidate] = []  # the latest candidate pass: slice-search crops snap to these
         self._cand_lock = threading.Lock()
         self.errors: list[str] = []
 
@@ -143,7 +144,8 @@ class OOIStage:
             self._last_search = None
         if pose is not None and rois and (self._last_search is None or idx - self._last_search >= cfg.search_every):
             view = self.thermal.slice_view() if self.thermal is not None else None
-            self.searcher.submit(view if view is not None else _FixedROIs(rois), frame.color, idx, t)
+            self.searcher.submit(view if view is not None else _FixedROIs(rois), frame.color, idx, t,
+                                 objects=self._objects if cfg.snap_to_objects else None)
             self._last_search = idx
         for res in self.searcher.poll():
             self.map.add_search(res)
@@ -170,6 +172,7 @@ class OOIStage:
             ready, self._cand_ready = self._cand_ready, None
         if ready is not None:
             self._cand_frame = ready[0]
+            self._objects = ready[2]
             self.map.add_candidates(ready[2], ready[1])
 
         # instance states, subject presence
@@ -205,6 +208,7 @@ class OOIStage:
         with self._cand_lock:
             self._cand_ready = None
         self._cand_frame = -1
+        self._objects = []
 
     def finish(self, timeout: float = 30.0) -> None:
         """Wait for the running search and candidate pass (evaluations call this before reading the map)."""

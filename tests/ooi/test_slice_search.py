@@ -219,3 +219,26 @@ def test_crop_context_grows_the_box_and_pads_the_mask_and_stops_at_the_image_edg
     edge = ROI((0, 0, 40, 20), np.ones((20, 40), bool), np.zeros(3), 1.0, 3, 20.0)
     crop, m, _ = crop_roi(color, edge, context=0.5)  # grows 20 px: clipped at the top-left corner
     assert crop.shape == (40, 60, 3) and m.shape == (40, 60) and m[:20, :40].all() and not m[20:].any()
+
+
+def test_a_tight_slice_snaps_to_the_objects_it_covers_and_keeps_its_own_box():
+    from types import SimpleNamespace
+
+    from hpt4m.ooi.slice_search import snap_to_objects
+    from hpt4m.thermal.slicing import ROI
+
+    # the hot pixels cover the lower part of a tall object (its base) and graze a neighbour's corner
+    hot = np.zeros((20, 30), bool)
+    hot[:, :] = True
+    roi = ROI((100, 80, 130, 100), hot, np.zeros(3), 1.0, 5, 20.0)
+    tall = SimpleNamespace(box=(95, 20, 135, 100), mask=np.ones((80, 40), bool))  # 3200 px, 600 of them hot
+    grazed = SimpleNamespace(box=(128, 90, 168, 130), mask=np.ones((40, 40), bool))  # 1600 px, 20 hot: < 10 %
+    far = SimpleNamespace(box=(300, 300, 320, 320), mask=np.ones((20, 20), bool))
+    box, mask = snap_to_objects(roi, [tall, grazed, far])
+    assert box == (95, 20, 135, 100)  # the whole tall object; the grazed neighbour and the far one stay out
+    assert mask.shape == (80, 40) and mask.all()
+    flat = ROI((10, 10, 40, 30), np.ones((20, 30), bool), np.zeros(3), 1.0, 5, 20.0)
+    assert snap_to_objects(flat, [tall, far]) is None  # a flat object in the removed table plane: no candidate
+    partial = ROI((90, 60, 125, 110), np.ones((50, 35), bool), np.zeros(3), 1.0, 5, 20.0)
+    box, mask = snap_to_objects(partial, [tall])  # the ROI sticks out beside and below the object: its box stays in
+    assert box == (90, 20, 135, 110) and mask[40:, :35].all() and not mask[0, 0] and mask[0, 5]
