@@ -6,6 +6,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 
+def gaze_offsets(points: NDArray, origin: NDArray, direction: NDArray) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """((N,) distance along the ray origin + t * direction, (N,) squared distance from its line) of (N, 3) points."""
+    p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    o = np.asarray(origin, dtype=np.float32).reshape(3)
+    d = np.asarray(direction, dtype=np.float64).reshape(3)
+    d = (d / np.linalg.norm(d)).astype(np.float32)
+    rel = p - o
+    t = rel @ d
+    return t, np.einsum("ij,ij->i", rel, rel) - t * t
+
+
 def envelope_weights(
     points: NDArray, origin: NDArray, direction: NDArray, *, diameter: float, max_range: float, rim_weight: float,
     falloff_power: float = 1.0, falloff: str = "power", falloff_width: float = 0.08, falloff_core: float = 0.0,
@@ -21,16 +32,10 @@ def envelope_weights(
                           rest: rim + (1 - rim) * (1 - (r - c)/(R - c))**falloff_power  (the whole visible cap of an
                           attended object heats evenly)
     """
-    p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
-    o = np.asarray(origin, dtype=np.float32).reshape(3)
-    d = np.asarray(direction, dtype=np.float64).reshape(3)
-    d = (d / np.linalg.norm(d)).astype(np.float32)
-    rel = p - o
-    t = rel @ d
-    r2 = np.einsum("ij,ij->i", rel, rel) - t * t
+    t, r2 = gaze_offsets(points, origin, direction)
     radius = np.float32(diameter / 2)
     inside = (t > 0) & (t <= max_range) & (r2 <= radius * radius)
-    w = np.zeros(len(p), dtype=np.float32)
+    w = np.zeros(len(t), dtype=np.float32)
     r2i = np.maximum(r2[inside], 0)
     if falloff == "gaussian":
         core = np.exp(-r2i / np.float32(2 * falloff_width**2))

@@ -12,7 +12,7 @@ from ..config import CameraConfig, ThermalConfig
 from ..errors import FrameError
 from ..geometry import invert_T
 from ..types import Frame, Intrinsics
-from .envelope import envelope_weights
+from .envelope import envelope_weights, gaze_offsets
 from .normals import facing, grid_normals
 from .occlusion import first_surface, nearest_blob, visible_from
 from .palette import colorize
@@ -231,12 +231,13 @@ class ThermalMap:
             rx, ry, rz = x - head_w[0], y - head_w[1], z - head_w[2]
             ta = rx * gn[0] + ry * gn[1] + rz * gn[2]
             rr = np.float32(cfg.envelope_diameter / 2 + pad)
-            pi = np.flatnonzero((ta > -pad) & (ta <= cfg.max_range + pad) & (rx * rx + ry * ry + rz * rz - ta * ta <= rr * rr))
+            perp2 = rx * rx + ry * ry + rz * rz - ta * ta  # squared distance from the gaze line
+            pi = np.flatnonzero((ta > -pad) & (ta <= cfg.max_range + pad) & (perp2 <= rr * rr))
             obs, first, inv = np.unique(slots[pi], return_index=True, return_inverse=True)
             if cfg.occlusion == "visibility" and cfg.occlusion_backface > -1 and len(pi):
                 # surface normals of the envelope's points outside the gaze core (where the back-face test below
                 # applies), summed into their voxels
-                out = np.flatnonzero(rx[pi] ** 2 + ry[pi] ** 2 + rz[pi] ** 2 - ta[pi] ** 2 > np.float32(cfg.occlusion_backface_core**2))
+                out = np.flatnonzero(perp2[pi] > np.float32(cfg.occlusion_backface_core**2))
                 if len(out):
                     dgrid = np.where(valid, d, np.float32(0)).astype(np.float32).reshape(gshape)
                     n_c = grid_normals(dgrid, gx.reshape(gshape), gy.reshape(gshape), sel[pi[out]], spacing=s / intr.fx)
@@ -262,10 +263,7 @@ class ThermalMap:
                 pc = st.points(cand)
                 front = facing(st.normals(cand), pc, head_w) >= np.float32(cfg.occlusion_backface)
                 if cfg.occlusion_backface_core > 0 and not front.all():
-                    rel = pc - head_w
-                    along = rel @ gn
-                    core = np.einsum("ij,ij->i", rel, rel) - along * along <= np.float32(cfg.occlusion_backface_core**2)
-                    front |= core
+                    front |= gaze_offsets(pc, head_w, gn)[1] <= np.float32(cfg.occlusion_backface_core**2)
                 nb = len(obs)
                 obs, rep, un = obs[front[:nb]], rep[front[:nb]], un[front[nb:]]
                 cand, cw = cand[front], cw[front]
