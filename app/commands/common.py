@@ -22,7 +22,30 @@ def source_options(args: argparse.Namespace) -> dict:
             opts[k] = v
     if getattr(args, "realtime", False):
         opts["realtime"] = True
+    sensor = sensor_overrides(args)
+    if sensor:
+        opts["sensor"] = sensor
     return opts
+
+
+def add_sensor_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
+    """Synthetic sources: switch sensor effects on or off (source_options passes them on)."""
+    g = p.add_argument_group("synthetic sensor overrides")
+    g.add_argument("--iris", dest="sim_iris", action="store_true", default=None, help="simulate auto-exposure drift")
+    g.add_argument("--no-iris", dest="sim_iris", action="store_false", help="no auto-exposure drift")
+    g.add_argument("--no-noise", action="store_true", help="no depth or colour noise")
+    return g
+
+
+def sensor_overrides(args: argparse.Namespace) -> dict:
+    """The `sensor` option of a synthetic source from add_sensor_arguments' flags ({} when none is set)."""
+    sensor: dict = {}
+    if getattr(args, "sim_iris", None) is not None:
+        sensor["iris"] = {"enabled": bool(args.sim_iris)}
+    if getattr(args, "no_noise", False):
+        sensor["depth_noise"] = {"enabled": False}
+        sensor["color_noise"] = {"enabled": False}
+    return sensor
 
 
 def config_from_args(args: argparse.Namespace) -> Config:

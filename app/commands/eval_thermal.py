@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from app.commands.common import add_source_arguments, config_from_args, source_options
+from app.commands.common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
 
 HELP = "thermal map: landing error, switch time, x-ray heat fraction for each occlusion option"
 
@@ -21,6 +21,7 @@ def add_arguments(p) -> None:
     p.add_argument("--stride", type=int, default=1, help="use every Nth frame (seekable sources skip the rest unread; "
                    "heating is time-based, so a stride of 2 is a 15 fps run)")
     p.add_argument("--settle", type=float, default=1.5, help="seconds into a dwell before landing error counts")
+    add_sensor_arguments(p)
 
 
 def run(args) -> int:
@@ -31,7 +32,8 @@ def run(args) -> int:
     from hpt4m.sources import open_source
 
     cfg = config_from_args(args)
-    with open_source(args.source, **source_options(args)) as src:
+    opts = source_options(args)
+    with open_source(args.source, **opts) as src:
         if not src.has_truth:
             raise SourceError(f"{args.source}: eval thermal needs ground truth (a synthetic: source or a recording of one)")
         stride = max(1, args.stride)
@@ -60,12 +62,14 @@ def run(args) -> int:
     res["source"] = args.source
     res["stride"] = stride
     res["source_frames"] = n_src
+    res["sensor_overrides"] = opts.get("sensor", {})
     Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json_out).write_text(json.dumps(res, indent=2))
     for occ, r in res["occlusion"].items():
         le, sw = r["landing_error_m"], r["switch_time_s"]
         fmt = lambda v, k=1.0, d=3: "-" if v is None else f"{v * k:.{d}f}"
         print(f"{occ:13s} landing {fmt(le['mean'], 100, 1)} cm mean / {fmt(le['max'], 100, 1)} cm max "
-              f"(floor {fmt(r['landing_floor_m']['mean'], 100, 1)} cm)   "
+              f"(floor {fmt(r['landing_floor_m']['mean'], 100, 1)} cm, "
+              f"visible {fmt(r['landing_floor_visible_m']['mean'], 100, 1)} cm)   "
               f"switch {fmt(sw['mean'], 1, 2)} s   x-ray {fmt(r['xray_heat_fraction'], 100, 2)} %")
     return 0

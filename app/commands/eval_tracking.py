@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import add_source_arguments, config_from_args, source_options
+from .common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
 
 HELP = "tracked head pose vs ground truth: yaw / rotation / position errors, flips, ms per frame"
 
@@ -24,10 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", metavar="OUT.png", help="tracked vs true yaw over time (PNG)")
     p.add_argument("--frames", type=int, help="only the first N frames")
     p.add_argument("--tracker", choices=("helmet", "aruco"), help="override config tracker.kind")
-    g = p.add_argument_group("synthetic sensor overrides")
-    g.add_argument("--iris", dest="sim_iris", action="store_true", default=None, help="simulate auto-exposure drift")
-    g.add_argument("--no-iris", dest="sim_iris", action="store_false", help="no auto-exposure drift")
-    g.add_argument("--no-noise", action="store_true", help="no depth or colour noise")
+    g = add_sensor_arguments(p)
     g.add_argument("--no-tracker-iris", action="store_true", help="switch off the tracker's adaptive colour ranges")
     g.add_argument("--no-filter", action="store_true", help="switch off the tracker's temporal filter")
 
@@ -46,14 +43,7 @@ def run(args: argparse.Namespace) -> int:
     if args.no_filter:
         cfg.tracker.filter = False
     opts = source_options(args)
-    sensor: dict = {}
-    if args.sim_iris is not None:
-        sensor["iris"] = {"enabled": bool(args.sim_iris)}
-    if args.no_noise:
-        sensor["depth_noise"] = {"enabled": False}
-        sensor["color_noise"] = {"enabled": False}
-    if sensor:
-        opts["sensor"] = sensor
+    sensor = opts.get("sensor", {})
     source = open_source(args.source, **opts)
     try:
         tracker = make_tracker(cfg.tracker)

@@ -30,6 +30,10 @@ DEFINITIONS = {
                        "radius + one voxel (every 10th landing frame): what a map that heated all of the object's "
                        "observed surface evenly would score. Heat lies on surfaces, so a solid object's centre is "
                        "never reached; landing errors near this floor are as good as the voxels allow",
+    "landing_floor_visible_m": "the same for the voxels of the object that ground truth says the head can see (see "
+                               "xray_heat_fraction): what a map that heated exactly what the subject sees, evenly, "
+                               "would score -- the floor for a map without x-ray heat. On a ball of radius R seen by a "
+                               "sensor that drops returns beyond a grazing angle g it is at least R (1 + cos g) / 2",
     "switch_time_s": "from the frame the gaze leaves an object for another (looking_at changes) until the new "
                      "object's hottest voxel (within its radius + one voxel) is hotter than the old one's",
     "xray_heat_fraction": "heat summed over all frames on voxels hidden from the head, over all heat summed. A voxel is "
@@ -92,6 +96,7 @@ class _Track:
 
     errors: list[float] = field(default_factory=list)
     floors: list[float] = field(default_factory=list)  # the same metric for the object's whole observed surface
+    visible_floors: list[float] = field(default_factory=list)  # ... for the part of it the head sees
     hidden_heat: float = 0.0
     total_heat: float = 0.0
     switches: list[float] = field(default_factory=list)
@@ -175,6 +180,10 @@ def evaluate_thermal(
                         on = np.einsum("ij,ij->i", allc - centre_w, allc - centre_w) <= r * r
                         if on.any():
                             tr.floors.append(float(np.linalg.norm(allc[on].mean(0) - centre_w)))
+                            if cast is not None:
+                                seen = allc[on][~hidden_from(eye_w, allc[on], cast, tolerance=XRAY_MARGIN, voxel_size=vs)]
+                                if len(seen):
+                                    tr.visible_floors.append(float(np.linalg.norm(seen.mean(0) - centre_w)))
             if tr.pending is not None and tr.pending[1] and tr.pending[0] in objs and tr.pending[1] in objs:
                 old, new, t_left = tr.pending
                 rad = lambda o: 0.5 * float(np.max(objs[o].size)) + vs
@@ -195,6 +204,7 @@ def evaluate_thermal(
         out["occlusion"][occ] = {
             "landing_error_m": _stats(tr.errors),
             "landing_floor_m": _stats(tr.floors),
+            "landing_floor_visible_m": _stats(tr.visible_floors),
             "switch_time_s": {**_stats(tr.switches), "unfinished": tr.unfinished + (tr.pending is not None)},
             "xray_heat_fraction": (tr.hidden_heat / tr.total_heat) if tr.total_heat > 0 else (0.0 if cast else None),
         }
