@@ -266,9 +266,16 @@ class OOIConfig:
     candidate_max_size: float = param(0.5, "Largest candidate (largest side).", min=0.01, max=10.0, unit="m")
     candidate_depth_max: float = param(6.0, "Farthest depth used for candidates.", min=0.1, max=20.0, unit="m")
     candidate_min_score: float = param(0.5, "Candidates scoring less than this make no instance.", min=0.0, max=1.0)
-    instance_radius: float = param(0.3, "Candidates this close to an instance are that instance; evaluation matches "
-                                   "truth objects within it too.", min=0.01, max=5.0, unit="m")
-    current_radius: float = param(0.15, "An instance with a hot-slice voxel this close is current.", min=0.01, max=2.0, unit="m")
+    instance_radius: float = param(0.3, "Candidates this close to an instance of their class are that instance; "
+                                   "evaluation matches truth objects within it too.", min=0.01, max=5.0, unit="m")
+    instance_overlap: float = param(0.1, "Candidates this close to an instance of any class are that instance (one "
+                                    "object classified differently by two passes); farther only the class decides, so "
+                                    "neighbours on a cluttered table stay apart.", min=0.0, max=5.0, unit="m")
+    current_radius: float = param(0.15, "Hot-slice voxels this close to an instance (and nearer it than any other) are "
+                                  "its.", min=0.01, max=2.0, unit="m")
+    current_share: float = param(0.25, "The instance whose voxels hold the largest share of the hot slice's heat is "
+                                 "current when that share is at least this (one instance: a hot slice on one object "
+                                 "of a cluster also covers part of its neighbours).", min=0.0, max=1.0)
     current_slice: float = param(50.0, "Gradient slice that counts as the subject's hot slice for instance states.", min=1.0, max=100.0, unit="%")
     current_min_heat: float = param(0.2, "Hot-slice voxels also need at least this heat (a cooling map is not attention).", min=0.0, max=1.0)
     lost_alert_after: float = param(3.0, "Subject out of view this long while instances are undiscovered raises the alert.", min=0.0, max=600.0, unit="s")

@@ -4,8 +4,8 @@
   naming the same class with a score >= `confident_score` for at least `dwell_time`). The evidence per
   class (accumulated score, confident dwells) is kept; the type is the class with the most accumulated
   score among those with enough dwells, so it changes when the evidence does.
-- Instances: object candidates of the agent's own view, merged by world position; each has a class
-  (its accumulated votes) and a state: `undiscovered` (blue), `current` (red: in the subject's hot slice
+- Instances: object candidates of the agent's own view, merged by world position and class; each has a class
+  (its accumulated votes) and a state: `undiscovered` (blue), `current` (red: holding most of the subject's hot slice
   now), `discovered` (green: was current for at least `dwell_time` in one run), with first-seen and
   discovery times and the total time it was current.
 - Events (plain dicts, one JSON line each): ooi_type, instance_discovered, subject_lost (an alert when
@@ -41,8 +41,10 @@ class MapParams:
     dwell_gap: float = 0.5  # s, a run survives gaps up to this long
     type_min_dwells: int = 1  # confident dwells a class needs before it can be the type
     candidate_min_score: float = 0.5  # candidates scoring less (or background) make no instance
-    instance_radius: float = 0.3  # m, a candidate this close to an instance is that instance
-    current_radius: float = 0.15  # m, an instance with a hot-slice voxel this close is current
+    instance_radius: float = 0.3  # m, a candidate this close to an instance of its class is that instance
+    instance_overlap: float = 0.1  # m, ... this close to an instance of any class is that instance
+    current_radius: float = 0.15  # m, hot-slice voxels this close to an instance can be its
+    current_share: float = 0.25  # the instance holding the largest share of the hot slice's heat, at least this, is current
     lost_alert_after: float = 3.0  # s without a head pose before the alert
 
 
@@ -161,7 +163,7 @@ class OOIMap:
             c, s = cand.best
             if c is None or s < self.p.candidate_min_score or cand.scores.get(BACKGROUND, 0.0) > s:
                 continue
-            inst = self._nearest(cand.position_world)
+            inst = self._match(cand.position_world, c)
             if inst is None:
                 inst = Instance(self._next_id, np.asarray(cand.position_world, dtype=np.float64).copy(), first_seen=t)
                 self._next_id += 1
@@ -173,18 +175,44 @@ class OOIMap:
             for cc, ss in cand.scores.items():
                 inst.votes[cc] = inst.votes.get(cc, 0.0) + float(ss)
 
-    def _nearest(self, pos: NDArray) -> Optional[Instance]:
+    def _match(self, pos: NDArray, cls: str) -> Optional[Instance]:
+        """The instance a candidate of class `cls` at `pos` belongs to: the nearest within instance_overlap (the same
+        spot, whatever its class: one object classified differently by two passes), else the nearest of its own class
+        within instance_radius (objects a hand's breadth apart on a cluttered table stay apart)."""
         if not self.instances_all:
             return None
-        d = [float(np.linalg.norm(i.position_world - pos)) for i in self.instances_all]
+        d = np.array([float(np.linalg.norm(i.position_world - pos)) for i in self.instances_all])
         k = int(np.argmin(d))
-        return self.instances_all[k] if d[k] <= self.p.instance_radius else None
+        if d[k] <= self.p.instance_overlap:
+            return self.instances_all[k]
+        same = [j for j, i in enumerate(self.instances_all) if i.cls == cls and d[j] <= self.p.instance_radius]
+        return self.instances_all[min(same, key=lambda j: d[j])] if same else None
 
-    def update_attention(self, hot_centres: Optional[NDArray], t: float, dt: float, frame_index: int = -1) -> None:
-        """Mark instances near the hot slice's voxels (N, 3) world as current (None/empty: none are)."""
-        hot = None if hot_centres is None or len(hot_centres) == 0 else np.asarray(hot_centres, dtype=np.float64)
-        for inst in self.instances_all:
-            near = hot is not None and float(np.min(np.sum((hot - inst.position_world) ** 2, axis=1))) <= self.p.current_radius ** 2
+    def attention_shares(self, hot_centres: Optional[NDArray], hot_heat: Optional[NDArray] = None) -> NDArray:
+        """(instances,) share of the hot slice's heat (N voxels at (N, 3) world; equal weights without `hot_heat`)
+        on each instance: every voxel goes to its nearest instance within current_radius, or to none."""
+        n = len(self.instances_all)
+        if hot_centres is None or len(hot_centres) == 0 or n == 0:
+            return np.zeros(n)
+        hot = np.asarray(hot_centres, dtype=np.float64)
+        w = np.ones(len(hot)) if hot_heat is None else np.asarray(hot_heat, dtype=np.float64)
+        pos = np.stack([i.position_world for i in self.instances_all])
+        d2 = np.sum((hot[:, None, :] - pos[None, :, :]) ** 2, axis=2)
+        k = np.argmin(d2, axis=1)
+        near = d2[np.arange(len(hot)), k] <= self.p.current_radius ** 2
+        total = float(w.sum())
+        return np.bincount(k[near], weights=w[near], minlength=n) / total if total > 0 else np.zeros(n)
+
+    def update_attention(self, hot_centres: Optional[NDArray], t: float, dt: float, frame_index: int = -1,
+                         hot_heat: Optional[NDArray] = None) -> None:
+        """Mark as current the instance holding the largest share of the hot slice's heat, when that is at least
+        current_share (voxels (N, 3) world with their heat (N,); None/empty: none is current). One instance, by its
+        share, not every instance near a hot voxel: a hot slice on one object of a cluster also covers part of its
+        neighbours (a quarter of it, on a drill with a ball 20 cm away)."""
+        shares = self.attention_shares(hot_centres, hot_heat)
+        top = int(np.argmax(shares)) if len(shares) and shares.max() >= self.p.current_share else -1
+        for k, inst in enumerate(self.instances_all):
+            near = k == top
             inst.is_current = near
             if near:
                 if inst.last_current is None or t - inst.last_current > self.p.dwell_gap:

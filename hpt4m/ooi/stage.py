@@ -63,7 +63,8 @@ def map_params(cfg) -> MapParams:
     """MapParams from an OOIConfig."""
     return MapParams(confident_score=cfg.confident_score, dwell_time=cfg.dwell_time, dwell_gap=cfg.dwell_gap,
                      type_min_dwells=cfg.type_min_dwells, candidate_min_score=cfg.candidate_min_score,
-                     instance_radius=cfg.instance_radius, current_radius=cfg.current_radius,
+                     instance_radius=cfg.instance_radius, instance_overlap=cfg.instance_overlap,
+                     current_radius=cfg.current_radius, current_share=cfg.current_share,
                      lost_alert_after=cfg.lost_alert_after)
 
 
@@ -118,14 +119,15 @@ class OOIStage:
             return np.asarray(self.config.thermal.up_camera, dtype=np.float64)
         return np.array([0.0, 0.0, 1.0])
 
-    def hot_centres(self, result: Any) -> NDArray:
-        """(N, 3) world centres of the subject's hot slice: heat >= the current_slice threshold and current_min_heat."""
+    def hot_slice(self, result: Any) -> tuple[NDArray, NDArray]:
+        """((N, 3) world centres, (N,) heat) of the subject's hot slice: heat >= the current_slice threshold and
+        current_min_heat."""
         heat = np.asarray(result.voxel_heat)
         if len(heat) == 0:
-            return np.zeros((0, 3))
+            return np.zeros((0, 3)), np.zeros(0)
         cfg = self.config.ooi
-        thr = max(slice_threshold(heat, cfg.current_slice), cfg.current_min_heat)
-        return np.asarray(result.voxel_centres)[heat >= thr]
+        hot = heat >= max(slice_threshold(heat, cfg.current_slice), cfg.current_min_heat)
+        return np.asarray(result.voxel_centres)[hot], heat[hot]
 
     # ------------------------------------------------------------ the hook
     def update(self, frame: Frame, result: Any) -> OOIResult:
@@ -176,7 +178,8 @@ class OOIStage:
             self.map.add_candidates(ready[2], ready[1])
 
         # instance states, subject presence
-        self.map.update_attention(self.hot_centres(result) if pose is not None else None, t, dt, idx)
+        hot, hot_heat = self.hot_slice(result) if pose is not None else (None, None)
+        self.map.update_attention(hot, t, dt, idx, hot_heat=hot_heat)
         # a ground-truth pose exists even when the subject has left; then the helmet's visibility decides
         present = pose is not None and not (self.config.thermal.pose == "truth" and frame.truth is not None
                                             and not frame.truth.helmet_visible)

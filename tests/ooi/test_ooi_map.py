@@ -78,6 +78,33 @@ def test_instances_merge_by_position_and_change_state():
     assert len(ev) == 1 and ev[0]["id"] == a.id and ev[0]["discovered"] == "1/2"
 
 
+def test_neighbours_of_other_classes_stay_apart():
+    m = OOIMap(MapParams(instance_radius=0.3, instance_overlap=0.1))
+    m.add_candidates([cand([0, 0, 0], "red_ball"), cand([0.2, 0, 0], "green_bottle")], t=0.0)
+    assert [i.cls for i in m.instances_all] == ["red_ball", "green_bottle"]  # 20 cm apart, two classes: two objects
+    m.add_candidates([cand([0.02, 0, 0], "red_ball"), cand([0.25, 0, 0], "green_bottle")], t=1.0)
+    m.add_candidates([cand([0.05, 0, 0], "green_bottle")], t=2.0)  # the ball's spot, read as a bottle once
+    assert len(m.instances_all) == 2 and [i.n_seen for i in m.instances_all] == [3, 2]
+    assert m.instances_all[0].cls == "red_ball"  # two ball votes outweigh the one bottle vote
+
+
+def test_current_is_the_instance_holding_the_hot_slice_not_its_neighbour():
+    m = OOIMap(MapParams(dwell_time=1.0, current_radius=0.15, current_share=0.25))
+    m.add_candidates([cand([0, 0, 0], "red_ball"), cand([0.2, 0, 0])], t=0.0)
+    ball, bottle = m.instances_all
+    # a hot slice on the ball whose rim reaches within 10 cm of the bottle: it brushes the bottle, does not hold it
+    hot = np.array([[x, 0.0, 0.0] for x in np.linspace(-0.06, 0.12, 19)])
+    heat = np.where(hot[:, 0] < 0.09, 1.0, 0.5)
+    shares = m.attention_shares(hot, heat)
+    assert shares[0] > 0.8 and 0 < shares[1] < 0.1
+    for k in range(40):
+        m.update_attention(hot, k / FPS, 1 / FPS, k, hot_heat=heat)
+    assert ball.state == CURRENT and bottle.state == UNDISCOVERED and bottle.last_current is None
+    assert ball.discovered_at is not None
+    m.update_attention(np.zeros((0, 3)), 2.0, 0.5, hot_heat=np.zeros(0))
+    assert ball.state == DISCOVERED and m.attention_shares(None).tolist() == [0.0, 0.0]
+
+
 def test_table_and_csv():
     m = OOIMap()
     m.add_candidates([cand([1, 2, 0.5])], t=0.5)

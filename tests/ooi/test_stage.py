@@ -104,3 +104,24 @@ def test_engine_builds_the_stage_by_default():
     eng.ooi.close()
     cfg.ooi.stage = False
     assert Engine(cfg).ooi is None
+
+
+def test_clustered_table_the_looked_at_object_is_current_not_its_neighbours():
+    # synthetic:clustered: the subject first looks at the drill; the red ball stands 20 cm from it. The shipped
+    # model names the candidates, and each must stay its own instance with its own state.
+    cfg = Config()
+    cfg.ooi.classifier = "onnx"
+    cfg.thermal.pose = "truth"
+    cfg.ooi.search_mode = "sync"
+    current: set[str] = set()
+    with Engine(cfg) as eng, open_source("synthetic:clustered") as src:
+        for f in src:
+            if f.timestamp > 4.0:  # the drill dwell ends at 4 s
+                break
+            assert f.truth.looking_at in ("drill", None)
+            eng.step(f)
+            current |= {i.cls for i in eng.ooi.map.instances_all if i.is_current}
+        classes = sorted(i.cls for i in eng.ooi.map.instances_all)
+        discovered = {i.cls for i in eng.ooi.map.instances_all if i.discovered_at is not None}
+    assert len(classes) >= 4 and "drill" in classes and "red_ball" in classes  # neighbours are not merged
+    assert current == {"drill"} and discovered == {"drill"}
