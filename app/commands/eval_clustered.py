@@ -27,6 +27,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-mask", action="store_true", help="classify whole ROI boxes (no greying outside the cluster)")
     p.add_argument("--reset-each-dwell", action="store_true",
                    help="diagnostic: forget the heat whenever the subject turns to a new object")
+    p.add_argument("--no-stage", action="store_true", help="do not run (and judge) the live OOI stage's current instance")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         episodes, seconds = run_clustered(source, cfg, frames=args.frames, min_dwell=args.min_dwell, settle=args.settle,
                                           every=args.every, step=args.step, masked=False if args.no_mask else None,
-                                          reset_each_dwell=args.reset_each_dwell)
+                                          reset_each_dwell=args.reset_each_dwell, stage=not args.no_stage)
     finally:
         source.close()
     levels = sorted({100.0, *map(float, cfg.ooi.slice_levels)})
@@ -65,4 +66,8 @@ def run(args: argparse.Namespace) -> int:
     acc = m["accuracy"]
     print(f"{args.source}: {m['episodes']} episodes, accuracy " + ", ".join(
         f"{k} {'-' if acc[k] is None else f'{100 * acc[k]:.0f}%'}" for k in METHODS) + f" -> {out}")
+    ci = m["current_instance"]
+    if ci is not None:
+        print(f"live OOI stage, {ci['frames']} dwell frames: the looked-at object is the current instance in "
+              f"{100 * ci['target']:.0f}%, another in {100 * ci['other']:.0f}%, none in {100 * ci['none']:.0f}%")
     return 0

@@ -43,6 +43,7 @@ class Episode:
     start: float
     end: float
     samples: list[Sample] = field(default_factory=list)
+    current: list[Optional[str]] = field(default_factory=list)  # per frame from `settle` on: the OOI stage's current instance's class
 
     def chosen(self, method: str) -> Optional[str]:
         votes = Counter(s.chosen[method] for s in self.samples if s.chosen[method] is not None)
@@ -86,11 +87,24 @@ def clustered_metrics(episodes: list[Episode], levels: Sequence[float]) -> dict:
         "per_episode": [{"target": e.target, "cls": e.target_cls, "start": round(e.start, 2), "end": round(e.end, 2),
                          "samples": len(e.samples), **{m: e.chosen(m) for m in METHODS}} for e in eps],
         "best_level_counts": dict(level_wins),
+        "current_instance": current_instance_metrics(episodes),
         "samples_detail": [{"frame": s.frame_index, "target": s.target_cls, "best_level": s.best_level, **s.chosen,
                             "levels": {f"{lv:g}": {c: round(v, 4) for c, v in sc.items()} for lv, sc in s.level_scores.items()}}
                            for s in samples],
         "table": tables,
     }
+
+
+def current_instance_metrics(episodes: list[Episode]) -> Optional[dict]:
+    """Over the dwell frames the live OOI stage saw (from `settle` on): the share where the current instance is of
+    the looked-at object's class, of another class, or where none is current (None without stage frames)."""
+    pairs = [(e.target_cls, c) for e in episodes for c in e.current]
+    if not pairs:
+        return None
+    n = len(pairs)
+    return {"frames": n, "target": round(sum(c == t for t, c in pairs) / n, 4),
+            "other": round(sum(c is not None and c != t for t, c in pairs) / n, 4),
+            "none": round(sum(c is None for _, c in pairs) / n, 4)}
 
 
 def format_table(rows: dict[str, dict[str, float]], levels: Sequence[float], target: str) -> str:
@@ -105,8 +119,11 @@ def format_table(rows: dict[str, dict[str, float]], levels: Sequence[float], tar
 
 def run_clustered(source, config: Config, *, classifier=None, frames: Optional[int] = None, min_dwell: float = 2.0,
                   settle: float = 1.5, every: int = 5, step: int = 1, masked: Optional[bool] = None,
-                  reset_each_dwell: bool = False) -> tuple[list[Episode], float]:
+                  reset_each_dwell: bool = False, stage: bool = True) -> tuple[list[Episode], float]:
     """Play `source` (every `step`-th frame) through an Engine, sampling dwell frames; returns (episodes, seconds).
+
+    stage: also run the engine's live OOI stage (in the frame loop, as ooi.search_mode sync) and record, for every
+    dwell frame from `settle` on, the class of the instance it marks current (Episode.current).
 
     reset_each_dwell: forget the heat when the subject turns to a new object (a diagnostic: it shows what slice
     search does on a map holding one dwell, apart from the heat earlier dwells leave on neighbouring objects).
@@ -122,7 +139,8 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
     if 100.0 not in levels:
         levels = (100.0,) + levels
     masked = cfg.ooi.search_masked if masked is None else masked
-    cfg.ooi.stage = False  # this evaluation runs its own searches
+    cfg.ooi.stage = stage  # the samples below come from this evaluation's own searches; the stage is judged apart
+    cfg.ooi.search_mode = "sync"
     engine = Engine(cfg)
     inst_cfg = copy.deepcopy(cfg.thermal)
     inst_cfg.mode = "instant"
@@ -155,6 +173,9 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
             if reset_each_dwell:
                 engine.reset_map()
         cur.end = frame.timestamp
+        if stage and frame.timestamp - cur.start >= settle:
+            now = [i.cls for i in engine.ooi.map.instances_all if i.is_current]
+            cur.current.append(now[0] if now else None)
         if frame.timestamp - cur.start < settle or (frame.index // max(step, 1)) % every or res.pose is None:
             continue
         if objects is None and cfg.ooi.snap_to_objects:  # the agent's object candidates, once: the camera is static
@@ -177,5 +198,5 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
     return episodes, time.perf_counter() - t0
 
 
-__all__ = ["run_clustered", "clustered_metrics", "format_table", "episodes_from_truth", "Episode", "Sample",
+__all__ = ["run_clustered", "clustered_metrics", "current_instance_metrics", "format_table", "episodes_from_truth", "Episode", "Sample",
            "METHODS", "best_class"]

@@ -56,6 +56,14 @@ def test_clustered_metrics_and_table():
     assert txt.splitlines()[0].split()[-3:] == ["20%", "60%", "100%"] and "0.8000" in txt
     eps = episodes_from_truth([(0.0, "a"), (1.0, "a"), (2.5, "a"), (3.0, None), (4.0, "b"), (4.5, "b")], min_dwell=2.0)
     assert eps == [("a", 0.0, 2.5)]
+    assert m["current_instance"] is None  # no stage frames recorded
+
+
+def test_current_instance_metrics_count_the_stage_frames():
+    e1 = Episode("drill", "drill", 0, 4, current=["drill", "drill", "red_ball", None])
+    e2 = Episode("cup", "green_cup", 5, 9, current=["green_cup"] * 4)
+    m = clustered_metrics([e1, e2], (100.0,))
+    assert m["current_instance"] == {"frames": 8, "target": 0.75, "other": 0.125, "none": 0.125}
 
 
 @pytest.mark.slow
