@@ -70,6 +70,7 @@ def run(args) -> int:
         fmt = lambda v, k=1.0, d=3: "-" if v is None else f"{v * k:.{d}f}"
         print(f"{occ:13s} landing {fmt(le['mean'], 100, 1)} cm mean / {fmt(le['max'], 100, 1)} cm max "
               f"(floor {fmt(r['landing_floor_m']['mean'], 100, 1)} cm, "
-              f"visible {fmt(r['landing_floor_visible_m']['mean'], 100, 1)} cm)   "
+              f"visible {fmt(r['landing_floor_visible_m']['mean'], 100, 1)} cm, "
+              f"off it {fmt(r['landing_offset_visible_m']['mean'], 100, 1)} cm)   "
               f"switch {fmt(sw['mean'], 1, 2)} s   x-ray {fmt(r['xray_heat_fraction'], 100, 2)} %")
     return 0

@@ -34,6 +34,9 @@ DEFINITIONS = {
                                "xray_heat_fraction): what a map that heated exactly what the subject sees, evenly, "
                                "would score -- the floor for a map without x-ray heat. On a ball of radius R seen by a "
                                "sensor that drops returns beyond a grazing angle g it is at least R (1 + cos g) / 2",
+    "landing_offset_visible_m": "on the same frames, distance from the top-slice centroid to that visible-surface "
+                                "centroid instead of the object's centre: how far the heat sits from where a perfect "
+                                "map's would (the part of the landing error the map, not the geometry, makes)",
     "switch_time_s": "from the frame the gaze leaves an object for another (looking_at changes) until the new "
                      "object's hottest voxel (within its radius + one voxel) is hotter than the old one's",
     "xray_heat_fraction": "heat summed over all frames on voxels hidden from the head, over all heat summed. A voxel is "
@@ -97,6 +100,7 @@ class _Track:
     errors: list[float] = field(default_factory=list)
     floors: list[float] = field(default_factory=list)  # the same metric for the object's whole observed surface
     visible_floors: list[float] = field(default_factory=list)  # ... for the part of it the head sees
+    visible_offsets: list[float] = field(default_factory=list)  # top-slice centroid to that part's centroid
     hidden_heat: float = 0.0
     total_heat: float = 0.0
     switches: list[float] = field(default_factory=list)
@@ -184,6 +188,7 @@ def evaluate_thermal(
                                 seen = allc[on][~hidden_from(eye_w, allc[on], cast, tolerance=XRAY_MARGIN, voxel_size=vs)]
                                 if len(seen):
                                     tr.visible_floors.append(float(np.linalg.norm(seen.mean(0) - centre_w)))
+                                    tr.visible_offsets.append(float(np.linalg.norm(c - seen.mean(0))))
             if tr.pending is not None and tr.pending[1] and tr.pending[0] in objs and tr.pending[1] in objs:
                 old, new, t_left = tr.pending
                 rad = lambda o: 0.5 * float(np.max(objs[o].size)) + vs
@@ -205,6 +210,7 @@ def evaluate_thermal(
             "landing_error_m": _stats(tr.errors),
             "landing_floor_m": _stats(tr.floors),
             "landing_floor_visible_m": _stats(tr.visible_floors),
+            "landing_offset_visible_m": _stats(tr.visible_offsets),
             "switch_time_s": {**_stats(tr.switches), "unfinished": tr.unfinished + (tr.pending is not None)},
             "xray_heat_fraction": (tr.hidden_heat / tr.total_heat) if tr.total_heat > 0 else (0.0 if cast else None),
         }

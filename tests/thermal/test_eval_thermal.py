@@ -40,6 +40,8 @@ def test_eval_thermal_on_two_balls(tmp_path, capsys):
     assert le["n"] > 10 and floor["n"] > 0
     assert 0.02 < floor["mean"] < 0.05
     assert floor["mean"] - 0.005 < le["mean"] < 0.08
+    off = vis["landing_offset_visible_m"]
+    assert off["n"] == floor["n"] and 0 < off["mean"] < le["mean"]  # nearer the seen surface than the centre
     assert vis["switch_time_s"]["n"] == 1 and 1.0 < vis["switch_time_s"]["mean"] < 3.0
     # the visibility test heats (almost) nothing the head cannot see; x-ray casting heats the bench and wall behind
     # the ball so much that the hottest slice leaves the ball
