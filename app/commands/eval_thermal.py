@@ -21,6 +21,8 @@ def add_arguments(p) -> None:
     p.add_argument("--stride", type=int, default=1, help="use every Nth frame (seekable sources skip the rest unread; "
                    "heating is time-based, so a stride of 2 is a 15 fps run)")
     p.add_argument("--settle", type=float, default=1.5, help="seconds into a dwell before landing error counts")
+    p.add_argument("--plot", metavar="OUT.png", help="plot the landing error per dwell frame, with its floor")
+    p.add_argument("--target", type=float, help="draw this landing target (m) on the plot")
     add_sensor_arguments(p)
 
 
@@ -28,7 +30,7 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from hpt4m.errors import SourceError
-    from hpt4m.evaluation.thermal import OCCLUSIONS, evaluate_thermal, sim_caster
+    from hpt4m.evaluation.thermal import OCCLUSIONS, evaluate_thermal, plot_landing, sim_caster
     from hpt4m.sources import open_source
 
     cfg = config_from_args(args)
@@ -65,6 +67,8 @@ def run(args) -> int:
     res["sensor_overrides"] = opts.get("sensor", {})
     Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json_out).write_text(json.dumps(res, indent=2))
+    if args.plot:
+        plot_landing(res, args.plot, target_m=args.target, title=f"{args.source}: landing error ({res['pose']} pose)")
     for occ, r in res["occlusion"].items():
         le, sw = r["landing_error_m"], r["switch_time_s"]
         fmt = lambda v, k=1.0, d=3: "-" if v is None else f"{v * k:.{d}f}"

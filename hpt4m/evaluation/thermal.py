@@ -98,6 +98,8 @@ class _Track:
     """Per-occlusion-option accumulators."""
 
     errors: list[float] = field(default_factory=list)
+    error_times: list[float] = field(default_factory=list)  # s, the frames of `errors`
+    visible_floor_times: list[float] = field(default_factory=list)  # s, the frames of `visible_floors`
     floors: list[float] = field(default_factory=list)  # the same metric for the object's whole observed surface
     visible_floors: list[float] = field(default_factory=list)  # ... for the part of it the head sees
     visible_offsets: list[float] = field(default_factory=list)  # top-slice centroid to that part's centroid
@@ -178,6 +180,7 @@ def evaluate_thermal(
                 if c is not None:
                     centre_w = transform_points(T_wc, objs[current].position_camera[None])[0]
                     tr.errors.append(float(np.linalg.norm(c - centre_w)))
+                    tr.error_times.append(float(f.timestamp))
                     if len(tr.errors) % 10 == 1:  # every voxel the map holds of the object, equally weighted
                         allc, _, _ = m.voxels(min_heat=-1.0)
                         r = 0.5 * float(np.max(objs[current].size)) + vs
@@ -188,6 +191,7 @@ def evaluate_thermal(
                                 seen = allc[on][~hidden_from(eye_w, allc[on], cast, tolerance=XRAY_MARGIN, voxel_size=vs)]
                                 if len(seen):
                                     tr.visible_floors.append(float(np.linalg.norm(seen.mean(0) - centre_w)))
+                                    tr.visible_floor_times.append(float(f.timestamp))
                                     tr.visible_offsets.append(float(np.linalg.norm(c - seen.mean(0))))
             if tr.pending is not None and tr.pending[1] and tr.pending[0] in objs and tr.pending[1] in objs:
                 old, new, t_left = tr.pending
@@ -208,6 +212,8 @@ def evaluate_thermal(
     for occ, tr in tracks.items():
         out["occlusion"][occ] = {
             "landing_error_m": _stats(tr.errors),
+            "landing_series": {"t": tr.error_times, "error_m": tr.errors, "floor_t": tr.visible_floor_times,
+                               "floor_visible_m": tr.visible_floors},
             "landing_floor_m": _stats(tr.floors),
             "landing_floor_visible_m": _stats(tr.visible_floors),
             "landing_offset_visible_m": _stats(tr.visible_offsets),
@@ -215,6 +221,45 @@ def evaluate_thermal(
             "xray_heat_fraction": (tr.hidden_heat / tr.total_heat) if tr.total_heat > 0 else (0.0 if cast else None),
         }
     return out
+
+
+def plot_landing(res: dict, path: str, *, target_m: Optional[float] = None, title: str = "") -> None:
+    """Landing error per dwell frame over time for each occlusion option, with the visible-surface floor (what a
+    map heating exactly what the head sees would score) and an optional target line, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    colours = {"visibility": "tab:red", "nearest-blob": "tab:green", "none": "tab:gray"}
+    series = {occ: r.get("landing_series") or {} for occ, r in res["occlusion"].items()}
+    # the axis fits the first option (the default occlusion) and the floor; the others' far misses are clipped
+    first = next(iter(series.values()), {})
+    top = 2.0 * max([*first.get("error_m", []), *first.get("floor_visible_m", []), target_m or 0.0, 0.04]) * 100
+    floor_drawn = False
+    for occ, s in series.items():
+        if s.get("t"):
+            e = np.asarray(s["error_m"]) * 100
+            n_out = int(np.count_nonzero(e > top))
+            ax.plot(s["t"], np.minimum(e, top), ".", ms=2.5, color=colours.get(occ),
+                    label=f"landing error, {occ}" + (f" ({n_out} above the top, drawn on it)" if n_out else ""))
+        if s.get("floor_t") and not floor_drawn:  # the same voxels under every option
+            ax.plot(s["floor_t"], np.asarray(s["floor_visible_m"]) * 100, "s", ms=4, mfc="none", color="tab:blue",
+                    label="floor: centroid of the surface the head sees")
+            floor_drawn = True
+    if target_m is not None:
+        ax.axhline(target_m * 100, color="k", ls="--", lw=0.8, label=f"target {target_m * 100:g} cm")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("distance to the object's centre (cm)")
+    ax.set_ylim(0, top * 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def sim_caster(source) -> Optional[Callable[[NDArray, NDArray], NDArray]]:

@@ -2,6 +2,7 @@
 
 import json
 
+import cv2
 import numpy as np
 
 from app.cli import main
@@ -29,7 +30,8 @@ def test_eval_thermal_on_two_balls(tmp_path, capsys):
     # 10 s at 15 fps: a dwell on the left ball, the switch to the right one, and part of its dwell
     out = tmp_path / "t.json"
     rc = main(["eval", "thermal", "synthetic:two-balls", "--frames", "300", "--stride", "2", "--json", str(out),
-               "--occlusion", "visibility", "--occlusion", "none", "--no-noise"])
+               "--occlusion", "visibility", "--occlusion", "none", "--no-noise", "--plot", str(tmp_path / "p.png"),
+               "--target", "0.03"])
     assert rc == 0
     res = json.loads(out.read_text())
     assert res["frames"] == 150 and res["pose_rate"] > 0.9
@@ -48,3 +50,7 @@ def test_eval_thermal_on_two_balls(tmp_path, capsys):
     assert vis["xray_heat_fraction"] < 0.01 and none["xray_heat_fraction"] > 0.3
     assert none["landing_error_m"]["mean"] > 0.1
     assert "visibility" in capsys.readouterr().out
+    assert len(vis["landing_series"]["t"]) == le["n"] and len(vis["landing_series"]["floor_t"]) == floor["n"]
+    img = cv2.imread(str(tmp_path / "p.png"))  # BGR; the visibility points are matplotlib's tab:red (214, 39, 40)
+    red = (np.abs(img.astype(int) - (40, 39, 214)).sum(axis=2) < 30).sum()
+    assert img.shape[1] > 600 and red > 50
