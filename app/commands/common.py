@@ -24,6 +24,12 @@ def source_options(args: argparse.Namespace) -> dict:
         opts["realtime"] = True
     sensor = sensor_overrides(args)
     if sensor:
+        src = str(getattr(args, "source", "") or "")
+        if not (src.startswith("synthetic:") or src.endswith((".yaml", ".yml"))):
+            from hpt4m.errors import SourceError
+
+            raise SourceError(f"{src}: --iris/--no-iris/--no-noise change the simulator's sensor; this is not a "
+                              "synthetic scene")
         opts["sensor"] = sensor
     return opts
 

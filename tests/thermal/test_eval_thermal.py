@@ -54,3 +54,9 @@ def test_eval_thermal_on_two_balls(tmp_path, capsys):
     img = cv2.imread(str(tmp_path / "p.png"))  # BGR; the visibility points are matplotlib's tab:red (214, 39, 40)
     red = (np.abs(img.astype(int) - (40, 39, 214)).sum(axis=2) < 30).sum()
     assert img.shape[1] > 600 and red > 50
+
+
+def test_sensor_flags_need_a_synthetic_source(tmp_path, capsys):
+    rc = main(["eval", "thermal", str(tmp_path), "--json", str(tmp_path / "t.json"), "--no-noise"])
+    assert rc == 2 and "not a synthetic scene" in capsys.readouterr().err
+    assert not (tmp_path / "t.json").exists()
