@@ -153,14 +153,15 @@ class ThermalMap:
         n_body = 0
         sel_all, dv_all, body_all = sel, dv, body  # the depth images below need every valid pixel
         measured = bg_prev = None
+        if cfg.occlusion == "visibility":  # the strided depth the visibility test (and the background) read
+            measured = np.zeros(len(d), dtype=np.float32)
+            measured[sel_all] = dv_all
         if cfg.occlusion == "visibility" and cfg.occlusion_background:
             # what the static camera has seen off the subject: body pixels keep the depth measured there before he
             # stepped in front; every other pixel takes this frame's depth (0 where no return)
             if self._bg_pose is None or not np.array_equal(self._bg_pose, T_wc):
                 self._background.clear()
                 self._bg_pose = T_wc.copy()
-            measured = np.zeros(len(d), dtype=np.float32)
-            measured[sel_all] = dv_all
             bkey = (intr, s, phase)
             bg_prev = self._background.get(bkey)
             if bg_prev is None or len(bg_prev) != len(d):
@@ -243,46 +244,45 @@ class ThermalMap:
                     n_c = grid_normals(dgrid, gx.reshape(gshape), gy.reshape(gshape), sel[pi[out]], spacing=s / intr.fx)
                     st.add_normals(obs, n_c if identity else n_c @ T_wc[:3, :3].T.astype(np.float32), inverse=inv[out])
             rep = pi[first]
-            inside, w_obs = envelope_weights(st.points(obs), head_w, gaze_w, **env_kw)
-            obs, rep, w_obs = obs[inside], rep[inside], w_obs[inside]
+            p_obs = st.points(obs)  # mean points, gathered once and kept aligned with the candidates below
+            inside, w_obs = envelope_weights(p_obs, head_w, gaze_w, **env_kw)
+            obs, rep, w_obs, p_obs = obs[inside], rep[inside], w_obs[inside], p_obs[inside]
             # warm voxels not observed now: still present if seen within live_time (the sampling grid moved on),
             # else held -- out of the camera's view or hidden behind the subject, the camera cannot tell whether
             # the subject still sees them
-            inside, w_un = envelope_weights(st.points(unseen), head_w, gaze_w, **env_kw)
-            un, w_un = unseen[inside], w_un[inside]
+            p_un = st.points(unseen)
+            inside, w_un = envelope_weights(p_un, head_w, gaze_w, **env_kw)
+            un, w_un, p_un = unseen[inside], w_un[inside], p_un[inside]
             live = st.last_seen[un] >= t - cfg.live_time
             hold_idx = un[~live]
-            un, w_un = un[live], w_un[live]
+            un, w_un, p_un = un[live], w_un[live], p_un[live]
             cand = np.concatenate([obs, un])
             cw = np.concatenate([w_obs, w_un])
+            pc = np.concatenate([p_obs, p_un])  # (len(cand), 3) mean points of cand: obs first, then un
             n_env = len(cand)
             if len(cand) and cfg.occlusion == "visibility" and cfg.occlusion_backface > -1:
                 # a surface facing away from the head is hidden from it (the far face of a box the camera sees) --
                 # except in the gaze's core, where it is the far side of the fixated object itself: attention takes
                 # in the object as a whole, and its far side is all the camera may have of it (subject facing camera)
-                pc = st.points(cand)
                 front = facing(st.normals(cand), pc, head_w) >= np.float32(cfg.occlusion_backface)
                 if cfg.occlusion_backface_core > 0 and not front.all():
                     front |= gaze_offsets(pc, head_w, gn)[1] <= np.float32(cfg.occlusion_backface_core**2)
                 nb = len(obs)
                 obs, rep, un = obs[front[:nb]], rep[front[:nb]], un[front[nb:]]
-                cand, cw = cand[front], cw[front]
+                cand, cw, pc = cand[front], cw[front], pc[front]
             if len(cand):
                 if cfg.occlusion == "visibility":
                     if T_cw is None:
                         T_cw = invert_T(T_wc)
-                    c_un = st.points(un).astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+                    c_un = pc[len(obs):].astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
                     tc = np.concatenate([np.stack([xc[rep], yc[rep], zc[rep]], axis=1), c_un.astype(np.float32)])
-                    if measured is None:
-                        measured = np.zeros(len(d), dtype=np.float32)
-                        measured[sel_all] = dv_all
                     occ_depth, behind = self._occlusion_depth(measured, sel_all, body_all, gshape,
                                                               self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0,
                                                               background=bg_prev, tolerance=cfg.occlusion_tolerance)
                     # first the map's own surfaces from the head (cheap, on the envelope's voxels), then the
                     # survivors' lines of sight against the depth image (space the camera never saw blocks)
                     recent = unseen[st.last_seen[unseen] >= t - cfg.occlusion_memory]
-                    vis = first_surface(head_w, gaze_w, st.points(cand), voxel_size=st.voxel_size,
+                    vis = first_surface(head_w, gaze_w, pc, voxel_size=st.voxel_size,
                                         thickness=cfg.occlusion_surface_gap, occluders=st.points(recent))
                     vi = np.flatnonzero(vis)
                     vis[vi] = visible_from(head_c, tc[vi], occ_depth, intr, stride=s, offset=goff, step=cfg.occlusion_step,
@@ -291,7 +291,7 @@ class ThermalMap:
                                            shadow_near=cfg.occlusion_shadow_near, shadow_band=cfg.occlusion_shadow_band)
                     cand, cw = cand[vis], cw[vis]
                 elif cfg.occlusion == "nearest-blob":
-                    dist = np.linalg.norm(st.points(cand) - head_w, axis=1)
+                    dist = np.linalg.norm(pc - head_w, axis=1)
                     keep = nearest_blob(keys_to_coords(st.keys[cand]), dist)
                     cand, cw = cand[keep], cw[keep]
             heat_idx, heat_w = cand, cw
