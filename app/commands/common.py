@@ -14,6 +14,11 @@ def add_source_arguments(p: argparse.ArgumentParser, *, required: bool = True) -
     p.add_argument("--realtime", action="store_true", help="pace file playback to its recorded timestamps")
 
 
+def is_synthetic(uri: str) -> bool:
+    """A URI the simulator opens: synthetic:NAME or a scene YAML file."""
+    return uri.startswith("synthetic:") or uri.endswith((".yaml", ".yml"))
+
+
 def source_options(args: argparse.Namespace) -> dict:
     opts = {}
     for k in ("color_topic", "depth_topic"):
@@ -25,7 +30,7 @@ def source_options(args: argparse.Namespace) -> dict:
     sensor = sensor_overrides(args)
     if sensor:
         src = str(getattr(args, "source", "") or "")
-        if not (src.startswith("synthetic:") or src.endswith((".yaml", ".yml"))):
+        if not is_synthetic(src):
             from hpt4m.errors import SourceError
 
             raise SourceError(f"{src}: --iris/--no-iris/--no-noise change the simulator's sensor; this is not a "
@@ -67,3 +72,16 @@ def add_ooi_eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pose", choices=("tracked", "truth"), help="override thermal.pose (truth: mapping without tracking errors)")
     p.add_argument("--model", help="override ooi.model (an ONNX model with its .yaml card)")
     p.add_argument("--width", type=int, help="synthetic sources: render at this width (height keeps 4:3)")
+
+
+def apply_ooi_eval_arguments(args: argparse.Namespace, cfg: Config) -> dict:
+    """Apply add_ooi_eval_arguments' --pose and --model to `cfg`; returns the source options, with --width
+    (and its 4:3 height) for a synthetic source."""
+    if args.pose:
+        cfg.thermal.pose = args.pose
+    if args.model:
+        cfg.ooi.model = args.model
+    opts = source_options(args)
+    if args.width and is_synthetic(args.source):
+        opts["width"], opts["height"] = args.width, args.width * 3 // 4
+    return opts

@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import add_ooi_eval_arguments, config_from_args, source_options
+from .common import add_ooi_eval_arguments, apply_ooi_eval_arguments, config_from_args
 
 HELP = "clustered OOIs vs ground truth: slice search / 100% slice / instant ROI accuracy, Table 1"
 
@@ -36,14 +36,8 @@ def run(args: argparse.Namespace) -> int:
     from hpt4m.sources import open_source
 
     cfg = config_from_args(args)
-    if args.pose:
-        cfg.thermal.pose = args.pose
     cfg.ooi.classifier = args.classifier
-    if args.model:
-        cfg.ooi.model = args.model
-    opts = source_options(args)
-    if args.width and (args.source.startswith("synthetic:") or args.source.endswith((".yaml", ".yml"))):
-        opts["width"], opts["height"] = args.width, args.width * 3 // 4
+    opts = apply_ooi_eval_arguments(args, cfg)
     source = open_source(args.source, **opts)
     try:
         episodes, seconds = run_clustered(source, cfg, frames=args.frames, min_dwell=args.min_dwell, settle=args.settle,

@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import add_ooi_eval_arguments, config_from_args, source_options
+from .common import add_ooi_eval_arguments, apply_ooi_eval_arguments, config_from_args, is_synthetic
 
 HELP = "search mission vs ground truth: OOI type, discovery precision / recall, hidden object flagged"
 
@@ -33,18 +33,11 @@ def run(args: argparse.Namespace) -> int:
     from hpt4m.sources import open_source
 
     cfg = config_from_args(args)
-    if args.pose:
-        cfg.thermal.pose = args.pose
     if args.classifier:
         cfg.ooi.classifier = args.classifier
-    if args.model:
-        cfg.ooi.model = args.model
-    opts = source_options(args)
-    if args.source.startswith("synthetic:") or args.source.endswith((".yaml", ".yml")):
-        if args.max_range:
-            opts["sensor"] = {"range": {"max_range": float(args.max_range)}}
-        if args.width:
-            opts["width"], opts["height"] = args.width, args.width * 3 // 4
+    opts = apply_ooi_eval_arguments(args, cfg)
+    if args.max_range and is_synthetic(args.source):
+        opts["sensor"] = {"range": {"max_range": float(args.max_range)}}
     if args.max_range:
         cfg.camera.depth_max = float(args.max_range)
     source = open_source(args.source, **opts)

@@ -190,9 +190,10 @@ def evaluate_thermal(
                             if cast is not None:
                                 seen = allc[on][~hidden_from(eye_w, allc[on], cast, tolerance=XRAY_MARGIN, voxel_size=vs)]
                                 if len(seen):
-                                    tr.visible_floors.append(float(np.linalg.norm(seen.mean(0) - centre_w)))
+                                    seen_c = seen.mean(0)
+                                    tr.visible_floors.append(float(np.linalg.norm(seen_c - centre_w)))
                                     tr.visible_floor_times.append(float(f.timestamp))
-                                    tr.visible_offsets.append(float(np.linalg.norm(c - seen.mean(0))))
+                                    tr.visible_offsets.append(float(np.linalg.norm(c - seen_c)))
             if tr.pending is not None and tr.pending[1] and tr.pending[0] in objs and tr.pending[1] in objs:
                 old, new, t_left = tr.pending
                 rad = lambda o: 0.5 * float(np.max(objs[o].size)) + vs
