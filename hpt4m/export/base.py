@@ -1,0 +1,45 @@
+"""The exporter seam: what an output writer is handed, and what it must provide.
+
+An exporter is built once per run with an ExportContext, sees every FrameResult in order through
+write(), and finishes in close(summary), where it writes what needs the whole run and returns the
+files it wrote (paths relative to the run folder). close() may add its own keys to the summary.
+Register a writer with `register_exporter` (hpt4m/export/__init__.py) under its `name`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
+
+if TYPE_CHECKING:
+    from ..config import Config
+    from ..engine import Engine, FrameResult
+
+
+@dataclass
+class ExportContext:
+    """What every exporter of one run shares."""
+
+    out_dir: Path  # the run folder (exists)
+    config: "Config"  # the resolved configuration the run uses
+    source: str  # the source URI or path
+    fps: float  # the source's frame rate; 0 when it does not say
+    engine: "Engine"  # end-of-run state: engine.thermal (the map), engine.ooi (the OOI stage)
+    options: dict[str, Any] = field(default_factory=dict)  # this exporter's own options, e.g. {"path": "trial.mcap"}
+
+
+class Exporter:
+    """Base class of output writers. Subclasses set `name` and override what they need."""
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, ctx: ExportContext) -> None:
+        self.ctx = ctx
+
+    def write(self, result: "FrameResult") -> None:
+        """Called once per processed frame, in order."""
+
+    def close(self, summary: dict) -> list[str]:
+        """Called once at the end of the run; returns the files written, relative to ctx.out_dir."""
+        return []
