@@ -79,3 +79,16 @@ def test_check_field_runtime():
     assert check_field(ThermalConfig, "heat_rate", 1) == 1.0
     with pytest.raises(ConfigError, match="heat_rate"):
         check_field(ThermalConfig, "heat_rate", -0.1)
+
+
+def test_nested_layers_keep_each_others_keys(tmp_path):
+    # default.yaml, then a user file, then overrides, all touching the same sections: each layer changes only
+    # the keys it names (a layer that rebuilt its section from the defaults would drop the user file's keys)
+    p = tmp_path / "user.yaml"
+    p.write_text("thermal:\n  heat_rate: 0.5\n  voxel_size: 0.05\nooi:\n  classifier: onnx\n")
+    cfg = load_config(p, overrides={"thermal": {"cool_rate": 0.2}, "ooi": {"search_every": 3}})
+    assert (cfg.thermal.heat_rate, cfg.thermal.voxel_size, cfg.thermal.cool_rate) == (0.5, 0.05, 0.2)
+    assert (cfg.ooi.classifier, cfg.ooi.search_every) == ("onnx", 3)
+    assert cfg.thermal.slice_percent == Config().thermal.slice_percent  # untouched keys keep their defaults
+    cfg2 = load_config(p, overrides={"thermal": {"heat_rate": 0.9}})
+    assert cfg2.thermal.heat_rate == 0.9 and cfg2.thermal.voxel_size == 0.05  # the later layer wins its key only

@@ -1,18 +1,15 @@
 """The engine: stages composed, parameters set at run time with validation, pose from truth, no-pose frames."""
 
-import sys
+import copy
 import threading
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent / "thermal"))
-
-from hpt4m import ConfigError, Engine, FrameResult  # noqa: E402
-from hpt4m.config import Config  # noqa: E402
-from hpt4m.types import GroundTruth  # noqa: E402
-from thermal_scenes import head_looking_at, pixel_point, wall_frame  # noqa: E402
+from hpt4m import ConfigError, Engine, FrameResult
+from hpt4m.config import Config
+from hpt4m.types import GroundTruth
+from tests.thermal.thermal_scenes import head_looking_at, pixel_point, wall_frame
 
 HEAD = np.array([-0.8, -0.2, 1.5])
 T = head_looking_at(HEAD, pixel_point(320, 240, 2.5))  # the box face
@@ -67,19 +64,24 @@ def test_set_param_from_another_thread_while_stepping():
     eng = truth_engine()
     stop = threading.Event()
 
+    sets = []
+
     def slider():
         v = 0.1
         while not stop.is_set():
-            eng.set_param("thermal.slice_percent", v * 100)
+            sets.append(eng.set_param("thermal.slice_percent", v * 100))
             v = 1.0 if v < 0.5 else 0.1
     th = threading.Thread(target=slider)
     th.start()
     try:
-        for i in range(15):
-            eng.step(truth_frame(i))
+        results = [eng.step(truth_frame(i)) for i in range(15)]
     finally:
         stop.set()
         th.join()
+    assert len(sets) > 15 and set(sets) == {10.0, 100.0}  # the slider really moved while the engine stepped
+    assert eng.get_param("thermal.slice_percent") in (10.0, 100.0)
+    assert all(isinstance(r, FrameResult) and r.pose is not None for r in results)
+    assert results[-1].voxel_heat.max() > 0 and results[-1].rois  # the map kept heating and cutting ROIs
 
 
 def test_reset_map_and_frames_without_truth_pose():
@@ -104,3 +106,37 @@ def test_ooi_hook_sees_each_result():
     eng.ooi = Stage()
     r = eng.step(truth_frame(0))
     assert r.ooi == "ok" and seen == [(0, 0)] and "ooi" in r.timings_ms
+
+
+def test_default_engine_maps_with_the_trackers_pose():
+    # The default path (thermal.pose: tracked) end to end on simulator frames: the map must be driven by the
+    # tracker's pose, not the truth, and that pose must be close to the truth.
+    from hpt4m.geometry import rotation_angle
+    from hpt4m.sources import open_source
+
+    cfg = Config()
+    cfg.ooi.stage = False
+    assert cfg.thermal.pose == "tracked"
+    truth_cfg = copy.deepcopy(cfg)
+    truth_cfg.thermal.pose = "truth"
+    with Engine(cfg) as eng, Engine(truth_cfg) as ref, open_source("synthetic:yaw-sweep") as src:
+        results, ref_results = [], []
+        for _ in range(40):
+            f = src.read()
+            results.append(eng.step(f))
+            ref_results.append(ref.step(f))
+    tracked = [r for r in results if r.pose is not None]
+    assert len(tracked) >= 36
+    for r in tracked:
+        assert r.track.pose is not None and r.pose is r.track.pose  # what the map used is what the tracker said
+        truth = r.frame.truth.T_camera_head
+        assert not np.array_equal(r.pose.T_camera_head, truth)  # a real estimate, not the truth passed through
+        assert np.degrees(rotation_angle(r.pose.T_camera_head[:3, :3], truth[:3, :3])) < 3.0
+        assert np.linalg.norm(r.pose.T_camera_head[:3, 3] - truth[:3, 3]) < 0.03
+    # and the tracked gaze heated the map where the true gaze does: heat-weighted centroids within 5 cm
+    got, want = results[-1], ref_results[-1]
+    assert len(got.voxel_heat) > 50 and got.voxel_heat.max() > 0.5 * want.voxel_heat.max()
+
+    def centroid(r):
+        return (r.voxel_centres * r.voxel_heat[:, None]).sum(0) / r.voxel_heat.sum()
+    assert np.linalg.norm(centroid(got) - centroid(want)) < 0.05

@@ -17,10 +17,11 @@ from hpt4m.ooi.onnx_model import letterbox
 from hpt4m.sim.render import render_object_crop
 
 from hpt4m.config import STATIC_DIR
+from tests.paths import REAL
 
 SHIPPED_MODEL = STATIC_DIR / "models" / "ooi.onnx"
 
-REAL_COLOR = Path("/work/shared/data/real/slambook2_kinect_rgbd/ch5_rgbd/color/1.png")
+REAL_COLOR = REAL / "slambook2_kinect_rgbd" / "ch5_rgbd" / "color" / "1.png"
 
 
 def copy_model(src: Path, dst_dir: Path) -> Path:

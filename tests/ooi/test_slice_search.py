@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import threading
-import time
 
 import cv2
 import numpy as np
@@ -14,6 +13,8 @@ from hpt4m.errors import ConfigError
 from hpt4m.ooi.classify import Classifier, make_classifier
 from hpt4m.ooi.slice_search import SliceSearcher, crop_roi, slice_search
 from hpt4m.thermal.slicing import ROI
+
+from .classifiers import GatedClassifier
 
 H, W = 240, 320
 
@@ -101,38 +102,25 @@ def test_bad_levels():
         SliceSearcher(make_classifier(OOIConfig()), mode="later")
 
 
-class SlowClassifier(Classifier):
-    """The classic classifier, made slow: what a heavy network does to the frame loop."""
-
-    def __init__(self, inner: Classifier, delay: float) -> None:
-        self.inner, self.delay, self.classes = inner, delay, inner.classes
-        self.calls = self.n_crops = 0
-        self.threads: set[str] = set()
-
-    def _scores(self, crops):
-        self.calls += 1
-        self.n_crops += len(crops)
-        self.threads.add(threading.current_thread().name)
-        time.sleep(self.delay)
-        return self.inner._scores(crops)
-
-
 def test_async_never_blocks_and_serves_the_latest(classic):
-    slow = SlowClassifier(classic, 0.15)
+    gated = GatedClassifier(classic)
     boxes = Levels({100.0: (84, 94, 136, 146)})
-    with SliceSearcher(slow, levels=(100,), mode="async") as s:
-        t0 = time.perf_counter()
-        for i in range(10):
+    with SliceSearcher(gated, levels=(100,), mode="async") as s:
+        assert s.submit(boxes, scene(), 0, 0.0) is None
+        assert gated.started.wait(10.0)  # the worker is inside the classifier with frame 0 and stays there
+        for i in range(1, 10):  # nine more frames while it is busy: each submit returns (a blocking one would hang here)
             assert s.submit(boxes, scene(), i, i / 30) is None
-        assert time.perf_counter() - t0 < 0.1  # ten submissions while one search takes 150 ms
-        assert s.wait(5.0)
+        assert s.busy and gated.calls == 1
+        assert s.dropped == 8  # frames 1..8 were replaced by the next before they started; 9 waits
+        gated.gate.set()
+        assert s.wait(10.0)
         latest = s.latest()
         assert latest is not None and latest.frame_index == 9 and latest.best_class == "red_ball"
-        assert s.dropped >= 5 and slow.calls < 10
+        assert gated.calls == 2  # frame 0 and the latest, nothing in between
         done = s.poll()
-        assert [r.frame_index for r in done] == sorted(r.frame_index for r in done) and done[-1].frame_index == 9
+        assert [r.frame_index for r in done] == [0, 9]
         assert s.poll() == []
-    assert slow.threads == {"hpt4m-slice-search"}
+    assert gated.threads == {"hpt4m-slice-search"}
 
 
 def test_sync_runs_inline(classic):
@@ -158,11 +146,12 @@ def test_async_survives_a_failing_classifier(classic):
 
 
 def test_equal_crops_are_classified_once(classic):
-    slow = SlowClassifier(classic, 0.0)
+    counting = GatedClassifier(classic)
+    counting.gate.set()  # never held: this test only counts crops
     box = (84, 94, 136, 146)
-    res = slice_search(Levels({100.0: (70, 60, 210, 180), 60.0: box, 40.0: box, 20.0: box}), scene(), slow,
+    res = slice_search(Levels({100.0: (70, 60, 210, 180), 60.0: box, 40.0: box, 20.0: box}), scene(), counting,
                        levels=(100, 60, 40, 20))
-    assert slow.n_crops == 2 and len(res.table()) == 4
+    assert counting.n_crops == 2 and len(res.table()) == 4
     assert res.levels[1].scores == res.levels[3].scores and res.best_class == "red_ball"
 
 
@@ -173,8 +162,9 @@ def test_supporting_surface_leaves_the_crop(classic):
     support[150:, :] = True
     support[:, :60] = True
     crop, mask, why = crop_roi(img, roi((40, 90, 140, 220)), support=support)
-    assert why == "" and crop.shape[0] <= 150 - 90 + 4 and crop.shape[1] <= 140 - 60 + 4
-    assert not mask[-1].all() or crop.shape[0] < 130
+    assert why == "" and crop.shape[:2] == (150 - 90 + 4, 140 - 60 + 4)  # the off-support part plus 4 px pad
+    assert np.array_equal(crop, img[90:154, 56:140])
+    assert np.array_equal(mask, ~support[90:154, 56:140])  # support pixels left the mask, the rest stayed
     _, _, why = crop_roi(img, roi((0, 160, 50, 230)), support=support)
     assert why == "ROI lies on supporting surfaces only"
     res = slice_search(Levels({100.0: (40, 90, 140, 220)}), img, classic, levels=(100,), support=support)

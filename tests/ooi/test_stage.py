@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
-import time
-
 import cv2
 import numpy as np
 import pytest
 
 from hpt4m.config import Config
 from hpt4m.engine import Engine, FrameResult
+from hpt4m.ooi.classify import make_classifier
 from hpt4m.ooi.stage import OOIResult, OOIStage
 from hpt4m.sources import open_source
 from hpt4m.thermal.slicing import ROI
 from hpt4m.types import Frame, HeadPose, Intrinsics, TrackResult
+
+from .classifiers import GatedClassifier
 
 W, H = 96, 72
 INTR = Intrinsics.from_fov(W, H, 60.0)
@@ -77,12 +78,14 @@ def test_async_update_returns_at_once_and_applies_later():
     cfg = Config()
     cfg.ooi.classifier = "classic"
     cfg.ooi.search_every = 1
-    s = OOIStage(cfg, mode="async")
+    gated = GatedClassifier(make_classifier(cfg.ooi))  # held inside every call until the gate opens
+    s = OOIStage(cfg, classifier=gated, mode="async")
     try:
         f = frame(0)
-        t0 = time.perf_counter()
-        s.update(f, result(f, pose=True, rois=[roi((26, 22, 54, 50))]))
-        assert time.perf_counter() - t0 < 0.5
+        out = s.update(f, result(f, pose=True, rois=[roi((26, 22, 54, 50))]))  # a blocking update would hang here
+        assert out.search is None  # returned before the search finished
+        assert gated.started.wait(10.0)  # the search runs on the worker meanwhile
+        gated.gate.set()
         s.finish()
         f = frame(1)
         out = s.update(f, result(f, pose=True, rois=[]))

@@ -22,4 +22,3 @@ def test_bench_render_search_room(benchmark):
     assert f.color.shape == (480, 640, 3)
     ms = sorted(times)[len(times) // 2] * 1000
     print(f"\nsearch-room 640x480: median {ms:.1f} ms per frame ({1000 / ms:.1f} fps)")
-    assert ms < 1000

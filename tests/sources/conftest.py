@@ -8,7 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-REAL = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "real"
+from tests.paths import REAL
+
 W, H = 64, 48
 
 

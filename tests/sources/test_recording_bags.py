@@ -148,12 +148,15 @@ def test_bag_topic_option_and_bad_topic(tmp_path):
         open_source(bag, color_topic="/nope")
 
 
-def test_truncated_bag_and_real_lidar_bag_refused(tmp_path, real):
+def test_truncated_bag_refused(tmp_path):
     bag = _write_bag(tmp_path / "t.bag", 1)
     cut = tmp_path / "cut.bag"
     cut.write_bytes(bag.read_bytes()[:3000])
     with pytest.raises(SourceError, match="truncated or corrupt"):
         open_source(cut)
+
+
+def test_real_lidar_bag_refused(real):
     with pytest.raises(SourceError, match="no sensor_msgs/Image topics"):
         open_source(real / "ros_bags_real" / "embag_test.bag")
 
@@ -169,18 +172,15 @@ def test_record_cli_rosbag2_round_trip(tmp_path, tum_dir):
 
 
 def test_record_synthetic_keeps_truth(tmp_path):
-    from hpt4m import sources
-
-    sources._load_builtin()
-    if "synthetic" not in sources._SCHEMES:
-        pytest.skip("the simulator source has not landed")
     out = tmp_path / "syn"
     assert main(["record", "synthetic:yaw-sweep", "--out", str(out), "--frames", "2"]) == 0
     orig = open_source("synthetic:yaw-sweep")
     want = [orig.read() for _ in range(2)]
     src = open_source(out)
-    assert src.has_truth
-    for w, g in zip(want, src):
+    assert src.has_truth and src.frame_count == 2
+    got = list(src)
+    assert len(got) == 2
+    for w, g in zip(want, got, strict=True):
         np.testing.assert_allclose(g.truth.T_camera_head, w.truth.T_camera_head)
         assert [o.name for o in g.truth.objects] == [o.name for o in w.truth.objects]
         assert np.abs(g.depth - w.depth).max() <= 0.0005

@@ -7,7 +7,7 @@ from hpt4m.config import Config
 from hpt4m.thermal import ThermalMap, VoxelStore
 from hpt4m.thermal.normals import facing, grid_normals
 from hpt4m.types import Frame
-from thermal_scenes import INTR, head_looking_at
+from .thermal_scenes import INTR, head_looking_at
 
 ROWS, COLS = 60, 80
 V, U = np.mgrid[0:ROWS, 0:COLS]

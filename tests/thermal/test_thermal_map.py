@@ -7,7 +7,7 @@ from hpt4m.config import Config
 from hpt4m.geometry import make_T
 from hpt4m.thermal import ThermalMap, VoxelStore, envelope_weights, first_surface, point_keys
 from hpt4m.types import Frame
-from thermal_scenes import INTR, head_looking_at, pixel_point, wall_frame
+from .thermal_scenes import INTR, head_looking_at, pixel_point, wall_frame
 
 HEAD = np.array([-0.8, -0.2, 1.5])
 TARGET = pixel_point(320, 240, 3.0)
@@ -153,14 +153,17 @@ def test_nan_and_zero_depth_and_an_empty_frame():
     f.depth[:100] = np.nan
     f.depth[100:200] = 0.0
     f.depth[200:210] = np.inf
-    u = m.update(f, T, t=0.0)
-    assert np.all(np.isfinite(u.points_world)) and len(u.points_world) > 0
+    for k in range(10):
+        u = m.update(f, T, t=k / 30)
+        assert np.all(np.isfinite(u.points_world)) and len(u.points_world) > 0
+    assert m.rois_at(100)  # the valid rows heated
     empty = Frame(color=np.zeros((480, 640, 3), np.uint8), depth=np.zeros((480, 640), np.float32),
-                  intrinsics=INTR, timestamp=0.1, index=1)
-    u = m.update(empty, T, t=0.1)
+                  intrinsics=INTR, timestamp=1.5, index=10)
+    u = m.update(empty, T, t=1.5)  # past live_time: no voxel counts as still present
     assert len(u.points_world) == 0 and u.n_envelope == 0
-    assert m.rois_at(100) == [] or all(r.mask.shape == (r.box[3] - r.box[1], r.box[2] - r.box[0]) for r in m.rois_at(100))
-    assert m.update(f, np.full((4, 4), np.nan), t=0.2).n_envelope == 0  # a broken pose counts as none
+    rois = m.rois_at(100)  # the map keeps its heat through a frame with no return at all
+    assert rois and all(r.mask.shape == (r.box[3] - r.box[1], r.box[2] - r.box[0]) for r in rois)
+    assert m.update(f, np.full((4, 4), np.nan), t=1.6).n_envelope == 0  # a broken pose counts as none
 
 
 def test_heat_stays_on_the_object_when_someone_walks_in_front():

@@ -6,7 +6,7 @@ import pytest
 from hpt4m.config import Config
 from hpt4m.evaluation.thermal import hidden_from
 from hpt4m.thermal import ThermalMap, VoxelStore, envelope_weights, point_keys, visible_from
-from thermal_scenes import INTR, head_looking_at, pixel_point, wall_frame
+from .thermal_scenes import INTR, head_looking_at, pixel_point, wall_frame
 
 
 def test_voxel_mean_point_is_the_mean_of_its_points_and_survives_a_rebuild():

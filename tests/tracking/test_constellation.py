@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from hpt4m.config import DEFAULT_HELMET_BALLS
@@ -49,8 +49,7 @@ def test_fit_recovers_pose_from_visible_balls(yaw, pitch, roll, seed):
     obs = centres + rng.normal(scale=0.0015, size=centres.shape)
     yellow = [i for i in vis if MODEL.colors[i] == "yellow"]
     blue = obs[MODEL.blue[0]] if MODEL.blue[0] in vis else None
-    if len(yellow) + (blue is not None) < 3:
-        return
+    assume(len(yellow) + (blue is not None) >= 3)  # fewer balls in view cannot fix a pose
     prior = T[:3, :3] @ euler_to_R(np.radians(rng.uniform(-8, 8)))  # the previous frame's pose
     res = fit_constellation(MODEL, obs[rng.permutation(yellow)], blue, prior_R=prior)
     assert res.best is not None

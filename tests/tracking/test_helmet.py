@@ -136,8 +136,8 @@ def test_depth_holes_on_the_balls_give_no_pose(sweep_frames, tracker_cfg):
     assert r.pose is None and "depth hole" in r.reason
 
 
-def test_two_orange_things_give_the_helmet_or_nothing(sweep_frames, tracker_cfg):
-    """A second orange object of helmet size elsewhere: the pose is the true one, never the other."""
+def test_two_orange_things_still_give_the_helmet(sweep_frames, tracker_cfg):
+    """A second orange object of helmet size elsewhere: the pose is the true one, never the other, and never none."""
     f = sweep_frames[0]
     c, d = f.color.copy(), f.depth.copy()
     h, w = f.shape
@@ -147,7 +147,8 @@ def test_two_orange_things_give_the_helmet_or_nothing(sweep_frames, tracker_cfg)
     cv2.circle(c, (85, h - 100), 9, (215, 230, 40), -1)  # with a yellow ball on it
     tr = make_tracker(tracker_cfg)
     r = tr.update(_with(f, color=c, depth=d))
-    assert r.pose is None or _err_deg(r, f) < 2.0
+    assert r.pose is not None, r.reason  # the helmet is in full view: the decoy must not make it give up
+    assert _err_deg(r, f) < 2.0
 
 
 def test_iris_ranges_follow_exposure(sweep_frames, tracker_cfg):
