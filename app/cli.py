@@ -34,6 +34,10 @@ def main(argv: list[str] | None = None) -> int:
 
     args = build_parser().parse_args(argv)
     try:
+        if args.config:  # every verb fails on a bad file, whether or not it reads the settings it names
+            from hpt4m.config import load_config
+
+            load_config(args.config)
         return int(args._run(args) or 0)
     except HPT4MError as e:
         red = "\033[31m" if sys.stderr.isatty() else ""

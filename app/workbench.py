@@ -321,7 +321,8 @@ class Workbench:
             raise HPT4MError(f"recording is not available yet ({e.name} missing)") from None
         cfg = self.live.config()
         out = _resolve(cfg.server.recordings_dir) / timestamped_name("rec")
-        writer = RecordingWriter(out, self.source.intrinsics, config=cfg)
+        writer = RecordingWriter(out, self.source.intrinsics, config=cfg, fps=self.source.fps, source=self.source_uri,
+                                 registered=self.source.registered)
         with self._lock:
             self._recorder = writer
             self.recording_dir = out

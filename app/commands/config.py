@@ -1,4 +1,4 @@
-"""Print the resolved configuration (defaults plus --config) as YAML, or check a file."""
+"""Print the resolved configuration (defaults plus --config) as YAML; a bad --config file fails naming the key and what is allowed."""
 
 from __future__ import annotations
 
