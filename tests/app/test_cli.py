@@ -54,3 +54,50 @@ def test_workbench_recording_names_its_source(tmp_path):
         meta = yaml.safe_load((out / "meta.yaml").read_text())
         assert meta["source"] == wb.source_uri and meta["source"].startswith("synthetic:")
         assert meta["fps"] == pytest.approx(wb.source.fps)
+
+
+def _usage_block() -> str:
+    from tests.paths import REPO
+
+    text = (REPO / "README.md").read_text()
+    start = text.index("## Usage")
+    a = text.index("```text", start)
+    return text[a : text.index("```", a + 7)]
+
+
+def _verb_parsers():
+    """(name, parser) for every verb and eval sub-verb."""
+    import argparse
+
+    def subparsers(p):
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                return a.choices
+        return {}
+
+    for name, p in subparsers(build_parser()).items():
+        subs = subparsers(p)
+        if subs:
+            yield from ((f"{name} {n}", sp) for n, sp in subs.items())
+        else:
+            yield name, p
+
+
+def test_readme_usage_lists_every_verb_and_option():
+    usage = _usage_block()
+    # options every SOURCE-taking verb shares are listed once, on the line that starts "SOURCE options:"
+    shared = next((ln for ln in usage.splitlines() if ln.startswith("SOURCE options:")), "")
+    missing = []
+    for name, p in _verb_parsers():
+        if f"hpt4m {name}" not in usage:
+            missing.append(f"verb: hpt4m {name}")
+            continue
+        # the verb's own paragraph: from its line to the next verb's
+        start = usage.index(f"hpt4m {name}")
+        nxt = usage.find("\nhpt4m ", start + 1)
+        para = usage[start : nxt if nxt > 0 else len(usage)]
+        for a in p._actions:
+            for opt in a.option_strings:
+                if opt.startswith("--") and opt != "--help" and opt not in para and opt not in shared:
+                    missing.append(f"hpt4m {name} {opt}")
+    assert not missing, "README usage lacks: " + ", ".join(missing)
