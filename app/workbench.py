@@ -35,9 +35,10 @@ from hpt4m.display import (
     timestamped_name,
     unproject_pixels,
     view_from_result,
-    write_ply,
 )
 from hpt4m.errors import HPT4MError
+from hpt4m.export.images import write_png
+from hpt4m.export.ply import write_ply
 from hpt4m.sources import FrameSource, open_source
 
 NO_LOGIN_WARNING = (
@@ -265,8 +266,6 @@ class Workbench:
         cfg = self.live.config()
         out = _resolve(cfg.server.output_dir) / timestamped_name("snapshot")
         out.mkdir(parents=True, exist_ok=True)
-        import cv2
-
         frame = view.frame
         idx = np.flatnonzero(frame.depth.reshape(-1) > 0)
         heat = np.zeros(len(idx), np.float32) if view.pixel_heat is None else view.pixel_heat.reshape(-1)[idx]
@@ -279,13 +278,12 @@ class Workbench:
         if view.map_points is not None and len(view.map_points):
             write_ply(out / "voxels.ply", view.map_points, view.map_colors, view.map_heat)
         boxes = [(i.box_px, i.state, i.label) for i in view.instances if i.box_px is not None]
-        cv2.imwrite(str(out / "color.png"), cv2.cvtColor(draw_overlays(view.frame.color, boxes, view.discovered_text),
-                                                         cv2.COLOR_RGB2BGR))
+        write_png(out / "color.png", draw_overlays(view.frame.color, boxes, view.discovered_text))
         clients = list(self.server.get_clients().values()) if self.server else []
         if clients:
             try:
                 render = clients[0].get_render(height=720, width=1280, transport_format="png")
-                cv2.imwrite(str(out / "view.png"), cv2.cvtColor(np.ascontiguousarray(render[..., :3]), cv2.COLOR_RGB2BGR))
+                write_png(out / "view.png", render[..., :3])
             except Exception:  # a client that does not answer in time: the other files still count
                 pass
         save_config(cfg, out / "params.yaml")

@@ -483,24 +483,9 @@ def draw_overlays(color: NDArray[np.uint8], boxes: list[tuple[tuple[int, int, in
 
 def write_ply(path: str | Path, points: NDArray, colors: NDArray[np.uint8], heat: Optional[NDArray] = None) -> Path:
     """Binary little-endian PLY of (N, 3) points with (N, 3) uint8 colours and an optional (N,) float heat."""
-    points = np.asarray(points, np.float32).reshape(-1, 3)
-    colors = np.asarray(colors, np.uint8).reshape(-1, 3)
-    fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("red", "u1"), ("green", "u1"), ("blue", "u1")]
-    if heat is not None:
-        fields.append(("heat", "<f4"))
-    rec = np.empty(len(points), dtype=fields)
-    rec["x"], rec["y"], rec["z"] = points.T
-    rec["red"], rec["green"], rec["blue"] = colors.T
-    if heat is not None:
-        rec["heat"] = np.asarray(heat, np.float32).reshape(-1)
-    ply_type = {"<f4": "float", "u1": "uchar"}
-    header = "ply\nformat binary_little_endian 1.0\n" + f"element vertex {len(points)}\n"
-    header += "".join(f"property {ply_type[t]} {n}\n" for n, t in fields) + "end_header\n"
-    path = Path(path)
-    with open(path, "wb") as f:
-        f.write(header.encode("ascii"))
-        f.write(rec.tobytes())
-    return path
+    from .export.ply import write_ply as _write_ply  # the one PLY writer
+
+    return _write_ply(path, points, colors, heat)
 
 
 def timestamped_name(prefix: str, now: Optional[float] = None) -> str:

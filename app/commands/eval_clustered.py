@@ -10,7 +10,6 @@ table (mean score of each class at each slice level while the subject looks at o
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from .common import add_ooi_eval_arguments, apply_ooi_eval_arguments, config_from_args
@@ -32,6 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from hpt4m.config import save_config
+    from hpt4m.export.summary_json import write_json
     from hpt4m.evaluation.clustered import METHODS, clustered_metrics, format_table, run_clustered
     from hpt4m.sources import open_source
 
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
                "reset_each_dwell": args.reset_each_dwell, "seconds": round(seconds, 1), **m}
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(metrics, indent=2) + "\n")
+    write_json(out, metrics)
     save_config(cfg, out.with_suffix(".config.yaml"))
     for target, rows in m["table"].items():
         print(format_table(rows, levels, target) + "\n")

@@ -10,7 +10,6 @@ position_error_mm {mean, p95}, front_back_flips (frames over 90° off) and ms_pe
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from .common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
@@ -31,6 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from hpt4m.config import save_config
+    from hpt4m.export.summary_json import write_json
     from hpt4m.evaluation.tracking import frame_errors, plot_yaw, run_tracker, summarize
     from hpt4m.sources import open_source
     from hpt4m.tracking import make_tracker
@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     metrics = {"source": args.source, "tracker": cfg.tracker.kind, "sensor_overrides": sensor, **summarize(err)}
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(metrics, indent=2) + "\n")
+    write_json(out, metrics)
     save_config(cfg, out.with_suffix(".config.yaml"))
     if args.plot:
         plot_yaw(err, args.plot, title=f"{args.source}: tracked vs true yaw")

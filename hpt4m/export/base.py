@@ -28,11 +28,26 @@ class ExportContext:
     engine: "Engine"  # end-of-run state: engine.thermal (the map), engine.ooi (the OOI stage)
     options: dict[str, Any] = field(default_factory=dict)  # this exporter's own options, e.g. {"path": "trial.mcap"}
 
+    def file_name(self, default: str) -> str:
+        """The file this exporter writes: options["path"] when given, else `default` (relative to out_dir)."""
+        return str(self.options.get("path") or default)
+
+    def ooi_stage(self) -> Any:
+        """The engine's OOI stage with its pending searches finished, or None when the stage is off."""
+        from ..ooi.stage import OOIStage
+
+        stage = getattr(self.engine, "ooi", None)
+        if not isinstance(stage, OOIStage):
+            return None
+        stage.finish()  # idempotent: a second call finds nothing pending
+        return stage
+
 
 class Exporter:
     """Base class of output writers. Subclasses set `name` and override what they need."""
 
     name: ClassVar[str] = ""
+    closes_last: ClassVar[bool] = False  # True for writers that need every other writer's close() (the summary)
 
     def __init__(self, ctx: ExportContext) -> None:
         self.ctx = ctx

@@ -10,9 +10,8 @@ from .map import ThermalMap, ThermalUpdate
 from .occlusion import first_surface, nearest_blob, visible_from
 from .overlay import thermal_overlay
 from .palette import colorize, heat_to_rgb
-from .ply import read_thermal_ply, write_thermal_ply
 from .slicing import ROI, SliceView, roi_crop, slice_threshold
 from .voxels import VoxelStore, label_voxels, point_keys
 
 __all__ = ["ThermalMap", "ThermalUpdate", "ROI", "SliceView", "roi_crop", "slice_threshold", "envelope_weights", "first_surface",
-           "visible_from", "nearest_blob", "thermal_overlay", "colorize", "heat_to_rgb", "write_thermal_ply", "read_thermal_ply", "VoxelStore", "label_voxels", "point_keys"]
+           "visible_from", "nearest_blob", "thermal_overlay", "colorize", "heat_to_rgb", "VoxelStore", "label_voxels", "point_keys"]
