@@ -55,8 +55,6 @@ def export_selection(args) -> tuple[list[str], dict[str, dict]]:
 
 
 def run(args) -> int:
-    from tqdm import tqdm
-
     from hpt4m.engine import Engine
     from hpt4m.export import ExportContext, close_exporters, make_exporters
     from hpt4m.sources import open_source
@@ -72,18 +70,30 @@ def run(args) -> int:
         with open_source(args.source, **source_options(args)) as src:
             ctx = ExportContext(out_dir=out, config=cfg, source=args.source, fps=float(src.fps or 0.0), engine=engine)
             exporters = make_exporters(names, ctx, options)
-            n = 0
-            total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
-            for f in tqdm(src, total=total, file=sys.stderr, unit="frame", desc="process"):
-                if args.frames and n >= args.frames:
-                    break
-                r = engine.step(f)
-                n += 1
+            try:
+                n = _run_frames(args, src, engine, exporters)
+            except BaseException:
                 for e in exporters:
-                    e.write(r)
+                    e.abort()
+                raise
         summary = close_exporters(exporters)
         print(f"processed {n} frames -> {out} ({summary.get('warm_voxels', 0)} warm voxels, "
               f"pose {100 * summary.get('pose_rate', 0.0):.0f}% of frames)")
     finally:
         engine.close()  # join the OOI threads before exit
     return 0
+
+
+def _run_frames(args, src, engine, exporters) -> int:
+    from tqdm import tqdm
+
+    n = 0
+    total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
+    for f in tqdm(src, total=total, file=sys.stderr, unit="frame", desc="process"):
+        if args.frames and n >= args.frames:
+            break
+        r = engine.step(f)
+        n += 1
+        for e in exporters:
+            e.write(r)
+    return n

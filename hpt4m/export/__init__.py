@@ -9,7 +9,9 @@ Built-in exporters (the files `process` writes by default, in this order):
   instances     instances.csv     the OOI instance table (when the OOI stage runs)
   events        events.jsonl      the OOI events (when the OOI stage runs)
   summary       summary.json      the run in one object, with every writer's files; closed last
-A new writer is one module with an Exporter subclass (see base.py) passed to register_exporter.
+A new writer is one module with an Exporter subclass (see base.py) decorated with @register_exporter: a shipped
+one is listed in _BUILTIN_MODULES below, any other registers when its module is imported (e.g. from a test).
+`process --export NAME[=PATH]` runs it.
 """
 
 from __future__ import annotations
@@ -26,8 +28,10 @@ __all__ = ["ExportContext", "Exporter", "DEFAULT_EXPORTERS", "register_exporter"
 DEFAULT_EXPORTERS = ("frames", "thermal-ply", "rois", "overlay", "config", "instances", "events", "summary")
 
 _EXPORTERS: dict[str, type[Exporter]] = {}
-_BUILTIN = {"frames": "frames_csv", "thermal-ply": "ply", "rois": "roi_crops", "overlay": "overlay_png",
-            "config": "config_yaml", "instances": "instances_csv", "events": "events_jsonl", "summary": "summary_json"}
+# The modules of the shipped writers, imported on first use; a new shipped writer adds its module here. (A writer
+# with an optional dependency imports it in __init__ and raises DependencyError, so the others still load.)
+_BUILTIN_MODULES = ("frames_csv", "ply", "roi_crops", "overlay_png", "config_yaml", "instances_csv", "events_jsonl",
+                    "summary_json")
 _LOADED = False
 
 
@@ -49,7 +53,7 @@ def _load_builtin() -> None:
 
     global _LOADED
     _LOADED = True
-    for mod in dict.fromkeys(_BUILTIN.values()):
+    for mod in _BUILTIN_MODULES:
         importlib.import_module(f"{__name__}.{mod}")  # each module registers its writer on import
 
 

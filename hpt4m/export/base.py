@@ -58,3 +58,6 @@ class Exporter:
     def close(self, summary: dict) -> list[str]:
         """Called once at the end of the run; returns the files written, relative to ctx.out_dir."""
         return []
+
+    def abort(self) -> None:
+        """Called instead of close() when the run fails: release open files (what was written stays)."""

@@ -43,3 +43,6 @@ class FramesCsvExporter(Exporter):
     def close(self, summary: dict) -> list[str]:
         self._fh.close()
         return [self.rel]
+
+    def abort(self) -> None:
+        self._fh.close()

@@ -227,26 +227,6 @@ class OOIStage:
             self._cand_thread.join(timeout=30.0)
 
 
-def write_ooi_outputs(out_dir, engine: Any, summary: dict) -> None:
-    """`hpt4m process` writer: instances.csv (the per-instance table) and events.jsonl; adds "ooi" to the summary."""
-    import json
-    from pathlib import Path
-
-    stage = getattr(engine, "ooi", None)
-    if not isinstance(stage, OOIStage):
-        return
-    stage.finish()
-    out = Path(out_dir)
-    stage.map.to_csv(out / "instances.csv")
-    (out / "events.jsonl").write_text("".join(json.dumps(e, default=float) + "\n" for e in stage.map.events))
-    insts = stage.map.instances
-    summary["ooi"] = {"ooi_type": stage.map.ooi_type,
-                      "evidence": {c: e.to_dict() for c, e in stage.map.evidence.items()},
-                      "discovered": f"{sum(i.discovered_at is not None for i in insts)}/{len(insts)}",
-                      "alert": stage.map.alert, "events": len(stage.map.events)}
-    summary.setdefault("files", []).extend(["instances.csv", "events.jsonl"])
-
-
 def make_ooi_stage(config: Config, thermal: Any = None) -> Optional[OOIStage]:
     """The stage the engine builds by default (None when ooi.stage is off)."""
     return OOIStage(config, thermal=thermal) if config.ooi.stage else None
