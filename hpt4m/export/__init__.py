@@ -40,7 +40,8 @@ def register_exporter(cls: type[Exporter]) -> type[Exporter]:
     if not (isinstance(cls, type) and issubclass(cls, Exporter)) or not cls.name:
         raise ConfigError(f"{cls!r}: an exporter is an Exporter subclass with a non-empty `name`")
     old = _EXPORTERS.get(cls.name)
-    if old is not None and old is not cls:
+    same = old is not None and (old.__module__, old.__qualname__) == (cls.__module__, cls.__qualname__)
+    if old is not None and not same:  # the same class again (a re-imported module) replaces itself
         raise ConfigError(f"exporter name {cls.name!r} is taken by {old.__module__}.{old.__qualname__}")
     _EXPORTERS[cls.name] = cls
     return cls
