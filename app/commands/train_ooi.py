@@ -40,7 +40,7 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from hpt4m.errors import ConfigError
     from hpt4m.ooi.classify import resolve_model_path
-    from hpt4m.ooi.train import train_ooi
+    from hpt4m.ooi.training.train import train_ooi
 
     synthetic = args.synthetic if args.synthetic is not None else (0 if args.data else DEFAULT_SYNTHETIC)
     scene = args.scene_per_class if args.scene_per_class is not None else (0 if args.data else DEFAULT_SCENE)

@@ -3,7 +3,7 @@
 `make_classifier(cfg.ooi)` builds the configured classifier: `classic` (the thesis's OpenCV
 colour-and-shape rules for red balls and green bottles) or `onnx` (an EfficientNet-Lite0 trained
 with `hpt4m train-ooi`, run by onnxruntime; classes and input come from its model card).
-Training (hpt4m.ooi.train) needs the optional `[train]` extra (torch); the rest does not.
+Training (hpt4m.ooi.training, never imported at run time) needs the optional `[train]` extra (torch); the rest does not.
 """
 
 from .classic import ClassicClassifier

@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Optional
 
 from ..types import Frame, Intrinsics
-from .render import View, World, camera_pose, render_object_crop
+from .render import RenderCamera, World, camera_pose, render_object_crop
 from .scene import Scene, load_scene, scene_names
 from .sensor import IrisModel, metered_brightness, sense_color, sense_depth
 from .trajectory import HeadTrajectory
@@ -35,15 +35,15 @@ class Simulator:
         if height and not width:
             self.intrinsics = base.scaled(round(height * c.width / c.height), height)
         self.T_world_camera = camera_pose(scene)
-        self.view = View(self.world, self.T_world_camera, self.intrinsics)
+        self.view = RenderCamera(self.world, self.T_world_camera, self.intrinsics)
         self.trajectory = HeadTrajectory(scene, self.world.object_centres)
         self.frame_count = max(1, int(round(scene.trajectory.duration * self.fps)))
-        self._meter: Optional[View] = None
+        self._meter: Optional[RenderCamera] = None
         self.iris = IrisModel(scene.sensor.iris, self.fps, self._metered)
 
     def _metered(self, i: int) -> float:
         if self._meter is None:
-            self._meter = View(self.world, self.T_world_camera, self.intrinsics.scaled(*IRIS_METER_SIZE))
+            self._meter = RenderCamera(self.world, self.T_world_camera, self.intrinsics.scaled(*IRIS_METER_SIZE))
         t = i / self.fps
         return metered_brightness(self._meter.render(self.trajectory.state(t), self.world.lamp_states(t)).radiance)
 

@@ -186,7 +186,7 @@ class RenderOut:
     lamp_share: float  # fraction of pixels showing a lit lamp
 
 
-class View:
+class RenderCamera:
     """A pinhole camera fixed in a World, with its static hits cached."""
 
     def __init__(self, world: World, T_world_camera: NDArray, intr: Intrinsics):

@@ -10,7 +10,7 @@ import pytest
 
 from hpt4m.errors import ConfigError
 from hpt4m.ooi import BACKGROUND
-from hpt4m.ooi.dataset import contact_sheet, load_folder, merge, object_classes, stratified_split, synthetic_crops
+from hpt4m.ooi.training.dataset import contact_sheet, load_folder, merge, object_classes, stratified_split, synthetic_crops
 
 
 def write_photo(path: Path, colour, size=(40, 30)) -> None:

@@ -11,7 +11,7 @@ import yaml
 
 from hpt4m.errors import ConfigError, DependencyError
 from hpt4m.ooi import OnnxClassifier
-from hpt4m.ooi.train import train_ooi
+from hpt4m.ooi.training.train import train_ooi
 
 
 def test_folder_mixed_with_synthetic(tmp_path):

@@ -26,10 +26,10 @@ from typing import Callable, Optional, Union
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ConfigError, DependencyError, ModelError
+from ...errors import ConfigError, DependencyError, ModelError
 from .dataset import (LabelledCrops, augment_photo, contact_sheet, load_folder, merge, scene_crops, stratified_split,
                       synthetic_crops)
-from .onnx_model import ModelCard, card_path_for, make_session, preprocess, save_card
+from ..onnx_model import ModelCard, card_path_for, make_session, preprocess, save_card
 
 BACKBONE = "efficientnet-lite0"
 # EfficientNet-Lite's own preprocessing (TF efficientnet_lite_builder: MEAN_RGB 127, STDDEV_RGB 128)

@@ -19,8 +19,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ConfigError
-from .classify import BACKGROUND, MASK_GREY, MIN_CROP_PX
+from ...errors import ConfigError
+from ..classify import BACKGROUND, MASK_GREY, MIN_CROP_PX
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
 MAX_PHOTO_PX = 320  # user photos are shrunk to this longer side on load (memory; the net sees 224 px)
@@ -28,7 +28,7 @@ MAX_PHOTO_PX = 320  # user photos are shrunk to this longer side on load (memory
 
 def object_classes() -> list[str]:
     """The simulator's object classes, in its order."""
-    from ..sim.scene import OBJECT_CLASSES
+    from ...sim.scene import OBJECT_CLASSES
 
     return list(OBJECT_CLASSES)
 
@@ -184,7 +184,7 @@ def jitter_crop(img: NDArray[np.uint8], rng: np.random.Generator, *, scale=(0.75
 @lru_cache(maxsize=None)
 def object_extent(cls: str) -> float:
     """Bounding-box diagonal of an object class's mesh, metres."""
-    from ..sim.meshes import object_parts
+    from ...sim.meshes import object_parts
 
     pts = np.concatenate([np.asarray(p.mesh.vertices) for p in object_parts(cls)])
     return float(np.linalg.norm(pts.max(0) - pts.min(0)))
@@ -220,7 +220,7 @@ def synthetic_crop(cls: str, rng: np.random.Generator, backdrops: Optional[list[
     if cls == BACKGROUND:
         img = bg
     else:
-        from ..sim.render import render_object_crop
+        from ...sim.render import render_object_crop
 
         hfov = rng.uniform(20, 40)
         fill = rng.uniform(0.45, 0.95) / pad  # object diagonal as a fraction of the rendered width
@@ -345,7 +345,7 @@ def contact_sheet(crops: LabelledCrops, path: Union[str, Path], *, per_class: in
         row = np.full((tile, label_w + per_class * tile, 3), 255, np.uint8)
         cv2.putText(row, c, (4, tile // 2 + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
         for j, k in enumerate(idx):
-            from .onnx_model import letterbox
+            from ..onnx_model import letterbox
 
             row[:, label_w + j * tile: label_w + (j + 1) * tile] = letterbox(crops.images[k], tile, tile)
         rows.append(row)
@@ -366,7 +366,7 @@ SCENE_MIN_KEPT = 0.3  # a shrunk box must keep this share of its object's visibl
 
 def random_table(rng: np.random.Generator, room_size) -> "Furniture":
     """A table of random size and colour in the middle of the room, at a random yaw."""
-    from ..sim.scene import Furniture
+    from ...sim.scene import Furniture
 
     size = [float(rng.uniform(0.6, 1.6)), float(rng.uniform(0.5, 1.0)), float(rng.uniform(0.45, 0.95))]
     colour = [int(v) for v in _rand_colour(rng)]
@@ -377,7 +377,7 @@ def random_table(rng: np.random.Generator, room_size) -> "Furniture":
 def place_on_table(rng: np.random.Generator, table, classes: list[str], *, spacing=(0.12, 0.35)) -> list[tuple[float, float]]:
     """World (x, y) of each object: the first anywhere on the top, each next one `spacing` metres from a random
     earlier one and at least spacing[0] from all (clutter, not a grid); objects that find no room are left out."""
-    from ..geometry import euler_to_R
+    from ...geometry import euler_to_R
 
     R = euler_to_R(np.radians(table.yaw_deg))[:2, :2]
     half = np.array(table.size[:2]) / 2 - 0.06  # keep bases on the top
@@ -408,7 +408,7 @@ def random_camera(rng: np.random.Generator, target: np.ndarray, *, distance=(0.7
 def random_table_scene(rng: np.random.Generator, classes: list[str], *, n_objects=(2, 6)):
     """A Scene: a room, a random table, 2-6 objects of `classes` (drawn by the caller) at random yaws, random
     lights and ambient, and a random camera looking at the table top; no subject."""
-    from ..sim.scene import PointLight, Room, Scene, SceneCamera, SceneObject
+    from ...sim.scene import PointLight, Room, Scene, SceneCamera, SceneObject
 
     n = int(rng.integers(n_objects[0], n_objects[1] + 1))
     picked = [classes[int(i)] for i in rng.integers(len(classes), size=n)]
@@ -439,12 +439,12 @@ def random_table_scene(rng: np.random.Generator, classes: list[str], *, n_object
 def render_scene_image(scene, rng: np.random.Generator) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
     """(colour (H, W, 3) uint8 RGB, owner (H, W) int32 object index or < 0) of the scene camera, through the
     sensor model: colour noise of a random strength and the auto-exposure gain settled on this view."""
-    from ..sim.render import View, World, camera_pose
-    from ..sim.sensor import metered_brightness, sense_color
-    from ..types import Intrinsics
+    from ...sim.render import RenderCamera, World, camera_pose
+    from ...sim.sensor import metered_brightness, sense_color
+    from ...types import Intrinsics
 
     c = scene.camera
-    view = View(World(scene), camera_pose(scene), Intrinsics.from_fov(c.width, c.height, c.hfov_deg, c.vfov_deg))
+    view = RenderCamera(World(scene), camera_pose(scene), Intrinsics.from_fov(c.width, c.height, c.hfov_deg, c.vfov_deg))
     out = view.render(None, [])
     iris = scene.sensor.iris
     gain = float(np.clip(rng.uniform(0.35, 0.5) / max(metered_brightness(out.radiance), 1e-3), iris.min_gain, iris.max_gain))
@@ -541,7 +541,7 @@ def background_crop(color: NDArray[np.uint8], owner: NDArray[np.int32], rng: np.
 def scene_crops(n_per_class: int, *, seed: int = 0, classes: Optional[list[str]] = None, camera_share: float = 0.3,
                 log=None) -> LabelledCrops:
     """n_per_class crops of each object class and of `background`, cut from camera images of random table-top
-    clutter rendered by the simulator (hpt4m.sim World/View + sensor model), as the slice search cuts its ROIs.
+    clutter rendered by the simulator (hpt4m.sim World/RenderCamera + sensor model), as the slice search cuts its ROIs.
 
     Each scene: a random table (size, colour, yaw) in a room of random colours, 2-6 objects 12-35 cm apart at
     random yaws, 1-3 random lights, ambient 0.2-0.5, a camera 0.7-3.5 m away at 10-60 deg elevation and any
@@ -582,7 +582,7 @@ def scene_crops(n_per_class: int, *, seed: int = 0, classes: Optional[list[str]]
             labels.append(i)
     desc = {"scene": {
         "per_class": int(n_per_class), "seed": int(seed), "scenes": n_scenes,
-        "renderer": "hpt4m.sim.render World/View (RaycastingScene) + hpt4m.sim.sensor colour noise and auto-exposure",
+        "renderer": "hpt4m.sim.render World/RenderCamera (RaycastingScene) + hpt4m.sim.sensor colour noise and auto-exposure",
         "randomised": "table size/colour/yaw, room colours, 2-6 objects 12-35 cm apart (random classes and yaws), "
                       "1-3 lights and ambient, camera 0.7-3.5 m at 10-60 deg elevation and any azimuth, box padding "
                       "-30..60 % and jitter (neighbours intrude), half greyed outside a dilated object mask, "
