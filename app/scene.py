@@ -12,15 +12,10 @@ from __future__ import annotations
 import numpy as np
 import viser
 
-from hpt4m.display import (
-    STATE_COLORS,
-    CloudSampler,
-    View,
-    auto_decimation,
-    blend_colors,
-    gaze_cylinder_pose,
-    T_to_wxyz_position,
-)
+from app.state.colouring import blend_colors
+from app.state.decimation import CloudSampler, T_to_wxyz_position, auto_decimation, gaze_cylinder_pose
+from app.state.views import View
+from hpt4m.ooi.ooi_map import STATE_COLORS
 
 N_INSTANCES = 24  # fixed pools of nodes, shown or hidden
 N_ROIS = 8
@@ -33,9 +28,8 @@ LABEL_STEP = 0.25  # m, extra height of a label per label below it in the image 
 class SceneView:
     """Creates the scene's nodes once and updates them from one View per call (inside server.atomic())."""
 
-    def __init__(self, server: viser.ViserServer, *, envelope_length: float = 4.0) -> None:
+    def __init__(self, server: viser.ViserServer) -> None:
         self.server = server
-        self.envelope_length = envelope_length
         s = server.scene
         s.set_up_direction("+z")
         self.grid = s.add_grid("/grid", width=12.0, height=12.0, cell_size=0.5, section_size=1.0, plane="xy")
@@ -49,7 +43,8 @@ class SceneView:
         self.head = s.add_frame("/world/camera/head", axes_length=0.25, axes_radius=0.012, visible=False)
         self.helmet = s.add_icosphere("/world/camera/head/helmet", radius=0.15, color=(255, 130, 20), opacity=0.55,
                                       position=(0.0, 0.0, 0.05))
-        self.gaze = s.add_cylinder("/world/camera/gaze", radius=0.25, height=envelope_length, color=(255, 200, 40),
+        # sized each update from the envelope the engine used for that frame (View.envelope_*)
+        self.gaze = s.add_cylinder("/world/camera/gaze", radius=0.25, height=4.0, color=(255, 200, 40),
                                    opacity=0.18, visible=False, cast_shadow=False, receive_shadow=False)
         self.truth_head = s.add_frame("/world/camera/truth_head", axes_length=0.18, axes_radius=0.005, visible=False)
         self.voxels = s.add_point_cloud("/world/voxels", points=np.zeros((1, 3), np.float32),
@@ -77,7 +72,7 @@ class SceneView:
     # ------------------------------------------------------------ per update
 
     def update(self, view: View, *, color_mode: str, point_size: float, decimation: int, max_points: int,
-               envelope_diameter: float, depth_range: tuple[float, float], geometry_hz: float,
+               depth_range: tuple[float, float], geometry_hz: float,
                map_too: bool = True) -> None:
         """One View into the nodes. map_too: also the slower things (voxels, ROIs, OOIs, frontiers)."""
         frame = view.frame
@@ -118,15 +113,16 @@ class SceneView:
 
         # helmet and gaze envelope (camera frame, under /world/camera)
         pose = view.pose
-        if pose is not None:
+        if pose is not None:  # a pose comes with an engine result, and so with the envelope the engine used
             self.head.wxyz, self.head.position = T_to_wxyz_position(pose.T_camera_head)
-            wxyz, pos = gaze_cylinder_pose(pose.T_camera_head, self.envelope_length)
+            wxyz, pos = gaze_cylinder_pose(pose.T_camera_head, view.envelope_range)
             self.gaze.wxyz, self.gaze.position = wxyz, pos
+            if self.gaze.radius != view.envelope_diameter / 2.0:
+                self.gaze.radius = view.envelope_diameter / 2.0
+            if self.gaze.height != view.envelope_range:
+                self.gaze.height = view.envelope_range
         self.head.visible = pose is not None and L["helmet"]
         self.gaze.visible = pose is not None and L["gaze"]
-        r = envelope_diameter / 2.0
-        if self.gaze.radius != r:
-            self.gaze.radius = r
         if view.true_T_camera_head is not None and L["truth"]:
             self.truth_head.wxyz, self.truth_head.position = T_to_wxyz_position(view.true_T_camera_head)
             self.truth_head.visible = True

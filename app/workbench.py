@@ -17,26 +17,16 @@ from typing import Any, Optional, Union
 
 import numpy as np
 
+from app.state.colouring import blend_colors, draw_overlays
+from app.state.decimation import cloud_points
+from app.state.events import EventLog, event_line
+from app.state.files import safe_class_name, source_choices, timestamped_name, write_ply
+from app.state.history import YawHistory, head_yaw_deg
+from app.state.pacing import Pacer, RateMeter
+from app.state.params import LiveParams
+from app.state.playback import Playback
+from app.state.views import DEFAULT_T_WORLD_CAMERA, View, view_from_result
 from hpt4m.config import SCENES_DIR, save_config
-from hpt4m.display import (
-    EventLog,
-    LiveParams,
-    Pacer,
-    Playback,
-    RateMeter,
-    View,
-    YawHistory,
-    blend_colors,
-    draw_overlays,
-    event_line,
-    head_yaw_deg,
-    safe_class_name,
-    source_choices,
-    timestamped_name,
-    unproject_pixels,
-    view_from_result,
-    write_ply,
-)
 from hpt4m.errors import HPT4MError
 from hpt4m.sources import FrameSource, open_source
 
@@ -136,7 +126,7 @@ class Workbench:
         self.server.gui.configure_theme(show_share_button=False, control_width="medium", dark_mode=False,
                                         titlebar_content=None)
         cfg = self.live.config()
-        self.scene = SceneView(self.server, envelope_length=cfg.thermal.max_range)
+        self.scene = SceneView(self.server)
         self._set_initial_camera()
         self.status_panel = status.build(self)
         self.playback_panel = playback.build(self)
@@ -194,8 +184,6 @@ class Workbench:
             self.scene.invalidate()
 
     def _set_initial_camera(self) -> None:
-        from hpt4m.display import DEFAULT_T_WORLD_CAMERA
-
         T = DEFAULT_T_WORLD_CAMERA
         frame = None
         try:
@@ -272,7 +260,7 @@ class Workbench:
         heat = np.zeros(len(idx), np.float32) if view.pixel_heat is None else view.pixel_heat.reshape(-1)[idx]
         from hpt4m.geometry import transform_points
 
-        points_world = transform_points(view.T_world_camera, unproject_pixels(frame.depth, frame.intrinsics, idx))
+        points_world = transform_points(view.T_world_camera, cloud_points(frame.depth, frame.intrinsics, idx))
         write_ply(out / "cloud.ply", points_world,
                   blend_colors(frame.color.reshape(-1, 3)[idx], heat, "thermal", cold_threshold=cfg.thermal.cold_threshold),
                   heat)
@@ -363,12 +351,11 @@ class Workbench:
                 self.applied.clear()
             elif kind == "reset" and self.engine is not None:
                 self.engine.reset_map()
-        for path, value in self.live.take_pending().items():
-            if path.split(".")[0] in ("server",):
-                continue
-            if self.engine is not None:
-                self.engine.set_param(path, value)
-            self.applied[path] = value
+        # validated once, by LiveParams.set; the engine takes them as they are
+        changes = {p: v for p, v in self.live.take_pending().items() if not p.startswith("server.")}
+        if changes and self.engine is not None:
+            self.engine.apply_params(changes)
+        self.applied.update(changes)
         pb, src = self.playback, self.source
         seek = pb.take_seek()
         if seek is not None:
@@ -448,7 +435,7 @@ class Workbench:
         s = cfg.server
         with self.server.atomic():
             self.scene.update(view, color_mode=s.color_mode, point_size=s.point_size, decimation=s.decimation,
-                              max_points=s.max_points, envelope_diameter=cfg.thermal.envelope_diameter,
+                              max_points=s.max_points,
                               depth_range=(cfg.camera.depth_min, cfg.camera.depth_max), geometry_hz=s.geometry_hz,
                               map_too=panels_too)
             self.playback_panel.update(frame.index)

@@ -371,7 +371,7 @@ def _check_value(value: Any, tp: Any, where: str) -> Any:
 def check_field(cls: type, name: str, value: Any, where: str = "") -> Any:
     """Validate `value` for field `name` of dataclass `cls` (type, range, choices); return it coerced.
 
-    Used by the loader and by the engine when a parameter is set at run time.
+    Used by the loader and by set_path (a parameter set at run time).
     """
     where = where or f"{cls.__name__}.{name}"
     hints = typing.get_type_hints(cls)
@@ -389,6 +389,46 @@ def check_field(cls: type, name: str, value: Any, where: str = "") -> Any:
             raise ConfigError(f"{where}: {value}{unit} is below the minimum {m['min']}{unit} (allowed {m['min']}..{m.get('max')})")
         if m.get("max") is not None and value > m["max"]:
             raise ConfigError(f"{where}: {value}{unit} is above the maximum {m['max']}{unit} (allowed {m.get('min')}..{m['max']})")
+    return value
+
+
+def resolve_path(cfg: Any, path: str) -> tuple[Any, str]:
+    """The dataclass that holds the last name of dotted `path` ("thermal.heat_rate", "tracker.helmet.iris"),
+    and that name; any depth. ConfigError names what exists where the path goes wrong."""
+    *parents, name = path.split(".")
+    if not parents or not all(parents) or not name:
+        raise ConfigError(f"{path}: expected SECTION.KEY, e.g. thermal.heat_rate")
+    obj, where = cfg, ""
+    for p in parents:
+        sections = [f.name for f in dataclasses.fields(obj) if dataclasses.is_dataclass(getattr(obj, f.name))]
+        if p not in sections:
+            raise ConfigError(f"{path}: unknown section '{p}'; {where or 'the top level'} has sections: "
+                              f"{', '.join(sections) or '(none)'}")
+        obj, where = getattr(obj, p), f"{where}.{p}" if where else p
+    keys = [f.name for f in dataclasses.fields(obj)]
+    if name not in keys:
+        raise ConfigError(f"{path}: unknown key; {where} has keys: {', '.join(keys)}")
+    if dataclasses.is_dataclass(getattr(obj, name)):
+        raise ConfigError(f"{path}: a section, not a parameter; name one of its keys ({path}.KEY)")
+    return obj, name
+
+
+def get_path(cfg: Any, path: str) -> Any:
+    """The value of parameter `path` ("thermal.heat_rate") in config `cfg`."""
+    obj, name = resolve_path(cfg, path)
+    return getattr(obj, name)
+
+
+def set_path(cfg: Any, path: str, value: Any, *, check: bool = True) -> Any:
+    """Set parameter `path` in `cfg`, validated like the config files (check_field); returns the value coerced.
+
+    check=False only for a value a set_path call has already validated and coerced (the workbench validates
+    a slider change once, in its LiveParams, and hands the result to the engine).
+    """
+    obj, name = resolve_path(cfg, path)
+    if check:
+        value = check_field(type(obj), name, value, path)
+    setattr(obj, name, value)
     return value
 
 

@@ -6,25 +6,27 @@ No UI imports: the workbench and the CLI verbs turn the FrameResult into picture
 from __future__ import annotations
 
 import copy
-import dataclasses
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Optional, Protocol
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .config import Config, check_field
+from .config import Config, get_path, set_path
 from .errors import ConfigError
 from .thermal import ROI, ThermalMap
 from .types import Frame, HeadPose, TrackResult
+
+if TYPE_CHECKING:
+    from .ooi.stage import OOIResult
 
 
 class OOIStage(Protocol):
     """The optional object-of-interest stage: sees every frame result after the ROIs are cut."""
 
-    def update(self, frame: Frame, result: "FrameResult") -> Any: ...
+    def update(self, frame: Frame, result: "FrameResult") -> "OOIResult": ...
 
 
 @dataclass
@@ -45,7 +47,9 @@ class FrameResult:
     rois: list[ROI]  # ROIs at the configured slice level, hottest first
     timings_ms: dict[str, float] = field(default_factory=dict)  # per stage: track, thermal, rois, ooi, total
     motion_factor: float = 1.0  # heating scale from head angular speed
-    ooi: Any = None  # what the OOI stage returned, when there is one
+    envelope_diameter: float = 0.5  # m, the gaze envelope this frame was mapped with (thermal.envelope_diameter)
+    envelope_range: float = 4.0  # m, its length from the head (thermal.max_range)
+    ooi: Optional["OOIResult"] = None  # what the OOI stage returned, when there is one
 
 
 class Engine:
@@ -65,24 +69,26 @@ class Engine:
     # ------------------------------------------------------------ parameters
     def set_param(self, name: str, value: Any) -> Any:
         """Set one parameter by dotted name ("thermal.heat_rate"), validated like the config files; returns it coerced."""
-        section, _, key = name.partition(".")
-        if not key or "." in key:
-            raise ConfigError(f"{name}: expected SECTION.KEY, e.g. thermal.heat_rate")
         with self._lock:
-            obj = getattr(self.config, section, None)
-            if obj is None or not dataclasses.is_dataclass(obj):
-                allowed = ", ".join(f.name for f in dataclasses.fields(self.config))
-                raise ConfigError(f"{name}: unknown section '{section}'; sections are: {allowed}")
-            value = check_field(type(obj), key, value, name)
-            setattr(obj, key, value)
-            if section == "tracker":
-                self._tracker = None  # rebuilt from the new settings on the next step
+            value = set_path(self.config, name, value)
+            self._changed(name)
         return value
 
-    def get_param(self, name: str) -> Any:
-        section, _, key = name.partition(".")
+    def apply_params(self, changes: Mapping[str, Any]) -> None:
+        """Apply parameters that config.set_path has already validated and coerced (the workbench's LiveParams),
+        all before the next frame; they are not validated a second time."""
         with self._lock:
-            return getattr(getattr(self.config, section), key)
+            for name, value in changes.items():
+                set_path(self.config, name, value, check=False)
+                self._changed(name)
+
+    def _changed(self, name: str) -> None:
+        if name.startswith("tracker."):
+            self._tracker = None  # rebuilt from the new settings on the next step
+
+    def get_param(self, name: str) -> Any:
+        with self._lock:
+            return get_path(self.config, name)
 
     def reset_map(self) -> None:
         """Forget all heat (the tracker keeps its state)."""
@@ -146,7 +152,8 @@ class Engine:
                 frame=frame, track=track, pose=pose, T_world_camera=self.thermal.camera_pose(frame),
                 voxel_centres=centres, voxel_heat=heat, voxel_colors=colors, points=upd.points_world,
                 point_heat=upd.point_heat, point_colors=upd.point_colors, point_uv=upd.point_uv, rois=rois,
-                motion_factor=upd.motion_factor,
+                motion_factor=upd.motion_factor, envelope_diameter=self.config.thermal.envelope_diameter,
+                envelope_range=self.config.thermal.max_range,
             )
             res.timings_ms = {"track": (t1 - t0) * 1e3, "thermal": (t2 - t1) * 1e3, "rois": (t3 - t2) * 1e3}
             if self.ooi is not None:

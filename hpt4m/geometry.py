@@ -7,10 +7,13 @@ applied as R = Rz(yaw) @ Ry(pitch) @ Rx(roll), in radians unless a name ends in 
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 from numpy.typing import NDArray
 
-from .types import Intrinsics
+from .errors import FrameError
+from .types import Frame, Intrinsics
 
 
 def make_T(R: NDArray, t: NDArray) -> NDArray[np.float64]:
@@ -135,10 +138,11 @@ def kabsch(model: NDArray, observed: NDArray, weights: NDArray | None = None) ->
     return R, t, rms
 
 
-def unproject_pixels(uv: NDArray, z: NDArray, intr: Intrinsics) -> NDArray[np.float64]:
-    """(N, 2) pixels (u, v) at depths (N,) metres -> (N, 3) camera-frame points."""
-    uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
-    z = np.asarray(z, dtype=np.float64).reshape(-1)
+def unproject_pixels(uv: NDArray, z: NDArray, intr: Intrinsics, dtype: type = np.float64) -> NDArray:
+    """(N, 2) pixels (u, v) at depths (N,) metres -> (N, 3) camera-frame points, computed in `dtype`
+    (float32 for display clouds, which go to the browser as float32)."""
+    uv = np.asarray(uv, dtype=dtype).reshape(-1, 2)
+    z = np.asarray(z, dtype=dtype).reshape(-1)
     x = (uv[:, 0] - intr.cx) / intr.fx * z
     y = (uv[:, 1] - intr.cy) / intr.fy * z
     return np.stack([x, y, z], axis=1)
@@ -152,3 +156,19 @@ def project_points(points: NDArray, intr: Intrinsics) -> tuple[NDArray[np.float6
         u = np.where(z > 0, p[:, 0] / z * intr.fx + intr.cx, np.nan)
         v = np.where(z > 0, p[:, 1] / z * intr.fy + intr.cy, np.nan)
     return np.stack([u, v], axis=1), z
+
+
+def world_camera_pose(frame: Frame, config_T: Optional[list], default: Optional[NDArray] = None) -> NDArray[np.float64]:
+    """T_world_camera of a frame, the one fallback order: the source's pose for the frame, else the config's
+    camera.T_world_camera (16 numbers, row-major), else `default` (identity: the map's world is the camera frame).
+
+    The simulator's ground truth is not consulted: a source that knows its pose puts it on the frame.
+    """
+    if frame.T_world_camera is not None:
+        return np.asarray(frame.T_world_camera, dtype=np.float64)
+    if config_T is not None:
+        T = np.asarray(config_T, dtype=np.float64)
+        if T.size != 16:
+            raise FrameError(f"camera.T_world_camera must hold 16 numbers (row-major 4x4), got {T.size}")
+        return T.reshape(4, 4)
+    return np.eye(4) if default is None else np.array(default, dtype=np.float64)

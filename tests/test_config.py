@@ -5,7 +5,7 @@ import dataclasses
 import pytest
 import yaml
 
-from hpt4m.config import DEFAULT_CONFIG, Config, check_field, default_yaml_text, load_config, save_config, to_dict
+from hpt4m.config import DEFAULT_CONFIG, Config, check_field, default_yaml_text, load_config, param, save_config, to_dict
 from hpt4m.errors import ConfigError
 
 
@@ -79,3 +79,44 @@ def test_check_field_runtime():
     assert check_field(ThermalConfig, "heat_rate", 1) == 1.0
     with pytest.raises(ConfigError, match="heat_rate"):
         check_field(ThermalConfig, "heat_rate", -0.1)
+
+
+def test_dotted_paths_get_and_set_at_any_depth():
+    """One helper resolves "section.key" (and deeper) for Engine.set_param and the workbench: validated, coerced."""
+    from hpt4m.config import get_path, resolve_path, set_path
+
+    cfg = Config()
+    assert set_path(cfg, "thermal.heat_rate", 1) == 1.0 and isinstance(cfg.thermal.heat_rate, float)
+    assert get_path(cfg, "thermal.heat_rate") == 1.0
+    with pytest.raises(ConfigError, match="above the maximum"):
+        set_path(cfg, "thermal.heat_rate", 99.0)
+    assert cfg.thermal.heat_rate == 1.0  # a rejected value changes nothing
+    with pytest.raises(ConfigError, match="unknown section 'thermo'"):
+        get_path(cfg, "thermo.heat_rate")
+    with pytest.raises(ConfigError, match="expected SECTION.KEY"):
+        get_path(cfg, "thermal")
+    with pytest.raises(ConfigError, match="unknown key; thermal has keys"):
+        set_path(cfg, "thermal.heat_rat", 1.0)
+    with pytest.raises(ConfigError, match="unknown section 'heat_rate'"):
+        set_path(cfg, "thermal.heat_rate.x", 1.0)  # heat_rate is no section
+
+    @dataclasses.dataclass
+    class Inner:
+        iris: float = param(0.5, "An inner knob.", min=0.0, max=1.0)
+
+    @dataclasses.dataclass
+    class Outer:
+        inner: Inner = dataclasses.field(default_factory=Inner)
+
+    @dataclasses.dataclass
+    class Top:
+        tracker: Outer = dataclasses.field(default_factory=Outer)
+
+    top = Top()
+    assert set_path(top, "tracker.inner.iris", 1) == 1.0 and top.tracker.inner.iris == 1.0
+    with pytest.raises(ConfigError, match="tracker.inner.iris: .* above the maximum"):
+        set_path(top, "tracker.inner.iris", 2.0)
+    with pytest.raises(ConfigError, match="a section, not a parameter"):
+        set_path(top, "tracker.inner", 1.0)
+    obj, name = resolve_path(top, "tracker.inner.iris")
+    assert obj is top.tracker.inner and name == "iris"

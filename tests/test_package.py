@@ -9,6 +9,24 @@ def test_engine_imports_no_ui():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+def test_engine_imports_nothing_from_app_nor_training():
+    """The engine and its runtime stages (OOI stage included) load no viser, nothing from the workbench (app/),
+    and not the OOI training package."""
+    code = ("import sys, hpt4m, hpt4m.sources, hpt4m.engine, hpt4m.ooi.stage, hpt4m.evaluation.search\n"
+            "bad = [m for m in sys.modules if m == 'viser' or m.startswith(('viser.', 'app.', 'hpt4m.ooi.training'))"
+            " or m == 'app']\n"
+            "assert not bad, bad\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_workbench_state_needs_no_browser():
+    """app.state (live parameters, playback, views, ...) imports no viser, so its tests run without a browser."""
+    code = ("import sys, pkgutil, importlib, app.state\n"
+            "for m in pkgutil.iter_modules(app.state.__path__): importlib.import_module('app.state.' + m.name)\n"
+            "assert 'viser' not in sys.modules, 'app.state imported viser'\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
 def test_cli_errors_are_one_line(tmp_path):
     r = subprocess.run([sys.executable, "-m", "app.cli", "info", str(tmp_path / "missing")], capture_output=True, text=True)
     assert r.returncode == 2

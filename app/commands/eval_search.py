@@ -30,6 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from hpt4m.config import save_config
     from hpt4m.evaluation.search import run_search, search_metrics
+    from hpt4m.ooi.events import events_jsonl
     from hpt4m.sources import open_source
 
     cfg = config_from_args(args)
@@ -53,12 +54,12 @@ def run(args: argparse.Namespace) -> int:
     metrics = {"source": args.source, "pose": cfg.thermal.pose, "classifier": cfg.ooi.classifier,
                "frames": run_.frames, "seconds": round(run_.seconds, 1),
                **search_metrics(run_.stage, run_.records, run_.objects, dwell=args.dwell, radius=cfg.ooi.instance_radius),
-               "events": run_.stage.map.events}
+               "events": [e.to_dict() for e in run_.stage.map.events]}
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(metrics, indent=2, default=float) + "\n")
     run_.stage.map.to_csv(out.with_suffix(".instances.csv"))
-    out.with_suffix(".events.jsonl").write_text("".join(json.dumps(e, default=float) + "\n" for e in run_.stage.map.events))
+    out.with_suffix(".events.jsonl").write_text(events_jsonl(run_.stage.map.events))
     save_config(cfg, out.with_suffix(".config.yaml"))
     print(f"{args.source}: type {metrics['ooi_type']} ({'right' if metrics['type_right'] else 'WRONG'}, truth "
           f"{metrics['true_type']}), precision {metrics['precision']}, recall {metrics['recall']}, discovered "

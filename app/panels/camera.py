@@ -6,7 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hpt4m.display import View, draw_overlays
+from app.state.colouring import draw_overlays
+from app.state.views import View
 
 if TYPE_CHECKING:
     from app.workbench import Workbench

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from hpt4m.display import COLOR_MODES, param_spec
-
 from app.scene import LAYERS, LAYERS_OFF
+from app.state.colouring import COLOR_MODES
+from app.state.params import param_spec
 
 if TYPE_CHECKING:
     from app.workbench import Workbench

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from hpt4m.display import param_spec
+from app.state.params import param_spec
 
 if TYPE_CHECKING:
     from app.workbench import Workbench

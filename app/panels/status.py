@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import viser.uplot as uplot
 
-from hpt4m.display import View
+from app.state.views import View
 
 if TYPE_CHECKING:
     from app.workbench import Workbench

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import Config
+from ..ooi.events import Alert
 from ..types import Frame
 
 
@@ -103,8 +104,8 @@ def search_metrics(stage, records: list[TruthRecord], objects: list[TruthObject]
     tp = sum(1 for k in pred_disc if k in m and m[k] in true_disc)
     precision = tp / len(pred_disc) if pred_disc else (1.0 if not true_disc else 0.0)
     recall = tp / len(true_disc) if true_disc else 1.0
-    alerts = [e for e in omap.events if e["event"] == "subject_lost"]
-    alerted_ids = {u["id"] for e in alerts for u in e.get("undiscovered", [])}
+    alerts = [e for e in omap.events if isinstance(e, Alert)]
+    alerted_ids = {u.id for e in alerts for u in e.undiscovered}
     inst_of = {j: insts[k] for k, j in m.items()}
     hidden = [j for j, o in enumerate(targets) if o.name not in disc]
     hidden_rows = []

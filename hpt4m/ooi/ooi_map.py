@@ -8,8 +8,9 @@
   (its accumulated votes) and a state: `undiscovered` (blue), `current` (red: holding most of the subject's hot slice
   now), `discovered` (green: was current for at least `dwell_time` in one run), with first-seen and
   discovery times and the total time it was current.
-- Events (plain dicts, one JSON line each): ooi_type, instance_discovered, subject_lost (an alert when
-  the subject has been out of view for `lost_alert_after` while instances are undiscovered).
+- Events (hpt4m.ooi.events dataclasses, one JSON line each by to_dict()): TypeFound (ooi_type), Discovery
+  (instance_discovered), Alert (subject_lost: the subject has been out of view for `lost_alert_after` while
+  instances are undiscovered).
 """
 
 from __future__ import annotations
@@ -25,10 +26,12 @@ from numpy.typing import NDArray
 
 from .candidates import Candidate
 from .classify import BACKGROUND
+from .events import Alert, Discovery, InstanceInfo, OOIEvent, TypeFound
 from .slice_search import SliceSearchResult
 
 UNDISCOVERED, CURRENT, DISCOVERED = "undiscovered", "current", "discovered"
-STATE_COLORS = {UNDISCOVERED: (40, 90, 255), CURRENT: (255, 40, 40), DISCOVERED: (40, 200, 60)}  # RGB
+STATE_COLORS = {CURRENT: (230, 40, 40), DISCOVERED: (40, 190, 70), UNDISCOVERED: (50, 100, 235)}
+"""OOI instance state -> RGB, the one state palette (the thesis: red current, green discovered, blue undiscovered)."""
 TABLE_COLUMNS = ("id", "cls", "x", "y", "z", "state", "first_seen_s", "discovered_s", "dwell_s", "score")
 
 
@@ -108,7 +111,7 @@ class OOIMap:
         self.evidence: dict[str, TypeEvidence] = {}
         self.ooi_type: Optional[str] = None
         self.instances_all: list[Instance] = []
-        self.events: list[dict] = []
+        self.events: list[OOIEvent] = []
         self._run_cls: Optional[str] = None
         self._run_start = self._run_last = 0.0
         self._run_scores: list[float] = []
@@ -153,8 +156,8 @@ class OOIMap:
         best = max(ok, key=lambda c: ok[c].score)
         if best != self.ooi_type:
             prev, self.ooi_type = self.ooi_type, best
-            self._event("ooi_type", t, frame_index, cls=best, previous=prev,
-                        evidence={c: e.to_dict() for c, e in self.evidence.items()})
+            self.events.append(TypeFound(_t(t), int(frame_index), cls=best, previous=prev,
+                                         evidence={c: e.to_dict() for c, e in self.evidence.items()}))
 
     # ------------------------------------------------------------ instances
     def add_candidates(self, candidates: list[Candidate], t: float) -> None:
@@ -224,11 +227,11 @@ class OOIMap:
                 if inst.discovered_at is None and inst.run >= self.p.dwell_time:
                     inst.discovered_at = t
                     if inst.cls == self.ooi_type:
-                        self._event("instance_discovered", t, frame_index, **self._inst_info(inst))
+                        self.events.append(Discovery(_t(t), int(frame_index), instance=self._inst_info(inst)))
 
-    def _inst_info(self, inst: Instance) -> dict:
-        return {"id": inst.id, "cls": inst.cls, "position": [round(float(a), 3) for a in inst.position_world],
-                "discovered": f"{self.n_discovered}/{len(self.instances)}"}
+    def _inst_info(self, inst: Instance) -> InstanceInfo:
+        return InstanceInfo(inst.id, inst.cls, [round(float(a), 3) for a in inst.position_world],
+                            f"{self.n_discovered}/{len(self.instances)}")
 
     # ------------------------------------------------------------ subject
     def update_subject(self, present: bool, t: float, frame_index: int = -1) -> None:
@@ -243,8 +246,8 @@ class OOIMap:
             left = [i for i in self.instances if i.discovered_at is None]
             if left:
                 self._alerted = True
-                self._event("subject_lost", t, frame_index, alert=True, lost_s=round(t - self._lost_since, 3),
-                            cls=self.ooi_type, undiscovered=[self._inst_info(i) for i in left])
+                self.events.append(Alert(_t(t), int(frame_index), lost_s=round(t - self._lost_since, 3),
+                                         cls=self.ooi_type, undiscovered=tuple(self._inst_info(i) for i in left)))
 
     @property
     def lost_for(self) -> float:
@@ -280,7 +283,9 @@ class OOIMap:
             Path(path).write_text(buf.getvalue())
         return buf.getvalue()
 
-    def _event(self, kind: str, t: float, frame_index: int, **info) -> None:
-        self.events.append({"event": kind, "t": round(float(t), 3), "frame": int(frame_index), **info})
-
     _last_t = 0.0
+
+
+def _t(t: float) -> float:
+    """An event's time: seconds rounded to ms (as events.jsonl has always held it)."""
+    return round(float(t), 3)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,9 +21,13 @@ from ..thermal.slicing import ROI, slice_threshold
 from ..types import Frame
 from .candidates import Candidate, CandidateParams, classify_candidates, find_candidates
 from .classify import Classifier, make_classifier
+from .events import OOIEvent, events_jsonl
 from .frontiers import FrontierMap, FrontierResult
 from .ooi_map import Instance, MapParams, OOIMap, TypeEvidence
 from .slice_search import SliceSearcher, SliceSearchResult
+
+if TYPE_CHECKING:
+    from ..engine import FrameResult
 
 
 @dataclass
@@ -36,7 +40,7 @@ class OOIResult:
     evidence: dict[str, TypeEvidence]  # per class
     instances: list[Instance]  # instances of the type, with states
     n_discovered: int
-    events: list[dict] = field(default_factory=list)  # events raised at this frame
+    events: list[OOIEvent] = field(default_factory=list)  # events raised at this frame
     frontiers: Optional[FrontierResult] = None  # the latest frontier update
     subject_lost_s: float = 0.0  # seconds without a head pose
     alert: bool = False  # the subject left while instances are undiscovered
@@ -119,7 +123,7 @@ class OOIStage:
             return np.asarray(self.config.thermal.up_camera, dtype=np.float64)
         return np.array([0.0, 0.0, 1.0])
 
-    def hot_slice(self, result: Any) -> tuple[NDArray, NDArray]:
+    def hot_slice(self, result: "FrameResult") -> tuple[NDArray, NDArray]:
         """((N, 3) world centres, (N,) heat) of the subject's hot slice: heat >= the current_slice threshold and
         current_min_heat."""
         heat = np.asarray(result.voxel_heat)
@@ -130,18 +134,18 @@ class OOIStage:
         return np.asarray(result.voxel_centres)[hot], heat[hot]
 
     # ------------------------------------------------------------ the hook
-    def update(self, frame: Frame, result: Any) -> OOIResult:
+    def update(self, frame: Frame, result: "FrameResult") -> OOIResult:
         """One frame: submit a slice search, apply finished work, update states, events and frontiers."""
         cfg = self.config.ooi
         t, idx = float(frame.timestamp), int(frame.index)
         dt = 0.0 if self._last_t is None else max(t - self._last_t, 0.0)
         self._last_t = t
         n_events = len(self.map.events)
-        pose = getattr(result, "pose", None)
-        T_wc = np.asarray(getattr(result, "T_world_camera", np.eye(4)), dtype=np.float64)
+        pose = result.pose
+        T_wc = np.asarray(result.T_world_camera, dtype=np.float64)
 
         # slice search of the attention ROI
-        rois = list(getattr(result, "rois", []) or [])
+        rois = list(result.rois)
         if self._last_search is not None and idx < self._last_search:
             self._last_search = None
         if pose is not None and rois and (self._last_search is None or idx - self._last_search >= cfg.search_every):
@@ -188,8 +192,8 @@ class OOIStage:
         # frontiers
         if self._last_frontier is None or not 0 <= idx - self._last_frontier < cfg.frontier_every:
             self._last_frontier = idx
-            self.frontier_map.add_reached(getattr(result, "voxel_centres", None))
-            self._frontiers = self.frontier_map.frontiers(getattr(result, "points", None))
+            self.frontier_map.add_reached(result.voxel_centres)
+            self._frontiers = self.frontier_map.frontiers(result.points)
 
         insts = self.map.instances
         return OOIResult(
@@ -229,7 +233,6 @@ class OOIStage:
 
 def write_ooi_outputs(out_dir, engine: Any, summary: dict) -> None:
     """`hpt4m process` writer: instances.csv (the per-instance table) and events.jsonl; adds "ooi" to the summary."""
-    import json
     from pathlib import Path
 
     stage = getattr(engine, "ooi", None)
@@ -238,7 +241,7 @@ def write_ooi_outputs(out_dir, engine: Any, summary: dict) -> None:
     stage.finish()
     out = Path(out_dir)
     stage.map.to_csv(out / "instances.csv")
-    (out / "events.jsonl").write_text("".join(json.dumps(e, default=float) + "\n" for e in stage.map.events))
+    (out / "events.jsonl").write_text(events_jsonl(stage.map.events))
     insts = stage.map.instances
     summary["ooi"] = {"ooi_type": stage.map.ooi_type,
                       "evidence": {c: e.to_dict() for c, e in stage.map.evidence.items()},

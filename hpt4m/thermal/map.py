@@ -9,8 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import CameraConfig, ThermalConfig
-from ..errors import FrameError
-from ..geometry import invert_T
+from ..geometry import invert_T, world_camera_pose
 from ..types import Frame, Intrinsics
 from .envelope import envelope_weights, gaze_offsets
 from .normals import facing, grid_normals
@@ -77,15 +76,8 @@ class ThermalMap:
         return st.points(m), st.heat[m], colorize(st.heat[m], st.color[m], cold_threshold=self.cfg.cold_threshold)
 
     def camera_pose(self, frame: Frame) -> NDArray[np.float64]:
-        """T_world_camera for a frame: the frame's own, else the config's, else identity."""
-        if frame.T_world_camera is not None:
-            return np.asarray(frame.T_world_camera, dtype=np.float64)
-        if self.camera.T_world_camera is not None:
-            T = np.asarray(self.camera.T_world_camera, dtype=np.float64)
-            if T.size != 16:
-                raise FrameError(f"camera.T_world_camera must hold 16 numbers (row-major 4x4), got {T.size}")
-            return T.reshape(4, 4)
-        return np.eye(4)
+        """T_world_camera for a frame: the frame's own, else the config's, else identity (geometry.world_camera_pose)."""
+        return world_camera_pose(frame, self.camera.T_world_camera)
 
     # ------------------------------------------------------------ update
     def _grid(self, intr: Intrinsics, stride: int, phase: int) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, tuple]:

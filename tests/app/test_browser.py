@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from app.panels.engine import SLIDERS, slider_label
-from hpt4m.display import heat_palette
+from app.state.colouring import heat_palette
 
 from .conftest import decode_png, dismiss_notifications, open_page, slider, wait_for
 

@@ -82,7 +82,7 @@ def test_search_run_finds_the_type_and_the_first_bottle():
     assert m["truth_discoveries"].keys() == {"bottle_1"}
     assert m["precision"] == 1.0 and m["recall"] == 1.0
     assert m["instances"] == 4 and m["instances_matched"] == 4
-    kinds = [e["event"] for e in run.stage.map.events]
+    kinds = [e.event for e in run.stage.map.events]
     assert kinds[:2] == ["ooi_type", "instance_discovered"]
     json.dumps(m)  # plain data
 

@@ -8,6 +8,7 @@ import io
 import numpy as np
 
 from hpt4m.ooi.candidates import Candidate
+from hpt4m.ooi.events import Alert, Discovery, InstanceInfo, TypeFound, events_jsonl
 from hpt4m.ooi.ooi_map import CURRENT, DISCOVERED, UNDISCOVERED, MapParams, OOIMap
 from hpt4m.ooi.slice_search import SliceSearchResult
 
@@ -40,9 +41,8 @@ def test_type_needs_a_confident_dwell_and_follows_the_evidence():
     assert "red_ball" not in m.evidence
     i = feed(m, i, 300, "red_ball", 0.95)  # ten seconds on red balls outweigh one second of bottle
     assert m.ooi_type == "red_ball" and m.evidence["red_ball"].score > m.evidence["green_bottle"].score
-    kinds = [(e["event"], e["cls"]) for e in m.events]
-    assert kinds == [("ooi_type", "green_bottle"), ("ooi_type", "red_ball")]
-    assert m.events[1]["previous"] == "green_bottle" and "green_bottle" in m.events[1]["evidence"]
+    assert [(type(e), e.cls) for e in m.events] == [(TypeFound, "green_bottle"), (TypeFound, "red_ball")]
+    assert m.events[1].previous == "green_bottle" and "green_bottle" in m.events[1].evidence
 
 
 def test_a_short_gap_keeps_the_dwell_and_a_long_one_ends_it():
@@ -74,8 +74,8 @@ def test_instances_merge_by_position_and_change_state():
     assert abs(a.dwell_total - 44 / FPS) < 1e-6
     m.update_attention(None, 12.0, 0.5)
     assert a.state == DISCOVERED and m.n_discovered == 1
-    ev = [e for e in m.events if e["event"] == "instance_discovered"]
-    assert len(ev) == 1 and ev[0]["id"] == a.id and ev[0]["discovered"] == "1/2"
+    ev = [e for e in m.events if isinstance(e, Discovery)]
+    assert len(ev) == 1 and ev[0].instance.id == a.id and ev[0].instance.discovered == "1/2"
 
 
 def test_neighbours_of_other_classes_stay_apart():
@@ -126,9 +126,9 @@ def test_alert_when_the_subject_leaves_with_instances_undiscovered():
     m.update_subject(True, 6.0)
     for k in range(200):  # 6.6 s out of view
         m.update_subject(False, 7.0 + k / FPS)
-    alerts = [e for e in m.events if e["event"] == "subject_lost"]
-    assert len(alerts) == 1 and alerts[0]["alert"] and alerts[0]["undiscovered"][0]["id"] == 0
-    assert alerts[0]["lost_s"] >= 3.0 and m.alert and m.lost_for > 6.0
+    alerts = [e for e in m.events if isinstance(e, Alert)]
+    assert len(alerts) == 1 and alerts[0].to_dict()["alert"] is True and alerts[0].undiscovered[0].id == 0
+    assert alerts[0].lost_s >= 3.0 and m.alert and m.lost_for > 6.0
     m.update_subject(True, 20.0)
     assert not m.alert and m.lost_for == 0.0
 
@@ -141,4 +141,19 @@ def test_no_alert_when_all_are_discovered():
         m.update_attention(np.array([[1.0, 0, 0]]), k / FPS, 1 / FPS)
     for k in range(100):
         m.update_subject(False, 2 + k / FPS)
-    assert not any(e["event"] == "subject_lost" for e in m.events)
+    assert not any(isinstance(e, Alert) for e in m.events)
+
+
+def test_events_write_the_jsonl_lines_they_always_had():
+    """events.jsonl keeps its keys, their order and their values: one line per event, known beforehand."""
+    a = InstanceInfo(2, "green_bottle", [1.0, 2.5, 0.75], "2/3")
+    events = [TypeFound(5.0, 150, cls="green_bottle", previous=None, evidence={"green_bottle": {"dwells": 1}}),
+              Discovery(12.34, 370, instance=a),
+              Alert(20.0, 600, lost_s=3.0, cls="green_bottle", undiscovered=(a,))]
+    assert events_jsonl(events).splitlines() == [
+        '{"event": "ooi_type", "t": 5.0, "frame": 150, "cls": "green_bottle", "previous": null, '
+        '"evidence": {"green_bottle": {"dwells": 1}}}',
+        '{"event": "instance_discovered", "t": 12.34, "frame": 370, "id": 2, "cls": "green_bottle", '
+        '"position": [1.0, 2.5, 0.75], "discovered": "2/3"}',
+        '{"event": "subject_lost", "t": 20.0, "frame": 600, "alert": true, "lost_s": 3.0, "cls": "green_bottle", '
+        '"undiscovered": [{"id": 2, "cls": "green_bottle", "position": [1.0, 2.5, 0.75], "discovered": "2/3"}]}']

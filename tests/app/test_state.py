@@ -1,29 +1,22 @@
-"""hpt4m.display: the workbench's pure decisions, each checked against an answer known beforehand."""
+"""app.state: the workbench's pure decisions (no viser), each checked against an answer known beforehand."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from app.state.colouring import blend_colors, heat_image
+from app.state.decimation import CloudSampler, auto_decimation, cloud_points, gaze_cylinder_pose
+from app.state.events import EventLog, event_line
+from app.state.files import safe_class_name, source_choices, write_ply
+from app.state.history import YawHistory
+from app.state.pacing import Pacer
+from app.state.params import LiveParams, param_spec
+from app.state.playback import Playback
+from app.state.views import DEFAULT_T_WORLD_CAMERA, project_box, view_from_result
 from hpt4m.config import Config
-from hpt4m.display import (
-    CloudSampler,
-    EventLog,
-    LiveParams,
-    Pacer,
-    Playback,
-    YawHistory,
-    auto_decimation,
-    blend_colors,
-    gaze_cylinder_pose,
-    heat_image,
-    param_spec,
-    safe_class_name,
-    source_choices,
-    unproject_pixels,
-    write_ply,
-)
 from hpt4m.errors import ConfigError
+from hpt4m.ooi.events import Alert, Discovery, InstanceInfo, TypeFound
 from hpt4m.geometry import euler_to_R, make_T, quat_to_R
 from hpt4m.types import Intrinsics
 
@@ -58,8 +51,8 @@ def test_unproject_known_point():
     intr = Intrinsics(100, 100, 50.0, 50.0, 50.0, 50.0)
     depth = np.zeros((100, 100), np.float32)
     depth[60, 75] = 2.0  # v=60, u=75
-    p = unproject_pixels(depth, intr, np.array([60 * 100 + 75]))
-    assert np.allclose(p, [[1.0, 0.4, 2.0]])
+    p = cloud_points(depth, intr, np.array([60 * 100 + 75]))
+    assert p.dtype == np.float32 and np.allclose(p, [[1.0, 0.4, 2.0]])
 
 
 def test_auto_decimation():
@@ -169,15 +162,13 @@ def test_safe_class_name():
 
 
 def test_event_lines_read_as_sentences():
-    from hpt4m.display import event_line
-
-    assert event_line({"event": "instance_discovered", "t": 12.34, "frame": 370, "id": 2, "cls": "green_bottle",
-                       "position": [1, 2, 3], "discovered": "2/3"}) == (12.34, "discovery",
-                                                                          "discovered green_bottle #2 (2/3)")
-    assert event_line({"event": "ooi_type", "t": 5.0, "frame": 1, "cls": "green_bottle", "previous": None,
-                       "evidence": {}})[1:] == ("info", "object type: green_bottle")
-    t, kind, text = event_line({"event": "subject_lost", "t": 20.0, "frame": 1, "alert": True, "lost_s": 3.0,
-                                "cls": "green_bottle", "undiscovered": [{"id": 1}, {"id": 3}]})
+    assert event_line(Discovery(12.34, 370, instance=InstanceInfo(2, "green_bottle", [1, 2, 3], "2/3"))) == (
+        12.34, "discovery", "discovered green_bottle #2 (2/3)")
+    assert event_line(TypeFound(5.0, 1, cls="green_bottle", previous=None))[1:] == ("info", "object type: green_bottle")
+    assert event_line(TypeFound(6.0, 2, cls="red_ball", previous="green_bottle"))[2] == (
+        "object type: red_ball (was green_bottle)")
+    left = tuple(InstanceInfo(i, "green_bottle", [0, 0, 0], "0/2") for i in (1, 3))
+    t, kind, text = event_line(Alert(20.0, 1, lost_s=3.0, cls="green_bottle", undiscovered=left))
     assert kind == "alert" and text == "subject lost for 3.0 s; green_bottle #1, #3 undiscovered"
     log = EventLog()
     log.add(12.34, "discovery", "discovered green_bottle #2 (2/3)")
@@ -185,8 +176,6 @@ def test_event_lines_read_as_sentences():
 
 
 def test_project_box_centres_on_the_point():
-    from hpt4m.display import project_box
-
     intr = Intrinsics(320, 240, 200.0, 200.0, 160.0, 120.0)
     T_cw = make_T(np.eye(3), [0.0, 0.0, 0.0])
     assert project_box(T_cw, intr, np.array([0.0, 0.0, 2.0]), 0.2) == (150, 110, 170, 130)
@@ -194,7 +183,6 @@ def test_project_box_centres_on_the_point():
 
 
 def test_view_without_a_camera_pose_stands_the_camera_frame_upright():
-    from hpt4m.display import DEFAULT_T_WORLD_CAMERA, view_from_result
     from hpt4m.engine import Engine
     from hpt4m.types import Frame
 
@@ -211,7 +199,6 @@ def test_view_without_a_camera_pose_stands_the_camera_frame_upright():
 def test_view_of_search_room_puts_the_ooi_on_the_bottle():
     """A real engine with its OOI stage on search-room: the first instance is bottle_1, in the world frame."""
     from hpt4m.config import load_config
-    from hpt4m.display import view_from_result
     from hpt4m.engine import Engine
     from hpt4m.geometry import invert_T, transform_points
     from hpt4m.sources import open_source

@@ -1,0 +1,71 @@
+"""Cloud and overlay colours: heat blended over the camera colours, the per-pixel heat image, the overlays
+drawn on the colour frame. Colours are (N, 3) uint8 RGB; heat is float in [0, 1]."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hpt4m.errors import ConfigError
+from hpt4m.ooi.ooi_map import STATE_COLORS
+from hpt4m.thermal.palette import colorize, heat_to_rgb
+
+COLOR_MODES = ("thermal", "rgb", "heat")
+"""Cloud colouring: heat blended over the camera colours, camera colours only, heat palette only."""
+
+
+def heat_palette(heat: NDArray) -> NDArray[np.uint8]:
+    """(N,) heat in [0, 1] -> (N, 3) uint8 colours on the engine's thermal palette (blue, cyan, green, yellow, red)."""
+    return heat_to_rgb(np.asarray(heat, np.float32).reshape(-1))
+
+
+def blend_colors(rgb: NDArray[np.uint8], heat: Optional[NDArray], mode: str = "thermal", *,
+                 cold_threshold: float = 0.01) -> NDArray[np.uint8]:
+    """Cloud colours for one colouring mode.
+
+    rgb: (N, 3) uint8 camera colours; heat: (N,) in [0, 1] or None (no map yet: all cold).
+    "thermal": the palette where heat >= cold_threshold, the camera colour elsewhere (the engine's rule, so
+    the room stays readable); "heat": the palette everywhere; "rgb": the camera colours.
+    """
+    if mode not in COLOR_MODES:
+        raise ConfigError(f"colour mode {mode!r}: expected one of {', '.join(COLOR_MODES)}")
+    rgb = np.asarray(rgb, dtype=np.uint8).reshape(-1, 3)
+    if mode == "rgb":
+        return rgb
+    h = np.zeros(len(rgb), np.float32) if heat is None else np.asarray(heat, np.float32).reshape(-1)
+    if len(h) != len(rgb):
+        raise ValueError(f"heat has {len(h)} values for {len(rgb)} colours; pass one heat per point")
+    if mode == "heat":
+        return heat_palette(h)
+    return colorize(h, rgb, cold_threshold=cold_threshold)
+
+
+def heat_image(shape: tuple[int, int], uv: NDArray, heat: NDArray, stride: int) -> NDArray[np.float32]:
+    """(H, W) per-pixel heat from the engine's subsampled points: (M, 2) pixel (u, v) with (M,) heat, taken
+    every `stride` pixels; each value fills its stride x stride cell, so any display decimation finds one."""
+    h, w = shape
+    s = max(1, int(stride))
+    small = np.zeros(((h + s - 1) // s, (w + s - 1) // s), np.float32)
+    uv = np.asarray(uv).reshape(-1, 2)
+    if len(uv):
+        small[uv[:, 1] // s, uv[:, 0] // s] = np.asarray(heat, np.float32).reshape(-1)
+    return np.repeat(np.repeat(small, s, axis=0), s, axis=1)[:h, :w]
+
+
+def draw_overlays(color: NDArray[np.uint8], boxes: list[tuple[tuple[int, int, int, int], str, str]],
+                  text: str = "") -> NDArray[np.uint8]:
+    """A copy of the (H, W, 3) RGB frame with boxes ((u0, v0, u1, v1), state, label) by state colour and a caption."""
+    import cv2
+
+    img = np.ascontiguousarray(color).copy()
+    for (u0, v0, u1, v1), state, label in boxes:
+        c = STATE_COLORS.get(state, (255, 255, 255))
+        cv2.rectangle(img, (int(u0), int(v0)), (int(u1), int(v1)), c, 2)
+        if label:
+            cv2.putText(img, label, (int(u0), max(10, int(v0) - 4)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, c, 1, cv2.LINE_AA)
+    if text:
+        cv2.rectangle(img, (0, 0), (8 + 8 * len(text), 20), (0, 0, 0), -1)
+        cv2.putText(img, text, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
+    return img

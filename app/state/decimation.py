@@ -1,0 +1,98 @@
+"""Which pixels form the display cloud, and the poses of scene nodes. Cloud points are in the camera frame
+(OpenCV: x right, y down, z forward)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hpt4m.geometry import R_to_quat, unproject_pixels
+from hpt4m.types import Intrinsics
+
+
+def auto_decimation(width: int, height: int, max_points: int) -> int:
+    """Smallest pixel stride that keeps a (height, width) frame at or under max_points points."""
+    return max(1, int(math.ceil(math.sqrt(width * height / max(1, max_points)))))
+
+
+def cloud_points(depth: NDArray, intrinsics: Intrinsics, flat_idx: NDArray) -> NDArray[np.float32]:
+    """(K,) flat pixel indices of a (H, W) depth image in metres -> (K, 3) float32 camera-frame points."""
+    v, u = np.divmod(flat_idx, depth.shape[1])
+    return unproject_pixels(np.stack([u, v], axis=1), depth.reshape(-1)[flat_idx], intrinsics, dtype=np.float32)
+
+
+@dataclass
+class CloudSample:
+    """The display cloud of one frame."""
+
+    flat_idx: NDArray[np.int64]  # (K,) pixel indices (v * W + u) the cloud's points come from
+    points: Optional[NDArray[np.float32]]  # (K, 3) camera frame, metres; None = geometry unchanged, send colours only
+
+
+class CloudSampler:
+    """Decides which pixels form the display cloud and when its geometry must be resent.
+
+    A static camera sees (mostly) static geometry, so points are sent once and then only colours change.
+    The geometry is resent when more than `refresh_fraction` of the sampled pixels moved by more than `tol`
+    metres (someone walked through), at most `geometry_hz` times a second, or when the stride changes.
+    """
+
+    def __init__(self, *, step: int = 1, depth_min: float = 0.0, depth_max: float = np.inf,
+                 tol: float = 0.05, refresh_fraction: float = 0.01, geometry_hz: float = 5.0) -> None:
+        self.step = int(step)
+        self.depth_min, self.depth_max = float(depth_min), float(depth_max)
+        self.tol, self.refresh_fraction, self.geometry_hz = tol, refresh_fraction, geometry_hz
+        self._ref: Optional[NDArray[np.float32]] = None  # (K,) depth of the sent points
+        self._idx: Optional[NDArray[np.int64]] = None
+        self._shape: Optional[tuple] = None
+        self._last_geometry = -np.inf
+        self.geometry_sends = 0
+
+    def set_step(self, step: int) -> None:
+        if int(step) != self.step:
+            self.step = max(1, int(step))
+            self._idx = None
+
+    def invalidate(self) -> None:
+        """Force the next sample to resend geometry (a seek, a new source, a new client)."""
+        self._idx = None
+
+    def sample(self, depth: NDArray[np.float32], intrinsics: Intrinsics, now: Optional[float] = None) -> CloudSample:
+        """depth: (H, W) metres, 0 = no return. now: seconds (monotonic), for the geometry rate limit."""
+        now = time.monotonic() if now is None else now
+        h, w = depth.shape
+        if self._idx is not None and self._shape == (h, w):
+            d = depth.reshape(-1)[self._idx]
+            moved = np.abs(d - self._ref) > self.tol
+            if moved.mean() <= self.refresh_fraction or now - self._last_geometry < 1.0 / self.geometry_hz:
+                return CloudSample(self._idx, None)
+        vv, uu = np.mgrid[0:h:self.step, 0:w:self.step]
+        grid = (vv * w + uu).reshape(-1)
+        d = depth.reshape(-1)[grid]
+        keep = (d > max(self.depth_min, 1e-6)) & (d <= self.depth_max)
+        self._idx = grid[keep].astype(np.int64)
+        self._ref = d[keep].astype(np.float32)
+        self._shape = (h, w)
+        self._last_geometry = now
+        self.geometry_sends += 1
+        return CloudSample(self._idx, cloud_points(depth, intrinsics, self._idx))
+
+
+def T_to_wxyz_position(T: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(4, 4) transform -> ((w, x, y, z) quaternion, (3,) translation) as viser nodes take them."""
+    T = np.asarray(T, dtype=np.float64)
+    return R_to_quat(T[:3, :3]), T[:3, 3].copy()
+
+
+def gaze_cylinder_pose(T_camera_head: NDArray, length: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Pose of a cylinder (axis along its local z, centred) that spans `length` metres along the gaze (head +x)."""
+    T = np.asarray(T_camera_head, dtype=np.float64)
+    x, y, z = T[:3, 0], T[:3, 1], T[:3, 2]
+    # local (x, y, z) of the cylinder = head (y, z, x): a right-handed frame whose z is the gaze
+    R = np.stack([y, z, x], axis=1)
+    return R_to_quat(R), T[:3, 3] + x * (length / 2.0)

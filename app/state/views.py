@@ -1,0 +1,192 @@
+"""What the workbench draws of one frame (View), built from the engine's FrameResult by view_from_result.
+
+Map things (voxels, ROIs, OOI instances, frontiers) are in the map's world frame, as the engine gives them;
+camera-frame things (cloud, head pose, gaze) hang under T_world_camera."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hpt4m.geometry import invert_T, world_camera_pose
+from hpt4m.types import Intrinsics
+
+from .colouring import heat_image
+from .events import event_line
+
+if TYPE_CHECKING:
+    from hpt4m.engine import FrameResult
+    from hpt4m.ooi.stage import OOIResult
+    from hpt4m.thermal.slicing import ROI
+    from hpt4m.types import Frame
+
+# Camera pose used for display when neither the source nor the config gives one: camera 1.2 m above the
+# floor, looking along world +y, so the OpenCV frame (x right, y down, z forward) shows upright in a z-up view.
+DEFAULT_T_WORLD_CAMERA = np.array(
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 1.2], [0.0, 0.0, 0.0, 1.0]]
+)
+
+
+INSTANCE_BOX = 0.25
+"""Side of the cube drawn round an OOI instance (the OOI map keeps a position, not an extent), metres."""
+
+
+@dataclass
+class InstanceView:
+    """One OOI instance as drawn: a box with a label coloured by state."""
+
+    id: int
+    cls: str
+    state: str  # "current" | "discovered" | "undiscovered"
+    score: float  # 0..1, mean classifier score of its class
+    center_world: NDArray[np.float64]  # (3,) map world frame, metres
+    size: NDArray[np.float64]  # (3,) extent, metres
+    box_px: Optional[tuple[int, int, int, int]] = None  # (u0, v0, u1, v1) in the colour frame, if in view
+
+    @property
+    def label(self) -> str:
+        return f"{self.cls} #{self.id} · {self.state}"  # the colour says the state too; the score is in the panel
+
+
+@dataclass
+class RoiView:
+    """One hot ROI cluster: its box in 3D and in the image, its crop."""
+
+    center_world: NDArray[np.float64]  # (3,) heat-weighted centre, map world frame
+    size: NDArray[np.float64]  # (3,) extent, metres (the pixel box at the centre's depth)
+    box_px: tuple[int, int, int, int]  # (u0, v0, u1, v1)
+    crop: NDArray[np.uint8]  # (h, w, 3) RGB
+
+
+@dataclass
+class View:
+    """Everything the workbench draws for one frame, built by view_from_result.
+
+    One display frame: the map's world frame (the engine's T_world_camera maps camera points into it).
+    Camera-frame things (cloud, head pose, gaze) hang under T_world_camera; world things (voxels, ROIs, OOIs,
+    frontiers) are given in the world frame. T_display_world puts that world upright (z up) in the viewer.
+    """
+
+    frame: Any  # hpt4m.types.Frame
+    T_world_camera: NDArray[np.float64]  # (4, 4) camera frame -> map world
+    T_display_world: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.eye(4))  # map world -> viewer (z up)
+    pose: Any = None  # HeadPose (camera frame) or None
+    reason: str = ""  # why there is no pose
+    envelope_diameter: float = 0.0  # m, the gaze envelope the engine used for this frame (0: no result)
+    envelope_range: float = 0.0  # m, its length from the head
+    true_T_camera_head: Optional[NDArray[np.float64]] = None
+    pixel_heat: Optional[NDArray[np.float32]] = None  # (H, W) heat of each pixel's point in [0, 1], None = no map
+    map_points: Optional[NDArray[np.float32]] = None  # (M, 3) warm voxel centres, map world frame
+    map_heat: Optional[NDArray[np.float32]] = None  # (M,)
+    map_colors: Optional[NDArray[np.uint8]] = None  # (M, 3) their palette colours
+    instances: list[InstanceView] = dataclasses.field(default_factory=list)
+    rois: list[RoiView] = dataclasses.field(default_factory=list)
+    frontiers: list[tuple[NDArray, NDArray]] = dataclasses.field(default_factory=list)  # (centre, extent) world
+    coverage_percent: Optional[float] = None  # share of the seen cells the gaze has reached
+    events: list[tuple[float, str, str]] = dataclasses.field(default_factory=list)  # (t s, kind, text) new this frame
+    search_scores: dict = dataclasses.field(default_factory=dict)  # latest slice search: level % -> {class: score}
+    timings_ms: dict = dataclasses.field(default_factory=dict)
+    ooi_type: str = ""
+    ooi_evidence: float = 0.0  # 0..1: the type's share of all accumulated type evidence
+    ooi_dwells: int = 0  # confident dwells on the type
+    alert: bool = False  # the subject left with instances undiscovered
+    n_discovered: int = 0
+
+    @property
+    def discovered_text(self) -> str:
+        if not self.instances:
+            return ""
+        return f"discovered {self.n_discovered}/{len(self.instances)}"
+
+    @property
+    def up_world(self) -> NDArray[np.float64]:
+        """(3,) the viewer's up (+z) expressed in the map world frame."""
+        return np.asarray(self.T_display_world, np.float64)[2, :3].copy()
+
+
+def display_T_world_camera(frame: Any, config: Any = None) -> NDArray[np.float64]:
+    """Camera pose for display, in the engine's one fallback order (geometry.world_camera_pose): the frame's own,
+    else the config's camera.T_world_camera, else a level camera 1.2 m up (not identity, so the view stands upright)."""
+    return world_camera_pose(frame, None if config is None else config.camera.T_world_camera, DEFAULT_T_WORLD_CAMERA)
+
+
+def project_box(T_camera_world: NDArray, intrinsics: Intrinsics, center_world: NDArray,
+                size: float) -> Optional[tuple[int, int, int, int]]:
+    """Pixel box (u0, v0, u1, v1) of a cube of side `size` m centred at a world point; None when behind the
+    camera or outside the image."""
+    c = T_camera_world[:3, :3] @ np.asarray(center_world, np.float64) + T_camera_world[:3, 3]
+    if c[2] <= 0.05:
+        return None
+    u, v = intrinsics.fx * c[0] / c[2] + intrinsics.cx, intrinsics.fy * c[1] / c[2] + intrinsics.cy
+    hu, hv = intrinsics.fx * size / 2 / c[2], intrinsics.fy * size / 2 / c[2]
+    u0, v0 = max(0, int(u - hu)), max(0, int(v - hv))
+    u1, v1 = min(intrinsics.width - 1, int(u + hu)), min(intrinsics.height - 1, int(v + hv))
+    return (u0, v0, u1, v1) if u1 > u0 and v1 > v0 else None
+
+
+def _roi_view(roi: "ROI", frame: Any, T_camera_world: NDArray) -> RoiView:
+    """An engine ROI (pixel box + world centroid) as a world box: its pixel box's size at the centroid's depth."""
+    from hpt4m.thermal.slicing import roi_crop
+
+    z = max(float((T_camera_world[:3, :3] @ roi.centroid_world + T_camera_world[:3, 3])[2]), 0.1)
+    u0, v0, u1, v1 = (int(x) for x in roi.box)
+    intr = frame.intrinsics
+    wx, wy = (u1 - u0) * z / intr.fx, (v1 - v0) * z / intr.fy
+    return RoiView(center_world=np.asarray(roi.centroid_world, np.float64), size=np.array([wx, wx, wy]),
+                   box_px=(u0, v0, u1, v1), crop=roi_crop(frame.color, roi))
+
+
+def _add_ooi(v: View, ooi: "OOIResult", T_camera_world: NDArray) -> None:
+    for inst in ooi.instances:
+        v.instances.append(InstanceView(
+            id=inst.id, cls=inst.cls, state=inst.state, score=float(np.clip(inst.score, 0.0, 1.0)),
+            center_world=np.asarray(inst.position_world, np.float64), size=np.full(3, INSTANCE_BOX),
+            box_px=project_box(T_camera_world, v.frame.intrinsics, inst.position_world, INSTANCE_BOX)))
+    v.n_discovered = ooi.n_discovered
+    if ooi.frontiers is not None:
+        v.coverage_percent = ooi.frontiers.coverage_percent
+        v.frontiers = [(np.asarray(f.centroid_world, float), np.asarray(f.extent, float)) for f in ooi.frontiers.frontiers]
+    v.events = [event_line(e) for e in ooi.events]
+    if ooi.search is not None:
+        v.search_scores = ooi.search.table()
+    v.alert = ooi.alert
+    if ooi.ooi_type is not None:
+        v.ooi_type = ooi.ooi_type
+        total = sum(e.score for e in ooi.evidence.values())
+        ev = ooi.evidence.get(ooi.ooi_type)
+        if ev is not None:
+            v.ooi_evidence = float(ev.score / total) if total > 0 else 0.0
+            v.ooi_dwells = ev.dwells
+
+
+def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, config: Any = None, *,
+                     stride: Optional[int] = None) -> View:
+    """The engine's FrameResult (None: the frame alone) as what the workbench draws.
+
+    stride: the engine's thermal.stride (its points each stand for a stride x stride pixel cell); default
+    the config's. The frame's display pose (display_T_world_camera) puts the map world upright when the
+    engine mapped without a camera pose (T_world_camera = identity: its world is the camera frame).
+    """
+    T_display_camera = display_T_world_camera(frame, config)
+    T_wc = T_display_camera if result is None else np.asarray(result.T_world_camera, np.float64)
+    v = View(frame=frame, T_world_camera=T_wc, T_display_world=T_display_camera @ invert_T(T_wc))
+    if frame.truth is not None:
+        v.true_T_camera_head = np.asarray(frame.truth.T_camera_head, np.float64)
+    if result is None:
+        return v
+    v.pose, v.reason = result.pose, result.track.reason
+    v.envelope_diameter, v.envelope_range = result.envelope_diameter, result.envelope_range
+    if stride is None:
+        stride = config.thermal.stride if config is not None else 1
+    v.pixel_heat = heat_image(frame.depth.shape, result.point_uv, result.point_heat, stride)
+    v.map_points, v.map_heat, v.map_colors = result.voxel_centres, result.voxel_heat, result.voxel_colors
+    v.timings_ms = dict(result.timings_ms)
+    T_cw = invert_T(T_wc)
+    v.rois = [_roi_view(r, frame, T_cw) for r in result.rois]
+    if result.ooi is not None:
+        _add_ooi(v, result.ooi, T_cw)
+    return v

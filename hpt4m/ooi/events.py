@@ -1,0 +1,83 @@
+"""The events an OOI map raises during a search mission, as dataclasses.
+
+`to_dict()` gives one events.jsonl line's object: {"event": NAME, "t", "frame", ...} with the keys in the
+order they have always had, so the files written from these stay byte-identical. Readers (the workbench,
+the evaluations) use the attributes.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Iterable, Optional
+
+
+@dataclass(frozen=True)
+class InstanceInfo:
+    """An instance as an event names it."""
+
+    id: int
+    cls: str
+    position: list[float]  # world frame, metres, rounded to mm
+    discovered: str  # "2/3": discovered instances of the type / all of them, when the event was raised
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"id": self.id, "cls": self.cls, "position": self.position, "discovered": self.discovered}
+
+
+@dataclass(frozen=True)
+class OOIEvent:
+    """What every event holds: when, and at which frame."""
+
+    event: ClassVar[str] = ""  # its name in events.jsonl
+    t: float  # source time, seconds, rounded to ms
+    frame: int  # frame index (-1: not known)
+
+    def _info(self) -> dict[str, Any]:
+        return {}
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"event": self.event, "t": self.t, "frame": self.frame, **self._info()}
+
+
+@dataclass(frozen=True)
+class TypeFound(OOIEvent):
+    """The subject's inferred object type became `cls` (from `previous`, None at the first)."""
+
+    event: ClassVar[str] = "ooi_type"
+    cls: str = ""
+    previous: Optional[str] = None
+    evidence: dict[str, dict] = field(default_factory=dict)  # per class: TypeEvidence.to_dict()
+
+    def _info(self) -> dict[str, Any]:
+        return {"cls": self.cls, "previous": self.previous, "evidence": self.evidence}
+
+
+@dataclass(frozen=True)
+class Discovery(OOIEvent):
+    """An instance of the type was attended long enough to count as discovered."""
+
+    event: ClassVar[str] = "instance_discovered"
+    instance: InstanceInfo = InstanceInfo(-1, "", [], "")
+
+    def _info(self) -> dict[str, Any]:
+        return self.instance.to_dict()
+
+
+@dataclass(frozen=True)
+class Alert(OOIEvent):
+    """The subject was lost for `lost_s` seconds while instances of the type were still undiscovered."""
+
+    event: ClassVar[str] = "subject_lost"
+    lost_s: float = 0.0
+    cls: str = ""
+    undiscovered: tuple[InstanceInfo, ...] = ()
+
+    def _info(self) -> dict[str, Any]:
+        return {"alert": True, "lost_s": self.lost_s, "cls": self.cls,
+                "undiscovered": [i.to_dict() for i in self.undiscovered]}
+
+
+def events_jsonl(events: Iterable[OOIEvent]) -> str:
+    """events.jsonl text: one JSON object per line, as `hpt4m process` and `eval search` write it."""
+    return "".join(json.dumps(e.to_dict(), default=float) + "\n" for e in events)
