@@ -94,6 +94,21 @@ def test_roi_panel_and_ooi_labels(page, workbench):
     wait_for(lambda: page.get_by_text(f"OOI {inst.cls}").count() > 0, 20, "the OOI type in the status panel")
 
 
+def test_gaze_cylinder_follows_the_envelope_the_engine_used(page, workbench):
+    saved = {p: workbench.live.get(p) for p in ("thermal.max_range", "thermal.envelope_diameter")}
+    gaze = workbench.scene.gaze
+    try:
+        workbench.set_param("thermal.max_range", 2.5)
+        workbench.set_param("thermal.envelope_diameter", 0.8)
+        wait_for(lambda: gaze.visible and gaze.height == 2.5 and abs(gaze.radius - 0.4) < 1e-9, 30,
+                 "the gaze cylinder to take the new envelope (2.5 m long, 0.8 m wide)")
+        v = workbench.latest_view()
+        assert (v.envelope_range, v.envelope_diameter) == (2.5, 0.8)
+    finally:
+        for p, value in saved.items():
+            workbench.set_param(p, value)
+
+
 @pytest.fixture
 def paused(workbench):
     """Playback paused: no new frames, so the browsers are not kept busy drawing (parameters still apply)."""

@@ -224,3 +224,21 @@ def test_view_of_search_room_puts_the_ooi_on_the_bottle():
     assert 0.0 <= inst.score <= 1.0 and 0.0 < v.ooi_evidence <= 1.0 and v.ooi_type == "green_bottle"
     assert inst.label.startswith("green_bottle #0 · ")
     engine.ooi.close()
+
+
+def test_view_carries_the_envelope_the_engine_used():
+    """The gaze cylinder is drawn from the FrameResult, not from a config copy: the copy here still says 4 m."""
+    from hpt4m.engine import Engine
+    from hpt4m.types import Frame
+
+    cfg = Config()
+    cfg.ooi.stage = False
+    engine = Engine(cfg)
+    engine.set_param("thermal.max_range", 2.5)
+    engine.apply_params({"thermal.envelope_diameter": 0.8})  # as the workbench hands over LiveParams' values
+    intr = Intrinsics.from_fov(40, 30, 60)
+    frame = Frame(np.zeros((30, 40, 3), np.uint8), np.full((30, 40), 2.0, np.float32), intr, 0.0, 0)
+    result = engine.step(frame)
+    assert (result.envelope_range, result.envelope_diameter) == (2.5, 0.8)
+    v = view_from_result(frame, result, cfg)
+    assert (v.envelope_range, v.envelope_diameter) == (2.5, 0.8) and cfg.thermal.max_range == 4.0
