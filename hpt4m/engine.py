@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Optional, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .config import Config, get_path, set_path
+from .config import Config, ThermalConfig, get_path, set_path
 from .errors import ConfigError
 from .thermal import ROI, ThermalMap
 from .types import Frame, HeadPose, TrackResult
@@ -47,8 +47,8 @@ class FrameResult:
     rois: list[ROI]  # ROIs at the configured slice level, hottest first
     timings_ms: dict[str, float] = field(default_factory=dict)  # per stage: track, thermal, rois, ooi, total
     motion_factor: float = 1.0  # heating scale from head angular speed
-    envelope_diameter: float = 0.5  # m, the gaze envelope this frame was mapped with (thermal.envelope_diameter)
-    envelope_range: float = 4.0  # m, its length from the head (thermal.max_range)
+    envelope_diameter: float = ThermalConfig.envelope_diameter  # m, the gaze envelope this frame was mapped with
+    envelope_range: float = ThermalConfig.max_range  # m, its length from the head (thermal.max_range)
     ooi: Optional["OOIResult"] = None  # what the OOI stage returned, when there is one
 
 
