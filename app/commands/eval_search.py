@@ -29,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from hpt4m.config import save_config
     from hpt4m.evaluation.search import run_search, search_metrics
-    from hpt4m.export.events_jsonl import event_dict, write_events_jsonl
+    from hpt4m.export.events_jsonl import write_events_jsonl
     from hpt4m.export.instances_csv import write_instances_csv
     from hpt4m.export.summary_json import write_json
     from hpt4m.sources import open_source
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     metrics = {"source": args.source, "pose": cfg.thermal.pose, "classifier": cfg.ooi.classifier,
                "frames": run_.frames, "seconds": round(run_.seconds, 1),
                **search_metrics(run_.stage, run_.records, run_.objects, dwell=args.dwell, radius=cfg.ooi.instance_radius),
-               "events": [event_dict(e) for e in run_.stage.map.events]}
+               "events": [e.to_dict() for e in run_.stage.map.events]}
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_json(out, metrics)

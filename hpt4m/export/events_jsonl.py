@@ -2,21 +2,16 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-from typing import Any, Iterable, Union
+from typing import Iterable, Union
 
+from ..ooi.events import OOIEvent, events_jsonl
 from . import register_exporter
 from .base import Exporter
 
 
-def event_dict(event: Any) -> dict:
-    """An event as a plain dict: typed events give to_dict(), older ones already are dicts."""
-    return event.to_dict() if hasattr(event, "to_dict") else dict(event)
-
-
-def write_events_jsonl(path: Union[str, Path], events: Iterable[Any]) -> Path:
-    Path(path).write_text("".join(json.dumps(event_dict(e), default=float) + "\n" for e in events))
+def write_events_jsonl(path: Union[str, Path], events: Iterable[OOIEvent]) -> Path:
+    Path(path).write_text(events_jsonl(events))
     return Path(path)
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import threading
 
 import cv2
 import numpy as np
