@@ -6,39 +6,43 @@ camera:  # The observing agent's RGB-D camera.
   depth_max: 4.5  # Farthest valid depth; farther returns are dropped. (m) [0.1..20.0]
   T_world_camera: null  # Camera pose in the map's world frame as 16 numbers (row-major 4x4); null = identity unless the source gives a pose per frame.
 
-tracker:  # Head pose tracking (helmet balls, or ArUco markers).
-  kind: helmet  # Which tracker runs. [helmet | aruco]
-  ball_radius: 0.0335  # Marker ball radius (a tennis ball). (m) [0.005..0.2]
-  balls: [{color: yellow, name: front, position: [0.165, 0.0, 0.04]}, {color: yellow, name: left, position: [0.0, 0.165, 0.04]}, {color: yellow, name: back, position: [-0.165, 0.0, 0.04]}, {color: yellow, name: right, position: [0.0, -0.165, 0.04]}, {color: yellow, name: crown, position: [0.0, 0.0, 0.215]}, {color: blue, name: face, position: [0.125, 0.0, 0.16]}]  # Helmet model: the marker balls in the head frame.
-  search_downscale: 4  # Downscale factor of the image for the orange helmet search. [1..16]
-  orange_hsv_min: [4, 110, 50]  # Helmet orange: lowest [hue, saturation, value] (OpenCV HSV).
-  orange_hsv_max: [21, 255, 255]  # Helmet orange: highest [hue, saturation, value] (OpenCV HSV).
-  yellow_hsv_min: [23, 90, 50]  # Yellow balls: lowest [hue, saturation, value] (OpenCV HSV).
-  yellow_hsv_max: [42, 255, 255]  # Yellow balls: highest [hue, saturation, value] (OpenCV HSV).
-  blue_hsv_min: [96, 110, 30]  # Blue ball: lowest [hue, saturation, value] (OpenCV HSV).
-  blue_hsv_max: [132, 255, 255]  # Blue ball: highest [hue, saturation, value] (OpenCV HSV).
-  helmet_size_min: 0.12  # Smallest plausible extent of the orange helmet blob. (m) [0.01..2.0]
-  helmet_size_max: 0.55  # Largest plausible extent of the orange helmet blob. (m) [0.05..5.0]
-  roi_pad: 0.12  # Margin round the helmet blob so the ROI holds the balls. (m) [0.0..1.0]
-  iris: true  # Adaptive 'iris' colour thresholds that follow auto-exposure, learned from recent balls.
-  iris_rate: 0.25  # Weight of the newest frame in the iris colour statistics (EMA). [0.0..1.0]
-  periscope_radius: 0.24  # Periscope filter: blue is only searched this close to a found yellow ball. (m) [0.02..1.0]
-  spacing_tolerance: 0.03  # Largest mismatch of a ball-to-ball distance against the model. (m) [0.001..0.2]
-  max_fit_residual: 0.014  # Largest RMS residual of the rigid fit to the helmet model. (m) [0.001..0.2]
-  max_turn_rate_deg: 900.0  # Fastest plausible head rotation; faster jumps are rejected. (deg/s) [10.0..5000.0]
-  max_head_speed: 3.0  # Fastest plausible head translation; faster jumps are rejected. (m/s) [0.1..50.0]
-  max_tilt_deg: 75.0  # Largest angle of the head's up axis from the camera's up (-y) axis. (deg) [5.0..180.0]
-  lost_after: 0.5  # Time without an accepted pose after which the previous pose no longer constrains the fit. (s) [0.0..10.0]
-  negative_evidence: true  # Score pose hypotheses by the balls they put plainly in view that the frame shows absent (the blue face ball tells front from back when it is not seen).
-  shell_radius: 0.14  # Negative evidence: radius of the sphere standing in for the helmet shell, which hides the balls behind it. (m) [0.01..0.5]
-  shell_centre: [0.0, 0.0, 0.04]  # Negative evidence: centre [x, y, z] of that sphere in the head frame.
-  filter: true  # Smooth the pose with a One-Euro filter.
-  filter_min_cutoff: 2.0  # One-Euro cutoff frequency at rest (lower = less jitter). (Hz) [0.01..100.0]
-  filter_beta: 4.0  # One-Euro speed coefficient (higher = less lag when moving). [0.0..1000.0]
-  filter_d_cutoff: 1.0  # One-Euro cutoff frequency of the speed estimate. (Hz) [0.01..100.0]
-  aruco_dictionary: DICT_4X4_50  # cv2.aruco predefined dictionary of the markers.
-  aruco_marker_length: 0.06  # Side of one ArUco marker's black square. (m) [0.005..1.0]
-  aruco_markers: [{id: 0, position: [0.17, 0.0, 0.06], yaw_deg: 0.0}]  # ArUco markers on the helmet/glasses: id, centre [x, y, z] in the head frame, and the heading (about head z, 0 = facing forward) of the marker's outward normal.
+tracker:  # Head pose tracking: which tracker runs, the settings every tracker shares, one section per tracker.
+  kind: helmet  # Which tracker runs (a name registered in hpt4m.tracking). [helmet | aruco]
+  filter:  # The One-Euro filter on position and rotation, shared by every tracker.
+    enabled: true  # Smooth the pose with a One-Euro filter.
+    min_cutoff: 2.0  # One-Euro cutoff frequency at rest (lower = less jitter). (Hz) [0.01..100.0]
+    beta: 4.0  # One-Euro speed coefficient (higher = less lag when moving). [0.0..1000.0]
+    d_cutoff: 1.0  # One-Euro cutoff frequency of the speed estimate. (Hz) [0.01..100.0]
+  limits:  # What a head can do: poses beyond these are rejected, by every tracker that checks them.
+    max_turn_rate_deg: 900.0  # Fastest plausible head rotation; faster jumps are rejected. (deg/s) [10.0..5000.0]
+    max_head_speed: 3.0  # Fastest plausible head translation; faster jumps are rejected. (m/s) [0.1..50.0]
+    max_tilt_deg: 75.0  # Largest angle of the head's up axis from the camera's up (-y) axis. (deg) [5.0..180.0]
+    lost_after: 0.5  # Time without an accepted pose after which the previous pose no longer constrains the fit (and the filter starts afresh). (s) [0.0..10.0]
+  helmet:  # The orange six-ball helmet tracker (kind: helmet).
+    ball_radius: 0.0335  # Marker ball radius (a tennis ball). (m) [0.005..0.2]
+    balls: [{color: yellow, name: front, position: [0.165, 0.0, 0.04]}, {color: yellow, name: left, position: [0.0, 0.165, 0.04]}, {color: yellow, name: back, position: [-0.165, 0.0, 0.04]}, {color: yellow, name: right, position: [0.0, -0.165, 0.04]}, {color: yellow, name: crown, position: [0.0, 0.0, 0.215]}, {color: blue, name: face, position: [0.125, 0.0, 0.16]}]  # Helmet model: the marker balls in the head frame.
+    search_downscale: 4  # Downscale factor of the image for the orange helmet search. [1..16]
+    orange_hsv_min: [4, 110, 50]  # Helmet orange: lowest [hue, saturation, value] (OpenCV HSV).
+    orange_hsv_max: [21, 255, 255]  # Helmet orange: highest [hue, saturation, value] (OpenCV HSV).
+    yellow_hsv_min: [23, 90, 50]  # Yellow balls: lowest [hue, saturation, value] (OpenCV HSV).
+    yellow_hsv_max: [42, 255, 255]  # Yellow balls: highest [hue, saturation, value] (OpenCV HSV).
+    blue_hsv_min: [96, 110, 30]  # Blue ball: lowest [hue, saturation, value] (OpenCV HSV).
+    blue_hsv_max: [132, 255, 255]  # Blue ball: highest [hue, saturation, value] (OpenCV HSV).
+    helmet_size_min: 0.12  # Smallest plausible extent of the orange helmet blob. (m) [0.01..2.0]
+    helmet_size_max: 0.55  # Largest plausible extent of the orange helmet blob. (m) [0.05..5.0]
+    roi_pad: 0.12  # Margin round the helmet blob so the ROI holds the balls. (m) [0.0..1.0]
+    iris: true  # Adaptive 'iris' colour thresholds that follow auto-exposure, learned from recent balls.
+    iris_rate: 0.25  # Weight of the newest frame in the iris colour statistics (EMA). [0.0..1.0]
+    periscope_radius: 0.24  # Periscope filter: blue is only searched this close to a found yellow ball. (m) [0.02..1.0]
+    spacing_tolerance: 0.03  # Largest mismatch of a ball-to-ball distance against the model. (m) [0.001..0.2]
+    max_fit_residual: 0.014  # Largest RMS residual of the rigid fit to the helmet model. (m) [0.001..0.2]
+    negative_evidence: true  # Score pose hypotheses by the balls they put plainly in view that the frame shows absent (the blue face ball tells front from back when it is not seen).
+    shell_radius: 0.14  # Negative evidence: radius of the sphere standing in for the helmet shell, which hides the balls behind it. (m) [0.01..0.5]
+    shell_centre: [0.0, 0.0, 0.04]  # Negative evidence: centre [x, y, z] of that sphere in the head frame.
+  aruco:  # ArUco markers on the helmet or on head-worn glasses (kind: aruco).
+    dictionary: DICT_4X4_50  # cv2.aruco predefined dictionary of the markers.
+    marker_length: 0.06  # Side of one ArUco marker's black square. (m) [0.005..1.0]
+    markers: [{id: 0, position: [0.17, 0.0, 0.06], yaw_deg: 0.0}]  # ArUco markers on the helmet/glasses: id, centre [x, y, z] in the head frame, and the heading (about head z, 0 = facing forward) of the marker's outward normal.
 
 thermal:  # Temporal thermal map on a world-frame voxel grid.
   voxel_size: 0.03  # Edge of one heat voxel. (m) [0.005..0.5]

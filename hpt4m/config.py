@@ -26,11 +26,22 @@ STATIC_DIR = REPO_ROOT / "static"
 
 
 def param(default: Any, doc: str, *, min: Any = None, max: Any = None, choices: Any = None, unit: str = "") -> Any:
-    """A config field with its documentation and allowed values."""
-    meta = {"doc": doc, "min": min, "max": max, "choices": tuple(choices) if choices else None, "unit": unit}
+    """A config field with its documentation and allowed values.
+
+    choices: the allowed values, or a function giving them (read when checked: a registry's names).
+    """
+    if choices and not callable(choices):
+        choices = tuple(choices)
+    meta = {"doc": doc, "min": min, "max": max, "choices": choices or None, "unit": unit}
     if isinstance(default, (list, dict)):
         return field(default_factory=lambda d=default: _deepcopy(d), metadata=meta)
     return field(default=default, metadata=meta)
+
+
+def field_choices(f: "dataclasses.Field") -> Optional[tuple]:
+    """The allowed values of a config field (None: any), calling a choices function of param(...)."""
+    choices = f.metadata.get("choices") if f.metadata else None
+    return tuple(choices()) if callable(choices) else choices
 
 
 def _deepcopy(v: Any) -> Any:
@@ -76,16 +87,36 @@ DEFAULT_HELMET_BALLS = [
 
 
 @dataclass
-class TrackerConfig:
-    """Head pose tracking (helmet balls, or ArUco markers)."""
+class PoseFilterConfig:
+    """The One-Euro filter on position and rotation, shared by every tracker."""
 
-    kind: str = param("helmet", "Which tracker runs.", choices=("helmet", "aruco"))
+    enabled: bool = param(True, "Smooth the pose with a One-Euro filter.")
+    min_cutoff: float = param(2.0, "One-Euro cutoff frequency at rest (lower = less jitter).", min=0.01, max=100.0, unit="Hz")
+    beta: float = param(4.0, "One-Euro speed coefficient (higher = less lag when moving).", min=0.0, max=1000.0)
+    d_cutoff: float = param(1.0, "One-Euro cutoff frequency of the speed estimate.", min=0.01, max=100.0, unit="Hz")
+
+
+@dataclass
+class PoseLimitsConfig:
+    """What a head can do: poses beyond these are rejected, by every tracker that checks them."""
+
+    max_turn_rate_deg: float = param(900.0, "Fastest plausible head rotation; faster jumps are rejected.", min=10.0, max=5000.0, unit="deg/s")
+    max_head_speed: float = param(3.0, "Fastest plausible head translation; faster jumps are rejected.", min=0.1, max=50.0, unit="m/s")
+    max_tilt_deg: float = param(75.0, "Largest angle of the head's up axis from the camera's up (-y) axis.", min=5.0, max=180.0, unit="deg")
+    lost_after: float = param(0.5, "Time without an accepted pose after which the previous pose no longer constrains the "
+                              "fit (and the filter starts afresh).", min=0.0, max=10.0, unit="s")
+
+
+@dataclass
+class HelmetTrackerConfig:
+    """The orange six-ball helmet tracker (kind: helmet)."""
+
     ball_radius: float = param(0.0335, "Marker ball radius (a tennis ball).", min=0.005, max=0.2, unit="m")
     balls: list[HelmetBall] = field(
         default_factory=lambda: [HelmetBall(**b) for b in DEFAULT_HELMET_BALLS],
         metadata={"doc": "Helmet model: the marker balls in the head frame.", "min": None, "max": None, "choices": None, "unit": ""},
     )
-    # helmet pipeline: colour search (OpenCV HSV: hue 0..180, saturation and value 0..255)
+    # colour search (OpenCV HSV: hue 0..180, saturation and value 0..255)
     search_downscale: int = param(4, "Downscale factor of the image for the orange helmet search.", min=1, max=16)
     orange_hsv_min: list = param([4, 110, 50], "Helmet orange: lowest [hue, saturation, value] (OpenCV HSV).")
     orange_hsv_max: list = param([21, 255, 255], "Helmet orange: highest [hue, saturation, value] (OpenCV HSV).")
@@ -99,31 +130,107 @@ class TrackerConfig:
     iris: bool = param(True, "Adaptive 'iris' colour thresholds that follow auto-exposure, learned from recent balls.")
     iris_rate: float = param(0.25, "Weight of the newest frame in the iris colour statistics (EMA).", min=0.0, max=1.0)
     periscope_radius: float = param(0.24, "Periscope filter: blue is only searched this close to a found yellow ball.", min=0.02, max=1.0, unit="m")
-    # constellation fit and pose rejection
+    # constellation fit
     spacing_tolerance: float = param(0.03, "Largest mismatch of a ball-to-ball distance against the model.", min=0.001, max=0.2, unit="m")
     max_fit_residual: float = param(0.014, "Largest RMS residual of the rigid fit to the helmet model.", min=0.001, max=0.2, unit="m")
-    max_turn_rate_deg: float = param(900.0, "Fastest plausible head rotation; faster jumps are rejected.", min=10.0, max=5000.0, unit="deg/s")
-    max_head_speed: float = param(3.0, "Fastest plausible head translation; faster jumps are rejected.", min=0.1, max=50.0, unit="m/s")
-    max_tilt_deg: float = param(75.0, "Largest angle of the head's up axis from the camera's up (-y) axis.", min=5.0, max=180.0, unit="deg")
-    lost_after: float = param(0.5, "Time without an accepted pose after which the previous pose no longer constrains the fit.", min=0.0, max=10.0, unit="s")
     negative_evidence: bool = param(True, "Score pose hypotheses by the balls they put plainly in view that the frame shows absent "
                                     "(the blue face ball tells front from back when it is not seen).")
     shell_radius: float = param(0.14, "Negative evidence: radius of the sphere standing in for the helmet shell, which hides the "
                                 "balls behind it.", min=0.01, max=0.5, unit="m")
     shell_centre: list = param([0.0, 0.0, 0.04], "Negative evidence: centre [x, y, z] of that sphere in the head frame.")
-    # temporal filter (One-Euro on position and rotation)
-    filter: bool = param(True, "Smooth the pose with a One-Euro filter.")
-    filter_min_cutoff: float = param(2.0, "One-Euro cutoff frequency at rest (lower = less jitter).", min=0.01, max=100.0, unit="Hz")
-    filter_beta: float = param(4.0, "One-Euro speed coefficient (higher = less lag when moving).", min=0.0, max=1000.0)
-    filter_d_cutoff: float = param(1.0, "One-Euro cutoff frequency of the speed estimate.", min=0.01, max=100.0, unit="Hz")
-    # ArUco tracker (kind: aruco)
-    aruco_dictionary: str = param("DICT_4X4_50", "cv2.aruco predefined dictionary of the markers.")
-    aruco_marker_length: float = param(0.06, "Side of one ArUco marker's black square.", min=0.005, max=1.0, unit="m")
-    aruco_markers: list = param(
+
+
+@dataclass
+class ArucoTrackerConfig:
+    """ArUco markers on the helmet or on head-worn glasses (kind: aruco)."""
+
+    dictionary: str = param("DICT_4X4_50", "cv2.aruco predefined dictionary of the markers.")
+    marker_length: float = param(0.06, "Side of one ArUco marker's black square.", min=0.005, max=1.0, unit="m")
+    markers: list = param(
         [{"id": 0, "position": [0.17, 0.0, 0.06], "yaw_deg": 0.0}],
         "ArUco markers on the helmet/glasses: id, centre [x, y, z] in the head frame, and the heading "
         "(about head z, 0 = facing forward) of the marker's outward normal.",
     )
+
+
+def _tracker_names() -> tuple[str, ...]:
+    from .tracking import tracker_names  # late: hpt4m.tracking imports this module
+
+    return tracker_names()
+
+
+# The flat tracker keys before the trackers got their own sections (issue 12): old key -> its new place.
+_MOVED_TRACKER_KEYS = {
+    **{k: f"helmet.{k}" for k in (
+        "ball_radius", "balls", "search_downscale", "orange_hsv_min", "orange_hsv_max", "yellow_hsv_min", "yellow_hsv_max",
+        "blue_hsv_min", "blue_hsv_max", "helmet_size_min", "helmet_size_max", "roi_pad", "iris", "iris_rate",
+        "periscope_radius", "spacing_tolerance", "max_fit_residual", "negative_evidence", "shell_radius", "shell_centre")},
+    **{k: f"limits.{k}" for k in ("max_turn_rate_deg", "max_head_speed", "max_tilt_deg", "lost_after")},
+    "filter_min_cutoff": "filter.min_cutoff", "filter_beta": "filter.beta", "filter_d_cutoff": "filter.d_cutoff",
+    "aruco_dictionary": "aruco.dictionary", "aruco_marker_length": "aruco.marker_length", "aruco_markers": "aruco.markers",
+}
+
+
+@dataclass
+class TrackerConfig:
+    """Head pose tracking: which tracker runs, the settings every tracker shares, one section per tracker."""
+
+    kind: str = param("helmet", "Which tracker runs (a name registered in hpt4m.tracking).", choices=_tracker_names)
+    filter: PoseFilterConfig = field(default_factory=PoseFilterConfig)
+    limits: PoseLimitsConfig = field(default_factory=PoseLimitsConfig)
+    helmet: HelmetTrackerConfig = field(default_factory=HelmetTrackerConfig)
+    aruco: ArucoTrackerConfig = field(default_factory=ArucoTrackerConfig)
+
+    def __post_init__(self) -> None:
+        # sections of trackers registered at run time (register_tracker(name, factory, config_cls)); not
+        # dataclass fields, so they stay out of default.yaml, and equality compares the built-ins only
+        self._extra: dict[str, Any] = {}
+
+    def section(self, name: str) -> Any:
+        """The settings of tracker `name`: a built-in's field, or a registered tracker's config (its defaults
+        until a file, an override or set_param names them). ConfigError when `name` has no section."""
+        if name in {f.name for f in dataclasses.fields(self)} - {"kind"}:
+            return getattr(self, name)
+        if name not in self._extra:
+            from .tracking import tracker_config_class
+
+            cls = tracker_config_class(name)
+            if cls is None:
+                raise ConfigError(f"tracker.{name}: no such section; tracker sections are: {', '.join(self.section_names())}")
+            self._extra[name] = cls()
+        return self._extra[name]
+
+    def section_names(self) -> tuple[str, ...]:
+        """Every tracker.NAME section: the shared ones, the built-ins', and those of registered trackers."""
+        from .tracking import tracker_config_class
+
+        own = tuple(f.name for f in dataclasses.fields(self) if f.name != "kind")
+        return own + tuple(n for n in _tracker_names() if n not in own and tracker_config_class(n) is not None)
+
+    def __getattr__(self, name: str) -> Any:
+        # a registered tracker's section reads like a built-in's: cfg.tracker.NAME.key (so dotted paths work)
+        if name.startswith("_"):
+            raise AttributeError(name)
+        from .tracking import tracker_config_class
+
+        if tracker_config_class(name) is None:
+            raise AttributeError(f"TrackerConfig has no section {name!r}")
+        return self.section(name)
+
+    @staticmethod
+    def moved_place(key: str, value: Any = None) -> Optional[str]:
+        """Where an old flat tracker key lives now (None: not an old key)."""
+        if key == "filter" and not isinstance(value, dict):
+            return "tracker.filter.enabled"  # the on/off switch; tracker.filter is a section now
+        return f"tracker.{_MOVED_TRACKER_KEYS[key]}" if key in _MOVED_TRACKER_KEYS else None
+
+    def _unknown_key(self, key: str, value: Any, where: str) -> None:
+        """_build's hook for a key that is not a field: the section of a tracker registered at run time
+        (built with the same checks), else an error naming the allowed keys."""
+        if key in self.section_names() and self.moved_place(key, value) is None:
+            self._extra[key] = _build(type(self.section(key)), value, where, base=self.section(key))
+            return
+        raise ConfigError(f"{where}: unknown key; allowed keys are: kind, {', '.join(self.section_names())}")
 
 
 @dataclass
@@ -374,6 +481,9 @@ def check_field(cls: type, name: str, value: Any, where: str = "") -> Any:
     Used by the loader and by the engine when a parameter is set at run time.
     """
     where = where or f"{cls.__name__}.{name}"
+    moved = getattr(cls, "moved_place", None)  # an old key of a reorganised section: say where it went
+    if moved is not None and moved(name, value):
+        raise ConfigError(f"{where}: this key moved to {moved(name, value)}")
     hints = typing.get_type_hints(cls)
     f = {f.name: f for f in dataclasses.fields(cls)}.get(name)
     if f is None:
@@ -383,8 +493,9 @@ def check_field(cls: type, name: str, value: Any, where: str = "") -> Any:
     m = f.metadata
     if value is not None and m:
         unit = f" {m['unit']}" if m.get("unit") else ""
-        if m.get("choices") is not None and value not in m["choices"]:
-            raise ConfigError(f"{where}: {value!r} is not one of {', '.join(map(str, m['choices']))}")
+        choices = field_choices(f)
+        if choices is not None and value not in choices:
+            raise ConfigError(f"{where}: {value!r} is not one of {', '.join(map(str, choices))}")
         if m.get("min") is not None and value < m["min"]:
             raise ConfigError(f"{where}: {value}{unit} is below the minimum {m['min']}{unit} (allowed {m['min']}..{m.get('max')})")
         if m.get("max") is not None and value > m["max"]:
@@ -403,6 +514,13 @@ def _build(cls: type, data: Any, where: str, base: Any = None) -> Any:
     names = {f.name for f in dataclasses.fields(cls)}
     for key, value in data.items():
         key_where = f"{where}.{key}" if where else str(key)
+        moved = getattr(cls, "moved_place", None)  # an old key of a reorganised section: say where it went
+        if moved is not None and moved(key, value):
+            raise ConfigError(f"{key_where}: this key moved to {moved(key, value)}")
+        if key not in names and hasattr(obj, "_unknown_key"):
+            # a section with keys beyond its fields (tracker: the sections of registered trackers)
+            obj._unknown_key(key, value, key_where)
+            continue
         if key not in names:
             raise ConfigError(f"{key_where}: unknown key; allowed keys are: {', '.join(sorted(names))}")
         tp = hints[key]
@@ -486,8 +604,8 @@ def default_yaml_text() -> str:
                 continue
             m = f.metadata
             rng = ""
-            if m.get("choices"):
-                rng = f" [{' | '.join(map(str, m['choices']))}]"
+            if field_choices(f):
+                rng = f" [{' | '.join(map(str, field_choices(f)))}]"
             elif m.get("min") is not None or m.get("max") is not None:
                 rng = f" [{m.get('min')}..{m.get('max')}]"
             unit = f" ({m['unit']})" if m.get("unit") else ""

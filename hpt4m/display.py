@@ -312,8 +312,10 @@ def param_spec(path: str, config: Any = None) -> ParamSpec:
     fields = {f.name: f for f in dataclasses.fields(obj)}
     if name not in fields:
         raise ConfigError(f"{path}: unknown parameter; {'.'.join(parents) or 'top level'} has {', '.join(fields)}")
+    from .config import field_choices
+
     m = fields[name].metadata
-    return ParamSpec(path, m.get("doc", ""), m.get("unit", ""), m.get("min"), m.get("max"), m.get("choices"),
+    return ParamSpec(path, m.get("doc", ""), m.get("unit", ""), m.get("min"), m.get("max"), field_choices(fields[name]),
                      getattr(obj, name))
 
 
@@ -566,6 +568,7 @@ class View:
     T_display_world: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.eye(4))  # map world -> viewer (z up)
     pose: Any = None  # HeadPose (camera frame) or None
     reason: str = ""  # why there is no pose
+    track: Any = None  # the engine's TrackResult (its detail describes and draws itself), None without a result
     true_T_camera_head: Optional[NDArray[np.float64]] = None
     pixel_heat: Optional[NDArray[np.float32]] = None  # (H, W) heat of each pixel's point in [0, 1], None = no map
     map_points: Optional[NDArray[np.float32]] = None  # (M, 3) warm voxel centres, map world frame
@@ -692,7 +695,7 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
         v.true_T_camera_head = np.asarray(frame.truth.T_camera_head, np.float64)
     if result is None:
         return v
-    v.pose, v.reason = result.pose, result.track.reason
+    v.pose, v.reason, v.track = result.pose, result.track.reason, result.track
     if stride is None:
         stride = config.thermal.stride if config is not None else 1
     v.pixel_heat = heat_image(frame.depth.shape, result.point_uv, result.point_heat, stride)

@@ -10,7 +10,7 @@ import dataclasses
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Optional, Protocol
+from typing import TYPE_CHECKING, Any, Optional, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +19,9 @@ from .config import Config, check_field
 from .errors import ConfigError
 from .thermal import ROI, ThermalMap
 from .types import Frame, HeadPose, TrackResult
+
+if TYPE_CHECKING:
+    from .tracking.base import Tracker
 
 
 class OOIStage(Protocol):
@@ -51,10 +54,11 @@ class FrameResult:
 class Engine:
     """Composes tracker -> thermal map -> ROIs (-> OOI stage). Thread-safe: one lock guards step and parameters."""
 
-    def __init__(self, config: Optional[Config] = None, *, tracker: Any = None, ooi: Optional[OOIStage] = None) -> None:
+    def __init__(self, config: Optional[Config] = None, *, tracker: Optional[Tracker] = None,
+                 ooi: Optional[OOIStage] = None) -> None:
         self.config = copy.deepcopy(config) if config is not None else Config()
         self._lock = threading.RLock()
-        self._tracker = tracker
+        self._tracker: Optional[Tracker] = tracker  # None: built from config.tracker on first use
         self.ooi = ooi  # the OOI engineer's stage: an object with update(frame, result)
         self.thermal = ThermalMap(self.config.thermal, self.config.camera)
         if self.ooi is None and self.config.ooi.stage:  # the default OOI stage (ooi.stage: false to skip)
@@ -64,25 +68,36 @@ class Engine:
 
     # ------------------------------------------------------------ parameters
     def set_param(self, name: str, value: Any) -> Any:
-        """Set one parameter by dotted name ("thermal.heat_rate"), validated like the config files; returns it coerced."""
-        section, _, key = name.partition(".")
-        if not key or "." in key:
-            raise ConfigError(f"{name}: expected SECTION.KEY, e.g. thermal.heat_rate")
+        """Set one parameter by dotted name ("thermal.heat_rate", "tracker.helmet.iris"), validated like the
+        config files; returns it coerced. A change under tracker.* rebuilds the tracker."""
+        *parents, key = name.split(".")
+        if not parents:
+            raise ConfigError(f"{name}: expected SECTION.KEY, e.g. thermal.heat_rate (or tracker.NAME.KEY)")
         with self._lock:
-            obj = getattr(self.config, section, None)
-            if obj is None or not dataclasses.is_dataclass(obj):
-                allowed = ", ".join(f.name for f in dataclasses.fields(self.config))
-                raise ConfigError(f"{name}: unknown section '{section}'; sections are: {allowed}")
+            obj = self._section(name, parents)
             value = check_field(type(obj), key, value, name)
             setattr(obj, key, value)
-            if section == "tracker":
+            if parents[0] == "tracker":
                 self._tracker = None  # rebuilt from the new settings on the next step
         return value
 
+    def _section(self, name: str, parents: list[str]) -> Any:
+        """The config section a dotted path's parents name (ConfigError naming the sections there)."""
+        obj: Any = self.config
+        for i, p in enumerate(parents):
+            sub = getattr(obj, p, None)
+            if sub is None or not dataclasses.is_dataclass(sub):
+                names = (obj.section_names() if hasattr(obj, "section_names") else
+                         [f.name for f in dataclasses.fields(obj) if dataclasses.is_dataclass(getattr(obj, f.name))])
+                where = ".".join(parents[:i]) or "the config"
+                raise ConfigError(f"{name}: unknown section '{p}'; sections of {where} are: {', '.join(names)}")
+            obj = sub
+        return obj
+
     def get_param(self, name: str) -> Any:
-        section, _, key = name.partition(".")
+        *parents, key = name.split(".")
         with self._lock:
-            return getattr(getattr(self.config, section), key)
+            return getattr(self._section(name, parents), key)
 
     def reset_map(self) -> None:
         """Forget all heat (the tracker keeps its state)."""
@@ -111,13 +126,11 @@ class Engine:
                 self.ooi.reset()
 
     @property
-    def tracker(self) -> Any:
+    def tracker(self) -> Tracker:
+        """The tracker config.tracker.kind names (any registered one), built on first use."""
         if self._tracker is None:
-            try:
-                from .tracking import make_tracker
-            except ModuleNotFoundError as e:
-                raise ConfigError(f"thermal.pose: tracked needs the tracker (hpt4m.tracking: {e}); "
-                                  "use thermal.pose: truth on simulated sources") from None
+            from .tracking import make_tracker
+
             self._tracker = make_tracker(self.config.tracker)
         return self._tracker
 
@@ -126,7 +139,8 @@ class Engine:
         if self.config.thermal.pose == "truth":
             if frame.truth is None:
                 return TrackResult(pose=None, reason="no ground truth in this frame (thermal.pose: truth)"), None
-            pose = HeadPose(np.asarray(frame.truth.T_camera_head, dtype=np.float64), 1.0, 0, frame.timestamp)
+            pose = HeadPose(np.asarray(frame.truth.T_camera_head, dtype=np.float64), confidence=1.0, support=0,
+                            timestamp=frame.timestamp)
             return TrackResult(pose=pose), pose
         tr = self.tracker.update(frame)
         return tr, tr.pose

@@ -10,7 +10,7 @@ and the engine's FrameResult collects them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Optional, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -176,7 +176,7 @@ class HeadPose:
 
     T_camera_head: NDArray[np.float64]  # (4, 4) head frame -> camera frame
     confidence: float  # 0..1
-    balls_used: int  # markers that went into the fit (ArUco: corners/4)
+    support: int  # features that went into the fit (helmet: balls, ArUco: markers; 0 for ground truth)
     timestamp: float  # seconds, of the frame it came from
 
     @property
@@ -190,13 +190,41 @@ class HeadPose:
         return self.T_camera_head[:3, 0]
 
 
+class TrackDetail(Protocol):
+    """What one tracker saw in a frame beyond the pose (helmet balls, ArUco corners, face landmarks), able
+    to describe and draw itself, so that the status panel and the overlays need not know the tracker."""
+
+    def status_lines(self) -> list[str]:
+        """Short markdown lines for the workbench's status panel."""
+        ...
+
+    def draw(self, image_rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """(H, W, 3) uint8 RGB image of the frame -> the same image (drawn on in place) with the detail."""
+        ...
+
+
 @dataclass
 class TrackResult:
-    """What a tracker returns for one frame: a pose, or None with the reason."""
+    """What a tracker returns for one frame: a pose, or None with the reason, and its own detail."""
 
     pose: Optional[HeadPose]
     reason: str = ""  # why there is no pose ("no helmet in view", "one ball", ...); "" when tracked
-    balls_px: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))  # (N, 3) found balls (u, v, radius px)
-    ball_labels: list[str] = field(default_factory=list)  # model ball name per row of balls_px ("" unlabelled)
-    helmet_box: Optional[tuple[int, int, int, int]] = None  # (u0, v0, u1, v1) helmet ROI in pixels
+    detail: Optional[TrackDetail] = None  # tracker-specific: HelmetDetail, ArucoDetail, ...; None when nothing to show
     timings_ms: dict[str, float] = field(default_factory=dict)  # per pipeline step
+
+    @property
+    def confidence(self) -> float:
+        """0..1: the pose's confidence, 0 without a pose."""
+        return 0.0 if self.pose is None else float(self.pose.confidence)
+
+    def status_lines(self) -> list[str]:
+        """The status panel's lines: pose or the reason, then the detail's own."""
+        if self.pose is not None:
+            head = f"tracked · support **{self.pose.support}** · confidence **{self.pose.confidence:.2f}**"
+        else:
+            head = f"no pose{': ' + self.reason if self.reason else ''}"
+        return [head] + (self.detail.status_lines() if self.detail is not None else [])
+
+    def draw(self, image_rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """The detail drawn on the image (unchanged without one)."""
+        return image_rgb if self.detail is None else self.detail.draw(image_rgb)

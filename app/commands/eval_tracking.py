@@ -23,10 +23,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
     p.add_argument("--plot", metavar="OUT.png", help="tracked vs true yaw over time (PNG)")
     p.add_argument("--frames", type=int, help="only the first N frames")
-    p.add_argument("--tracker", choices=("helmet", "aruco"), help="override config tracker.kind")
+    from hpt4m.tracking import tracker_names
+
+    p.add_argument("--tracker", choices=tracker_names(), help="override config tracker.kind (any registered tracker)")
     g = add_sensor_arguments(p)
-    g.add_argument("--no-tracker-iris", action="store_true", help="switch off the tracker's adaptive colour ranges")
-    g.add_argument("--no-filter", action="store_true", help="switch off the tracker's temporal filter")
+    g.add_argument("--no-tracker-iris", action="store_true", help="switch off the helmet tracker's adaptive colour ranges "
+                   "(tracker.helmet.iris: false)")
+    g.add_argument("--no-filter", action="store_true", help="switch off the temporal pose filter (tracker.filter.enabled: false)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -39,9 +42,9 @@ def run(args: argparse.Namespace) -> int:
     if args.tracker:
         cfg.tracker.kind = args.tracker
     if args.no_tracker_iris:
-        cfg.tracker.iris = False
+        cfg.tracker.helmet.iris = False
     if args.no_filter:
-        cfg.tracker.filter = False
+        cfg.tracker.filter.enabled = False
     opts = source_options(args)
     sensor = opts.get("sensor", {})
     source = open_source(args.source, **opts)

@@ -24,7 +24,8 @@ class CameraPanel:
     def update(self, view: View) -> None:
         boxes = [(i.box_px, i.state, i.label) for i in view.instances if i.box_px is not None]
         boxes += [(r.box_px, "roi", "ROI") for r in view.rois if r.box_px is not None]
-        self.color.image = draw_overlays(view.frame.color, boxes, view.discovered_text)
+        image = draw_overlays(view.frame.color, boxes, view.discovered_text)
+        self.color.image = view.track.draw(image) if view.track is not None else image  # the tracker's own marks
         roi = view.rois[0] if view.rois else None
         self.crop.visible = roi is not None
         if roi is not None:

@@ -19,6 +19,7 @@ DROPDOWNS = {
     "thermal.mode": "Map mode",
     "thermal.occlusion": "Occlusion",
     "ooi.classifier": "Classifier",
+    "tracker.kind": "Tracker",  # choices: the tracker registry (hpt4m.tracking.tracker_names)
 }
 
 

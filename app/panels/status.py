@@ -33,9 +33,7 @@ class StatusPanel:
     def update(self, view: View, *, plot: bool = True) -> None:
         """plot: also the yaw plot (False while paused: its data have not changed)."""
         wb = self.wb
-        pose = view.pose
-        track = (f"balls **{pose.balls_used}** · confidence **{pose.confidence:.2f}**" if pose is not None
-                 else f"no pose{': ' + view.reason if view.reason else ''}")
+        track = "  \n".join(view.track.status_lines()) if view.track is not None else "no pose: no engine result yet"
         stages = " · ".join(f"{k} {v:.1f}" for k, v in view.timings_ms.items()) or "—"
         if view.ooi_type:
             ooi = (f"OOI **{view.ooi_type}** · evidence {view.ooi_evidence:.2f} ({view.ooi_dwells} dwell{'' if view.ooi_dwells == 1 else 's'}) · "

@@ -35,7 +35,7 @@ class TrackingRecord:
     T_true: NDArray[np.float64]  # (4, 4) true T_camera_head
     T_tracked: Optional[NDArray[np.float64]]  # (4, 4) tracked T_camera_head, None when no pose
     ms: float  # tracker time for this frame, milliseconds
-    balls_used: int = 0
+    support: int = 0  # features the tracker's fit used (HeadPose.support)
     reason: str = ""
     helmet_visible: bool = True
 
@@ -134,7 +134,7 @@ def run_tracker(source, tracker, *, frames: Optional[int] = None) -> list[Tracki
             timestamp=frame.timestamp, T_world_camera=np.asarray(truth.T_world_camera, dtype=np.float64),
             T_true=np.asarray(truth.T_camera_head, dtype=np.float64),
             T_tracked=None if res.pose is None else res.pose.T_camera_head.copy(), ms=ms,
-            balls_used=res.pose.balls_used if res.pose is not None else 0, reason=res.reason,
+            support=res.pose.support if res.pose is not None else 0, reason=res.reason,
             helmet_visible=bool(truth.helmet_visible),
         ))
     return recs

@@ -10,16 +10,18 @@ poor, the depth camera's is not). The same One-Euro filter as the helmet tracker
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 from typing import Optional
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import TrackerConfig
+from ..config import ArucoTrackerConfig, TrackerConfig
 from ..errors import ConfigError
 from ..geometry import rot_z, transform_points, unproject_pixels
 from ..types import Frame, HeadPose, TrackResult
+from . import register_tracker
 from .base import Tracker
 from .filter import PoseFilter
 
@@ -41,26 +43,53 @@ def aruco_dictionary(name: str):
     code = getattr(cv2.aruco, name, None)
     if not name.startswith("DICT_") or code is None:
         known = ", ".join(n for n in dir(cv2.aruco) if n.startswith("DICT_"))
-        raise ConfigError(f"tracker.aruco_dictionary: unknown ArUco dictionary {name!r}; known: {known}")
+        raise ConfigError(f"tracker.aruco.dictionary: unknown ArUco dictionary {name!r}; known: {known}")
     return cv2.aruco.getPredefinedDictionary(code)
+
+
+@dataclass
+class ArucoDetail:
+    """What the ArUco tracker saw in one frame: the configured markers found, and the fit's reprojection error."""
+
+    corners_px: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 4, 2)))  # (N, 4, 2) (u, v), TL TR BR BL
+    ids: list[int] = field(default_factory=list)  # marker id per row of corners_px
+    reprojection_px: Optional[float] = None  # RMS reprojection error of the PnP fit, pixels
+
+    def status_lines(self) -> list[str]:
+        if not self.ids:
+            return ["ArUco: no configured marker found"]
+        err = "" if self.reprojection_px is None else f" · reprojection {self.reprojection_px:.2f} px"
+        return [f"ArUco: marker{'' if len(self.ids) == 1 else 's'} {', '.join(map(str, self.ids))}{err}"]
+
+    def draw(self, image_rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """Each found marker's outline (green, its first corner marked) and id, drawn in place."""
+        for quad, i in zip(self.corners_px, self.ids):
+            q = np.round(quad).astype(np.int32)
+            cv2.polylines(image_rgb, [q.reshape(-1, 1, 2)], True, (0, 255, 0), 1, cv2.LINE_AA)
+            cv2.circle(image_rgb, (int(q[0, 0]), int(q[0, 1])), 3, (255, 0, 0), -1)
+            cv2.putText(image_rgb, f"id {i}", (int(q[:, 0].max()) + 3, int(q[:, 1].mean())), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
+                        (255, 255, 255), 1, cv2.LINE_AA)
+        return image_rgb
 
 
 class ArucoTracker(Tracker):
     """ArUco-marker head tracker behind the same interface as the helmet tracker."""
 
-    def __init__(self, cfg: TrackerConfig) -> None:
-        self.cfg = cfg
-        self.dictionary = aruco_dictionary(cfg.aruco_dictionary)
+    def __init__(self, tracker_cfg: TrackerConfig) -> None:
+        cfg = self.cfg = tracker_cfg.aruco
+        self.limits = tracker_cfg.limits
+        self.use_filter = tracker_cfg.filter.enabled
+        self.dictionary = aruco_dictionary(cfg.dictionary)
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         self.detector = cv2.aruco.ArucoDetector(self.dictionary, params)
         self.markers: dict[int, NDArray[np.float64]] = {}
-        for i, m in enumerate(cfg.aruco_markers):
+        for i, m in enumerate(cfg.markers):
             try:
-                self.markers[int(m["id"])] = marker_corners_head(m["position"], float(m.get("yaw_deg", 0.0)), cfg.aruco_marker_length)
+                self.markers[int(m["id"])] = marker_corners_head(m["position"], float(m.get("yaw_deg", 0.0)), cfg.marker_length)
             except (KeyError, TypeError, ValueError) as e:
-                raise ConfigError(f"tracker.aruco_markers[{i}]: expected {{id, position: [x, y, z], yaw_deg}}, got {m!r} ({e})") from None
-        self.filter = PoseFilter(min_cutoff=cfg.filter_min_cutoff, beta=cfg.filter_beta, d_cutoff=cfg.filter_d_cutoff)
+                raise ConfigError(f"tracker.aruco.markers[{i}]: expected {{id, position: [x, y, z], yaw_deg}}, got {m!r} ({e})") from None
+        self.filter = PoseFilter.from_config(tracker_cfg.filter)
         self.reset()
 
     def reset(self) -> None:
@@ -72,15 +101,15 @@ class ArucoTracker(Tracker):
         gray = cv2.cvtColor(frame.color, cv2.COLOR_RGB2GRAY)
         corners, ids, _ = self.detector.detectMarkers(gray)
         timings = {"detect": (time.perf_counter() - t0) * 1e3}
-        obj, img, centres = [], [], []
+        obj, img, ids_used = [], [], []
         if ids is not None:
             for c, i in zip(corners, ids.reshape(-1)):
                 if int(i) in self.markers:
                     obj.append(self.markers[int(i)])
                     img.append(c.reshape(4, 2))
-                    centres.append(c.reshape(4, 2).mean(0))
+                    ids_used.append(int(i))
         if not obj:
-            return TrackResult(pose=None, reason="no ArUco marker in view", timings_ms=timings)
+            return TrackResult(pose=None, reason="no ArUco marker in view", detail=ArucoDetail(), timings_ms=timings)
         K = frame.intrinsics.K
         objp = np.concatenate(obj).astype(np.float64)
         imgp = np.concatenate(img).astype(np.float64)
@@ -88,7 +117,8 @@ class ArucoTracker(Tracker):
         big = int(np.argmax([cv2.contourArea(q.astype(np.float32)) for q in img]))
         ok, rvec, tvec = cv2.solvePnP(obj[big], img[big].astype(np.float64), K, None, flags=cv2.SOLVEPNP_IPPE)
         if not ok:
-            return TrackResult(pose=None, reason="PnP failed on the ArUco markers", timings_ms=timings)
+            return TrackResult(pose=None, reason="PnP failed on the ArUco markers",
+                               detail=ArucoDetail(np.array(img, dtype=np.float64), ids_used), timings_ms=timings)
         if len(obj) > 1:
             ok, rvec, tvec = cv2.solvePnP(objp, imgp, K, None, rvec, tvec, useExtrinsicGuess=True, flags=cv2.SOLVEPNP_ITERATIVE)
         R = cv2.Rodrigues(rvec)[0]
@@ -130,17 +160,15 @@ class ArucoTracker(Tracker):
         if shifts:
             T[:3, 3] += np.mean(shifts, axis=0)
         ts = frame.timestamp
-        if self.last_ts is None or ts - self.last_ts > self.cfg.lost_after:
+        if self.last_ts is None or ts - self.last_ts > self.limits.lost_after:
             self.filter.reset()
         self.last_ts = ts
-        T_out = self.filter.update(T, ts) if self.cfg.filter else T
+        T_out = self.filter.update(T, ts) if self.use_filter else T
         conf = float(np.clip(np.exp(-reproj / 2.0) * min(1.0, 0.5 + 0.25 * len(obj)), 0.0, 1.0))
         timings["total"] = (time.perf_counter() - t0) * 1e3
-        centres_a = np.array(centres)
-        balls_px = np.column_stack([centres_a, np.full(len(centres_a), 0.5 * np.sqrt(cv2.contourArea(img[big].astype(np.float32))))])
         return TrackResult(
-            pose=HeadPose(T_camera_head=T_out, confidence=conf, balls_used=len(obj), timestamp=ts),
-            balls_px=balls_px, ball_labels=[f"aruco {i}" for i in range(len(obj))], timings_ms=timings,
+            pose=HeadPose(T_camera_head=T_out, confidence=conf, support=len(obj), timestamp=ts),
+            detail=ArucoDetail(np.array(img, dtype=np.float64), ids_used, reproj), timings_ms=timings,
         )
 
 
@@ -161,3 +189,6 @@ def _plane_normal(frame: Frame, quad: NDArray) -> Optional[NDArray[np.float64]]:
     if sv[1] < 1e-6:
         return None
     return Vt[2]
+
+
+register_tracker("aruco", ArucoTracker, ArucoTrackerConfig)

@@ -1,4 +1,4 @@
-"""Debug overlay of one tracking result: helmet ROI, found balls with their labels, pose axes."""
+"""Debug overlay of one tracking result: the tracker's detail (helmet ROI and balls, markers, ...), pose axes."""
 
 from __future__ import annotations
 
@@ -13,16 +13,11 @@ from ..types import Frame, TrackResult
 
 
 def draw_overlay(frame: Frame, result: TrackResult, *, T_truth: Optional[NDArray] = None, axis_length: float = 0.25) -> NDArray[np.uint8]:
-    """(H, W, 3) uint8 RGB copy of the frame with the ROI (white), balls (green, labelled), the
-    tracked head axes (x red, y green, z blue) and, when given, the true gaze axis (thin magenta)."""
+    """(H, W, 3) uint8 RGB copy of the frame with the tracker's detail (helmet: ROI white, balls green and
+    labelled; ArUco: marker outlines), the tracked head axes (x red, y green, z blue) and, when given, the true gaze axis (thin magenta)."""
     img = np.ascontiguousarray(frame.color.copy())
     intr = frame.intrinsics
-    if result.helmet_box is not None:
-        u0, v0, u1, v1 = result.helmet_box
-        cv2.rectangle(img, (u0, v0), (u1, v1), (255, 255, 255), 1)
-    for (u, v, r), lab in zip(result.balls_px, result.ball_labels or [""] * len(result.balls_px)):
-        cv2.circle(img, (int(round(u)), int(round(v))), int(round(r)), (0, 255, 0), 1)
-        cv2.putText(img, lab or "?", (int(u + r + 2), int(v)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA)
+    result.draw(img)  # the tracker's own detail: helmet ROI and balls, ArUco outlines, ...
 
     def axes(T: NDArray, thick: int, colors) -> None:
         pts = transform_points(T, np.array([[0, 0, 0], [axis_length, 0, 0], [0, axis_length, 0], [0, 0, axis_length]], dtype=np.float64))
@@ -38,7 +33,7 @@ def draw_overlay(frame: Frame, result: TrackResult, *, T_truth: Optional[NDArray
         axes(T_truth, 1, [(255, 0, 255), None, None])
     if result.pose is not None:
         axes(result.pose.T_camera_head, 2, [(255, 0, 0), (0, 255, 0), (0, 0, 255)])
-        text = f"conf {result.pose.confidence:.2f}  balls {result.pose.balls_used}"
+        text = f"conf {result.pose.confidence:.2f}  support {result.pose.support}"
     else:
         text = f"no pose: {result.reason}"
     cv2.putText(img, text, (8, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 0), 1, cv2.LINE_AA)

@@ -46,6 +46,11 @@ class PoseFilter:
         self.rot_scale = rot_scale
         self.reset()
 
+    @staticmethod
+    def from_config(cfg) -> "PoseFilter":
+        """From the shared section config.tracker.filter (PoseFilterConfig)."""
+        return PoseFilter(min_cutoff=cfg.min_cutoff, beta=cfg.beta, d_cutoff=cfg.d_cutoff)
+
     def reset(self) -> None:
         self.T: Optional[NDArray[np.float64]] = None  # (4, 4) filtered pose
         self.v = np.zeros(3)  # filtered linear velocity, m/s

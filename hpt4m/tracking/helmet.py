@@ -11,16 +11,18 @@ impossible poses rejected;  8. One-Euro filter.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 from typing import Optional
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import TrackerConfig
+from ..config import HelmetTrackerConfig, TrackerConfig
 from ..geometry import rotation_angle
 from ..types import Frame, HeadPose, TrackResult
 from .balls import find_circles
+from . import register_tracker
 from .base import Tracker
 from .constellation import FitResult, HelmetModel, fit_constellation
 from .evidence import SearchedArea, find_torso
@@ -28,6 +30,31 @@ from .filter import PoseFilter
 from .iris import ColorRanges, Iris
 from .lift import lift_ball
 from .masks import HelmetBlob, clean_mask, find_helmet_blobs, hsv_mask, pad_box
+
+
+@dataclass
+class HelmetDetail:
+    """What the helmet tracker saw in one frame: the balls it found, their model labels, the helmet ROI."""
+
+    balls_px: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))  # (N, 3) found balls (u, v, radius px)
+    labels: list[str] = field(default_factory=list)  # model ball name per row of balls_px ("" unlabelled)
+    helmet_box: Optional[tuple[int, int, int, int]] = None  # (u0, v0, u1, v1) helmet ROI in pixels
+
+    def status_lines(self) -> list[str]:
+        named = sorted(lab for lab in self.labels if lab)
+        line = f"helmet: {len(self.balls_px)} ball{'' if len(self.balls_px) == 1 else 's'} found"
+        return [line + (f" ({', '.join(named)})" if named else "") + ("" if self.helmet_box else " · no helmet ROI")]
+
+    def draw(self, image_rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """The helmet ROI (white) and the balls (green circles with their labels) drawn in place."""
+        if self.helmet_box is not None:
+            u0, v0, u1, v1 = (int(x) for x in self.helmet_box)
+            cv2.rectangle(image_rgb, (u0, v0), (u1, v1), (255, 255, 255), 1)
+        for (u, v, r), lab in zip(self.balls_px, self.labels or [""] * len(self.balls_px)):
+            cv2.circle(image_rgb, (int(round(u)), int(round(v))), int(round(r)), (0, 255, 0), 1)
+            cv2.putText(image_rgb, lab or "?", (int(u + r + 2), int(v)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1,
+                        cv2.LINE_AA)
+        return image_rgb
 
 
 class _Attempt:
@@ -54,11 +81,13 @@ def _loose(rng: tuple, hue_pad: float) -> tuple[NDArray, NDArray]:
 class HelmetTracker(Tracker):
     """The orange-helmet, six-ball tracker. Built from config.tracker; holds the filter and iris state."""
 
-    def __init__(self, cfg: TrackerConfig) -> None:
-        self.cfg = cfg
-        self.model = HelmetModel.from_config(cfg.balls)
-        self.iris = Iris.from_config(cfg)
-        self.filter = PoseFilter(min_cutoff=cfg.filter_min_cutoff, beta=cfg.filter_beta, d_cutoff=cfg.filter_d_cutoff)
+    def __init__(self, tracker_cfg: TrackerConfig) -> None:
+        self.cfg = tracker_cfg.helmet
+        self.limits = tracker_cfg.limits
+        self.use_filter = tracker_cfg.filter.enabled
+        self.model = HelmetModel.from_config(self.cfg.balls)
+        self.iris = Iris.from_config(self.cfg)
+        self.filter = PoseFilter.from_config(tracker_cfg.filter)
         self.reset()
 
     def reset(self) -> None:
@@ -73,7 +102,7 @@ class HelmetTracker(Tracker):
         t0 = time.perf_counter()
         cfg = self.cfg
         ts = frame.timestamp
-        recent = self.last_accept_ts is not None and ts - self.last_accept_ts <= cfg.lost_after
+        recent = self.last_accept_ts is not None and ts - self.last_accept_ts <= self.limits.lost_after
         if not recent:
             self.last_T = None
         ranges = self.iris.ranges()
@@ -87,7 +116,7 @@ class HelmetTracker(Tracker):
             downscale=cfg.search_downscale, size_min=cfg.helmet_size_min, size_max=cfg.helmet_size_max,
         )
         timings["helmet"] = (time.perf_counter() - t0) * 1e3
-        prior_T = self.filter.predict(ts) if (recent and cfg.filter) else (self.last_T if recent else None)
+        prior_T = self.filter.predict(ts) if (recent and self.use_filter) else (self.last_T if recent else None)
         best: Optional[_Attempt] = None
         fail: Optional[_Attempt] = None
         reasons: list[str] = []
@@ -106,17 +135,13 @@ class HelmetTracker(Tracker):
             self._misses += 1
             reason = (fail.reason if fail is not None else "") or why
             timings["total"] = (time.perf_counter() - t0) * 1e3
-            return TrackResult(
-                pose=None, reason=reason or "no helmet in view",
-                balls_px=fail.balls_px if fail is not None else np.zeros((0, 3)),
-                ball_labels=fail.labels if fail is not None else [],
-                helmet_box=fail.box if fail is not None else (blobs[0].box if blobs else None),
-                timings_ms=timings,
-            )
+            detail = (HelmetDetail(fail.balls_px, fail.labels, fail.box) if fail is not None
+                      else HelmetDetail(helmet_box=blobs[0].box if blobs else None))
+            return TrackResult(pose=None, reason=reason or "no helmet in view", detail=detail, timings_ms=timings)
         self._misses = 0
         if not recent:
             self.filter.reset()
-        T = self.filter.update(best.T, ts) if cfg.filter else best.T
+        T = self.filter.update(best.T, ts) if self.use_filter else best.T
         self.last_T = best.T
         self.last_accept_ts = ts
         self.iris.learn(**best.samples)
@@ -127,8 +152,8 @@ class HelmetTracker(Tracker):
             conf *= float(1.0 - np.exp(-max(fit.margin, 0.0) / 3.0))
         timings["total"] = (time.perf_counter() - t0) * 1e3
         return TrackResult(
-            pose=HeadPose(T_camera_head=T, confidence=float(np.clip(conf, 0.0, 1.0)), balls_used=best.n_used, timestamp=ts),
-            balls_px=best.balls_px, ball_labels=best.labels, helmet_box=best.box, timings_ms=timings,
+            pose=HeadPose(T_camera_head=T, confidence=float(np.clip(conf, 0.0, 1.0)), support=best.n_used, timestamp=ts),
+            detail=HelmetDetail(best.balls_px, best.labels, best.box), timings_ms=timings,
         )
 
     # ------------------------------------------------------------------ steps
@@ -222,7 +247,7 @@ class HelmetTracker(Tracker):
             torso = find_torso(frame.depth, intr, np.mean(yellow_pts, axis=0) + np.array([0.0, 0.08, 0.0]))
         fit = fit_constellation(
             self.model, np.array(yellow_pts).reshape(-1, 3), blue_pt, prior_R=prior_R, torso=torso,
-            spacing_tolerance=cfg.spacing_tolerance, max_tilt_deg=cfg.max_tilt_deg, searched=searched,
+            spacing_tolerance=cfg.spacing_tolerance, max_tilt_deg=self.limits.max_tilt_deg, searched=searched,
             shell_centre=np.asarray(cfg.shell_centre, dtype=np.float64), shell_radius=cfg.shell_radius,
         )
         timings["fit"] = timings.get("fit", 0.0) + (time.perf_counter() - t3) * 1e3
@@ -263,16 +288,16 @@ class HelmetTracker(Tracker):
 
     def _implausible(self, h, timestamp: float, recent: bool) -> str:
         """Why a fitted pose is impossible ("" when it is possible)."""
-        cfg = self.cfg
+        cfg, limits = self.cfg, self.limits
         if h.rms > cfg.max_fit_residual:
             return f"fit residual {h.rms * 1e3:.0f} mm over {cfg.max_fit_residual * 1e3:.0f} mm"
         if recent and self.last_T is not None and self.last_accept_ts is not None:
             dt = max(timestamp - self.last_accept_ts, 1e-3)
             ang = np.degrees(rotation_angle(h.R, self.last_T[:3, :3]))
             dist = float(np.linalg.norm(h.t - self.last_T[:3, 3]))
-            if ang / dt > cfg.max_turn_rate_deg and ang > 20.0:
+            if ang / dt > limits.max_turn_rate_deg and ang > 20.0:
                 return f"jump of {ang:.0f}° in {dt * 1e3:.0f} ms, faster than a head can turn"
-            if dist / dt > cfg.max_head_speed and dist > 0.05:
+            if dist / dt > limits.max_head_speed and dist > 0.05:
                 return f"jump of {dist * 1e3:.0f} mm in {dt * 1e3:.0f} ms, faster than a head can move"
         return ""
 
@@ -303,3 +328,6 @@ class HelmetTracker(Tracker):
             b = b[(b[:, 0] >= 90) & (b[:, 0] <= 140)]
             out["blue"] = np.median(b, axis=0).astype(np.float64) if len(b) >= 5 else None
         return out
+
+
+register_tracker("helmet", HelmetTracker, HelmetTrackerConfig)

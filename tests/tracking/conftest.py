@@ -46,10 +46,10 @@ def away_frames():
 
 
 def ball_pixels(frame, cfg):
-    """(M, 2) true pixel centres of the model balls and (M,) their radii in pixels."""
+    """(M, 2) true pixel centres of the model balls and (M,) their radii in pixels (cfg: config.tracker)."""
     from hpt4m.geometry import project_points, transform_points
 
-    P = np.array([b.position for b in cfg.balls])
+    P = np.array([b.position for b in cfg.helmet.balls])
     c = transform_points(frame.truth.T_camera_head, P)
     uv, z = project_points(c, frame.intrinsics)
-    return uv, frame.intrinsics.fx * cfg.ball_radius / z
+    return uv, frame.intrinsics.fx * cfg.helmet.ball_radius / z

@@ -15,11 +15,11 @@ R_CAM_WORLD = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
 
 
 def render_marker_frame(T_camera_head, cfg, intr: Intrinsics, ts: float = 0.0) -> Frame:
-    m = cfg.aruco_markers[0]
-    L = cfg.aruco_marker_length
+    m = cfg.aruco.markers[0]
+    L = cfg.aruco.marker_length
     side = 200
     border = side // 4  # white quiet zone round the black square
-    img = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, cfg.aruco_dictionary)), m["id"], side)
+    img = cv2.aruco.generateImageMarker(cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, cfg.aruco.dictionary)), m["id"], side)
     img = cv2.copyMakeBorder(img, border, border, border, border, cv2.BORDER_CONSTANT, value=255)
     full = L * (side + 2 * border) / side
     corners_head = marker_corners_head(m["position"], m["yaw_deg"], full)
@@ -51,7 +51,7 @@ def test_aruco_recovers_known_pose():
         assert r.pose is not None, r.reason
         assert np.degrees(rotation_angle(r.pose.T_camera_head[:3, :3], T[:3, :3])) < 3.0
         assert np.linalg.norm(r.pose.position - T[:3, 3]) < 0.02
-        assert r.pose.balls_used == 1
+        assert r.pose.support == 1
 
 
 def test_aruco_no_marker_gives_reason():

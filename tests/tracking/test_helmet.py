@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import cv2
@@ -32,8 +33,8 @@ def test_sweep_frames_track_within_a_degree(sweep_frames, tracker_cfg):
         errs.append(_err_deg(r, f))
         assert np.linalg.norm(r.pose.position - f.truth.gaze_origin) < 0.01
     assert np.mean(errs) < 1.0 and max(errs) < 2.5
-    assert r.pose.balls_used >= 3 and 0.0 < r.pose.confidence <= 1.0
-    assert "face" in r.ball_labels
+    assert r.pose.support >= 3 and 0.0 < r.pose.confidence <= 1.0
+    assert "face" in r.detail.labels
 
 
 def test_tracks_round_to_the_back_of_the_head(turn_frames, tracker_cfg):
@@ -43,7 +44,7 @@ def test_tracks_round_to_the_back_of_the_head(turn_frames, tracker_cfg):
         r = tr.update(f)
         assert r.pose is not None, r.reason
         assert _err_deg(r, f) < 3.0
-        used.append(r.pose.balls_used)
+        used.append(r.pose.support)
     assert min(used) == 3  # from behind only three balls show, and it still tracks
 
 
@@ -70,12 +71,13 @@ def _hide_blue_of_turned_pose(frame, cfg, turn_deg: float):
 
     T = frame.truth.T_camera_head.copy()
     T[:3, :3] = T[:3, :3] @ rot_z(np.radians(turn_deg))
-    face = [i for i, b in enumerate(cfg.balls) if b.color == "blue"]
-    c = transform_points(T, np.array([cfg.balls[i].position for i in face]))
+    helmet = cfg.helmet
+    face = [i for i, b in enumerate(helmet.balls) if b.color == "blue"]
+    c = transform_points(T, np.array([helmet.balls[i].position for i in face]))
     uv, z = project_points(c, frame.intrinsics)
     col, dep = frame.color.copy(), frame.depth.copy()
     for (u, v), zz in zip(uv, z):
-        r = int(2.0 * frame.intrinsics.fx * cfg.ball_radius / zz)
+        r = int(2.0 * frame.intrinsics.fx * helmet.ball_radius / zz)
         cv2.circle(col, (int(u), int(v)), r, (110, 110, 110), -1)
         cv2.circle(dep, (int(u), int(v)), r, float(zz - 0.3), -1)
     return _with(frame, color=col, depth=dep)
@@ -90,7 +92,8 @@ def test_back_of_head_with_the_front_hypothesis_unverifiable_gives_no_pose(turn_
 
 
 def test_back_of_head_without_negative_evidence_gives_no_pose(turn_frames, tracker_cfg):
-    cfg = dataclasses.replace(tracker_cfg, negative_evidence=False)
+    cfg = copy.deepcopy(tracker_cfg)
+    cfg.helmet.negative_evidence = False
     r = make_tracker(cfg).update(turn_frames[-1])
     assert r.pose is None and "ambiguous" in r.reason
 
