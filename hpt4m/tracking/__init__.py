@@ -68,7 +68,7 @@ def tracker_names() -> tuple[str, ...]:
     """Every registered tracker name, built-ins first."""
     if not _LOADED:
         _load_builtin()
-    return tuple(sorted(_TRACKERS, key=lambda n: (n not in _BUILTIN, _BUILTIN.index(n) if n in _BUILTIN else 0)))
+    return tuple(n for n in _BUILTIN if n in _TRACKERS) + tuple(n for n in _TRACKERS if n not in _BUILTIN)
 
 
 def tracker_config_class(name: str) -> Optional[type]:

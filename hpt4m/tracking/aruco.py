@@ -67,8 +67,9 @@ class ArucoDetail:
             q = np.round(quad).astype(np.int32)
             cv2.polylines(image_rgb, [q.reshape(-1, 1, 2)], True, (0, 255, 0), 1, cv2.LINE_AA)
             cv2.circle(image_rgb, (int(q[0, 0]), int(q[0, 1])), 3, (255, 0, 0), -1)
-            cv2.putText(image_rgb, f"id {i}", (int(q[:, 0].max()) + 3, int(q[:, 1].mean())), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
-                        (255, 255, 255), 1, cv2.LINE_AA)
+            at = (int(q[:, 0].max()) + 3, int(q[:, 1].mean()))
+            for color, thick in (((0, 0, 0), 3), ((255, 255, 255), 1)):  # outlined: readable on the white quiet zone
+                cv2.putText(image_rgb, f"id {i}", at, cv2.FONT_HERSHEY_SIMPLEX, 0.4, color, thick, cv2.LINE_AA)
         return image_rgb
 
 

@@ -1,0 +1,61 @@
+"""The workbench with the tracker driving the map (thermal.pose: tracked) in a real headless Chromium: the
+status panel shows the tracker's own detail lines, and the Tracker dropdown, whose choices are the tracker
+registry's, switches the engine's tracker."""
+
+from __future__ import annotations
+
+import pytest
+
+from hpt4m.config import load_config
+from hpt4m.tracking import tracker_names
+
+from .conftest import open_page, wait_for
+
+pytestmark = pytest.mark.browser
+
+
+@pytest.fixture(scope="module")
+def tracked_workbench(tmp_path_factory):
+    from app.workbench import Workbench
+    from hpt4m.sources import open_source
+
+    tmp = tmp_path_factory.mktemp("wb-tracked")
+    cfg = load_config(overrides={"ooi": {"stage": False},
+                                 "server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
+                                            "training_dir": str(tmp / "train"), "decimation": 2}})
+    assert cfg.thermal.pose == "tracked"
+    wb = Workbench(cfg, open_source("synthetic:yaw-sweep", width=640, height=480), port=0).start()
+    try:
+        wait_for(lambda: wb.updates_sent > 0, 60, "the first browser update")
+        yield wb
+    finally:
+        wb.stop()
+
+
+def _status(wb) -> str:
+    return wb.status_panel.text.content
+
+
+def test_status_shows_the_helmet_detail_and_the_dropdown_switches_tracker(browser, tracked_workbench):
+    wb = tracked_workbench
+    page = open_page(browser, wb)
+    try:
+        # the helmet tracker's detail line, in the panel and on the page
+        wait_for(lambda: "helmet: " in _status(wb) and "balls found (" in _status(wb), 60, "the helmet's detail line")
+        wait_for(lambda: page.get_by_text("balls found (").count() > 0, 20, "the helmet line on the page")
+        assert "tracked · support" in _status(wb)
+        # the Tracker dropdown offers the registry's names; a choice reaches the engine and rebuilds its tracker
+        for_id = page.locator("label", has_text="Tracker").first.get_attribute("for")
+        select = page.locator(f"[id='{for_id}']")
+        select.click(force=True)  # the status text above it changes every frame: the layout never rests
+        option = page.get_by_role("option", name="aruco")
+        wait_for(lambda: option.count() > 0, 10, "the aruco option in the Tracker dropdown")
+        assert page.get_by_role("option").count() == len(tracker_names())
+        option.first.click(force=True)
+        wait_for(lambda: wb.applied.get("tracker.kind") == "aruco", 20, "the engine to apply tracker.kind")
+        wait_for(lambda: type(wb.engine.tracker).__name__ == "ArucoTracker", 10, "the ArUco tracker in the engine")
+        wait_for(lambda: "ArUco: no configured marker found" in _status(wb), 30, "the ArUco detail line")
+        wait_for(lambda: page.get_by_text("no pose: no ArUco marker in view").count() > 0, 20, "the no-pose reason")
+    finally:
+        wb.set_param("tracker.kind", "helmet")
+        page.close()
