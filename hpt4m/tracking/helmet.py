@@ -158,6 +158,7 @@ class HelmetTracker(Tracker):
 
     # ------------------------------------------------------------------ steps
     def _track_blob(self, frame: Frame, blob: HelmetBlob, ranges: ColorRanges, prior_T, recent: bool, timings: dict) -> _Attempt:
+        """Steps 2-7 on one helmet candidate: the balls in its ROI, their 3D centres, the labelled fit."""
         cfg = self.cfg
         a = _Attempt()
         t0 = time.perf_counter()
@@ -176,7 +177,6 @@ class HelmetTracker(Tracker):
         if len(circles) > 6:  # keep the most ball-sized
             circles = circles[np.argsort(np.abs(circles[:, 2] - r_exp))[:6]]
         timings["yellow"] = timings.get("yellow", 0.0) + (time.perf_counter() - t0) * 1e3
-        t1 = time.perf_counter()
         circles_full = circles + np.array([u0, v0, 0.0])
         a.balls_px = circles_full
         a.labels = [""] * len(circles_full)
@@ -185,39 +185,13 @@ class HelmetTracker(Tracker):
             return a
 
         # 6. lift to 3D
-        yellow_pts, keep, holes = [], [], 0
-        for i, (u, v, r) in enumerate(circles_full):
-            p, _ = lift_ball(frame.depth, intr, u, v, r, cfg.ball_radius, mask=ymask, mask_origin=(u0, v0))
-            if p is None:
-                holes += 1
-                continue
-            if abs(p[2] - z) > 0.4:  # not on this helmet
-                continue
-            yellow_pts.append(p)
-            keep.append(i)
+        t1 = time.perf_counter()
+        yellow_pts, keep, holes = self._lift_yellow(frame, circles_full, ymask, (u0, v0), z)
         timings["lift"] = timings.get("lift", 0.0) + (time.perf_counter() - t1) * 1e3
-        t2 = time.perf_counter()
 
         # 4./5. periscope filter and the blue ball
-        blue_pt = None
-        blue_px = None
-        scope = None
-        if keep:
-            scope = np.zeros(hsv.shape[:2], dtype=np.uint8)
-            for i in keep:
-                u, v, r = circles[i]
-                rad = cfg.periscope_radius * f / max(yellow_pts[keep.index(i)][2], 0.1)
-                cv2.circle(scope, (int(round(u)), int(round(v))), int(round(rad)), 255, -1)
-                cv2.circle(scope, (int(round(u)), int(round(v))), int(round(1.1 * r)), 0, -1)  # the ball itself is not blue
-            bmask = cv2.bitwise_and(hsv_mask(hsv, *ranges.blue), scope)
-            bmask = clean_mask(bmask, erode=1, dilate=1)
-            bc = find_circles(bmask, 0.55 * r_exp, 1.6 * r_exp)
-            if len(bc):
-                j = int(np.argmin(np.abs(bc[:, 2] - r_exp)))
-                bu, bv, br = bc[j] + np.array([u0, v0, 0.0])
-                p, _ = lift_ball(frame.depth, intr, bu, bv, br, cfg.ball_radius, mask=bmask, mask_origin=(u0, v0))
-                if p is not None and abs(p[2] - z) <= 0.4:
-                    blue_pt, blue_px = p, np.array([bu, bv, br])
+        t2 = time.perf_counter()
+        scope, blue_pt, blue_px = self._find_blue(frame, hsv, ranges, (u0, v0), circles, keep, yellow_pts, r_exp, z, f)
         timings["blue"] = timings.get("blue", 0.0) + (time.perf_counter() - t2) * 1e3
         if blue_px is not None:
             a.balls_px = np.vstack([circles_full, blue_px[None]])
@@ -233,6 +207,65 @@ class HelmetTracker(Tracker):
 
         # 7. constellation
         t3 = time.perf_counter()
+        fit = self._fit(frame, hsv, ranges, box, scope, yellow_pts, blue_pt, prior_T)
+        timings["fit"] = timings.get("fit", 0.0) + (time.perf_counter() - t3) * 1e3
+        a.fit = fit
+        if fit.best is None:
+            a.reason = fit.reason
+            return a
+        rows = keep + ([len(circles_full)] if blue_pt is not None else [])
+        if not self._accept(a, fit, rows, frame.timestamp, prior_T, recent):
+            return a
+
+        # iris samples from this accepted frame (wide hue windows so the statistics can follow drift)
+        if self.iris.enabled:
+            a.samples = self._iris_samples(hsv, blob.box, (u0, v0), circles[keep], blue_px)
+        return a
+
+    def _lift_yellow(self, frame: Frame, circles_full: NDArray, ymask: NDArray, origin, z: float):
+        """3D centres of the yellow balls near the helmet's depth: (points, their rows, rows lost to depth holes)."""
+        yellow_pts, keep, holes = [], [], 0
+        for i, (u, v, r) in enumerate(circles_full):
+            p, _ = lift_ball(frame.depth, frame.intrinsics, u, v, r, self.cfg.ball_radius, mask=ymask, mask_origin=origin)
+            if p is None:
+                holes += 1
+                continue
+            if abs(p[2] - z) > 0.4:  # not on this helmet
+                continue
+            yellow_pts.append(p)
+            keep.append(i)
+        return yellow_pts, keep, holes
+
+    def _find_blue(self, frame: Frame, hsv: NDArray, ranges: ColorRanges, origin, circles: NDArray, keep: list[int],
+                   yellow_pts: list, r_exp: float, z: float, f: float):
+        """The periscope mask round the found yellow balls (ROI-local), and the blue ball inside it:
+        (scope or None, its 3D centre or None, its (u, v, r) pixels or None)."""
+        cfg = self.cfg
+        u0, v0 = origin
+        if not keep:
+            return None, None, None
+        scope = np.zeros(hsv.shape[:2], dtype=np.uint8)
+        for i in keep:
+            u, v, r = circles[i]
+            rad = cfg.periscope_radius * f / max(yellow_pts[keep.index(i)][2], 0.1)
+            cv2.circle(scope, (int(round(u)), int(round(v))), int(round(rad)), 255, -1)
+            cv2.circle(scope, (int(round(u)), int(round(v))), int(round(1.1 * r)), 0, -1)  # the ball itself is not blue
+        bmask = cv2.bitwise_and(hsv_mask(hsv, *ranges.blue), scope)
+        bmask = clean_mask(bmask, erode=1, dilate=1)
+        bc = find_circles(bmask, 0.55 * r_exp, 1.6 * r_exp)
+        if len(bc):
+            j = int(np.argmin(np.abs(bc[:, 2] - r_exp)))
+            bu, bv, br = bc[j] + np.array([u0, v0, 0.0])
+            p, _ = lift_ball(frame.depth, frame.intrinsics, bu, bv, br, cfg.ball_radius, mask=bmask, mask_origin=(u0, v0))
+            if p is not None and abs(p[2] - z) <= 0.4:
+                return scope, p, np.array([bu, bv, br])
+        return scope, None, None
+
+    def _fit(self, frame: Frame, hsv: NDArray, ranges: ColorRanges, box, scope, yellow_pts: list, blue_pt, prior_T) -> FitResult:
+        """The labelled rigid fit, scored by negative evidence where the balls were searched for (box: the ROI)."""
+        cfg = self.cfg
+        u0, v0, u1, v1 = box
+        intr = frame.intrinsics
         prior_R = prior_T[:3, :3] if prior_T is not None else None
         searched = None
         if cfg.negative_evidence and scope is not None:
@@ -245,41 +278,33 @@ class HelmetTracker(Tracker):
         if cfg.negative_evidence and prior_R is None:  # only a cold start needs the body's heading
             # the yellow balls' centroid is some 8 cm above the head centre
             torso = find_torso(frame.depth, intr, np.mean(yellow_pts, axis=0) + np.array([0.0, 0.08, 0.0]))
-        fit = fit_constellation(
+        return fit_constellation(
             self.model, np.array(yellow_pts).reshape(-1, 3), blue_pt, prior_R=prior_R, torso=torso,
             spacing_tolerance=cfg.spacing_tolerance, max_tilt_deg=self.limits.max_tilt_deg, searched=searched,
             shell_centre=np.asarray(cfg.shell_centre, dtype=np.float64), shell_radius=cfg.shell_radius,
         )
-        timings["fit"] = timings.get("fit", 0.0) + (time.perf_counter() - t3) * 1e3
-        a.fit = fit
-        if fit.best is None:
-            a.reason = fit.reason
-            return a
-        rows = keep + ([len(circles_full)] if blue_pt is not None else [])
+
+    def _accept(self, a: _Attempt, fit: FitResult, rows: list[int], timestamp: float, prior_T, recent: bool) -> bool:
+        """Take the best labelling that passes the plausibility checks into `a` (a.T set); False with a.reason."""
         h, why_not = None, ""
         for cand in fit.ranked:  # the best labelling that passes the checks
-            why_not = self._implausible(cand, frame.timestamp, recent)
+            why_not = self._implausible(cand, timestamp, recent)
             if not why_not:
                 h = cand
                 break
         if h is None:
-            h = fit.best
-            self._label(a, rows, h)
+            self._label(a, rows, fit.best)
             a.reason = why_not
-            return a
+            return False
         if h is not fit.best:
             fit.margin = 0.0 if prior_T is None else fit.margin
         fit.best = h
         self._label(a, rows, h)
         if prior_T is None and fit.margin < 3.0:
             a.reason = "ambiguous constellation (no previous pose to choose)"
-            return a
+            return False
         a.T = h.T
-
-        # iris samples from this accepted frame (wide hue windows so the statistics can follow drift)
-        if self.iris.enabled:
-            a.samples = self._iris_samples(hsv, blob.box, (u0, v0), circles[keep], blue_px)
-        return a
+        return True
 
     def _label(self, a: _Attempt, rows: list[int], h) -> None:
         for row, lab in zip(rows, h.labels):
