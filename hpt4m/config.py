@@ -200,6 +200,15 @@ class TrackerConfig:
             self._extra[name] = cls()
         return self._extra[name]
 
+    def extra_sections(self, *, builtin_only: bool = False) -> dict[str, Any]:
+        """name -> settings of the registered trackers whose sections are not fields (builtin_only: of the
+        built-in trackers only, as configs/default.yaml lists them)."""
+        from .tracking import BUILTIN_TRACKERS
+
+        own = {f.name for f in dataclasses.fields(self)}
+        return {n: self.section(n) for n in self.section_names()
+                if n not in own and (not builtin_only or n in BUILTIN_TRACKERS)}
+
     def section_names(self) -> tuple[str, ...]:
         """Every tracker.NAME section: the shared ones, the built-ins', and those of registered trackers."""
         from .tracking import tracker_config_class
@@ -574,7 +583,10 @@ def read_yaml(path: Union[str, Path]) -> Any:
 def to_dict(obj: Any) -> Any:
     """Plain-data (YAML-safe) view of a config dataclass."""
     if dataclasses.is_dataclass(obj):
-        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        out = {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        if isinstance(obj, TrackerConfig):  # and the sections of registered trackers: a saved config is whole
+            out.update({name: to_dict(sec) for name, sec in obj.extra_sections().items()})
+        return out
     if isinstance(obj, (list, tuple)):
         return [to_dict(v) for v in obj]
     if isinstance(obj, dict):
@@ -611,6 +623,10 @@ def default_yaml_text() -> str:
             unit = f" ({m['unit']})" if m.get("unit") else ""
             dumped = yaml.safe_dump({f.name: to_dict(v)}, default_flow_style=True, width=10_000).strip()[1:-1]
             lines.append(f"{pad}{dumped}  # {m.get('doc', '')}{unit}{rng}")
+        if isinstance(obj, TrackerConfig):  # built-in trackers whose config class lives in their own module
+            for name, sec in obj.extra_sections(builtin_only=True).items():
+                lines.append(f"{pad}{name}:  # {type(sec).__doc__.strip().splitlines()[0]}")
+                emit(sec, indent + 1)
 
     emit(Config(), 0)
     return "\n".join(lines).rstrip() + "\n"

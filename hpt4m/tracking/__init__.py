@@ -34,7 +34,8 @@ class _Entry:
 
 
 _TRACKERS: dict[str, _Entry] = {}
-_BUILTIN = ("helmet", "aruco")  # modules of this package that register a tracker on import
+BUILTIN_TRACKERS = ("helmet", "aruco")  # modules of this package that register a tracker on import (a built-in
+# whose config class is not a TrackerConfig field still gets its section into configs/default.yaml)
 _LOADED = False
 
 
@@ -60,7 +61,7 @@ def _load_builtin() -> None:
 
     global _LOADED
     _LOADED = True
-    for mod in _BUILTIN:
+    for mod in BUILTIN_TRACKERS:
         importlib.import_module(f"{__name__}.{mod}")
 
 
@@ -68,7 +69,7 @@ def tracker_names() -> tuple[str, ...]:
     """Every registered tracker name, built-ins first."""
     if not _LOADED:
         _load_builtin()
-    return tuple(n for n in _BUILTIN if n in _TRACKERS) + tuple(n for n in _TRACKERS if n not in _BUILTIN)
+    return tuple(n for n in BUILTIN_TRACKERS if n in _TRACKERS) + tuple(n for n in _TRACKERS if n not in BUILTIN_TRACKERS)
 
 
 def tracker_config_class(name: str) -> Optional[type]:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hpt4m import Engine
-from hpt4m.config import check_field, load_config, param, to_dict
+from hpt4m.config import check_field, default_yaml_text, load_config, param, save_config, to_dict
 from hpt4m.errors import ConfigError
 from hpt4m.geometry import rot_z, rotation_angle
 from hpt4m.tracking import Tracker, make_tracker, register_tracker, tracker_names, unregister_tracker
@@ -167,8 +167,16 @@ def test_toy_tracker_has_a_validated_section_with_defaults(toy):
         load_config(overrides={"tracker": {"toy": {"yaw_offset_deg": 400}}})
     with pytest.raises(ConfigError, match=r"tracker.toy.speed: unknown key; allowed keys are: yaw_offset_deg"):
         load_config(overrides={"tracker": {"toy": {"speed": 1}}})
-    assert "toy" not in to_dict(cfg)  # the saved config holds the schema's own sections
+    assert to_dict(cfg)["toy"] == {"yaw_offset_deg": -45.0}  # a saved config holds every registered section...
+    assert "toy:" not in default_yaml_text()  # ...configs/default.yaml the built-ins' only
     assert check_field(type(cfg), "kind", "toy") == "toy"
+
+
+def test_a_saved_config_keeps_the_registered_section(toy, tmp_path):
+    cfg = load_config(overrides={"tracker": {"kind": "toy", "toy": {"yaw_offset_deg": 12.5}}})
+    save_config(cfg, tmp_path / "saved.yaml")
+    back = load_config(tmp_path / "saved.yaml")
+    assert back.tracker.kind == "toy" and back.tracker.section("toy").yaw_offset_deg == 12.5
 
 
 def test_toy_tracker_drives_the_engine_with_pose_tracked(toy, sweep_frames):
