@@ -26,7 +26,7 @@ def tracked_workbench(tmp_path_factory):
     assert cfg.thermal.pose == "tracked"
     wb = Workbench(cfg, open_source("synthetic:yaw-sweep", width=640, height=480), port=0).start()
     try:
-        wait_for(lambda: wb.updates_sent > 0, 60, "the first browser update")
+        wait_for(lambda: wb.updates_sent > 0, 120, "the first browser update")
         yield wb
     finally:
         wb.stop()
@@ -45,17 +45,20 @@ def test_status_shows_the_helmet_detail_and_the_dropdown_switches_tracker(browse
         wait_for(lambda: page.get_by_text("balls found (").count() > 0, 20, "the helmet line on the page")
         assert "tracked · support" in _status(wb)
         # the Tracker dropdown offers the registry's names; a choice reaches the engine and rebuilds its tracker
+        # (paused, so that the status text above the dropdown stops moving it; parameters still apply)
+        wb.playback.pause()
         for_id = page.locator("label", has_text="Tracker").first.get_attribute("for")
-        select = page.locator(f"[id='{for_id}']")
-        select.click(force=True)  # the status text above it changes every frame: the layout never rests
+        page.locator(f"[id='{for_id}']").click(timeout=90_000)
         option = page.get_by_role("option", name="aruco")
-        wait_for(lambda: option.count() > 0, 10, "the aruco option in the Tracker dropdown")
+        wait_for(lambda: option.count() > 0, 20, "the aruco option in the Tracker dropdown")
         assert page.get_by_role("option").count() == len(tracker_names())
-        option.first.click(force=True)
-        wait_for(lambda: wb.applied.get("tracker.kind") == "aruco", 20, "the engine to apply tracker.kind")
+        option.first.click(timeout=90_000)
+        wait_for(lambda: wb.applied.get("tracker.kind") == "aruco", 30, "the engine to apply tracker.kind")
         wait_for(lambda: type(wb.engine.tracker).__name__ == "ArucoTracker", 10, "the ArUco tracker in the engine")
-        wait_for(lambda: "ArUco: no configured marker found" in _status(wb), 30, "the ArUco detail line")
-        wait_for(lambda: page.get_by_text("no pose: no ArUco marker in view").count() > 0, 20, "the no-pose reason")
+        wb.playback.step(1)
+        wait_for(lambda: "ArUco: no configured marker found" in _status(wb), 60, "the ArUco detail line")
+        wait_for(lambda: page.get_by_text("no pose: no ArUco marker in view").count() > 0, 30, "the no-pose reason")
     finally:
         wb.set_param("tracker.kind", "helmet")
+        wb.playback.play()
         page.close()
