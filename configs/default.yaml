@@ -62,7 +62,7 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   motion_weighting: true  # Scale heating down while the head turns fast (fixations heat, saccade-like turns do not).
   motion_threshold_deg: 60.0  # Head angular speed below which heating is full (Tobii I-VT uses 30-100). (deg/s) [0.0..1000.0]
   motion_falloff_deg: 60.0  # Speed above the threshold over which heating falls linearly to zero. (deg/s) [0.1..1000.0]
-  occlusion: visibility  # Line-of-sight test: visibility (head-to-point segment checked against the depth image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat). [visibility | nearest-blob | none]
+  occlusion: visibility  # Line-of-sight test: visibility (head-to-point segment checked against the depth image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat), or a strategy registered with hpt4m.thermal.occlusion.register_occlusion. [visibility | nearest-blob | none]
   occlusion_step: 0.03  # Spacing of the samples along each head-to-point segment in the visibility test. (m) [0.005..0.5]
   occlusion_no_return: free  # What a no-return depth pixel means to the visibility test: free (nothing within depth_max) or unknown (blocks). [free | unknown]
   occlusion_memory: 2.0  # Map voxels observed this recently block the line of sight (with this frame's points, in the head's first-surface test). (s) [0.0..3600.0]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import types as _pytypes
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional, Union
@@ -37,6 +38,35 @@ def _deepcopy(v: Any) -> Any:
     import copy
 
     return copy.deepcopy(v)
+
+
+class RegisteredNames(Sequence):
+    """A field's choices read from a registry when they are checked, not when the schema is declared: names
+    registered at run time are accepted. The registry's module is imported on first use (it may import this
+    module itself)."""
+
+    def __init__(self, module: str, function: str) -> None:
+        self.module, self.function = module, function
+
+    def _names(self) -> tuple:
+        import importlib
+
+        return tuple(getattr(importlib.import_module(self.module), self.function)())
+
+    def __getitem__(self, i):
+        return self._names()[i]
+
+    def __len__(self) -> int:
+        return len(self._names())
+
+    def __contains__(self, value: object) -> bool:
+        return value in self._names()
+
+    def __iter__(self):
+        return iter(self._names())
+
+    def __repr__(self) -> str:
+        return f"RegisteredNames({self.module}.{self.function}: {', '.join(self._names())})"
 
 
 # ---------------------------------------------------------------- sections
@@ -166,9 +196,11 @@ class ThermalConfig:
     motion_weighting: bool = param(True, "Scale heating down while the head turns fast (fixations heat, saccade-like turns do not).")
     motion_threshold_deg: float = param(60.0, "Head angular speed below which heating is full (Tobii I-VT uses 30-100).", min=0.0, max=1000.0, unit="deg/s")
     motion_falloff_deg: float = param(60.0, "Speed above the threshold over which heating falls linearly to zero.", min=0.1, max=1000.0, unit="deg/s")
-    occlusion: str = param("visibility", "Line-of-sight test: visibility (head-to-point segment checked against the depth "
-                           "image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat).",
-                           choices=("visibility", "nearest-blob", "none"))
+    occlusion: str = field(default="visibility", metadata={  # the choices: a live view of hpt4m.thermal.occlusion's registry
+        "doc": "Line-of-sight test: visibility (head-to-point segment checked against the depth image), nearest-blob "
+               "(the thesis: nearest blob to the head wins), none (x-ray heat), or a strategy registered with "
+               "hpt4m.thermal.occlusion.register_occlusion.",
+        "min": None, "max": None, "unit": "", "choices": RegisteredNames("hpt4m.thermal.occlusion", "occlusion_names")})
     occlusion_step: float = param(0.03, "Spacing of the samples along each head-to-point segment in the visibility test.", min=0.005, max=0.5, unit="m")
     occlusion_no_return: str = param("free", "What a no-return depth pixel means to the visibility test: free (nothing "
                                      "within depth_max) or unknown (blocks).", choices=("free", "unknown"))

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from app.commands.common import add_source_arguments, config_from_args, source_options
+from hpt4m.config import RegisteredNames
 
 HELP = "per-stage timings (median, p95) and pipeline fps over a run"
 
@@ -17,7 +18,8 @@ def add_arguments(p) -> None:
     p.add_argument("--frames", type=int, default=150, help="timed frames")
     p.add_argument("--warmup", type=int, default=10, help="untimed frames first")
     p.add_argument("--pose", choices=("truth", "tracked"), help="override thermal.pose")
-    p.add_argument("--occlusion", choices=("visibility", "nearest-blob", "none"), help="override thermal.occlusion")
+    p.add_argument("--occlusion", choices=RegisteredNames("hpt4m.thermal.occlusion", "occlusion_names"),
+                   help="override thermal.occlusion")
 
 
 def run(args) -> int:

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from app.commands.common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
+from hpt4m.config import RegisteredNames
 
 HELP = "thermal map: landing error, switch time, x-ray heat fraction for each occlusion option"
 
@@ -15,8 +16,8 @@ def add_arguments(p) -> None:
     add_source_arguments(p)
     p.add_argument("--json", dest="json_out", required=True, help="write the metrics here")
     p.add_argument("--pose", choices=("truth", "tracked"), default="tracked", help="head pose driving the map")
-    p.add_argument("--occlusion", action="append", choices=("visibility", "nearest-blob", "none"),
-                   help="occlusion option(s) to run (default: all three)")
+    p.add_argument("--occlusion", action="append", choices=RegisteredNames("hpt4m.thermal.occlusion", "occlusion_names"),
+                   help="occlusion option(s) to run (default: every registered one)")
     p.add_argument("--frames", type=int, default=0, help="stop after N source frames (0 = all)")
     p.add_argument("--stride", type=int, default=1, help="use every Nth frame (seekable sources skip the rest unread; "
                    "heating is time-based, so a stride of 2 is a 15 fps run)")
@@ -30,7 +31,7 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from hpt4m.errors import SourceError
-    from hpt4m.evaluation.thermal import OCCLUSIONS, evaluate_thermal, plot_landing, sim_caster
+    from hpt4m.evaluation.thermal import evaluate_thermal, plot_landing, sim_caster
     from hpt4m.sources import open_source
 
     cfg = config_from_args(args)
@@ -58,7 +59,7 @@ def run(args) -> int:
                     yield f
 
         bar = tqdm(total=total, file=sys.stderr, unit="frame", desc="eval thermal")
-        res = evaluate_thermal(frames(), cfg, pose=args.pose, occlusions=args.occlusion or OCCLUSIONS,
+        res = evaluate_thermal(frames(), cfg, pose=args.pose, occlusions=args.occlusion,
                                cast=sim_caster(src), settle_s=args.settle, progress=lambda: bar.update(1))
         bar.close()
     res["source"] = args.source

@@ -13,12 +13,11 @@ from typing import Callable, Iterable, Optional, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import Config
+from ..config import Config, ThermalConfig, check_field
 from ..geometry import transform_points
-from ..thermal import ThermalMap, slice_threshold
+from ..thermal import ThermalMap, occlusion_names, slice_threshold
 from ..types import Frame
 
-OCCLUSIONS = ("visibility", "nearest-blob", "none")
 XRAY_MARGIN = 0.02  # the truth ray stops this short of a voxel's surface point (a grazing ray may touch its own surface)
 
 DEFINITIONS = {
@@ -122,13 +121,14 @@ def evaluate_thermal(
     cfg: Config,
     *,
     pose: str = "tracked",
-    occlusions: Sequence[str] = OCCLUSIONS,
+    occlusions: Optional[Sequence[str]] = None,
     cast: Optional[Callable[[NDArray, NDArray], NDArray]] = None,
     settle_s: float = 1.5,
     tracker=None,
     progress: Optional[Callable[[], None]] = None,
 ) -> dict:
-    """Run the map once per occlusion option over `frames` (with .truth) and measure it.
+    """Run the map once per occlusion option (default: every registered one) over `frames` (with .truth) and
+    measure it.
 
     landing_error_m: during each dwell (looking_at unchanged for settle_s), distance from the heat-weighted
     centroid of the top 25 % slice to the looked-at object's centre. switch_time_s: after the gaze leaves an
@@ -136,9 +136,9 @@ def evaluate_thermal(
     frames) on voxels the ground truth hides from the head (needs `cast`, the static world's ray caster).
     """
     maps, tracks = {}, {}
-    for occ in occlusions:
+    for occ in occlusion_names() if occlusions is None else occlusions:
         c = copy.deepcopy(cfg)
-        c.thermal.occlusion = occ
+        c.thermal.occlusion = check_field(ThermalConfig, "occlusion", occ, "occlusion")
         maps[occ] = ThermalMap(c.thermal, c.camera)
         tracks[occ] = _Track()
     if pose == "tracked" and tracker is None:
@@ -160,48 +160,19 @@ def evaluate_thermal(
         n_pose += T is not None
         look = truth.looking_at
         if look != current:
-            for tr in tracks.values():
-                if current is not None:  # the gaze leaves `current`: a switch starts (its target may follow)
-                    if tr.pending is not None:
-                        tr.unfinished += 1
-                    tr.pending = (current, look or "", f.timestamp)
-                elif tr.pending is not None and tr.pending[1] == "":
-                    tr.pending = (tr.pending[0], look, tr.pending[2])
+            _gaze_moves(tracks.values(), current, look, f.timestamp)
             since, current = f.timestamp, look
         T_wc = np.asarray(f.T_world_camera if f.T_world_camera is not None else truth.T_world_camera, dtype=np.float64)
         objs = {o.name: o for o in truth.objects}
         eye_w = transform_points(T_wc, truth.T_camera_head[:3, 3][None])[0]
+        dwelling = current is not None and current in objs and f.timestamp - since >= settle_s
         for occ, m in maps.items():
             m.update(f, T)
             tr = tracks[occ]
             centres, heat, _ = m.voxels()
-            if current is not None and current in objs and f.timestamp - since >= settle_s:
-                c = top_slice_centroid(centres, heat, 25.0)
-                if c is not None:
-                    centre_w = transform_points(T_wc, objs[current].position_camera[None])[0]
-                    tr.errors.append(float(np.linalg.norm(c - centre_w)))
-                    tr.error_times.append(float(f.timestamp))
-                    if len(tr.errors) % 10 == 1:  # every voxel the map holds of the object, equally weighted
-                        allc, _, _ = m.voxels(min_heat=-1.0)
-                        r = 0.5 * float(np.max(objs[current].size)) + vs
-                        on = np.einsum("ij,ij->i", allc - centre_w, allc - centre_w) <= r * r
-                        if on.any():
-                            tr.floors.append(float(np.linalg.norm(allc[on].mean(0) - centre_w)))
-                            if cast is not None:
-                                seen = allc[on][~hidden_from(eye_w, allc[on], cast, tolerance=XRAY_MARGIN, voxel_size=vs)]
-                                if len(seen):
-                                    seen_c = seen.mean(0)
-                                    tr.visible_floors.append(float(np.linalg.norm(seen_c - centre_w)))
-                                    tr.visible_floor_times.append(float(f.timestamp))
-                                    tr.visible_offsets.append(float(np.linalg.norm(c - seen_c)))
-            if tr.pending is not None and tr.pending[1] and tr.pending[0] in objs and tr.pending[1] in objs:
-                old, new, t_left = tr.pending
-                rad = lambda o: 0.5 * float(np.max(objs[o].size)) + vs
-                h_new = object_heat(centres, heat, transform_points(T_wc, objs[new].position_camera[None])[0], rad(new))
-                h_old = object_heat(centres, heat, transform_points(T_wc, objs[old].position_camera[None])[0], rad(old))
-                if h_new > h_old:
-                    tr.switches.append(f.timestamp - t_left)
-                    tr.pending = None
+            if dwelling:
+                _measure_landing(tr, m, centres, heat, objs[current], T_wc, eye_w, float(f.timestamp), cast=cast, vs=vs)
+            _measure_switch(tr, centres, heat, objs, T_wc, f.timestamp, vs=vs)
             if cast is not None and len(heat):
                 hid = hidden_from(eye_w, centres, cast, tolerance=XRAY_MARGIN, voxel_size=vs)
                 tr.hidden_heat += float(heat[hid].sum())
@@ -209,19 +180,73 @@ def evaluate_thermal(
         if progress is not None:
             progress()
     out = {"frames": n, "pose": pose, "pose_rate": n_pose / max(n, 1), "settle_s": settle_s, "definitions": DEFINITIONS,
-           "occlusion": {}}
-    for occ, tr in tracks.items():
-        out["occlusion"][occ] = {
-            "landing_error_m": _stats(tr.errors),
-            "landing_series": {"t": tr.error_times, "error_m": tr.errors, "floor_t": tr.visible_floor_times,
-                               "floor_visible_m": tr.visible_floors},
-            "landing_floor_m": _stats(tr.floors),
-            "landing_floor_visible_m": _stats(tr.visible_floors),
-            "landing_offset_visible_m": _stats(tr.visible_offsets),
-            "switch_time_s": {**_stats(tr.switches), "unfinished": tr.unfinished + (tr.pending is not None)},
-            "xray_heat_fraction": (tr.hidden_heat / tr.total_heat) if tr.total_heat > 0 else (0.0 if cast else None),
-        }
+           "occlusion": {occ: _summary(tr, cast is not None) for occ, tr in tracks.items()}}
     return out
+
+
+def _gaze_moves(tracks: Iterable[_Track], current: Optional[str], look: Optional[str], t: float) -> None:
+    """The looked-at object changes from `current` to `look`: a switch starts when the gaze leaves an object (its
+    target may follow, when the gaze passes through nothing first)."""
+    for tr in tracks:
+        if current is not None:
+            if tr.pending is not None:
+                tr.unfinished += 1
+            tr.pending = (current, look or "", t)
+        elif tr.pending is not None and tr.pending[1] == "":
+            tr.pending = (tr.pending[0], look, tr.pending[2])
+
+
+def _measure_landing(tr: _Track, m: ThermalMap, centres: NDArray, heat: NDArray, obj, T_wc: NDArray, eye_w: NDArray,
+                     t: float, *, cast, vs: float) -> None:
+    """One dwell frame on `obj`: the landing error, and every 10th landing frame its floors."""
+    c = top_slice_centroid(centres, heat, 25.0)
+    if c is None:
+        return
+    centre_w = transform_points(T_wc, obj.position_camera[None])[0]
+    tr.errors.append(float(np.linalg.norm(c - centre_w)))
+    tr.error_times.append(t)
+    if len(tr.errors) % 10 != 1:
+        return
+    allc, _, _ = m.voxels(min_heat=-1.0)  # every voxel the map holds of the object, equally weighted
+    r = 0.5 * float(np.max(obj.size)) + vs
+    on = np.einsum("ij,ij->i", allc - centre_w, allc - centre_w) <= r * r
+    if not on.any():
+        return
+    tr.floors.append(float(np.linalg.norm(allc[on].mean(0) - centre_w)))
+    if cast is not None:
+        seen = allc[on][~hidden_from(eye_w, allc[on], cast, tolerance=XRAY_MARGIN, voxel_size=vs)]
+        if len(seen):
+            seen_c = seen.mean(0)
+            tr.visible_floors.append(float(np.linalg.norm(seen_c - centre_w)))
+            tr.visible_floor_times.append(t)
+            tr.visible_offsets.append(float(np.linalg.norm(c - seen_c)))
+
+
+def _measure_switch(tr: _Track, centres: NDArray, heat: NDArray, objs: dict, T_wc: NDArray, t: float, *,
+                    vs: float) -> None:
+    """A pending switch ends when the new object is hotter than the old one."""
+    if tr.pending is None or not tr.pending[1] or tr.pending[0] not in objs or tr.pending[1] not in objs:
+        return
+    old, new, t_left = tr.pending
+    rad = lambda o: 0.5 * float(np.max(objs[o].size)) + vs
+    h_new = object_heat(centres, heat, transform_points(T_wc, objs[new].position_camera[None])[0], rad(new))
+    h_old = object_heat(centres, heat, transform_points(T_wc, objs[old].position_camera[None])[0], rad(old))
+    if h_new > h_old:
+        tr.switches.append(t - t_left)
+        tr.pending = None
+
+
+def _summary(tr: _Track, has_cast: bool) -> dict:
+    return {
+        "landing_error_m": _stats(tr.errors),
+        "landing_series": {"t": tr.error_times, "error_m": tr.errors, "floor_t": tr.visible_floor_times,
+                           "floor_visible_m": tr.visible_floors},
+        "landing_floor_m": _stats(tr.floors),
+        "landing_floor_visible_m": _stats(tr.visible_floors),
+        "landing_offset_visible_m": _stats(tr.visible_offsets),
+        "switch_time_s": {**_stats(tr.switches), "unfinished": tr.unfinished + (tr.pending is not None)},
+        "xray_heat_fraction": (tr.hidden_heat / tr.total_heat) if tr.total_heat > 0 else (0.0 if has_cast else None),
+    }
 
 
 def plot_landing(res: dict, path: str, *, target_m: Optional[float] = None, title: str = "") -> None:

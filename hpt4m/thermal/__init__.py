@@ -2,12 +2,14 @@
 induction, gradient slicing and ROIs.
 
 `ThermalMap(cfg.thermal, cfg.camera).update(frame, T_camera_head)` integrates one frame;
-`rois_at(slice_percent)` cuts the map at any gradient level into ranked image ROIs.
+`rois_at(slice_percent)` cuts the map at any gradient level into ranked image ROIs. Occlusion options are
+strategies registered by name in `hpt4m.thermal.occlusion` (`register_occlusion`, `occlusion_names`).
 """
 
 from .envelope import envelope_weights
 from .map import ThermalMap, ThermalUpdate
-from .occlusion import first_surface, nearest_blob, visible_from
+from .occlusion import (OcclusionStrategy, first_surface, make_occlusion, nearest_blob, occlusion_names, register_occlusion,
+                        visible_from)
 from .overlay import thermal_overlay
 from .palette import colorize, heat_to_rgb
 from .ply import read_thermal_ply, write_thermal_ply
@@ -15,4 +17,4 @@ from .slicing import ROI, SliceView, roi_crop, slice_threshold
 from .voxels import VoxelStore, label_voxels, point_keys
 
 __all__ = ["ThermalMap", "ThermalUpdate", "ROI", "SliceView", "roi_crop", "slice_threshold", "envelope_weights", "first_surface",
-           "visible_from", "nearest_blob", "thermal_overlay", "colorize", "heat_to_rgb", "write_thermal_ply", "read_thermal_ply", "VoxelStore", "label_voxels", "point_keys"]
+           "visible_from", "nearest_blob", "OcclusionStrategy", "register_occlusion", "occlusion_names", "make_occlusion", "thermal_overlay", "colorize", "heat_to_rgb", "write_thermal_ply", "read_thermal_ply", "VoxelStore", "label_voxels", "point_keys"]

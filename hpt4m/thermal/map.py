@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -12,12 +13,17 @@ from ..config import CameraConfig, ThermalConfig
 from ..errors import FrameError
 from ..geometry import invert_T
 from ..types import Frame, Intrinsics
-from .envelope import envelope_weights, gaze_offsets
-from .normals import facing, grid_normals
-from .occlusion import first_surface, nearest_blob, visible_from
+from .envelope import envelope_weights
+from .occlusion import EnvelopeHits, OcclusionStrategy, Sight, make_occlusion
 from .palette import colorize
+from .sampling import DepthSample, SampleGrid, body_mask, head_in_camera, sample_grid, to_world
 from .slicing import ROI, SliceView
-from .voxels import VoxelStore, column_keys, keys_to_coords
+from .voxels import VoxelStore, column_keys
+
+_NO_SLOTS = np.zeros(0, dtype=np.intp)  # nothing heated or held this frame (read-only)
+_NO_SLOTS.setflags(write=False)
+_NO_WEIGHTS = np.zeros(0, dtype=np.float32)
+_NO_WEIGHTS.setflags(write=False)
 
 
 @dataclass
@@ -44,7 +50,8 @@ class ThermalMap:
         self.cfg = cfg
         self.camera = camera or CameraConfig()
         self.store = VoxelStore(cfg.voxel_size)
-        self._grid_cache: dict = {}
+        self._grid_cache: dict[tuple, SampleGrid] = {}
+        self._strategies: dict[str, OcclusionStrategy] = {}  # occlusion strategy per option name, built on first use
         self.reset()
 
     # ------------------------------------------------------------ state
@@ -54,8 +61,8 @@ class ThermalMap:
         self._warm = np.zeros(0, dtype=np.intp)  # sorted slots with heat > 0: cooling and slicing touch only these
         self._n_updates = 0
         self._slot_memo: dict = {}  # per sampling grid: [store epoch, (G,) key, (G,) slot] of each grid pixel's last point
-        self._background: dict = {}  # per sampling grid: (G,) depth last measured off the subject (0: not yet), static camera
-        self._bg_pose: Optional[NDArray] = None  # T_world_camera the background was measured from
+        for strategy in self._strategies.values():
+            strategy.reset()
         self._last_t: Optional[float] = None
         self._prev_gaze: Optional[NDArray] = None
         self._speed = 0.0
@@ -88,219 +95,196 @@ class ThermalMap:
         return np.eye(4)
 
     # ------------------------------------------------------------ update
-    def _grid(self, intr: Intrinsics, stride: int, phase: int) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, tuple]:
-        """Per camera, stride and grid phase (0..stride**2-1): flat full-res pixel index, ray x/z, ray y/z, u, v of the
-        strided grid (all flat), and the grid's ((rows, cols), (u0, v0) first pixel)."""
-        key = (intr, stride, phase)
-        g = self._grid_cache.get(key)
-        if g is None:
-            v0, u0 = divmod(phase, stride)
-            v, u = np.mgrid[v0 : intr.height : stride, u0 : intr.width : stride]
-            shape = v.shape
-            u, v = u.ravel().astype(np.intp), v.ravel().astype(np.intp)
-            gx = ((u - intr.cx) / intr.fx).astype(np.float32)
-            gy = ((v - intr.cy) / intr.fy).astype(np.float32)
-            g = self._grid_cache[key] = (v * intr.width + u, gx, gy, u, v, (shape, (u0, v0)))
-        return g
-
     def update(self, frame: Frame, T_camera_head: Optional[NDArray], *, t: Optional[float] = None) -> ThermalUpdate:
         """Integrate one frame; heat what the head at T_camera_head (4, 4) sees (None: the map only cools).
 
         t: seconds (default frame.timestamp). The step is t - previous t, clamped to [0, max_dt].
+        The steps, each timed under its name in last_timings_ms: unproject (sample the depth, drop the subject's
+        body, to world; the occlusion strategy observes the frame), integrate (points into voxels), envelope
+        (clear transient voxels, gather the envelope's candidates, keep those the occlusion strategy finds
+        visible), induce (heat and cool).
         """
-        import time
-
-        cfg, st = self.cfg, self.store
+        clock = time.perf_counter
         tm: dict[str, float] = {}
-        t0 = time.perf_counter()
-        if cfg.voxel_size != st.voxel_size:  # a new voxel size means a new grid
+        t0 = clock()
+        if self.cfg.voxel_size != self.store.voxel_size:  # a new voxel size means a new grid
             self.reset()
-            st = self.store
+        t, dt, raw_dt = self._advance_clock(frame, t)
+        sample = self._sample(frame, T_camera_head)
+        occlusion = self._occlusion()
+        occlusion.observe(sample)
+        col = frame.color.reshape(-1, 3)[sample.grid.flat[sample.idx]]
+        tm["unproject"] = (clock() - t0) * 1e3
+
+        t1 = clock()
+        slots = self._integrate(sample, col, t)
+        tm["integrate"] = (clock() - t1) * 1e3
+
+        t2 = clock()
+        unseen = self._clear_transients(sample, frame, t)
+        factor, heat_idx, heat_w, hold_idx, n_env = 1.0, _NO_SLOTS, _NO_WEIGHTS, _NO_SLOTS, 0
+        if sample.head_camera is not None:
+            head_w, gaze_w = self._head_in_world(sample)
+            factor = self._motion_factor(gaze_w, raw_dt)
+            sight, w, hold_idx = self._envelope_candidates(sample, slots, unseen, head_w, gaze_w, t)
+            n_env = len(sight.voxels)
+            vis = occlusion.visible(sample, sight)
+            heat_idx, heat_w = sight.voxels[vis], w[vis]
+        else:
+            self._prev_gaze = None
+        tm["envelope"] = (clock() - t2) * 1e3
+
+        t3 = clock()
+        self._induce(dt, factor, heat_idx, heat_w, hold_idx)
+        if len(self.store) > self.cfg.max_voxels:
+            self._shrink(self.cfg.max_voxels)
+            slots = self.store.find(column_keys(sample.x, sample.y, sample.z, self.store.voxel_size))
+        point_heat = self.store.heat[slots]
+        colors = colorize(point_heat, col, cold_threshold=self.cfg.cold_threshold)
+        tm["induce"] = (clock() - t3) * 1e3
+        self.last_timings_ms = tm
+        uv = np.stack([sample.grid.u[sample.idx], sample.grid.v[sample.idx]], axis=1)
+        self._view = {"T_wc": sample.T_world_camera, "intr": sample.intr, "uv": uv, "point_idx": slots,
+                      "stride": sample.grid.stride, "heated": (heat_idx, heat_w)}
+        self._slice_view = None
+        pw = np.stack([sample.x, sample.y, sample.z], axis=1).astype(np.float32, copy=False)
+        tm["total"] = (clock() - t0) * 1e3
+        return ThermalUpdate(pw, point_heat, colors, uv, dt, factor, self._speed, n_env, len(heat_idx), sample.n_body, tm)
+
+    def _advance_clock(self, frame: Frame, t: Optional[float]) -> tuple[float, float, float]:
+        """(t, dt clamped to [0, max_dt], raw dt) for this frame; remembers t."""
         t = float(frame.timestamp if t is None else t)
         raw_dt = 0.0 if self._last_t is None else t - self._last_t
-        dt = float(min(max(raw_dt, 0.0), cfg.max_dt)) if np.isfinite(raw_dt) else 0.0
+        dt = float(min(max(raw_dt, 0.0), self.cfg.max_dt)) if np.isfinite(raw_dt) else 0.0
         self._last_t = t
+        return t, dt, raw_dt
 
-        # --- unproject on a strided grid, world frame, subject removed (columns kept apart: faster than (N, 3))
+    def _grid(self, intr: Intrinsics, stride: int, phase: int) -> SampleGrid:
+        """The sampling grid per camera, stride and grid phase (0..stride**2-1), built once."""
+        key = (intr, stride, phase)
+        g = self._grid_cache.get(key)
+        if g is None:
+            g = self._grid_cache[key] = sample_grid(intr, stride, phase)
+        return g
+
+    def _sample(self, frame: Frame, T_camera_head: Optional[NDArray]) -> DepthSample:
+        """Unproject the frame on this update's strided grid (shifted every frame with sample_jitter), drop the
+        subject's body round the head, and take the rest to the world frame."""
+        cfg, cam = self.cfg, self.camera
         s = cfg.stride
         phase = self._n_updates % (s * s) if cfg.sample_jitter else 0
         self._n_updates += 1
-        intr = frame.intrinsics
-        flat, gx, gy, gu, gv, (gshape, goff) = self._grid(intr, s, phase)
-        d = frame.depth.ravel()[flat]
+        grid = self._grid(frame.intrinsics, s, phase)
+        d = frame.depth.ravel()[grid.flat]
         with np.errstate(invalid="ignore"):
-            valid = (d > max(self.camera.depth_min, 1e-6)) & (d <= self.camera.depth_max)  # NaN compares False
+            valid = (d > max(cam.depth_min, 1e-6)) & (d <= cam.depth_max)  # NaN compares False
         sel = np.flatnonzero(valid)
         dv = d[sel]
-        x, y, z = gx[sel] * dv, gy[sel] * dv, dv
+        x, y, z = grid.ray_x[sel] * dv, grid.ray_y[sel] * dv, dv
         T_wc = self.camera_pose(frame)
         identity = bool(np.array_equal(T_wc, np.eye(4)))
-        head_c = gaze_c = None
+        head_c, gaze_c = head_in_camera(T_camera_head)
         body = None
-        if T_camera_head is not None:
-            T_ch = np.asarray(T_camera_head, dtype=np.float64)
-            if T_ch.shape == (4, 4) and np.all(np.isfinite(T_ch)):
-                head_c, gaze_c = T_ch[:3, 3].astype(np.float32), T_ch[:3, 0].astype(np.float32)
-                if cfg.body_radius > 0 and len(sel):
-                    up = np.asarray(cfg.up_camera, dtype=np.float32) if identity else \
-                        T_wc[2, :3].astype(np.float32)  # world +z seen from the camera: row 2 of R_wc
-                    up = up / max(float(np.linalg.norm(up)), 1e-9)
-                    rx, ry, rz = x - head_c[0], y - head_c[1], z - head_c[2]
-                    h = rx * up[0] + ry * up[1] + rz * up[2]
-                    r2 = rx * rx + ry * ry + rz * rz
-                    rb2 = np.float32(cfg.body_radius**2)
-                    body = (r2 <= rb2) | ((h < 0) & (r2 - h * h <= rb2))
-        n_body = 0
-        sel_all, dv_all, body_all = sel, dv, body  # the depth images below need every valid pixel
-        measured = bg_prev = None
-        if cfg.occlusion == "visibility":  # the strided depth the visibility test (and the background) read
-            measured = np.zeros(len(d), dtype=np.float32)
-            measured[sel_all] = dv_all
-        if cfg.occlusion == "visibility" and cfg.occlusion_background:
-            # what the static camera has seen off the subject: body pixels keep the depth measured there before he
-            # stepped in front; every other pixel takes this frame's depth (0 where no return)
-            if self._bg_pose is None or not np.array_equal(self._bg_pose, T_wc):
-                self._background.clear()
-                self._bg_pose = T_wc.copy()
-            bkey = (intr, s, phase)
-            bg_prev = self._background.get(bkey)
-            if bg_prev is None or len(bg_prev) != len(d):
-                bg_prev = np.zeros(len(d), dtype=np.float32)
-            bg_new = measured.copy()
-            if body is not None and body.any():
-                bi = sel_all[body]
-                bg_new[bi] = bg_prev[bi]
-            self._background[bkey] = bg_prev = bg_new  # the occlusion test reads this frame's background
-        if body is not None:
-            n_body = int(np.count_nonzero(body))
-            if n_body:
-                keep = ~body
-                sel, x, y, z = sel[keep], x[keep], y[keep], z[keep]
-        col = frame.color.reshape(-1, 3)[flat[sel]]
-        xc, yc, zc = x, y, z
-        if not identity:
-            R, tt = T_wc[:3, :3].astype(np.float32), T_wc[:3, 3].astype(np.float32)
-            x, y, z = (R[0, 0] * x + R[0, 1] * y + R[0, 2] * z + tt[0], R[1, 0] * x + R[1, 1] * y + R[1, 2] * z + tt[1],
-                       R[2, 0] * x + R[2, 1] * y + R[2, 2] * z + tt[2])
-        tm["unproject"] = (time.perf_counter() - t0) * 1e3
+        if head_c is not None and cfg.body_radius > 0 and len(sel):
+            up = np.asarray(cfg.up_camera, dtype=np.float32) if identity else \
+                T_wc[2, :3].astype(np.float32)  # world +z seen from the camera: row 2 of R_wc
+            up = up / max(float(np.linalg.norm(up)), 1e-9)
+            body = body_mask(x, y, z, head_c, up, cfg.body_radius)
+        idx = sel
+        if body is not None and body.any():
+            keep = ~body
+            idx, x, y, z = sel[keep], x[keep], y[keep], z[keep]
+        xw, yw, zw = (x, y, z) if identity else to_world(x, y, z, T_wc)
+        return DepthSample(grid, frame.intrinsics, d, valid, sel, dv, body, idx, x, y, z, xw, yw, zw, T_wc, identity,
+                           head_c, gaze_c)
 
-        # --- integrate: one hash lookup per point, insertions only for new voxels
-        t1 = time.perf_counter()
-        keys = column_keys(x, y, z, st.voxel_size)
+    def _occlusion(self) -> OcclusionStrategy:
+        """The strategy named by cfg.occlusion (read at every update: it may be switched live), one per name."""
+        name = self.cfg.occlusion
+        strategy = self._strategies.get(name)
+        if strategy is None:
+            strategy = self._strategies[name] = make_occlusion(name, self.cfg, self.camera)
+        return strategy
+
+    def _integrate(self, sample: DepthSample, col: NDArray, t: float) -> NDArray[np.intp]:
+        """(M,) the voxel slot of each kept point: one hash lookup per point, insertions only for new voxels."""
+        st = self.store
+        keys = column_keys(sample.x, sample.y, sample.z, st.voxel_size)
         # a static camera sees the same voxel at the same pixel frame after frame: reuse that pixel's slot
-        memo = self._slot_memo.get((intr, s, phase))
-        if memo is None or memo[0] != st.epoch or len(memo[1]) != len(d):
-            memo = self._slot_memo[(intr, s, phase)] = [st.epoch, np.full(len(d), -1, np.int64), np.full(len(d), -1, np.intp)]
-        mk, ms = memo[1][sel], memo[2][sel]
-        known = np.where(mk == keys, ms, -1)
-        slots, rebuilt = st.integrate(keys, col, t, known, xyz=(x, y, z))
+        gkey, n = sample.grid.key, len(sample.depth)
+        memo = self._slot_memo.get(gkey)
+        if memo is None or memo[0] != st.epoch or len(memo[1]) != n:
+            memo = self._slot_memo[gkey] = [st.epoch, np.full(n, -1, np.int64), np.full(n, -1, np.intp)]
+        sel = sample.idx
+        known = np.where(memo[1][sel] == keys, memo[2][sel], -1)
+        slots, rebuilt = st.integrate(keys, col, t, known, xyz=(sample.x, sample.y, sample.z))
         memo[0] = st.epoch
         memo[1][sel], memo[2][sel] = keys, slots
         if rebuilt:
             self._warm = np.flatnonzero(st.heat > 0)
-        tm["integrate"] = (time.perf_counter() - t1) * 1e3
+        return slots
 
-        # --- transient voxels, envelope, occlusion, motion weighting
-        t2 = time.perf_counter()
-        warm = self._warm
-        unseen = warm[st.last_seen[warm] < t]  # warm voxels this frame did not observe
-        T_cw = None
-        if len(unseen) and cfg.free_margin > 0 and len(sel_all):
-            # the camera sees through a warm voxel now: whatever was there (a person passing) has gone
-            T_cw = invert_T(T_wc)
-            gone = unseen[self._seen_through(st.points(unseen), T_cw, frame.depth, intr)]
+    def _clear_transients(self, sample: DepthSample, frame: Frame, t: float) -> NDArray[np.intp]:
+        """Slots of the warm voxels this frame did not observe, after clearing those the camera now sees through
+        (whatever was there, a person passing, has gone)."""
+        st, warm = self.store, self._warm
+        unseen = warm[st.last_seen[warm] < t]
+        if len(unseen) and self.cfg.free_margin > 0 and len(sample.valid_idx):
+            gone = unseen[self._seen_through(st.points(unseen), sample.T_camera_world, frame.depth, sample.intr)]
             if len(gone):
                 st.heat[gone] = 0.0
                 st.last_seen[gone] = -np.inf  # known empty: it blocks no line of sight
                 unseen = unseen[st.heat[unseen] > 0]
-        heat_idx = np.zeros(0, dtype=np.intp)
-        heat_w = np.zeros(0, dtype=np.float32)
-        hold_idx = np.zeros(0, dtype=np.intp)
-        n_env = 0
-        factor = 1.0
-        if head_c is not None:
-            head_w = (T_wc[:3, :3] @ head_c + T_wc[:3, 3]).astype(np.float32)
-            gaze_w = (T_wc[:3, :3] @ gaze_c).astype(np.float32)
-            factor = self._motion_factor(gaze_w, raw_dt)
-            env_kw = dict(diameter=cfg.envelope_diameter, max_range=cfg.max_range, rim_weight=cfg.rim_weight,
-                          falloff_power=cfg.falloff_power, falloff=cfg.falloff, falloff_width=cfg.falloff_width,
-                          falloff_core=cfg.falloff_core)
-            # candidates: this frame's points in the envelope grown by half a voxel diagonal (one voxel each,
-            # a measured point standing for it), then the voxels' mean points tested exactly
-            pad = 0.87 * st.voxel_size
-            gn = gaze_w / max(float(np.linalg.norm(gaze_w)), 1e-9)
-            rx, ry, rz = x - head_w[0], y - head_w[1], z - head_w[2]
-            ta = rx * gn[0] + ry * gn[1] + rz * gn[2]
-            rr = np.float32(cfg.envelope_diameter / 2 + pad)
-            perp2 = rx * rx + ry * ry + rz * rz - ta * ta  # squared distance from the gaze line
-            pi = np.flatnonzero((ta > -pad) & (ta <= cfg.max_range + pad) & (perp2 <= rr * rr))
-            obs, first, inv = np.unique(slots[pi], return_index=True, return_inverse=True)
-            if cfg.occlusion == "visibility" and cfg.occlusion_backface > -1 and len(pi):
-                # surface normals of the envelope's points outside the gaze core (where the back-face test below
-                # applies), summed into their voxels
-                out = np.flatnonzero(perp2[pi] > np.float32(cfg.occlusion_backface_core**2))
-                if len(out):
-                    dgrid = np.where(valid, d, np.float32(0)).astype(np.float32).reshape(gshape)
-                    n_c = grid_normals(dgrid, gx.reshape(gshape), gy.reshape(gshape), sel[pi[out]], spacing=s / intr.fx)
-                    st.add_normals(obs, n_c if identity else n_c @ T_wc[:3, :3].T.astype(np.float32), inverse=inv[out])
-            rep = pi[first]
-            p_obs = st.points(obs)  # mean points, gathered once and kept aligned with the candidates below
-            inside, w_obs = envelope_weights(p_obs, head_w, gaze_w, **env_kw)
-            obs, rep, w_obs, p_obs = obs[inside], rep[inside], w_obs[inside], p_obs[inside]
-            # warm voxels not observed now: still present if seen within live_time (the sampling grid moved on),
-            # else held -- out of the camera's view or hidden behind the subject, the camera cannot tell whether
-            # the subject still sees them
-            p_un = st.points(unseen)
-            inside, w_un = envelope_weights(p_un, head_w, gaze_w, **env_kw)
-            un, w_un, p_un = unseen[inside], w_un[inside], p_un[inside]
-            live = st.last_seen[un] >= t - cfg.live_time
-            hold_idx = un[~live]
-            un, w_un, p_un = un[live], w_un[live], p_un[live]
-            cand = np.concatenate([obs, un])
-            cw = np.concatenate([w_obs, w_un])
-            pc = np.concatenate([p_obs, p_un])  # (len(cand), 3) mean points of cand: obs first, then un
-            n_env = len(cand)
-            if len(cand) and cfg.occlusion == "visibility" and cfg.occlusion_backface > -1:
-                # a surface facing away from the head is hidden from it (the far face of a box the camera sees) --
-                # except in the gaze's core, where it is the far side of the fixated object itself: attention takes
-                # in the object as a whole, and its far side is all the camera may have of it (subject facing camera)
-                front = facing(st.normals(cand), pc, head_w) >= np.float32(cfg.occlusion_backface)
-                if cfg.occlusion_backface_core > 0 and not front.all():
-                    front |= gaze_offsets(pc, head_w, gn)[1] <= np.float32(cfg.occlusion_backface_core**2)
-                nb = len(obs)
-                obs, rep, un = obs[front[:nb]], rep[front[:nb]], un[front[nb:]]
-                cand, cw, pc = cand[front], cw[front], pc[front]
-            if len(cand):
-                if cfg.occlusion == "visibility":
-                    if T_cw is None:
-                        T_cw = invert_T(T_wc)
-                    c_un = pc[len(obs):].astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
-                    tc = np.concatenate([np.stack([xc[rep], yc[rep], zc[rep]], axis=1), c_un.astype(np.float32)])
-                    occ_depth, behind = self._occlusion_depth(measured, sel_all, body_all, gshape,
-                                                              self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0,
-                                                              background=bg_prev, tolerance=cfg.occlusion_tolerance)
-                    # first the map's own surfaces from the head (cheap, on the envelope's voxels), then the
-                    # survivors' lines of sight against the depth image (space the camera never saw blocks)
-                    recent = unseen[st.last_seen[unseen] >= t - cfg.occlusion_memory]
-                    vis = first_surface(head_w, gaze_w, pc, voxel_size=st.voxel_size,
-                                        thickness=cfg.occlusion_surface_gap, occluders=st.points(recent))
-                    vi = np.flatnonzero(vis)
-                    vis[vi] = visible_from(head_c, tc[vi], occ_depth, intr, stride=s, offset=goff, step=cfg.occlusion_step,
-                                           margin=cfg.occlusion_margin, head_margin=cfg.occlusion_head_margin,
-                                           tolerance=cfg.occlusion_tolerance, behind=behind, reach=cfg.occlusion_body_reach,
-                                           shadow_near=cfg.occlusion_shadow_near, shadow_band=cfg.occlusion_shadow_band)
-                    cand, cw = cand[vis], cw[vis]
-                elif cfg.occlusion == "nearest-blob":
-                    dist = np.linalg.norm(pc - head_w, axis=1)
-                    keep = nearest_blob(keys_to_coords(st.keys[cand]), dist)
-                    cand, cw = cand[keep], cw[keep]
-            heat_idx, heat_w = cand, cw
-        else:
-            self._prev_gaze = None
-        tm["envelope"] = (time.perf_counter() - t2) * 1e3
+        return unseen
 
-        # --- induction, on the warm voxels and the heated ones only (every other voxel is cold and stays so)
-        t3 = time.perf_counter()
+    @staticmethod
+    def _head_in_world(sample: DepthSample) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+        T_wc = sample.T_world_camera
+        head_w = (T_wc[:3, :3] @ sample.head_camera + T_wc[:3, 3]).astype(np.float32)
+        gaze_w = (T_wc[:3, :3] @ sample.gaze_camera).astype(np.float32)
+        return head_w, gaze_w
+
+    def _envelope_candidates(self, sample: DepthSample, slots: NDArray, unseen: NDArray, head_w: NDArray,
+                             gaze_w: NDArray, t: float) -> tuple[Sight, NDArray[np.float32], NDArray[np.intp]]:
+        """(the occlusion question: the envelope's candidate voxels, their envelope weights (K,), the slots to hold).
+
+        Candidates: this frame's points in the envelope grown by half a voxel diagonal (one voxel each, a measured
+        point standing for it), then the voxels' mean points tested exactly; and the warm voxels not observed now
+        but seen within live_time (the sampling grid moved on). Warm unseen voxels in the envelope seen longer
+        ago are held -- out of the camera's view or hidden behind the subject, the camera cannot tell whether
+        the subject still sees them.
+        """
+        cfg, st = self.cfg, self.store
+        env_kw = dict(diameter=cfg.envelope_diameter, max_range=cfg.max_range, rim_weight=cfg.rim_weight,
+                      falloff_power=cfg.falloff_power, falloff=cfg.falloff, falloff_width=cfg.falloff_width,
+                      falloff_core=cfg.falloff_core)
+        pad = 0.87 * st.voxel_size
+        gn = gaze_w / max(float(np.linalg.norm(gaze_w)), 1e-9)
+        rx, ry, rz = sample.x - head_w[0], sample.y - head_w[1], sample.z - head_w[2]
+        ta = rx * gn[0] + ry * gn[1] + rz * gn[2]
+        rr = np.float32(cfg.envelope_diameter / 2 + pad)
+        perp2 = rx * rx + ry * ry + rz * rz - ta * ta  # squared distance from the gaze line
+        pi = np.flatnonzero((ta > -pad) & (ta <= cfg.max_range + pad) & (perp2 <= rr * rr))
+        obs, first, inv = np.unique(slots[pi], return_index=True, return_inverse=True)
+        hits = EnvelopeHits(pi, obs, inv, perp2)
+        rep = pi[first]
+        p_obs = st.points(obs)  # mean points, gathered once and kept aligned with the candidates
+        inside, w_obs = envelope_weights(p_obs, head_w, gaze_w, **env_kw)
+        obs, rep, w_obs, p_obs = obs[inside], rep[inside], w_obs[inside], p_obs[inside]
+        p_un = st.points(unseen)
+        inside, w_un = envelope_weights(p_un, head_w, gaze_w, **env_kw)
+        un, w_un, p_un = unseen[inside], w_un[inside], p_un[inside]
+        live = st.last_seen[un] >= t - cfg.live_time
+        hold_idx = un[~live]
+        un, w_un, p_un = un[live], w_un[live], p_un[live]
+        sight = Sight(head_w, gaze_w, gn, np.concatenate([obs, un]), np.concatenate([p_obs, p_un]), len(obs), rep,
+                      hits, unseen, t, st)
+        return sight, np.concatenate([w_obs, w_un]), hold_idx
+
+    def _induce(self, dt: float, factor: float, heat_idx: NDArray, heat_w: NDArray, hold_idx: NDArray) -> None:
+        """Heat the visible envelope voxels and cool the rest, on the warm voxels and the heated ones only (every
+        other voxel is cold and stays so); held voxels keep their heat."""
+        cfg, st, warm = self.cfg, self.store, self._warm
         if cfg.mode == "thermal":
             if dt > 0:
                 held = st.heat[hold_idx]
@@ -330,19 +314,6 @@ class ThermalMap:
             st.heat[heat_idx] = 1.0
             warm = np.unique(heat_idx)
         self._warm = warm
-        if len(st) > cfg.max_voxels:
-            self._shrink(cfg.max_voxels)
-            slots = st.find(column_keys(x, y, z, st.voxel_size))
-        point_heat = st.heat[slots]
-        colors = colorize(point_heat, col, cold_threshold=cfg.cold_threshold)
-        tm["induce"] = (time.perf_counter() - t3) * 1e3
-        self.last_timings_ms = tm
-        uv = np.stack([gu[sel], gv[sel]], axis=1)
-        self._view = {"T_wc": T_wc, "intr": intr, "uv": uv, "point_idx": slots, "stride": s, "heated": (heat_idx, heat_w)}
-        self._slice_view = None
-        pw = np.stack([x, y, z], axis=1).astype(np.float32, copy=False)
-        tm["total"] = (time.perf_counter() - t0) * 1e3
-        return ThermalUpdate(pw, point_heat, colors, uv, dt, factor, self._speed, n_env, len(heat_idx), n_body, tm)
 
     def _seen_through(self, centres: NDArray, T_cw: NDArray, depth: NDArray, intr: Intrinsics) -> NDArray[np.bool_]:
         """(K,) True where the camera now measures a surface at least free_margin behind the voxel centre (K, 3)
@@ -366,45 +337,6 @@ class ThermalMap:
             known = np.all(win > 0, axis=1)  # NaN and 0 (no return) compare False: unknown, keep the voxel
             out[i] = known & (win.min(axis=1) > z[i] + self.cfg.free_margin)
         return out
-
-    @staticmethod
-    def _occlusion_depth(measured: NDArray, sel: NDArray, body: Optional[NDArray], shape: tuple[int, int],
-                         no_return: float, *, background: Optional[NDArray] = None,
-                         tolerance: float = 0.03) -> tuple[NDArray, Optional[NDArray]]:
-        """The strided depth image the visibility test reads: measured depth; 0 = never observed; +inf = free.
-
-        measured: (rows * cols,) strided depth, 0 = no return. Small no-return gaps (the IR shadow beside a
-        foreground edge) take the farther neighbour's depth; other no-return pixels read `no_return`
-        (depth_max: nothing within range; 0: unknown). The subject's own body (`body` over the valid pixels
-        `sel`), dilated over its edge pixels, counts as free: he does not block his own view. Returns (depth image,
-        the body's depth on those pixels (+inf elsewhere; None without a body): behind it the camera has not looked).
-        background: (rows * cols,) depth a static camera measured earlier at each pixel, before the subject covered
-        it (0: never seen). On body pixels whose background lies behind the body, the image reads that background
-        instead of free, and `behind` is +inf there: the camera has looked behind him after all.
-        """
-        import cv2
-
-        occ = measured.reshape(shape).copy()
-        kernel = np.ones((5, 5), np.uint8)
-        holes = occ == 0
-        if holes.any():
-            occ = np.where(holes, cv2.dilate(occ, kernel), occ)
-            occ[occ == 0] = no_return
-        behind = None
-        if body is not None and body.any():
-            bm = np.zeros(len(measured), dtype=np.float32)
-            bm[sel[body]] = measured[sel[body]]
-            bm = cv2.dilate(bm.reshape(shape), kernel)  # the body's (farthest) depth, over its edge pixels too
-            on = bm > 0
-            occ[on] = np.inf
-            behind = np.where(on, bm, np.float32(np.inf))
-            if background is not None:
-                bg = background.reshape(shape)
-                seen = on & (bg > bm + np.float32(tolerance))  # a surface measured there beyond the body's depth
-                if seen.any():
-                    occ[seen] = bg[seen]
-                    behind[seen] = np.inf
-        return occ, behind
 
     def _motion_factor(self, gaze_w: NDArray, raw_dt: float) -> float:
         """Heating scale 0..1 from the smoothed angular speed of the gaze direction."""

@@ -1,9 +1,9 @@
-"""Line of sight from the head: which envelope points the subject can actually see.
+"""Line of sight from the head: which envelope points the subject can actually see (the visibility option's tests).
 
 `visible_from` samples each head-to-point segment and projects the samples into the depth image: a
 sample behind (or on) the measured surface lies in occupied or never-observed space, which blocks the
-view. This removes the point-cloud "x-ray" heat of thesis 5.2 (Figure 39). `nearest_blob` is the
-thesis's own heuristic, kept for comparison.
+view. This removes the point-cloud "x-ray" heat of thesis 5.2 (Figure 39). `first_surface` is a small
+depth buffer from the eye over the map's own voxels.
 """
 
 from __future__ import annotations
@@ -13,8 +13,7 @@ from typing import Callable, Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from ..types import Intrinsics
-from .voxels import label_voxels
+from ...types import Intrinsics
 
 
 def visible_from(
@@ -93,20 +92,6 @@ def visible_from(
     hit = np.zeros(n, dtype=bool)
     hit[seg[blocked]] = True
     return ~hit
-
-
-def nearest_blob(coords: NDArray, distances: NDArray) -> NDArray[np.bool_]:
-    """The thesis heuristic: of the 26-connected voxel blobs (coords (N, 3) int), keep the one nearest the head.
-
-    distances: (N,) distance of each voxel from the head. Returns (N,) keep mask.
-    """
-    n = len(coords)
-    if n == 0:
-        return np.zeros(0, dtype=bool)
-    labels = label_voxels(coords)
-    best = np.full(labels.max() + 1, np.inf)
-    np.minimum.at(best, labels, distances)
-    return labels == int(np.argmin(best))
 
 
 def first_surface(
