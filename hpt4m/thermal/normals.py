@@ -2,7 +2,7 @@
 
 A surface whose normal points away from the head cannot be seen by it, whatever the line of sight
 crosses: the far face of a box, the back of a bottle the camera sees from the side. The segment test in
-occlusion.py stops short of each target (clear of its own surface), so those faces slip through it;
+occlusion/sightlines.py stops short of each target (clear of its own surface), so those faces slip through it;
 the normal settles them. Normals come from neighbouring depth samples on the map's sampling grid and are
 averaged per voxel over frames, which beats the per-pixel depth noise down.
 """
