@@ -153,6 +153,12 @@ class ArucoTrackerConfig:
     )
 
 
+def _occlusion_names() -> tuple[str, ...]:
+    from .thermal.occlusion import occlusion_names  # lazy: hpt4m.thermal imports this module
+
+    return occlusion_names()
+
+
 def _tracker_names() -> tuple[str, ...]:
     from .tracking import tracker_names  # late: hpt4m.tracking imports this module
 
@@ -283,8 +289,8 @@ class ThermalConfig:
     motion_threshold_deg: float = param(60.0, "Head angular speed below which heating is full (Tobii I-VT uses 30-100).", min=0.0, max=1000.0, unit="deg/s")
     motion_falloff_deg: float = param(60.0, "Speed above the threshold over which heating falls linearly to zero.", min=0.1, max=1000.0, unit="deg/s")
     occlusion: str = param("visibility", "Line-of-sight test: visibility (head-to-point segment checked against the depth "
-                           "image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat).",
-                           choices=("visibility", "nearest-blob", "none"))
+                           "image), nearest-blob (the thesis: nearest blob to the head wins), none (x-ray heat), or a "
+                           "strategy registered with hpt4m.thermal.occlusion.register_occlusion.", choices=_occlusion_names)
     occlusion_step: float = param(0.03, "Spacing of the samples along each head-to-point segment in the visibility test.", min=0.005, max=0.5, unit="m")
     occlusion_no_return: str = param("free", "What a no-return depth pixel means to the visibility test: free (nothing "
                                      "within depth_max) or unknown (blocks).", choices=("free", "unknown"))

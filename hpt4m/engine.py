@@ -15,7 +15,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import Config, ThermalConfig, get_path, set_path
-from .errors import ConfigError
 from .thermal import ROI, ThermalMap
 from .types import Frame, HeadPose, TrackResult
 
