@@ -166,17 +166,44 @@ def fit_constellation(
     margin to the best hypothesis with a clearly different rotation.
     """
     yellow = np.asarray(yellow, dtype=np.float64).reshape(-1, 3)
-    ymodel = model.yellow
-    bmodel = model.blue
-    has_blue = blue is not None and len(bmodel) > 0
+    has_blue = blue is not None and len(model.blue) > 0
     obs = np.vstack([yellow, np.asarray(blue, dtype=np.float64).reshape(1, 3)]) if has_blue else yellow
-    n_obs = len(obs)
-    if n_obs < 3:
-        return FitResult(None, 0.0, reason="one ball" if n_obs <= 1 else "two balls")
+    if len(obs) < 3:
+        return FitResult(None, 0.0, reason="one ball" if len(obs) <= 1 else "two balls")
+    hyps = _labelled_fits(model, obs, len(yellow), has_blue, spacing_tolerance)
+    if hyps is None:
+        return FitResult(None, 0.0, reason="ball spacing matches no part of the helmet model")
+    up = np.asarray(up_camera, dtype=np.float64)
+    cost, terms = _fit_cost(model, hyps, up, weights, prior_R, max_tilt_deg, shell_centre, shell_radius, torso)
+    # Negative evidence: balls a hypothesis puts plainly in view that the frame shows absent. Only
+    # for hypotheses near the best so far (it only adds cost: leaving it off a far one can only
+    # lower the margin, never make a wrong pose win).
+    near = cost <= np.min(cost) + weights.evidence_window
+    visible_missed, blue_missed = _missing_balls(model, hyps, terms.pop("seen"), near, weights, searched,
+                                                 shell_centre, shell_radius)
+    cost = cost + weights.visible_missed * visible_missed + weights.blue_missed * blue_missed
+    terms = {"visible_missed": visible_missed, "blue_missed": blue_missed, **terms}
+    return _ranked_result(hyps, cost, terms, n_ranked)
 
+
+@dataclass
+class _Fits:
+    """Every labelled rigid fit of one frame's balls: K hypotheses."""
+
+    R: NDArray  # (K, 3, 3) head rotation in the camera frame
+    t: NDArray  # (K, 3) head centre in the camera frame
+    rms: NDArray  # (K,) fit residual, metres
+    labels: NDArray  # (K, n_obs) model ball index per observation (-1: dropped as an outlier)
+    drop: NDArray  # (K,) observations dropped
+
+
+def _labelled_fits(model: HelmetModel, obs: NDArray, n_y: int, has_blue: bool, spacing_tolerance: float) -> Optional[_Fits]:
+    """Fit every labelling of the observations (yellow rows first, then blue) whose ball-to-ball distances match
+    the model within `spacing_tolerance`; None when none does."""
+    ymodel, bmodel = model.yellow, model.blue
+    n_obs = len(obs)
     # Subsets of the yellow observations to explain (all, or all but one outlier when there are
     # enough left to fit), and the model balls they may be.
-    n_y = len(yellow)
     subsets: list[tuple[int, ...]] = [tuple(range(n_y))]
     if n_y + has_blue >= 4:
         subsets += [tuple(i for i in range(n_y) if i != drop) for drop in range(n_y)]
@@ -207,24 +234,22 @@ def fit_constellation(
         label_rows.append(labels)
         drops.append(np.full(len(perms), n_y - k))
     if not Rs:
-        return FitResult(None, 0.0, reason="ball spacing matches no part of the helmet model")
-    R = np.concatenate(Rs)
-    t = np.concatenate(ts)
-    rms = np.concatenate(rmss)
-    labels = np.concatenate(label_rows)
-    drop = np.concatenate(drops)
-    K = len(R)
+        return None
+    return _Fits(np.concatenate(Rs), np.concatenate(ts), np.concatenate(rmss), np.concatenate(label_rows),
+                 np.concatenate(drops))
 
+
+def _fit_cost(model: HelmetModel, h: _Fits, up: NDArray, weights: FitWeights, prior_R: Optional[NDArray],
+              max_tilt_deg: float, shell_centre: NDArray, shell_radius: float,
+              torso: Optional[Torso]) -> tuple[NDArray, dict[str, NDArray]]:
+    """(K,) cost of each hypothesis from its fit, the balls it sees that should be hidden, the neck turn against
+    the torso and the prior rotation (inf where the head is not upright), and its terms (+ "seen": (K, M) the model
+    balls each hypothesis labels)."""
+    R, t, labels = h.R, h.t, h.labels
+    K, M = len(R), len(model.points)
     # Upright: the head's z axis in the camera frame against the camera's up.
-    up = np.asarray(up_camera, dtype=np.float64)
     tilt_cos = np.einsum("ki,i->k", R[:, :, 2], up)
     upright = tilt_cos >= np.cos(np.radians(max_tilt_deg))
-
-    # Visibility of every model ball under each hypothesis: does the helmet hide it from the
-    # camera, and does its outward side face away?
-    M = len(model.points)
-    clear, _ = ray_clearance(R, t, model.points, shell_centre=shell_centre, shell_radius=shell_radius)
-    cos_shell = outward_cos(R, t, model.points, centre=shell_centre)
     seen = np.zeros((K, M), dtype=bool)
     ki, oi = np.nonzero(labels >= 0)
     seen[ki, labels[ki, oi]] = True
@@ -242,18 +267,26 @@ def fit_constellation(
         body = (np.sqrt(np.maximum(1.0 - along**2, 0.0)) < np.cos(np.radians(weights.max_neck_deg))).astype(np.float64)
 
     n_used = (labels >= 0).sum(1)
-    cost = 0.5 * n_used * (rms / weights.sigma_fit) ** 2
-    cost = cost + weights.hidden_seen * hidden_seen + weights.dropped * drop + weights.body_turned * body
+    cost = 0.5 * n_used * (h.rms / weights.sigma_fit) ** 2
+    cost = cost + weights.hidden_seen * hidden_seen + weights.dropped * h.drop + weights.body_turned * body
     if prior_R is not None:
         c = (np.einsum("kij,ij->k", R, np.asarray(prior_R)) - 1.0) / 2.0
         ang = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
         cost = cost + 0.5 * (ang / weights.prior_sigma_deg) ** 2
     cost = np.where(upright, cost, np.inf)
+    return cost, {"hidden_seen": hidden_seen, "dropped": h.drop, "body": body, "seen": seen}
 
-    # Negative evidence: balls a hypothesis puts plainly in view that the frame shows absent. Only
-    # for hypotheses near the best so far (it only adds cost: leaving it off a far one can only
-    # lower the margin, never make a wrong pose win).
-    near = cost <= np.min(cost) + weights.evidence_window
+
+def _missing_balls(model: HelmetModel, h: _Fits, seen: NDArray, near: NDArray, weights: FitWeights,
+                   searched: Optional[SearchedArea], shell_centre: NDArray, shell_radius: float) -> tuple[NDArray, NDArray]:
+    """(K,) yellow and (K,) blue balls each `near` hypothesis puts plainly in view (outside the shell, facing the
+    camera) where this frame's search found none."""
+    R, t = h.R, h.t
+    K, M = len(R), len(model.points)
+    # Visibility of every model ball under each hypothesis: does the helmet hide it from the
+    # camera, and does its outward side face away?
+    clear, _ = ray_clearance(R, t, model.points, shell_centre=shell_centre, shell_radius=shell_radius)
+    cos_shell = outward_cos(R, t, model.points, centre=shell_centre)
     unseen = (clear > weights.visible_clearance) & (cos_shell > weights.visible_cos) & ~seen & near[:, None]
     centres = np.einsum("kij,mj->kmi", R, model.points) + t[:, None]  # (K, M, 3)
     missing = np.zeros((K, M), dtype=bool)
@@ -265,10 +298,12 @@ def fit_constellation(
             rows_m = np.nonzero(unseen[:, m])[0]
             if len(rows_m):
                 missing[rows_m, m] = searched.missing(model.colors[m], centres[rows_m, m])
-    visible_missed = missing[:, is_yellow].sum(1)
-    blue_missed = missing[:, ~is_yellow].sum(1)
+    return missing[:, is_yellow].sum(1), missing[:, ~is_yellow].sum(1)
 
-    cost = cost + weights.visible_missed * visible_missed + weights.blue_missed * blue_missed
+
+def _ranked_result(h: _Fits, cost: NDArray, terms: dict[str, NDArray], n_ranked: int) -> FitResult:
+    """The best hypotheses by cost, and the margin to the best one with a clearly different rotation."""
+    K = len(h.R)
     order = np.argsort(cost)
     b = int(order[0])
     if not np.isfinite(cost[b]):
@@ -277,15 +312,13 @@ def fit_constellation(
     for j in order[1:]:
         if not np.isfinite(cost[j]):
             break
-        if rotation_angle(R[j], R[b]) > np.radians(30.0):
+        if rotation_angle(h.R[j], h.R[b]) > np.radians(30.0):
             margin = float(cost[j] - cost[b])
             break
+
     def hyp(j: int) -> Hypothesis:
-        return Hypothesis(
-            R=R[j], t=t[j], labels=labels[j], rms=float(rms[j]), cost=float(cost[j]),
-            terms={"visible_missed": float(visible_missed[j]), "blue_missed": float(blue_missed[j]),
-                   "hidden_seen": float(hidden_seen[j]), "dropped": float(drop[j]), "body": float(body[j])},
-        )
+        return Hypothesis(R=h.R[j], t=h.t[j], labels=h.labels[j], rms=float(h.rms[j]), cost=float(cost[j]),
+                          terms={k: float(v[j]) for k, v in terms.items()})
 
     ranked = [hyp(int(j)) for j in order[:n_ranked] if np.isfinite(cost[j])]
     return FitResult(ranked[0], margin, candidates=K, ranked=ranked)
