@@ -60,42 +60,14 @@ def decode_16z(data: bytes | np.ndarray, embedded_table: bool = False) -> np.nda
     Only the walk over escape bytes is a Python loop; everything else is vectorised.
     """
     b = np.frombuffer(data, dtype=np.uint8) if not isinstance(data, np.ndarray) else data
-    table = None
-    pos = 0
-    if embedded_table:
-        if b.size < 2:
-            raise FrameError("16zT frame shorter than its table header")
-        n_tab = int(b[0]) | int(b[1]) << 8
-        if b.size < 2 + 2 * n_tab + 2:
-            raise FrameError(f"16zT frame too short for its {n_tab}-entry table")
-        table = b[2: 2 + 2 * n_tab].view("<u2") if (2 * n_tab) else np.zeros(0, np.uint16)
-        pos = 2 + 2 * n_tab
+    table, pos = _embedded_table(b) if embedded_table else (None, 0)
     if b.size < pos + 2:
         raise FrameError("16z frame too short")
     first = int(b[pos]) | int(b[pos + 1]) << 8
     s = b[pos + 2:].astype(np.int64)
     n = s.size
-    # token starts: every byte except the argument bytes after an escape
     lo, hi = s & 0x0F, s >> 4
-    escape = ((s < 0xE0) & (lo == 0x0F)) | (s == 0xFF)
-    esc_pos = np.flatnonzero(escape)
-    is_arg = np.zeros(n + 2, dtype=bool)
-    p, k, ne = 0, 0, esc_pos.size
-    while k < ne:
-        if esc_pos[k] < p:  # the escape was an argument byte of the previous one
-            k = int(np.searchsorted(esc_pos, p))
-            if k >= ne:
-                break
-        e = int(esc_pos[k])
-        if e + 1 >= n:
-            raise FrameError("16z frame ends inside an escape")
-        nb = 1 if s[e + 1] & 0x80 else 2
-        if nb == 2 and e + 2 >= n:
-            raise FrameError("16z frame ends inside an absolute value")
-        is_arg[e + 1: e + 1 + nb] = True
-        p = e + 1 + nb
-        k += 1
-    starts = np.flatnonzero(~is_arg[:n])
+    starts = np.flatnonzero(~_escape_arguments(s, lo)[:n])  # token starts: every byte but an escape's arguments
     c, clo, chi = s[starts], lo[starts], hi[starts]
     nxt = np.concatenate([s, [0, 0]])
     a1, a2 = nxt[starts + 1], nxt[starts + 2]
@@ -133,6 +105,42 @@ def decode_16z(data: bytes | np.ndarray, embedded_table: bool = False) -> np.nda
             raise FrameError(f"16zT index {int(values.max())} beyond its {table.size}-entry table")
         return table[values].astype(np.uint16)
     return values.astype(np.uint16)
+
+
+def _embedded_table(b: np.ndarray) -> tuple[np.ndarray, int]:
+    """16zT's value table (count u16, values u16) at the start of a frame, and where the stream after it starts."""
+    if b.size < 2:
+        raise FrameError("16zT frame shorter than its table header")
+    n_tab = int(b[0]) | int(b[1]) << 8
+    if b.size < 2 + 2 * n_tab + 2:
+        raise FrameError(f"16zT frame too short for its {n_tab}-entry table")
+    table = b[2: 2 + 2 * n_tab].view("<u2") if (2 * n_tab) else np.zeros(0, np.uint16)
+    return table, 2 + 2 * n_tab
+
+
+def _escape_arguments(s: np.ndarray, lo: np.ndarray) -> np.ndarray:
+    """(n + 2,) bool: the bytes of stream `s` that are arguments of an escape (one byte >= 0x80, else two), not
+    tokens. An escape's argument may itself look like an escape, so this walks the escapes in order (the only
+    Python loop of the decoder, over escapes only)."""
+    n = s.size
+    esc_pos = np.flatnonzero(((s < 0xE0) & (lo == 0x0F)) | (s == 0xFF))
+    is_arg = np.zeros(n + 2, dtype=bool)
+    p, k, ne = 0, 0, esc_pos.size
+    while k < ne:
+        if esc_pos[k] < p:  # the escape was an argument byte of the previous one
+            k = int(np.searchsorted(esc_pos, p))
+            if k >= ne:
+                break
+        e = int(esc_pos[k])
+        if e + 1 >= n:
+            raise FrameError("16z frame ends inside an escape")
+        nb = 1 if s[e + 1] & 0x80 else 2
+        if nb == 2 and e + 2 >= n:
+            raise FrameError("16z frame ends inside an absolute value")
+        is_arg[e + 1: e + 1 + nb] = True
+        p = e + 1 + nb
+        k += 1
+    return is_arg
 
 
 # --------------------------------------------------------------------------- container
