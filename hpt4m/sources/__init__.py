@@ -2,6 +2,8 @@
 
 URIs:
   openni2:            first OpenNI2 device;  openni2:URI  a given device (e.g. openni2:Dummy)
+  realsense:          first RealSense device;  realsense:SERIAL  a given one (pyrealsense2)
+  PATH.db3 / PATH.bag RealSense SDK recording (before ROS bags: the file holds /file_version)
   PATH.oni            OpenNI2 recording (read by HPT4M's own ONI reader; see sources/oni_file.py)
   PATH.bag / DIR      ROS1 bag / ROS2 bag folder (sqlite3 or MCAP)   [options: color_topic, depth_topic]
   DIR                 TUM RGB-D folder (rgb.txt, depth.txt), an HPT4M recording (meta.yaml), or
@@ -43,7 +45,7 @@ def _load_builtin() -> None:
     global _LOADED
     _LOADED = True
 
-    for mod in ("synthetic", "openni2", "rosbag", "tum", "recording", "image_folder"):
+    for mod in ("synthetic", "openni2", "realsense", "rosbag", "tum", "recording", "image_folder"):
         try:
             importlib.import_module(f"{__name__}.{mod}")
         except ModuleNotFoundError as e:
