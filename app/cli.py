@@ -17,6 +17,7 @@ VERBS = {
     "bench": "bench",
     "train-ooi": "train_ooi",
     "config": "config",
+    "classify": "classify",
 }
 
 

@@ -34,6 +34,8 @@ def add_arguments(p) -> None:
     p.add_argument("--input-size", type=int, default=192, help="network input side in pixels (default 192: ROI crops are "
                    "rarely bigger, and five crops classify well within 50 ms on two cores)")
     p.add_argument("--held-out", type=float, default=0.2, help="fraction of each class kept for the accuracy check (default 0.2)")
+    p.add_argument("--no-imagenet-prior", action="store_true",
+                   help="leave out the backbone's ImageNet head (by default it is kept and blended in as a prior)")
     p.add_argument("--debug-dir", default="/tmp/ooi_debug", help="where to save a contact sheet of training crops ('' = none)")
 
 
@@ -50,7 +52,7 @@ def run(args) -> int:
         out=resolve_model_path(args.out), data_dir=args.data, synthetic_per_class=synthetic, scene_per_class=scene,
         backdrops_dir=args.backdrops, epochs=args.epochs,
         seed=args.seed, input_size=args.input_size, held_out=args.held_out, debug_dir=args.debug_dir or None,
-        tune_blocks=args.tune_blocks, tune_epochs=args.tune_epochs,
+        tune_blocks=args.tune_blocks, tune_epochs=args.tune_epochs, imagenet_prior=not args.no_imagenet_prior,
     )
     acc = card["held_out_accuracy"]["overall"]
     print(f"held-out accuracy {acc if acc is None else f'{acc:.3f}'}, torch/onnx max diff {card['torch_onnx_max_abs_diff']:.1e}")

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ModelError
-from .classify import MASK_GREY, Classifier, resolve_model_path
+from .classify import MASK_GREY, Classifier, check_crop, resolve_model_path
 
 CARD_FORMAT = "hpt4m-ooi-card/1"
 DEFAULT_MODEL = "static/models/ooi.onnx"
@@ -174,8 +174,9 @@ class OnnxClassifier(Classifier):
         """The card's names and sizes must match the graph; say which file disagrees."""
         ins, outs = self.session.get_inputs(), self.session.get_outputs()
         where = f"{self.card_path} does not match {self.model_path}"
-        if len(ins) != 1 or len(outs) != 1:
-            raise ModelError(f"{self.model_path}: expected one input and one output, got {len(ins)} and {len(outs)}")
+        # one output, or the ImageNet prior's three (scores, trained, imagenet; see imagenet_prior.py)
+        if len(ins) != 1 or len(outs) not in (1, 3):
+            raise ModelError(f"{self.model_path}: expected one input and one (or three) outputs, got {len(ins)} and {len(outs)}")
         if ins[0].name != self.card.input_name or outs[0].name != self.card.output_name:
             raise ModelError(
                 f"{where}: the card names input/output {self.card.input_name!r}/{self.card.output_name!r}, "
@@ -199,3 +200,16 @@ class OnnxClassifier(Classifier):
         x = preprocess(crops, self.card)
         (p,) = self.session.run([self.card.output_name], {self.card.input_name: x})
         return np.asarray(p, np.float64)
+
+    @property
+    def has_imagenet_prior(self) -> bool:
+        """The graph carries the backbone's ImageNet head (outputs `trained` and `imagenet`)."""
+        return [o.name for o in self.session.get_outputs()][1:] == ["trained", "imagenet"]
+
+    def explain(self, crops: list[NDArray[np.uint8]]) -> dict[str, NDArray[np.float64]]:
+        """Every output for checked (H, W, 3) uint8 crops: {"scores": (N, C)} and, with the ImageNet prior,
+        "trained" (N, C) (the trained head alone) and "imagenet" (N, 1000)."""
+        x = preprocess([check_crop(c, where=f"crop {i}") for i, c in enumerate(crops)], self.card)
+        names = [o.name for o in self.session.get_outputs()]
+        outs = self.session.run(names, {self.card.input_name: x})
+        return {("scores" if n == self.card.output_name else n): np.asarray(v, np.float64) for n, v in zip(names, outs)}

@@ -215,6 +215,7 @@ def train_ooi(
     check_crops: int = 8,
     tune_blocks: int = 0,
     tune_epochs: int = 12,
+    imagenet_prior: bool = True,
     log: Callable[[str], None] = print,
 ) -> dict:
     """Train, export and check the model; write `out` (.onnx) and its card (.yaml). Returns the card as a dict.
@@ -226,6 +227,8 @@ def train_ooi(
     tune_blocks: also fine-tune the backbone's last tune_blocks MBConv blocks and its head conv (0 = frozen
     backbone, linear head only, `epochs` epochs); the frozen trunk's output is still computed once per crop,
     and the tuned layers train for `tune_epochs` epochs on it.
+    imagenet_prior: keep the backbone's ImageNet head in the graph and blend it in (imagenet_prior.py) when some
+    class has an ImageNet counterpart; the card then also gives the held-out accuracy with the blend.
     """
     torch, _, _ = _import_torch()
     torch.set_num_threads(2)
@@ -323,8 +326,25 @@ def train_ooi(
     save_card(card, tmp_card)
     os.replace(tmp_out, out)
     os.replace(tmp_card, card_path_for(out))
+    if imagenet_prior:
+        _add_prior(out, card, test, log)
     log(f"wrote {out} and {card_path_for(out)} in {card.extra['training']['seconds']} s")
     return card.to_dict()
+
+
+def _add_prior(out: Path, card: ModelCard, test: LabelledCrops, log: Callable[[str], None]) -> None:
+    """Graft the ImageNet head onto the written model; score the held-out crops again with the blend."""
+    from .imagenet_prior import apply_prior
+
+    section = apply_prior(out)
+    if not section:
+        log("ImageNet prior: no class has an ImageNet counterpart; none added")
+        return
+    section["held_out_accuracy"] = held_out_accuracy(make_session(out, threads=2), test, card)
+    card.extra["imagenet_prior"] = section
+    save_card(card, card_path_for(out))
+    log(f"ImageNet prior added for {', '.join(section['class_map'])}; held-out accuracy with it "
+        f"{section['held_out_accuracy']['overall']}")
 
 
 def held_out_accuracy(session, test: LabelledCrops, card: ModelCard, *, batch: int = 32) -> dict:
