@@ -34,6 +34,7 @@ log = logging.getLogger(__name__)
 INSTALL_HINT = "pip install pyrealsense2==2.59.1.11053 (or pip install -e '.[realsense]')"
 _SOFTWARE: dict[str, "SoftwareCamera"] = {}  # software devices of this process, by serial (see SoftwareCamera)
 MAX_UNPAIRED = 30  # framesets without both streams passed over before a live source gives up
+POLL_MS = 50  # how often a playback's end is checked while waiting for a frame
 SYNC_QUEUE = 10  # framesets the syncer holds for a slow reader (a third of a second at 30 fps) before it drops
 
 
@@ -203,18 +204,26 @@ class _RealSenseBase(FrameSource):
             raise SourceError(f"{self.uri}: the device has no {missing} stream; HPT4M needs depth and colour")
         return picked[rs.stream.depth], picked[rs.stream.color]
 
-    def _wait(self):
-        """The next new depth + colour pair from the syncer (see _pair), or None after timeout s of silence."""
-        for _ in range(MAX_UNPAIRED):
+    def _wait(self, playback=None):
+        """The next new depth + colour pair from the syncer (see _pair), or None after timeout s of silence;
+        with a playback, None as soon as it has stopped at the end of the file and the syncer is empty."""
+        import time
+
+        unpaired, deadline = 0, time.monotonic() + self._timeout_ms / 1000
+        while unpaired < MAX_UNPAIRED:
             try:
-                ok, frames = self._sync.try_wait_for_frames(self._timeout_ms)
+                ok, frames = self._sync.try_wait_for_frames(POLL_MS if playback is not None else self._timeout_ms)
             except RuntimeError as e:
                 raise SourceError(f"{self.uri}: the RealSense stream stopped ({e})") from None
             if not ok:
-                return None
+                ended = playback is None or playback.current_status() == self._rs.playback_status.stopped
+                if ended or time.monotonic() > deadline:
+                    return None
+                continue
             pair = self._pair(frames)
             if pair is not None:
                 return pair
+            unpaired += 1
         raise SourceError(f"{self.uri}: {MAX_UNPAIRED} framesets in a row lacked depth or colour; is a stream stalled?")
 
     def _close_streams(self) -> None:
@@ -291,7 +300,7 @@ class RealSenseRecording(_RealSenseBase):
         self._path, self._timeout_ms = path, int(timeout * 1000)
         self._start()
         n = 0  # one pass to count the frames (the SDK knows the duration, not the frame count)
-        while self._wait() is not None:
+        while self._wait(self._playback) is not None:
             n += 1
         if n == 0:
             self.close()
@@ -318,7 +327,7 @@ class RealSenseRecording(_RealSenseBase):
 
     def _read(self) -> Optional[Frame]:
         while self._sensors and self._pos < (self.frame_count or 0):
-            pair = self._wait()
+            pair = self._wait(self._playback)
             if pair is None:
                 break
             self._index = self._pos
@@ -335,7 +344,7 @@ class RealSenseRecording(_RealSenseBase):
         if index < self._pos:
             self._rewind()
         while self._pos < index:
-            if self._wait() is None:
+            if self._wait(self._playback) is None:
                 raise SourceError(f"{self.uri}: playback ended before frame {index}")
             self._pos += 1
 
