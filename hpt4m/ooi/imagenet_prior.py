@@ -28,7 +28,9 @@ from numpy.typing import NDArray
 from ..errors import ModelError
 
 # Our classes -> the ImageNet-1k classes (index, name) that are the same kind of object. Only classes a model has
-# are used; a model with none of these classes gets no prior.
+# are used; a model with none of these classes gets no prior. Left out on purpose: "ping-pong ball" (white or
+# orange, never our red ball; ImageNet calls the simulator's orange-white cup one) and "pill bottle" (ImageNet's
+# name for that cup too).
 IMAGENET_MAP: dict[str, list[tuple[int, str]]] = {
     "drill": [(740, "power drill")],
     "screwdriver": [(784, "screwdriver")],
@@ -36,9 +38,8 @@ IMAGENET_MAP: dict[str, list[tuple[int, str]]] = {
     "green_cup": [(504, "coffee mug"), (968, "tea cup"), (647, "measuring cup")],
     "orange_white_cup": [(504, "coffee mug"), (968, "tea cup"), (647, "measuring cup")],
     "green_bottle": [(898, "water bottle"), (737, "soda bottle"), (440, "beer bottle"), (907, "wine bottle"),
-                     (899, "water jug"), (720, "pill bottle")],
-    "red_ball": [(722, "ping-pong ball"), (852, "tennis ball"), (574, "golf ball"), (522, "croquet ball"),
-                 (429, "baseball")],
+                     (899, "water jug")],
+    "red_ball": [(852, "tennis ball"), (574, "golf ball"), (522, "croquet ball"), (429, "baseball")],
 }
 PRIOR_WEIGHT = 1.0  # w above: how far ImageNet evidence on a mapped class moves the scores
 IMAGENET_NAMES_FILE = Path(__file__).resolve().parents[2] / "static" / "models" / "imagenet_classes.txt"

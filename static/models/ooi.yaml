@@ -135,9 +135,7 @@ imagenet_prior:
     - beer bottle
     - wine bottle
     - water jug
-    - pill bottle
     red_ball:
-    - ping-pong ball
     - tennis ball
     - golf ball
     - croquet ball
@@ -163,9 +161,7 @@ imagenet_prior:
     - 440
     - 907
     - 899
-    - 720
     red_ball:
-    - 722
     - 852
     - 574
     - 522
