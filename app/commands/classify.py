@@ -69,10 +69,11 @@ def run(args) -> int:
 
     from .common import config_from_args
 
+    cfg = config_from_args(args)  # a bad --config fails here, as for every verb
     box = parse_box(args.box) if args.box else None
     if args.top < 1:
         raise ConfigError(f"--top {args.top}: must be at least 1")
-    model = Path(args.model) if args.model else resolve_model_path(config_from_args(args).ooi.model)
+    model = Path(args.model) if args.model else resolve_model_path(cfg.ooi.model)
     clf = OnnxClassifier(model)
     imagenet = None
     if clf.has_imagenet_prior:

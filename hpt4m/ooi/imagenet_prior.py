@@ -133,7 +133,7 @@ def add_imagenet_prior(model_path: Union[str, Path], card, *, out_path: Optional
     import onnx
     from onnx import compose
 
-    from .train import _import_torch, pretrained_backbone
+    from .training.train import _import_torch, pretrained_backbone
 
     m = map_matrix(card.classes, mapping)
     if not m.any():

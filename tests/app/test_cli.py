@@ -19,6 +19,7 @@ VERB_ARGS = {
     "bench": ["synthetic:two-balls", "--frames", "1"],
     "train-ooi": ["--out", "{tmp}/m.onnx"],
     "config": [],
+    "classify": ["{tmp}/photo.jpg"],
 }
 
 

@@ -334,7 +334,7 @@ def train_ooi(
 
 def _add_prior(out: Path, card: ModelCard, test: LabelledCrops, log: Callable[[str], None]) -> None:
     """Graft the ImageNet head onto the written model; score the held-out crops again with the blend."""
-    from .imagenet_prior import apply_prior
+    from ..imagenet_prior import apply_prior
 
     section = apply_prior(out)
     if not section:

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 
 from app.cli import main
 from hpt4m.config import STATIC_DIR
 
-REAL = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "real"
+from ..paths import REAL
+
 DESK = REAL / "slambook2_kinect_rgbd" / "ch7_tum_pair" / "1.png"  # TUM fr1 desk: a white mug by the phone
 BOTTLES = REAL / "open3d_redwood_rgbd" / "other_formats" / "TUM_color.png"  # lab desk with plastic bottles
 MUG_BOX = "436,282,496,360"
