@@ -8,7 +8,7 @@ from hpt4m.config import Config, load_config
 
 
 def add_source_arguments(p: argparse.ArgumentParser, *, required: bool = True) -> None:
-    p.add_argument("source", nargs=None if required else "?", help="source URI or path (synthetic:NAME, openni2:, file.oni, bag, folder)")
+    p.add_argument("source", nargs=None if required else "?", help="source URI or path (synthetic:NAME, openni2:, realsense:, file.oni, RealSense .db3/.bag, ROS bag, folder)")
     p.add_argument("--color-topic", help="ROS bags: colour image topic (default: auto-detect)")
     p.add_argument("--depth-topic", help="ROS bags: depth image topic (default: auto-detect)")
     p.add_argument("--realtime", action="store_true", help="pace file playback to its recorded timestamps")

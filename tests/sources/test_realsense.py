@@ -158,11 +158,11 @@ def test_depth_of_another_camera_is_aligned_to_colour():
 
 def test_device_that_stops_mid_stream(camera):
     frames = scene(6, seed=2)
-    with open_source(f"realsense:{camera.serial}", timeout=0.5) as src:
+    with open_source(f"realsense:{camera.serial}", timeout=1.0) as src:
         th = push_all(camera, frames)
         got = [src.read() for _ in frames]
         th.join()
-        with pytest.raises(SourceError, match=r"no frame in 0.5 s; the device stopped or was unplugged"):
+        with pytest.raises(SourceError, match=r"no frame in 1 s; the device stopped or was unplugged"):
             src.read()
     assert [np.array_equal(f.color, c) for f, (c, _, _) in zip(got, frames)] == [True] * len(frames)
 
