@@ -24,7 +24,8 @@ def test_folder_mixed_with_synthetic(tmp_path):
             cv2.imwrite(str(tmp_path / "photos" / cls / f"{i}.png"), img)
     out = tmp_path / "m.onnx"
     card = train_ooi(out=out, data_dir=tmp_path / "photos", synthetic_per_class=1, epochs=2, seed=0,
-                     input_size=96, held_out=0.34, photo_views=2, check_crops=2, log=lambda s: None)
+                     input_size=96, held_out=0.34, photo_views=2, check_crops=2, imagenet_prior=False, log=lambda s: None)
+    assert "imagenet_prior" not in card and not OnnxClassifier(out).has_imagenet_prior
     assert card["classes"][-2:] == ["blue_box", "yellow_duck"] and len(card["classes"]) == 10
     assert card["training"]["data"]["folder"]["images"] == {"blue_box": 3, "yellow_duck": 3}
     assert card["training"]["classes_train"]["blue_box"] == 2 * 2  # two photos, two views each
@@ -66,8 +67,12 @@ def test_scene_crops_and_fine_tuned_blocks(tmp_path):
     assert sum(card["training"]["classes_train"].values()) + sum(card["training"]["classes_held_out"].values()) == 8 * 3
     assert set(card["held_out_accuracy"]["per_source"]) == {"object", "scene"}
     assert card["torch_onnx_max_abs_diff"] <= 1e-4
-    scores = OnnxClassifier(out).classify(np.zeros((30, 30, 3), np.uint8))
+    clf = OnnxClassifier(out)
+    scores = clf.classify(np.zeros((30, 30, 3), np.uint8))
     assert len(scores) == 8 and abs(sum(scores.values()) - 1.0) < 1e-4
+    # the ImageNet prior is grafted on by default, on the pretrained (not the fine-tuned) last block
+    assert clf.has_imagenet_prior and card["imagenet_prior"]["class_map"]["drill"] == ["power drill"]
+    assert card["imagenet_prior"]["held_out_accuracy"]["n"] == sum(card["training"]["classes_held_out"].values())
 
 
 @pytest.mark.parametrize("args, match", [
