@@ -240,70 +240,47 @@ def train_ooi(
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
 
-    data, source = gather_data(data_dir, synthetic_per_class, seed=seed, backdrops_dir=backdrops_dir,
-                                    scene_per_class=scene_per_class, log=log)
-    log(f"data: {len(data)} crops, {data.counts()}")
-    if debug_dir is not None:
-        log(f"contact sheet: {contact_sheet(data, Path(debug_dir) / 'train_contact_sheet.png')}")
-    tr, te = stratified_split(data.labels, held_out, seed=seed)
-    train, test = data.subset(tr), data.subset(te)
-    is_photo = source[tr] == "photo"
-    if photo_views > 1 and is_photo.any():  # more views of the (few) user photos; renders are random already
-        rng = np.random.default_rng(seed + 1)
-        idx = np.repeat(np.flatnonzero(is_photo), photo_views - 1)
-        train = LabelledCrops(train.images + [augment_photo(train.images[i], rng) for i in idx],
-                              np.concatenate([train.labels, train.labels[idx]]), train.classes, train.description)
-
+    data, source, train, test, te = _prepare_data(data_dir, synthetic_per_class, scene_per_class, backdrops_dir,
+                                                  held_out, photo_views, debug_dir, seed, log)
     card = ModelCard(classes=list(data.classes), input_width=input_size, input_height=input_size, mean=MEAN_RGB, std=STD_RGB)
     Trunk, Top, FullModel = _modules(torch)
     backbone = pretrained_backbone(input_size)
     trunk, top = Trunk(backbone, tune_blocks), Top(backbone, tune_blocks)
-    with tempfile.TemporaryDirectory(prefix="hpt4m_ooi_") as tmp:
-        feat_path = Path(tmp) / "features.onnx"
-        export_onnx(trunk, feat_path, input_size, output_name="features")
-        sess = make_session(feat_path, threads=2)
-        t0 = time.perf_counter()
-        feats = onnx_features(sess, train.images, card)
-        log(f"features: {len(train)} training crops in {time.perf_counter() - t0:.1f} s")
-        del sess
-    t0 = time.perf_counter()
-    if tune_blocks == 0:
-        torch.set_num_threads(1)  # tiny matmuls: one thread is faster than two fighting over shared cores
-        head, last_loss = train_head(feats, train.labels, len(card.classes), epochs=epochs, seed=seed)
-        torch.set_num_threads(2)
-        n_epochs = epochs
-    else:
-        head, last_loss = train_head(feats, train.labels, len(card.classes), epochs=tune_epochs, seed=seed, top=top, batch=64,
-                                     log=log)
-        n_epochs = tune_epochs
-    log(f"head{f' + last {tune_blocks} block(s)' if tune_blocks else ''}: {n_epochs} epochs in "
-        f"{time.perf_counter() - t0:.1f} s, last loss {last_loss:.3f}")
-
+    head, n_epochs = _fit_head(torch, trunk, top, train, card, tune_blocks, epochs, tune_epochs, seed, log)
     model = FullModel(trunk, top, head).eval()
     tmp_out = out.with_name(out.name + ".tmp")
     export_onnx(model, tmp_out, input_size, output_name=card.output_name)
     sess = make_session(tmp_out, threads=2)
 
-    # the exported graph and PyTorch must give the same scores on real crops
-    check = (test if len(test) else train).images[:check_crops]
-    x = preprocess(check, card)
-    with torch.inference_mode():
-        p_torch = model(torch.from_numpy(x)).numpy()
-    p_onnx = sess.run(None, {card.input_name: x})[0]
-    diff = float(np.abs(p_torch - p_onnx).max())
-    log(f"torch vs onnxruntime: max |dp| = {diff:.2e} over {len(check)} crops")
+    diff = _torch_onnx_diff(torch, model, sess, (test if len(test) else train).images[:check_crops], card, log)
     if diff > MAX_TORCH_ONNX_DIFF:
         tmp_out.unlink(missing_ok=True)
         raise ModelError(f"{out}: exported model disagrees with PyTorch by {diff:.2e} (> {MAX_TORCH_ONNX_DIFF}); not written")
-
     accuracy = held_out_accuracy(sess, test, card)
     accuracy["per_source"] = {  # the scene crops are the ones that look like runtime ROI crops
         str(src): held_out_accuracy(sess, test.subset(np.flatnonzero(source[te] == src)), card)["overall"]
         for src in dict.fromkeys(source[te])}
     log(f"held-out accuracy (onnx): {accuracy['overall']:.3f} over {len(test)} crops; per class {accuracy['per_class']}")
+    card.extra = _card_extra(torch, out, data, train, test, accuracy, diff, tune_blocks=tune_blocks,
+                             input_size=input_size, held_out=held_out, n_epochs=n_epochs, seed=seed,
+                             photo_views=photo_views, t_start=t_start, cpu_start=cpu_start)
+    tmp_card = card_path_for(out).with_name(card_path_for(out).name + ".tmp")
+    save_card(card, tmp_card)
+    os.replace(tmp_out, out)
+    os.replace(tmp_card, card_path_for(out))
+    if imagenet_prior:
+        _add_prior(out, card, test, log)
+    log(f"wrote {out} and {card_path_for(out)} in {card.extra['training']['seconds']} s")
+    return card.to_dict()
+
+
+def _card_extra(torch, out: Path, data, train: LabelledCrops, test: LabelledCrops, accuracy: dict, diff: float, *,
+                tune_blocks: int, input_size: int, held_out: float, n_epochs: int, seed: int, photo_views: int,
+                t_start: float, cpu_start: float) -> dict:
+    """The card's provenance: backbone, training data and settings, held-out accuracy, the export check."""
     import onnx
 
-    card.extra = {
+    return {
         "model": out.name,
         "created": datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat(),
         "backbone": {
@@ -322,14 +299,64 @@ def train_ooi(
         "held_out_accuracy": accuracy,
         "torch_onnx_max_abs_diff": diff,
     }
-    tmp_card = card_path_for(out).with_name(card_path_for(out).name + ".tmp")
-    save_card(card, tmp_card)
-    os.replace(tmp_out, out)
-    os.replace(tmp_card, card_path_for(out))
-    if imagenet_prior:
-        _add_prior(out, card, test, log)
-    log(f"wrote {out} and {card_path_for(out)} in {card.extra['training']['seconds']} s")
-    return card.to_dict()
+
+
+def _prepare_data(data_dir, synthetic_per_class: int, scene_per_class: int, backdrops_dir, held_out: float,
+                  photo_views: int, debug_dir, seed: int, log: Callable[[str], None]):
+    """(all crops, the source of each, training crops, held-out crops, held-out indices): gathered, split per
+    class, and the (few) user photos given photo_views - 1 augmented copies each (renders are random already)."""
+    data, source = gather_data(data_dir, synthetic_per_class, seed=seed, backdrops_dir=backdrops_dir,
+                               scene_per_class=scene_per_class, log=log)
+    log(f"data: {len(data)} crops, {data.counts()}")
+    if debug_dir is not None:
+        log(f"contact sheet: {contact_sheet(data, Path(debug_dir) / 'train_contact_sheet.png')}")
+    tr, te = stratified_split(data.labels, held_out, seed=seed)
+    train, test = data.subset(tr), data.subset(te)
+    is_photo = source[tr] == "photo"
+    if photo_views > 1 and is_photo.any():
+        rng = np.random.default_rng(seed + 1)
+        idx = np.repeat(np.flatnonzero(is_photo), photo_views - 1)
+        train = LabelledCrops(train.images + [augment_photo(train.images[i], rng) for i in idx],
+                              np.concatenate([train.labels, train.labels[idx]]), train.classes, train.description)
+    return data, source, train, test, te
+
+
+def _fit_head(torch, trunk, top, train: LabelledCrops, card: ModelCard, tune_blocks: int, epochs: int, tune_epochs: int,
+              seed: int, log: Callable[[str], None]):
+    """(trained head, epochs run): the frozen trunk's features computed once per crop (in onnxruntime), then the
+    linear head alone (tune_blocks 0) or with the last blocks on top of those features."""
+    with tempfile.TemporaryDirectory(prefix="hpt4m_ooi_") as tmp:
+        feat_path = Path(tmp) / "features.onnx"
+        export_onnx(trunk, feat_path, card.input_width, output_name="features")
+        sess = make_session(feat_path, threads=2)
+        t0 = time.perf_counter()
+        feats = onnx_features(sess, train.images, card)
+        log(f"features: {len(train)} training crops in {time.perf_counter() - t0:.1f} s")
+        del sess
+    t0 = time.perf_counter()
+    if tune_blocks == 0:
+        torch.set_num_threads(1)  # tiny matmuls: one thread is faster than two fighting over shared cores
+        head, last_loss = train_head(feats, train.labels, len(card.classes), epochs=epochs, seed=seed)
+        torch.set_num_threads(2)
+        n_epochs = epochs
+    else:
+        head, last_loss = train_head(feats, train.labels, len(card.classes), epochs=tune_epochs, seed=seed, top=top, batch=64,
+                                     log=log)
+        n_epochs = tune_epochs
+    log(f"head{f' + last {tune_blocks} block(s)' if tune_blocks else ''}: {n_epochs} epochs in "
+        f"{time.perf_counter() - t0:.1f} s, last loss {last_loss:.3f}")
+    return head, n_epochs
+
+
+def _torch_onnx_diff(torch, model, sess, images: list, card: ModelCard, log: Callable[[str], None]) -> float:
+    """Largest score difference between PyTorch and the exported graph on real crops (they must agree)."""
+    x = preprocess(images, card)
+    with torch.inference_mode():
+        p_torch = model(torch.from_numpy(x)).numpy()
+    p_onnx = sess.run(None, {card.input_name: x})[0]
+    diff = float(np.abs(p_torch - p_onnx).max())
+    log(f"torch vs onnxruntime: max |dp| = {diff:.2e} over {len(images)} crops")
+    return diff
 
 
 def _add_prior(out: Path, card: ModelCard, test: LabelledCrops, log: Callable[[str], None]) -> None:
