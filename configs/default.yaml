@@ -6,8 +6,8 @@ camera:  # The observing agent's RGB-D camera.
   depth_max: 4.5  # Farthest valid depth; farther returns are dropped. (m) [0.1..20.0]
   T_world_camera: null  # Camera pose in the map's world frame as 16 numbers (row-major 4x4); null = identity unless the source gives a pose per frame.
 
-tracker:  # Head pose tracking (helmet balls, or ArUco markers).
-  kind: helmet  # Which tracker runs. [helmet | aruco]
+tracker:  # Head pose tracking (helmet balls, ArUco markers, or the face).
+  kind: helmet  # Which tracker runs. [helmet | aruco | face]
   ball_radius: 0.0335  # Marker ball radius (a tennis ball). (m) [0.005..0.2]
   balls: [{color: yellow, name: front, position: [0.165, 0.0, 0.04]}, {color: yellow, name: left, position: [0.0, 0.165, 0.04]}, {color: yellow, name: back, position: [-0.165, 0.0, 0.04]}, {color: yellow, name: right, position: [0.0, -0.165, 0.04]}, {color: yellow, name: crown, position: [0.0, 0.0, 0.215]}, {color: blue, name: face, position: [0.125, 0.0, 0.16]}]  # Helmet model: the marker balls in the head frame.
   search_downscale: 4  # Downscale factor of the image for the orange helmet search. [1..16]
@@ -39,6 +39,39 @@ tracker:  # Head pose tracking (helmet balls, or ArUco markers).
   aruco_dictionary: DICT_4X4_50  # cv2.aruco predefined dictionary of the markers.
   aruco_marker_length: 0.06  # Side of one ArUco marker's black square. (m) [0.005..1.0]
   aruco_markers: [{id: 0, position: [0.17, 0.0, 0.06], yaw_deg: 0.0}]  # ArUco markers on the helmet/glasses: id, centre [x, y, z] in the head frame, and the heading (about head z, 0 = facing forward) of the marker's outward normal.
+  face:  # Markerless head pose from the face (MediaPipe detector and 468 landmarks), lifted through depth; depth-only
+    detector: full  # Face detector on a cold start: full (full-range, faces to about 2 m) or short (short-range, faster, none beyond about 1.6 m). [full | short]
+    detector_min_score: 0.5  # Lowest face detection score. [0.01..1.0]
+    threads: 2  # LiteRT threads per model. [1..16]
+    roi_scale: 1.5  # Landmark crop side as a multiple of the face's extent (MediaPipe: 1.5). [1.0..3.0]
+    min_presence: 0.5  # Lowest landmark presence score; below it the face is lost and the detector runs (the score is ~1 on any face, so it does not grade the landmarks). [0.0..1.0]
+    max_face_yaw_deg: 70.0  # Beyond this yaw from the camera the landmarks are not trusted (past the landmark model's range) and depth alone carries the pose. (deg) [10.0..90.0]
+    lift_window: 5  # Side of the depth window whose median lifts a landmark. (px) [1..15]
+    lift_min_valid: 0.6  # Share of that window that must have a depth return (holes). [0.0..1.0]
+    lift_max_spread: 0.03  # Largest 20-80 percentile depth range in that window (edges). (m) [0.001..0.5]
+    visible_cos: 0.2  # Landmarks whose surface normal makes a cosine below this with the view ray are culled before the depth fit (the far nose wing at large yaw). [-1.0..1.0]
+    trim_rounds: 4  # Rounds of the trimmed Kabsch fit. [0..20]
+    trim_floor: 0.01  # A landmark is dropped when its residual exceeds max(this, the median). (m) [0.001..0.1]
+    min_depth_landmarks: 20  # Fewest lifted, visible landmarks for a depth fit. [4..468]
+    max_fit_rms: 0.012  # Largest RMS residual of the depth fit. (m) [0.001..0.1]
+    scale_frames: 10  # Depth fits that measure the subject's scale (canonical face -> this face) before it is held. [1..1000]
+    default_scale: 1.0  # Subject scale used before it is measured (and for colour-only poses). [0.5..2.0]
+    head_centre: [0.0, 0.024, -0.029]  # Head centre (the head frame's origin) in canonical face coordinates [x left, y up, z out of the face] at scale 1. (m)
+    flat_max: 0.006  # A face whose lifted landmarks lie within this RMS of a plane is a photo or a screen, not a head: no pose. (m) [0.0..0.1]
+    colour_only: true  # With no depth on the face (or depth not registered to colour), give the colour-only pose at colour_only_confidence instead of no pose.
+    colour_only_confidence: 0.3  # Confidence of a colour-only pose. [0.0..1.0]
+    depth_only: true  # Keep tracking from depth (ICP against the head model) when the face turns away.
+    depth_only_max_time: 30.0  # Longest run of depth-only frames before the tracker gives up. (s) [0.0..3600.0]
+    head_radius: 0.15  # Depth points within this distance of the head centre belong to the head. (m) [0.05..0.5]
+    model_voxel: 0.008  # Voxel of the head model built from depth. (m) [0.002..0.05]
+    model_max_points: 3000  # Most points kept in the head model. [100..100000]
+    model_every: 3  # Add the head's depth points to the model every this many face-tracked frames. [1..100]
+    icp_max_distance: 0.02  # ICP correspondence distance. (m) [0.002..0.2]
+    icp_iterations: 20  # ICP iterations per frame. [1..200]
+    icp_min_fitness: 0.6  # Share of the head's depth points the model must explain for a depth-only pose. [0.0..1.0]
+    icp_grow: true  # Grow the head model with depth-only fits (the back of the head is never seen while the face is tracked).
+    max_turn_rate_deg: 720.0  # Fastest plausible head rotation; a faster depth-only step is rejected. (deg/s) [10.0..5000.0]
+    lost_after: 0.5  # Time without a pose after which the previous one no longer guides the search. (s) [0.0..10.0]
 
 thermal:  # Temporal thermal map on a world-frame voxel grid.
   voxel_size: 0.03  # Edge of one heat voxel. (m) [0.005..0.5]

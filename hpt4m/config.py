@@ -75,11 +75,14 @@ DEFAULT_HELMET_BALLS = [
 ]
 
 
+from .tracking.face.config import FaceTrackerConfig  # noqa: E402  (needs param above; a light module)
+
+
 @dataclass
 class TrackerConfig:
-    """Head pose tracking (helmet balls, or ArUco markers)."""
+    """Head pose tracking (helmet balls, ArUco markers, or the face)."""
 
-    kind: str = param("helmet", "Which tracker runs.", choices=("helmet", "aruco"))
+    kind: str = param("helmet", "Which tracker runs.", choices=("helmet", "aruco", "face"))
     ball_radius: float = param(0.0335, "Marker ball radius (a tennis ball).", min=0.005, max=0.2, unit="m")
     balls: list[HelmetBall] = field(
         default_factory=lambda: [HelmetBall(**b) for b in DEFAULT_HELMET_BALLS],
@@ -123,6 +126,10 @@ class TrackerConfig:
         [{"id": 0, "position": [0.17, 0.0, 0.06], "yaw_deg": 0.0}],
         "ArUco markers on the helmet/glasses: id, centre [x, y, z] in the head frame, and the heading "
         "(about head z, 0 = facing forward) of the marker's outward normal.",
+    )
+    face: FaceTrackerConfig = field(
+        default_factory=FaceTrackerConfig,
+        metadata={"doc": "Face tracker (kind: face).", "min": None, "max": None, "choices": None, "unit": ""},
     )
 
 

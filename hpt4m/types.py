@@ -10,7 +10,7 @@ and the engine's FrameResult collects them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -200,3 +200,4 @@ class TrackResult:
     ball_labels: list[str] = field(default_factory=list)  # model ball name per row of balls_px ("" unlabelled)
     helmet_box: Optional[tuple[int, int, int, int]] = None  # (u0, v0, u1, v1) helmet ROI in pixels
     timings_ms: dict[str, float] = field(default_factory=dict)  # per pipeline step
+    detail: Any = None  # tracker-specific detail (the face tracker's FaceDetail: status_lines(), draw(image))

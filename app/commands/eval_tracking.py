@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
     p.add_argument("--plot", metavar="OUT.png", help="tracked vs true yaw over time (PNG)")
     p.add_argument("--frames", type=int, help="only the first N frames")
-    p.add_argument("--tracker", choices=("helmet", "aruco"), help="override config tracker.kind")
+    p.add_argument("--tracker", choices=("helmet", "aruco", "face"), help="override config tracker.kind")
     g = add_sensor_arguments(p)
     g.add_argument("--no-tracker-iris", action="store_true", help="switch off the tracker's adaptive colour ranges")
     g.add_argument("--no-filter", action="store_true", help="switch off the tracker's temporal filter")

@@ -11,9 +11,13 @@ helmet (the pipeline), aruco (the marker tracker), debug (overlay drawing).
 
 from __future__ import annotations
 
-from ..config import TrackerConfig
+from typing import TYPE_CHECKING
+
 from ..errors import ConfigError
 from .base import Tracker
+
+if TYPE_CHECKING:  # config imports tracking.face.config, so no runtime import of config here
+    from ..config import TrackerConfig
 
 __all__ = ["Tracker", "make_tracker"]
 
@@ -28,4 +32,10 @@ def make_tracker(cfg: TrackerConfig) -> Tracker:
         from .aruco import ArucoTracker
 
         return ArucoTracker(cfg)
-    raise ConfigError(f"tracker.kind: {cfg.kind!r} is not one of helmet, aruco")
+    if cfg.kind == "face":
+        from .face.tracker import FaceTracker
+        from .filter import PoseFilter
+
+        pose_filter = PoseFilter(min_cutoff=cfg.filter_min_cutoff, beta=cfg.filter_beta, d_cutoff=cfg.filter_d_cutoff) if cfg.filter else None
+        return FaceTracker(cfg.face, pose_filter)
+    raise ConfigError(f"tracker.kind: {cfg.kind!r} is not one of helmet, aruco, face")

@@ -1,0 +1,97 @@
+"""Depth-only continuation: a point model of the head, built in the head frame while the face is tracked, and ICP
+of the head's depth points against it from the previous pose.
+
+The camera sees the front and sides while the face is tracked; the back of the head joins the model through the
+depth-only fits themselves (icp_grow), so a full turn is covered as it happens.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+import open3d as o3d
+from numpy.typing import NDArray
+
+from ...geometry import invert_T, project_points, transform_points
+from ...types import Frame
+
+
+def head_points(frame: Frame, T_camera_head: NDArray, radius: float, max_points: int = 1500) -> NDArray[np.float64]:
+    """(N, 3) camera-frame depth points within `radius` of the head centre of T_camera_head (strided, at most max_points)."""
+    intr = frame.intrinsics
+    c = T_camera_head[:3, 3]
+    if c[2] <= radius:
+        return np.zeros((0, 3))
+    uv, _ = project_points(c[None], intr)
+    r_px = radius * intr.fx / (c[2] - radius)
+    h, w = frame.depth.shape
+    u0, u1 = int(max(0, uv[0, 0] - r_px)), int(min(w, uv[0, 0] + r_px + 1))
+    v0, v1 = int(max(0, uv[0, 1] - r_px)), int(min(h, uv[0, 1] + r_px + 1))
+    if u1 <= u0 or v1 <= v0:
+        return np.zeros((0, 3))
+    stride = max(1, int(np.sqrt((u1 - u0) * (v1 - v0) / (4 * max_points))))
+    d = frame.depth[v0:v1:stride, u0:u1:stride].astype(np.float64)
+    vv, uu = np.mgrid[v0:v1:stride, u0:u1:stride]
+    z = d.ravel()
+    ok = (z > 0) & np.isfinite(z)
+    z, uu, vv = z[ok], uu.ravel()[ok], vv.ravel()[ok]
+    p = np.stack([(uu - intr.cx) / intr.fx * z, (vv - intr.cy) / intr.fy * z, z], axis=1)
+    p = p[np.linalg.norm(p - c, axis=1) <= radius]
+    if len(p) > max_points:
+        p = p[np.linspace(0, len(p) - 1, max_points).astype(np.int64)]
+    return p
+
+
+@dataclass
+class IcpResult:
+    T_camera_head: NDArray[np.float64]
+    fitness: float  # share of the observed points with a model point within the correspondence distance
+    rmse: float  # metres, over those
+
+
+class HeadModel:
+    """Head-frame points of the head seen so far, voxel-downsampled, with normals for point-to-plane ICP."""
+
+    def __init__(self, voxel: float, max_points: int) -> None:
+        self.voxel, self.max_points = voxel, max_points
+        self.points = np.zeros((0, 3))
+        self._cloud: Optional[o3d.geometry.PointCloud] = None
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    def add(self, points_camera: NDArray, T_camera_head: NDArray) -> None:
+        """Add camera-frame points seen at pose T_camera_head; one point per voxel is kept (the older one)."""
+        if not len(points_camera):
+            return
+        p = np.concatenate([self.points, transform_points(invert_T(T_camera_head), points_camera)])
+        _, first = np.unique(np.floor(p / self.voxel).astype(np.int64), axis=0, return_index=True)
+        p = p[np.sort(first)]
+        if len(p) > self.max_points:
+            p = p[np.linspace(0, len(p) - 1, self.max_points).astype(np.int64)]
+        self.points = p
+        self._cloud = None
+
+    def cloud(self) -> o3d.geometry.PointCloud:
+        if self._cloud is None:
+            pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(self.points))
+            pc.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=3 * self.voxel, max_nn=20))
+            # head-frame normals point away from the head centre
+            n = np.asarray(pc.normals)
+            flip = (n * self.points).sum(1) < 0
+            n[flip] *= -1
+            pc.normals = o3d.utility.Vector3dVector(n)
+            self._cloud = pc
+        return self._cloud
+
+    def register(self, points_camera: NDArray, T_init: NDArray, max_distance: float, iterations: int) -> IcpResult:
+        """ICP (point-to-plane) of the observed head points to the model, starting from T_init (T_camera_head)."""
+        src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points_camera))
+        reg = o3d.pipelines.registration
+        r = reg.registration_icp(
+            src, self.cloud(), max_distance, invert_T(T_init), reg.TransformationEstimationPointToPlane(),
+            reg.ICPConvergenceCriteria(max_iteration=iterations),
+        )
+        return IcpResult(T_camera_head=invert_T(np.asarray(r.transformation)), fitness=float(r.fitness), rmse=float(r.inlier_rmse))

@@ -1,0 +1,236 @@
+"""The face tracker: landmarks tracked frame to frame (the detector only when the face is lost), lifted through
+depth and fitted to the canonical face; depth-only ICP on the head model when the face turns away; no pose, with
+the reason, when neither holds.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...geometry import project_points, rotation_angle
+from ...types import Frame, HeadPose, TrackResult
+from ..base import Tracker
+from ..filter import PoseFilter
+from .config import FaceTrackerConfig
+from .detail import STATE_DEPTH, STATE_FACE, STATE_LOST, FaceDetail
+from .detector import FaceBox, FaceDetector
+from .fit import colour_fit, depth_fit, facing_camera, flatness, head_pose
+from .headmodel import HeadModel, head_points
+from .landmarks import LandmarkModel, Landmarks, roi_from_detection, roi_from_landmarks
+from .lift import lift_landmarks
+from .models import canonical_face
+
+
+@dataclass
+class _FacePose:
+    T: Optional[NDArray[np.float64]] = None
+    confidence: float = 0.0
+    used: int = 0
+    reason: str = ""
+    note: str = ""
+    rms: Optional[float] = None
+
+
+class FaceTracker(Tracker):
+    """Markerless head pose (tracker.kind: face). `pose_filter`: the shared One-Euro filter, or None."""
+
+    def __init__(self, cfg: FaceTrackerConfig, pose_filter: Optional[PoseFilter] = None, *,
+                 depth_min: float = 0.2, depth_max: float = 8.0) -> None:
+        self.cfg = cfg
+        self.filter = pose_filter
+        self.depth_range = (depth_min, depth_max)
+        self.face = canonical_face()
+        self.detector = FaceDetector(cfg.detector, cfg.detector_min_score, cfg.threads)
+        self.crop_detector = FaceDetector("short", cfg.detector_min_score, cfg.threads)
+        self.landmarks = LandmarkModel(cfg.threads)
+        self.head_centre = np.asarray(cfg.head_centre, dtype=np.float64)
+        self.reset()
+
+    def reset(self) -> None:
+        if self.filter is not None:
+            self.filter.reset()
+        self.roi = None
+        self.last_T: Optional[NDArray[np.float64]] = None  # last accepted raw pose
+        self.last_ts: Optional[float] = None
+        self.scale_samples: list[float] = []
+        self.model = HeadModel(self.cfg.model_voxel, self.cfg.model_max_points)
+        self.depth_only_since: Optional[float] = None
+        self._face_frames = 0
+
+    @property
+    def scale(self) -> float:
+        """The subject's scale: the median of the depth fits so far (held after scale_frames), else the default."""
+        return float(np.median(self.scale_samples)) if self.scale_samples else self.cfg.default_scale
+
+    # ------------------------------------------------------------------ per frame
+    def update(self, frame: Frame) -> TrackResult:
+        t0 = time.perf_counter()
+        cfg, ts = self.cfg, frame.timestamp
+        if self.last_ts is None or ts - self.last_ts > cfg.lost_after or ts < self.last_ts:
+            self.last_T, self.roi, self.depth_only_since = None, None, None
+            self.model = HeadModel(cfg.model_voxel, cfg.model_max_points)
+        timings: dict[str, float] = {}
+        detail = FaceDetail()
+        lm, why = self._find_landmarks(frame, detail, timings)
+        face_reason = why
+        if lm is not None:
+            fp = self._face_pose(frame, lm, detail)
+            timings["fit"] = (time.perf_counter() - t0) * 1e3 - sum(timings.values())
+            if fp.T is not None:
+                self.roi = roi_from_landmarks(lm.uv, cfg.roi_scale)
+                self._grow_model(frame, fp.T)
+                detail.state, detail.note, detail.fit_rms_mm = STATE_FACE, fp.note or detail.note, fp.rms
+                return self._accept(fp.T, fp.confidence, fp.used, ts, detail, timings, t0)
+            self.roi = None  # the landmarks were not good enough: the detector restarts next frame
+            face_reason = fp.reason
+        if self.last_T is not None and cfg.depth_only and len(self.model) and frame.registered:
+            T, conf, why_depth = self._depth_only(frame)
+            timings["icp"] = (time.perf_counter() - t0) * 1e3 - sum(timings.values())
+            if T is not None:
+                detail.state, detail.note = STATE_DEPTH, f"depth-only ({face_reason})"
+                return self._accept(T, conf, 0, ts, detail, timings, t0, depth_only=True)
+            face_reason = f"{face_reason}; {why_depth}"
+        detail.state, detail.model_points = STATE_LOST, len(self.model)
+        timings["total"] = (time.perf_counter() - t0) * 1e3
+        return TrackResult(pose=None, reason=face_reason or "no face in view", timings_ms=timings, detail=detail)
+
+    def _accept(self, T: NDArray, conf: float, used: int, ts: float, detail: FaceDetail, timings: dict,
+                t0: float, depth_only: bool = False) -> TrackResult:
+        if not depth_only:
+            self.depth_only_since = None
+        elif self.depth_only_since is None:
+            self.depth_only_since = ts
+        if self.filter is not None and self.last_T is None:
+            self.filter.reset()
+        self.last_T, self.last_ts = T, ts
+        out = self.filter.update(T, ts) if self.filter is not None else T
+        detail.model_points = len(self.model)
+        timings["total"] = (time.perf_counter() - t0) * 1e3
+        return TrackResult(pose=HeadPose(T_camera_head=out, confidence=float(conf), balls_used=used, timestamp=ts),
+                           reason="", timings_ms=timings, detail=detail)
+
+    # ------------------------------------------------------------------ steps
+    def _find_landmarks(self, frame: Frame, detail: FaceDetail, timings: dict) -> tuple[Optional[Landmarks], str]:
+        """Landmarks from the tracked ROI; when there is none, or they fail, from a fresh detection."""
+        t0 = time.perf_counter()
+        cfg = self.cfg
+        if self.roi is not None:
+            lm = self.landmarks.run(frame.color, self.roi)
+            if lm.presence >= cfg.min_presence:
+                detail.landmarks_px, detail.box, detail.faces_found = lm.uv, self.roi.box, 1
+                timings["landmarks"] = (time.perf_counter() - t0) * 1e3
+                return lm, ""
+        faces = self._detect(frame)
+        timings["detector"] = (time.perf_counter() - t0) * 1e3
+        detail.faces_found = len(faces)
+        if not faces:
+            return None, "no face in view"
+        face, note = self._choose(frame, faces)
+        detail.note = note
+        t1 = time.perf_counter()
+        lm = self.landmarks.run(frame.color, roi_from_detection(face, cfg.roi_scale))
+        timings["landmarks"] = (time.perf_counter() - t1) * 1e3
+        detail.box = lm.roi.box
+        if lm.presence < cfg.min_presence:
+            return None, f"face found but its landmarks are not (presence {lm.presence:.2f})"
+        detail.landmarks_px = lm.uv
+        return lm, ""
+
+    def _detect(self, frame: Frame) -> list[FaceBox]:
+        """With a recent pose, the short-range detector on a crop round the head (cheap, and it sees far faces
+        large); otherwise the configured detector on the whole frame."""
+        if self.last_T is not None:
+            c = self.last_T[:3, 3]
+            uv, _ = project_points(c[None], frame.intrinsics)
+            half = int(0.25 * frame.intrinsics.fx / max(c[2], 0.1))
+            h, w = frame.depth.shape
+            u0, v0 = max(0, int(uv[0, 0]) - half), max(0, int(uv[0, 1]) - half)
+            u1, v1 = min(w, int(uv[0, 0]) + half), min(h, int(uv[0, 1]) + half)
+            if u1 - u0 > 16 and v1 - v0 > 16:
+                faces = self.crop_detector.detect(frame.color[v0:v1, u0:u1], offset=(u0, v0))
+                if faces:
+                    return faces
+        return self.detector.detect(frame.color)
+
+    def _choose(self, frame: Frame, faces: list[FaceBox]) -> tuple[FaceBox, str]:
+        """One face of several: nearest the previous pose when there is one, else nearest the camera."""
+        if len(faces) == 1:
+            return faces[0], ""
+        if self.last_T is not None:
+            uv, _ = project_points(self.last_T[:3, 3][None], frame.intrinsics)
+            k = int(np.argmin([np.linalg.norm(f.centre - uv[0]) for f in faces]))
+            return faces[k], f"{len(faces)} faces: took the one nearest the previous pose"
+        dist = []
+        for f in faces:
+            u, v = np.clip(f.centre.astype(int), 0, [frame.depth.shape[1] - 1, frame.depth.shape[0] - 1])
+            d = float(frame.depth[v, u]) if frame.registered else 0.0
+            dist.append(d if d > 0 else frame.intrinsics.fx * 0.16 / max(f.size, 1.0))  # from the face's size
+        k = int(np.argmin(dist))
+        return faces[k], f"{len(faces)} faces: took the one nearest the camera"
+
+    def _face_pose(self, frame: Frame, lm: Landmarks, detail: FaceDetail) -> _FacePose:
+        """Colour fit, then the trimmed depth fit on the visible lifted landmarks; colour-only without depth."""
+        cfg, face, intr = self.cfg, self.face, frame.intrinsics
+        lifted = None
+        if frame.registered:
+            lifted = lift_landmarks(lm.uv, frame.depth, intr, window=cfg.lift_window, depth_min=self.depth_range[0],
+                                    depth_max=self.depth_range[1], min_valid=cfg.lift_min_valid,
+                                    max_spread=cfg.lift_max_spread)
+        distance = float(np.median(lifted.points[lifted.ok, 2])) if lifted is not None and lifted.ok.sum() >= 3 else None
+        R_c, t_c, _ = colour_fit(lm.uv, lm.z, intr, face, self.scale, distance)
+        yaw_off = np.degrees(np.arccos(np.clip(R_c[:, 2] @ -t_c / np.linalg.norm(t_c), -1.0, 1.0)))
+        if yaw_off > cfg.max_face_yaw_deg:
+            return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range")
+        usable = facing_camera(R_c, t_c, face, self.scale, cfg.visible_cos)
+        if lifted is not None:
+            usable &= lifted.ok
+        if lifted is None or usable.sum() < cfg.min_depth_landmarks:
+            why = "depth not registered to colour" if lifted is None else "no depth on the face"
+            if not cfg.colour_only:
+                return _FacePose(reason=why)
+            T = head_pose(R_c, t_c, self.scale, self.head_centre)
+            return _FacePose(T=T, confidence=cfg.colour_only_confidence, used=len(face.basis_ids), note=f"{why}: colour-only pose")
+        pts = lifted.points
+        if flatness(pts[usable]) < cfg.flat_max:
+            return _FacePose(reason=f"flat face ({1e3 * flatness(pts[usable]):.1f} mm from a plane): a photo or a screen, not a head")
+        weights = 1.0 / (lifted.spread + 0.005)
+        fit = depth_fit(pts, usable, weights, face, self.scale, rounds=cfg.trim_rounds, floor=cfg.trim_floor,
+                        min_points=cfg.min_depth_landmarks)
+        if fit is None or fit.rms > cfg.max_fit_rms:
+            rms = "" if fit is None else f" (rms {1e3 * fit.rms:.1f} mm)"
+            return _FacePose(reason=f"the face's depth does not fit the face model{rms}")
+        if len(self.scale_samples) < cfg.scale_frames:
+            self.scale_samples.append(fit.scale)
+        n = int(fit.inliers.sum())
+        conf = float(np.clip(n / 150.0, 0.2, 1.0) * (1.0 - 0.5 * fit.rms / cfg.max_fit_rms))
+        return _FacePose(T=head_pose(fit.R, fit.t, self.scale, self.head_centre), confidence=conf, used=n, rms=1e3 * fit.rms)
+
+    def _grow_model(self, frame: Frame, T: NDArray) -> None:
+        self._face_frames += 1
+        if frame.registered and (self._face_frames - 1) % self.cfg.model_every == 0:
+            self.model.add(head_points(frame, T, self.cfg.head_radius), T)
+
+    def _depth_only(self, frame: Frame) -> tuple[Optional[NDArray], float, str]:
+        """ICP of the head's depth points to the head model from the previous pose."""
+        cfg, ts = self.cfg, frame.timestamp
+        assert self.last_T is not None and self.last_ts is not None
+        if self.depth_only_since is not None and ts - self.depth_only_since > cfg.depth_only_max_time:
+            return None, 0.0, f"depth-only for over {cfg.depth_only_max_time:.0f} s: waiting for the face"
+        pts = head_points(frame, self.last_T, cfg.head_radius)
+        if len(pts) < 50:
+            return None, 0.0, "too few depth points on the head for depth-only tracking"
+        r = self.model.register(pts, self.last_T, cfg.icp_max_distance, cfg.icp_iterations)
+        if r.fitness < cfg.icp_min_fitness:
+            return None, 0.0, f"the head model explains only {100 * r.fitness:.0f}% of the head's depth"
+        dt = max(ts - self.last_ts, 1e-3)
+        turn = np.degrees(rotation_angle(r.T_camera_head[:3, :3], self.last_T[:3, :3]))
+        if turn / dt > cfg.max_turn_rate_deg:
+            return None, 0.0, f"depth-only fit turned {turn:.0f}° in {1e3 * dt:.0f} ms: rejected"
+        if cfg.icp_grow:
+            self.model.add(pts, r.T_camera_head)
+        return r.T_camera_head, 0.5 * r.fitness, ""
