@@ -45,7 +45,8 @@ tracker:  # Head pose tracking (helmet balls, ArUco markers, or the face).
     threads: 2  # LiteRT threads per model. [1..16]
     roi_scale: 1.5  # Landmark crop side as a multiple of the face's extent (MediaPipe: 1.5). [1.0..3.0]
     min_presence: 0.5  # Lowest landmark presence score; below it the face is lost and the detector runs (the score is ~1 on any face, so it does not grade the landmarks). [0.0..1.0]
-    max_face_yaw_deg: 70.0  # Beyond this yaw from the camera the landmarks are not trusted (past the landmark model's range) and depth alone carries the pose. (deg) [10.0..90.0]
+    max_face_yaw_deg: 55.0  # Beyond this yaw of the face from the camera the landmarks are not trusted (past the landmark model's range) and depth alone carries the pose. (deg) [10.0..90.0]
+    refine_yaw_deg: 35.0  # A face turned further than this from the camera is refined by ICP against the head model (its landmarks under-estimate large turns). (deg) [0.0..90.0]
     lift_window: 5  # Side of the depth window whose median lifts a landmark. (px) [1..15]
     lift_min_valid: 0.6  # Share of that window that must have a depth return (holes). [0.0..1.0]
     lift_max_spread: 0.03  # Largest 20-80 percentile depth range in that window (edges). (m) [0.001..0.5]
@@ -57,17 +58,21 @@ tracker:  # Head pose tracking (helmet balls, ArUco markers, or the face).
     scale_frames: 10  # Depth fits that measure the subject's scale (canonical face -> this face) before it is held. [1..1000]
     default_scale: 1.0  # Subject scale used before it is measured (and for colour-only poses). [0.5..2.0]
     head_centre: [0.0, 0.024, -0.029]  # Head centre (the head frame's origin) in canonical face coordinates [x left, y up, z out of the face] at scale 1. (m)
-    flat_max: 0.006  # A face whose lifted landmarks lie within this RMS of a plane is a photo or a screen, not a head: no pose. (m) [0.0..0.1]
+    flat_ratio: 0.35  # A face whose lifted landmarks lie closer to a plane than this share of the relief the same landmarks have on the canonical face is a photo or a screen, not a head: no pose. [0.0..1.0]
     colour_only: true  # With no depth on the face (or depth not registered to colour), give the colour-only pose at colour_only_confidence instead of no pose.
     colour_only_confidence: 0.3  # Confidence of a colour-only pose. [0.0..1.0]
     depth_only: true  # Keep tracking from depth (ICP against the head model) when the face turns away.
     depth_only_max_time: 30.0  # Longest run of depth-only frames before the tracker gives up. (s) [0.0..3600.0]
     head_radius: 0.15  # Depth points within this distance of the head centre belong to the head. (m) [0.05..0.5]
+    body_cue: true  # The shoulders below the head join the depth model, so that the body's shape keeps front and back apart when the face is away (a head alone is nearly round about its vertical axis); assumes the head stays roughly in line with the body while the face is away.
+    body_reach: 0.3  # Body cue: shoulder points within this distance of the head's vertical axis. (m) [0.05..1.0]
+    body_drop: 0.4  # Body cue: shoulder points down to this far below the head centre. (m) [0.1..1.5]
     model_voxel: 0.008  # Voxel of the head model built from depth. (m) [0.002..0.05]
     model_max_points: 3000  # Most points kept in the head model. [100..100000]
     model_every: 3  # Add the head's depth points to the model every this many face-tracked frames. [1..100]
     icp_max_distance: 0.02  # ICP correspondence distance. (m) [0.002..0.2]
-    icp_iterations: 20  # ICP iterations per frame. [1..200]
+    icp_points: 800  # Most depth points of the head registered per frame. [50..100000]
+    icp_iterations: 15  # ICP iterations per frame. [1..200]
     icp_min_fitness: 0.6  # Share of the head's depth points the model must explain for a depth-only pose. [0.0..1.0]
     icp_grow: true  # Grow the head model with depth-only fits (the back of the head is never seen while the face is tracked).
     max_turn_rate_deg: 720.0  # Fastest plausible head rotation; a faster depth-only step is rejected. (deg/s) [10.0..5000.0]

@@ -4,7 +4,8 @@
 
 Writes frames, tracked_fraction (and of the frames with the helmet in view), yaw_error_deg / angular_error_deg {mean, std, p95},
 position_error_mm {mean, p95}, front_back_flips (frames over 90° off) and ms_per_frame
-{median, p95}. Yaw is the head's heading about the simulator world's up axis.
+{median, p95}, within_15deg_fraction / within_30deg_fraction, and for the face tracker tracked_from
+{face, depth_only, none} (shares of all frames). Yaw is the head's heading about the simulator world's up axis.
 """
 
 from __future__ import annotations
@@ -65,4 +66,9 @@ def run(args: argparse.Namespace) -> int:
         f"yaw error {y['mean']}° ± {y['std']}°, rotation error {a['mean']}° (p95 {a['p95']}°), "
         f"flips {metrics['front_back_flips']}, {metrics['ms_per_frame']['median']} ms/frame -> {out}"
     )
+    if "tracked_from" in metrics:
+        f = metrics["tracked_from"]
+        print(f"  tracked from the face {100 * f['face']:.1f}%, from depth only {100 * f['depth_only']:.1f}%, "
+              f"not at all {100 * f['none']:.1f}%; within 15° {100 * metrics['within_15deg_fraction']:.1f}%, "
+              f"within 30° {100 * metrics['within_30deg_fraction']:.1f}%")
     return 0

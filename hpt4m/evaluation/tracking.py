@@ -38,6 +38,7 @@ class TrackingRecord:
     balls_used: int = 0
     reason: str = ""
     helmet_visible: bool = True
+    state: str = ""  # the tracker's own state word when its detail has one (face tracker: face / depth-only / lost)
 
 
 @dataclass
@@ -53,6 +54,7 @@ class TrackingErrors:
     ms: NDArray[np.float64]  # (N,)
     reasons: list[str] = field(default_factory=list)
     helmet_visible: Optional[NDArray[np.bool_]] = None  # (N,) the simulator saw the helmet in the image
+    states: list[str] = field(default_factory=list)  # per frame, the tracker's state word ("" when it has none)
 
 
 def frame_errors(records: Iterable[TrackingRecord]) -> TrackingErrors:
@@ -70,7 +72,8 @@ def frame_errors(records: Iterable[TrackingRecord]) -> TrackingErrors:
         ye[i] = np.degrees(wrap_angle(np.radians(yk[i] - yt[i])))
         ae[i] = np.degrees(rotation_angle(r.T_tracked[:3, :3], r.T_true[:3, :3]))
         pe[i] = 1e3 * float(np.linalg.norm(r.T_tracked[:3, 3] - r.T_true[:3, 3]))
-    return TrackingErrors(t, yt, yk, ye, ae, pe, ms, [r.reason for r in recs], np.array([r.helmet_visible for r in recs], dtype=bool))
+    return TrackingErrors(t, yt, yk, ye, ae, pe, ms, [r.reason for r in recs], np.array([r.helmet_visible for r in recs], dtype=bool),
+                          [r.state for r in recs])
 
 
 def _stats(x: NDArray, *, keys=("mean", "std", "p95")) -> dict:
@@ -97,7 +100,7 @@ def summarize(err: TrackingErrors, *, good_deg: float = 5.0) -> dict:
         if not ok:
             key = r.split(" (")[0] if r else "?"
             reasons[key] = reasons.get(key, 0) + 1
-    return {
+    out = {
         "frames": int(n),
         "tracked_fraction": round(float(tracked.mean()) if n else 0.0, 4),
         "helmet_visible_frames": int(vis.sum()),
@@ -111,6 +114,16 @@ def summarize(err: TrackingErrors, *, good_deg: float = 5.0) -> dict:
         "ms_per_frame": _stats(err.ms, keys=("median", "p95")),
         "untracked_reasons": dict(sorted(reasons.items(), key=lambda kv: -kv[1])),
     }
+    err_or_inf = np.nan_to_num(err.angular_error_deg, nan=1e9)
+    for deg in (15, 30):
+        out[f"within_{deg}deg_fraction"] = round(float((err_or_inf <= deg).mean()) if n else 0.0, 4)
+    if any(err.states):  # the face tracker: how the tracked frames were tracked
+        out["tracked_from"] = {
+            "face": round(float(np.mean([s == "face" for s in err.states])), 4),
+            "depth_only": round(float(np.mean([s == "depth-only" for s in err.states])), 4),
+            "none": round(float((~tracked).mean()), 4),
+        }
+    return out
 
 
 def run_tracker(source, tracker, *, frames: Optional[int] = None) -> list[TrackingRecord]:
@@ -135,7 +148,7 @@ def run_tracker(source, tracker, *, frames: Optional[int] = None) -> list[Tracki
             T_true=np.asarray(truth.T_camera_head, dtype=np.float64),
             T_tracked=None if res.pose is None else res.pose.T_camera_head.copy(), ms=ms,
             balls_used=res.pose.balls_used if res.pose is not None else 0, reason=res.reason,
-            helmet_visible=bool(truth.helmet_visible),
+            helmet_visible=bool(truth.helmet_visible), state=getattr(res.detail, "state", ""),
         ))
     return recs
 

@@ -19,8 +19,10 @@ class FaceTrackerConfig:
     roi_scale: float = param(1.5, "Landmark crop side as a multiple of the face's extent (MediaPipe: 1.5).", min=1.0, max=3.0)
     min_presence: float = param(0.5, "Lowest landmark presence score; below it the face is lost and the detector runs "
                                 "(the score is ~1 on any face, so it does not grade the landmarks).", min=0.0, max=1.0)
-    max_face_yaw_deg: float = param(70.0, "Beyond this yaw from the camera the landmarks are not trusted (past the "
+    max_face_yaw_deg: float = param(55.0, "Beyond this yaw of the face from the camera the landmarks are not trusted (past the "
                                     "landmark model's range) and depth alone carries the pose.", min=10.0, max=90.0, unit="deg")
+    refine_yaw_deg: float = param(35.0, "A face turned further than this from the camera is refined by ICP against the "
+                                  "head model (its landmarks under-estimate large turns).", min=0.0, max=90.0, unit="deg")
     lift_window: int = param(5, "Side of the depth window whose median lifts a landmark.", min=1, max=15, unit="px")
     lift_min_valid: float = param(0.6, "Share of that window that must have a depth return (holes).", min=0.0, max=1.0)
     lift_max_spread: float = param(0.03, "Largest 20-80 percentile depth range in that window (edges).", min=0.001, max=0.5, unit="m")
@@ -35,19 +37,26 @@ class FaceTrackerConfig:
     default_scale: float = param(1.0, "Subject scale used before it is measured (and for colour-only poses).", min=0.5, max=2.0)
     head_centre: list = param([0.0, 0.024, -0.029], "Head centre (the head frame's origin) in canonical face coordinates "
                               "[x left, y up, z out of the face] at scale 1.", unit="m")
-    flat_max: float = param(0.006, "A face whose lifted landmarks lie within this RMS of a plane is a photo or a screen, "
-                            "not a head: no pose.", min=0.0, max=0.1, unit="m")
+    flat_ratio: float = param(0.35, "A face whose lifted landmarks lie closer to a plane than this share of the relief the "
+                              "same landmarks have on the canonical face is a photo or a screen, not a head: no pose.",
+                              min=0.0, max=1.0)
     colour_only: bool = param(True, "With no depth on the face (or depth not registered to colour), give the colour-only "
                               "pose at colour_only_confidence instead of no pose.")
     colour_only_confidence: float = param(0.3, "Confidence of a colour-only pose.", min=0.0, max=1.0)
     depth_only: bool = param(True, "Keep tracking from depth (ICP against the head model) when the face turns away.")
     depth_only_max_time: float = param(30.0, "Longest run of depth-only frames before the tracker gives up.", min=0.0, max=3600.0, unit="s")
     head_radius: float = param(0.15, "Depth points within this distance of the head centre belong to the head.", min=0.05, max=0.5, unit="m")
+    body_cue: bool = param(True, "The shoulders below the head join the depth model, so that the body's shape keeps "
+                           "front and back apart when the face is away (a head alone is nearly round about its vertical "
+                           "axis); assumes the head stays roughly in line with the body while the face is away.")
+    body_reach: float = param(0.3, "Body cue: shoulder points within this distance of the head's vertical axis.", min=0.05, max=1.0, unit="m")
+    body_drop: float = param(0.4, "Body cue: shoulder points down to this far below the head centre.", min=0.1, max=1.5, unit="m")
     model_voxel: float = param(0.008, "Voxel of the head model built from depth.", min=0.002, max=0.05, unit="m")
     model_max_points: int = param(3000, "Most points kept in the head model.", min=100, max=100000)
     model_every: int = param(3, "Add the head's depth points to the model every this many face-tracked frames.", min=1, max=100)
     icp_max_distance: float = param(0.02, "ICP correspondence distance.", min=0.002, max=0.2, unit="m")
-    icp_iterations: int = param(20, "ICP iterations per frame.", min=1, max=200)
+    icp_points: int = param(800, "Most depth points of the head registered per frame.", min=50, max=100000)
+    icp_iterations: int = param(15, "ICP iterations per frame.", min=1, max=200)
     icp_min_fitness: float = param(0.6, "Share of the head's depth points the model must explain for a depth-only pose.", min=0.0, max=1.0)
     icp_grow: bool = param(True, "Grow the head model with depth-only fits (the back of the head is never seen while the "
                            "face is tracked).")

@@ -18,27 +18,35 @@ from ...geometry import invert_T, project_points, transform_points
 from ...types import Frame
 
 
-def head_points(frame: Frame, T_camera_head: NDArray, radius: float, max_points: int = 1500) -> NDArray[np.float64]:
-    """(N, 3) camera-frame depth points within `radius` of the head centre of T_camera_head (strided, at most max_points)."""
+def head_points(frame: Frame, T_camera_head: NDArray, radius: float, body: Optional[tuple[float, float]] = None,
+                max_points: int = 1500) -> NDArray[np.float64]:
+    """(N, 3) camera-frame depth points of the head at T_camera_head: within `radius` of its centre, and with
+    `body` = (reach, drop) also the shoulders below it (head-frame z from -drop to -0.1 m, within `reach` of the
+    head's vertical axis). Strided to at most max_points."""
     intr = frame.intrinsics
     c = T_camera_head[:3, 3]
-    if c[2] <= radius:
+    reach, drop = body if body is not None else (radius, radius)
+    extent = max(radius, float(np.hypot(reach, drop)))
+    if c[2] <= extent:
         return np.zeros((0, 3))
     uv, _ = project_points(c[None], intr)
-    r_px = radius * intr.fx / (c[2] - radius)
+    r_px = extent * intr.fx / (c[2] - extent)
     h, w = frame.depth.shape
     u0, u1 = int(max(0, uv[0, 0] - r_px)), int(min(w, uv[0, 0] + r_px + 1))
     v0, v1 = int(max(0, uv[0, 1] - r_px)), int(min(h, uv[0, 1] + r_px + 1))
     if u1 <= u0 or v1 <= v0:
         return np.zeros((0, 3))
-    stride = max(1, int(np.sqrt((u1 - u0) * (v1 - v0) / (4 * max_points))))
-    d = frame.depth[v0:v1:stride, u0:u1:stride].astype(np.float64)
+    stride = max(1, int(np.sqrt((u1 - u0) * (v1 - v0) / (8 * max_points))))
     vv, uu = np.mgrid[v0:v1:stride, u0:u1:stride]
-    z = d.ravel()
+    z = frame.depth[v0:v1:stride, u0:u1:stride].astype(np.float64).ravel()
     ok = (z > 0) & np.isfinite(z)
     z, uu, vv = z[ok], uu.ravel()[ok], vv.ravel()[ok]
     p = np.stack([(uu - intr.cx) / intr.fx * z, (vv - intr.cy) / intr.fy * z, z], axis=1)
-    p = p[np.linalg.norm(p - c, axis=1) <= radius]
+    q = (p - c) @ T_camera_head[:3, :3]  # head frame
+    keep = (q**2).sum(1) <= radius**2
+    if body is not None:
+        keep |= (q[:, 2] <= -0.1) & (q[:, 2] >= -drop) & (q[:, 0] ** 2 + q[:, 1] ** 2 <= reach**2)
+    p = p[keep]
     if len(p) > max_points:
         p = p[np.linspace(0, len(p) - 1, max_points).astype(np.int64)]
     return p
@@ -67,7 +75,8 @@ class HeadModel:
         if not len(points_camera):
             return
         p = np.concatenate([self.points, transform_points(invert_T(T_camera_head), points_camera)])
-        _, first = np.unique(np.floor(p / self.voxel).astype(np.int64), axis=0, return_index=True)
+        q = np.floor(p / self.voxel).astype(np.int64) + (1 << 20)  # one int64 key per voxel (faster than rows)
+        _, first = np.unique((q[:, 0] << 42) | (q[:, 1] << 21) | q[:, 2], return_index=True)
         p = p[np.sort(first)]
         if len(p) > self.max_points:
             p = p[np.linspace(0, len(p) - 1, self.max_points).astype(np.int64)]

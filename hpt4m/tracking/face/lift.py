@@ -39,11 +39,13 @@ def lift_landmarks(uv: NDArray, depth: NDArray, intr: Intrinsics, *, window: int
     d[(d < depth_min) | (d > depth_max)] = np.nan
     valid_share = np.isfinite(d).mean(1)
     enough = inside & (valid_share >= min_valid)
-    z = np.full(len(uv), np.nan)
-    spread = np.full(len(uv), np.inf)
-    if enough.any():
-        q20, q50, q80 = np.nanpercentile(d[enough], [20, 50, 80], axis=1)
-        z[enough], spread[enough] = q50, q80 - q20
+    # percentiles of the valid depths per row, vectorised: sort with the holes last, index by each row's count
+    ds = np.sort(np.where(np.isfinite(d), d, 1e9), axis=1)
+    n = np.isfinite(d).sum(1)
+    rows = np.arange(len(uv))
+    pick = lambda q: ds[rows, np.clip(np.rint((n - 1) * q).astype(np.int64), 0, d.shape[1] - 1)]  # noqa: E731
+    z = np.where(enough, pick(0.5), np.nan)
+    spread = np.where(enough, pick(0.8) - pick(0.2), np.inf)
     ok = enough & (spread <= max_spread)
     x = (uv[:, 0] - intr.cx) / intr.fx * z
     y = (uv[:, 1] - intr.cy) / intr.fy * z

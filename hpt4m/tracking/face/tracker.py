@@ -26,6 +26,12 @@ from .lift import lift_landmarks
 from .models import canonical_face
 
 
+def _facing_deg(T: NDArray) -> float:
+    """Angle between the head's forward axis and its line of sight to the camera (0 = facing it squarely)."""
+    c = T[:3, 3]
+    return float(np.degrees(np.arccos(np.clip(-T[:3, 0] @ c / max(np.linalg.norm(c), 1e-9), -1.0, 1.0))))
+
+
 @dataclass
 class _FacePose:
     T: Optional[NDArray[np.float64]] = None
@@ -61,6 +67,11 @@ class FaceTracker(Tracker):
         self.model = HeadModel(self.cfg.model_voxel, self.cfg.model_max_points)
         self.depth_only_since: Optional[float] = None
         self._face_frames = 0
+        self._depth_frames = 0
+
+    @property
+    def _body(self) -> Optional[tuple[float, float]]:
+        return (self.cfg.body_reach, self.cfg.body_drop) if self.cfg.body_cue else None
 
     @property
     def scale(self) -> float:
@@ -83,9 +94,12 @@ class FaceTracker(Tracker):
             timings["fit"] = (time.perf_counter() - t0) * 1e3 - sum(timings.values())
             if fp.T is not None:
                 self.roi = roi_from_landmarks(lm.uv, cfg.roi_scale)
-                self._grow_model(frame, fp.T)
-                detail.state, detail.note, detail.fit_rms_mm = STATE_FACE, fp.note or detail.note, fp.rms
-                return self._accept(fp.T, fp.confidence, fp.used, ts, detail, timings, t0)
+                T, refined = self._refine_turned(frame, fp.T)
+                if not refined:
+                    self._grow_model(frame, T)
+                detail.state, detail.fit_rms_mm = STATE_FACE, fp.rms
+                detail.note = fp.note or detail.note or ("turned face: refined on the head model" if refined else "")
+                return self._accept(T, fp.confidence, fp.used, ts, detail, timings, t0)
             self.roi = None  # the landmarks were not good enough: the detector restarts next frame
             face_reason = fp.reason
         if self.last_T is not None and cfg.depth_only and len(self.model) and frame.registered:
@@ -196,24 +210,44 @@ class FaceTracker(Tracker):
             T = head_pose(R_c, t_c, self.scale, self.head_centre)
             return _FacePose(T=T, confidence=cfg.colour_only_confidence, used=len(face.basis_ids), note=f"{why}: colour-only pose")
         pts = lifted.points
-        if flatness(pts[usable]) < cfg.flat_max:
-            return _FacePose(reason=f"flat face ({1e3 * flatness(pts[usable]):.1f} mm from a plane): a photo or a screen, not a head")
+        # a photo or screen is flat; compare with the relief the same landmarks have on a real face (a profile's
+        # cheek is flat-ish too)
+        relief, expected = flatness(pts[usable]), flatness(face.vertices[usable] * self.scale)
+        if relief < cfg.flat_ratio * expected:
+            return _FacePose(reason=f"flat face ({1e3 * relief:.1f} mm from a plane, a face has {1e3 * expected:.0f} mm): "
+                             "a photo or a screen, not a head")
         weights = 1.0 / (lifted.spread + 0.005)
         fit = depth_fit(pts, usable, weights, face, self.scale, rounds=cfg.trim_rounds, floor=cfg.trim_floor,
                         min_points=cfg.min_depth_landmarks)
         if fit is None or fit.rms > cfg.max_fit_rms:
             rms = "" if fit is None else f" (rms {1e3 * fit.rms:.1f} mm)"
             return _FacePose(reason=f"the face's depth does not fit the face model{rms}")
+        yaw_off = np.degrees(np.arccos(np.clip(fit.R[:, 2] @ -fit.t / np.linalg.norm(fit.t), -1.0, 1.0)))
+        if yaw_off > cfg.max_face_yaw_deg:
+            return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range")
         if len(self.scale_samples) < cfg.scale_frames:
             self.scale_samples.append(fit.scale)
         n = int(fit.inliers.sum())
         conf = float(np.clip(n / 150.0, 0.2, 1.0) * (1.0 - 0.5 * fit.rms / cfg.max_fit_rms))
         return _FacePose(T=head_pose(fit.R, fit.t, self.scale, self.head_centre), confidence=conf, used=n, rms=1e3 * fit.rms)
 
+    def _refine_turned(self, frame: Frame, T: NDArray) -> tuple[NDArray, bool]:
+        """A face turned far from the camera (its landmarks under-estimate the turn) is refined by ICP of the head
+        and shoulders against the head model, from the face's pose; the model then stays as the frontal views built it."""
+        cfg = self.cfg
+        if not (frame.registered and len(self.model) and cfg.depth_only) or _facing_deg(T) < cfg.refine_yaw_deg:
+            return T, False
+        pts = head_points(frame, T, cfg.head_radius, self._body, max_points=cfg.icp_points)
+        if len(pts) < 50:
+            return T, False
+        r = self.model.register(pts, T, cfg.icp_max_distance, cfg.icp_iterations)
+        ok = r.fitness >= cfg.icp_min_fitness and np.degrees(rotation_angle(r.T_camera_head[:3, :3], T[:3, :3])) <= 30.0
+        return (r.T_camera_head, True) if ok else (T, False)
+
     def _grow_model(self, frame: Frame, T: NDArray) -> None:
         self._face_frames += 1
         if frame.registered and (self._face_frames - 1) % self.cfg.model_every == 0:
-            self.model.add(head_points(frame, T, self.cfg.head_radius), T)
+            self.model.add(head_points(frame, T, self.cfg.head_radius, self._body), T)
 
     def _depth_only(self, frame: Frame) -> tuple[Optional[NDArray], float, str]:
         """ICP of the head's depth points to the head model from the previous pose."""
@@ -221,7 +255,7 @@ class FaceTracker(Tracker):
         assert self.last_T is not None and self.last_ts is not None
         if self.depth_only_since is not None and ts - self.depth_only_since > cfg.depth_only_max_time:
             return None, 0.0, f"depth-only for over {cfg.depth_only_max_time:.0f} s: waiting for the face"
-        pts = head_points(frame, self.last_T, cfg.head_radius)
+        pts = head_points(frame, self.last_T, cfg.head_radius, self._body, max_points=cfg.icp_points)
         if len(pts) < 50:
             return None, 0.0, "too few depth points on the head for depth-only tracking"
         r = self.model.register(pts, self.last_T, cfg.icp_max_distance, cfg.icp_iterations)
@@ -231,6 +265,7 @@ class FaceTracker(Tracker):
         turn = np.degrees(rotation_angle(r.T_camera_head[:3, :3], self.last_T[:3, :3]))
         if turn / dt > cfg.max_turn_rate_deg:
             return None, 0.0, f"depth-only fit turned {turn:.0f}° in {1e3 * dt:.0f} ms: rejected"
-        if cfg.icp_grow:
+        self._depth_frames += 1
+        if cfg.icp_grow and self._depth_frames % cfg.model_every == 0:
             self.model.add(pts, r.T_camera_head)
         return r.T_camera_head, 0.5 * r.fitness, ""
