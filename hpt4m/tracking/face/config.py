@@ -21,6 +21,9 @@ class FaceTrackerConfig:
                                 "(the score is ~1 on any face, so it does not grade the landmarks).", min=0.0, max=1.0)
     max_face_yaw_deg: float = param(55.0, "Beyond this yaw of the face from the camera the landmarks are not trusted (past the "
                                     "landmark model's range) and depth alone carries the pose.", min=10.0, max=90.0, unit="deg")
+    cold_start_yaw_deg: float = param(35.0, "Tracking starts only from a face within this yaw of the camera (the landmarks "
+                                      "of a profile under-estimate its turn, and there is no head model yet to check them "
+                                      "on).", min=0.0, max=90.0, unit="deg")
     refine_yaw_deg: float = param(35.0, "A face turned further than this from the camera is refined by ICP against the "
                                   "head model (its landmarks under-estimate large turns).", min=0.0, max=90.0, unit="deg")
     lift_window: int = param(5, "Side of the depth window whose median lifts a landmark.", min=1, max=15, unit="px")

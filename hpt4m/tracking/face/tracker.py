@@ -225,6 +225,8 @@ class FaceTracker(Tracker):
         yaw_off = np.degrees(np.arccos(np.clip(fit.R[:, 2] @ -fit.t / np.linalg.norm(fit.t), -1.0, 1.0)))
         if yaw_off > cfg.max_face_yaw_deg:
             return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range")
+        if not len(self.model) and yaw_off > cfg.cold_start_yaw_deg:  # no head model yet to check a turned face on
+            return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera: waiting for a frontal view to start")
         if len(self.scale_samples) < cfg.scale_frames:
             self.scale_samples.append(fit.scale)
         n = int(fit.inliers.sum())
