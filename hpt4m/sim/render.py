@@ -1,7 +1,8 @@
 """Raycast renderer: one ray per pixel of a pinhole camera into Open3D RaycastingScenes.
 
 The static world (room, furniture, objects, lamps) is one RaycastingScene, cast once per camera
-and cached; the subject is two rigid groups (head + helmet + balls, and body), each a prebuilt
+and cached; the subject is two rigid groups (head + helmet + balls or the textured face head, and
+body), each a prebuilt
 RaycastingScene into which the camera rays are transformed per frame, and only the rays inside the
 group's projected bounding box are cast. The nearest hit wins. Shading is ambient + diffuse from
 point lights (vectorised numpy), with interpolated vertex normals on curved parts so balls look round.
@@ -13,12 +14,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional
 
+import cv2
 import numpy as np
 import open3d as o3d
 from numpy.typing import NDArray
 
 from ..geometry import euler_to_R, invert_T, look_at_R, make_T, transform_points
 from ..types import Intrinsics
+from .face_head import face_head_parts
 from .meshes import Part, body_parts, box, furniture_parts, helmet_parts, object_parts, room_parts, transform_parts
 from .scene import Scene
 from .trajectory import HeadState
@@ -29,6 +32,7 @@ INVALID = o3d.t.geometry.RaycastingScene.INVALID_ID
 OWNER_NONE = -1  # room, furniture, lamps, no hit
 OWNER_HEAD = -2  # head, helmet and balls
 OWNER_BODY = -3
+FACE_TEXTURE_SPAN = 0.16  # metres of face across the width of the canonical mesh's UV square
 
 
 class RaycastGroup:
@@ -64,6 +68,8 @@ class RaycastGroup:
             verts.append(np.asarray(p.mesh.vertices))
         self.tri_vn = np.concatenate(tri_vn) if tri_vn else np.zeros((0, 3, 3), np.float32)
         self.offsets = np.array(offsets + [0], np.int64)
+        # textured parts (the face): row -> (mip pyramid of float32 albedo maps, (T, 3, 2) corner uvs)
+        self.textures = {i: (mip_pyramid(p.texture), p.tri_uv) for i, p in enumerate(parts) if p.texture is not None}
         allv = np.concatenate(verts) if verts else np.zeros((1, 3))
         self.aabb = np.stack([allv.min(0), allv.max(0)])  # (2, 3) in the group frame
 
@@ -73,6 +79,27 @@ class RaycastGroup:
         Returns (t (N,) float32 metres, inf where no hit; material row (N,) int64, len(parts) where
         no hit; normal (N, 3) float32 unit, in the group frame).
         """
+        t, row, normal, _ = self._cast(origins, dirs)
+        return t, row, normal
+
+    def cast_albedo(self, origins: NDArray, dirs: NDArray, texels_per_px: float) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """cast() plus the albedo (N, 3) of each hit: the part's colour, or its texture sampled at the
+        mip level that puts about one texel on a pixel (`texels_per_px` at level 0)."""
+        t, row, normal, ans = self._cast(origins, dirs)
+        albedo = self.color[row]
+        for r, (pyramid, tri_uv) in self.textures.items():
+            m = row == r
+            if not m.any():
+                continue
+            pid = ans["primitive_ids"].numpy()[m].astype(np.int64)
+            b = ans["primitive_uvs"].numpy()[m]
+            c = tri_uv[pid]  # (M, 3, 2)
+            uv = (1.0 - b[:, 0:1] - b[:, 1:2]) * c[:, 0] + b[:, 0:1] * c[:, 1] + b[:, 1:2] * c[:, 2]
+            level = int(np.clip(np.floor(np.log2(max(texels_per_px, 1.0))), 0, len(pyramid) - 1))
+            albedo[m] = sample_bilinear(pyramid[level], uv)
+        return t, row, normal, albedo
+
+    def _cast(self, origins: NDArray, dirs: NDArray):
         rays = np.concatenate([origins, dirs], axis=1).astype(np.float32)
         ans = self.scene.cast_rays(o3d.core.Tensor(rays))
         t = ans["t_hit"].numpy()
@@ -90,7 +117,28 @@ class RaycastGroup:
             nn = w0[:, None] * vn[:, 0] + uv[:, 0:1] * vn[:, 1] + uv[:, 1:2] * vn[:, 2]
             nn /= np.maximum(np.linalg.norm(nn, axis=1, keepdims=True), 1e-9)
             normal[sm] = nn
-        return t, row, normal
+        return t, row, normal, ans
+
+
+def mip_pyramid(texture: NDArray[np.uint8]) -> list[NDArray[np.float32]]:
+    """Albedo maps 0..1 at full, half, quarter ... resolution down to 16 texels (area-averaged)."""
+    levels = [texture.astype(np.float32) / 255.0]
+    while levels[-1].shape[0] > 16:
+        h, w = levels[-1].shape[:2]
+        levels.append(cv2.resize(levels[-1], (w // 2, h // 2), interpolation=cv2.INTER_AREA))
+    return levels
+
+
+def sample_bilinear(img: NDArray[np.float32], uv: NDArray) -> NDArray[np.float32]:
+    """img (H, W, 3) at texture coordinates uv (N, 2) in 0..1 (v down), bilinear, edges clamped."""
+    H, W = img.shape[:2]
+    x = np.clip(uv[:, 0] * W - 0.5, 0, W - 1)
+    y = np.clip(uv[:, 1] * H - 0.5, 0, H - 1)
+    x0, y0 = np.minimum(x.astype(np.int64), W - 2), np.minimum(y.astype(np.int64), H - 2)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+    top = img[y0, x0] * (1 - fx) + img[y0, x0 + 1] * fx
+    bot = img[y0 + 1, x0] * (1 - fx) + img[y0 + 1, x0 + 1] * fx
+    return (top * (1 - fy) + bot * fy).astype(np.float32)
 
 
 @dataclass
@@ -163,7 +211,10 @@ class World:
             static.append(p)
         self.static = RaycastGroup(static, owner_index)
         sub = scene.subject
-        self.head = RaycastGroup(helmet_parts(sub.balls, sub.ball_radius, sub.body.skin_color))
+        if sub.head == "face":
+            self.head = RaycastGroup(face_head_parts(sub.face.texture, sub.face.hair_color))
+        else:
+            self.head = RaycastGroup(helmet_parts(sub.balls, sub.ball_radius, sub.body.skin_color))
         self.body = RaycastGroup(body_parts(sub.head_height, sub.body.shirt_color, sub.body.trousers_color, sub.body.skin_color)) if sub.body.enabled else None
         self.lights = Lights(
             scene.ambient,
@@ -233,6 +284,13 @@ class View:
         vv, uu = np.mgrid[v0:v1, u0:u1]
         return (vv * W + uu).ravel()
 
+    def _texels_per_px(self, g: RaycastGroup, T_world_group: NDArray) -> float:
+        """Texels of a full-resolution face texture per image pixel at the group's distance: the
+        texture spans FACE_TEXTURE_SPAN metres of face across its width."""
+        z = max(float(transform_points(invert_T(self.T_world_camera), T_world_group[:3, 3][None])[0, 2]), 0.05)
+        texels = max(p[0].shape[1] for p, _ in g.textures.values())
+        return texels * z / (FACE_TEXTURE_SPAN * self.intr.fx)
+
     def render(self, state: Optional[HeadState], lamp_on: list[bool]) -> RenderOut:
         w = self.world
         H, W = self.intr.height, self.intr.width
@@ -256,7 +314,11 @@ class View:
                 R, p = T[:3, :3].astype(np.float32), T[:3, 3].astype(np.float32)
                 d_world = self.dirs[idx]
                 o_local = np.broadcast_to((self.origin - p) @ R, (len(idx), 3))
-                gt, grow, gn = g.cast(o_local, d_world @ R)
+                if g.textures:
+                    gt, grow, gn, albedo = g.cast_albedo(o_local, d_world @ R, self._texels_per_px(g, T))
+                else:
+                    gt, grow, gn = g.cast(o_local, d_world @ R)
+                    albedo = g.color[grow]
                 closer = gt < t[idx]
                 if not closer.any():
                     continue
@@ -264,7 +326,7 @@ class View:
                 tt = gt[closer]
                 pts = self.origin + d_world[closer] * tt[:, None]
                 n_world = gn[closer] @ R.T
-                r, c = shade(pts, n_world, d_world[closer], g.color[grow[closer]], w.lights)
+                r, c = shade(pts, n_world, d_world[closer], albedo[closer], w.lights)
                 t[sel], rad[sel], cosi[sel], owner[sel] = tt, r, c, code
         if lamp_px:
             lit = np.zeros(H * W, bool)

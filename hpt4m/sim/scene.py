@@ -1,7 +1,8 @@
 """Simulator scene files: the schema (typed dataclasses) and loading from YAML.
 
 A scene is a z-up world (metres) holding a static camera, a room with furniture, objects of
-interest, lights, and one subject wearing the marker helmet who moves along a trajectory.
+interest, lights, and one subject who moves along a trajectory, wearing the marker helmet
+(subject.head: helmet) or bare-headed with a real face (subject.head: face).
 Positions of furniture and objects are the centre of their base (where they stand), in world
 coordinates. See configs/scenes/*.yaml for examples; unknown keys are rejected by name.
 """
@@ -14,6 +15,7 @@ from typing import Optional, Union
 
 from ..config import DEFAULT_HELMET_BALLS, SCENES_DIR, HelmetBall, build_section, param, read_yaml
 from ..errors import ConfigError, SceneError
+from .face_head import check_face_texture
 
 
 def _list_field(factory, doc: str):
@@ -149,9 +151,20 @@ class Body:
 
 
 @dataclass
-class Subject:
-    """The person wearing the marker helmet."""
+class FaceHead:
+    """The helmet-free head (subject.head: face): MediaPipe's canonical face mesh with a real face baked on."""
 
+    texture: str = param("obama", "Baked face texture static/sim/face/NAME.png (python -m hpt4m.sim.face_bake).")
+    hair_color: list = param([38, 32, 30], "Hair albedo RGB 0..255 (top, sides and back of the head).")
+
+
+@dataclass
+class Subject:
+    """The person: wearing the marker helmet (head: helmet) or as they are (head: face)."""
+
+    head: str = param("helmet", "The head: the orange helmet with marker balls, or a bare head with a real face.",
+                      choices=("helmet", "face"))
+    face: FaceHead = field(default_factory=FaceHead)
     head_height: float = param(1.62, "Height of the head centre above the floor when standing.", min=0.5, max=2.2, unit="m")
     ball_radius: float = param(0.0335, "Marker ball radius (tennis ball).", min=0.005, max=0.2, unit="m")
     balls: list[HelmetBall] = _list_field(lambda: [HelmetBall(**b) for b in DEFAULT_HELMET_BALLS],
@@ -172,13 +185,15 @@ class Waypoint:
 class Trajectory:
     """How the head moves over time."""
 
-    kind: str = param("yaw_sweep", "Motion.", choices=("yaw_sweep", "turn", "look_targets", "search"))
+    kind: str = param("yaw_sweep", "Motion.", choices=("yaw_sweep", "yaw_pitch_sweep", "turn", "look_targets", "search"))
     duration: float = param(30.0, "Length of the scene.", min=0.5, max=600.0, unit="s")
     position: list = param([2.0, 2.0], "Head position [x, y] (yaw_sweep, turn, look_targets; search starts here).", unit="m")
     yaw_deg: float = param(0.0, "Base heading of the head (0 = world +x).", unit="deg")
     pitch_deg: float = param(0.0, "Base pitch (positive looks down).", unit="deg")
     amplitude_deg: float = param(30.0, "yaw_sweep: sweep from the base heading to base + amplitude (left).", unit="deg")
-    period: float = param(6.0, "yaw_sweep: period of one sweep; turn: time for 360 degrees.", min=0.1, max=600.0, unit="s")
+    period: float = param(6.0, "yaw_sweep, yaw_pitch_sweep: period of one yaw sweep; turn: time for 360 degrees.", min=0.1, max=600.0, unit="s")
+    pitch_amplitude_deg: float = param(30.0, "yaw_pitch_sweep: pitch swings base +- this (yaw swings base +- amplitude_deg).", min=0.0, max=80.0, unit="deg")
+    pitch_period: float = param(9.0, "yaw_pitch_sweep: period of one pitch swing (incommensurate with period covers the range).", min=0.1, max=600.0, unit="s")
     targets: list[str] = param([], "look_targets: object names looked at in turn.")
     dwell: float = param(3.0, "look_targets: dwell on each target.", min=0.0, max=60.0, unit="s")
     transition: float = param(1.0, "Time to turn the head between two looks.", min=0.05, max=10.0, unit="s")
@@ -266,6 +281,9 @@ def _validate(s: Scene) -> None:
         names.add(o.name)
     for i, b in enumerate(s.subject.balls):
         _vec(f"subject.balls[{i}].position", b.position, 3)
+    _vec("subject.face.hair_color", s.subject.face.hair_color, 3)
+    if s.subject.head == "face":
+        check_face_texture(s.subject.face.texture)
     if not s.subject.balls:
         raise SceneError("subject.balls: expected at least one ball, got an empty list")
     t = s.trajectory

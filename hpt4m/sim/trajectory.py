@@ -149,6 +149,10 @@ class HeadTrajectory:
         if tr.kind == "yaw_sweep":
             yaw = base_yaw + np.radians(tr.amplitude_deg) * 0.5 * (1 - np.cos(2 * np.pi * t / tr.period))
             pitch, body_yaw = base_pitch, base_yaw
+        elif tr.kind == "yaw_pitch_sweep":  # a Lissajous figure over yaw +- amplitude, pitch +- pitch amplitude
+            yaw = base_yaw + np.radians(tr.amplitude_deg) * np.sin(2 * np.pi * t / tr.period)
+            pitch = base_pitch + np.radians(tr.pitch_amplitude_deg) * np.sin(2 * np.pi * t / tr.pitch_period)
+            body_yaw = base_yaw
         elif tr.kind == "turn":
             yaw = base_yaw + 2 * np.pi * t / tr.period
             pitch, body_yaw = base_pitch, yaw
