@@ -2,6 +2,9 @@
 
     sim = Simulator(load_scene("yaw-sweep"))
     frame = sim.frame(0)          # hpt4m.types.Frame with .truth
+
+A scene's subject wears the marker helmet (subject.head: helmet) or is bare-headed with a real face
+(subject.head: face); face_landmarks_head() gives where MediaPipe's 468 landmarks lie on that head.
 """
 
 from __future__ import annotations
@@ -9,13 +12,14 @@ from __future__ import annotations
 from typing import Optional
 
 from ..types import Frame, Intrinsics
+from .face_head import face_landmarks_head
 from .render import View, World, camera_pose, render_object_crop
 from .scene import Scene, load_scene, scene_names
 from .sensor import IrisModel, metered_brightness, sense_color, sense_depth
 from .trajectory import HeadTrajectory
 from .truth import ground_truth
 
-__all__ = ["Simulator", "Scene", "load_scene", "scene_names", "render_object_crop"]
+__all__ = ["Simulator", "Scene", "load_scene", "scene_names", "render_object_crop", "face_landmarks_head"]
 
 IRIS_METER_SIZE = (80, 60)  # the exposure meters a small image
 

@@ -205,6 +205,30 @@ def bake_texture(photo_rgb: NDArray[np.uint8], points_xy: NDArray, size: int = T
     return filled, covered.astype(bool)
 
 
+def fade_sides(texture: NDArray[np.uint8], skin_rgb, size: int = TEXTURE_SIZE) -> NDArray[np.uint8]:
+    """The texture faded to the plain skin tone where a frontal photo has no good view of the surface.
+
+    A frontal photo sees the sides of the face at grazing angles, and the outermost landmark ring
+    reaches past the cheeks onto hair and background; both would show as stripes when the head turns.
+    The weight is 1 where the mesh faces the camera (normal z >= 0.65), 0 below normal z 0.35 and on
+    the two outer rings of triangles, blurred so that the fade has no seam.
+    """
+    mesh = canonical_face_mesh()
+    v = mesh.vertices[mesh.triangles]
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    nz = n[:, 2] / np.linalg.norm(n, axis=1)
+    edges, counts = np.unique(np.sort(mesh.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0, return_counts=True)
+    rim = np.isin(mesh.triangles, edges[counts == 1]).any(axis=1)
+    rim = np.isin(mesh.triangles, mesh.triangles[rim]).any(axis=1)  # two rings of triangles
+    w_tri = np.where(rim, 0.0, np.clip((nz - 0.35) / 0.3, 0.0, 1.0))
+    weight = np.zeros((size, size), np.float32)
+    for tri, w in zip(mesh.triangles, w_tri):
+        cv2.fillConvexPoly(weight, np.round(mesh.uv[tri] * size * 16).astype(np.int32), float(w), lineType=cv2.LINE_8, shift=4)
+    weight = cv2.GaussianBlur(weight, (0, 0), size / 64)[:, :, None]
+    out = weight * texture.astype(np.float32) + (1 - weight) * np.asarray(skin_rgb, np.float32)
+    return np.clip(out + 0.5, 0, 255).astype(np.uint8)
+
+
 def skin_tone(texture: NDArray[np.uint8]) -> list[int]:
     """Median RGB of the cheeks and forehead (landmarks 50, 280, 151 neighbourhoods) of a baked texture."""
     mesh = canonical_face_mesh()
@@ -235,6 +259,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     if lm is None:
         raise ModelError(f"{a.photo}: no face found")
     tex, covered = bake_texture(rgb, lm.points)
+    skin = skin_tone(tex)
+    tex = fade_sides(tex, skin)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(a.out), cv2.cvtColor(tex, cv2.COLOR_RGB2BGR))
     card = {
@@ -243,7 +269,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         "models_from": "mediapipe==0.10.21 wheel (Apache-2.0), run with ai-edge-litert 2.3.0",
         "detection_score": round(lm.detection.score, 4), "landmark_presence": round(lm.presence, 4),
         "texture_size": TEXTURE_SIZE, "uv_covered_share": round(float(covered.mean()), 4),
-        "skin_rgb": skin_tone(tex), "uv_convention": "canonical mesh pbtxt vertex buffer u, v (v down)",
+        "skin_rgb": skin, "uv_convention": "canonical mesh pbtxt vertex buffer u, v (v down)",
         "landmarks_px": np.round(lm.points[:, :2], 2).tolist(),
     }
     a.out.with_suffix(".json").write_text(json.dumps(card, indent=1) + "\n")

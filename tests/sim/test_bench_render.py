@@ -23,3 +23,30 @@ def test_bench_render_search_room(benchmark):
     ms = sorted(times)[len(times) // 2] * 1000
     print(f"\nsearch-room 640x480: median {ms:.1f} ms per frame ({1000 / ms:.1f} fps)")
     assert ms < 1000
+
+
+def _bench_head(benchmark, head):
+    """face-sweep (subject 1.1 m away, the head ~90 px tall) with the given head, frames 1..30."""
+    sim = Simulator(load_scene("face-sweep", overrides={"subject": {"head": head}}))
+    sim.frame(0)
+    counter = itertools.count(1)
+    times = []
+
+    def step():
+        t0 = time.perf_counter()
+        f = sim.frame(next(counter) * 7)
+        times.append(time.perf_counter() - t0)
+        return f
+
+    f = benchmark.pedantic(step, rounds=30, iterations=1, warmup_rounds=2)
+    assert f.truth.helmet_visible
+    ms = sorted(times)[len(times) // 2] * 1000
+    print(f"\nface-sweep 640x480, head={head}: median {ms:.1f} ms per frame ({1000 / ms:.1f} fps)")
+
+
+def test_bench_render_face_head(benchmark):
+    _bench_head(benchmark, "face")
+
+
+def test_bench_render_helmet_head_same_scene(benchmark):
+    _bench_head(benchmark, "helmet")

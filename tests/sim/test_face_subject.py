@@ -1,0 +1,166 @@
+"""The helmet-free subject (subject.head: face): scenes render with sane truth, the geometry and the face
+texture land where the truth says, the texture bake is exact on a known warp, and (where the MediaPipe
+models are installed) the landmark model finds the rendered face with its landmarks on it."""
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hpt4m.config import STATIC_DIR
+from hpt4m.errors import SceneError
+from hpt4m.geometry import project_points, transform_points
+from hpt4m.sim import Simulator, face_landmarks_head, load_scene
+from hpt4m.sim.face_bake import bake_texture, fade_sides
+from hpt4m.sim.face_head import canonical_face_mesh, face_texture
+from hpt4m.sim.render import mip_pyramid, sample_bilinear
+from hpt4m.sources import open_source
+
+FACE_SCENES = ["face-sweep", "face-turn-360", "face-search-room"]
+NO_NOISE = {"depth_noise": {"enabled": False}, "quantisation": {"enabled": False}, "color_noise": {"enabled": False}}
+
+
+def frontal(overrides=None):
+    """face-sweep at 640x480 without sensor noise and wobble, at t = 0 (facing the camera, 1.1 m away)."""
+    s = Simulator(load_scene("face-sweep", overrides={"sensor": NO_NOISE, "trajectory": {"wobble_deg": 0.0}, **(overrides or {})}))
+    return s, s.frame(0)
+
+
+def front_facing_landmarks(min_nz=0.6):
+    """Ids of landmarks away from the mesh's outer rim whose surface faces straight out of the face."""
+    m = canonical_face_mesh()
+    v = m.vertices[m.triangles]
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    vn = np.zeros((468, 3))
+    np.add.at(vn, m.triangles.ravel(), np.repeat(n, 3, axis=0))
+    vn /= np.linalg.norm(vn, axis=1, keepdims=True)
+    return np.flatnonzero(vn[:, 2] > min_nz)
+
+
+@pytest.mark.parametrize("name", FACE_SCENES)
+def test_face_scene_renders_with_sane_truth(name):
+    with open_source(f"synthetic:{name}", width=160, height=120) as src:
+        assert src.scene.subject.head == "face" and src.has_truth
+        assert 20 * 30 <= src.frame_count <= 60 * 30
+        for i in (src.frame_count // 6, src.frame_count // 3, src.frame_count // 2):  # face-search-room: in view
+            src.seek(i)
+            f = src.read()
+            assert f.color.shape == (120, 160, 3) and (f.depth > 0).mean() > 0.3
+            T = f.truth.T_camera_head
+            assert np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9) and np.isclose(np.linalg.det(T[:3, :3]), 1.0)
+            assert 1.0 < T[2, 3] < 5.5  # the head is in front of the camera, in the room
+            assert f.truth.helmet_visible  # the head (here bare) covers pixels
+            assert len(f.truth.objects) == len(src.scene.objects)
+
+
+def test_face_sweep_covers_yaw_75_and_pitch_30():
+    s = Simulator(load_scene("face-sweep"), width=64, height=48)
+    base = np.radians(s.scene.trajectory.yaw_deg)
+    st = [s.trajectory.state(t) for t in np.arange(0, s.scene.trajectory.duration, 1 / 30)]
+    yaw = np.degrees(np.angle(np.exp(1j * (np.array([x.yaw for x in st]) - base))))
+    pitch = np.degrees([x.pitch for x in st])
+    assert 74 < yaw.max() < 77 and -77 < yaw.min() < -74
+    assert 29 < pitch.max() < 32 and -32 < pitch.min() < -29
+
+
+def test_face_turn_360_comes_all_the_way_round():
+    s = Simulator(load_scene("face-turn-360"), width=64, height=48)
+    yaw = np.unwrap([s.trajectory.state(t).yaw for t in np.arange(0, s.scene.trajectory.duration, 1 / 30)])
+    assert np.degrees(yaw[-1] - yaw[0]) > 3 * 350
+
+
+def test_rendered_depth_agrees_with_the_landmarks_truth():
+    s, f = frontal()
+    ids = front_facing_landmarks()
+    P = transform_points(f.truth.T_camera_head, face_landmarks_head()[ids])
+    uv, z = project_points(P, f.intrinsics)
+    d = f.depth[np.round(uv[:, 1]).astype(int), np.round(uv[:, 0]).astype(int)]
+    err = np.abs(d - z)
+    assert len(ids) > 150 and np.median(err) < 0.003 and np.percentile(err, 90) < 0.01
+
+
+def test_face_texture_lands_on_the_face():
+    """Lit by ambient light alone, a pixel shows its texel: at every front-facing landmark the render
+    matches the texture at the landmark's UV (at the mip level the renderer picks), and not the texture
+    3 % further down the face."""
+    s, f = frontal(overrides={"ambient": 1.0, "lights": []})
+    m = canonical_face_mesh()
+    ids = front_facing_landmarks()
+    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()[ids]), f.intrinsics)
+    seen = f.color[np.round(uv[:, 1]).astype(int), np.round(uv[:, 0]).astype(int)].astype(np.float64)
+    tex = mip_pyramid(face_texture(s.scene.subject.face.texture).image)[2]  # 128 texels: about one per pixel at 1.1 m
+    baked = sample_bilinear(tex, m.uv[ids]) * 255
+    moved = sample_bilinear(tex, m.uv[ids] + [0.0, 0.03]) * 255
+    assert np.median(np.abs(seen - baked)) < 5 and np.median(np.abs(seen - moved)) > 12
+    assert np.corrcoef(seen.mean(1), baked.mean(1))[0, 1] > 0.8
+
+
+def test_face_features_are_where_the_landmarks_are():
+    """Under the scene's lights: eyebrows and eyes are darker than forehead and cheeks."""
+    s, f = frontal()
+    ids = [151, 50, 280, 52, 282, 159, 386]  # forehead, cheeks, lower eyebrows, upper lids
+    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()[ids]), f.intrinsics)
+    c = f.color[np.round(uv[:, 1]).astype(int), np.round(uv[:, 0]).astype(int)].astype(np.float64)
+    skin, brows, lids = c[:3].mean(1).mean(), c[3:5].mean(1).mean(), c[5:7].mean(1).mean()
+    assert brows < 0.7 * skin and lids < 0.8 * skin
+
+
+def test_bake_is_exact_on_a_known_warp():
+    """A 'photo' that is a texture already, with landmarks at the UV positions: the bake gives it back."""
+    rng = np.random.default_rng(0)
+    size = 256
+    small = rng.integers(0, 255, (16, 16, 3)).astype(np.uint8)
+    photo = np.kron(small, np.ones((16, 16, 1), np.uint8))  # blocks: bilinear resampling is exact inside
+    pts = canonical_face_mesh().uv * size
+    tex, covered = bake_texture(photo, pts, size)
+    inner = covered & (np.abs(np.diff(photo.astype(int), axis=0, prepend=0)).sum(2) == 0)
+    assert covered.mean() > 0.4
+    assert np.abs(tex[inner].astype(int) - photo[inner]).max() <= 1
+    faded = fade_sides(tex, (200, 150, 120), size)
+    assert np.abs(faded[0, 0].astype(int) - (200, 150, 120)).max() <= 1  # outside the face: plain skin
+
+
+def test_helmet_is_still_the_default_head():
+    assert load_scene("yaw-sweep").subject.head == "helmet"
+    assert len(Simulator(load_scene("yaw-sweep"), width=32, height=24).world.head.color) > 10  # helmet + balls
+
+
+@pytest.mark.parametrize(
+    "subject, words",
+    [
+        ("{head: face, face: {texture: nobody}}", ["subject.face.texture", "nobody", "obama"]),
+        ("{head: hat}", ["subject.head", "hat"]),
+        ("{head: face, face: {hair_color: [1, 2]}}", ["subject.face.hair_color", "3 numbers"]),
+    ],
+)
+def test_bad_face_subject_names_the_key(tmp_path, subject, words):
+    p = tmp_path / "bad.yaml"
+    p.write_text(f"subject: {subject}\n")
+    with pytest.raises(SceneError) as e:
+        load_scene(p)
+    for w in [str(p)] + words:
+        assert w in str(e.value)
+
+
+def _models_dir():
+    for d in (os.environ.get("HPT4M_FACE_MODELS"), STATIC_DIR / "models" / "face"):
+        if d and (Path(d) / "face_landmark.tflite").is_file() and (Path(d) / "face_detection_full_range_sparse.tflite").is_file():
+            return Path(d)
+    return None
+
+
+@pytest.mark.skipif(_models_dir() is None, reason="MediaPipe face models not installed (static/models/face/ or HPT4M_FACE_MODELS)")
+@pytest.mark.parametrize("frame", [0, 16, 44])  # yaw 0, about -45 and -70 deg from frontal
+def test_landmark_model_finds_the_rendered_face(frame):
+    pytest.importorskip("ai_edge_litert")
+    from hpt4m.sim.face_bake import FaceLandmarker, find_face
+
+    s = Simulator(load_scene("face-sweep"))
+    f = s.frame(frame)
+    lm = find_face(FaceLandmarker(_models_dir(), full_range=True), f.color)
+    assert lm is not None
+    truth, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()), f.intrinsics)
+    err = np.linalg.norm(lm.points[:, :2] - truth, axis=1)
+    face_px = truth[:, 1].max() - truth[:, 1].min()
+    assert np.median(err) < 0.08 * face_px  # on the face, within a few pixels of where they truly are
