@@ -58,14 +58,14 @@ tracker:  # Head pose tracking (helmet balls, ArUco markers, or the face).
     max_fit_rms: 0.012  # Largest RMS residual of the depth fit. (m) [0.001..0.1]
     scale_frames: 10  # Depth fits that measure the subject's scale (canonical face -> this face) before it is held. [1..1000]
     default_scale: 1.0  # Subject scale used before it is measured (and for colour-only poses). [0.5..2.0]
-    head_centre: [0.0, 0.024, -0.029]  # Head centre (the head frame's origin) in canonical face coordinates [x left, y up, z out of the face] at scale 1. (m)
+    head_centre: [0.0, 0.02, -0.03]  # Head centre (the head frame's origin) in canonical face coordinates [x left, y up, z out of the face] at scale 1. (m)
     flat_ratio: 0.35  # A face whose lifted landmarks lie closer to a plane than this share of the relief the same landmarks have on the canonical face is a photo or a screen, not a head: no pose. [0.0..1.0]
     colour_only: true  # With no depth on the face (or depth not registered to colour), give the colour-only pose at colour_only_confidence instead of no pose.
     colour_only_confidence: 0.3  # Confidence of a colour-only pose. [0.0..1.0]
     depth_only: true  # Keep tracking from depth (ICP against the head model) when the face turns away.
     depth_only_max_time: 30.0  # Longest run of depth-only frames before the tracker gives up. (s) [0.0..3600.0]
     head_radius: 0.15  # Depth points within this distance of the head centre belong to the head. (m) [0.05..0.5]
-    body_cue: true  # The shoulders below the head join the depth model, so that the body's shape keeps front and back apart when the face is away (a head alone is nearly round about its vertical axis); assumes the head stays roughly in line with the body while the face is away.
+    body_cue: false  # The shoulders below the head join the depth model, so that the body's shape keeps front and back apart when the face is away (for a smooth, nearly round head); it assumes the head stays in line with the body, and on face-sweep (the head turning on a still body) it held the pose to the body, 20-45° off. Off: the head alone (face, ears, hair) carries the ICP.
     body_reach: 0.3  # Body cue: shoulder points within this distance of the head's vertical axis. (m) [0.05..1.0]
     body_drop: 0.4  # Body cue: shoulder points down to this far below the head centre. (m) [0.1..1.5]
     model_voxel: 0.008  # Voxel of the head model built from depth. (m) [0.002..0.05]

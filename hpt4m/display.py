@@ -566,6 +566,7 @@ class View:
     T_display_world: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.eye(4))  # map world -> viewer (z up)
     pose: Any = None  # HeadPose (camera frame) or None
     reason: str = ""  # why there is no pose
+    track_detail: Any = None  # the tracker's own detail (status_lines(), draw(image)) when it has one
     true_T_camera_head: Optional[NDArray[np.float64]] = None
     pixel_heat: Optional[NDArray[np.float32]] = None  # (H, W) heat of each pixel's point in [0, 1], None = no map
     map_points: Optional[NDArray[np.float32]] = None  # (M, 3) warm voxel centres, map world frame
@@ -693,6 +694,7 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
     if result is None:
         return v
     v.pose, v.reason = result.pose, result.track.reason
+    v.track_detail = getattr(result.track, "detail", None)
     if stride is None:
         stride = config.thermal.stride if config is not None else 1
     v.pixel_heat = heat_image(frame.depth.shape, result.point_uv, result.point_heat, stride)

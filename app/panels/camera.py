@@ -24,7 +24,10 @@ class CameraPanel:
     def update(self, view: View) -> None:
         boxes = [(i.box_px, i.state, i.label) for i in view.instances if i.box_px is not None]
         boxes += [(r.box_px, "roi", "ROI") for r in view.rois if r.box_px is not None]
-        self.color.image = draw_overlays(view.frame.color, boxes, view.discovered_text)
+        color = view.frame.color
+        if hasattr(view.track_detail, "draw"):  # the tracker's own overlay (the face tracker's landmarks)
+            color = view.track_detail.draw(color)
+        self.color.image = draw_overlays(color, boxes, view.discovered_text)
         roi = view.rois[0] if view.rois else None
         self.crop.visible = roi is not None
         if roi is not None:

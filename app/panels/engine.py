@@ -16,6 +16,7 @@ SLIDERS = {  # config path -> (label, step)
     "thermal.slice_percent": ("Gradient slice", 1.0),
 }
 DROPDOWNS = {
+    "tracker.kind": "Tracker",
     "thermal.mode": "Map mode",
     "thermal.occlusion": "Occlusion",
     "ooi.classifier": "Classifier",

@@ -36,6 +36,9 @@ class StatusPanel:
         pose = view.pose
         track = (f"balls **{pose.balls_used}** · confidence **{pose.confidence:.2f}**" if pose is not None
                  else f"no pose{': ' + view.reason if view.reason else ''}")
+        if hasattr(view.track_detail, "status_lines"):  # the tracker's own words (face tracker: face / depth-only / lost)
+            track = (f"confidence **{pose.confidence:.2f}**" if pose is not None else track) + "  \n" + "  \n".join(
+                view.track_detail.status_lines())
         stages = " · ".join(f"{k} {v:.1f}" for k, v in view.timings_ms.items()) or "—"
         if view.ooi_type:
             ooi = (f"OOI **{view.ooi_type}** · evidence {view.ooi_evidence:.2f} ({view.ooi_dwells} dwell{'' if view.ooi_dwells == 1 else 's'}) · "

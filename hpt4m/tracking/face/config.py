@@ -38,7 +38,7 @@ class FaceTrackerConfig:
     scale_frames: int = param(10, "Depth fits that measure the subject's scale (canonical face -> this face) before "
                               "it is held.", min=1, max=1000)
     default_scale: float = param(1.0, "Subject scale used before it is measured (and for colour-only poses).", min=0.5, max=2.0)
-    head_centre: list = param([0.0, 0.024, -0.029], "Head centre (the head frame's origin) in canonical face coordinates "
+    head_centre: list = param([0.0, 0.020, -0.030], "Head centre (the head frame's origin) in canonical face coordinates "
                               "[x left, y up, z out of the face] at scale 1.", unit="m")
     flat_ratio: float = param(0.35, "A face whose lifted landmarks lie closer to a plane than this share of the relief the "
                               "same landmarks have on the canonical face is a photo or a screen, not a head: no pose.",
@@ -49,9 +49,10 @@ class FaceTrackerConfig:
     depth_only: bool = param(True, "Keep tracking from depth (ICP against the head model) when the face turns away.")
     depth_only_max_time: float = param(30.0, "Longest run of depth-only frames before the tracker gives up.", min=0.0, max=3600.0, unit="s")
     head_radius: float = param(0.15, "Depth points within this distance of the head centre belong to the head.", min=0.05, max=0.5, unit="m")
-    body_cue: bool = param(True, "The shoulders below the head join the depth model, so that the body's shape keeps "
-                           "front and back apart when the face is away (a head alone is nearly round about its vertical "
-                           "axis); assumes the head stays roughly in line with the body while the face is away.")
+    body_cue: bool = param(False, "The shoulders below the head join the depth model, so that the body's shape keeps "
+                           "front and back apart when the face is away (for a smooth, nearly round head); it assumes the head "
+                           "stays in line with the body, and on face-sweep (the head turning on a still body) it held the "
+                           "pose to the body, 20-45° off. Off: the head alone (face, ears, hair) carries the ICP.")
     body_reach: float = param(0.3, "Body cue: shoulder points within this distance of the head's vertical axis.", min=0.05, max=1.0, unit="m")
     body_drop: float = param(0.4, "Body cue: shoulder points down to this far below the head centre.", min=0.1, max=1.5, unit="m")
     model_voxel: float = param(0.008, "Voxel of the head model built from depth.", min=0.002, max=0.05, unit="m")

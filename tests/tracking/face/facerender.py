@@ -41,7 +41,7 @@ def portrait_landmarks(rgb: np.ndarray) -> np.ndarray:
 class FaceScene:
     """Renders the textured face at a head pose T_camera_head (head frame: x forward, y left, z up)."""
 
-    def __init__(self, rgb: np.ndarray, uv: np.ndarray, head_centre_face=(0.0, 0.024, -0.029), scale: float = 1.0,
+    def __init__(self, rgb: np.ndarray, uv: np.ndarray, head_centre_face=(0.0, 0.020, -0.030), scale: float = 1.0,
                  intr: Intrinsics | None = None, wall: float | None = 2.5) -> None:
         self.face = canonical_face()
         self.rgb, self.uv = rgb, uv

@@ -91,7 +91,7 @@ def test_lift_rejects_holes_and_edges():
 def _exact_view(T_camera_head, scale=1.07):
     """Exact camera-frame landmarks of a face `scale` times the canonical one at pose T_camera_head."""
     face = canonical_face()
-    centre = np.array([0.0, 0.024, -0.029])
+    centre = np.array([0.0, 0.020, -0.030])
     from hpt4m.tracking.face.fit import R_FACE_HEAD
 
     T_head_face = make_T(R_FACE_HEAD.T, -R_FACE_HEAD.T @ (scale * centre))

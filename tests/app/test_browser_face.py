@@ -1,0 +1,57 @@
+"""The workbench in a real headless Chromium with the face tracker: the tracker is picked in the Engine folder,
+the status panel shows its state, and the camera view its landmarks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hpt4m.config import SCENES_DIR, load_config
+
+from .conftest import open_page, wait_for
+
+pytestmark = pytest.mark.browser
+
+
+@pytest.fixture(scope="module")
+def face_workbench(tmp_path_factory):
+    from app.workbench import Workbench
+    from hpt4m.sources import open_source
+
+    if not (SCENES_DIR / "face-sweep.yaml").is_file():
+        pytest.skip("the face-sweep scene is not in this checkout")
+    tmp = tmp_path_factory.mktemp("wbface")
+    cfg = load_config(overrides={"tracker": {"kind": "face"},
+                                 "server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
+                                            "training_dir": str(tmp / "train"), "decimation": 2}})
+    wb = Workbench(cfg, open_source("synthetic:face-sweep", width=320, height=240), port=0).start()
+    try:
+        wait_for(lambda: wb.updates_sent > 0, 60, "the first browser update")
+        yield wb
+    finally:
+        wb.stop()
+
+
+def test_face_tracker_runs_in_the_workbench(browser, face_workbench):
+    import app.panels.status
+
+    from hpt4m.config import REPO_ROOT
+
+    if not app.panels.status.__file__.startswith(str(REPO_ROOT)):  # issue 12: tests/app shadows the app package
+        pytest.skip(f"app resolves to {app.panels.status.__file__}, outside this checkout (tests/app shadows app)")
+    wb = face_workbench
+    page = open_page(browser, wb)
+    try:
+        wait_for(lambda: page.locator("text=Connected").count() > 0, 30, "the page to connect")
+        v = wait_for(lambda: (v := wb.latest_view()) is not None and v.track_detail is not None
+                     and v.track_detail.state == "face" and v, 90, "a frame tracked from the face")
+        assert v.pose is not None and len(v.track_detail.landmarks_px) == 468
+        # the status panel names the face tracker's state; the Engine folder offers the tracker
+        wait_for(lambda: page.get_by_text("face tracker:").count() > 0, 60, "the face tracker's state in the status panel")
+        assert page.get_by_text("Tracker", exact=True).count() > 0
+        # the camera image sent to the browser carries the landmarks in the state's colour
+        shown = np.asarray(wb.camera_panel.color.image)
+        near = lambda rgb: int(np.all(np.abs(shown.astype(int) - rgb) < 60, axis=2).sum())  # noqa: E731
+        assert near((60, 220, 60)) + near((240, 180, 40)) > 20  # face (green) or depth-only (amber) landmarks
+    finally:
+        page.close()
