@@ -48,6 +48,7 @@ tracker:  # Head pose tracking (helmet balls, ArUco markers, or the face).
     max_face_yaw_deg: 55.0  # Beyond this yaw of the face from the camera the landmarks are not trusted (past the landmark model's range) and depth alone carries the pose. (deg) [10.0..90.0]
     cold_start_yaw_deg: 35.0  # Tracking starts only from a face within this yaw of the camera (the landmarks of a profile under-estimate its turn, and there is no head model yet to check them on). (deg) [0.0..90.0]
     refine_yaw_deg: 35.0  # A face turned further than this from the camera is refined by ICP against the head model (its landmarks under-estimate large turns). (deg) [0.0..90.0]
+    reacquire_max_deg: 20.0  # Back from depth-only, the face is taken again only when its pose is within this of the depth fit's. (deg) [1.0..180.0]
     lift_window: 5  # Side of the depth window whose median lifts a landmark. (px) [1..15]
     lift_min_valid: 0.6  # Share of that window that must have a depth return (holes). [0.0..1.0]
     lift_max_spread: 0.03  # Largest 20-80 percentile depth range in that window (edges). (m) [0.001..0.5]

@@ -26,6 +26,8 @@ class FaceTrackerConfig:
                                       "on).", min=0.0, max=90.0, unit="deg")
     refine_yaw_deg: float = param(35.0, "A face turned further than this from the camera is refined by ICP against the "
                                   "head model (its landmarks under-estimate large turns).", min=0.0, max=90.0, unit="deg")
+    reacquire_max_deg: float = param(20.0, "Back from depth-only, the face is taken again only when its pose is within this "
+                                     "of the depth fit's.", min=1.0, max=180.0, unit="deg")
     lift_window: int = param(5, "Side of the depth window whose median lifts a landmark.", min=1, max=15, unit="px")
     lift_min_valid: float = param(0.6, "Share of that window that must have a depth return (holes).", min=0.0, max=1.0)
     lift_max_spread: float = param(0.03, "Largest 20-80 percentile depth range in that window (edges).", min=0.001, max=0.5, unit="m")

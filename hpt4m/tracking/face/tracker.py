@@ -92,6 +92,8 @@ class FaceTracker(Tracker):
         if lm is not None:
             fp = self._face_pose(frame, lm, detail)
             timings["fit"] = (time.perf_counter() - t0) * 1e3 - sum(timings.values())
+            if fp.T is not None and self.depth_only_since is not None:
+                fp = self._check_reacquired(frame, fp)
             if fp.T is not None:
                 self.roi = roi_from_landmarks(lm.uv, cfg.roi_scale)
                 T, refined = self._refine_turned(frame, fp.T)
@@ -233,6 +235,17 @@ class FaceTracker(Tracker):
         conf = float(np.clip(n / 150.0, 0.2, 1.0) * (1.0 - 0.5 * fit.rms / cfg.max_fit_rms))
         return _FacePose(T=head_pose(fit.R, fit.t, self.scale, self.head_centre), confidence=conf, used=n, rms=1e3 * fit.rms)
 
+    def _check_reacquired(self, frame: Frame, fp: _FacePose) -> _FacePose:
+        """Coming back from depth-only, a face whose pose disagrees with the depth fit is not taken yet: a face at
+        the edge of the landmark model's range under-estimates its turn, and depth has been tracking it all along."""
+        T_depth, _, _ = self._depth_only(frame, grow=False)
+        if T_depth is None:
+            return fp
+        off = np.degrees(rotation_angle(T_depth[:3, :3], fp.T[:3, :3]))
+        if off <= self.cfg.reacquire_max_deg:
+            return fp
+        return _FacePose(reason=f"the face's pose is {off:.0f}° from the depth fit's")
+
     def _refine_turned(self, frame: Frame, T: NDArray) -> tuple[NDArray, bool]:
         """A face turned far from the camera (its landmarks under-estimate the turn) is refined by ICP of the head
         and shoulders against the head model, from the face's pose; the model then stays as the frontal views built it."""
@@ -251,8 +264,8 @@ class FaceTracker(Tracker):
         if frame.registered and (self._face_frames - 1) % self.cfg.model_every == 0:
             self.model.add(head_points(frame, T, self.cfg.head_radius, self._body), T)
 
-    def _depth_only(self, frame: Frame) -> tuple[Optional[NDArray], float, str]:
-        """ICP of the head's depth points to the head model from the previous pose."""
+    def _depth_only(self, frame: Frame, grow: bool = True) -> tuple[Optional[NDArray], float, str]:
+        """ICP of the head's depth points to the head model from the previous pose (grow: add them to the model)."""
         cfg, ts = self.cfg, frame.timestamp
         assert self.last_T is not None and self.last_ts is not None
         if self.depth_only_since is not None and ts - self.depth_only_since > cfg.depth_only_max_time:
@@ -267,7 +280,7 @@ class FaceTracker(Tracker):
         turn = np.degrees(rotation_angle(r.T_camera_head[:3, :3], self.last_T[:3, :3]))
         if turn / dt > cfg.max_turn_rate_deg:
             return None, 0.0, f"depth-only fit turned {turn:.0f}° in {1e3 * dt:.0f} ms: rejected"
-        self._depth_frames += 1
-        if cfg.icp_grow and self._depth_frames % cfg.model_every == 0:
+        self._depth_frames += grow
+        if grow and cfg.icp_grow and self._depth_frames % cfg.model_every == 0:
             self.model.add(pts, r.T_camera_head)
         return r.T_camera_head, 0.5 * r.fitness, ""
