@@ -24,7 +24,8 @@ def test_face_scene_through_process(tmp_path):
     out = tmp_path / "o"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["frames"] == 12 and summary["pose_rate"] == 1.0  # the subject faces the camera at the start
-    rows = list(csv.DictReader((out / "frames.csv").open()))
+    with (out / "frames.csv").open() as f:
+        rows = list(csv.DictReader(f))
     assert len(rows) == 12 and all(row["tracked"] == "1" for row in rows)
     assert summary["voxels"] > 0
     # the subject stands 1.3 m in front of the camera (scene: camera x 0.6, subject x 1.9), head at the image centre
