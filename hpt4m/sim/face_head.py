@@ -69,11 +69,11 @@ class FaceTexture:
     skin_rgb: tuple[int, int, int]  # the face's measured skin tone, for the rest of the head
 
 
-def check_face_texture(name: str) -> None:
-    """SceneError unless static/sim/face/NAME.png and its provenance card NAME.json exist."""
+def check_face_texture(name: str, key: str = "subject.face.texture") -> None:
+    """SceneError naming `key` unless static/sim/face/NAME.png and its provenance card NAME.json exist."""
     if not isinstance(name, str) or not (FACE_DIR / f"{name}.png").is_file() or not (FACE_DIR / f"{name}.json").is_file():
         have = sorted(p.stem for p in FACE_DIR.glob("*.png"))
-        raise SceneError(f"subject.face.texture: no baked face {name!r} in {FACE_DIR}; baked faces: {', '.join(have) or 'none'}")
+        raise SceneError(f"{key}: no baked face {name!r} in {FACE_DIR}; baked faces: {', '.join(have) or 'none'}")
 
 
 @lru_cache(maxsize=4)
@@ -84,6 +84,19 @@ def face_texture(name: str) -> FaceTexture:
     bgr = cv2.imread(str(png), cv2.IMREAD_COLOR)
     meta = json.loads(card.read_text())
     return FaceTexture(name, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), tuple(meta["skin_rgb"]))
+
+
+def poster_part(image: str, position, yaw_deg: float, size) -> Part:
+    """A flat textured rectangle in the world: the picture faces yaw_deg, its top edge up."""
+    w, h = size
+    local = np.array([[0, -w / 2, h / 2], [0, w / 2, h / 2], [0, w / 2, -h / 2], [0, -w / 2, -h / 2]], dtype=np.float64)
+    a = np.radians(yaw_deg)
+    R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    tri = np.array([[0, 2, 1], [0, 3, 2]], dtype=np.int32)
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.float32)
+    mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(local @ R.T + np.asarray(position, dtype=np.float64)),
+                                     o3d.utility.Vector3iVector(tri))
+    return Part(_finish(mesh), rgb(face_texture(image).skin_rgb), texture=face_texture(image).image, tri_uv=uv[tri])
 
 
 def _face_mesh() -> o3d.geometry.TriangleMesh:

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from ..geometry import euler_to_R, invert_T, look_at_R, make_T, transform_points
 from ..types import Intrinsics
-from .face_head import face_head_parts
+from .face_head import face_head_parts, poster_part
 from .meshes import Part, body_parts, box, furniture_parts, helmet_parts, object_parts, room_parts, transform_parts
 from .scene import Scene
 from .trajectory import HeadState
@@ -82,9 +82,10 @@ class RaycastGroup:
         t, row, normal, _ = self._cast(origins, dirs)
         return t, row, normal
 
-    def cast_albedo(self, origins: NDArray, dirs: NDArray, texels_per_px: float) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    def cast_albedo(self, origins: NDArray, dirs: NDArray, texels_per_px) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """cast() plus the albedo (N, 3) of each hit: the part's colour, or its texture sampled at the
-        mip level that puts about one texel on a pixel (`texels_per_px` at level 0)."""
+        mip level that puts about one texel on a pixel (`texels_per_px` at level 0: one figure, or a
+        dict from part row to figure)."""
         t, row, normal, ans = self._cast(origins, dirs)
         albedo = self.color[row]
         for r, (pyramid, tri_uv) in self.textures.items():
@@ -95,7 +96,8 @@ class RaycastGroup:
             b = ans["primitive_uvs"].numpy()[m]
             c = tri_uv[pid]  # (M, 3, 2)
             uv = (1.0 - b[:, 0:1] - b[:, 1:2]) * c[:, 0] + b[:, 0:1] * c[:, 1] + b[:, 1:2] * c[:, 2]
-            level = int(np.clip(np.floor(np.log2(max(texels_per_px, 1.0))), 0, len(pyramid) - 1))
+            tpp = texels_per_px[r] if isinstance(texels_per_px, dict) else texels_per_px
+            level = int(np.clip(np.floor(np.log2(max(tpp, 1.0))), 0, len(pyramid) - 1))
             albedo[m] = sample_bilinear(pyramid[level], uv)
         return t, row, normal, albedo
 
@@ -209,6 +211,10 @@ class World:
             p.owner = f"lamp:{lamp.name}"
             self.lamp_rows.append(len(static))
             static.append(p)
+        self.poster_rows: list[int] = []
+        for pst in scene.posters:
+            self.poster_rows.append(len(static))
+            static.append(poster_part(pst.image, pst.position, pst.yaw_deg, pst.size))
         self.static = RaycastGroup(static, owner_index)
         sub = scene.subject
         if sub.head == "face":
@@ -252,10 +258,14 @@ class View:
         self.origin = T_world_camera[:3, 3].astype(np.float32)
         origins = np.broadcast_to(self.origin, self.dirs.shape)
         g = world.static
-        t, row, n = g.cast(origins, self.dirs)
+        if g.textures:  # posters: sample each at the mip level of its own distance
+            t, row, n, albedo = g.cast_albedo(origins, self.dirs, self._poster_texels_per_px())
+        else:
+            t, row, n = g.cast(origins, self.dirs)
+            albedo = g.color[row]
         hit = np.isfinite(t)
         pts = origins + self.dirs * np.where(hit, t, 0)[:, None]
-        rad, cosi = shade(pts, n, self.dirs, g.color[row], world.lights)
+        rad, cosi = shade(pts, n, self.dirs, albedo, world.lights)
         rad[~hit] = 0
         self.s_t = t
         self.s_rad = rad.astype(np.float32)
@@ -283,6 +293,13 @@ class View:
             return np.zeros(0, np.int64)
         vv, uu = np.mgrid[v0:v1, u0:u1]
         return (vv * W + uu).ravel()
+
+    def _poster_texels_per_px(self) -> dict[int, float]:
+        out = {}
+        for row, pst in zip(self.world.poster_rows, self.world.scene.posters):
+            z = max(float(transform_points(invert_T(self.T_world_camera), np.asarray(pst.position, dtype=np.float64)[None])[0, 2]), 0.05)
+            out[row] = self.world.static.textures[row][0][0].shape[1] * z / (pst.size[0] * self.intr.fx)
+        return out
 
     def _texels_per_px(self, g: RaycastGroup, T_world_group: NDArray) -> float:
         """Texels of a full-resolution face texture per image pixel at the group's distance: the

@@ -223,6 +223,17 @@ class Lamp:
 
 
 @dataclass
+class Poster:
+    """A flat picture of a face on a wall or a screen: a face for the eye, a plane for depth."""
+
+    name: str = param("poster", "Instance name.")
+    image: str = param("obama", "Baked face texture static/sim/face/NAME.png shown on it.")
+    position: list = param([3.0, 2.5, 1.5], "Centre of the picture [x, y, z] in the world.", unit="m")
+    yaw_deg: float = param(180.0, "Direction the picture faces, about world z (0 = +x).", unit="deg")
+    size: list = param([0.3, 0.3], "Width and height.", unit="m")
+
+
+@dataclass
 class Scene:
     """A complete simulator scene."""
 
@@ -238,6 +249,7 @@ class Scene:
     ambient: float = param(0.35, "Ambient light (fraction of albedo everywhere).", min=0.0, max=2.0)
     lights: list[PointLight] = _list_field(lambda: [PointLight()], "Point lights.")
     lamps: list[Lamp] = _list_field(list, "Bright emissive panels.")
+    posters: list[Poster] = _list_field(list, "Flat pictures of faces (a face without a head, for the markerless tracker).")
 
 
 def scene_names() -> list[str]:
@@ -307,6 +319,10 @@ def _validate(s: Scene) -> None:
     for i, light in enumerate(s.lights):
         _vec(f"lights[{i}].position", light.position, 3)
     _vec("sensor.misregistration.shift_px", s.sensor.misregistration.shift_px, 2)
+    for i, p in enumerate(s.posters):
+        _vec(f"posters[{i}].position", p.position, 3)
+        _vec(f"posters[{i}].size", p.size, 2)
+        check_face_texture(p.image, key=f"posters[{i}].image")
 
 
 def parse_scene(data, *, where: str = "scene") -> Scene:

@@ -17,7 +17,7 @@ from hpt4m.sim.face_head import canonical_face_mesh, face_texture
 from hpt4m.sim.render import mip_pyramid, sample_bilinear
 from hpt4m.sources import open_source
 
-FACE_SCENES = ["face-sweep", "face-turn-360", "face-search-room"]
+FACE_SCENES = ["face-sweep", "face-turn-360", "face-search-room", "face-poster"]
 NO_NOISE = {"depth_noise": {"enabled": False}, "quantisation": {"enabled": False}, "color_noise": {"enabled": False}}
 
 
@@ -164,3 +164,29 @@ def test_landmark_model_finds_the_rendered_face(frame):
     err = np.linalg.norm(lm.points[:, :2] - truth, axis=1)
     face_px = truth[:, 1].max() - truth[:, 1].min()
     assert np.median(err) < 0.08 * face_px  # on the face, within a few pixels of where they truly are
+
+
+def test_poster_is_a_face_on_a_plane():
+    """face-poster: the picture shows its texture (not a plain colour) and its depth is the wall plane."""
+    s = Simulator(load_scene("face-poster", overrides={"sensor": NO_NOISE}))
+    f = s.frame(0)
+    p = s.scene.posters[0]
+    c = np.asarray(p.position, dtype=np.float64)
+    half = 0.4 * p.size[0] / 2  # the middle 40 % of the picture
+    corners = c + np.array([[0, -half, -half], [0, half, half]])
+    uv, _ = project_points(transform_points(np.linalg.inv(f.truth.T_world_camera), corners), f.intrinsics)
+    u0, u1 = sorted(uv[:, 0].astype(int))
+    v0, v1 = sorted(uv[:, 1].astype(int))
+    patch, depth = f.color[v0:v1, u0:u1].astype(float), f.depth[v0:v1, u0:u1]
+    assert patch.size > 300 and patch.mean(2).std() > 10  # a face: dark eyes and brows on skin
+    vv, uu = np.mgrid[v0:v1, u0:u1]
+    rays = np.stack([(uu - f.intrinsics.cx) / f.intrinsics.fx, (vv - f.intrinsics.cy) / f.intrinsics.fy, np.ones_like(depth)], -1)
+    world = transform_points(f.truth.T_world_camera, (rays * depth[..., None]).reshape(-1, 3))
+    assert np.abs(world[:, 0] - c[0]).max() < 0.003  # flat, on the wall
+
+
+def test_bad_poster_names_the_key(tmp_path):
+    p = tmp_path / "bad.yaml"
+    p.write_text("posters: [{name: p, image: nobody}]\n")
+    with pytest.raises(SceneError, match=r"posters\[0\]\.image.*nobody"):
+        load_scene(p)
