@@ -15,7 +15,7 @@ posters:
   - {name: poster, image: biden, position: [2.99, 3.15, 1.6], yaw_deg: 180.0, size: [0.4, 0.4]}
 subject:
   head: face
-  face: {texture: obama}
+  face: {texture: obama, scale: [1.02, 1.05, 1.07]}  # not the canonical face: a little deeper, wider and longer
   head_height: 1.62
   body: {skin_color: [200, 145, 120], shirt_color: [60, 70, 95]}
 trajectory:

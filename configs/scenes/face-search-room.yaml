@@ -25,7 +25,7 @@ objects:
   - {name: bottle_hidden, cls: green_bottle, position: [4.75, 0.45, 0.0]}
 subject:
   head: face
-  face: {texture: obama}
+  face: {texture: obama, scale: [1.02, 1.05, 1.07]}  # not the canonical face: a little deeper, wider and longer
   head_height: 1.65
 trajectory:
   kind: search

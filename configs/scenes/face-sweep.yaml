@@ -13,7 +13,7 @@ furniture:
   - {name: shelf, kind: shelf, position: [4.25, 1.2, 0.0], yaw_deg: 90, size: [1.0, 0.4, 1.6]}
 subject:
   head: face
-  face: {texture: obama}
+  face: {texture: obama, scale: [1.02, 1.05, 1.07]}  # not the canonical face: a little deeper, wider and longer
   head_height: 1.62
   body: {skin_color: [200, 145, 120], shirt_color: [60, 70, 95]}
 trajectory:

@@ -16,7 +16,7 @@ objects:
   - {name: ball_1, cls: red_ball, position: [3.6, 4.3, 0.75]}
 subject:
   head: face
-  face: {texture: obama}
+  face: {texture: obama, scale: [1.02, 1.05, 1.07]}  # not the canonical face: a little deeper, wider and longer
   head_height: 1.62
   body: {skin_color: [200, 145, 120], shirt_color: [60, 70, 95]}
 trajectory:

@@ -51,15 +51,17 @@ def canonical_face_mesh() -> CanonicalFaceMesh:
     return CanonicalFaceMesh(vb[:, :3], vb[:, 3:5], ib)
 
 
-def canonical_to_head(v_cm: NDArray) -> NDArray[np.float64]:
-    """Canonical-mesh points (N, 3) cm -> head frame metres (a rotation, no reflection, plus FACE_OFFSET)."""
+def canonical_to_head(v_cm: NDArray, scale=(1.0, 1.0, 1.0)) -> NDArray[np.float64]:
+    """Canonical-mesh points (N, 3) cm -> head frame metres: a rotation (no reflection), the subject's
+    face `scale` along head x (depth), y (width), z (height) about the canonical origin, FACE_OFFSET."""
     v = np.asarray(v_cm, dtype=np.float64) / 100.0
-    return np.stack([v[:, 2], v[:, 0], v[:, 1]], axis=1) + FACE_OFFSET
+    return np.stack([v[:, 2], v[:, 0], v[:, 1]], axis=1) * np.asarray(scale, dtype=np.float64) + FACE_OFFSET
 
 
-def face_landmarks_head() -> NDArray[np.float64]:
-    """(468, 3) the simulated subject's landmark positions in the head frame, metres (landmark i = vertex i)."""
-    return canonical_to_head(canonical_face_mesh().vertices)
+def face_landmarks_head(scale=(1.0, 1.0, 1.0)) -> NDArray[np.float64]:
+    """(468, 3) where the simulated subject's landmarks lie in the head frame, metres (landmark i =
+    vertex i); pass the scene's subject.face.scale."""
+    return canonical_to_head(canonical_face_mesh().vertices, scale)
 
 
 @dataclass(frozen=True)
@@ -99,9 +101,9 @@ def poster_part(image: str, position, yaw_deg: float, size) -> Part:
     return Part(_finish(mesh), rgb(face_texture(image).skin_rgb), texture=face_texture(image).image, tri_uv=uv[tri])
 
 
-def _face_mesh() -> o3d.geometry.TriangleMesh:
+def _face_mesh(scale) -> o3d.geometry.TriangleMesh:
     m = canonical_face_mesh()
-    mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(canonical_to_head(m.vertices)),
+    mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(canonical_to_head(m.vertices, scale)),
                                      o3d.utility.Vector3iVector(m.triangles.astype(np.int32)))
     return _finish(mesh)
 
@@ -128,11 +130,11 @@ def _split(mesh: o3d.geometry.TriangleMesh, keep: NDArray[bool]) -> o3d.geometry
     return _finish(m)
 
 
-def face_head_parts(texture_name: str, hair_color) -> list[Part]:
-    """Textured face, skull (skin and hair) and ears in the head frame."""
+def face_head_parts(texture_name: str, hair_color, scale=(1.0, 1.0, 1.0)) -> list[Part]:
+    """Textured face (the canonical mesh scaled by `scale`), skull (skin and hair) and ears in the head frame."""
     tex = face_texture(texture_name)
     skin = rgb(tex.skin_rgb)
-    face = _face_mesh()
+    face = _face_mesh(scale)
     m = canonical_face_mesh()
     face_part = Part(face, skin, smooth=True, texture=tex.image, tri_uv=m.uv[m.triangles].astype(np.float32))
     skull = _skull_behind_face(face)

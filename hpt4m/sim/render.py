@@ -218,7 +218,7 @@ class World:
         self.static = RaycastGroup(static, owner_index)
         sub = scene.subject
         if sub.head == "face":
-            self.head = RaycastGroup(face_head_parts(sub.face.texture, sub.face.hair_color))
+            self.head = RaycastGroup(face_head_parts(sub.face.texture, sub.face.hair_color, sub.face.scale))
         else:
             self.head = RaycastGroup(helmet_parts(sub.balls, sub.ball_radius, sub.body.skin_color))
         self.body = RaycastGroup(body_parts(sub.head_height, sub.body.shirt_color, sub.body.trousers_color, sub.body.skin_color)) if sub.body.enabled else None

@@ -156,6 +156,8 @@ class FaceHead:
 
     texture: str = param("obama", "Baked face texture static/sim/face/NAME.png (python -m hpt4m.sim.face_bake).")
     hair_color: list = param([38, 32, 30], "Hair albedo RGB 0..255 (top, sides and back of the head).")
+    scale: list = param([1.0, 1.0, 1.0], "The face's scale along the head's x (depth), y (width), z (height): a subject's "
+                        "face is not the canonical one (truth: hpt4m.sim.face_landmarks_head(scale)).")
 
 
 @dataclass
@@ -294,6 +296,9 @@ def _validate(s: Scene) -> None:
     for i, b in enumerate(s.subject.balls):
         _vec(f"subject.balls[{i}].position", b.position, 3)
     _vec("subject.face.hair_color", s.subject.face.hair_color, 3)
+    _vec("subject.face.scale", s.subject.face.scale, 3)
+    if not all(0.5 <= x <= 2.0 for x in s.subject.face.scale):
+        raise SceneError(f"subject.face.scale: expected factors in 0.5..2.0, got {s.subject.face.scale!r}")
     if s.subject.head == "face":
         check_face_texture(s.subject.face.texture)
     if not s.subject.balls:

@@ -73,11 +73,15 @@ def test_face_turn_360_comes_all_the_way_round():
 def test_rendered_depth_agrees_with_the_landmarks_truth():
     s, f = frontal()
     ids = front_facing_landmarks()
-    P = transform_points(f.truth.T_camera_head, face_landmarks_head()[ids])
+    P = transform_points(f.truth.T_camera_head, face_landmarks_head(s.scene.subject.face.scale)[ids])
     uv, z = project_points(P, f.intrinsics)
     d = f.depth[np.round(uv[:, 1]).astype(int), np.round(uv[:, 0]).astype(int)]
     err = np.abs(d - z)
     assert len(ids) > 150 and np.median(err) < 0.003 and np.percentile(err, 90) < 0.01
+    # the scene's face is not the canonical one: unscaled landmarks miss the surface
+    uv1, z1 = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()[ids]), f.intrinsics)
+    d1 = f.depth[np.round(uv1[:, 1]).astype(int), np.round(uv1[:, 0]).astype(int)]
+    assert np.median(np.abs(d1 - z1)) > 2 * np.median(err)
 
 
 def test_face_texture_lands_on_the_face():
@@ -87,7 +91,7 @@ def test_face_texture_lands_on_the_face():
     s, f = frontal(overrides={"ambient": 1.0, "lights": []})
     m = canonical_face_mesh()
     ids = front_facing_landmarks()
-    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()[ids]), f.intrinsics)
+    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head(s.scene.subject.face.scale)[ids]), f.intrinsics)
     seen = f.color[np.round(uv[:, 1]).astype(int), np.round(uv[:, 0]).astype(int)].astype(np.float64)
     tex = mip_pyramid(face_texture(s.scene.subject.face.texture).image)[2]  # 128 texels: about one per pixel at 1.1 m
     baked = sample_bilinear(tex, m.uv[ids]) * 255
@@ -100,7 +104,7 @@ def test_face_features_are_where_the_landmarks_are():
     """Under the scene's lights: eyebrows and eyes are darker than forehead and cheeks."""
     s, f = frontal()
     ids = [151, 50, 280, 52, 282, 159, 386]  # forehead, cheeks, lower eyebrows, upper lids
-    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()[ids]), f.intrinsics)
+    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head(s.scene.subject.face.scale)[ids]), f.intrinsics)
     c = f.color[np.round(uv[:, 1]).astype(int), np.round(uv[:, 0]).astype(int)].astype(np.float64)
     skin, brows, lids = c[:3].mean(1).mean(), c[3:5].mean(1).mean(), c[5:7].mean(1).mean()
     assert brows < 0.7 * skin and lids < 0.8 * skin
@@ -160,7 +164,7 @@ def test_landmark_model_finds_the_rendered_face(frame):
     f = s.frame(frame)
     lm = find_face(FaceLandmarker(_models_dir(), full_range=True), f.color)
     assert lm is not None
-    truth, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()), f.intrinsics)
+    truth, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head(s.scene.subject.face.scale)), f.intrinsics)
     err = np.linalg.norm(lm.points[:, :2] - truth, axis=1)
     face_px = truth[:, 1].max() - truth[:, 1].min()
     assert np.median(err) < 0.08 * face_px  # on the face, within a few pixels of where they truly are
