@@ -32,7 +32,7 @@ class Part:
     smooth: bool = False  # shade with interpolated vertex normals (curved surfaces)
     emissive: float = 0.0  # > 0: a light panel of this radiance (ignores shading)
     owner: Optional[str] = None  # object/furniture instance name this part belongs to
-    texture: Optional[NDArray[np.uint8]] = None  # (S, S, 3) RGB albedo map replacing `color` (the face)
+    texture: Optional[NDArray[np.uint8]] = None  # (S, S, 3) RGB albedo map replacing `color` (the face, posters)
     tri_uv: Optional[NDArray[np.float32]] = None  # (T, 3, 2) texture coordinates of each triangle's corners, v down
 
 

@@ -1,11 +1,12 @@
 """Raycast renderer: one ray per pixel of a pinhole camera into Open3D RaycastingScenes.
 
-The static world (room, furniture, objects, lamps) is one RaycastingScene, cast once per camera
-and cached; the subject is two rigid groups (head + helmet + balls or the textured face head, and
-body), each a prebuilt
-RaycastingScene into which the camera rays are transformed per frame, and only the rays inside the
-group's projected bounding box are cast. The nearest hit wins. Shading is ambient + diffuse from
-point lights (vectorised numpy), with interpolated vertex normals on curved parts so balls look round.
+The static world (room, furniture, objects, lamps, posters) is one RaycastingScene, cast once per
+camera and cached; the subject is two rigid groups (head + helmet + balls, or the bare face head; and
+body), each a prebuilt RaycastingScene into which the camera rays are transformed per frame, and only
+the rays inside the group's projected bounding box are cast. The nearest hit wins. Shading is ambient +
+diffuse from point lights (vectorised numpy), with interpolated vertex normals on curved parts so balls
+look round. Textured parts (the face, posters) take their albedo from a mip-mapped texture, at the level
+that puts about one texel on a pixel, so a distant face is not aliased.
 The output is linear radiance before the sensor (1.0 = a white surface fully lit).
 """
 
