@@ -270,9 +270,9 @@ def main(argv: Optional[list[str]] = None) -> int:
         "detection_score": round(lm.detection.score, 4), "landmark_presence": round(lm.presence, 4),
         "texture_size": TEXTURE_SIZE, "uv_covered_share": round(float(covered.mean()), 4),
         "skin_rgb": skin, "uv_convention": "canonical mesh pbtxt vertex buffer u, v (v down)",
-        "landmarks_px": np.round(lm.points[:, :2], 2).tolist(),
     }
-    a.out.with_suffix(".json").write_text(json.dumps(card, indent=1) + "\n")
+    rows = ",\n  ".join(json.dumps(p) for p in np.round(lm.points[:, :2], 2).tolist())  # one landmark a line
+    a.out.with_suffix(".json").write_text(json.dumps(card, indent=1)[:-2] + f',\n "landmarks_px": [\n  {rows}\n ]\n}}\n')
     if a.overlay:
         ov = bgr.copy()
         for x, y in lm.points[:, :2]:

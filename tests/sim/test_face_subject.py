@@ -2,9 +2,11 @@
 texture land where the truth says, the texture bake is exact on a known warp, and (where the MediaPipe
 models are installed) the landmark model finds the rendered face with its landmarks on it."""
 
+import json
 import os
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 
@@ -194,3 +196,23 @@ def test_bad_poster_names_the_key(tmp_path):
     p.write_text("posters: [{name: p, image: nobody}]\n")
     with pytest.raises(SceneError, match=r"posters\[0\]\.image.*nobody"):
         load_scene(p)
+
+
+PHOTO = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "real" / "faces" / "obama.jpg"
+
+
+@pytest.mark.skipif(_models_dir() is None or not PHOTO.is_file(), reason="needs the MediaPipe face models and ../shared/data/real/faces")
+def test_bake_rebuilds_the_shipped_texture(tmp_path):
+    """The one-time build step, run again on the source photo, gives the committed texture and card."""
+    pytest.importorskip("ai_edge_litert")
+    from hpt4m.sim.face_bake import main
+
+    out = tmp_path / "obama.png"
+    assert main([str(PHOTO), "--models", str(_models_dir()), "--out", str(out)]) == 0
+    shipped = cv2.imread(str(STATIC_DIR / "sim" / "face" / "obama.png")).astype(int)
+    assert np.abs(cv2.imread(str(out)).astype(int) - shipped).mean() < 1.0
+    card = json.loads(out.with_suffix(".json").read_text())
+    assert len(card["landmarks_px"]) == 468 and card["landmark_presence"] > 0.9
+    shipped_card = json.loads((STATIC_DIR / "sim" / "face" / "obama.json").read_text())
+    assert np.abs(np.array(card["landmarks_px"]) - shipped_card["landmarks_px"]).max() < 0.5
+    assert card["skin_rgb"] == list(face_texture("obama").skin_rgb)
