@@ -110,7 +110,7 @@ def _face_mesh(scale) -> o3d.geometry.TriangleMesh:
 
 def _skull_behind_face(face: o3d.geometry.TriangleMesh) -> o3d.geometry.TriangleMesh:
     """A skull ellipsoid whose vertices in front of the face are pulled in to SKULL_INSET behind it."""
-    skull = ellipsoid(SKULL_RADII, SKULL_CENTRE, (0, 0, 0), resolution=40).mesh
+    skull = ellipsoid(SKULL_RADII, SKULL_CENTRE, (0, 0, 0), resolution=64).mesh  # fine enough for a smooth hairline
     v = np.asarray(skull.vertices).copy()
     rs = o3d.t.geometry.RaycastingScene()
     rs.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(face))
