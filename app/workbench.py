@@ -17,27 +17,19 @@ from typing import Any, Optional, Union
 
 import numpy as np
 
+from app.state.colouring import blend_colors, draw_overlays
+from app.state.decimation import cloud_points
+from app.state.events import EventLog, event_line
+from app.state.files import safe_class_name, source_choices, timestamped_name
+from app.state.history import YawHistory, head_yaw_deg
+from app.state.pacing import Pacer, RateMeter
+from app.state.params import LiveParams
+from app.state.playback import Playback
+from app.state.views import DEFAULT_T_WORLD_CAMERA, View, view_from_result
 from hpt4m.config import SCENES_DIR, save_config
-from hpt4m.display import (
-    EventLog,
-    LiveParams,
-    Pacer,
-    Playback,
-    RateMeter,
-    View,
-    YawHistory,
-    blend_colors,
-    draw_overlays,
-    event_line,
-    head_yaw_deg,
-    safe_class_name,
-    source_choices,
-    timestamped_name,
-    unproject_pixels,
-    view_from_result,
-    write_ply,
-)
 from hpt4m.errors import HPT4MError
+from hpt4m.export.images import write_png
+from hpt4m.export.ply import write_ply
 from hpt4m.sources import FrameSource, open_source
 
 NO_LOGIN_WARNING = (
@@ -135,8 +127,7 @@ class Workbench:
             raise HPT4MError(f"port {self.port} on {self.host} was taken while starting; pass --port N")
         self.server.gui.configure_theme(show_share_button=False, control_width="medium", dark_mode=False,
                                         titlebar_content=None)
-        cfg = self.live.config()
-        self.scene = SceneView(self.server, envelope_length=cfg.thermal.max_range)
+        self.scene = SceneView(self.server)
         self._set_initial_camera()
         self.status_panel = status.build(self)
         self.playback_panel = playback.build(self)
@@ -194,8 +185,6 @@ class Workbench:
             self.scene.invalidate()
 
     def _set_initial_camera(self) -> None:
-        from hpt4m.display import DEFAULT_T_WORLD_CAMERA
-
         T = DEFAULT_T_WORLD_CAMERA
         frame = None
         try:
@@ -265,27 +254,24 @@ class Workbench:
         cfg = self.live.config()
         out = _resolve(cfg.server.output_dir) / timestamped_name("snapshot")
         out.mkdir(parents=True, exist_ok=True)
-        import cv2
-
         frame = view.frame
         idx = np.flatnonzero(frame.depth.reshape(-1) > 0)
         heat = np.zeros(len(idx), np.float32) if view.pixel_heat is None else view.pixel_heat.reshape(-1)[idx]
         from hpt4m.geometry import transform_points
 
-        points_world = transform_points(view.T_world_camera, unproject_pixels(frame.depth, frame.intrinsics, idx))
+        points_world = transform_points(view.T_world_camera, cloud_points(frame.depth, frame.intrinsics, idx))
         write_ply(out / "cloud.ply", points_world,
                   blend_colors(frame.color.reshape(-1, 3)[idx], heat, "thermal", cold_threshold=cfg.thermal.cold_threshold),
                   heat)
         if view.map_points is not None and len(view.map_points):
             write_ply(out / "voxels.ply", view.map_points, view.map_colors, view.map_heat)
         boxes = [(i.box_px, i.state, i.label) for i in view.instances if i.box_px is not None]
-        cv2.imwrite(str(out / "color.png"), cv2.cvtColor(draw_overlays(view.frame.color, boxes, view.discovered_text),
-                                                         cv2.COLOR_RGB2BGR))
+        write_png(out / "color.png", draw_overlays(view.frame.color, boxes, view.discovered_text))
         clients = list(self.server.get_clients().values()) if self.server else []
         if clients:
             try:
                 render = clients[0].get_render(height=720, width=1280, transport_format="png")
-                cv2.imwrite(str(out / "view.png"), cv2.cvtColor(np.ascontiguousarray(render[..., :3]), cv2.COLOR_RGB2BGR))
+                write_png(out / "view.png", render[..., :3])
             except Exception:  # a client that does not answer in time: the other files still count
                 pass
         save_config(cfg, out / "params.yaml")
@@ -321,7 +307,8 @@ class Workbench:
             raise HPT4MError(f"recording is not available yet ({e.name} missing)") from None
         cfg = self.live.config()
         out = _resolve(cfg.server.recordings_dir) / timestamped_name("rec")
-        writer = RecordingWriter(out, self.source.intrinsics, config=cfg)
+        writer = RecordingWriter(out, self.source.intrinsics, config=cfg, fps=self.source.fps, source=self.source_uri,
+                                 registered=self.source.registered)
         with self._lock:
             self._recorder = writer
             self.recording_dir = out
@@ -363,12 +350,11 @@ class Workbench:
                 self.applied.clear()
             elif kind == "reset" and self.engine is not None:
                 self.engine.reset_map()
-        for path, value in self.live.take_pending().items():
-            if path.split(".")[0] in ("server",):
-                continue
-            if self.engine is not None:
-                self.engine.set_param(path, value)
-            self.applied[path] = value
+        # validated once, by LiveParams.set; the engine takes them as they are
+        changes = {p: v for p, v in self.live.take_pending().items() if not p.startswith("server.")}
+        if changes and self.engine is not None:
+            self.engine.apply_params(changes)
+        self.applied.update(changes)
         pb, src = self.playback, self.source
         seek = pb.take_seek()
         if seek is not None:
@@ -448,7 +434,7 @@ class Workbench:
         s = cfg.server
         with self.server.atomic():
             self.scene.update(view, color_mode=s.color_mode, point_size=s.point_size, decimation=s.decimation,
-                              max_points=s.max_points, envelope_diameter=cfg.thermal.envelope_diameter,
+                              max_points=s.max_points,
                               depth_range=(cfg.camera.depth_min, cfg.camera.depth_max), geometry_hz=s.geometry_hz,
                               map_too=panels_too)
             self.playback_panel.update(frame.index)

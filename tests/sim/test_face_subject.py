@@ -19,6 +19,8 @@ from hpt4m.sim.face_head import canonical_face_mesh, face_texture
 from hpt4m.sim.render import mip_pyramid, sample_bilinear
 from hpt4m.sources import open_source
 
+from tests.paths import REAL
+
 FACE_SCENES = ["face-sweep", "face-turn-360", "face-search-room", "face-poster"]
 NO_NOISE = {"depth_noise": {"enabled": False}, "quantisation": {"enabled": False}, "color_noise": {"enabled": False}}
 
@@ -198,7 +200,7 @@ def test_bad_poster_names_the_key(tmp_path):
         load_scene(p)
 
 
-PHOTO = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "real" / "faces" / "obama.jpg"
+PHOTO = REAL / "faces" / "obama.jpg"
 
 
 @pytest.mark.skipif(_models_dir() is None or not PHOTO.is_file(), reason="needs the MediaPipe face models and ../shared/data/real/faces")
