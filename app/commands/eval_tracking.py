@@ -11,7 +11,6 @@ position_error_mm {mean, p95}, front_back_flips (frames over 90° off) and ms_pe
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from .common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
@@ -24,14 +23,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", required=True, metavar="OUT.json", help="write the metrics here")
     p.add_argument("--plot", metavar="OUT.png", help="tracked vs true yaw over time (PNG)")
     p.add_argument("--frames", type=int, help="only the first N frames")
-    p.add_argument("--tracker", choices=("helmet", "aruco", "face"), help="override config tracker.kind")
+    from hpt4m.tracking import tracker_names
+
+    p.add_argument("--tracker", choices=tracker_names(), help="override config tracker.kind (any registered tracker)")
     g = add_sensor_arguments(p)
-    g.add_argument("--no-tracker-iris", action="store_true", help="switch off the tracker's adaptive colour ranges")
-    g.add_argument("--no-filter", action="store_true", help="switch off the tracker's temporal filter")
+    g.add_argument("--no-tracker-iris", action="store_true", help="switch off the helmet tracker's adaptive colour ranges "
+                   "(tracker.helmet.iris: false)")
+    g.add_argument("--no-filter", action="store_true", help="switch off the temporal pose filter (tracker.filter.enabled: false)")
 
 
 def run(args: argparse.Namespace) -> int:
     from hpt4m.config import save_config
+    from hpt4m.export.summary_json import write_json
     from hpt4m.evaluation.tracking import frame_errors, plot_yaw, run_tracker, summarize
     from hpt4m.sources import open_source
     from hpt4m.tracking import make_tracker
@@ -40,9 +43,9 @@ def run(args: argparse.Namespace) -> int:
     if args.tracker:
         cfg.tracker.kind = args.tracker
     if args.no_tracker_iris:
-        cfg.tracker.iris = False
+        cfg.tracker.helmet.iris = False
     if args.no_filter:
-        cfg.tracker.filter = False
+        cfg.tracker.filter.enabled = False
     opts = source_options(args)
     sensor = opts.get("sensor", {})
     source = open_source(args.source, **opts)
@@ -55,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     metrics = {"source": args.source, "tracker": cfg.tracker.kind, "sensor_overrides": sensor, **summarize(err)}
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(metrics, indent=2) + "\n")
+    write_json(out, metrics)
     save_config(cfg, out.with_suffix(".config.yaml"))
     if args.plot:
         plot_yaw(err, args.plot, title=f"{args.source}: tracked vs true yaw")

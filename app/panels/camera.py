@@ -6,7 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hpt4m.display import View, draw_overlays
+from app.state.colouring import draw_overlays
+from app.state.views import View
 
 if TYPE_CHECKING:
     from app.workbench import Workbench
@@ -24,10 +25,8 @@ class CameraPanel:
     def update(self, view: View) -> None:
         boxes = [(i.box_px, i.state, i.label) for i in view.instances if i.box_px is not None]
         boxes += [(r.box_px, "roi", "ROI") for r in view.rois if r.box_px is not None]
-        color = view.frame.color
-        if hasattr(view.track_detail, "draw"):  # the tracker's own overlay (the face tracker's landmarks)
-            color = view.track_detail.draw(color)
-        self.color.image = draw_overlays(color, boxes, view.discovered_text)
+        image = draw_overlays(view.frame.color, boxes, view.discovered_text)
+        self.color.image = view.track.draw(image) if view.track is not None else image  # the tracker's own marks
         roi = view.rois[0] if view.rois else None
         self.crop.visible = roi is not None
         if roi is not None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from hpt4m.display import param_spec
+from app.state.params import param_spec
 
 if TYPE_CHECKING:
     from app.workbench import Workbench
@@ -20,6 +20,7 @@ DROPDOWNS = {
     "thermal.mode": "Map mode",
     "thermal.occlusion": "Occlusion",
     "ooi.classifier": "Classifier",
+    "tracker.kind": "Tracker",  # choices: the tracker registry (hpt4m.tracking.tracker_names)
 }
 
 

@@ -156,6 +156,8 @@ class FaceHead:
 
     texture: str = param("obama", "Baked face texture static/sim/face/NAME.png (python -m hpt4m.sim.face_bake).")
     hair_color: list = param([38, 32, 30], "Hair albedo RGB 0..255 (top, sides and back of the head).")
+    scale: list = param([1.0, 1.0, 1.0], "The face's scale along the head's x (depth), y (width), z (height): a subject's "
+                        "face is not the canonical one (truth: hpt4m.sim.face_landmarks_head(scale)).")
 
 
 @dataclass
@@ -223,6 +225,17 @@ class Lamp:
 
 
 @dataclass
+class Poster:
+    """A flat picture of a face on a wall or a screen: a face for the eye, a plane for depth."""
+
+    name: str = param("poster", "Instance name.")
+    image: str = param("obama", "Baked face texture static/sim/face/NAME.png shown on it.")
+    position: list = param([3.0, 2.5, 1.5], "Centre of the picture [x, y, z] in the world.", unit="m")
+    yaw_deg: float = param(180.0, "Direction the picture faces, about world z (0 = +x).", unit="deg")
+    size: list = param([0.3, 0.3], "Width and height.", unit="m")
+
+
+@dataclass
 class Scene:
     """A complete simulator scene."""
 
@@ -238,6 +251,7 @@ class Scene:
     ambient: float = param(0.35, "Ambient light (fraction of albedo everywhere).", min=0.0, max=2.0)
     lights: list[PointLight] = _list_field(lambda: [PointLight()], "Point lights.")
     lamps: list[Lamp] = _list_field(list, "Bright emissive panels.")
+    posters: list[Poster] = _list_field(list, "Flat pictures of faces (a face without a head, for the markerless tracker).")
 
 
 def scene_names() -> list[str]:
@@ -282,6 +296,9 @@ def _validate(s: Scene) -> None:
     for i, b in enumerate(s.subject.balls):
         _vec(f"subject.balls[{i}].position", b.position, 3)
     _vec("subject.face.hair_color", s.subject.face.hair_color, 3)
+    _vec("subject.face.scale", s.subject.face.scale, 3)
+    if not all(0.5 <= x <= 2.0 for x in s.subject.face.scale):
+        raise SceneError(f"subject.face.scale: expected factors in 0.5..2.0, got {s.subject.face.scale!r}")
     if s.subject.head == "face":
         check_face_texture(s.subject.face.texture)
     if not s.subject.balls:
@@ -307,6 +324,10 @@ def _validate(s: Scene) -> None:
     for i, light in enumerate(s.lights):
         _vec(f"lights[{i}].position", light.position, 3)
     _vec("sensor.misregistration.shift_px", s.sensor.misregistration.shift_px, 2)
+    for i, p in enumerate(s.posters):
+        _vec(f"posters[{i}].position", p.position, 3)
+        _vec(f"posters[{i}].size", p.size, 2)
+        check_face_texture(p.image, key=f"posters[{i}].image")
 
 
 def parse_scene(data, *, where: str = "scene") -> Scene:

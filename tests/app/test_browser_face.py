@@ -1,5 +1,5 @@
-"""The workbench in a real headless Chromium with the face tracker: the tracker is picked in the Engine folder,
-the status panel shows its state, and the camera view its landmarks."""
+"""The workbench in a real headless Chromium with the face tracker: the Tracker dropdown offers it, the status
+panel shows its state (face / depth-only / lost), and the camera image carries its landmarks."""
 
 from __future__ import annotations
 
@@ -33,22 +33,16 @@ def face_workbench(tmp_path_factory):
 
 
 def test_face_tracker_runs_in_the_workbench(browser, face_workbench):
-    import app.panels.status
-
-    from hpt4m.config import REPO_ROOT
-
-    if not app.panels.status.__file__.startswith(str(REPO_ROOT)):  # issue 12: tests/app shadows the app package
-        pytest.skip(f"app resolves to {app.panels.status.__file__}, outside this checkout (tests/app shadows app)")
     wb = face_workbench
     page = open_page(browser, wb)
     try:
         wait_for(lambda: page.locator("text=Connected").count() > 0, 30, "the page to connect")
-        v = wait_for(lambda: (v := wb.latest_view()) is not None and v.track_detail is not None
-                     and v.track_detail.state == "face" and v, 90, "a frame tracked from the face")
-        assert v.pose is not None and len(v.track_detail.landmarks_px) == 468
-        # the status panel names the face tracker's state; the Engine folder offers the tracker
-        wait_for(lambda: page.get_by_text("face tracker:").count() > 0, 60, "the face tracker's state in the status panel")
-        assert page.get_by_text("Tracker", exact=True).count() > 0
+        v = wait_for(lambda: (v := wb.latest_view()) is not None and v.track is not None and v.track.detail is not None
+                     and v.track.detail.state == "face" and v, 90, "a frame tracked from the face")
+        assert v.pose is not None and len(v.track.detail.landmarks_px) == 468
+        wait_for(lambda: "face tracker: " in wb.status_panel.text.content, 30, "the face tracker's state in the status panel")
+        wait_for(lambda: page.get_by_text("face tracker:").count() > 0, 60, "the face tracker's state on the page")
+        assert page.locator("label", has_text="Tracker").count() > 0  # the tracker picker in the Engine folder
         # the camera image sent to the browser carries the landmarks in the state's colour
         shown = np.asarray(wb.camera_panel.color.image)
         near = lambda rgb: int(np.all(np.abs(shown.astype(int) - rgb) < 60, axis=2).sum())  # noqa: E731

@@ -2,9 +2,11 @@
 texture land where the truth says, the texture bake is exact on a known warp, and (where the MediaPipe
 models are installed) the landmark model finds the rendered face with its landmarks on it."""
 
+import json
 import os
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 
@@ -17,7 +19,9 @@ from hpt4m.sim.face_head import canonical_face_mesh, face_texture
 from hpt4m.sim.render import mip_pyramid, sample_bilinear
 from hpt4m.sources import open_source
 
-FACE_SCENES = ["face-sweep", "face-turn-360", "face-search-room"]
+from tests.paths import REAL
+
+FACE_SCENES = ["face-sweep", "face-turn-360", "face-search-room", "face-poster"]
 NO_NOISE = {"depth_noise": {"enabled": False}, "quantisation": {"enabled": False}, "color_noise": {"enabled": False}}
 
 
@@ -73,11 +77,15 @@ def test_face_turn_360_comes_all_the_way_round():
 def test_rendered_depth_agrees_with_the_landmarks_truth():
     s, f = frontal()
     ids = front_facing_landmarks()
-    P = transform_points(f.truth.T_camera_head, face_landmarks_head()[ids])
+    P = transform_points(f.truth.T_camera_head, face_landmarks_head(s.scene.subject.face.scale)[ids])
     uv, z = project_points(P, f.intrinsics)
     d = f.depth[np.round(uv[:, 1]).astype(int), np.round(uv[:, 0]).astype(int)]
     err = np.abs(d - z)
     assert len(ids) > 150 and np.median(err) < 0.003 and np.percentile(err, 90) < 0.01
+    # the scene's face is not the canonical one: unscaled landmarks miss the surface
+    uv1, z1 = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()[ids]), f.intrinsics)
+    d1 = f.depth[np.round(uv1[:, 1]).astype(int), np.round(uv1[:, 0]).astype(int)]
+    assert np.median(np.abs(d1 - z1)) > 2 * np.median(err)
 
 
 def test_face_texture_lands_on_the_face():
@@ -87,7 +95,7 @@ def test_face_texture_lands_on_the_face():
     s, f = frontal(overrides={"ambient": 1.0, "lights": []})
     m = canonical_face_mesh()
     ids = front_facing_landmarks()
-    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()[ids]), f.intrinsics)
+    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head(s.scene.subject.face.scale)[ids]), f.intrinsics)
     seen = f.color[np.round(uv[:, 1]).astype(int), np.round(uv[:, 0]).astype(int)].astype(np.float64)
     tex = mip_pyramid(face_texture(s.scene.subject.face.texture).image)[2]  # 128 texels: about one per pixel at 1.1 m
     baked = sample_bilinear(tex, m.uv[ids]) * 255
@@ -100,7 +108,7 @@ def test_face_features_are_where_the_landmarks_are():
     """Under the scene's lights: eyebrows and eyes are darker than forehead and cheeks."""
     s, f = frontal()
     ids = [151, 50, 280, 52, 282, 159, 386]  # forehead, cheeks, lower eyebrows, upper lids
-    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()[ids]), f.intrinsics)
+    uv, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head(s.scene.subject.face.scale)[ids]), f.intrinsics)
     c = f.color[np.round(uv[:, 1]).astype(int), np.round(uv[:, 0]).astype(int)].astype(np.float64)
     skin, brows, lids = c[:3].mean(1).mean(), c[3:5].mean(1).mean(), c[5:7].mean(1).mean()
     assert brows < 0.7 * skin and lids < 0.8 * skin
@@ -160,7 +168,53 @@ def test_landmark_model_finds_the_rendered_face(frame):
     f = s.frame(frame)
     lm = find_face(FaceLandmarker(_models_dir(), full_range=True), f.color)
     assert lm is not None
-    truth, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head()), f.intrinsics)
+    truth, _ = project_points(transform_points(f.truth.T_camera_head, face_landmarks_head(s.scene.subject.face.scale)), f.intrinsics)
     err = np.linalg.norm(lm.points[:, :2] - truth, axis=1)
     face_px = truth[:, 1].max() - truth[:, 1].min()
     assert np.median(err) < 0.08 * face_px  # on the face, within a few pixels of where they truly are
+
+
+def test_poster_is_a_face_on_a_plane():
+    """face-poster: the picture shows its texture (not a plain colour) and its depth is the wall plane."""
+    s = Simulator(load_scene("face-poster", overrides={"sensor": NO_NOISE}))
+    f = s.frame(0)
+    p = s.scene.posters[0]
+    c = np.asarray(p.position, dtype=np.float64)
+    half = 0.4 * p.size[0] / 2  # the middle 40 % of the picture
+    corners = c + np.array([[0, -half, -half], [0, half, half]])
+    uv, _ = project_points(transform_points(np.linalg.inv(f.truth.T_world_camera), corners), f.intrinsics)
+    u0, u1 = sorted(uv[:, 0].astype(int))
+    v0, v1 = sorted(uv[:, 1].astype(int))
+    patch, depth = f.color[v0:v1, u0:u1].astype(float), f.depth[v0:v1, u0:u1]
+    assert patch.size > 300 and patch.mean(2).std() > 10  # a face: dark eyes and brows on skin
+    vv, uu = np.mgrid[v0:v1, u0:u1]
+    rays = np.stack([(uu - f.intrinsics.cx) / f.intrinsics.fx, (vv - f.intrinsics.cy) / f.intrinsics.fy, np.ones_like(depth)], -1)
+    world = transform_points(f.truth.T_world_camera, (rays * depth[..., None]).reshape(-1, 3))
+    assert np.abs(world[:, 0] - c[0]).max() < 0.003  # flat, on the wall
+
+
+def test_bad_poster_names_the_key(tmp_path):
+    p = tmp_path / "bad.yaml"
+    p.write_text("posters: [{name: p, image: nobody}]\n")
+    with pytest.raises(SceneError, match=r"posters\[0\]\.image.*nobody"):
+        load_scene(p)
+
+
+PHOTO = REAL / "faces" / "obama.jpg"
+
+
+@pytest.mark.skipif(_models_dir() is None or not PHOTO.is_file(), reason="needs the MediaPipe face models and ../shared/data/real/faces")
+def test_bake_rebuilds_the_shipped_texture(tmp_path):
+    """The one-time build step, run again on the source photo, gives the committed texture and card."""
+    pytest.importorskip("ai_edge_litert")
+    from hpt4m.sim.face_bake import main
+
+    out = tmp_path / "obama.png"
+    assert main([str(PHOTO), "--models", str(_models_dir()), "--out", str(out)]) == 0
+    shipped = cv2.imread(str(STATIC_DIR / "sim" / "face" / "obama.png")).astype(int)
+    assert np.abs(cv2.imread(str(out)).astype(int) - shipped).mean() < 1.0
+    card = json.loads(out.with_suffix(".json").read_text())
+    assert len(card["landmarks_px"]) == 468 and card["landmark_presence"] > 0.9
+    shipped_card = json.loads((STATIC_DIR / "sim" / "face" / "obama.json").read_text())
+    assert np.abs(np.array(card["landmarks_px"]) - shipped_card["landmarks_px"]).max() < 0.5
+    assert card["skin_rgb"] == list(face_texture("obama").skin_rgb)

@@ -9,10 +9,14 @@
     detail     FaceDetail: landmarks, box and state (face / depth-only / lost) for the overlay and status panel
     tracker    FaceTracker, the pipeline
 
-The tracker itself is imported from hpt4m.tracking.face.tracker (it loads LiteRT and Open3D); this package's
-import stays light so that the config schema can name FaceTrackerConfig.
+Registered as tracker "face" with its settings under tracker.face.* (FaceTrackerConfig); the shared pose filter
+(tracker.filter) smooths it and tracker.limits bound it.
 """
 
+from .. import register_tracker
 from .config import FaceTrackerConfig
+from .tracker import FaceTracker, make_face_tracker
 
-__all__ = ["FaceTrackerConfig"]
+__all__ = ["FaceTracker", "FaceTrackerConfig", "make_face_tracker"]
+
+register_tracker("face", make_face_tracker, FaceTrackerConfig)

@@ -66,5 +66,3 @@ class FaceTrackerConfig:
     icp_min_fitness: float = param(0.6, "Share of the head's depth points the model must explain for a depth-only pose.", min=0.0, max=1.0)
     icp_grow: bool = param(True, "Grow the head model with depth-only fits (the back of the head is never seen while the "
                            "face is tracked).")
-    max_turn_rate_deg: float = param(720.0, "Fastest plausible head rotation; a faster depth-only step is rejected.", min=10.0, max=5000.0, unit="deg/s")
-    lost_after: float = param(0.5, "Time without a pose after which the previous one no longer guides the search.", min=0.0, max=10.0, unit="s")

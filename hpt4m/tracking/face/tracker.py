@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,6 +24,9 @@ from .headmodel import HeadModel, head_points
 from .landmarks import LandmarkModel, Landmarks, roi_from_detection, roi_from_landmarks
 from .lift import lift_landmarks
 from .models import canonical_face
+
+if TYPE_CHECKING:
+    from ...config import TrackerConfig
 
 
 def _facing_deg(T: NDArray) -> float:
@@ -42,13 +45,21 @@ class _FacePose:
     rms: Optional[float] = None
 
 
+def make_face_tracker(tracker_cfg: "TrackerConfig") -> "FaceTracker":
+    """The registry's factory: tracker.face.* settings, the shared filter (tracker.filter) and limits (tracker.limits)."""
+    f = tracker_cfg.filter
+    return FaceTracker(tracker_cfg.section("face"), PoseFilter.from_config(f) if f.enabled else None,
+                       max_turn_rate_deg=tracker_cfg.limits.max_turn_rate_deg, lost_after=tracker_cfg.limits.lost_after)
+
+
 class FaceTracker(Tracker):
     """Markerless head pose (tracker.kind: face). `pose_filter`: the shared One-Euro filter, or None."""
 
-    def __init__(self, cfg: FaceTrackerConfig, pose_filter: Optional[PoseFilter] = None, *,
-                 depth_min: float = 0.2, depth_max: float = 8.0) -> None:
+    def __init__(self, cfg: FaceTrackerConfig, pose_filter: Optional[PoseFilter] = None, *, max_turn_rate_deg: float = 900.0,
+                 lost_after: float = 0.5, depth_min: float = 0.2, depth_max: float = 8.0) -> None:
         self.cfg = cfg
         self.filter = pose_filter
+        self.max_turn_rate_deg, self.lost_after = max_turn_rate_deg, lost_after
         self.depth_range = (depth_min, depth_max)
         self.face = canonical_face()
         self.detector = FaceDetector(cfg.detector, cfg.detector_min_score, cfg.threads)
@@ -82,7 +93,7 @@ class FaceTracker(Tracker):
     def update(self, frame: Frame) -> TrackResult:
         t0 = time.perf_counter()
         cfg, ts = self.cfg, frame.timestamp
-        if self.last_ts is None or ts - self.last_ts > cfg.lost_after or ts < self.last_ts:
+        if self.last_ts is None or ts - self.last_ts > self.lost_after or ts < self.last_ts:
             self.last_T, self.roi, self.depth_only_since = None, None, None
             self.model = HeadModel(cfg.model_voxel, cfg.model_max_points)
         timings: dict[str, float] = {}
@@ -127,7 +138,7 @@ class FaceTracker(Tracker):
         out = self.filter.update(T, ts) if self.filter is not None else T
         detail.model_points = len(self.model)
         timings["total"] = (time.perf_counter() - t0) * 1e3
-        return TrackResult(pose=HeadPose(T_camera_head=out, confidence=float(conf), balls_used=used, timestamp=ts),
+        return TrackResult(pose=HeadPose(T_camera_head=out, confidence=float(conf), support=used, timestamp=ts),
                            reason="", timings_ms=timings, detail=detail)
 
     # ------------------------------------------------------------------ steps
@@ -278,7 +289,7 @@ class FaceTracker(Tracker):
             return None, 0.0, f"the head model explains only {100 * r.fitness:.0f}% of the head's depth"
         dt = max(ts - self.last_ts, 1e-3)
         turn = np.degrees(rotation_angle(r.T_camera_head[:3, :3], self.last_T[:3, :3]))
-        if turn / dt > cfg.max_turn_rate_deg:
+        if turn / dt > self.max_turn_rate_deg:
             return None, 0.0, f"depth-only fit turned {turn:.0f}° in {1e3 * dt:.0f} ms: rejected"
         self._depth_frames += grow
         if grow and cfg.icp_grow and self._depth_frames % cfg.model_every == 0:

@@ -30,9 +30,9 @@ def make_face_tracker(**face_overrides):
 
     cfg = Config()
     cfg.tracker.kind = "face"
-    cfg.tracker.filter = False
+    cfg.tracker.filter.enabled = False
     for k, v in face_overrides.items():
-        setattr(cfg.tracker.face, k, v)
+        setattr(cfg.tracker.section("face"), k, v)
     return make_tracker(cfg.tracker)
 
 

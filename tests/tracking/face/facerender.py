@@ -17,9 +17,9 @@ from hpt4m.tracking.face.models import canonical_face
 from hpt4m.types import Frame, Intrinsics
 
 def portrait(name: str = "obama") -> np.ndarray:
-    from pathlib import Path
+    from ...paths import REAL
 
-    p = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "real" / "faces" / f"{name}.jpg"
+    p = REAL / "faces" / f"{name}.jpg"
     img = cv2.imread(str(p))
     if img is None:
         import pytest
