@@ -19,6 +19,7 @@ class FaceTrackerConfig:
     roi_scale: float = param(1.5, "Landmark crop side as a multiple of the face's extent (MediaPipe: 1.5).", min=1.0, max=3.0)
     min_presence: float = param(0.5, "Lowest landmark presence score; below it the face is lost and the detector runs "
                                 "(the score is ~1 on any face, so it does not grade the landmarks).", min=0.0, max=1.0)
+    redetect_every: int = param(3, "While depth carries the pose, look for the face again every this many frames.", min=1, max=100)
     max_face_yaw_deg: float = param(55.0, "Beyond this yaw of the face from the camera the landmarks are not trusted (past the "
                                     "landmark model's range) and depth alone carries the pose.", min=10.0, max=90.0, unit="deg")
     cold_start_yaw_deg: float = param(35.0, "Tracking starts only from a face within this yaw of the camera (the landmarks "

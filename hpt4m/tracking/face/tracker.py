@@ -152,6 +152,8 @@ class FaceTracker(Tracker):
                 detail.landmarks_px, detail.box, detail.faces_found = lm.uv, self.roi.box, 1
                 timings["landmarks"] = (time.perf_counter() - t0) * 1e3
                 return lm, ""
+        if self.depth_only_since is not None and frame.index % cfg.redetect_every:
+            return None, "face away (the detector runs every few frames while depth tracks)"
         faces = self._detect(frame)
         timings["detector"] = (time.perf_counter() - t0) * 1e3
         detail.faces_found = len(faces)
@@ -169,8 +171,8 @@ class FaceTracker(Tracker):
         return lm, ""
 
     def _detect(self, frame: Frame) -> list[FaceBox]:
-        """With a recent pose, the short-range detector on a crop round the head (cheap, and it sees far faces
-        large); otherwise the configured detector on the whole frame."""
+        """With a recent pose, the short-range detector on a crop round the head only (cheap, and it sees far
+        faces large); otherwise the configured detector on the whole frame."""
         if self.last_T is not None:
             c = self.last_T[:3, 3]
             uv, _ = project_points(c[None], frame.intrinsics)
@@ -179,9 +181,8 @@ class FaceTracker(Tracker):
             u0, v0 = max(0, int(uv[0, 0]) - half), max(0, int(uv[0, 1]) - half)
             u1, v1 = min(w, int(uv[0, 0]) + half), min(h, int(uv[0, 1]) + half)
             if u1 - u0 > 16 and v1 - v0 > 16:
-                faces = self.crop_detector.detect(frame.color[v0:v1, u0:u1], offset=(u0, v0))
-                if faces:
-                    return faces
+                return self.crop_detector.detect(frame.color[v0:v1, u0:u1], offset=(u0, v0))
+            return []
         return self.detector.detect(frame.color)
 
     def _choose(self, frame: Frame, faces: list[FaceBox]) -> tuple[FaceBox, str]:
