@@ -138,3 +138,19 @@ def test_bad_face_settings_are_refused(tmp_path):
     p.write_text("tracker:\n  kind: face\n  face:\n    detector: far\n")
     with pytest.raises(ConfigError, match="detector"):
         load_config(p)
+
+
+def test_face_poster_scene_takes_the_real_head():
+    """Simulator: the subject 1.2 m away and a face poster on the wall behind: the nearer, real head is tracked."""
+    from hpt4m.config import SCENES_DIR
+    from hpt4m.sources import open_source
+
+    if not (SCENES_DIR / "face-poster.yaml").is_file():
+        pytest.skip("the face-poster scene is not in this checkout")
+    src = open_source("synthetic:face-poster")
+    frame = src.read()
+    src.close()
+    res = make_face_tracker().update(frame)
+    assert res.detail.faces_found == 2 and "nearest the camera" in res.detail.note
+    assert _err(res, frame.truth.T_camera_head) < 5.0
+    assert np.linalg.norm(res.pose.T_camera_head[:3, 3] - frame.truth.T_camera_head[:3, 3]) < 0.02
