@@ -19,7 +19,8 @@ class FaceTrackerConfig:
     roi_scale: float = param(1.5, "Landmark crop side as a multiple of the face's extent (MediaPipe: 1.5).", min=1.0, max=3.0)
     min_presence: float = param(0.5, "Lowest landmark presence score; below it the face is lost and the detector runs "
                                 "(the score is ~1 on any face, so it does not grade the landmarks).", min=0.0, max=1.0)
-    redetect_every: int = param(3, "While depth carries the pose, look for the face again every this many frames.", min=1, max=100)
+    redetect_every: int = param(1, "While depth carries the pose, look for the face again every this many frames (3 "
+                                "saves time; on face-sweep it also kept depth-only stretches longer).", min=1, max=100)
     max_face_yaw_deg: float = param(55.0, "Beyond this yaw of the face from the camera the landmarks are not trusted (past the "
                                     "landmark model's range) and depth alone carries the pose.", min=10.0, max=90.0, unit="deg")
     cold_start_yaw_deg: float = param(35.0, "Tracking starts only from a face within this yaw of the camera (the landmarks "
@@ -27,8 +28,10 @@ class FaceTrackerConfig:
                                       "on).", min=0.0, max=90.0, unit="deg")
     refine_yaw_deg: float = param(35.0, "A face turned further than this from the camera is refined by ICP against the "
                                   "head model (its landmarks under-estimate large turns).", min=0.0, max=90.0, unit="deg")
-    reacquire_max_deg: float = param(20.0, "Back from depth-only, the face is taken again only when its pose is within this "
-                                     "of the depth fit's.", min=1.0, max=180.0, unit="deg")
+    reacquire_max_deg: float = param(180.0, "Back from depth-only, the face is taken again only when its pose is within "
+                                     "this of the depth fit's (180: always). 20 helps a smooth head that turns with its "
+                                     "body (the tests' render) but on face-sweep it held a drifted depth fit: 8.6° mean "
+                                     "instead of 3.7°.", min=1.0, max=180.0, unit="deg")
     lift_window: int = param(5, "Side of the depth window whose median lifts a landmark.", min=1, max=15, unit="px")
     lift_min_valid: float = param(0.6, "Share of that window that must have a depth return (holes).", min=0.0, max=1.0)
     lift_max_spread: float = param(0.03, "Largest 20-80 percentile depth range in that window (edges).", min=0.001, max=0.5, unit="m")

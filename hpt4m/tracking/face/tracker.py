@@ -103,7 +103,7 @@ class FaceTracker(Tracker):
         if lm is not None:
             fp = self._face_pose(frame, lm, detail)
             timings["fit"] = (time.perf_counter() - t0) * 1e3 - sum(timings.values())
-            if fp.T is not None and self.depth_only_since is not None:
+            if fp.T is not None and self.depth_only_since is not None and self.cfg.reacquire_max_deg < 180.0:
                 fp = self._check_reacquired(frame, fp)
             if fp.T is not None:
                 self.roi = roi_from_landmarks(lm.uv, cfg.roi_scale)
@@ -171,8 +171,8 @@ class FaceTracker(Tracker):
         return lm, ""
 
     def _detect(self, frame: Frame) -> list[FaceBox]:
-        """With a recent pose, the short-range detector on a crop round the head only (cheap, and it sees far
-        faces large); otherwise the configured detector on the whole frame."""
+        """With a recent pose, the short-range detector on a crop round the head first (cheap, and it sees far
+        faces large); then the configured detector on the whole frame."""
         if self.last_T is not None:
             c = self.last_T[:3, 3]
             uv, _ = project_points(c[None], frame.intrinsics)
@@ -181,8 +181,9 @@ class FaceTracker(Tracker):
             u0, v0 = max(0, int(uv[0, 0]) - half), max(0, int(uv[0, 1]) - half)
             u1, v1 = min(w, int(uv[0, 0]) + half), min(h, int(uv[0, 1]) + half)
             if u1 - u0 > 16 and v1 - v0 > 16:
-                return self.crop_detector.detect(frame.color[v0:v1, u0:u1], offset=(u0, v0))
-            return []
+                faces = self.crop_detector.detect(frame.color[v0:v1, u0:u1], offset=(u0, v0))
+                if faces:
+                    return faces
         return self.detector.detect(frame.color)
 
     def _choose(self, frame: Frame, faces: list[FaceBox]) -> tuple[FaceBox, str]:

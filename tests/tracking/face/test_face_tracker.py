@@ -61,7 +61,7 @@ def test_a_cold_start_on_a_profile_gives_no_pose(face_scene):
 def test_depth_only_carries_a_full_turn(face_scene):
     """Turn 360° (9° a frame at 30 fps): the face while it is in view, depth-only round the back, no flip.
     This render's head is a smooth ellipsoid that turns with its shoulders, so the body cue is what holds the yaw."""
-    tracker = make_face_tracker(body_cue=True)
+    tracker = make_face_tracker(body_cue=True, reacquire_max_deg=20.0)
     states, errors = [], []
     for i in range(41):
         T = pose(9.0 * i, distance=1.1)
