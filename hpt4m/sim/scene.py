@@ -1,7 +1,8 @@
 """Simulator scene files: the schema (typed dataclasses) and loading from YAML.
 
 A scene is a z-up world (metres) holding a static camera, a room with furniture, objects of
-interest, lights, and one subject wearing the marker helmet who moves along a trajectory.
+interest, lights, and one subject who moves along a trajectory, wearing the marker helmet
+(subject.head: helmet) or bare-headed with a real face (subject.head: face).
 Positions of furniture and objects are the centre of their base (where they stand), in world
 coordinates. See configs/scenes/*.yaml for examples; unknown keys are rejected by name.
 """
@@ -14,6 +15,7 @@ from typing import Optional, Union
 
 from ..config import DEFAULT_HELMET_BALLS, SCENES_DIR, HelmetBall, build_section, param, read_yaml
 from ..errors import ConfigError, SceneError
+from .face_head import check_face_texture
 
 
 def _list_field(factory, doc: str):
@@ -149,9 +151,22 @@ class Body:
 
 
 @dataclass
-class Subject:
-    """The person wearing the marker helmet."""
+class FaceHead:
+    """The helmet-free head (subject.head: face): MediaPipe's canonical face mesh with a real face baked on."""
 
+    texture: str = param("obama", "Baked face texture static/sim/face/NAME.png (python -m hpt4m.sim.face_bake).")
+    hair_color: list = param([38, 32, 30], "Hair albedo RGB 0..255 (top, sides and back of the head).")
+    scale: list = param([1.0, 1.0, 1.0], "The face's scale along the head's x (depth), y (width), z (height): a subject's "
+                        "face is not the canonical one (truth: hpt4m.sim.face_landmarks_head(scale)).")
+
+
+@dataclass
+class Subject:
+    """The person: wearing the marker helmet (head: helmet) or as they are (head: face)."""
+
+    head: str = param("helmet", "The head: the orange helmet with marker balls, or a bare head with a real face.",
+                      choices=("helmet", "face"))
+    face: FaceHead = field(default_factory=FaceHead)
     head_height: float = param(1.62, "Height of the head centre above the floor when standing.", min=0.5, max=2.2, unit="m")
     ball_radius: float = param(0.0335, "Marker ball radius (tennis ball).", min=0.005, max=0.2, unit="m")
     balls: list[HelmetBall] = _list_field(lambda: [HelmetBall(**b) for b in DEFAULT_HELMET_BALLS],
@@ -172,13 +187,15 @@ class Waypoint:
 class Trajectory:
     """How the head moves over time."""
 
-    kind: str = param("yaw_sweep", "Motion.", choices=("yaw_sweep", "turn", "look_targets", "search"))
+    kind: str = param("yaw_sweep", "Motion.", choices=("yaw_sweep", "yaw_pitch_sweep", "turn", "look_targets", "search"))
     duration: float = param(30.0, "Length of the scene.", min=0.5, max=600.0, unit="s")
     position: list = param([2.0, 2.0], "Head position [x, y] (yaw_sweep, turn, look_targets; search starts here).", unit="m")
     yaw_deg: float = param(0.0, "Base heading of the head (0 = world +x).", unit="deg")
     pitch_deg: float = param(0.0, "Base pitch (positive looks down).", unit="deg")
     amplitude_deg: float = param(30.0, "yaw_sweep: sweep from the base heading to base + amplitude (left).", unit="deg")
-    period: float = param(6.0, "yaw_sweep: period of one sweep; turn: time for 360 degrees.", min=0.1, max=600.0, unit="s")
+    period: float = param(6.0, "yaw_sweep, yaw_pitch_sweep: period of one yaw sweep; turn: time for 360 degrees.", min=0.1, max=600.0, unit="s")
+    pitch_amplitude_deg: float = param(30.0, "yaw_pitch_sweep: pitch swings base +- this (yaw swings base +- amplitude_deg).", min=0.0, max=80.0, unit="deg")
+    pitch_period: float = param(9.0, "yaw_pitch_sweep: period of one pitch swing (incommensurate with period covers the range).", min=0.1, max=600.0, unit="s")
     targets: list[str] = param([], "look_targets: object names looked at in turn.")
     dwell: float = param(3.0, "look_targets: dwell on each target.", min=0.0, max=60.0, unit="s")
     transition: float = param(1.0, "Time to turn the head between two looks.", min=0.05, max=10.0, unit="s")
@@ -208,6 +225,17 @@ class Lamp:
 
 
 @dataclass
+class Poster:
+    """A flat picture of a face on a wall or a screen: a face for the eye, a plane for depth."""
+
+    name: str = param("poster", "Instance name.")
+    image: str = param("obama", "Baked face texture static/sim/face/NAME.png shown on it.")
+    position: list = param([3.0, 2.5, 1.5], "Centre of the picture [x, y, z] in the world.", unit="m")
+    yaw_deg: float = param(180.0, "Direction the picture faces, about world z (0 = +x).", unit="deg")
+    size: list = param([0.3, 0.3], "Width and height.", unit="m")
+
+
+@dataclass
 class Scene:
     """A complete simulator scene."""
 
@@ -223,6 +251,7 @@ class Scene:
     ambient: float = param(0.35, "Ambient light (fraction of albedo everywhere).", min=0.0, max=2.0)
     lights: list[PointLight] = _list_field(lambda: [PointLight()], "Point lights.")
     lamps: list[Lamp] = _list_field(list, "Bright emissive panels.")
+    posters: list[Poster] = _list_field(list, "Flat pictures of faces (a face without a head, for the markerless tracker).")
 
 
 def scene_names() -> list[str]:
@@ -266,6 +295,12 @@ def _validate(s: Scene) -> None:
         names.add(o.name)
     for i, b in enumerate(s.subject.balls):
         _vec(f"subject.balls[{i}].position", b.position, 3)
+    _vec("subject.face.hair_color", s.subject.face.hair_color, 3)
+    _vec("subject.face.scale", s.subject.face.scale, 3)
+    if not all(0.5 <= x <= 2.0 for x in s.subject.face.scale):
+        raise SceneError(f"subject.face.scale: expected factors in 0.5..2.0, got {s.subject.face.scale!r}")
+    if s.subject.head == "face":
+        check_face_texture(s.subject.face.texture)
     if not s.subject.balls:
         raise SceneError("subject.balls: expected at least one ball, got an empty list")
     t = s.trajectory
@@ -289,6 +324,10 @@ def _validate(s: Scene) -> None:
     for i, light in enumerate(s.lights):
         _vec(f"lights[{i}].position", light.position, 3)
     _vec("sensor.misregistration.shift_px", s.sensor.misregistration.shift_px, 2)
+    for i, p in enumerate(s.posters):
+        _vec(f"posters[{i}].position", p.position, 3)
+        _vec(f"posters[{i}].size", p.size, 2)
+        check_face_texture(p.image, key=f"posters[{i}].image")
 
 
 def parse_scene(data, *, where: str = "scene") -> Scene:

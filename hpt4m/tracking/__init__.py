@@ -12,7 +12,7 @@ The registry is the one place tracker names live: config validation of tracker.k
 `eval tracking --tracker` choices and the workbench's tracker choice read tracker_names().
 
 Built-in: helmet (the orange six-ball helmet; modules masks, balls, iris, lift, constellation,
-evidence, helmet) and aruco (markers); filter (One-Euro) is shared, debug draws overlays.
+evidence, helmet), aruco (markers) and face (markerless, the package face/); filter (One-Euro) is shared, debug draws overlays.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ class _Entry:
 
 
 _TRACKERS: dict[str, _Entry] = {}
-BUILTIN_TRACKERS = ("helmet", "aruco")  # modules of this package that register a tracker on import (a built-in
+BUILTIN_TRACKERS = ("helmet", "aruco", "face")  # modules of this package that register a tracker on import (a built-in
 # whose config class is not a TrackerConfig field still gets its section into configs/default.yaml)
 _LOADED = False
 

@@ -1,0 +1,51 @@
+"""The workbench in a real headless Chromium with the face tracker: the Tracker dropdown offers it, the status
+panel shows its state (face / depth-only / lost), and the camera image carries its landmarks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hpt4m.config import SCENES_DIR, load_config
+
+from .conftest import open_page, wait_for
+
+pytestmark = pytest.mark.browser
+
+
+@pytest.fixture(scope="module")
+def face_workbench(tmp_path_factory):
+    from app.workbench import Workbench
+    from hpt4m.sources import open_source
+
+    if not (SCENES_DIR / "face-sweep.yaml").is_file():
+        pytest.skip("the face-sweep scene is not in this checkout")
+    tmp = tmp_path_factory.mktemp("wbface")
+    cfg = load_config(overrides={"tracker": {"kind": "face"},
+                                 "server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
+                                            "training_dir": str(tmp / "train"), "decimation": 2}})
+    wb = Workbench(cfg, open_source("synthetic:face-sweep", width=320, height=240), port=0).start()
+    try:
+        wait_for(lambda: wb.updates_sent > 0, 60, "the first browser update")
+        yield wb
+    finally:
+        wb.stop()
+
+
+def test_face_tracker_runs_in_the_workbench(browser, face_workbench):
+    wb = face_workbench
+    page = open_page(browser, wb)
+    try:
+        wait_for(lambda: page.locator("text=Connected").count() > 0, 30, "the page to connect")
+        v = wait_for(lambda: (v := wb.latest_view()) is not None and v.track is not None and v.track.detail is not None
+                     and v.track.detail.state == "face" and v, 90, "a frame tracked from the face")
+        assert v.pose is not None and len(v.track.detail.landmarks_px) == 468
+        wait_for(lambda: "face tracker: " in wb.status_panel.text.content, 30, "the face tracker's state in the status panel")
+        wait_for(lambda: page.get_by_text("face tracker:").count() > 0, 60, "the face tracker's state on the page")
+        assert page.locator("label", has_text="Tracker").count() > 0  # the tracker picker in the Engine folder
+        # the camera image sent to the browser carries the landmarks in the state's colour
+        shown = np.asarray(wb.camera_panel.color.image)
+        near = lambda rgb: int(np.all(np.abs(shown.astype(int) - rgb) < 60, axis=2).sum())  # noqa: E731
+        assert near((60, 220, 60)) + near((240, 180, 40)) > 20  # face (green) or depth-only (amber) landmarks
+    finally:
+        page.close()
