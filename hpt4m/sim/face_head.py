@@ -25,7 +25,7 @@ from ..errors import SceneError
 from .meshes import Part, _finish, ellipsoid, rgb
 
 FACE_DIR = STATIC_DIR / "sim" / "face"
-MESH_FILE = FACE_DIR / "geometry_pipeline_metadata_landmarks.pbtxt"
+MESH_FILE = STATIC_DIR / "models" / "face" / "geometry_pipeline_metadata_landmarks.pbtxt"  # shipped once, with the face models
 FACE_OFFSET = np.array([0.030, 0.0, -0.020])  # canonical origin in the head frame: nose tip 10.6 cm ahead of the centre
 SKULL_RADII = (0.100, 0.080, 0.118)
 SKULL_CENTRE = (-0.010, 0.0, 0.0)
