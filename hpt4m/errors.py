@@ -27,3 +27,7 @@ class ModelError(HPT4MError):
 
 class DependencyError(HPT4MError):
     """An optional library (OpenNI2, torch) is not installed; the message says how to install it."""
+
+
+class RunFolderError(HPT4MError):
+    """A `process` run folder lacks a file a report or the metrics need, or holds one of an older format."""

@@ -28,6 +28,9 @@ def add_arguments(p) -> None:
     p.add_argument("--frames", type=int, default=0, help="stop after N frames (0 = all)")
     p.add_argument("--pose", choices=("truth", "tracked"), help="override thermal.pose")
     p.add_argument("--crops-every", type=int, default=30, help="save the ROI crops of every Nth frame (0 = last frame only)")
+    p.add_argument("--mcap", metavar="OUT.mcap", help="also write the trial as MCAP with Foxglove's schemas")
+    p.add_argument("--video", metavar="OUT.mp4", help="also write the camera view with the overlays burned in")
+    p.add_argument("--report", action="store_true", help="also write report.html (the trial report) into --out")
 
 
 def run(args) -> int:
@@ -47,6 +50,7 @@ def run(args) -> int:
     (out / "rois").mkdir(parents=True, exist_ok=True)
     save_config(cfg, out / "config.yaml")
     engine = Engine(cfg)
+    exporters: list = []
     try:
         stages = ("track", "thermal", "rois", "ooi", "total")
         n, n_pose, last = 0, 0, None
@@ -56,6 +60,7 @@ def run(args) -> int:
             w.writerow(["index", "timestamp", "tracked", "reason", "x", "y", "z", "qw", "qx", "qy", "qz", "confidence",
                         "warm_voxels", "rois", "motion_factor"] + [f"{k}_ms" for k in stages])
             total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
+            exporters = _exporters(args, out, cfg, engine, float(src.fps or 0.0))
             for f in tqdm(src, total=total, file=sys.stderr, unit="frame", desc="process"):
                 if args.frames and n >= args.frames:
                     break
@@ -73,6 +78,8 @@ def run(args) -> int:
                     tot[k] += r.timings_ms.get(k, 0.0)
                 if args.crops_every and f.index % args.crops_every == 0:
                     _save_crops(out / "rois", f, r, roi_crop, cv2)
+                for ex in exporters:
+                    ex.write(r)
                 last = r
         if last is not None:
             _save_crops(out / "rois", last.frame, last, roi_crop, cv2)
@@ -91,11 +98,41 @@ def run(args) -> int:
         }
         for hook in EXTRA_WRITERS:
             hook(out, engine, summary)
+        for ex in exporters:
+            summary["files"].extend(ex.close(summary))
+        exporters = []
         (out / "summary.json").write_text(json.dumps(summary, indent=2))
+        if args.report:
+            from hpt4m.report import write_report
+
+            summary["files"].append(str(write_report(out).relative_to(out)))
+            (out / "summary.json").write_text(json.dumps(summary, indent=2))
         print(f"processed {n} frames -> {out} ({summary['warm_voxels']} warm voxels, pose {100 * summary['pose_rate']:.0f}% of frames)")
     finally:
+        for ex in exporters:  # a failed run still closes its files
+            ex.close({})
         engine.close()  # join the OOI threads before exit
     return 0
+
+
+def _exporters(args, out: Path, cfg, engine, fps: float) -> list:
+    """The run's exporters: the attention trace (the report reads it), and MCAP / video when asked for."""
+    from hpt4m.export.base import ExportContext
+    from hpt4m.export.trace import TraceExporter
+
+    def ctx(**options):
+        return ExportContext(out_dir=out, config=cfg, source=args.source, fps=fps, engine=engine, options=options)
+
+    exporters = [TraceExporter(ctx())]
+    if args.mcap:
+        from hpt4m.export.mcap import McapExporter
+
+        exporters.append(McapExporter(ctx(path=args.mcap)))
+    if args.video:
+        from hpt4m.export.video import VideoExporter
+
+        exporters.append(VideoExporter(ctx(path=args.video)))
+    return exporters
 
 
 def _save_crops(folder: Path, frame, result, roi_crop, cv2) -> None:

@@ -1,0 +1,115 @@
+"""Attention metrics: each OOI instance as an area of interest, and the trial as a whole.
+
+A frame attends an instance when the OOI stage marks it current (it holds most of the subject's hot slice:
+`attention="current"`, the issue's definition), or when the head is still and its gaze line passes within
+ooi.current_radius of the instance (`attention="gaze"`: an eye tracker's AOI hit of an I-VT fixation).
+A visit is a run of such frames, bridging gaps up to `gap` seconds; its duration runs from its first to
+its last frame plus one frame period. Definitions, one sentence each, are in the README ("Attention metrics").
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .trial import Trial
+
+
+@dataclass(frozen=True)
+class MetricParams:
+    """The filter parameters the metrics depend on; written beside every figure."""
+
+    gap: float = 0.5  # s, a visit survives gaps up to this long (ooi.dwell_gap)
+    min_visit: float = 0.0  # s, shorter visits are not counted (Tobii's "discard short fixations")
+    still_below_deg_s: float = 60.0  # head still (fixation-like) below this gaze speed (thermal.motion_threshold_deg)
+    fast_above_deg_s: float = 120.0  # a fast turn above this (threshold + thermal.motion_falloff_deg: no heating)
+    attention: str = "current"  # what attends an instance: "current" (the OOI stage's) or "gaze" (the still gaze line)
+
+    @staticmethod
+    def of(trial: Trial, attention: str = "current") -> "MetricParams":
+        """The parameters the run itself used (trial.json)."""
+        p = trial.meta.get("params", {})
+        thr = float(p.get("motion_threshold_deg", 60.0))
+        return MetricParams(gap=float(p.get("dwell_gap", 0.5)), still_below_deg_s=thr,
+                            fast_above_deg_s=thr + float(p.get("motion_falloff_deg", 60.0)), attention=attention)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def visits(t: NDArray, on: NDArray, period: float, *, gap: float = 0.5, min_visit: float = 0.0) -> list[tuple[float, float]]:
+    """[(start s, end s)] of the runs of frames where `on` (F,) bool holds, at times t (F,); runs whose frames are
+    at most `gap` + one period apart are one visit; end = last frame + period; visits under min_visit dropped."""
+    ts = np.asarray(t, dtype=np.float64)[np.asarray(on, dtype=bool)]
+    if len(ts) == 0:
+        return []
+    cut = np.nonzero(np.diff(ts) > gap + period + 1e-9)[0]
+    starts = np.concatenate([[0], cut + 1])
+    ends = np.concatenate([cut, [len(ts) - 1]])
+    out = [(float(ts[a]), float(ts[b]) + period) for a, b in zip(starts, ends)]
+    return [v for v in out if v[1] - v[0] >= min_visit - 1e-9]
+
+
+def aoi_figures(vis: Sequence[tuple[float, float]], t0: float) -> dict:
+    """first_attention_s (since the trial's start), dwell_s, visits, mean_visit_s, revisits of one AOI's visits."""
+    dwell = float(sum(b - a for a, b in vis))
+    return {"first_attention_s": round(vis[0][0] - t0, 3) if vis else None, "dwell_s": round(dwell, 3),
+            "visits": len(vis), "mean_visit_s": round(dwell / len(vis), 3) if vis else None,
+            "revisits": max(len(vis) - 1, 0)}
+
+
+def instance_metrics(trial: Trial, params: Optional[MetricParams] = None) -> list[dict]:
+    """One row per instance the OOI map made (instances of the inferred type first): id, class, of_type,
+    position, first_seen_s, the AOI figures, discovery_s (time to discovery) and state at the end."""
+    p = params or MetricParams.of(trial)
+    rows = []
+    ids = trial.gaze_id if p.attention == "gaze" else trial.current_id
+    for inst in trial.meta.get("instances", []):
+        vis = visits(trial.t, ids == int(inst["id"]), trial.period, gap=p.gap, min_visit=p.min_visit)
+        disc = inst.get("discovered_s")
+        rows.append({"id": int(inst["id"]), "cls": inst["cls"], "of_type": bool(inst.get("of_type")),
+                     "x": inst["x"], "y": inst["y"], "z": inst["z"],
+                     "first_seen_s": round(float(inst["first_seen_s"]) - trial.t0, 3), **aoi_figures(vis, trial.t0),
+                     "discovery_s": None if disc is None else round(float(disc) - trial.t0, 3),
+                     "state_end": inst["state"], "visit_intervals": [(round(a - trial.t0, 3), round(b - trial.t0, 3))
+                                                                      for a, b in vis]})
+    rows.sort(key=lambda r: (not r["of_type"], r["id"]))
+    return rows
+
+
+def head_motion_shares(trial: Trial, params: MetricParams) -> dict:
+    """Shares of the tracked frames with a known gaze speed that are still, in transition, or fast turns."""
+    s = trial.gaze_speed[np.isfinite(trial.gaze_speed)]
+    if len(s) == 0:
+        return {"still": None, "transition": None, "fast": None, "frames": 0}
+    still = float(np.mean(s < params.still_below_deg_s))
+    fast = float(np.mean(s >= params.fast_above_deg_s))
+    return {"still": round(still, 4), "transition": round(1.0 - still - fast, 4), "fast": round(fast, 4),
+            "frames": int(len(s))}
+
+
+def trial_metrics(trial: Trial, params: Optional[MetricParams] = None) -> dict:
+    """The trial's figures: duration, pose rate, the type inferred and when, discovered ratio and coverage at
+    the end, head-motion shares (with their thresholds), alerts."""
+    p = params or MetricParams.of(trial)
+    n = len(trial.t)
+    duration = float(trial.t[-1] - trial.t[0] + trial.period) if n else 0.0
+    type_events = [e for e in trial.events if e.get("event") == "ooi_type"]
+    final_type = trial.meta.get("ooi_type")
+    settled = next((e for e in reversed(type_events) if e.get("cls") == final_type), None)
+    alerts = [e for e in trial.events if e.get("alert")]
+    disc = trial.discovered[np.isfinite(trial.discovered)]
+    inst = trial.instances[np.isfinite(trial.instances)]
+    cov = trial.coverage[np.isfinite(trial.coverage)]
+    return {
+        "source": trial.meta.get("source"), "frames": n, "duration_s": round(duration, 3),
+        "pose_rate": round(float(trial.tracked.mean()), 4) if n else 0.0, "ooi_stage": bool(trial.meta.get("ooi_stage")),
+        "ooi_type": final_type, "type_first_s": round(type_events[0]["t"] - trial.t0, 3) if type_events else None,
+        "type_settled_s": round(settled["t"] - trial.t0, 3) if settled else None, "type_changes": len(type_events),
+        "discovered": int(disc[-1]) if len(disc) else None, "instances": int(inst[-1]) if len(inst) else None,
+        "coverage_percent": round(float(cov[-1]), 2) if len(cov) else None,
+        "head_motion": head_motion_shares(trial, p), "alerts": len(alerts), "params": p.to_dict(),
+    }

@@ -1,0 +1,193 @@
+"""The report's pictures, from a loaded Trial: inline SVG charts (matplotlib) and PNG images (OpenCV)."""
+
+from __future__ import annotations
+
+import base64
+import io
+from typing import Optional
+
+import numpy as np
+
+from ..metrics import Trial
+
+STATE_HEX = {"undiscovered": "#2858ff", "current": "#ff2828", "discovered": "#28c83c"}
+ATTEND, TRUTH, DISCOVERY, ALERT, TYPE = "#e8590c", "#868e96", "#2f9e44", "#e03131", "#7048e8"
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"svg.fonttype": "path", "font.size": 9, "axes.spines.top": False, "axes.spines.right": False})
+    return plt
+
+
+def _svg(fig) -> str:
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", bbox_inches="tight")
+    _plt().close(fig)
+    s = buf.getvalue()
+    return s[s.index("<svg"):]  # drop the XML prolog and doctype: the SVG sits inline in the HTML
+
+
+def png_data_uri(rgb: np.ndarray) -> str:
+    """A data: URI of an (H, W, 3) uint8 RGB image as PNG."""
+    import cv2
+
+    ok, png = cv2.imencode(".png", cv2.cvtColor(np.asarray(rgb, dtype=np.uint8), cv2.COLOR_RGB2BGR))
+    return "data:image/png;base64," + base64.b64encode(png.tobytes()).decode("ascii")
+
+
+def timeline_svg(trial: Trial, rows: list[dict], truth: Optional[dict] = None) -> str:
+    """One lane per instance: attention visits as bars (truth visits of its matched object, grey, beneath),
+    the discovery as a green diamond; the inferred type (purple) and alerts (red) as vertical lines."""
+    plt = _plt()
+    lanes = rows or []
+    fig, ax = plt.subplots(figsize=(10, 0.45 * max(len(lanes), 1) + 1.0))
+    truth_of = {o["instance"]["id"]: o for o in (truth or {}).get("objects", []) if o.get("instance")}
+    for k, r in enumerate(lanes):
+        y = len(lanes) - 1 - k
+        ax.broken_barh([(a, b - a) for a, b in r["visit_intervals"]], (y - 0.05, 0.35), color=ATTEND)
+        if r["id"] in truth_of:
+            iv = truth_of[r["id"]]["truth"]["visit_intervals"]
+            ax.broken_barh([(a, b - a) for a, b in iv], (y - 0.35, 0.22), color=TRUTH)
+        if r["discovery_s"] is not None:
+            ax.plot([r["discovery_s"]], [y + 0.12], marker="D", color=DISCOVERY, ms=7)
+    for e in trial.events:
+        t = e.get("t", 0.0) - trial.t0
+        if e.get("event") == "ooi_type":
+            ax.axvline(t, color=TYPE, ls="--", lw=1)
+            ax.text(t, len(lanes) - 0.4, f" type: {e.get('cls')}", color=TYPE, fontsize=8)
+        elif e.get("alert"):
+            ax.axvline(t, color=ALERT, lw=2)
+            ax.text(t, -0.9, " subject left: alert", color=ALERT, fontsize=8)
+    ax.set_yticks(range(len(lanes)), [f"#{r['id']} {r['cls']}" for r in reversed(lanes)])
+    ax.set_ylim(-1.0, max(len(lanes), 1))
+    ax.set_xlim(0, max(float(trial.t[-1] - trial.t0) if len(trial.t) else 1.0, 1.0))
+    ax.set_xlabel("time (s)")
+    ax.set_title("attention: orange = attended, grey = truth (simulated), green diamond = discovered", fontsize=9)
+    return _svg(fig)
+
+
+def head_svg(trial: Trial) -> str:
+    """Head yaw and pitch over time (degrees; gaps where there is no pose), and gaze speed."""
+    plt = _plt()
+    fig, (a, b) = plt.subplots(2, 1, figsize=(10, 3.6), sharex=True)
+    t = trial.t - trial.t0
+    yaw = trial.yaw_deg.copy()
+    ok = np.isfinite(yaw)
+    yaw[ok] = np.degrees(np.unwrap(np.radians(yaw[ok])))  # no jump at +-180 deg on a turn past the back
+    a.plot(t, yaw, color="#e8590c", lw=1.2, label="yaw (unwrapped)")
+    a.plot(t, trial.pitch_deg, color="#1c7ed6", lw=1.2, label="pitch (+ looks down)")
+    a.set_ylabel("degrees")
+    a.legend(loc="upper right", fontsize=8, frameon=False)
+    b.plot(t, trial.gaze_speed, color="#495057", lw=0.8)
+    p = trial.meta.get("params", {})
+    thr = float(p.get("motion_threshold_deg", 60.0))
+    b.axhline(thr, color="#2f9e44", ls="--", lw=1, label=f"still below {thr:g} deg/s")
+    b.axhline(thr + float(p.get("motion_falloff_deg", 60.0)), color=ALERT, ls="--", lw=1, label="fast turn above")
+    b.set_ylabel("gaze deg/s")
+    b.set_ylim(0, max(3 * thr, 1.0))
+    b.set_xlabel("time (s)")
+    b.legend(loc="upper right", fontsize=8, frameon=False)
+    return _svg(fig)
+
+
+def progress_svg(trial: Trial) -> str:
+    """Discovered ratio and coverage over time."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(10, 2.2))
+    t = trial.t - trial.t0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(trial.instances > 0, trial.discovered / trial.instances, np.nan)
+    ax.plot(t, 100 * ratio, color=DISCOVERY, lw=1.5, label="discovered (% of the type's instances)")
+    ax.plot(t, trial.coverage, color="#1c7ed6", lw=1.2, label="coverage (% of the seen scene the gaze reached)")
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("%")
+    ax.set_xlabel("time (s)")
+    ax.legend(loc="upper left", fontsize=8, frameon=False)
+    return _svg(fig)
+
+
+def _png_fig(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    _plt().close(fig)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def camera_view(trial: Trial, centres: np.ndarray, heat: np.ndarray) -> Optional[str]:
+    """The last camera image with the given heat (N, 3) world / (N,) overlaid and every instance labelled,
+    as a PNG data URI (None without camera_last.png)."""
+    import cv2
+
+    from ..metrics.trial import optional_file
+    from ..thermal import thermal_overlay
+    from ..types import Intrinsics
+
+    cam, path = trial.meta.get("camera"), optional_file(trial, "camera_last.png")
+    if cam is None or path is None:
+        return None
+    rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
+    intr = Intrinsics(**cam["intrinsics"])
+    T_wc = np.asarray(cam["T_world_camera"], dtype=np.float64)
+    warm = heat > 0
+    img = thermal_overlay(rgb, intr, T_wc, centres[warm], heat[warm],
+                          voxel_size=float(trial.meta.get("params", {}).get("voxel_size", 0.03)))
+    T_cw = np.linalg.inv(T_wc)
+    for inst in trial.meta.get("instances", []):
+        p = T_cw[:3, :3] @ np.array([inst["x"], inst["y"], inst["z"]]) + T_cw[:3, 3]
+        if p[2] <= 0.05:
+            continue
+        u, v = int(p[0] / p[2] * intr.fx + intr.cx), int(p[1] / p[2] * intr.fy + intr.cy)
+        col = tuple(int(STATE_HEX[inst["state"]][i:i + 2], 16) for i in (1, 3, 5))
+        cv2.circle(img, (u, v), 4, col, -1, cv2.LINE_AA)
+        cv2.putText(img, f"#{inst['id']}", (u + 5, v - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.45, col, 1, cv2.LINE_AA)
+    return png_data_uri(img)
+
+
+def _plan_axes(trial: Trial) -> tuple[int, int, str, str]:
+    """The two world axes of a top view: x, y when the world is z-up (a camera pose is known), else the camera
+    frame's x and z (a level camera's floor plane)."""
+    cam = trial.meta.get("camera") or {}
+    if np.allclose(np.asarray(cam.get("T_world_camera", np.eye(4))), np.eye(4)):
+        return 0, 2, "camera x (m)", "camera z, forward (m)"
+    return 0, 1, "world x (m)", "world y (m)"
+
+
+def top_view(trial: Trial, scene: tuple[np.ndarray, np.ndarray], heat: tuple[np.ndarray, np.ndarray],
+             title: str) -> str:
+    """Plan view: the scene's voxels (N, 3) with their RGB (N, 3), the heat voxels over them in the palette, the
+    head's path, and the instances labelled by id, class and end state (truth objects as grey crosses)."""
+    from ..thermal import heat_to_rgb
+
+    plt = _plt()
+    i, j, xl, yl = _plan_axes(trial)
+    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    pts, rgb = scene
+    if len(pts):
+        ax.scatter(pts[:, i], pts[:, j], s=1, c=rgb / 255.0, alpha=0.35, linewidths=0)
+    hc, hh = heat
+    if len(hh):
+        order = np.argsort(hh)
+        ax.scatter(hc[order, i], hc[order, j], s=3, c=heat_to_rgb(hh[order]) / 255.0, linewidths=0)
+    head = trial.head_xyz[np.isfinite(trial.head_xyz).all(axis=1)]
+    if len(head):
+        ax.plot(head[:, i], head[:, j], color="#343a40", lw=1, label="head path")
+    for o in trial.meta.get("truth_objects") or []:
+        if o.get("is_ooi"):
+            ax.plot(o["position_world"][i], o["position_world"][j], "x", color=TRUTH, ms=7)
+    for inst in trial.meta.get("instances", []):
+        p = (inst["x"], inst["y"], inst["z"])
+        ax.plot(p[i], p[j], "o", ms=8, mfc="none", mec=STATE_HEX[inst["state"]], mew=2)
+        ax.annotate(f"#{inst['id']} {inst['cls']}\n{inst['state']}", (p[i], p[j]), xytext=(6, 4),
+                    textcoords="offset points", fontsize=7, color=STATE_HEX[inst["state"]])
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(xl)
+    ax.set_ylabel(yl)
+    ax.set_title(title, fontsize=9)
+    if len(head):
+        ax.legend(loc="lower right", fontsize=7, frameon=False)
+    return _png_fig(fig)
