@@ -2,7 +2,7 @@
 
 attention.csv, one row per processed frame (columns in TRACE_COLUMNS): time, whether a pose was used, head
 yaw / pitch in the map's world frame, the gaze direction's angular speed, the OOI stage's current instance,
-the instance the still gaze points at (gaze_id: see gaze_hit), inferred type, discovered count and coverage, the alert, and (simulated sources) the truth's looked-at object.
+inferred type, discovered count and coverage, the alert, and (simulated sources) the truth's looked-at object.
 trial.json: the format version, source, fps, the parameters the metrics use, every instance the OOI map
 made (of any class), on simulated sources the truth objects in the world frame, and the last frame's camera
 (intrinsics, T_world_camera). camera_last.png: that frame's colour image. thermal_peak.ply: every voxel that
@@ -23,28 +23,12 @@ from .base import Exporter
 TRACE_FORMAT = "hpt4m-trace/1"
 TRACE_FILE, TRIAL_FILE, CAMERA_FILE, PEAK_FILE = "attention.csv", "trial.json", "camera_last.png", "thermal_peak.ply"
 TRACE_COLUMNS = ("frame", "t", "tracked", "yaw_deg", "pitch_deg", "gaze_speed_deg_s", "motion_factor", "hx", "hy",
-                 "hz", "current_id", "gaze_id", "ooi_type", "discovered", "instances", "coverage_percent", "alert",
+                 "hz", "current_id", "ooi_type", "discovered", "instances", "coverage_percent", "alert",
                  "truth_looking_at")
 
 
 def _fmt(x: Optional[float], nd: int = 3) -> str:
     return "" if x is None else f"{x:.{nd}f}"
-
-
-def gaze_hit(T_world_head: np.ndarray, instances: list, *, radius: float, max_range: float) -> Optional[int]:
-    """Id of the instance whose position lies nearest the gaze line (head +x), within `radius` metres of it and
-    `max_range` ahead; None when none does. Objects that are not instances do not occlude."""
-    if not instances:
-        return None
-    o, g = T_world_head[:3, 3], T_world_head[:3, 0] / max(float(np.linalg.norm(T_world_head[:3, 0])), 1e-9)
-    d = np.stack([np.asarray(i.position_world, dtype=np.float64) for i in instances]) - o
-    along = d @ g
-    perp = np.linalg.norm(d - along[:, None] * g, axis=1)
-    ok = (along > 0) & (along <= max_range) & (perp <= radius)
-    if not ok.any():
-        return None
-    k = int(np.argmin(np.where(ok, perp, np.inf)))
-    return int(instances[k].id)
 
 
 class TraceExporter(Exporter):
@@ -121,14 +105,8 @@ class TraceExporter(Exporter):
             self._truth_objects = [{"name": o.name, "cls": o.cls, "is_ooi": bool(o.is_ooi),
                                     "position_world": [round(float(v), 4) for v in T[:3, :3] @ o.position_camera + T[:3, 3]]}
                                    for o in f.truth.objects]
-        gaze = ""
-        if result.pose is not None and stage is not None and hasattr(stage, "map") and speed is not None \
-                and speed < self.ctx.config.thermal.motion_threshold_deg:
-            hit = gaze_hit(T_wh, stage.map.instances_all, radius=self.ctx.config.ooi.current_radius,
-                           max_range=self.ctx.config.thermal.max_range)
-            gaze = "" if hit is None else str(hit)
         self._w.writerow([f.index, f"{t:.6f}", int(result.pose is not None), _fmt(yaw, 2), _fmt(pitch, 2),
-                          _fmt(speed, 2), f"{result.motion_factor:.3f}", *head, cur, gaze, ooi_type, disc, n_inst, cov,
+                          _fmt(speed, 2), f"{result.motion_factor:.3f}", *head, cur, ooi_type, disc, n_inst, cov,
                           alert, truth])
 
     def close(self, summary: dict) -> list[str]:
@@ -144,7 +122,8 @@ class TraceExporter(Exporter):
             "params": {"motion_threshold_deg": cfg.thermal.motion_threshold_deg,
                        "motion_falloff_deg": cfg.thermal.motion_falloff_deg,
                        "dwell_time": cfg.ooi.dwell_time, "dwell_gap": cfg.ooi.dwell_gap,
-                       "voxel_size": cfg.thermal.voxel_size, "pose": cfg.thermal.pose},
+                       "voxel_size": cfg.thermal.voxel_size, "pose": cfg.thermal.pose,
+                       "current_radius": cfg.ooi.current_radius, "max_range": cfg.thermal.max_range},
             "instances": instances,
             "truth_objects": self._truth_objects if self._has_truth else None,
             "camera": None,

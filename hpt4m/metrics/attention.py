@@ -2,7 +2,9 @@
 
 A frame attends an instance when the OOI stage marks it current (it holds most of the subject's hot slice:
 `attention="current"`, the issue's definition), or when the head is still and its gaze line passes within
-ooi.current_radius of the instance (`attention="gaze"`: an eye tracker's AOI hit of an I-VT fixation).
+ooi.current_radius of the instance's final position (`attention="gaze"`, the default: an eye tracker's AOI hit
+during an I-VT fixation; the AOIs are the instances the run ended with, as an eye tracker's AOIs are drawn after
+the recording). "current" lags the gaze by the heat's build-up and outlasts it by the heat's decay.
 A visit is a run of such frames, bridging gaps up to `gap` seconds; its duration runs from its first to
 its last frame plus one frame period. Definitions, one sentence each, are in the README ("Attention metrics").
 """
@@ -26,10 +28,10 @@ class MetricParams:
     min_visit: float = 0.0  # s, shorter visits are not counted (Tobii's "discard short fixations")
     still_below_deg_s: float = 60.0  # head still (fixation-like) below this gaze speed (thermal.motion_threshold_deg)
     fast_above_deg_s: float = 120.0  # a fast turn above this (threshold + thermal.motion_falloff_deg: no heating)
-    attention: str = "current"  # what attends an instance: "current" (the OOI stage's) or "gaze" (the still gaze line)
+    attention: str = "gaze"  # what attends an instance: "current" (the OOI stage's) or "gaze" (the still gaze line)
 
     @staticmethod
-    def of(trial: Trial, attention: str = "current") -> "MetricParams":
+    def of(trial: Trial, attention: str = "gaze") -> "MetricParams":
         """The parameters the run itself used (trial.json)."""
         p = trial.meta.get("params", {})
         thr = float(p.get("motion_threshold_deg", 60.0))
@@ -66,7 +68,7 @@ def instance_metrics(trial: Trial, params: Optional[MetricParams] = None) -> lis
     position, first_seen_s, the AOI figures, discovery_s (time to discovery) and state at the end."""
     p = params or MetricParams.of(trial)
     rows = []
-    ids = trial.gaze_id if p.attention == "gaze" else trial.current_id
+    ids = gaze_hits(trial, p) if p.attention == "gaze" else trial.current_id
     for inst in trial.meta.get("instances", []):
         vis = visits(trial.t, ids == int(inst["id"]), trial.period, gap=p.gap, min_visit=p.min_visit)
         disc = inst.get("discovered_s")
@@ -78,6 +80,30 @@ def instance_metrics(trial: Trial, params: Optional[MetricParams] = None) -> lis
                                                                       for a, b in vis]})
     rows.sort(key=lambda r: (not r["of_type"], r["id"]))
     return rows
+
+
+def gaze_hits(trial: Trial, params: MetricParams) -> NDArray[np.int64]:
+    """(F,) per frame, the id of the instance the still gaze line points at, -1 for none: the head's gaze speed is
+    below still_below_deg_s, and the instance's position (the map's final one) lies within current_radius of the
+    gaze line and at most max_range ahead (the nearest to the line wins). Objects that are not instances do not
+    occlude, and instances found late still count from the start."""
+    insts = trial.meta.get("instances", [])
+    out = np.full(len(trial.t), -1, dtype=np.int64)
+    if not insts or not len(trial.t):
+        return out
+    p = trial.meta.get("params", {})
+    radius, max_range = float(p.get("current_radius", 0.15)), float(p.get("max_range", 4.0))
+    pos = np.array([[i["x"], i["y"], i["z"]] for i in insts], dtype=np.float64)
+    d = pos[None, :, :] - trial.head_xyz[:, None, :]  # (F, I, 3)
+    g = trial.gaze_dir
+    along = np.einsum("fid,fd->fi", d, g)
+    perp = np.linalg.norm(d - along[..., None] * g[:, None, :], axis=2)
+    ok = (along > 0) & (along <= max_range) & (perp <= radius)
+    ok &= (trial.gaze_speed < params.still_below_deg_s)[:, None]  # NaN speed (no pose, first frame) is not still
+    k = np.argmin(np.where(ok, perp, np.inf), axis=1)
+    hit = ok.any(axis=1)
+    out[hit] = np.array([int(i["id"]) for i in insts])[k[hit]]
+    return out
 
 
 def head_motion_shares(trial: Trial, params: MetricParams) -> dict:

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import RunFolderError
-from ..export.trace import TRACE_FILE, TRACE_FORMAT, TRIAL_FILE
+from ..export.trace import TRACE_COLUMNS, TRACE_FILE, TRACE_FORMAT, TRIAL_FILE
 
 # what a report needs: name -> what writes it
 REQUIRED_FILES = {TRACE_FILE: "the attention trace", TRIAL_FILE: "the trial's metadata",
@@ -36,7 +36,6 @@ class Trial:
     gaze_speed: NDArray[np.float64]  # (F,) deg/s; NaN where unknown
     head_xyz: NDArray[np.float64]  # (F, 3) world, metres; NaN without a pose
     current_id: NDArray[np.int64]  # (F,) the OOI stage's current instance, -1 for none
-    gaze_id: NDArray[np.int64]  # (F,) the instance the still gaze line points at, -1 for none
     ooi_type: list[str]  # (F,) inferred type so far ("" none)
     discovered: NDArray[np.float64]  # (F,) discovered instances of the type (NaN: no OOI stage)
     instances: NDArray[np.float64]  # (F,) instances of the type
@@ -52,6 +51,13 @@ class Trial:
             return float(np.median(np.diff(self.t)))
         fps = float(self.meta.get("fps") or 0.0)
         return 1.0 / fps if fps > 0 else 0.0
+
+    @property
+    def gaze_dir(self) -> NDArray[np.float64]:
+        """(F, 3) unit gaze direction (head +x) in the world frame, from yaw and pitch (R = Rz(yaw) Ry(pitch) Rx(roll):
+        its first column); NaN without a pose."""
+        y, p = np.radians(self.yaw_deg), np.radians(self.pitch_deg)
+        return np.stack([np.cos(p) * np.cos(y), np.cos(p) * np.sin(y), -np.sin(p)], axis=1)
 
     @property
     def t0(self) -> float:
@@ -90,7 +96,7 @@ def load_trial(run_dir: Union[str, Path]) -> Trial:
                              "run `hpt4m process` again")
     with open(run / TRACE_FILE, newline="") as fh:
         rows = list(csv.DictReader(fh))
-    if rows and not {"truth_looking_at", "gaze_id"} <= set(rows[0]):
+    if rows and not set(TRACE_COLUMNS) <= set(rows[0]):
         raise RunFolderError(f"{run / TRACE_FILE}: columns of an older format; run `hpt4m process` again")
     events: list[dict] = []
     if (run / "events.jsonl").is_file():
@@ -101,7 +107,7 @@ def load_trial(run_dir: Union[str, Path]) -> Trial:
         frame=np.array([int(r["frame"]) for r in rows], dtype=np.int64), t=_col(rows, "t"),
         tracked=np.array([r["tracked"] == "1" for r in rows], dtype=bool), yaw_deg=_col(rows, "yaw_deg"),
         pitch_deg=_col(rows, "pitch_deg"), gaze_speed=_col(rows, "gaze_speed_deg_s"), head_xyz=head,
-        current_id=_ids(rows, "current_id"), gaze_id=_ids(rows, "gaze_id"),
+        current_id=_ids(rows, "current_id"),
         ooi_type=[r["ooi_type"] for r in rows], discovered=_col(rows, "discovered"), instances=_col(rows, "instances"),
         coverage=_col(rows, "coverage_percent"), alert=np.array([r["alert"] == "1" for r in rows], dtype=bool),
         truth_looking_at=[r["truth_looking_at"] for r in rows], events=events,

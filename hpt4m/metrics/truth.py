@@ -17,7 +17,7 @@ from .trial import Trial
 
 
 def truth_check(trial: Trial, params: Optional[MetricParams] = None, *, radius: float = 0.3,
-                attention: str = "current") -> dict:
+                attention: str = "gaze") -> dict:
     """Per truth object with a true visit: its true figures, its matched instance's, and the errors; plus the
     largest errors and whether the targets hold (dwell and first attention within 0.5 s, visits exact)."""
     if not trial.has_truth:

@@ -122,7 +122,7 @@ def _views(trial: Trial) -> str:
     return '<div class="views">' + "".join(out) + "</div>"
 
 
-def render_report(run_dir: Union[str, Path], *, attention: str = "current") -> str:
+def render_report(run_dir: Union[str, Path], *, attention: str = "gaze") -> str:
     """The report page of a run folder as an HTML string (RunFolderError when files are missing)."""
     trial = load_trial(run_dir)
     params = MetricParams.of(trial, attention)
