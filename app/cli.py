@@ -13,6 +13,8 @@ VERBS = {
     "record": "record",
     "serve": "serve",
     "process": "process",
+    "report": "report",
+    "batch": "batch",
     "eval": "evaluate",
     "bench": "bench",
     "train-ooi": "train_ooi",

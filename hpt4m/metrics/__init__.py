@@ -5,8 +5,9 @@ compute the figures; `truth_check(trial)` compares them with a simulated trial's
 """
 
 from .attention import MetricParams, instance_metrics, trial_metrics, visits
+from .table import trial_rows, write_trials_csv
 from .trial import REQUIRED_FILES, Trial, load_trial
 from .truth import truth_check
 
 __all__ = ["MetricParams", "instance_metrics", "trial_metrics", "visits", "REQUIRED_FILES", "Trial", "load_trial",
-           "truth_check"]
+           "truth_check", "trial_rows", "write_trials_csv"]

@@ -1,0 +1,230 @@
+"""Process a folder of trials on Ray: `process --report` per recording, a merged trials.csv, an index page.
+
+Only the recordings travel: the driver packs each recording (a file or a folder) into a tar in memory and
+hands it to a Ray task; the worker unpacks it into a temporary folder, runs `process --report` there, and
+returns the run folder as a tar, which the driver unpacks into OUT/NAME. Synthetic sources travel as their
+URI. The code must be installed on every node (a local Ray gets this checkout on its PYTHONPATH).
+A trial whose OUT/NAME/batch.json says "ok" is skipped unless --force; a failing trial is recorded there
+and in trials.csv, and the others go on.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+from typing import Optional
+
+HELP = "process, measure and report many trials on Ray: one folder each, trials.csv, index.html (resumable)"
+STATUS_FILE = "batch.json"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("trials", nargs="+", metavar="TRIAL", help="recordings (files or folders) or synthetic:NAME")
+    p.add_argument("--out", required=True, help="output folder: one sub-folder per trial, trials.csv, index.html")
+    p.add_argument("--workers", type=int, default=0,
+                   help="trials at once on a local Ray (default 0: one per CPU)")
+    p.add_argument("--sequential", action="store_true", help="no Ray: one trial after another in this process")
+    p.add_argument("--address", help="an existing Ray cluster (ray://HOST:10001 or HOST:6379) instead of a local one")
+    p.add_argument("--force", action="store_true", help="process finished trials again")
+    p.add_argument("--frames", type=int, default=0, help="stop each trial after N frames (0 = all)")
+    p.add_argument("--pose", choices=("truth", "tracked"), help="override thermal.pose")
+    p.add_argument("--mcap", action="store_true", help="also write OUT/NAME/trial.mcap")
+    p.add_argument("--video", action="store_true", help="also write OUT/NAME/trial.mp4")
+
+
+def trial_names(trials: list[str]) -> list[str]:
+    """A folder name per trial: the scene or file name, made unique with _2, _3, ..."""
+    seen: dict[str, int] = {}
+    out = []
+    for t in trials:
+        base = t.split(":", 1)[1] if t.startswith("synthetic:") else Path(t.rstrip("/")).name
+        base = Path(base).stem if base.endswith((".yaml", ".yml", ".oni", ".bag")) else base
+        base = "".join(c if c.isalnum() or c in "-_." else "_" for c in base) or "trial"
+        seen[base] = seen.get(base, 0) + 1
+        out.append(base if seen[base] == 1 else f"{base}_{seen[base]}")
+    return out
+
+
+def pack(path: Path, arcname: str) -> bytes:
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w") as tar:
+        tar.add(str(path), arcname=arcname)
+    return buf.getvalue()
+
+
+def unpack(data: bytes, dest: Path) -> None:
+    with tarfile.open(fileobj=io.BytesIO(data), mode="r") as tar:
+        tar.extractall(dest, filter="data")
+
+
+def ship(source: str) -> tuple[str, Optional[bytes]]:
+    """(what the worker opens, the packed recording or None): a path travels as a tar, a URI as itself."""
+    p = Path(source)
+    if p.exists():
+        return p.name, pack(p, p.name)
+    return source, None
+
+
+def run_trial(source: str, name: str, payload: Optional[bytes], argv: list[str], config_text: str, *,
+              mcap: bool = False, video: bool = False, label: str = "") -> dict:
+    """One trial, on a worker: unpack the recording, `process --report` it, return the run folder packed.
+    Never raises: a failure comes back as {"status": "failed", "error": ...}."""
+    import resource
+
+    from app.cli import build_parser
+    from hpt4m.errors import HPT4MError
+
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="hpt4m-batch-") as tmp:
+        tmp_p = Path(tmp)
+        if payload is not None:
+            unpack(payload, tmp_p / "in")
+            source = str(tmp_p / "in" / source)
+        out = tmp_p / name
+        out.mkdir()
+        argv = argv + (["--mcap", str(out / "trial.mcap")] if mcap else []) + (["--video", str(out / "trial.mp4")] if video else [])
+        cfg_args: list[str] = []
+        if config_text:
+            (tmp_p / "config.yaml").write_text(config_text)
+            cfg_args = ["--config", str(tmp_p / "config.yaml")]
+        res = {"name": name, "status": "ok", "error": ""}
+        stderr, log = sys.stderr, open(out / "process.log", "w")
+        try:
+            sys.stderr = log  # the per-frame progress goes to the trial's log, not the driver's terminal
+            args = build_parser().parse_args(cfg_args + ["process", source, "--out", str(out), "--report", *argv])
+            if int(args._run(args) or 0) != 0:
+                res.update(status="failed", error="process exited non-zero")
+        except HPT4MError as e:
+            res.update(status="failed", error=str(e))
+        except Exception as e:  # a bug in one trial must not stop the batch; the log keeps the traceback
+            import traceback
+
+            traceback.print_exc(file=log)
+            res.update(status="failed", error=f"{type(e).__name__}: {e}")
+        finally:
+            sys.stderr = stderr
+            log.close()
+        if payload is not None and label:  # name the recording as the user gave it, not the worker's copy
+            res["error"] = res["error"].replace(source, label)
+        res["seconds"] = round(time.perf_counter() - t0, 3)
+        res["max_rss_mb"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
+        res["folder"] = pack(out, name)
+    return res
+
+
+def _finished(folder: Path) -> bool:
+    try:
+        return json.loads((folder / STATUS_FILE).read_text()).get("status") == "ok"
+    except (OSError, json.JSONDecodeError):
+        return False
+
+
+def _store(out: Path, res: dict, source: str) -> dict:
+    """Unpack a worker's run folder into OUT/NAME (replacing an older one) and record its status."""
+    import shutil
+
+    folder = out / res["name"]
+    if folder.exists():
+        shutil.rmtree(folder)
+    unpack(res.pop("folder"), out)
+    status = {k: res.get(k) for k in ("name", "status", "error", "seconds", "max_rss_mb")}
+    (folder / STATUS_FILE).write_text(json.dumps({**status, "source": source}, indent=2))
+    return status
+
+
+def _ray_results(jobs: list[tuple[str, str]], args, argv: list[str], config_text: str):
+    """Yield (source, result) as Ray tasks finish; at most 2 x workers recordings are in flight at once, so a
+    large archive is never all in the driver's memory."""
+    if not jobs:
+        return
+    try:
+        import ray
+    except ModuleNotFoundError:
+        from hpt4m.errors import DependencyError
+
+        raise DependencyError("hpt4m batch needs Ray: pip install ray (or run with --sequential)") from None
+
+    if args.address:
+        ray.init(address=args.address, log_to_driver=False)
+    else:
+        root = str(Path(__file__).resolve().parents[2])  # this checkout, for the local workers' imports
+        env = {"PYTHONPATH": os.pathsep.join([root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
+        ray.init(num_cpus=args.workers or os.cpu_count(), include_dashboard=False, log_to_driver=False,
+                 object_store_memory=512 * 1024 * 1024, runtime_env={"env_vars": env})
+    try:
+        task = ray.remote(num_cpus=1, max_retries=0)(run_trial)
+        window = 2 * max(int(ray.cluster_resources().get("CPU", 1)), 1)
+        pending: dict = {}
+        queue = list(jobs)
+        while queue or pending:
+            while queue and len(pending) < window:
+                source, name = queue.pop(0)
+                uri, payload = ship(source)
+                ref = task.remote(uri, name, ray.put(payload) if payload is not None else None, argv, config_text,
+                                  mcap=args.mcap, video=args.video, label=source)
+                pending[ref] = source
+            done, _ = ray.wait(list(pending), num_returns=1)
+            for ref in done:
+                yield pending.pop(ref), ray.get(ref)
+    finally:
+        ray.shutdown()
+
+
+def _sequential_results(jobs: list[tuple[str, str]], args, argv: list[str], config_text: str):
+    for source, name in jobs:
+        uri, payload = ship(source)
+        yield source, run_trial(uri, name, payload, argv, config_text, mcap=args.mcap, video=args.video, label=source)
+
+
+def run(args) -> int:
+    from tqdm import tqdm
+
+    from hpt4m.errors import ConfigError
+    from hpt4m.metrics import trial_rows, write_trials_csv
+    from hpt4m.report.index import write_index
+
+    if args.sequential and args.address:
+        raise ConfigError("--sequential runs without Ray; drop --address")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = trial_names(args.trials)
+    config_text = Path(args.config).read_text() if getattr(args, "config", None) else ""
+    argv = (["--frames", str(args.frames)] if args.frames else []) + (["--pose", args.pose] if args.pose else [])
+    todo = [(s, n) for s, n in zip(args.trials, names) if args.force or not _finished(out / n)]
+    status = {n: {"name": n, "status": "skipped"} for s, n in zip(args.trials, names) if (s, n) not in todo}
+    t0 = time.perf_counter()
+    with tqdm(total=len(names), initial=len(names) - len(todo), unit="trial", desc="batch", file=sys.stderr) as bar:
+        results = (_sequential_results if args.sequential else _ray_results)(todo, args, argv, config_text)
+        for source, res in results:
+            st = _store(out, res, source)
+            status[st["name"]] = st
+            if st["status"] != "ok":
+                tqdm.write(f"trial {st['name']} failed: {st['error']}", file=sys.stderr)
+            bar.update(1)
+    wall = time.perf_counter() - t0
+    rows, index = [], []
+    for source, name in zip(args.trials, names):
+        st = status[name]
+        err = st.get("error", "") if st["status"] == "failed" else ""
+        try:
+            trows = trial_rows(name, None if err else out / name, source=source, error=err)
+        except Exception as e:  # a run folder that does not load is that trial's failure alone
+            trows = trial_rows(name, None, source=source, error=str(e))
+        rows += trows
+        index.append({**trows[0], "name": name, "status": "failed" if trows[0]["status"] == "failed" else st["status"]})
+    write_trials_csv(out / "trials.csv", rows)
+    write_index(out / "index.html", index)
+    failed = [t["name"] for t in index if t["status"] == "failed"]
+    mode = "sequential" if args.sequential else ("Ray " + (args.address or "local"))
+    print(f"batch: {len(names)} trials ({len(todo)} run, {len(names) - len(todo)} skipped, {len(failed)} failed) "
+          f"in {wall:.1f} s on {mode} -> {out / 'index.html'}")
+    (out / "batch_summary.json").write_text(json.dumps(
+        {"trials": len(names), "run": len(todo), "failed": failed, "wall_s": round(wall, 3), "mode": mode,
+         "per_trial": {n: status[n] for n in names}}, indent=2))
+    return 1 if failed else 0

@@ -1,0 +1,32 @@
+"""Write the trial report of a `hpt4m process` run folder: one self-contained HTML file (no network)."""
+
+from __future__ import annotations
+
+HELP = "the HTML trial report of a run folder (timeline, head angles, per-instance metrics, views, events)"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("run_dir", metavar="RUN_DIR", help="the --out folder of `hpt4m process`")
+    p.add_argument("--out", help="the HTML file to write (default RUN_DIR/report.html)")
+    p.add_argument("--attention", choices=("gaze", "current"), default="gaze",
+                   help="what attends an instance: the still gaze line (default) or the OOI stage's current instance")
+    p.add_argument("--json", metavar="OUT.json", help="also write the metrics (per instance, per trial, vs truth) as JSON")
+
+
+def run(args) -> int:
+    import json
+    from pathlib import Path
+
+    from hpt4m.report import write_report
+
+    path = write_report(args.run_dir, args.out, attention=args.attention)
+    if args.json:
+        from hpt4m.metrics import MetricParams, instance_metrics, load_trial, trial_metrics, truth_check
+
+        trial = load_trial(args.run_dir)
+        p = MetricParams.of(trial, args.attention)
+        out = {"trial": trial_metrics(trial, p), "instances": instance_metrics(trial, p),
+               "truth": truth_check(trial, p) if trial.has_truth else None}
+        Path(args.json).write_text(json.dumps(out, indent=2, default=float))
+    print(f"report -> {path}")
+    return 0

@@ -1,0 +1,130 @@
+"""The MCAP and video exporters, driven with real FrameResults of the engine on a short synthetic scene, read back
+with the `mcap` reader (messages decoded from the file's own protobuf schemas) and OpenCV's decoder."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from hpt4m.config import load_config
+from hpt4m.engine import Engine
+from hpt4m.export.base import ExportContext
+from hpt4m.export.mcap import McapExporter
+from hpt4m.export.trace import TraceExporter
+from hpt4m.export.video import VideoExporter
+from hpt4m.sources import open_source
+
+N = 36  # 1.2 s at 30 fps
+W, H = 320, 240
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    """One engine run of two-balls with every exporter; returns (folder, frame timestamps, tracked flags, summary)."""
+    out = tmp_path_factory.mktemp("export")
+    cfg = load_config(overrides={"thermal": {"pose": "truth"}, "ooi": {"search_mode": "sync"}})
+    engine = Engine(cfg)
+    times, tracked, events = [], [], 0
+    with open_source("synthetic:two-balls", width=W, height=H) as src:
+        def ctx(**o):
+            return ExportContext(out_dir=out, config=engine.config, source="synthetic:two-balls", fps=src.fps,
+                                 engine=engine, options=o)
+        exps = [TraceExporter(ctx()), McapExporter(ctx(path=str(out / "t.mcap"))), VideoExporter(ctx(path=str(out / "t.mp4")))]
+        try:
+            for f in src:
+                if len(times) >= N:
+                    break
+                r = engine.step(f)
+                for e in exps:
+                    e.write(r)
+                times.append(f.timestamp)
+                tracked.append(r.pose is not None)
+                events += len(r.ooi.events) if r.ooi is not None else 0
+            summary = {"frames": len(times)}
+            files = [p for e in exps for p in e.close(summary)]
+        finally:
+            engine.close()
+    return out, np.array(times), np.array(tracked), summary, files, events
+
+
+def _decoder(schema):
+    """A protobuf message class for an MCAP schema (a serialized FileDescriptorSet, as foxglove-sdk writes it)."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
+    fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+    pool = descriptor_pool.DescriptorPool()
+    for fd in fds.file:
+        pool.Add(fd)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+
+
+def test_mcap_schemas_topics_counts_and_times(run):
+    from mcap.reader import make_reader
+
+    out, times, tracked, summary, files, n_events = run
+    assert "t.mcap" in files and summary["mcap"]["messages"]["/camera/image"] == N
+    with open(out / "t.mcap", "rb") as fh:
+        reader = make_reader(fh)
+        msgs: dict[str, list] = {}
+        schemas = {}
+        for schema, channel, message in reader.iter_messages():
+            schemas[channel.topic] = schema.name
+            msgs.setdefault(channel.topic, []).append((schema, message))
+    expected = {"/camera/image": "foxglove.CompressedImage", "/camera/calibration": "foxglove.CameraCalibration",
+                "/tf": "foxglove.FrameTransform", "/gaze": "foxglove.SceneUpdate", "/ooi": "foxglove.SceneUpdate",
+                "/thermal": "foxglove.PointCloud"}
+    if n_events:
+        expected["/events"] = "foxglove.Log"
+    assert schemas == expected
+    t_ns = np.round(times * 1e9).astype(np.int64)
+    assert [m.log_time for _, m in msgs["/camera/image"]] == list(t_ns)
+    assert len(msgs["/camera/calibration"]) == N
+    assert len(msgs["/tf"]) == N + int(tracked.sum())  # world -> camera each frame, camera -> head with a pose
+    assert len(msgs["/gaze"]) == int(tracked.sum())
+    duration = times[-1] - times[0]
+    assert len(msgs["/thermal"]) == math.floor(duration / 0.5 + 1e-9) + 1  # 2 Hz from the first frame
+    assert len(msgs["/ooi"]) == math.floor(duration / 0.2 + 1e-9) + 1  # 5 Hz
+    assert len(msgs.get("/events", [])) == n_events
+    for topic in msgs:
+        lt = [m.log_time for _, m in msgs[topic]]
+        assert lt == sorted(lt) and lt[0] >= t_ns[0] and lt[-1] <= t_ns[-1]
+
+    schema, m = msgs["/camera/image"][5]
+    img = _decoder(schema).FromString(m.data)
+    assert img.format == "jpeg" and img.frame_id == "camera"
+    assert img.timestamp.seconds * 10**9 + img.timestamp.nanos == t_ns[5]
+    assert cv2.imdecode(np.frombuffer(img.data, np.uint8), cv2.IMREAD_COLOR).shape == (H, W, 3)
+    schema, m = msgs["/camera/calibration"][0]
+    cal = _decoder(schema).FromString(m.data)
+    assert (cal.width, cal.height) == (W, H) and len(cal.K) == 9 and cal.K[8] == 1.0
+    schema, m = msgs["/thermal"][-1]
+    pc = _decoder(schema).FromString(m.data)
+    assert pc.point_stride == 20 and [f.name for f in pc.fields] == ["x", "y", "z", "red", "green", "blue", "alpha", "heat"]
+    pts = np.frombuffer(pc.data, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("rgba", "u1", 4), ("heat", "<f4")])
+    assert tracked.all() and len(pts) > 0 and (pts["heat"] > 0).all() and (pts["heat"] <= 1).all()
+    tfs = [_decoder(s).FromString(m.data) for s, m in msgs["/tf"]]
+    assert {(t.parent_frame_id, t.child_frame_id) for t in tfs} == {("world", "camera"), ("camera", "head")}
+
+
+def test_video_frame_count_size_and_overlays(run):
+    out, times, tracked, summary, files, _ = run
+    assert "t.mp4" in files and summary["video"]["frames"] == N
+    cap = cv2.VideoCapture(str(out / "t.mp4"))
+    assert cap.isOpened()
+    assert cap.get(cv2.CAP_PROP_FPS) == pytest.approx(30.0)
+    frames = []
+    while True:
+        ok, img = cap.read()
+        if not ok:
+            break
+        frames.append(img)
+    cap.release()
+    assert len(frames) == N
+    assert {f.shape for f in frames} == {(H, W, 3)}
+    # the last frame carries the overlays: it differs from the plain camera image where they are drawn
+    plain = cv2.imread(str(out / "camera_last.png"))
+    diff = np.abs(frames[-1].astype(int) - plain.astype(int)).sum(axis=2)
+    assert (diff > 60).mean() > 0.002
