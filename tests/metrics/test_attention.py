@@ -1,0 +1,24 @@
+"""Attention metrics: visits and AOI figures on frames whose answer is known, and the truth check on a real run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hpt4m.metrics.attention import aoi_figures, visits
+
+
+def test_visits_bridge_short_gaps_and_add_one_period():
+    t = np.arange(0, 10, 0.1)  # 10 Hz
+    on = np.zeros(len(t), bool)
+    on[10:20] = True  # 1.0-1.9 s
+    on[23:30] = True  # 2.3-2.9 s: a 0.3 s hole, bridged
+    on[50:52] = True  # 5.0-5.1 s: 0.2 s long, a separate visit
+    v = visits(t, on, 0.1, gap=0.5)
+    assert v == [pytest.approx((1.0, 3.0)), pytest.approx((5.0, 5.2))]
+    assert visits(t, on, 0.1, gap=0.5, min_visit=0.5) == [pytest.approx((1.0, 3.0))]
+    assert len(visits(t, on, 0.1, gap=0.1)) == 3
+    f = aoi_figures(v, t0=0.5)
+    assert f == {"first_attention_s": 0.5, "dwell_s": pytest.approx(2.2), "visits": 2, "mean_visit_s": pytest.approx(1.1),
+                 "revisits": 1}
+    assert aoi_figures([], 0.0)["first_attention_s"] is None

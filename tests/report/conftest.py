@@ -1,0 +1,15 @@
+"""One real `hpt4m process --report` run of the search room's first bottle (8 s), shared by the report tests."""
+
+from __future__ import annotations
+
+import pytest
+
+
+@pytest.fixture(scope="session")
+def search_run(tmp_path_factory):
+    from app.cli import main
+
+    out = tmp_path_factory.mktemp("search-room") / "run"
+    assert main(["process", "synthetic:search-room", "--out", str(out), "--frames", "240", "--pose", "truth",
+                 "--report", "--crops-every", "0"]) == 0
+    return out
