@@ -1,7 +1,7 @@
 """Attention metrics: each OOI instance as an area of interest, and the trial as a whole.
 
 A frame attends an instance when the OOI stage marks it current (it holds most of the subject's hot slice:
-`attention="current"`, the issue's definition), or when the head is still and its gaze line passes within
+`attention="current"`, the issue's definition), or when the head is still (I-VT: below 30 deg/s) and its gaze line passes within
 ooi.current_radius of the instance's final position (`attention="gaze"`, the default: an eye tracker's AOI hit
 during an I-VT fixation; the AOIs are the instances the run ended with, as an eye tracker's AOIs are drawn after
 the recording). "current" lags the gaze by the heat's build-up and outlasts it by the heat's decay.
@@ -28,6 +28,7 @@ class MetricParams:
     min_visit: float = 0.0  # s, shorter visits are not counted (Tobii's "discard short fixations")
     still_below_deg_s: float = 60.0  # head still (fixation-like) below this gaze speed (thermal.motion_threshold_deg)
     fast_above_deg_s: float = 120.0  # a fast turn above this (threshold + thermal.motion_falloff_deg: no heating)
+    fixation_below_deg_s: float = 30.0  # gaze hits need the head slower than this (Tobii's I-VT default, 30 deg/s)
     attention: str = "gaze"  # what attends an instance: "current" (the OOI stage's) or "gaze" (the still gaze line)
 
     @staticmethod
@@ -84,7 +85,7 @@ def instance_metrics(trial: Trial, params: Optional[MetricParams] = None) -> lis
 
 def gaze_hits(trial: Trial, params: MetricParams) -> NDArray[np.int64]:
     """(F,) per frame, the id of the instance the still gaze line points at, -1 for none: the head's gaze speed is
-    below still_below_deg_s, and the instance's position (the map's final one) lies within current_radius of the
+    below fixation_below_deg_s, and the instance's position (the map's final one) lies within current_radius of the
     gaze line and at most max_range ahead (the nearest to the line wins). Objects that are not instances do not
     occlude, and instances found late still count from the start."""
     insts = trial.meta.get("instances", [])
@@ -99,7 +100,7 @@ def gaze_hits(trial: Trial, params: MetricParams) -> NDArray[np.int64]:
     along = np.einsum("fid,fd->fi", d, g)
     perp = np.linalg.norm(d - along[..., None] * g[:, None, :], axis=2)
     ok = (along > 0) & (along <= max_range) & (perp <= radius)
-    ok &= (trial.gaze_speed < params.still_below_deg_s)[:, None]  # NaN speed (no pose, first frame) is not still
+    ok &= (trial.gaze_speed < params.fixation_below_deg_s)[:, None]  # NaN speed (no pose, first frame) is not still
     k = np.argmin(np.where(ok, perp, np.inf), axis=1)
     hit = ok.any(axis=1)
     out[hit] = np.array([int(i["id"]) for i in insts])[k[hit]]
