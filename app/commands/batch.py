@@ -139,7 +139,7 @@ def _store(out: Path, res: dict, source: str) -> dict:
 
 
 def _ray_results(jobs: list[tuple[str, str]], args, argv: list[str], config_text: str):
-    """Yield (source, result) as Ray tasks finish; at most 2 x workers recordings are in flight at once, so a
+    """Yield (source, result) as Ray tasks finish; at most workers + 2 recordings are in flight at once, so a
     large archive is never all in the driver's memory."""
     if not jobs:
         return
@@ -159,7 +159,7 @@ def _ray_results(jobs: list[tuple[str, str]], args, argv: list[str], config_text
                  object_store_memory=512 * 1024 * 1024, runtime_env={"env_vars": env})
     try:
         task = ray.remote(num_cpus=1, max_retries=0)(run_trial)
-        window = 2 * max(int(ray.cluster_resources().get("CPU", 1)), 1)
+        window = max(int(ray.cluster_resources().get("CPU", 1)), 1) + 2
         pending: dict = {}
         queue = list(jobs)
         while queue or pending:
