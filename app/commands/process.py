@@ -60,7 +60,7 @@ def run(args) -> int:
             w.writerow(["index", "timestamp", "tracked", "reason", "x", "y", "z", "qw", "qx", "qy", "qz", "confidence",
                         "warm_voxels", "rois", "motion_factor"] + [f"{k}_ms" for k in stages])
             total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
-            exporters = _exporters(args, out, cfg, engine, float(src.fps or 0.0))
+            exporters = _exporters(args, out, engine, float(src.fps or 0.0))
             for f in tqdm(src, total=total, file=sys.stderr, unit="frame", desc="process"):
                 if args.frames and n >= args.frames:
                     break
@@ -115,13 +115,13 @@ def run(args) -> int:
     return 0
 
 
-def _exporters(args, out: Path, cfg, engine, fps: float) -> list:
+def _exporters(args, out: Path, engine, fps: float) -> list:
     """The run's exporters: the attention trace (the report reads it), and MCAP / video when asked for."""
     from hpt4m.export.base import ExportContext
     from hpt4m.export.trace import TraceExporter
 
     def ctx(**options):
-        return ExportContext(out_dir=out, config=cfg, source=args.source, fps=fps, engine=engine, options=options)
+        return ExportContext(out_dir=out, config=engine.config, source=args.source, fps=fps, engine=engine, options=options)
 
     exporters = [TraceExporter(ctx())]
     if args.mcap:
