@@ -91,6 +91,7 @@ def head_svg(trial: Trial) -> str:
     b.set_ylabel("gaze deg/s")
     b.set_ylim(0, max(3 * thr, 1.0))
     b.set_xlabel("time (s)")
+    b.set_xlim(0, max(float(t[-1]), 1.0) if len(t) else 1.0)  # the whole trial, also after the subject has left
     b.legend(loc="upper right", fontsize=8, frameon=False)
     return _svg(fig)
 
@@ -105,6 +106,7 @@ def progress_svg(trial: Trial) -> str:
     ax.plot(t, 100 * ratio, color=DISCOVERY, lw=1.5, label="discovered (% of the type's instances)")
     ax.plot(t, trial.coverage, color="#1c7ed6", lw=1.2, label="coverage (% of the seen scene the gaze reached)")
     ax.set_ylim(0, 105)
+    ax.set_xlim(0, max(float(t[-1]), 1.0) if len(t) else 1.0)
     ax.set_ylabel("%")
     ax.set_xlabel("time (s)")
     ax.legend(loc="upper left", fontsize=8, frameon=False)
@@ -173,8 +175,9 @@ def top_view(trial: Trial, scene: tuple[np.ndarray, np.ndarray], heat: tuple[np.
     if len(hh):
         order = np.argsort(hh)
         ax.scatter(hc[order, i], hc[order, j], s=3, c=heat_to_rgb(hh[order]) / 255.0, linewidths=0)
-    head = trial.head_xyz[np.isfinite(trial.head_xyz).all(axis=1)]
-    if len(head):
+    head = trial.head_xyz  # NaN rows (no pose) break the line
+    has_head = bool(np.isfinite(head).all(axis=1).any())
+    if has_head:
         ax.plot(head[:, i], head[:, j], color="#343a40", lw=1, label="head path")
     for o in trial.meta.get("truth_objects") or []:
         if o.get("is_ooi"):
@@ -188,6 +191,6 @@ def top_view(trial: Trial, scene: tuple[np.ndarray, np.ndarray], heat: tuple[np.
     ax.set_xlabel(xl)
     ax.set_ylabel(yl)
     ax.set_title(title, fontsize=9)
-    if len(head):
+    if has_head:
         ax.legend(loc="lower right", fontsize=7, frameon=False)
     return _png_fig(fig)
