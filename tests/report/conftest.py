@@ -1,4 +1,4 @@
-"""One real `hpt4m process --report` run of the search room's first bottle (8 s), shared by the report tests."""
+"""One real `hpt4m process --report --mcap --video` run of the search room's first bottle (8 s), shared by the report tests."""
 
 from __future__ import annotations
 
@@ -11,5 +11,5 @@ def search_run(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("search-room") / "run"
     assert main(["process", "synthetic:search-room", "--out", str(out), "--frames", "240", "--pose", "truth",
-                 "--report", "--crops-every", "0"]) == 0
+                 "--report", "--crops-every", "0", "--mcap", str(out / "trial.mcap"), "--video", str(out / "trial.mp4")]) == 0
     return out

@@ -121,3 +121,12 @@ def test_a_trial_without_any_pose_still_gets_a_report(tmp_path):
     seen, facts = _render(out / "report.html", tmp_path / "empty.png")
     assert [u for u in seen if not u.startswith(("file:", "data:"))] == []
     assert "No head pose in any of the 6 frames" in facts["banner"]
+
+
+def test_process_lists_what_its_exporters_wrote(search_run):
+    import json
+
+    summary = json.loads((search_run / "summary.json").read_text())
+    for f in ("attention.csv", "trial.json", "camera_last.png", "thermal_peak.ply", "trial.mcap", "trial.mp4", "report.html"):
+        assert f in summary["files"] and (search_run / f).is_file()
+    assert summary["video"]["frames"] == 240 and summary["mcap"]["messages"]["/camera/image"] == 240
