@@ -40,7 +40,7 @@ def png_data_uri(rgb: np.ndarray) -> str:
     return "data:image/png;base64," + base64.b64encode(png.tobytes()).decode("ascii")
 
 
-def timeline_svg(trial: Trial, rows: list[dict], truth: Optional[dict] = None) -> str:
+def timeline_svg(trial: Trial, rows: list[dict], truth: Optional[dict] = None, attention: str = "gaze") -> str:
     """One lane per instance: attention visits as bars (truth visits of its matched object, grey, beneath),
     the discovery as a green diamond; the inferred type (purple) and alerts (red) as vertical lines."""
     plt = _plt()
@@ -67,7 +67,8 @@ def timeline_svg(trial: Trial, rows: list[dict], truth: Optional[dict] = None) -
     ax.set_ylim(-1.0, max(len(lanes), 1))
     ax.set_xlim(0, max(float(trial.t[-1] - trial.t0) if len(trial.t) else 1.0, 1.0))
     ax.set_xlabel("time (s)")
-    ax.set_title("attention: orange = attended, grey = truth (simulated), green diamond = discovered", fontsize=9)
+    by = "the still gaze line" if attention == "gaze" else "the OOI stage's current instance"
+    ax.set_title(f"orange = attended ({by}), grey = truth (simulated), green diamond = discovered", fontsize=9)
     return _svg(fig)
 
 

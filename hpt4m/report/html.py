@@ -136,7 +136,7 @@ def render_report(run_dir: Union[str, Path], *, attention: str = "gaze") -> str:
         parts.append(f'<div class="banner">No head pose in any of the {tm["frames"]} frames: the subject was never '
                      "tracked, so there is no attention, dwell or discovery to report.</div>")
     if tm["frames"]:
-        parts += ["<h2>Attention timeline</h2>", figures.timeline_svg(trial, rows, check)]
+        parts += ["<h2>Attention timeline</h2>", figures.timeline_svg(trial, rows, check, params.attention)]
     parts += ["<h2>Instances (areas of interest)</h2>",
               _table(rows, INSTANCE_COLUMNS) if rows else "<p>The OOI map made no instance.</p>", _truth(check)]
     if tm["frames"]:
