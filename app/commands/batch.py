@@ -156,7 +156,8 @@ def _ray_results(jobs: list[tuple[str, str]], args, argv: list[str], config_text
         root = str(Path(__file__).resolve().parents[2])  # this checkout, for the local workers' imports
         env = {"PYTHONPATH": os.pathsep.join([root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
         ray.init(num_cpus=args.workers or os.cpu_count(), include_dashboard=False, log_to_driver=False,
-                 object_store_memory=512 * 1024 * 1024, runtime_env={"env_vars": env})
+                 object_store_memory=512 * 1024 * 1024, runtime_env={"env_vars": env},
+                 _node_ip_address="127.0.0.1")  # a local Ray listens on loopback only
     try:
         task = ray.remote(num_cpus=1, max_retries=0)(run_trial)
         window = max(int(ray.cluster_resources().get("CPU", 1)), 1) + 2

@@ -54,3 +54,31 @@ def test_batch_on_local_ray_with_one_bad_recording(tmp_path, capsys):
     assert main(["batch", trials[0], "--out", str(out), "--force", "--sequential", "--frames", "4", "--pose", "truth"]) == 0
     assert (out / "two-balls" / "report.html").stat().st_mtime_ns != before
     assert _rows(out / "trials.csv")[0]["frames"] == "4"
+
+
+@pytest.mark.slow
+def test_batch_on_an_existing_cluster(tmp_path, capsys):
+    """--address: a Ray cluster started by another process (its head lives as long as that process does)."""
+    import subprocess
+    import sys
+
+    from app.cli import main
+
+    head = subprocess.Popen(
+        [sys.executable, "-c", "import ray, sys, time; ray.init(num_cpus=1, include_dashboard=False, "
+         "_node_ip_address='127.0.0.1'); "
+         "print(ray.get_runtime_context().gcs_address, flush=True); sys.stdin.read()"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        address = head.stdout.readline().strip()
+        assert ":" in address
+        out = tmp_path / "out"
+        assert main(["batch", "synthetic:two-balls", "--out", str(out), "--address", address, "--frames", "4",
+                     "--pose", "truth"]) == 0
+        assert f"on Ray {address}" in capsys.readouterr().out
+        assert json.loads((out / "two-balls" / "batch.json").read_text())["status"] == "ok"
+        assert (out / "two-balls" / "report.html").is_file()
+    finally:
+        head.stdin.close()  # the head process ends, and its cluster with it
+        head.wait(timeout=60)
+        head.stdout.close()
