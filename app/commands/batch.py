@@ -190,6 +190,9 @@ def run(args) -> int:
     from hpt4m.metrics import trial_rows, write_trials_csv
     from hpt4m.report.index import write_index
 
+    from app.commands.common import config_from_args
+
+    config_from_args(args)  # a bad --config fails before any trial starts
     if args.sequential and args.address:
         raise ConfigError("--sequential runs without Ray; drop --address")
     out = Path(args.out)

@@ -17,8 +17,10 @@ def run(args) -> int:
     import json
     from pathlib import Path
 
+    from app.commands.common import config_from_args
     from hpt4m.report import write_report
 
+    config_from_args(args)  # a bad --config fails here, as with every verb (the report reads the run's own config)
     path = write_report(args.run_dir, args.out, attention=args.attention)
     if args.json:
         from hpt4m.metrics import MetricParams, instance_metrics, load_trial, trial_metrics, truth_check

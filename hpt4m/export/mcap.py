@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import DependencyError
 from ..geometry import R_to_quat
+from . import register_exporter
 from .base import Exporter
 
 IMAGE_QUALITY = 85  # JPEG
@@ -33,8 +34,9 @@ def _foxglove():
     return foxglove, m
 
 
+@register_exporter
 class McapExporter(Exporter):
-    """Writes one MCAP file; options: path (required), cloud_hz (2), scene_hz (5)."""
+    """Writes one MCAP file; options: path (default trial.mcap, relative to the run folder), cloud_hz (2), scene_hz (5)."""
 
     name = "mcap"
 
@@ -42,7 +44,7 @@ class McapExporter(Exporter):
         super().__init__(ctx)
         fg, m = _foxglove()
         self.m = m
-        self.path = Path(ctx.options["path"])
+        self.path = ctx.out_dir / ctx.file_name("trial.mcap")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.cloud_period = 1.0 / float(ctx.options.get("cloud_hz", 2.0))
         self.scene_period = 1.0 / float(ctx.options.get("scene_hz", 5.0))
@@ -101,7 +103,7 @@ class McapExporter(Exporter):
         self._transform("world", "camera", np.asarray(result.T_world_camera, dtype=np.float64), t, t_ns)
         if result.pose is not None:
             self._transform("camera", "head", np.asarray(result.pose.T_camera_head, dtype=np.float64), t, t_ns)
-            self._send(self.gaze, m.SceneUpdate(entities=[self._gaze_entity(ts)]), t_ns)
+            self._send(self.gaze, m.SceneUpdate(entities=[self._gaze_entity(ts, result)]), t_ns)
         if t >= self._next_cloud:
             self._next_cloud = t + self.cloud_period
             self._send(self.cloud, self._point_cloud(result, ts), t_ns)
@@ -112,9 +114,9 @@ class McapExporter(Exporter):
         for ev in getattr(result.ooi, "events", None) or []:
             self._event(ev, t_ns)
 
-    def _gaze_entity(self, ts):
-        cfg, m = self.ctx.config.thermal, self.m
-        length, d = float(cfg.max_range), float(cfg.envelope_diameter)
+    def _gaze_entity(self, ts, result):
+        m = self.m
+        length, d = float(result.envelope_range), float(result.envelope_diameter)  # what the engine used
         # a cylinder's axis is its local z: turn head +x onto it, centre it half a length out
         R = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # columns: local x, y, z in head axes
         T = np.eye(4)
@@ -166,6 +168,11 @@ class McapExporter(Exporter):
         level = L.Warning if d.get("alert") else L.Info
         self._send(self.log, self.m.Log(timestamp=self._ts(float(d.get("t", t_ns / 1e9))), level=level,
                                         message=json.dumps(d, default=float), name=str(d.get("event", "event"))), t_ns)
+
+    def abort(self) -> None:
+        if not self._closed:
+            self._closed = True
+            self._writer.close()
 
     def close(self, summary: dict) -> list[str]:
         if self._closed:

@@ -18,6 +18,7 @@ from typing import Any, Optional
 import numpy as np
 
 from ..geometry import R_to_euler
+from . import register_exporter
 from .base import Exporter
 
 TRACE_FORMAT = "hpt4m-trace/1"
@@ -31,10 +32,11 @@ def _fmt(x: Optional[float], nd: int = 3) -> str:
     return "" if x is None else f"{x:.{nd}f}"
 
 
+@register_exporter
 class TraceExporter(Exporter):
-    """Writes attention.csv frame by frame and trial.json at the end."""
+    """Writes attention.csv frame by frame and trial.json at the end (fixed names: the report looks for them)."""
 
-    name = "trace"
+    name = "attention"
 
     def __init__(self, ctx) -> None:
         super().__init__(ctx)
@@ -109,10 +111,13 @@ class TraceExporter(Exporter):
                           _fmt(speed, 2), f"{result.motion_factor:.3f}", *head, cur, ooi_type, disc, n_inst, cov,
                           alert, truth])
 
+    def abort(self) -> None:
+        self._fh.close()
+
     def close(self, summary: dict) -> list[str]:
         self._fh.close()
         cfg = self.ctx.config
-        stage = getattr(self.ctx.engine, "ooi", None)
+        stage = self.ctx.ooi_stage()  # its pending searches finished: the instances as the run ends
         omap = getattr(stage, "map", None)
         instances = [] if omap is None else [
             {**i.row(), "of_type": omap.ooi_type is not None and i.cls == omap.ooi_type} for i in omap.instances_all]
@@ -132,15 +137,16 @@ class TraceExporter(Exporter):
         if self._last is not None:
             import cv2
 
-            from ..thermal import heat_to_rgb, write_thermal_ply
+            from ..thermal import heat_to_rgb
+            from .ply import THERMAL_COMMENT, write_ply
 
             f = self._last.frame
             trial["camera"] = {"intrinsics": f.intrinsics.to_dict(), "frame": int(f.index),
                                "T_world_camera": np.asarray(self._last.T_world_camera).tolist(),
                                "up_camera": list(cfg.thermal.up_camera)}
             cv2.imwrite(str(self.ctx.out_dir / CAMERA_FILE), cv2.cvtColor(f.color, cv2.COLOR_RGB2BGR))
-            write_thermal_ply(self.ctx.out_dir / PEAK_FILE, self._peak_centres, heat_to_rgb(self._peak_heat),
-                              self._peak_heat)
+            write_ply(self.ctx.out_dir / PEAK_FILE, self._peak_centres, heat_to_rgb(self._peak_heat), self._peak_heat,
+                      comment=THERMAL_COMMENT + ", the highest heat each voxel reached")
             files += [CAMERA_FILE, PEAK_FILE]
         (self.ctx.out_dir / TRIAL_FILE).write_text(json.dumps(trial, indent=2, default=float))
         return files

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import HPT4MError
 from ..geometry import invert_T
+from . import register_exporter
 from .base import Exporter
 
 AXIS_M = 0.15
@@ -35,14 +36,16 @@ def _segment(img, a, b, za, zb, color, thickness=2) -> None:
         cv2.line(img, tuple(int(round(x)) for x in a), tuple(int(round(x)) for x in b), color, thickness, cv2.LINE_AA)
 
 
+@register_exporter
 class VideoExporter(Exporter):
-    """Writes one video; options: path (required), fps (default: the source's, else 30)."""
+    """Writes one video; options: path (default trial.mp4, relative to the run folder), fps (default: the source's,
+    else 30)."""
 
     name = "video"
 
     def __init__(self, ctx) -> None:
         super().__init__(ctx)
-        self.path = Path(ctx.options["path"])
+        self.path = ctx.out_dir / ctx.file_name("trial.mp4")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.fps = float(ctx.options.get("fps") or ctx.fps or 30.0)
         self._writer: Any = None
@@ -73,7 +76,7 @@ class VideoExporter(Exporter):
             T_wh = T_wc @ np.asarray(result.pose.T_camera_head, dtype=np.float64)
             o = T_wh[:3, 3]
             pts = np.stack([o, o + AXIS_M * T_wh[:3, 0], o + AXIS_M * T_wh[:3, 1], o + AXIS_M * T_wh[:3, 2],
-                            o + float(cfg.thermal.max_range) * T_wh[:3, 0]])
+                            o + float(result.envelope_range) * T_wh[:3, 0]])
             uv, z = _project(T_cw, f.intrinsics, pts)
             _segment(img, uv[0], uv[4], z[0], z[4], (255, 170, 40), 1)  # gaze direction, thin, orange
             for k, col in ((1, (255, 40, 40)), (2, (40, 220, 40)), (3, (60, 120, 255))):
@@ -103,6 +106,11 @@ class VideoExporter(Exporter):
             img = cv2.resize(img, self._size)
         self._writer.write(cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
         self.frames += 1
+
+    def abort(self) -> None:
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
 
     def close(self, summary: dict) -> list[str]:
         if self._writer is None:

@@ -95,15 +95,21 @@ def _truth(check: dict) -> str:
             f"attention error {_num(check['max_first_attention_error_s'])} s.</p>" + _table(rows, cols))
 
 
+def _with_heat(cloud):
+    """A PLY's (points, colours, heat), heat 0 where the file has none."""
+    pts, rgb, heat = cloud
+    return pts, rgb, np.zeros(len(pts), np.float32) if heat is None else heat
+
+
 def _views(trial: Trial) -> str:
-    from ..thermal import read_thermal_ply
+    from ..export.ply import read_ply
 
     out = []
     final = peak = None
     if (p := optional_file(trial, "thermal.ply")) is not None:
-        final = read_thermal_ply(p)
+        final = _with_heat(read_ply(p))
     if (p := optional_file(trial, "thermal_peak.ply")) is not None:
-        peak = read_thermal_ply(p)
+        peak = _with_heat(read_ply(p))
     clouds = [("final heat", final)] if final is not None else []
     if peak is not None and len(peak[2]):
         clouds.append(("peak heat over the trial", peak))

@@ -127,6 +127,7 @@ def test_process_lists_what_its_exporters_wrote(search_run):
     import json
 
     summary = json.loads((search_run / "summary.json").read_text())
-    for f in ("attention.csv", "trial.json", "camera_last.png", "thermal_peak.ply", "trial.mcap", "trial.mp4", "report.html"):
+    for f in ("attention.csv", "trial.json", "camera_last.png", "thermal_peak.ply", "trial.mcap", "trial.mp4"):
         assert f in summary["files"] and (search_run / f).is_file()
+    assert (search_run / "report.html").is_file()  # written after summary.json, which it reads
     assert summary["video"]["frames"] == 240 and summary["mcap"]["messages"]["/camera/image"] == 240
