@@ -11,6 +11,7 @@ its last frame plus one frame period. Definitions, one sentence each, are in the
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import asdict, dataclass
 from typing import Optional, Sequence
 
@@ -29,15 +30,18 @@ class MetricParams:
     still_below_deg_s: float = 60.0  # head still (fixation-like) below this gaze speed (thermal.motion_threshold_deg)
     fast_above_deg_s: float = 120.0  # a fast turn above this (threshold + thermal.motion_falloff_deg: no heating)
     fixation_below_deg_s: float = 30.0  # gaze hits need the head slower than this (Tobii's I-VT default, 30 deg/s)
+    aoi_radius: float = 0.15  # m, a gaze line this close to an instance hits it (the run's ooi.current_radius)
     attention: str = "gaze"  # what attends an instance: "current" (the OOI stage's) or "gaze" (the still gaze line)
 
     @staticmethod
-    def of(trial: Trial, attention: str = "gaze") -> "MetricParams":
-        """The parameters the run itself used (trial.json)."""
+    def of(trial: Trial, attention: str = "gaze", **overrides) -> "MetricParams":
+        """The parameters the run itself used (trial.json), with `overrides` (field=value) on top."""
         p = trial.meta.get("params", {})
         thr = float(p.get("motion_threshold_deg", 60.0))
-        return MetricParams(gap=float(p.get("dwell_gap", 0.5)), still_below_deg_s=thr,
-                            fast_above_deg_s=thr + float(p.get("motion_falloff_deg", 60.0)), attention=attention)
+        base = MetricParams(gap=float(p.get("dwell_gap", 0.5)), still_below_deg_s=thr,
+                            fast_above_deg_s=thr + float(p.get("motion_falloff_deg", 60.0)),
+                            aoi_radius=float(p.get("current_radius", 0.15)), attention=attention)
+        return dataclasses.replace(base, **{k: v for k, v in overrides.items() if v is not None})
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -85,7 +89,7 @@ def instance_metrics(trial: Trial, params: Optional[MetricParams] = None) -> lis
 
 def gaze_hits(trial: Trial, params: MetricParams) -> NDArray[np.int64]:
     """(F,) per frame, the id of the instance the still gaze line points at, -1 for none: the head's gaze speed is
-    below fixation_below_deg_s, and the instance's position (the map's final one) lies within current_radius of the
+    below fixation_below_deg_s, and the instance's position (the map's final one) lies within aoi_radius of the
     gaze line and at most max_range ahead (the nearest to the line wins). Objects that are not instances do not
     occlude, and instances found late still count from the start."""
     insts = trial.meta.get("instances", [])
@@ -93,7 +97,7 @@ def gaze_hits(trial: Trial, params: MetricParams) -> NDArray[np.int64]:
     if not insts or not len(trial.t):
         return out
     p = trial.meta.get("params", {})
-    radius, max_range = float(p.get("current_radius", 0.15)), float(p.get("max_range", 4.0))
+    radius, max_range = params.aoi_radius, float(p.get("max_range", 4.0))
     pos = np.array([[i["x"], i["y"], i["z"]] for i in insts], dtype=np.float64)
     d = pos[None, :, :] - trial.head_xyz[:, None, :]  # (F, I, 3)
     g = trial.gaze_dir

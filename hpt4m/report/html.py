@@ -128,10 +128,11 @@ def _views(trial: Trial) -> str:
     return '<div class="views">' + "".join(out) + "</div>"
 
 
-def render_report(run_dir: Union[str, Path], *, attention: str = "gaze") -> str:
-    """The report page of a run folder as an HTML string (RunFolderError when files are missing)."""
+def render_report(run_dir: Union[str, Path], *, attention: str = "gaze", **overrides) -> str:
+    """The report page of a run folder as an HTML string (RunFolderError when files are missing); `overrides`:
+    MetricParams fields (fixation_below_deg_s=..., aoi_radius=...)."""
     trial = load_trial(run_dir)
-    params = MetricParams.of(trial, attention)
+    params = MetricParams.of(trial, attention, **overrides)
     tm = trial_metrics(trial, params)
     rows = instance_metrics(trial, params)
     check = truth_check(trial, params) if trial.has_truth else {}
