@@ -143,4 +143,26 @@ def trial_metrics(trial: Trial, params: Optional[MetricParams] = None) -> dict:
         "discovered": int(disc[-1]) if len(disc) else None, "instances": int(inst[-1]) if len(inst) else None,
         "coverage_percent": round(float(cov[-1]), 2) if len(cov) else None,
         "head_motion": head_motion_shares(trial, p), "alerts": len(alerts), "params": p.to_dict(),
+        **progress_over_time(trial),
     }
+
+
+def progress_over_time(trial: Trial, *, every: float = 1.0) -> dict:
+    """discovered_over_time: [t s, discovered, instances] wherever the ratio changes; coverage_over_time:
+    [t s, percent] every `every` seconds (times from the trial's first frame)."""
+    t = trial.t - trial.t0
+    ok = np.isfinite(trial.discovered) & np.isfinite(trial.instances)
+    steps, prev = [], None
+    for ti, d, n in zip(t[ok], trial.discovered[ok], trial.instances[ok]):
+        if (d, n) != prev:
+            steps.append([round(float(ti), 3), int(d), int(n)])
+            prev = (d, n)
+    cov = []
+    okc = np.isfinite(trial.coverage)
+    if okc.any():
+        tc, vc = t[okc], trial.coverage[okc]
+        for ts in np.arange(0.0, float(tc[-1]) + 1e-9, every):
+            k = int(np.searchsorted(tc, ts, side="right")) - 1
+            if k >= 0:
+                cov.append([round(float(ts), 3), round(float(vc[k]), 2)])
+    return {"discovered_over_time": steps, "coverage_over_time": cov}

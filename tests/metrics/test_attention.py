@@ -22,3 +22,16 @@ def test_visits_bridge_short_gaps_and_add_one_period():
     assert f == {"first_attention_s": 0.5, "dwell_s": pytest.approx(2.2), "visits": 2, "mean_visit_s": pytest.approx(1.1),
                  "revisits": 1}
     assert aoi_figures([], 0.0)["first_attention_s"] is None
+
+
+def test_progress_over_time_steps_and_samples():
+    from types import SimpleNamespace
+
+    from hpt4m.metrics.attention import progress_over_time
+
+    t = np.arange(10.0, 13.0, 0.5)  # 6 frames from t0 = 10 s
+    trial = SimpleNamespace(t=t, t0=10.0, discovered=np.array([np.nan, 0, 0, 1, 1, 2.0]),
+                            instances=np.array([np.nan, 2, 3, 3, 3, 3.0]), coverage=np.array([0, 1, 2, 3, 4, 5.0]))
+    out = progress_over_time(trial)
+    assert out["discovered_over_time"] == [[0.5, 0, 2], [1.0, 0, 3], [1.5, 1, 3], [2.5, 2, 3]]
+    assert out["coverage_over_time"] == [[0.0, 0.0], [1.0, 2.0], [2.0, 4.0]]
