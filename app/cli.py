@@ -19,6 +19,7 @@ VERBS = {
     "bench": "bench",
     "train-ooi": "train_ooi",
     "config": "config",
+    "classify": "classify",
 }
 
 

@@ -21,6 +21,7 @@ VERB_ARGS = {
     "config": [],
     "report": ["{tmp}/proc"],
     "batch": ["synthetic:two-balls", "--out", "{tmp}/proc", "--frames", "1", "--sequential"],
+    "classify": ["{tmp}/photo.jpg"],
 }
 
 
