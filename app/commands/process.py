@@ -28,6 +28,9 @@ def add_arguments(p) -> None:
                         f"name only moves its file. Repeatable. Always run: {', '.join(DEFAULT_EXPORTERS)}")
     p.add_argument("--export-option", action="append", default=[], metavar="NAME.KEY=VALUE",
                    help="an option for exporter NAME (VALUE read as YAML: 5, true, a string); repeatable")
+    p.add_argument("--mcap", metavar="OUT.mcap", help="also write the trial as MCAP with Foxglove's schemas (--export mcap=OUT)")
+    p.add_argument("--video", metavar="OUT.mp4", help="also write the camera view with the overlays burned in (--export video=OUT)")
+    p.add_argument("--report", action="store_true", help="also write OUT/report.html, the trial report (--export report)")
 
 
 def export_selection(args) -> tuple[list[str], dict[str, dict]]:
@@ -38,7 +41,9 @@ def export_selection(args) -> tuple[list[str], dict[str, dict]]:
     from hpt4m.export import get_exporter, parse_export_spec
 
     names, options = list(DEFAULT_EXPORTERS), {"rois": {"every": args.crops_every}}
-    for spec in args.export:
+    # the shorthands: a path as given on the command line (relative to the working folder, not to --out)
+    shorthand = [f"{n}={Path(v).resolve()}" for n, v in (("mcap", args.mcap), ("video", args.video)) if v]
+    for spec in shorthand + args.export + (["report"] if args.report else []):
         name, opts = parse_export_spec(spec)
         names.append(name)
         options.setdefault(name, {}).update(opts)

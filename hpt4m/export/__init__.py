@@ -8,7 +8,13 @@ Built-in exporters (the files `process` writes by default, in this order):
   config        config.yaml       the resolved configuration
   instances     instances.csv     the OOI instance table (when the OOI stage runs)
   events        events.jsonl      the OOI events (when the OOI stage runs)
+  attention     attention.csv     the attention trace the metrics and the report read (+ trial.json, camera_last.png,
+                                  thermal_peak.ply)
   summary       summary.json      the run in one object, with every writer's files; closed last
+Shipped, on request (--export NAME[=PATH]):
+  mcap          trial.mcap        the trial with Foxglove's well-known schemas (foxglove-sdk)
+  video         trial.mp4         the camera view with the heat, pose axes, gaze, ROI boxes and OOI labels
+  report        report.html       the trial report (closed after summary.json, which it reads)
 A new writer is one module with an Exporter subclass (see base.py) decorated with @register_exporter: a shipped
 one is listed in _BUILTIN_MODULES below, any other registers when its module is imported (e.g. from a test).
 `process --export NAME[=PATH]` runs it.
@@ -25,13 +31,14 @@ from .base import ExportContext, Exporter
 __all__ = ["ExportContext", "Exporter", "DEFAULT_EXPORTERS", "register_exporter", "exporter_names", "get_exporter",
            "make_exporters", "close_exporters", "parse_export_spec"]
 
-DEFAULT_EXPORTERS = ("frames", "thermal-ply", "rois", "overlay", "config", "instances", "events", "summary")
+DEFAULT_EXPORTERS = ("frames", "thermal-ply", "rois", "overlay", "config", "instances", "events", "attention",
+                     "summary")
 
 _EXPORTERS: dict[str, type[Exporter]] = {}
 # The modules of the shipped writers, imported on first use; a new shipped writer adds its module here. (A writer
 # with an optional dependency imports it in __init__ and raises DependencyError, so the others still load.)
 _BUILTIN_MODULES = ("frames_csv", "ply", "roi_crops", "overlay_png", "config_yaml", "instances_csv", "events_jsonl",
-                    "summary_json")
+                    "summary_json", "trace", "mcap", "video", "report_html")
 _LOADED = False
 
 

@@ -19,6 +19,8 @@ VERB_ARGS = {
     "bench": ["synthetic:two-balls", "--frames", "1"],
     "train-ooi": ["--out", "{tmp}/m.onnx"],
     "config": [],
+    "report": ["{tmp}/proc"],
+    "batch": ["synthetic:two-balls", "--out", "{tmp}/proc", "--frames", "1", "--sequential"],
     "classify": ["{tmp}/photo.jpg"],
 }
 

@@ -19,7 +19,8 @@ from hpt4m.export.ply import read_ply
 from hpt4m.ooi.ooi_map import TABLE_COLUMNS
 
 FRAMES, EVERY = 40, 15
-DEFAULT_FILES = ["frames.csv", "thermal.ply", "rois/", "overlay_last.png", "config.yaml", "instances.csv", "events.jsonl"]
+DEFAULT_FILES = ["frames.csv", "thermal.ply", "rois/", "overlay_last.png", "config.yaml", "instances.csv", "events.jsonl",
+                 "attention.csv", "trial.json", "camera_last.png", "thermal_peak.ply"]
 
 
 def _rows(path):
