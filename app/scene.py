@@ -9,10 +9,12 @@ and frontiers hang directly under /world in world coordinates.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import viser
 
-from app.state.colouring import blend_colors
+from app.state.colouring import blend_colors, heat_palette
 from app.state.decimation import CloudSampler, T_to_wxyz_position, auto_decimation, gaze_cylinder_pose
 from app.state.views import View
 from hpt4m.ooi.ooi_map import STATE_COLORS
@@ -20,8 +22,14 @@ from hpt4m.ooi.ooi_map import STATE_COLORS
 N_INSTANCES = 24  # fixed pools of nodes, shown or hidden
 N_ROIS = 8
 N_FRONTIERS = 8
-LAYERS = ("cloud", "helmet", "gaze", "frustum", "grid", "voxels", "ooi", "rois", "frontiers", "truth")
-LAYERS_OFF = ("voxels",)  # off until asked for: the warm voxels repeat what the cloud's colours show
+LAYERS = ("cloud", "heat", "slice", "helmet", "gaze", "frustum", "grid", "ooi", "rois", "frontiers", "truth")
+LAYERS_OFF = ("frustum", "frontiers", "truth")  # clutter over the objects: off until asked for
+HEAT_MIN = 0.05  # warm voxels drawn as heat points from this heat up (fainter ones are the cloud's colours only)
+HEAT_FULL = 0.3  # heat points take the top of the palette from this heat (or the map's hottest voxel) up
+HEAT_POINT = 2.5  # heat points are this many times the cloud's point size: attention shows at the default zoom
+SLICE_POINT = 1.4  # voxels of the gradient slice at the slider's level: drawn larger still, in SLICE_COLOR
+SLICE_COLOR = (230, 60, 230)  # magenta: on no stop of the thermal palette
+ALERT_COLOR = (230, 20, 20)
 LABEL_STEP = 0.25  # m, extra height of a label per label below it in the image (keeps neighbours readable)
 
 
@@ -47,15 +55,25 @@ class SceneView:
         self.gaze = s.add_cylinder("/world/camera/gaze", radius=0.25, height=4.0, color=(255, 200, 40),
                                    opacity=0.18, visible=False, cast_shadow=False, receive_shadow=False)
         self.truth_head = s.add_frame("/world/camera/truth_head", axes_length=0.18, axes_radius=0.005, visible=False)
+        # the attention: warm voxels in the palette, larger than the cloud's points; the slice's voxels above them
+        self.slice = s.add_point_cloud("/world/slice", points=np.zeros((1, 3), np.float32),
+                                       colors=np.zeros((1, 3), np.uint8), point_size=0.012 * HEAT_POINT * SLICE_POINT,
+                                       precision="float32",
+                                       point_shape="circle", point_shading="flat", visible=False)
         self.voxels = s.add_point_cloud("/world/voxels", points=np.zeros((1, 3), np.float32),
-                                        colors=np.zeros((1, 3), np.uint8), point_size=0.02, precision="float32",
-                                        point_shape="square", point_shading="flat", visible=False)
+                                        colors=np.zeros((1, 3), np.uint8), point_size=0.012 * HEAT_POINT,
+                                        precision="float32",
+                                        point_shape="circle", point_shading="flat", visible=False)
         self.inst_boxes, self.inst_labels = [], []
         for k in range(N_INSTANCES):
             self.inst_boxes.append(s.add_box(f"/world/ooi/{k}", color=STATE_COLORS["undiscovered"],
                                              dimensions=(0.1, 0.1, 0.1), wireframe=True, visible=False))
             self.inst_labels.append(s.add_label(f"/world/ooi/{k}/label", text="", position=(0.0, 0.0, 0.0),
                                                 anchor="bottom-center", font_screen_scale=0.9, visible=False))
+        # the subject left with these undiscovered: solid, pulsing boxes that cannot be overlooked
+        self.alert_boxes = [s.add_box(f"/world/alert/{k}", color=ALERT_COLOR, dimensions=(0.1, 0.1, 0.1), opacity=0.45,
+                                      cast_shadow=False, receive_shadow=False, visible=False)
+                            for k in range(N_INSTANCES)]
         self.rois = [s.add_box(f"/world/roi/{k}", color=(255, 255, 255), dimensions=(0.1, 0.1, 0.1),
                                wireframe=True, visible=False) for k in range(N_ROIS)]
         # frontiers can span the whole room: wireframes, so they never veil the cloud or the gaze
@@ -110,17 +128,20 @@ class SceneView:
             self.points_shown = len(sample.flat_idx)
         if self.cloud.point_size != point_size:
             self.cloud.point_size = point_size
+            self.voxels.point_size = HEAT_POINT * point_size
+            self.slice.point_size = HEAT_POINT * SLICE_POINT * point_size
 
         # helmet and gaze envelope (camera frame, under /world/camera)
         pose = view.pose
         if pose is not None:  # a pose comes with an engine result, and so with the envelope the engine used
             self.head.wxyz, self.head.position = T_to_wxyz_position(pose.T_camera_head)
-            wxyz, pos = gaze_cylinder_pose(pose.T_camera_head, view.envelope_range)
-            self.gaze.wxyz, self.gaze.position = wxyz, pos
             if self.gaze.radius != view.envelope_diameter / 2.0:
                 self.gaze.radius = view.envelope_diameter / 2.0
-            if self.gaze.height != view.envelope_range:
-                self.gaze.height = view.envelope_range
+            length = max(view.gaze_length, 0.05)  # ends at the first surface it meets
+            wxyz, pos = gaze_cylinder_pose(pose.T_camera_head, length)
+            self.gaze.wxyz, self.gaze.position = wxyz, pos
+            if self.gaze.height != length:
+                self.gaze.height = length
         self.head.visible = pose is not None and L["helmet"]
         self.gaze.visible = pose is not None and L["gaze"]
         if view.true_T_camera_head is not None and L["truth"]:
@@ -129,21 +150,35 @@ class SceneView:
         else:
             self.truth_head.visible = False
         if map_too:
-            self._update_map(view)
+            self.update_map(view)
 
-    def _update_map(self, view: View) -> None:
+    def update_map(self, view: View) -> None:
         """Voxels, OOI instances, ROIs, frontiers: world frame, under /world, from fixed pools."""
         L = self.layers
-        show_vox = L["voxels"] and view.map_points is not None and len(view.map_points) > 0
+        warm = None if view.map_heat is None else np.flatnonzero(view.map_heat >= HEAT_MIN)
+        show_vox = L["heat"] and warm is not None and len(warm) > 0
         self.voxels.visible = show_vox
         if show_vox:
-            self.voxels.points = np.asarray(view.map_points, np.float32)
-            self.voxels.colors = np.asarray(view.map_colors, np.uint8)
+            self.voxels.points = np.asarray(view.map_points[warm], np.float32)
+            # relative to the hottest voxel (at least HEAT_FULL): the attended spot is red at a glance, early too
+            self.voxels.colors = heat_palette(view.map_heat[warm] / max(float(view.map_heat.max()), HEAT_FULL))
+        show_slice = L["slice"] and view.slice_points is not None and len(view.slice_points) > 0
+        self.slice.visible = show_slice
+        if show_slice:
+            self.slice.points = np.asarray(view.slice_points, np.float32)
+            self.slice.colors = np.tile(np.array(SLICE_COLOR, np.uint8), (len(view.slice_points), 1))
+        pulse = 1.0 + 0.25 * np.sin(time.monotonic() * 6.0)
         up = view.up_world
         intr = view.frame.intrinsics
         placed: list[tuple[float, float]] = []  # image (u, v) of the labels placed so far
         for k, (box, label) in enumerate(zip(self.inst_boxes, self.inst_labels)):
             inst = view.instances[k] if k < len(view.instances) and L["ooi"] else None
+            alarm = self.alert_boxes[k]
+            flagged = inst is not None and view.alert and inst.state == "undiscovered"
+            alarm.visible = flagged
+            if flagged:
+                alarm.position = inst.center_world
+                alarm.dimensions = tuple(float(x) * 1.6 * pulse for x in inst.size)
             if inst is None:
                 box.visible = label.visible = False
                 continue
@@ -158,7 +193,7 @@ class SceneView:
                 below = sum(abs(u - pu) < 0.3 * intr.width and abs(v - pv) < 0.15 * intr.height for pu, pv in placed)
                 placed.append((u, v))
             label.position = tuple(up * (float(inst.size.max()) / 2 + 0.04 + LABEL_STEP * below))
-            label.text = inst.label
+            label.text = f"LEFT UNDISCOVERED: {inst.cls} #{inst.id}" if flagged else inst.label
             box.visible = label.visible = True
         for k, node in enumerate(self.rois):
             roi = view.rois[k] if k < len(view.rois) and L["rois"] else None

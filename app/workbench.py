@@ -24,6 +24,7 @@ from app.state.files import safe_class_name, source_choices, timestamped_name
 from app.state.history import YawHistory, head_yaw_deg
 from app.state.pacing import Pacer, RateMeter
 from app.state.params import LiveParams
+from app.state.roles import Roles
 from app.state.playback import Playback
 from app.state.views import DEFAULT_T_WORLD_CAMERA, View, view_from_result
 from hpt4m.config import SCENES_DIR, save_config
@@ -50,6 +51,15 @@ def check_port_free(host: str, port: int) -> None:
             raise HPT4MError(
                 f"port {port} on {host} is already in use ({e.strerror}); stop the other program or pass --port N"
             ) from None
+
+
+def over_background(render: np.ndarray, background: tuple[int, int, int] = (255, 255, 255)) -> np.ndarray:
+    """(H, W, 3) RGB of a render: an RGBA one (viser's PNG render is transparent where nothing was drawn)
+    composited over the viewer's background instead of losing its alpha (which left that background black)."""
+    if render.shape[-1] != 4:
+        return render[..., :3]
+    a = render[..., 3:4].astype(np.float32) / 255.0
+    return (render[..., :3] * a + np.asarray(background, np.float32) * (1.0 - a)).round().astype(np.uint8)
 
 
 def _make_engine(config: Any) -> Any:
@@ -84,7 +94,12 @@ class Workbench:
         self.engine: Any = None
         self.playback: Optional[Playback] = None
         self.applied: dict[str, Any] = {}  # engine parameters applied by the engine thread (last value each)
-        self.events = EventLog(cfg.server.events_shown)
+        self.events = EventLog()
+        self.roles = Roles()
+        self._alert_notes: dict[int, Any] = {}  # client id -> its open subject-left notification
+        self._alert_text: Optional[str] = None  # the open alert, shown to clients that connect later
+        self._role_md: dict[int, Any] = {}  # client id -> its Role folder's text
+        self.replaying = False
         self.yaw = YawHistory(cfg.server.yaw_window)
         self.engine_fps = 0.0
         self.update_rate = 0.0
@@ -129,12 +144,15 @@ class Workbench:
                                         titlebar_content=None)
         self.scene = SceneView(self.server)
         self._set_initial_camera()
-        self.status_panel = status.build(self)
+        # the controls first, so Status and Events below them can never push them about
         self.playback_panel = playback.build(self)
         engine.build(self)
+        self.status_panel = status.build(self)
         display.build(self)
         actions.build(self)
         self.camera_panel = camera.build(self)
+        self.server.on_client_connect(self._client_connected)
+        self.server.on_client_disconnect(self._client_left)
         for name, target in (("hpt4m-engine", self._engine_loop), ("hpt4m-ui", self._ui_loop)):
             t = threading.Thread(target=target, name=name, daemon=True)
             t.start()
@@ -197,20 +215,114 @@ class Workbench:
             v = view_from_result(frame, None, self.live.config())
             T = v.T_display_world @ v.T_world_camera
         p, f = T[:3, 3], T[:3, 2]
-        # behind and above the sensor, looking where it looks: the room as the camera sees it, the camera in front
-        self.server.initial_camera.position = tuple(p - 1.0 * f + np.array([0.0, 0.0, 1.0]))
-        self.server.initial_camera.look_at = tuple(p + 2.5 * f - np.array([0.0, 0.0, 0.7]))
+        target, dist = p + 2.5 * f, 4.0
+        if frame is not None:  # frame what the sensor sees: the room's middle, from far enough to hold it all
+            idx = np.flatnonzero(frame.depth.reshape(-1) > 0)[::37]
+            if len(idx) > 50:
+                pts = cloud_points(frame.depth, frame.intrinsics, idx) @ T[:3, :3].T + T[:3, 3]
+                target = np.median(pts, axis=0)
+                dist = 1.6 * float(np.percentile(np.linalg.norm(pts - target, axis=1), 90))
+        back = target - p
+        back[2] = 0.0
+        back = back / max(np.linalg.norm(back), 1e-6)
+        # from the sensor's side, raised about 30 degrees: the floor, the objects and the subject all show
+        eye = target - dist * (0.87 * back - np.array([0.0, 0.0, 0.5]))
+        self.server.initial_camera.position = tuple(eye)
+        self.server.initial_camera.look_at = tuple(target)
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
 
     # ------------------------------------------------------------ parameters (GUI threads)
 
-    def set_param(self, path: str, value: Any) -> None:
-        """Validate and store a parameter; the engine thread applies engine ones before its next frame."""
+    def set_param(self, path: str, value: Any, *, client_id: Optional[int] = None, label: str = "") -> Optional[str]:
+        """Validate and store a parameter; the engine thread applies engine ones before its next frame.
+        Returns the error when rejected (the caller shows it next to its control), else None; a change made
+        from a browser is logged naming the client."""
         try:
-            self.live.set(path, value)
+            changed = self.live.set(path, value)
         except HPT4MError as e:
-            if self.message is not None:
-                self.message.content = f"**rejected:** {e}"
+            return str(e)
+        if changed and client_id is not None:
+            self.events.add(self._now(), "system", f"{Roles.name(client_id)}: {label or path} = {self.live.get(path)}")
+        return None
+
+    # ------------------------------------------------------------ clients and roles (viser threads)
+
+    def _client_connected(self, client: Any) -> None:
+        controls = self.roles.connect(client.client_id)
+        self.events.add(self._now(), "system", f"{Roles.name(client.client_id)} connected"
+                        + (" (controls)" if controls else " (read-only)"))
+        with client.gui.add_folder("Role", order=-1000.0):
+            self._role_md[client.client_id] = client.gui.add_markdown(self._role_text(client.client_id))
+            token = client.gui.add_text("Control token", initial_value="")
+            take = client.gui.add_button("Take control")
+
+        @take.on_click
+        def _(_) -> None:
+            if self.roles.claim(client.client_id, token.value):
+                self.events.add(self._now(), "system", f"{Roles.name(client.client_id)} took control with the token")
+                self._show_roles()
+            else:
+                client.add_notification("Wrong token", "The control token is printed where the workbench started.",
+                                        color="red", auto_close_seconds=5.0)
+        if self._alert_text is not None:
+            self._alert_notes[client.client_id] = self._alert_note(client, self._alert_text)
+
+    def _client_left(self, client: Any) -> None:
+        new = self.roles.disconnect(client.client_id)
+        self._role_md.pop(client.client_id, None)
+        self._alert_notes.pop(client.client_id, None)
+        self.events.add(self._now(), "system", f"{Roles.name(client.client_id)} left"
+                        + (f"; {Roles.name(new)} controls now" if new is not None else ""))
+        self._show_roles()
+
+    def _role_text(self, client_id: int) -> str:
+        if self.roles.may_control(client_id):
+            return f"**You control this trial** ({Roles.name(client_id)})."
+        return (f"**Read-only viewer** ({Roles.name(client_id)}): your changes are refused; "
+                f"{Roles.name(self.roles.controller)} controls. Enter the control token to take over.")
+
+    def _show_roles(self) -> None:
+        for cid, md in list(self._role_md.items()):
+            md.content = self._role_text(cid)
+
+    def refuse(self, client: Any, what: str) -> None:
+        """A read-only viewer tried to change something: tell that client, and nobody else."""
+        client.add_notification("Read-only viewer", f"{what}: only {Roles.name(self.roles.controller)} can change the "
+                                "trial. Enter the control token under Role to take over.", color="yellow",
+                                auto_close_seconds=5.0)
+
+    # ------------------------------------------------------------ notifications (any thread)
+
+    @staticmethod
+    def _alert_note(client: Any, text: str) -> Any:
+        return client.add_notification("Subject left: objects undiscovered", text + " (close to acknowledge)",
+                                       color="red", with_close_button=True, auto_close_seconds=None)
+
+    def raise_alert(self, text: str) -> None:
+        """The subject-left alert: a notification on every client that stays until it is closed there."""
+        self._alert_text = text
+        for cid, client in self._clients().items():
+            old = self._alert_notes.pop(cid, None)
+            if old is not None:
+                old.remove()
+            self._alert_notes[cid] = self._alert_note(client, text)
+
+    def _clear_alert(self) -> None:
+        """A new run (loop, seek, source): the old alert belongs to the old run."""
+        self._alert_text = None
+        for note in self._alert_notes.values():
+            try:
+                note.remove()
+            except Exception:  # a client that has gone: nothing to remove
+                pass
+        self._alert_notes.clear()
+
+    def _notify(self, title: str, body: str, color: str, seconds: float) -> None:
+        for client in self._clients().values():
+            client.add_notification(title, body, color=color, auto_close_seconds=seconds)
+
+    def _clients(self) -> dict[int, Any]:
+        return dict(self.server.get_clients()) if self.server is not None else {}
 
     def set_layer(self, name: str, on: bool) -> None:
         self.scene.layers[name] = bool(on)
@@ -220,19 +332,27 @@ class Workbench:
         choices = source_choices(cfg.server.scenes, SCENES_DIR, _resolve(cfg.server.recordings_dir))
         return choices if self.source_uri in choices else [self.source_uri] + choices
 
-    def switch_source(self, uri: str) -> None:
+    def switch_source(self, uri: str, *, client_id: Optional[int] = None) -> None:
         """Open another source from the picker; only the configured scenes and recordings are allowed."""
         if uri not in self.source_choices():
             raise HPT4MError(f"{uri}: not one of the configured scenes or recordings")
         with self._lock:
             self._requests.append(("source", uri))
+        if client_id is not None:
+            self.events.add(self._now(), "system", f"{Roles.name(client_id)}: source = {uri}")
+
+    def seek(self, index: int, *, client_id: Optional[int] = None) -> None:
+        """Seek playback (the engine thread replays the map up to it)."""
+        if client_id is not None:
+            self.events.add(self._now(), "system", f"{Roles.name(client_id)}: seek to frame {index}")
+        self.playback.seek(index)
 
     # ------------------------------------------------------------ actions (GUI threads)
 
     def reset_map(self) -> str:
         with self._lock:
             self._requests.append(("reset", None))
-        self.events.add(self._now(), "info", "map reset")
+        self.events.add(self._now(), "system", "map reset")
         return ""
 
     def _now(self) -> float:
@@ -270,8 +390,8 @@ class Workbench:
         clients = list(self.server.get_clients().values()) if self.server else []
         if clients:
             try:
-                render = clients[0].get_render(height=720, width=1280, transport_format="png")
-                write_png(out / "view.png", render[..., :3])
+                render = clients[0].get_render(height=720, width=1280, transport_format="png", timeout=20.0)
+                write_png(out / "view.png", over_background(render))
             except Exception:  # a client that does not answer in time: the other files still count
                 pass
         save_config(cfg, out / "params.yaml")
@@ -312,7 +432,7 @@ class Workbench:
         with self._lock:
             self._recorder = writer
             self.recording_dir = out
-        self.events.add(self._now(), "info", f"recording to {out.name}")
+        self.events.add(self._now(), "system", f"recording to {out.name}")
         return out
 
     def stop_recording(self) -> Path:
@@ -322,7 +442,7 @@ class Workbench:
         if writer is None:
             raise HPT4MError("not recording")
         writer.close()
-        self.events.add(self._now(), "info", f"recording saved: {out.name}")
+        self.events.add(self._now(), "system", f"recording saved: {out.name}")
         return out
 
     # ------------------------------------------------------------ engine thread
@@ -333,12 +453,12 @@ class Workbench:
                 self._engine_tick()
             except HPT4MError as e:
                 self.error = str(e)
-                self.events.add(self._now(), "alert", str(e))
+                self.events.add(self._now(), "error", str(e))
                 time.sleep(0.5)
             except Exception:  # keep serving; the trace goes to the log and the events panel
                 self.error = traceback.format_exc()
                 print(self.error)
-                self.events.add(self._now(), "alert", "engine error (see the terminal)")
+                self.events.add(self._now(), "error", "engine error (see the terminal)")
                 time.sleep(0.5)
 
     def _engine_tick(self) -> None:
@@ -348,22 +468,20 @@ class Workbench:
             if kind == "source":
                 self._open(arg)
                 self.applied.clear()
+                self._new_run(f"source {arg}", 0.0)
             elif kind == "reset" and self.engine is not None:
                 self.engine.reset_map()
         # validated once, by LiveParams.set; the engine takes them as they are
         changes = {p: v for p, v in self.live.take_pending().items() if not p.startswith("server.")}
         if changes and self.engine is not None:
             self.engine.apply_params(changes)
+            if any(p.startswith("ooi.") for p in changes):
+                self._rebuild_ooi(changes)
         self.applied.update(changes)
         pb, src = self.playback, self.source
         seek = pb.take_seek()
         if seek is not None:
-            src.seek(seek)
-            self.events.add(seek / (src.fps or 30.0), "info", f"seek to frame {seek}: map and OOIs reset")
-            if self.engine is not None:
-                self.engine.reset()  # the tracker's filter and the map belong to the old time
-            if self.scene is not None:
-                self.scene.invalidate()
+            self._replay_to(seek)
         wait = pb.due()
         if wait > 0:
             self._stop.wait(min(wait, 0.02))
@@ -374,15 +492,93 @@ class Workbench:
                 src.seek(0)
                 if self.engine is not None:
                     self.engine.reset()
-                self.events.add(0.0, "info", "looped to the start")
+                self._new_run("looped to the start", 0.0)
             return
         pb.consumed()
+        if self.events.run == 0:
+            self._new_run(f"source {self.source_uri}", frame.timestamp)
+        result = self._step(frame)
+        self._publish(frame, result)
+
+    def _step(self, frame: Any, *, notify: bool = True) -> Any:
+        """One engine step; its OOI events go to the log (every frame's, not just the frames shown) and, unless
+        replaying, raise notifications: the alert stays until acknowledged, a discovery closes by itself."""
         result = self.engine.step(frame) if self.engine is not None else None
-        if result is not None and result.ooi is not None:  # every frame's events, not just the frames shown
+        if result is not None and result.ooi is not None:
             for e in result.ooi.events:
-                self.events.add(*event_line(e))
+                t, kind, text = event_line(e)
+                self.events.add(t, kind, text)
+                if notify and kind == "alert":
+                    self.raise_alert(f"{text} (source time {t:.1f} s)")
+                elif notify and kind == "discovery":
+                    self._notify("Discovered", text, "green", 4.0)
+        return result
+
+    def _new_run(self, why: str, t: float) -> None:
+        self._clear_alert()
+        self.events.new_run(why, t)
+
+    def _rebuild_ooi(self, changes: dict) -> None:
+        """The OOI stage reads its section once (the classifier above all): build it again from the new settings.
+        Type evidence from another classifier does not carry over, so the mission starts afresh."""
+        from hpt4m.ooi.stage import make_ooi_stage
+
+        eng = self.engine
+        with eng._lock:
+            old, eng.ooi = eng.ooi, make_ooi_stage(eng.config, eng.thermal)
+        if old is not None and hasattr(old, "close"):
+            old.close()
+        what = ", ".join(f"{p} = {v}" for p, v in changes.items() if p.startswith("ooi."))
+        self.events.add(self._now(), "system", f"OOI stage rebuilt ({what}): type and instances start afresh")
+
+    def _replay_to(self, target: int) -> None:
+        """A seek: rebuild the map and the OOI state up to `target` by replaying the frames before it as fast as
+        the engine goes (forward from the current frame when ahead of it, else from frame 0), with a progress
+        notification; then playback goes on from `target`. A newer seek or a stop ends the replay early."""
+        src, pb = self.source, self.playback
+        latest = self._latest
+        here = latest[1].index + 1 if latest is not None else 0
+        start = here if 0 < here <= target else 0
+        if start == 0:
+            if self.engine is not None:
+                self.engine.reset()  # the tracker's filter and the map belong to the old time
+            self._new_run(f"seek to frame {target} (replayed from frame 0)", target / (src.fps or 30.0))
+        src.seek(start)
+        if self.scene is not None:
+            self.scene.invalidate()
+        notes = {cid: c.add_notification("Seeking", f"replaying frames {start}-{target} to rebuild the map",
+                                         loading=True, with_close_button=False) for cid, c in self._clients().items()}
+        self.replaying, last_note = True, time.monotonic()
+        frame, result = None, None
+        try:
+            for i in range(start, target):
+                if self._stop.is_set() or pb.has_seek():
+                    break
+                frame = src.read()
+                if frame is None:
+                    break
+                result = self._step(frame, notify=False)
+                if time.monotonic() - last_note > 0.25:
+                    last_note = time.monotonic()
+                    for n in notes.values():
+                        n.body = f"replaying frame {i + 1} of {target} ({100 * (i + 1 - start) // max(1, target - start)}%)"
+                    self._publish(frame, result, record=False)
+        finally:
+            self.replaying = False
+            for n in notes.values():
+                n.remove()
+        if frame is not None:
+            self._publish(frame, result, record=False)
+        if result is not None and result.ooi is not None and result.ooi.alert:
+            alerts = [e for e in self.events.newest_first() if e.kind == "alert" and e.run == self.events.run]
+            self.raise_alert(f"{alerts[0].text} (source time {alerts[0].t:.1f} s)" if alerts
+                              else "the subject left with objects undiscovered")
+        self.events.add(target / (src.fps or 30.0), "system", f"seek to frame {target}: map rebuilt from frame {start}")
+
+    def _publish(self, frame: Any, result: Any, *, record: bool = True) -> None:
+        """Hand one frame's result to the UI thread (and the recorder, unless it is a replayed frame)."""
         with self._lock:
-            if self._recorder is not None:
+            if record and self._recorder is not None:
                 self._recorder.write(frame)
             self._seq += 1
             self._latest = (self._seq, frame, result)
@@ -420,7 +616,9 @@ class Workbench:
         _, frame, result = latest
         view = view_from_result(frame, result, self.live.config())
         with self.server.atomic():
+            self.scene.update_map(view)  # paused: the layer toggles and the slice level still show
             self.playback_panel.update(frame.index)
+            self.camera_panel.update(view)
             self.status_panel.update(view, plot=False)
 
     def _push(self, latest: tuple, panels_too: bool) -> None:

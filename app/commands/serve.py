@@ -29,6 +29,8 @@ def run(args) -> int:
     wb.start()
     try:
         print(f"hpt4m serve: {wb.source_uri} at {wb.url}  (Ctrl-C to stop)", flush=True)
+        print(f"hpt4m serve: control token {wb.roles.token} (the first browser controls; another takes over by "
+              "entering it under Role)", flush=True)
         if wb.host not in ("127.0.0.1", "localhost", "::1"):
             print(NO_LOGIN_WARNING.format(url=f"http://{wb.host}:{wb.server.get_port()}"), file=sys.stderr, flush=True)
         while True:

@@ -21,7 +21,10 @@ def build(wb: "Workbench") -> None:
         capture = gui.add_button("Capture ROI crop")
         wb.message = gui.add_markdown("")
 
-    def run(what: str, fn) -> None:
+    def run(what: str, fn, event=None) -> None:
+        if event is not None and event.client is not None and not wb.roles.may_control(event.client.client_id):
+            wb.refuse(event.client, what)
+            return
         try:
             out = fn()
         except HPT4MError as e:
@@ -30,25 +33,25 @@ def build(wb: "Workbench") -> None:
         wb.message.content = f"{what}: `{out}`" if out else what
 
     @reset.on_click
-    def _(_) -> None:
-        run("map reset", wb.reset_map)
+    def _(_e) -> None:
+        run("map reset", wb.reset_map, _e)
 
     @snapshot.on_click
-    def _(_) -> None:
-        run("snapshot saved", wb.save_snapshot)
+    def _(_e) -> None:
+        run("snapshot saved", wb.save_snapshot, _e)
 
     @record.on_click
-    def _(_) -> None:
+    def _(_e) -> None:
         if wb.recording_dir is None:
-            run("recording to", wb.start_recording)
+            run("recording to", wb.start_recording, _e)
         else:
-            run("recording saved", wb.stop_recording)
+            run("recording saved", wb.stop_recording, _e)
         record.label = "Stop recording" if wb.recording_dir is not None else "Start recording"
 
     @save_cfg.on_click
-    def _(_) -> None:
-        run("config saved (load with --config)", wb.save_config)
+    def _(_e) -> None:
+        run("config saved (load with --config)", wb.save_config, _e)
 
     @capture.on_click
-    def _(_) -> None:
-        run("crop saved", lambda: wb.capture_roi(cls_name.value))
+    def _(_e) -> None:
+        run("crop saved", lambda: wb.capture_roi(cls_name.value), _e)

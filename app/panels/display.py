@@ -1,47 +1,61 @@
-"""The "Display" folder: cloud colouring, point size, decimation, layer toggles."""
+"""The "Display" folder: cloud colouring, point size, decimation, layer toggles, and the legend."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from app.scene import LAYERS, LAYERS_OFF
-from app.state.colouring import COLOR_MODES
+import numpy as np
+
+from app.panels.common import BoundControl, bind_all
+from app.scene import ALERT_COLOR, LAYERS, LAYERS_OFF, SLICE_COLOR
+from app.state.colouring import COLOR_MODES, heat_palette
 from app.state.params import param_spec
+from hpt4m.ooi.ooi_map import STATE_COLORS
 
 if TYPE_CHECKING:
     from app.workbench import Workbench
 
 
+def _hex(rgb) -> str:
+    return "#%02x%02x%02x" % tuple(int(c) for c in rgb)
+
+
+def legend_html() -> str:
+    """The palette as a gradient bar (cold to hot) and a swatch per box state, slice and alert."""
+    stops = ", ".join(_hex(c) for c in heat_palette(np.linspace(0.0, 1.0, 9)))
+    swatch = ("<span style='display:inline-block;width:0.9em;height:0.9em;border:2px solid {c};"
+              "background:{bg};vertical-align:middle;margin-right:3px'></span>{t}")
+    items = [swatch.format(c=_hex(STATE_COLORS[s]), bg="transparent", t=s) for s in ("current", "discovered", "undiscovered")
+             if s in STATE_COLORS]
+    items.append(swatch.format(c="#ffffff", bg="transparent", t="ROI").replace("#ffffff", "#adb5bd"))
+    items.append(swatch.format(c=_hex(SLICE_COLOR), bg=_hex(SLICE_COLOR), t="gradient slice"))
+    items.append(swatch.format(c=_hex(ALERT_COLOR), bg=_hex(ALERT_COLOR), t="left undiscovered"))
+    return (f"<div id='legend' style='font-size:0.8em'><div>heat (attention)</div>"
+            f"<div style='height:10px;border-radius:3px;background:linear-gradient(to right, {stops})'></div>"
+            f"<div style='display:flex;justify-content:space-between;color:#868e96'><span>cold</span><span>hot</span></div>"
+            f"<div style='line-height:1.7'>{' &nbsp;'.join(items)}</div></div>")
+
+
 def build(wb: "Workbench") -> None:
     gui = wb.server.gui
+    with gui.add_folder("Legend"):
+        gui.add_html(legend_html())
+    controls: dict[str, BoundControl] = {}
     with gui.add_folder("Display", expand_by_default=False):
-        colouring = gui.add_dropdown("Colouring", options=COLOR_MODES, initial_value=wb.live.get("server.color_mode"))
+        h = gui.add_dropdown("Colouring", options=COLOR_MODES, initial_value=wb.live.get("server.color_mode"))
+        controls["server.color_mode"] = BoundControl(wb, "server.color_mode", h, "Colouring", settle=False)
         ps = param_spec("server.point_size")
-        point_size = gui.add_slider("Point size (m)", min=ps.min, max=0.05, step=0.001,
-                                    initial_value=wb.live.get("server.point_size"))
+        h = gui.add_slider("Point size (m)", min=ps.min, max=0.05, step=0.001, initial_value=wb.live.get("server.point_size"))
+        controls["server.point_size"] = BoundControl(wb, "server.point_size", h, "Point size", settle=True)
         dec = param_spec("server.decimation")
-        decimation = gui.add_slider("Decimation (px, 0 = auto)", min=dec.min, max=dec.max, step=1,
-                                    initial_value=wb.live.get("server.decimation"))
+        h = gui.add_slider("Decimation (px, 0 = auto)", min=dec.min, max=dec.max, step=1,
+                           initial_value=wb.live.get("server.decimation"))
+        controls["server.decimation"] = BoundControl(wb, "server.decimation", h, "Decimation", settle=True)
         with gui.add_folder("Layers"):
             layers = {name: gui.add_checkbox(name, initial_value=name not in LAYERS_OFF) for name in LAYERS}
-
-    for path, handle in (("server.color_mode", colouring), ("server.point_size", point_size),
-                         ("server.decimation", decimation)):
-        def on_update(event, path=path, handle=handle) -> None:
-            if event.client is not None:
-                wb.set_param(path, handle.value)
-
-        handle.on_update(on_update)
+    bind_all(wb, controls)
 
     for name, handle in layers.items():
         @handle.on_update
-        def _(event, name=name, handle=handle) -> None:
+        def _(event, name=name, handle=handle) -> None:  # a viewer's own view: layers are not the trial's state
             wb.set_layer(name, handle.value)
-
-    handles = {"server.color_mode": colouring, "server.point_size": point_size, "server.decimation": decimation}
-
-    def show(path: str, value) -> None:
-        if path in handles:
-            handles[path].value = value
-
-    wb.live.on_change(show)

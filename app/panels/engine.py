@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from app.panels.common import BoundControl, bind_all
 from app.state.params import param_spec
 
 if TYPE_CHECKING:
@@ -28,31 +29,22 @@ def slider_label(path: str) -> str:
     return f"{SLIDERS[path][0]} ({spec.unit})" if spec.unit else SLIDERS[path][0]
 
 
-def build(wb: "Workbench") -> None:
+def build(wb: "Workbench") -> dict[str, BoundControl]:
     gui = wb.server.gui
-    handles = {}
+    controls: dict[str, BoundControl] = {}
     with gui.add_folder("Engine"):
         for path, (_, step) in SLIDERS.items():
             spec = param_spec(path)
-            handles[path] = gui.add_slider(slider_label(path), min=spec.min, max=spec.max, step=step,
-                                           initial_value=wb.live.get(path), hint=spec.doc)
+            h = gui.add_slider(slider_label(path), min=spec.min, max=spec.max, step=step,
+                               initial_value=wb.live.get(path), hint=spec.doc)
+            controls[path] = BoundControl(wb, path, h, SLIDERS[path][0], settle=True)
         for path, label in DROPDOWNS.items():
             spec = param_spec(path)
-            handles[path] = gui.add_dropdown(label, options=spec.choices, initial_value=wb.live.get(path), hint=spec.doc)
-        handles["thermal.motion_weighting"] = gui.add_checkbox(
-            "Head-motion weighting", initial_value=wb.live.get("thermal.motion_weighting"),
-            hint=param_spec("thermal.motion_weighting").doc)
-
-    for path, handle in handles.items():
-        def on_update(event, path=path, handle=handle) -> None:
-            if event.client is None:  # set from Python (another client's change echoed): do not loop back
-                return
-            wb.set_param(path, handle.value)
-
-        handle.on_update(on_update)
-
-    def show(path: str, value) -> None:  # every accepted change, whoever made it, shows in every client
-        if path in handles:
-            handles[path].value = value
-
-    wb.live.on_change(show)
+            h = gui.add_dropdown(label, options=spec.choices, initial_value=wb.live.get(path), hint=spec.doc)
+            controls[path] = BoundControl(wb, path, h, label, settle=False)
+        h = gui.add_checkbox("Head-motion weighting", initial_value=wb.live.get("thermal.motion_weighting"),
+                             hint=param_spec("thermal.motion_weighting").doc)
+        controls["thermal.motion_weighting"] = BoundControl(wb, "thermal.motion_weighting", h, "Head-motion weighting",
+                                                            settle=False)
+    bind_all(wb, controls)
+    return controls

@@ -1,8 +1,13 @@
-"""The "Playback" folder: source picker, play/pause, step, speed, frame slider, loop; LIVE for live sources."""
+"""The "Playback" folder: source picker, play/pause, step, speed, frame slider, loop; LIVE for live sources.
+
+The frame slider seeks once it settles (a drag or typed number applies when it stops, not at every step),
+and playback does not move it while someone is using it."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
+
+from app.state.settle import Settle
 
 if TYPE_CHECKING:
     from app.workbench import Workbench
@@ -15,41 +20,63 @@ class PlaybackPanel:
         with gui.add_folder("Playback"):
             choices = wb.source_choices()
             self.source = gui.add_dropdown("Source", options=choices, initial_value=wb.source_uri)
-            self.position = gui.add_markdown("")
+            self.position = gui.add_html("")
             self.play = gui.add_button("Pause", icon=None)
             self.step = gui.add_button("Step")
             self.speed = gui.add_slider("Speed (x)", min=0.25, max=4.0, step=0.25, initial_value=1.0)
             self.frame = gui.add_slider("Frame", min=0, max=1, step=1, initial_value=0)
             self.loop = gui.add_checkbox("Loop", initial_value=True)
+        self._seek = Settle(lambda value, cid: wb.seek(int(value), client_id=cid), delay_s=0.35)
+        self._speed = Settle(lambda value, cid: wb.playback.set_speed(value))
         self._configure()
+
+        def allowed(event, what: str) -> bool:
+            if event.client is None:
+                return False
+            if wb.roles.may_control(event.client.client_id):
+                return True
+            wb.refuse(event.client, what)
+            return False
 
         @self.source.on_update
         def _(event) -> None:
-            if event.client is not None and self.source.value != wb.source_uri:
-                wb.switch_source(self.source.value)
+            if self.source.value == wb.source_uri or not allowed(event, "Source"):
+                self.source.value = wb.source_uri
+                return
+            wb.switch_source(self.source.value, client_id=event.client.client_id)
 
         @self.play.on_click
-        def _(_) -> None:
-            pb = wb.playback
-            pb.pause() if pb.playing else pb.play()
+        def _(event) -> None:
+            if allowed(event, "Play/Pause"):
+                pb = wb.playback
+                pb.pause() if pb.playing else pb.play()
+                self.play.label = "Pause" if pb.playing else "Play"
 
         @self.step.on_click
-        def _(_) -> None:
-            wb.playback.step()
+        def _(event) -> None:
+            if allowed(event, "Step"):
+                wb.playback.step()
 
         @self.speed.on_update
         def _(event) -> None:
-            if event.client is not None:
-                wb.playback.set_speed(self.speed.value)
+            if allowed(event, "Speed"):
+                self._speed.push(self.speed.value, event.client.client_id)
+            elif event.client is not None:
+                self.speed.value = wb.playback.speed
 
         @self.frame.on_update
         def _(event) -> None:
-            if event.client is not None:  # the slider following playback must not seek
-                wb.playback.seek(int(self.frame.value))
+            if event.client is None:  # the slider following playback must not seek
+                return
+            if allowed(event, "Frame"):
+                self._seek.push(self.frame.value, event.client.client_id)
 
         @self.loop.on_update
         def _(event) -> None:
-            wb.playback.loop = bool(self.loop.value)
+            if allowed(event, "Loop"):
+                wb.playback.loop = bool(self.loop.value)
+            elif event.client is not None:
+                self.loop.value = wb.playback.loop
 
     def _configure(self) -> None:
         """Fit the controls to the current source (after a switch)."""
@@ -69,11 +96,14 @@ class PlaybackPanel:
         if self._shown_source != self.wb.source_uri:
             self._configure()
         if pb.is_live:
-            self.position.content = f"**LIVE** · frame {frame_index}"
+            self.position.content = f"<b>LIVE</b> · frame {frame_index}"
             return
-        self.position.content = f"frame **{frame_index + 1}** / {pb.frame_count}" + ("" if pb.playing else " · paused")
-        self.play.label = "Pause" if pb.playing else "Play"
-        if self.frame.visible and self.frame.value != frame_index:
+        self.position.content = (f"frame <b>{frame_index + 1}</b> / {pb.frame_count}"
+                                 + ("" if pb.playing else " · paused"))
+        label = "Pause" if pb.playing else "Play"
+        if self.play.label != label:
+            self.play.label = label
+        if self.frame.visible and self.frame.value != frame_index and not self._seek.editing:
             self.frame.value = frame_index
 
 

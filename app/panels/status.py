@@ -1,61 +1,85 @@
-"""The "Status" folder: rates and per-stage timings, the tracker's state, the OOI, the events log, the yaw plot."""
+"""The "Status" folder (rates, stage timings, the tracker's state, the OOI, the yaw plot) and the "Events" folder
+(trial events by run, system messages apart). Both keep a fixed height, so the controls below never move."""
 
 from __future__ import annotations
 
+import html
 from typing import TYPE_CHECKING
 
 import numpy as np
 import viser.uplot as uplot
 
+from app.state.events import scroll_box
 from app.state.views import View
 
 if TYPE_CHECKING:
     from app.workbench import Workbench
+
+STATUS_HEIGHT = 96  # px: five lines of status text
+LINE_PX = 17  # one event line
 
 
 class StatusPanel:
     def __init__(self, wb: "Workbench") -> None:
         self.wb = wb
         gui = wb.server.gui
+        lines = wb.live.config().server.events_shown
         with gui.add_folder("Status"):
-            self.text = gui.add_markdown("starting…")
+            self.text = gui.add_html(self._box("starting…"))
             self.plot = gui.add_uplot(
                 data=(np.array([-1.0, 0.0]), np.array([np.nan, np.nan]), np.array([np.nan, np.nan])),
                 series=(uplot.Series(label="t (s)"),
-                        uplot.Series(label="tracked yaw (deg)", stroke="#e8590c", width=2),
-                        uplot.Series(label="true yaw (deg)", stroke="#1c7ed6", width=1, dash=[4, 4])),
-                scales={"x": uplot.Scale(time=False), "y": uplot.Scale(range=(-180, 180))},
+                        uplot.Series(label="tracked", stroke="#e8590c", width=2),
+                        uplot.Series(label="true", stroke="#1c7ed6", width=1, dash=[4, 4])),
+                scales={"x": uplot.Scale(time=False), "y": uplot.Scale(auto=True)},
+                axes=(uplot.Axis(label="time to now (s)", size=30, labelSize=14),
+                      uplot.Axis(label="head yaw (deg, unwrapped)", size=40, labelSize=14)),
                 title="head yaw", aspect=2.0,
             )
         with gui.add_folder("Events"):
-            self.events = gui.add_markdown("_no events yet_")
+            self.trial = gui.add_html(scroll_box(wb.events.as_html(), lines * LINE_PX, "events-trial"))
+            gui.add_markdown("system messages")
+            self.system = gui.add_html(scroll_box(wb.events.as_html(system=True), 5 * LINE_PX, "events-system"))
+        self._events_version = -1
+
+    @staticmethod
+    def _box(inner: str) -> str:
+        return (f"<div id='status-text' style='height:{STATUS_HEIGHT}px;overflow:hidden;font-size:0.8em;"
+                f"line-height:1.4'>{inner}</div>")
 
     def update(self, view: View, *, plot: bool = True) -> None:
         """plot: also the yaw plot (False while paused: its data have not changed)."""
         wb = self.wb
         pose = view.pose
-        track = (f"balls **{pose.balls_used}** · confidence **{pose.confidence:.2f}**" if pose is not None
-                 else f"no pose{': ' + view.reason if view.reason else ''}")
+        track = (f"balls <b>{pose.balls_used}</b> · confidence <b>{pose.confidence:.2f}</b>" if pose is not None
+                 else f"no pose{': ' + html.escape(view.reason) if view.reason else ''}")
         stages = " · ".join(f"{k} {v:.1f}" for k, v in view.timings_ms.items()) or "—"
         if view.ooi_type:
-            ooi = (f"OOI **{view.ooi_type}** · evidence {view.ooi_evidence:.2f} ({view.ooi_dwells} dwell{'' if view.ooi_dwells == 1 else 's'}) · "
-                   f"{view.discovered_text or 'no instances yet'}")
+            ooi = (f"OOI <b>{html.escape(view.ooi_type)}</b> · evidence {view.ooi_evidence:.2f} ({view.ooi_dwells} "
+                   f"dwell{'' if view.ooi_dwells == 1 else 's'}) · {view.discovered_text or 'no instances yet'}")
         else:
-            ooi = "OOI: _type not known yet_"
+            ooi = "OOI: <i>type not known yet</i>"
         if view.coverage_percent is not None:
             ooi += f" · gaze coverage {view.coverage_percent:.0f}%"
         if view.alert:
-            ooi += "  \n⚠️ **subject left with objects undiscovered**"
-        engine = "" if wb.engine is not None else " · _engine not loaded: raw cloud_"
-        self.text.content = (
-            f"engine **{wb.engine_fps:.1f}** fps · browser **{wb.update_rate:.1f}** updates/s · "
-            f"{wb.scene.points_shown:,} points{engine}  \n"
-            f"stages (ms): {stages}  \n{track}  \n{ooi}"
-        )
+            ooi += "<br><b style='color:#c92a2a'>subject left with objects undiscovered</b>"
+        engine = "" if wb.engine is not None else " · <i>engine not loaded: raw cloud</i>"
+        self.text.content = self._box(
+            f"engine <b>{wb.engine_fps:.1f}</b> fps · browser <b>{wb.update_rate:.1f}</b> updates/s · "
+            f"{wb.scene.points_shown:,} points{engine}<br>stages (ms): {stages}<br>{track}<br>{ooi}")
         t, tracked, truth = wb.yaw.arrays()
         if plot and len(t) >= 2:
             self.plot.data = (t, tracked, truth)
-        self.events.content = wb.events.as_markdown()
+        self.update_events()
+
+    def update_events(self) -> None:
+        ev = self.wb.events
+        if ev.version == self._events_version:
+            return
+        self._events_version = ev.version
+        lines = self.wb.live.config().server.events_shown
+        self.trial.content = scroll_box(ev.as_html(), lines * LINE_PX, "events-trial")
+        self.system.content = scroll_box(ev.as_html(system=True), 5 * LINE_PX, "events-system")
 
 
 def build(wb: "Workbench") -> StatusPanel:

@@ -60,12 +60,18 @@ def draw_overlays(color: NDArray[np.uint8], boxes: list[tuple[tuple[int, int, in
     import cv2
 
     img = np.ascontiguousarray(color).copy()
+    k = img.shape[1] / 320.0  # text and lines scale with the frame: it is shown at the panel's width, not its own
+    font, thick = 0.5 * k, max(1, int(round(1.2 * k)))
     for (u0, v0, u1, v1), state, label in boxes:
         c = STATE_COLORS.get(state, (255, 255, 255))
-        cv2.rectangle(img, (int(u0), int(v0)), (int(u1), int(v1)), c, 2)
+        cv2.rectangle(img, (int(u0), int(v0)), (int(u1), int(v1)), c, max(2, int(round(2 * k))))
         if label:
-            cv2.putText(img, label, (int(u0), max(10, int(v0) - 4)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, c, 1, cv2.LINE_AA)
+            (tw, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, font, thick)
+            y = max(th + 4, int(v0) - 4)
+            cv2.rectangle(img, (int(u0), y - th - 3), (int(u0) + tw + 2, y + 3), (0, 0, 0), -1)
+            cv2.putText(img, label, (int(u0) + 1, y), cv2.FONT_HERSHEY_SIMPLEX, font, c, thick, cv2.LINE_AA)
     if text:
-        cv2.rectangle(img, (0, 0), (8 + 8 * len(text), 20), (0, 0, 0), -1)
-        cv2.putText(img, text, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
+        (tw, th), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, font * 1.1, thick)
+        cv2.rectangle(img, (0, 0), (tw + 10, th + 12), (0, 0, 0), -1)
+        cv2.putText(img, text, (5, th + 5), cv2.FONT_HERSHEY_SIMPLEX, font * 1.1, (255, 255, 255), thick, cv2.LINE_AA)
     return img

@@ -96,3 +96,18 @@ def gaze_cylinder_pose(T_camera_head: NDArray, length: float) -> tuple[NDArray[n
     # local (x, y, z) of the cylinder = head (y, z, x): a right-handed frame whose z is the gaze
     R = np.stack([y, z, x], axis=1)
     return R_to_quat(R), T[:3, 3] + x * (length / 2.0)
+
+
+def gaze_length(T_world_head: NDArray, points_world: Optional[NDArray], max_range: float, *,
+                radius: float = 0.06, min_range: float = 0.2) -> float:
+    """How far the gaze (head +x) runs before it meets the first surface: the nearest of the (M, 3) world
+    points within `radius` of the gaze ray, beyond `min_range` (the head's own surroundings), else max_range."""
+    if points_world is None or len(points_world) == 0:
+        return float(max_range)
+    T = np.asarray(T_world_head, np.float64)
+    o, d = T[:3, 3], T[:3, 0] / max(np.linalg.norm(T[:3, 0]), 1e-12)
+    rel = np.asarray(points_world, np.float64) - o
+    along = rel @ d
+    perp2 = np.einsum("ij,ij->i", rel, rel) - along ** 2
+    hit = (along > min_range) & (along < max_range) & (perp2 < radius ** 2)
+    return float(along[hit].min()) if hit.any() else float(max_range)

@@ -35,9 +35,19 @@ class YawHistory:
         self._rows.clear()
 
     def arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """(t seconds relative to the newest sample, tracked deg, true deg); NaN where absent."""
+        """(t seconds relative to the newest sample, tracked deg, true deg) unwrapped (unwrap_deg); NaN where absent."""
         if not self._rows:
             z = np.zeros(0)
             return z, z.copy(), z.copy()
         a = np.array(self._rows, dtype=np.float64)
-        return a[:, 0] - a[-1, 0], a[:, 1], a[:, 2]
+        return a[:, 0] - a[-1, 0], unwrap_deg(a[:, 1]), unwrap_deg(a[:, 2])
+
+
+def unwrap_deg(deg: NDArray) -> NDArray[np.float64]:
+    """Angles in degrees without the jumps at +-180 (each step taken the short way); NaN gaps kept. The
+    first valid angle stays in (-180, 180], so the curve keeps its meaning when it does not wrap."""
+    out = np.asarray(deg, np.float64).copy()
+    ok = np.isfinite(out)
+    if ok.sum() >= 2:
+        out[ok] = np.unwrap(out[ok], period=360.0)
+    return out

@@ -54,6 +54,11 @@ class Playback:
         with self._lock:
             self.speed = float(np.clip(speed, 0.05, 16.0))
 
+    def has_seek(self) -> bool:
+        """A seek is waiting (a replay in progress gives way to it)."""
+        with self._lock:
+            return self._seek is not None
+
     def take_seek(self) -> Optional[int]:
         with self._lock:
             s, self._seek = self._seek, None

@@ -15,7 +15,10 @@ from numpy.typing import NDArray
 from hpt4m.geometry import invert_T, world_camera_pose
 from hpt4m.types import Intrinsics
 
+from hpt4m.thermal.slicing import slice_threshold
+
 from .colouring import heat_image
+from .decimation import gaze_length
 from .events import event_line
 
 if TYPE_CHECKING:
@@ -78,6 +81,7 @@ class View:
     reason: str = ""  # why there is no pose
     envelope_diameter: float = 0.0  # m, the gaze envelope the engine used for this frame (0: no result)
     envelope_range: float = 0.0  # m, its length from the head
+    gaze_length: float = 0.0  # m, where the gaze meets the first surface (<= envelope_range)
     true_T_camera_head: Optional[NDArray[np.float64]] = None
     pixel_heat: Optional[NDArray[np.float32]] = None  # (H, W) heat of each pixel's point in [0, 1], None = no map
     map_points: Optional[NDArray[np.float32]] = None  # (M, 3) warm voxel centres, map world frame
@@ -94,6 +98,8 @@ class View:
     ooi_evidence: float = 0.0  # 0..1: the type's share of all accumulated type evidence
     ooi_dwells: int = 0  # confident dwells on the type
     alert: bool = False  # the subject left with instances undiscovered
+    slice_percent: float = 0.0  # the gradient slice shown (thermal.slice_percent)
+    slice_points: Optional[NDArray[np.float32]] = None  # (K, 3) warm voxels inside that slice, world frame
     n_discovered: int = 0
 
     @property
@@ -180,10 +186,16 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
         return v
     v.pose, v.reason = result.pose, result.track.reason
     v.envelope_diameter, v.envelope_range = result.envelope_diameter, result.envelope_range
+    if v.pose is not None:
+        v.gaze_length = gaze_length(T_wc @ np.asarray(v.pose.T_camera_head, np.float64), result.points,
+                                    result.envelope_range, radius=max(0.06, result.envelope_diameter / 4))
     if stride is None:
         stride = config.thermal.stride if config is not None else 1
     v.pixel_heat = heat_image(frame.depth.shape, result.point_uv, result.point_heat, stride)
     v.map_points, v.map_heat, v.map_colors = result.voxel_centres, result.voxel_heat, result.voxel_colors
+    if config is not None and v.map_heat is not None and len(v.map_heat):
+        v.slice_percent = float(config.thermal.slice_percent)
+        v.slice_points = v.map_points[v.map_heat >= slice_threshold(v.map_heat, v.slice_percent)]
     v.timings_ms = dict(result.timings_ms)
     T_cw = invert_T(T_wc)
     v.rois = [_roi_view(r, frame, T_cw) for r in result.rois]

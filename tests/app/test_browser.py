@@ -46,7 +46,7 @@ def _canvas(page) -> np.ndarray:
 
 
 BOTTLE_1_DWELL = 140  # search-room frame (30 fps) in the subject's 3 s look at bottle_1
-HIDDEN = ("helmet", "gaze", "ooi", "rois", "frontiers", "frustum")  # drawn in warm colours of their own
+HIDDEN = ("heat", "slice", "helmet", "gaze", "ooi", "rois", "frontiers", "frustum")  # drawn in warm colours of their own
 
 
 def test_page_connects_and_draws_the_cloud(page, workbench):
@@ -100,10 +100,11 @@ def test_gaze_cylinder_follows_the_envelope_the_engine_used(page, workbench):
     try:
         workbench.set_param("thermal.max_range", 2.5)
         workbench.set_param("thermal.envelope_diameter", 0.8)
-        wait_for(lambda: gaze.visible and gaze.height == 2.5 and abs(gaze.radius - 0.4) < 1e-9, 30,
-                 "the gaze cylinder to take the new envelope (2.5 m long, 0.8 m wide)")
+        wait_for(lambda: gaze.visible and abs(gaze.radius - 0.4) < 1e-9, 30,
+                 "the gaze cylinder to take the new envelope (0.8 m wide)")
         v = workbench.latest_view()
         assert (v.envelope_range, v.envelope_diameter) == (2.5, 0.8)
+        assert 0.0 < v.gaze_length <= 2.5  # it ends at the first surface, or at the envelope's end
     finally:
         for p, value in saved.items():
             workbench.set_param(p, value)

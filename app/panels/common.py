@@ -1,0 +1,60 @@
+"""One GUI control bound to one live parameter: the role check, settle-then-apply, the error under the control."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Optional
+
+from app.state.settle import Settle
+
+if TYPE_CHECKING:
+    from app.workbench import Workbench
+
+
+class BoundControl:
+    """handle <-> wb.live[path]. settle: apply once the value stops changing (number boxes, sliders); else at once
+    (dropdowns, checkboxes). A read-only viewer's change is refused and the control set back; a rejected value
+    shows in a line right under its control."""
+
+    def __init__(self, wb: "Workbench", path: str, handle: Any, label: str, *, settle: bool) -> None:
+        self.wb, self.path, self.handle, self.label = wb, path, handle, label
+        self.error = wb.server.gui.add_markdown("", visible=False)
+        self.settle = Settle(self._apply) if settle else None
+        handle.on_update(self._on_update)
+
+    def _on_update(self, event) -> None:
+        if event.client is None:  # set from Python (another client's change echoed): do not loop back
+            return
+        cid = event.client.client_id
+        if not self.wb.roles.may_control(cid):
+            self.wb.refuse(event.client, self.label)
+            self.handle.value = self.wb.live.get(self.path)
+            return
+        if self.settle is not None:
+            self.settle.push(self.handle.value, cid)
+        else:
+            self._apply(self.handle.value, cid)
+
+    def _apply(self, value: Any, client_id: Optional[int]) -> None:
+        err = self.wb.set_param(self.path, value, client_id=client_id, label=self.label)
+        if err:
+            self.error.content = f"<span style='color:#c92a2a'>**{self.label}: rejected:** {err}</span>"
+            self.error.visible = True
+            self.handle.value = self.wb.live.get(self.path)
+        elif self.error.visible:
+            self.error.visible = False
+
+    def show(self, value: Any) -> None:
+        """An accepted change (from anyone) shown here, unless the user is typing in this very box."""
+        if self.settle is not None and self.settle.editing:
+            return
+        if self.handle.value != value:
+            self.handle.value = value
+
+
+def bind_all(wb: "Workbench", controls: dict[str, BoundControl]) -> None:
+    """Every accepted change, whoever made it, shows in every client's control."""
+    def show(path: str, value: Any) -> None:
+        if path in controls:
+            controls[path].show(value)
+
+    wb.live.on_change(show)

@@ -1,0 +1,164 @@
+"""The workbench's operator-facing behaviour in a real headless Chromium: the subject-left alert stays until it is
+acknowledged, seeks replay the map, the classifier switch and the slice slider take effect at once, number boxes
+apply when typing stops (Enter), and a read-only viewer cannot change the trial."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.panels.engine import slider_label
+
+from .conftest import dismiss_notifications, open_page, slider, wait_for
+
+pytestmark = pytest.mark.browser
+
+ALERT_TITLE = "Subject left: objects undiscovered"
+
+
+@pytest.fixture(scope="module")
+def page(browser, workbench):
+    p = open_page(browser, workbench)
+    dismiss_notifications(p)
+    yield p
+    p.close()
+
+
+@pytest.fixture
+def paused(workbench):
+    workbench.playback.pause()
+    yield
+    workbench.playback.play()
+
+
+def _number_box(page, label: str):
+    """The number input next to the GUI slider labelled `label`."""
+    for_id = page.locator("label", has_text=label).first.get_attribute("for")
+    return page.locator(f"xpath=//*[@id='{for_id}']/ancestor::div[.//input[not(@type='hidden')]][1]"
+                        "//input[not(@type='hidden')]").first
+
+
+def test_number_box_applies_on_enter_not_at_each_keystroke(page, workbench, paused):
+    path = "thermal.envelope_diameter"  # min 0.05: the "0" of a half-typed "0.5" would be rejected
+    seen: list = []
+    workbench.live.on_change(lambda p, v: seen.append(v) if p == path else None)
+    box = _number_box(page, slider_label(path))
+    box.click()
+    box.press("Control+a")
+    box.press_sequentially("0.7", delay=120)
+    box.press("Enter")
+    wait_for(lambda: workbench.live.get(path) == 0.7, 10, "the envelope diameter to become 0.7")
+    assert seen == [0.7]  # one change, the typed value: no 0, no 0.0 on the way
+    assert page.get_by_text("rejected").count() == 0
+    workbench.set_param(path, 0.5)
+
+
+def test_slice_slider_shows_its_level(page, workbench):
+    wait_for(lambda: (v := workbench.latest_view()) is not None and v.slice_points is not None
+             and len(v.slice_points) > 0, 120, "a warm map with a gradient slice")
+    path = "thermal.slice_percent"
+    try:
+        for level in (10, 100, 40):
+            workbench.set_param(path, float(level))
+            wait_for(lambda: page.get_by_text(f"slider slice {level}%").count() > 0, 20,
+                     f"the slice table to show the {level}% level")
+            wait_for(lambda: (v := workbench.latest_view()) is not None and v.slice_percent == level, 10,
+                     "the view to cut at the slider's level")
+        v = workbench.latest_view()
+        n_40 = len(v.slice_points)
+        workbench.set_param(path, 100.0)
+        wait_for(lambda: (v := workbench.latest_view()) is not None and v.slice_percent == 100.0, 10, "100%")
+        v = workbench.latest_view()
+        assert len(v.slice_points) >= n_40 or len(v.map_heat) != len(workbench.latest_view().map_heat)
+        assert workbench.scene.slice.visible
+    finally:
+        workbench.set_param(path, 75.0)
+
+
+def test_classifier_switch_takes_effect_at_once(page, workbench):
+    from hpt4m.ooi.onnx_model import OnnxClassifier
+
+    onnx_classes = set(OnnxClassifier.from_config(workbench.live.config().ooi).classes)
+    dropdown = page.locator("label", has_text="Classifier").first.get_attribute("for")
+    try:
+        page.locator(f"[id='{dropdown}']").click()
+        page.get_by_role("option", name="onnx").click()
+        wait_for(lambda: workbench.applied.get("ooi.classifier") == "onnx", 10, "the engine to take onnx")
+        wait_for(lambda: type(workbench.engine.ooi.classifier).__name__ == "OnnxClassifier", 10,
+                 "the OOI stage to run the ONNX classifier")
+        wait_for(lambda: page.get_by_text("classifier onnx").count() > 0, 20, "the slice table to name onnx")
+
+        def onnx_scores():
+            v = workbench.latest_view()
+            return v is not None and any(set(s) & onnx_classes for s in v.search_scores.values())
+        wait_for(onnx_scores, 180, "a slice search scored by the ONNX classes")
+        names = sorted(onnx_classes - {"background"})
+        wait_for(lambda: any(page.get_by_text(n).count() > 0 for n in names), 20, "an ONNX class in the slice table")
+    finally:
+        workbench.set_param("ooi.classifier", "classic")
+
+
+def test_read_only_viewer_cannot_change_a_parameter(browser, page, workbench, paused):
+    viewer = open_page(browser, workbench, width=800, height=600)
+    try:
+        wait_for(lambda: viewer.get_by_text("Read-only viewer").count() > 0, 20, "the viewer's role")
+        path = "thermal.heat_rate"
+        before = workbench.live.get(path)
+        thumb = slider(viewer, slider_label(path))
+        thumb.focus()
+        for _ in range(3):
+            thumb.press("ArrowRight")
+        wait_for(lambda: viewer.get_by_text("only client").count() > 0, 10, "the refusal notice")
+        wait_for(lambda: abs(float(thumb.get_attribute("aria-valuenow")) - before) < 1e-9, 10,
+                 "the viewer's slider to go back")
+        assert workbench.live.get(path) == before
+        # the controller's change goes through, and is logged with its client
+        thumb = slider(page, slider_label(path))
+        thumb.focus()
+        thumb.press("ArrowRight")
+        wait_for(lambda: abs(workbench.live.get(path) - (before + 0.01)) < 1e-9, 10, "the controller's change")
+        assert any("Heat rate" in e.text and e.text.startswith("client ")
+                   for e in workbench.events.newest_first(system=True))
+        # the token hands control over
+        viewer.get_by_label("Control token").fill(workbench.roles.token)
+        viewer.get_by_role("button", name="Take control").click()
+        wait_for(lambda: viewer.get_by_text("You control this trial").count() > 0, 10, "control to pass on")
+    finally:
+        workbench.set_param("thermal.heat_rate", before)
+        viewer.close()
+        wait_for(lambda: page.get_by_text("You control this trial").count() > 0, 20, "control to come back")
+
+
+def test_seek_replays_the_map_up_to_the_frame(page, workbench, paused):
+    target = 260  # after the first discovery of search-room (about frame 180 at this size)
+    workbench.seek(0)
+    wait_for(lambda: workbench._latest[1].index == 0, 60, "the seek to frame 0")
+    workbench.seek(target)
+    wait_for(lambda: page.get_by_text("Seeking").count() > 0, 20, "the replay's progress notice")
+    wait_for(lambda: workbench._latest[1].index == target, 300, f"the replay to reach frame {target}")
+    v = workbench.latest_view()
+    assert v.ooi_type and v.n_discovered >= 1, "the replay did not rebuild the OOI state"
+    assert len(v.map_heat) > 0, "the replay did not rebuild the map"
+    wait_for(lambda: page.get_by_text("Seeking").count() == 0, 20, "the progress notice to go")
+    assert any(e.text.startswith("discovered") for e in workbench.events.newest_first())
+
+
+def test_alert_notification_stays_until_acknowledged(browser, page, workbench):
+    from app.state.events import event_line
+    from hpt4m.ooi.events import Alert, InstanceInfo
+
+    # the engine's alert (tests/ooi test when it is raised) goes the same way: event_line, then raise_alert
+    t, _, text = event_line(Alert(21.0, 630, lost_s=3.0, cls="green_bottle",
+                                  undiscovered=(InstanceInfo(3, "green_bottle", [0.0, 1.0, 0.5], "0/2"),)))
+    workbench.raise_alert(text)
+    note = page.get_by_text(ALERT_TITLE)
+    wait_for(lambda: note.count() > 0, 20, "the alert notification")
+    later = open_page(browser, workbench, width=800, height=600)  # a client that connects afterwards sees it too
+    try:
+        wait_for(lambda: later.get_by_text(ALERT_TITLE).count() > 0, 20, "the alert on a later client")
+    finally:
+        later.close()
+    page.wait_for_timeout(8000)  # discovery notices close after 4 s; the alert must still be there
+    assert note.count() > 0
+    page.locator(".mantine-Notification-root", has_text=ALERT_TITLE).locator("button").first.click()
+    wait_for(lambda: page.get_by_text(ALERT_TITLE).count() == 0, 10, "the alert to close when acknowledged")
