@@ -15,12 +15,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import Config, ThermalConfig, get_path, set_path
-from .errors import ConfigError
 from .thermal import ROI, ThermalMap
 from .types import Frame, HeadPose, TrackResult
 
 if TYPE_CHECKING:
     from .ooi.stage import OOIResult
+    from .tracking.base import Tracker
 
 
 class OOIStage(Protocol):
@@ -55,10 +55,11 @@ class FrameResult:
 class Engine:
     """Composes tracker -> thermal map -> ROIs (-> OOI stage). Thread-safe: one lock guards step and parameters."""
 
-    def __init__(self, config: Optional[Config] = None, *, tracker: Any = None, ooi: Optional[OOIStage] = None) -> None:
+    def __init__(self, config: Optional[Config] = None, *, tracker: Optional[Tracker] = None,
+                 ooi: Optional[OOIStage] = None) -> None:
         self.config = copy.deepcopy(config) if config is not None else Config()
         self._lock = threading.RLock()
-        self._tracker = tracker
+        self._tracker: Optional[Tracker] = tracker  # None: built from config.tracker on first use
         self.ooi = ooi  # the OOI engineer's stage: an object with update(frame, result)
         self.thermal = ThermalMap(self.config.thermal, self.config.camera)
         if self.ooi is None and self.config.ooi.stage:  # the default OOI stage (ooi.stage: false to skip)
@@ -117,13 +118,11 @@ class Engine:
                 self.ooi.reset()
 
     @property
-    def tracker(self) -> Any:
+    def tracker(self) -> Tracker:
+        """The tracker config.tracker.kind names (any registered one), built on first use."""
         if self._tracker is None:
-            try:
-                from .tracking import make_tracker
-            except ModuleNotFoundError as e:
-                raise ConfigError(f"thermal.pose: tracked needs the tracker (hpt4m.tracking: {e}); "
-                                  "use thermal.pose: truth on simulated sources") from None
+            from .tracking import make_tracker
+
             self._tracker = make_tracker(self.config.tracker)
         return self._tracker
 
@@ -132,7 +131,8 @@ class Engine:
         if self.config.thermal.pose == "truth":
             if frame.truth is None:
                 return TrackResult(pose=None, reason="no ground truth in this frame (thermal.pose: truth)"), None
-            pose = HeadPose(np.asarray(frame.truth.T_camera_head, dtype=np.float64), 1.0, 0, frame.timestamp)
+            pose = HeadPose(np.asarray(frame.truth.T_camera_head, dtype=np.float64), confidence=1.0, support=0,
+                            timestamp=frame.timestamp)
             return TrackResult(pose=pose), pose
         tr = self.tracker.update(frame)
         return tr, tr.pose

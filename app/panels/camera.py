@@ -27,7 +27,8 @@ class CameraPanel:
     def update(self, view: View) -> None:
         boxes = [(i.box_px, i.state, i.label) for i in view.instances if i.box_px is not None]
         boxes += [(r.box_px, "roi", f"ROI {view.slice_percent:g}%") for r in view.rois if r.box_px is not None]
-        self.color.image = readable_overlays(view.frame.color, boxes, view.discovered_text)
+        color = view.frame.color if view.track is None else view.track.draw(view.frame.color.copy())  # the tracker's marks
+        self.color.image = readable_overlays(color, boxes, view.discovered_text)
         roi = view.rois[0] if view.rois else None
         if roi is not None:
             self.crop.image = roi.crop

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import html
+import re
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -17,6 +18,13 @@ if TYPE_CHECKING:
 
 STATUS_HEIGHT = 96  # px: five lines of status text
 LINE_PX = 17  # one event line
+
+
+def md_to_html(line: str) -> str:
+    """One markdown status line (**bold**, _italic_) as HTML, for the fixed-height status box."""
+    text = html.escape(line)
+    text = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", text)
+    return re.sub(r"(?<![\w])_(.+?)_(?![\w])", r"<i>\1</i>", text)
 
 
 class StatusPanel:
@@ -50,9 +58,8 @@ class StatusPanel:
     def update(self, view: View, *, plot: bool = True) -> None:
         """plot: also the yaw plot (False while paused: its data have not changed)."""
         wb = self.wb
-        pose = view.pose
-        track = (f"balls <b>{pose.balls_used}</b> · confidence <b>{pose.confidence:.2f}</b>" if pose is not None
-                 else f"no pose{': ' + html.escape(view.reason) if view.reason else ''}")
+        track = ("<br>".join(md_to_html(line) for line in view.track.status_lines()) if view.track is not None
+                 else "no pose: no engine result yet")
         stages = " · ".join(f"{k} {v:.1f}" for k, v in view.timings_ms.items()) or "—"
         if view.ooi_type:
             ooi = (f"OOI <b>{html.escape(view.ooi_type)}</b> · evidence {view.ooi_evidence:.2f} ({view.ooi_dwells} "

@@ -8,7 +8,7 @@ import threading
 from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
-from hpt4m.config import Config, get_path, resolve_path, set_path
+from hpt4m.config import Config, field_choices, get_path, resolve_path, set_path
 
 
 @dataclass(frozen=True)
@@ -27,8 +27,9 @@ class ParamSpec:
 def param_spec(path: str, config: Any = None) -> ParamSpec:
     """Metadata of config field `path` ("section.name", any depth), read from the dataclass field's param(...)."""
     obj, name = resolve_path(config if config is not None else Config(), path)
-    m = next(f for f in dataclasses.fields(obj) if f.name == name).metadata
-    return ParamSpec(path, m.get("doc", ""), m.get("unit", ""), m.get("min"), m.get("max"), m.get("choices"),
+    f = next(f for f in dataclasses.fields(obj) if f.name == name)
+    m = f.metadata
+    return ParamSpec(path, m.get("doc", ""), m.get("unit", ""), m.get("min"), m.get("max"), field_choices(f),
                      getattr(obj, name))
 
 

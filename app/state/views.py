@@ -79,6 +79,7 @@ class View:
     T_display_world: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.eye(4))  # map world -> viewer (z up)
     pose: Any = None  # HeadPose (camera frame) or None
     reason: str = ""  # why there is no pose
+    track: Any = None  # the engine's TrackResult (its detail describes and draws itself), None without a result
     envelope_diameter: float = 0.0  # m, the gaze envelope the engine used for this frame (0: no result)
     envelope_range: float = 0.0  # m, its length from the head
     gaze_length: float = 0.0  # m, where the gaze meets the first surface (<= envelope_range)
@@ -184,7 +185,7 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
         v.true_T_camera_head = np.asarray(frame.truth.T_camera_head, np.float64)
     if result is None:
         return v
-    v.pose, v.reason = result.pose, result.track.reason
+    v.pose, v.reason, v.track = result.pose, result.track.reason, result.track
     v.envelope_diameter, v.envelope_range = result.envelope_diameter, result.envelope_range
     if v.pose is not None:
         v.gaze_length = gaze_length(T_wc @ np.asarray(v.pose.T_camera_head, np.float64), result.points,

@@ -86,7 +86,7 @@ def test_instances_csv_and_events_jsonl_read_back(tmp_path):
     assert rows[0]["cls"] == "green_bottle" and float(rows[0]["x"]) == 1.0 and float(rows[0]["z"]) == 0.5
     write_events_jsonl(tmp_path / "e.jsonl", m.events)
     events = [json.loads(line) for line in (tmp_path / "e.jsonl").read_text().splitlines()]
-    assert events == json.loads(json.dumps(m.events, default=float)) and events[0]["event"] == "ooi_type"
+    assert events == json.loads(json.dumps([e.to_dict() for e in m.events], default=float)) and events[0]["event"] == "ooi_type"
     assert events[0]["cls"] == "green_bottle"
 
 
