@@ -39,9 +39,8 @@ class StatusPanel:
                 series=(uplot.Series(label="t (s)"),
                         uplot.Series(label="tracked", stroke="#e8590c", width=2),
                         uplot.Series(label="true", stroke="#1c7ed6", width=1, dash=[4, 4])),
-                scales={"x": uplot.Scale(time=False), "y": uplot.Scale(auto=True)},
-                axes=(uplot.Axis(label="time to now (s)", size=30, labelSize=14),
-                      uplot.Axis(label="head yaw (deg, unwrapped)", size=40, labelSize=14)),
+                scales={"x": uplot.Scale(time=False)},  # y: uPlot's own range, the unwrapped yaw may pass +-180
+                axes=(uplot.Axis(label="time to now (s)"), uplot.Axis(label="head yaw (deg, unwrapped)")),
                 title="head yaw", aspect=2.0,
             )
         with gui.add_folder("Events"):

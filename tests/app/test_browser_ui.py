@@ -19,6 +19,7 @@ ALERT_TITLE = "Subject left: objects undiscovered"
 @pytest.fixture(scope="module")
 def page(browser, workbench):
     p = open_page(browser, workbench)
+    p.set_default_timeout(180_000)  # a loaded machine (software WebGL, many jobs) can stall the page for a while
     dismiss_notifications(p)
     yield p
     p.close()
@@ -43,11 +44,10 @@ def test_number_box_applies_on_enter_not_at_each_keystroke(page, workbench, paus
     seen: list = []
     workbench.live.on_change(lambda p, v: seen.append(v) if p == path else None)
     box = _number_box(page, slider_label(path))
-    box.click()
-    box.press("Control+a")
-    box.press_sequentially("0.7", delay=120)
+    box.select_text()
+    box.press_sequentially("0.7", delay=150)
     box.press("Enter")
-    wait_for(lambda: workbench.live.get(path) == 0.7, 10, "the envelope diameter to become 0.7")
+    wait_for(lambda: workbench.live.get(path) == 0.7, 60, "the envelope diameter to become 0.7")
     assert seen == [0.7]  # one change, the typed value: no 0, no 0.0 on the way
     assert page.get_by_text("rejected").count() == 0
     workbench.set_param(path, 0.5)
@@ -100,6 +100,7 @@ def test_classifier_switch_takes_effect_at_once(page, workbench):
 
 def test_read_only_viewer_cannot_change_a_parameter(browser, page, workbench, paused):
     viewer = open_page(browser, workbench, width=800, height=600)
+    viewer.set_default_timeout(180_000)
     try:
         wait_for(lambda: viewer.get_by_text("Read-only viewer").count() > 0, 20, "the viewer's role")
         path = "thermal.heat_rate"
