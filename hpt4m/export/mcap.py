@@ -12,7 +12,6 @@ Topics (log times are the source's timestamps):
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np

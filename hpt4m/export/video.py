@@ -7,7 +7,6 @@ y green, z blue, 15 cm), the gaze direction to the envelope's end, and every OOI
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
