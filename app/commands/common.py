@@ -11,6 +11,10 @@ def add_source_arguments(p: argparse.ArgumentParser, *, required: bool = True) -
     p.add_argument("source", nargs=None if required else "?", help="source URI or path (synthetic:NAME, openni2:, file.oni, bag, folder)")
     p.add_argument("--color-topic", help="ROS bags: colour image topic (default: auto-detect)")
     p.add_argument("--depth-topic", help="ROS bags: depth image topic (default: auto-detect)")
+    p.add_argument("--world-frame", help="ROS bags with /tf: the map's world frame (default: the root of the camera "
+                   "frame's tf tree, e.g. map or odom)")
+    p.add_argument("--camera-frame", help="ROS bags with /tf: the camera's tf frame (default: the colour images' "
+                   "header.frame_id); an *optical_frame has OpenCV axes, any other is x forward, y left, z up")
     p.add_argument("--realtime", action="store_true", help="pace file playback to its recorded timestamps")
 
 
@@ -21,7 +25,7 @@ def is_synthetic(uri: str) -> bool:
 
 def source_options(args: argparse.Namespace) -> dict:
     opts = {}
-    for k in ("color_topic", "depth_topic"):
+    for k in ("color_topic", "depth_topic", "world_frame", "camera_frame"):
         v = getattr(args, k, None)
         if v:
             opts[k] = v

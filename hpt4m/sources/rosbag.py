@@ -3,6 +3,12 @@
 Reads `sensor_msgs/Image` colour (rgb8, bgr8, rgba8, bgra8, mono8) and depth (16UC1 in mm, 32FC1 in metres) topics,
 `sensor_msgs/CameraInfo` for intrinsics; topics are auto-detected (or given: color_topic, depth_topic) and each
 colour image is paired with the depth image nearest in time (within max_dt seconds).
+
+Camera pose: when the bag carries `/tf` and `/tf_static` (tf2_msgs/TFMessage), or pose topics
+(geometry_msgs/PoseStamped, PoseWithCovarianceStamped, nav_msgs/Odometry: see tf.pose_edge), every frame gets
+T_world_camera = the transform world_frame <- camera_frame at the colour image's header stamp (sources/tf.py:
+interpolated, composed along the tree). Defaults: camera_frame = the colour images' header.frame_id, world_frame =
+the root of its tree (map, odom, world). A frame the tf tree cannot place at a stamp is skipped with the reason.
 """
 
 from __future__ import annotations
@@ -18,6 +24,8 @@ from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
 from . import register_path_kind
 from .base import IndexedFrameSource
+from .tf import POSE_TYPES, TF_TYPES, TransformTree, add_tf_message, clean_frame, is_optical, optical_pose, pose_edge, \
+    stamp_seconds
 
 log = logging.getLogger(__name__)
 
@@ -68,7 +76,8 @@ class RosbagSource(IndexedFrameSource):
     seekable = True
 
     def __init__(self, path: Path, *, color_topic: Optional[str] = None, depth_topic: Optional[str] = None,
-                 max_dt: float = 0.02, realtime: bool = False) -> None:
+                 max_dt: float = 0.02, realtime: bool = False, world_frame: Optional[str] = None,
+                 camera_frame: Optional[str] = None) -> None:
         super().__init__()
         from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore
@@ -84,6 +93,7 @@ class RosbagSource(IndexedFrameSource):
         self.kind = "rosbag1" if path.suffix == ".bag" else "rosbag2"
         try:
             self._setup(path, color_topic, depth_topic, max_dt)
+            self._setup_pose(path, world_frame, camera_frame)
         except BaseException:
             self.close()
             raise
@@ -124,7 +134,8 @@ class RosbagSource(IndexedFrameSource):
         ts = np.array([p[0] for p in self._pairs])
         self.fps = float(1 / np.median(np.diff(ts))) if len(ts) > 1 and np.median(np.diff(ts)) > 0 else 30.0
         self._t0 = float(ts[0])
-        first = self._decode(self._pairs[0][1], "color")
+        first, msg = self._decode(self._pairs[0][1], "color")
+        self.image_frame = clean_frame(msg.header.frame_id)
         h, w = first.shape[:2]
         self.intrinsics, self.note = self._camera_info(w, h)
 
@@ -152,7 +163,7 @@ class RosbagSource(IndexedFrameSource):
                 out.append((t, m, d[j][1]))
         return out
 
-    def _decode(self, handle: Any, want: str) -> np.ndarray:
+    def _decode(self, handle: Any, want: str) -> tuple[np.ndarray, Any]:
         conn, raw = handle
         try:
             msg = self._reader.deserialize(raw, conn.msgtype)
@@ -161,7 +172,47 @@ class RosbagSource(IndexedFrameSource):
         arr, kind = image_to_array(msg)
         if kind != want:
             raise FrameError(f"{conn.topic}: expected a {want} image, got encoding {msg.encoding}")
-        return arr
+        return arr, msg
+
+    def _setup_pose(self, path: Path, world_frame: Optional[str], camera_frame: Optional[str]) -> None:
+        """Read every tf and pose message into self.tf; pick (and check) the world and camera frames."""
+        r = self._reader
+        self.tf = TransformTree()
+        conns = [c for c in r.connections if c.msgtype in TF_TYPES + POSE_TYPES]
+        for conn, _t, raw in r.messages(connections=conns):
+            msg = r.deserialize(raw, conn.msgtype)
+            if conn.msgtype in TF_TYPES:
+                add_tf_message(self.tf, msg, static=conn.topic.rstrip("/").endswith("tf_static"))
+            else:
+                parent, child, ts, p, q = pose_edge(msg, conn.topic)
+                self.tf.add(parent, child, ts, p, q)
+        self.pose_topics = sorted({c.topic for c in conns})
+        self.world_frame = self.camera_frame = None
+        frames = self.tf.frames
+        if not self.tf:
+            if world_frame or camera_frame:
+                raise SourceError(f"{path}: --world-frame/--camera-frame need /tf, /tf_static or a pose topic; "
+                                  "the bag has none")
+            return
+        for given, what in ((camera_frame, "--camera-frame"), (world_frame, "--world-frame")):
+            if given and clean_frame(given) not in frames:
+                raise SourceError(f"{path}: {what} {given!r} is not in the bag's tf tree; frames: {', '.join(frames)}")
+        cam = clean_frame(camera_frame) if camera_frame else (self.image_frame if self.image_frame in frames else None)
+        if cam is None:
+            self.note += (f"; the images' frame {self.image_frame!r} is not in the tf tree: no camera pose "
+                          f"(give --camera-frame, one of {', '.join(frames)})")
+            return
+        world = clean_frame(world_frame) if world_frame else self.tf.root_of(cam)
+        if self.tf.root_of(world) != self.tf.root_of(cam):
+            raise SourceError(f"{path}: --world-frame {world!r} and camera frame {cam!r} are in different tf trees "
+                              f"(roots {self.tf.root_of(world)!r}, {self.tf.root_of(cam)!r})")
+        self.world_frame, self.camera_frame = world, cam
+
+    def camera_pose(self, stamp: float) -> Optional[np.ndarray]:
+        """T_world_camera (OpenCV axes) at a header stamp (seconds), None without tf; TransformError in a gap."""
+        if self.camera_frame is None:
+            return None
+        return optical_pose(self.tf.lookup(self.world_frame, self.camera_frame, stamp), self.camera_frame)
 
     def _camera_info(self, w: int, h: int) -> tuple[Intrinsics, str]:
         r = self._reader
@@ -180,14 +231,26 @@ class RosbagSource(IndexedFrameSource):
 
     def load(self, i: int) -> Frame:
         t, c, d = self._pairs[i]
-        color, depth = self._decode(c, "color"), self._decode(d, "depth")
+        (color, msg), (depth, _) = self._decode(c, "color"), self._decode(d, "depth")
         check_frame_arrays(color, depth)
-        return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=t - self._t0, index=i)
+        stamp = stamp_seconds(msg.header.stamp) or t  # header stamp; bag time when the stamp is unset
+        return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=t - self._t0, index=i,
+                     T_world_camera=self.camera_pose(stamp))
 
     def info(self) -> dict:
         d = super().info()
         d["topics"] = f"color={self.color_topic} depth={self.depth_topic}"
         d["note"] = self.note
+        if self.tf:
+            d["tf_frames"] = ", ".join(self.tf.frames)
+            d["tf_roots"] = ", ".join(self.tf.roots())
+            d["pose_topics"] = ", ".join(self.pose_topics)
+            d["world_frame"] = self.world_frame or "-"
+            d["camera_frame"] = self.camera_frame or "-"
+            if self.camera_frame is not None:
+                axes = "optical (OpenCV axes)" if is_optical(self.camera_frame) else "body (x fwd, y left, z up: turned to optical)"
+                moving = "static" if self.tf.is_static(self.camera_frame, self.world_frame) else "moving"
+                d["camera_pose"] = f"from tf, {moving}; {self.camera_frame} is a {axes} frame"
         return d
 
     def close(self) -> None:
@@ -198,7 +261,8 @@ class RosbagSource(IndexedFrameSource):
 
 def open_rosbag(path: Path, **options: Any) -> RosbagSource:
     options = dict(options)
-    kw = {k: options.pop(k) for k in ("color_topic", "depth_topic", "max_dt", "realtime") if k in options}
+    kw = {k: options.pop(k) for k in ("color_topic", "depth_topic", "max_dt", "realtime", "world_frame", "camera_frame")
+          if k in options}
     if options:
         raise SourceError(f"{path}: unknown option(s) for a ROS bag: {', '.join(options)}")
     return RosbagSource(path, **kw)
@@ -214,13 +278,18 @@ class Rosbag2Writer:
     """Write frames as an MCAP ROS2 bag (sensor_msgs/Image rgb8 + 16UC1 mm, sensor_msgs/CameraInfo).
 
     Same API as RecordingWriter: `with Rosbag2Writer(out_dir, intrinsics) as w: w.write(frame)`.
-    Topics: /camera/color/image_raw, /camera/color/camera_info, /camera/depth/image_raw (registered to colour).
+    Topics: /camera/color/image_raw, /camera/color/camera_info, /camera/depth/image_raw (registered to colour),
+    and, for frames that carry T_world_camera, /tf (world_frame -> camera_link, every frame) and /tf_static
+    (camera_link -> camera_color_optical_frame, the REP-103 body-to-optical turn, once): the layout of the
+    RealSense ROS driver, read back by RosbagSource with its default frames.
     """
 
     COLOR, INFO, DEPTH = "/camera/color/image_raw", "/camera/color/camera_info", "/camera/depth/image_raw"
+    TF, TF_STATIC = "/tf", "/tf_static"
+    OPTICAL, LINK = "camera_color_optical_frame", "camera_link"
 
     def __init__(self, out_dir: Union[str, Path], intrinsics: Intrinsics, config: Optional[Config] = None, *,
-                 depth_encoding: str = "16UC1", **_: Any) -> None:
+                 depth_encoding: str = "16UC1", world_frame: str = "map", **_: Any) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import Stores, get_typestore
 
@@ -236,6 +305,7 @@ class Rosbag2Writer:
         self._c = {t: self._w.add_connection(t, ty, typestore=self._ts) for t, ty in (
             (self.COLOR, "sensor_msgs/msg/Image"), (self.INFO, "sensor_msgs/msg/CameraInfo"), (self.DEPTH, "sensor_msgs/msg/Image"))}
         self._config = config if config is not None else Config()
+        self.world_frame = world_frame
 
     def _header(self, t_ns: int, frame_id: str) -> Any:
         T = self._ts.types
@@ -245,7 +315,7 @@ class Rosbag2Writer:
         T = self._ts.types
         t_ns = int(round(frame.timestamp * 1e9))
         h, w = frame.shape
-        hdr = self._header(t_ns, "camera_color_optical_frame")
+        hdr = self._header(t_ns, self.OPTICAL)
         Image = T["sensor_msgs/msg/Image"]
         color = Image(header=hdr, height=h, width=w, encoding="rgb8", is_bigendian=0, step=w * 3,
                       data=np.ascontiguousarray(frame.color).reshape(-1))
@@ -264,9 +334,36 @@ class Rosbag2Writer:
             k=i.K.reshape(-1), r=np.eye(3).reshape(-1),
             p=np.hstack([i.K, np.zeros((3, 1))]).reshape(-1), binning_x=0, binning_y=0,
             roi=T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
-        for topic, msg in ((self.COLOR, color), (self.DEPTH, depth), (self.INFO, info)):
+        msgs = [(self.COLOR, color), (self.DEPTH, depth), (self.INFO, info)]
+        if frame.T_world_camera is not None:
+            msgs += self._tf_messages(t_ns, np.asarray(frame.T_world_camera, dtype=np.float64))
+        for topic, msg in msgs:
             self._w.write(self._c[topic], t_ns, self._ts.serialize_cdr(msg, msg.__msgtype__))
         self.count += 1
+
+    def _transform(self, t_ns: int, parent: str, child: str, T: np.ndarray) -> Any:
+        from ..geometry import R_to_quat
+
+        G = self._ts.types
+        w, x, y, z = R_to_quat(T[:3, :3])
+        tr = G["geometry_msgs/msg/Transform"](translation=G["geometry_msgs/msg/Vector3"](x=T[0, 3], y=T[1, 3], z=T[2, 3]),
+                                              rotation=G["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=w))
+        return G["geometry_msgs/msg/TransformStamped"](header=self._header(t_ns, parent), child_frame_id=child, transform=tr)
+
+    def _tf_messages(self, t_ns: int, T_world_optical: np.ndarray) -> list[tuple[str, Any]]:
+        """(/tf world -> camera_link at t) and, the first time, (/tf_static camera_link -> optical frame)."""
+        from ..geometry import invert_T
+        from .tf import T_BODY_OPTICAL
+
+        TFMessage = self._ts.types["tf2_msgs/msg/TFMessage"]
+        out = []
+        if self.TF not in self._c:
+            for topic in (self.TF, self.TF_STATIC):
+                self._c[topic] = self._w.add_connection(topic, "tf2_msgs/msg/TFMessage", typestore=self._ts)
+            out.append((self.TF_STATIC, TFMessage(transforms=[self._transform(t_ns, self.LINK, self.OPTICAL, T_BODY_OPTICAL)])))
+        T_world_link = T_world_optical @ invert_T(T_BODY_OPTICAL)
+        out.append((self.TF, TFMessage(transforms=[self._transform(t_ns, self.world_frame, self.LINK, T_world_link)])))
+        return out
 
     def close(self) -> None:
         if self._w is not None:
