@@ -179,7 +179,7 @@ class RosbagSource(IndexedFrameSource):
         r = self._reader
         self.tf = TransformTree()
         conns = [c for c in r.connections if c.msgtype in TF_TYPES + POSE_TYPES]
-        for conn, _t, raw in r.messages(connections=conns):
+        for conn, _t, raw in r.messages(connections=conns) if conns else ():  # no connections would read them all
             msg = r.deserialize(raw, conn.msgtype)
             if conn.msgtype in TF_TYPES:
                 add_tf_message(self.tf, msg, static=conn.topic.rstrip("/").endswith("tf_static"))
