@@ -79,7 +79,7 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   occlusion_shadow_near: 0.25  # Within this distance of a target the visibility test lets its line of sight through space deeper than occlusion_shadow_band behind the measured surface (the shadow a tall object casts from the camera over the air in front of a flat one behind it); 0: all space behind a surface blocks. (m) [0.0..2.0]
   occlusion_shadow_band: 0.1  # Depth behind a measured surface that counts as the inside of its solid (blocks) near a target; see occlusion_shadow_near. (m) [0.0..2.0]
   occlusion_body_reach: 1.5  # Behind the subject's own body (as the camera sees it) space counts as free only within this distance of his head (what lies right in front of his face); farther the camera has not looked there, and a line of sight through it is blocked. (m) [0.0..20.0]
-  occlusion_background: true  # A static camera remembers the depth it last measured at each pixel not covered by the subject; behind his body the visibility test reads that background (behind it blocks, in front is free) instead of occlusion_body_reach, which applies only where no background has been seen yet. Forgotten when the camera moves.
+  occlusion_background: true  # The camera remembers the depth it last measured at each pixel not covered by the subject; behind his body the visibility test reads that background (behind it blocks, in front is free) instead of occlusion_body_reach, which applies only where no background has been seen yet. A moving camera re-projects it into each new view.
   stride: 4  # Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m). (px) [1..16]
   body_radius: 0.4  # Points within this radius of the head, or of the vertical column below it, are the subject's own and get no heat. (m) [0.0..2.0]
   up_camera: [0.0, -1.0, 0.0]  # Up direction in the camera frame (a level camera: -y) for the body column, used when no camera pose is known; with a camera pose the world is taken as z-up (ROS, the simulator).
@@ -106,7 +106,9 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   dwell_time: 1.0  # A confident run this long is a dwell (type evidence); an instance current this long is discovered. (s) [0.0..60.0]
   dwell_gap: 0.5  # A dwell or current run survives gaps up to this long. (s) [0.0..10.0]
   type_min_dwells: 1  # Confident dwells a class needs before it can be the subject's OOI type. [1..100]
-  candidate_every: 90  # Frames between object-candidate passes over the agent's own view (the camera is static, candidates are stable). (frames) [1..100000]
+  candidate_every: 90  # Frames between object-candidate passes over the agent's own view (a still camera's candidates are stable; a moving one also starts a pass on candidate_move or candidate_turn_deg). (frames) [1..100000]
+  candidate_move: 0.15  # A moving camera starts a new candidate pass once it has moved this far since the last pass (passes merge into the instances by world position). (m) [0.01..100.0]
+  candidate_turn_deg: 10.0  # ... or turned this far since the last pass. (deg) [0.1..360.0]
   candidate_stride: 2  # Pixel stride of the candidate point cloud. (px) [1..16]
   candidate_voxel: 0.02  # Voxel averaging of the candidate cloud. (m) [0.005..0.2]
   plane_distance: 0.015  # RANSAC plane inlier distance (floor, walls, table tops are removed). (m) [0.001..0.2]

@@ -321,11 +321,11 @@ class ThermalConfig:
                                         "free only within this distance of his head (what lies right in front of his "
                                         "face); farther the camera has not looked there, and a line of sight through it "
                                         "is blocked.", min=0.0, max=20.0, unit="m")
-    occlusion_background: bool = param(True, "A static camera remembers the depth it last measured at each pixel not "
+    occlusion_background: bool = param(True, "The camera remembers the depth it last measured at each pixel not "
                                        "covered by the subject; behind his body the visibility test reads that "
                                        "background (behind it blocks, in front is free) instead of occlusion_body_reach, "
-                                       "which applies only where no background has been seen yet. Forgotten when the "
-                                       "camera moves.")
+                                       "which applies only where no background has been seen yet. A moving camera "
+                                       "re-projects it into each new view.")
     stride: int = param(4, "Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m).", min=1, max=16, unit="px")
     body_radius: float = param(0.4, "Points within this radius of the head, or of the vertical column below it, are "
                                "the subject's own and get no heat.", min=0.0, max=2.0, unit="m")
@@ -373,8 +373,13 @@ class OOIConfig:
                               "long is discovered.", min=0.0, max=60.0, unit="s")
     dwell_gap: float = param(0.5, "A dwell or current run survives gaps up to this long.", min=0.0, max=10.0, unit="s")
     type_min_dwells: int = param(1, "Confident dwells a class needs before it can be the subject's OOI type.", min=1, max=100)
-    candidate_every: int = param(90, "Frames between object-candidate passes over the agent's own view (the camera "
-                                 "is static, candidates are stable).", min=1, max=100000, unit="frames")
+    candidate_every: int = param(90, "Frames between object-candidate passes over the agent's own view (a still "
+                                 "camera's candidates are stable; a moving one also starts a pass on candidate_move "
+                                 "or candidate_turn_deg).", min=1, max=100000, unit="frames")
+    candidate_move: float = param(0.15, "A moving camera starts a new candidate pass once it has moved this far since "
+                                  "the last pass (passes merge into the instances by world position).",
+                                  min=0.01, max=100.0, unit="m")
+    candidate_turn_deg: float = param(10.0, "... or turned this far since the last pass.", min=0.1, max=360.0, unit="deg")
     candidate_stride: int = param(2, "Pixel stride of the candidate point cloud.", min=1, max=16, unit="px")
     candidate_voxel: float = param(0.02, "Voxel averaging of the candidate cloud.", min=0.005, max=0.2, unit="m")
     plane_distance: float = param(0.015, "RANSAC plane inlier distance (floor, walls, table tops are removed).", min=0.001, max=0.2, unit="m")

@@ -117,6 +117,26 @@ def format_table(rows: dict[str, dict[str, float]], levels: Sequence[float], tar
     return "\n".join(lines)
 
 
+def _snap_objects(objects: Optional[tuple], frame, res, cfg: Config) -> tuple:
+    """(pass pose, pass candidates, candidates in this view): a new candidate pass when there is none or the camera
+    has moved ooi.candidate_move / turned ooi.candidate_turn_deg since; else the pass re-projected into this view."""
+    from ..geometry import rotation_angle
+    from ..ooi.candidates import find_candidates, reproject_candidates
+    from ..ooi.stage import candidate_params
+
+    T = np.asarray(res.T_world_camera, dtype=np.float64)
+    if objects is not None:
+        T0, cands = objects[0], objects[1]
+        if np.array_equal(T, T0):
+            return objects
+        if (np.linalg.norm(T[:3, 3] - T0[:3, 3]) < cfg.ooi.candidate_move
+                and np.degrees(rotation_angle(T[:3, :3], T0[:3, :3])) < cfg.ooi.candidate_turn_deg):
+            return T0, cands, reproject_candidates(cands, T, frame.intrinsics, voxel=cfg.ooi.candidate_voxel)
+    cands = find_candidates(frame, T, T_camera_head=res.pose.T_camera_head,
+                            params=candidate_params(cfg.ooi, cfg.thermal.body_radius))
+    return T, cands, cands
+
+
 def run_clustered(source, config: Config, *, classifier=None, frames: Optional[int] = None, min_dwell: float = 2.0,
                   settle: float = 1.5, every: int = 5, step: int = 1, masked: Optional[bool] = None,
                   reset_each_dwell: bool = False, stage: bool = True) -> tuple[list[Episode], float]:
@@ -150,7 +170,7 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
     cls_of: dict[str, str] = {}
     episodes: list[Episode] = []
     cur: Optional[Episode] = None
-    objects = None
+    objects = None  # (T_world_camera of the pass, its candidates)
     n = 0
     for frame in frames_of(source, step):
         if frames is not None and n >= frames:
@@ -178,13 +198,10 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
             cur.current.append(now[0] if now else None)
         if frame.timestamp - cur.start < settle or (frame.index // max(step, 1)) % every or res.pose is None:
             continue
-        if objects is None and cfg.ooi.snap_to_objects:  # the agent's object candidates, once: the camera is static
-            from ..ooi.candidates import find_candidates
-            from ..ooi.stage import candidate_params
-
-            objects = find_candidates(frame, res.T_world_camera, T_camera_head=res.pose.T_camera_head,
-                                      params=candidate_params(cfg.ooi, cfg.thermal.body_radius))
-        search = slice_search(engine.thermal.slice_view(), frame.color, clf, levels=levels, masked=masked, objects=objects,
+        if cfg.ooi.snap_to_objects:  # the agent's object candidates: once for a still camera, anew as it moves
+            objects = _snap_objects(objects, frame, res, cfg)
+        search = slice_search(engine.thermal.slice_view(), frame.color, clf, levels=levels, masked=masked,
+                              objects=None if objects is None else objects[2],
                               frame_index=frame.index, timestamp=frame.timestamp, select=cfg.ooi.slice_select,
                               confident=cfg.ooi.confident_score, context=cfg.ooi.crop_context)
         s100 = next(lv for lv in search.levels if lv.level == 100.0)

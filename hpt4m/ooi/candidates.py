@@ -5,7 +5,8 @@ The agent looks for every instance of the subject's object type, not only those 
 large planes (floor, walls, table tops) with Open3D's RANSAC plane segmentation, clusters what is left
 with DBSCAN, drops clusters of implausible size and the subject's own body/helmet (given the head pose),
 and projects each cluster back into the colour image as a box and a pixel mask. `classify_candidates`
-then names each crop. A static camera sees stable candidates, so the stage runs this at a low rate.
+then names each crop. Candidates of a still camera are stable, so the stage runs this at a low rate, and anew
+when the camera has moved; `reproject_candidates` carries a pass's boxes and masks into a moved camera's view.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ class Candidate:
     mask: NDArray[np.bool_]  # (v1 - v0, u1 - u0) box-local: pixels of the cluster
     n_points: int  # voxels in the cluster
     scores: dict[str, float] = field(default_factory=dict)  # class scores of the crop ({} until classified)
+    points_world: Optional[NDArray[np.float64]] = None  # (K, 3) the cluster's voxel means, world frame, metres
 
     @property
     def best(self) -> tuple[Optional[str], float]:
@@ -175,9 +177,43 @@ def find_candidates_and_support(
                 vv, uu = pv - v0 + dv, pu - u0 + du
                 ok = (vv < mask.shape[0]) & (uu < mask.shape[1])
                 mask[vv[ok], uu[ok]] = True
-        out.append(Candidate(cen, ext, (u0, v0, u1, v1), mask, len(members)))
+        out.append(Candidate(cen, ext, (u0, v0, u1, v1), mask, len(members), points_world=pts))
     out.sort(key=lambda c: -c.n_points)
     return out, support
+
+
+def reproject_candidates(candidates: list[Candidate], T_world_camera: NDArray, intr, *, voxel: float = 0.02,
+                         padding: int = 4) -> list[Candidate]:
+    """The candidates as a camera at T_world_camera (4, 4) would see them: box and box-local mask of their world
+    points (points_world) projected into its image, each point drawn as its voxel's footprint. Candidates without
+    points, or out of view, are left out; scores and world positions are kept."""
+    import cv2
+
+    from dataclasses import replace
+
+    T_cw = np.linalg.inv(np.asarray(T_world_camera, dtype=np.float64))
+    out = []
+    for c in candidates:
+        if c.points_world is None or not len(c.points_world):
+            continue
+        p = transform_points(T_cw, c.points_world)
+        p = p[p[:, 2] > 0.05]
+        if not len(p):
+            continue
+        u = p[:, 0] / p[:, 2] * intr.fx + intr.cx
+        v = p[:, 1] / p[:, 2] * intr.fy + intr.cy
+        r = int(np.clip(np.ceil(0.5 * voxel * intr.fx / float(np.median(p[:, 2]))), 1, 20))  # a voxel's half width, px
+        u0, v0 = max(int(np.floor(u.min())) - r - padding, 0), max(int(np.floor(v.min())) - r - padding, 0)
+        u1, v1 = min(int(np.ceil(u.max())) + r + padding + 1, intr.width), min(int(np.ceil(v.max())) + r + padding + 1, intr.height)
+        if u1 - u0 < MIN_CROP_PX or v1 - v0 < MIN_CROP_PX:
+            continue
+        mask = np.zeros((v1 - v0, u1 - u0), dtype=np.uint8)
+        iu, iv = np.rint(u).astype(np.intp) - u0, np.rint(v).astype(np.intp) - v0
+        ok = (iu >= 0) & (iu < mask.shape[1]) & (iv >= 0) & (iv < mask.shape[0])
+        mask[iv[ok], iu[ok]] = 1
+        mask = cv2.dilate(mask, np.ones((2 * r + 1, 2 * r + 1), np.uint8)).astype(bool)
+        out.append(replace(c, box=(u0, v0, u1, v1), mask=mask))
+    return out
 
 
 def _is_subject(pts: NDArray, head: NDArray, up: NDArray, radius: float) -> bool:

@@ -3,8 +3,12 @@
 `OOIStage(config, thermal=engine.thermal).update(frame, result) -> OOIResult` once per frame. The slice
 search runs on a worker thread (ooi.search_mode: async) so a slow classifier never stalls the frame loop,
 and the candidate pass over the agent's whole view, which costs about a second, runs on its own thread
-every `candidate_every` frames; their results are applied when ready, tagged with their frame. In sync
-mode both run inline, for tests and evaluations.
+every `candidate_every` frames, or sooner once the camera has moved `candidate_move` or turned
+`candidate_turn_deg` since the last pass; their results are applied when ready, tagged with their frame. In
+sync mode both run inline, for tests and evaluations.
+
+A moving camera: every pass merges into the instances by world position (OOIMap.add_candidates), and the
+slice search snaps its crops to the latest pass's objects re-projected into the current view.
 """
 
 from __future__ import annotations
@@ -19,7 +23,8 @@ from numpy.typing import NDArray
 from ..config import Config
 from ..thermal.slicing import ROI, slice_threshold
 from ..types import Frame
-from .candidates import Candidate, CandidateParams, classify_candidates, find_candidates
+from ..geometry import rotation_angle
+from .candidates import Candidate, CandidateParams, classify_candidates, find_candidates, reproject_candidates
 from .classify import Classifier, make_classifier
 from .events import OOIEvent
 from .frontiers import FrontierMap, FrontierResult
@@ -99,9 +104,12 @@ class OOIStage:
         self._last_search = self._last_cand = self._last_frontier = None
         self._last_t: Optional[float] = None
         self._cand_thread: Optional[threading.Thread] = None
-        self._cand_ready: Optional[tuple[int, float, list[Candidate]]] = None
+        self._cand_ready: Optional[tuple[int, float, list[Candidate], NDArray]] = None  # (frame, t, pass, its pose)
         self._cand_frame = -1
         self._objects: list[Candidate] = []  # the latest candidate pass: slice-search crops snap to these
+        self._objects_pose: Optional[NDArray] = None  # T_world_camera of the frame the objects' boxes are in
+        self._objects_view: Optional[tuple[NDArray, list[Candidate]]] = None  # (pose, objects re-projected there)
+        self._cand_pose: Optional[NDArray] = None  # T_world_camera of the latest candidate pass
         self._cand_lock = threading.Lock()
         self.errors: list[str] = []
 
@@ -116,7 +124,25 @@ class OOIStage:
             self.errors.append(f"candidates frame {frame.index}: {type(e).__name__}: {e}")
             return
         with self._cand_lock:
-            self._cand_ready = (frame.index, frame.timestamp, cands)
+            self._cand_ready = (frame.index, frame.timestamp, cands, T_wc)
+
+    def _camera_moved(self, T_wc: NDArray) -> bool:
+        """The camera has moved candidate_move or turned candidate_turn_deg since the latest candidate pass."""
+        if self._cand_pose is None:
+            return False
+        cfg = self.config.ooi
+        moved = float(np.linalg.norm(T_wc[:3, 3] - self._cand_pose[:3, 3]))
+        turned = float(np.degrees(rotation_angle(T_wc[:3, :3], self._cand_pose[:3, :3])))
+        return moved >= cfg.candidate_move or turned >= cfg.candidate_turn_deg
+
+    def snap_objects(self, T_wc: NDArray, intr) -> list[Candidate]:
+        """The latest pass's objects as the camera at T_wc sees them (re-projected when it has moved since)."""
+        if not self._objects or self._objects_pose is None or np.allclose(T_wc, self._objects_pose, atol=1e-9):
+            return self._objects
+        if self._objects_view is None or not np.array_equal(self._objects_view[0], T_wc):
+            objs = reproject_candidates(self._objects, T_wc, intr, voxel=self.config.ooi.candidate_voxel)
+            self._objects_view = (T_wc.copy(), objs)
+        return self._objects_view[1]
 
     def _up_world(self, T_wc: NDArray) -> NDArray:
         if np.allclose(T_wc, np.eye(4)):  # no camera pose: the configured up direction, camera frame
@@ -151,7 +177,7 @@ class OOIStage:
         if pose is not None and rois and (self._last_search is None or idx - self._last_search >= cfg.search_every):
             view = self.thermal.slice_view() if self.thermal is not None else None
             self.searcher.submit(view if view is not None else _FixedROIs(rois), frame.color, idx, t,
-                                 objects=self._objects if cfg.snap_to_objects else None)
+                                 objects=self.snap_objects(T_wc, frame.intrinsics) if cfg.snap_to_objects else None)
             self._last_search = idx
         for res in self.searcher.poll():
             self.map.add_search(res)
@@ -161,8 +187,9 @@ class OOIStage:
         if self._last_cand is not None and idx < self._last_cand:
             self._last_cand = None  # the source looped or seeked back
         if pose is not None and (self._cand_thread is None or not self._cand_thread.is_alive()):
-            if self._last_cand is None or idx - self._last_cand >= cfg.candidate_every:
+            if self._last_cand is None or idx - self._last_cand >= cfg.candidate_every or self._camera_moved(T_wc):
                 self._last_cand = idx
+                self._cand_pose = T_wc.copy()
                 T_ch = None if pose is None else np.asarray(pose.T_camera_head)
                 args = (frame, T_wc, T_ch, self._up_world(T_wc))
                 if self.mode == "sync":
@@ -178,7 +205,7 @@ class OOIStage:
             ready, self._cand_ready = self._cand_ready, None
         if ready is not None:
             self._cand_frame = ready[0]
-            self._objects = ready[2]
+            self._objects, self._objects_pose, self._objects_view = ready[2], ready[3], None
             self.map.add_candidates(ready[2], ready[1])
 
         # instance states, subject presence
@@ -215,7 +242,7 @@ class OOIStage:
         with self._cand_lock:
             self._cand_ready = None
         self._cand_frame = -1
-        self._objects = []
+        self._objects, self._objects_pose, self._objects_view, self._cand_pose = [], None, None, None
 
     def finish(self, timeout: float = 30.0) -> None:
         """Wait for the running search and candidate pass (evaluations call this before reading the map)."""

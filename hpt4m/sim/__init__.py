@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Optional
 
+import numpy as np
+
 from ..types import Frame, Intrinsics
 from .render import RenderCamera, World, camera_pose, render_object_crop
 from .scene import Scene, load_scene, scene_names
@@ -34,6 +36,7 @@ class Simulator:
             self.intrinsics = base.scaled(width, round(width * c.height / c.width))
         if height and not width:
             self.intrinsics = base.scaled(round(height * c.width / c.height), height)
+        self.moving = bool(c.path)  # the camera follows camera.path: its view is rendered anew at every frame
         self.T_world_camera = camera_pose(scene)
         self.view = RenderCamera(self.world, self.T_world_camera, self.intrinsics)
         self.trajectory = HeadTrajectory(scene, self.world.object_centres)
@@ -41,20 +44,31 @@ class Simulator:
         self._meter: Optional[RenderCamera] = None
         self.iris = IrisModel(scene.sensor.iris, self.fps, self._metered)
 
+    def camera_at(self, t: float):
+        """(T_world_camera (4, 4), its RenderCamera) at time t seconds."""
+        if not self.moving:
+            return self.T_world_camera, self.view
+        T = camera_pose(self.scene, t)
+        if not np.array_equal(T, self.view.T_world_camera):
+            self.view = RenderCamera(self.world, T, self.intrinsics)
+        return T, self.view
+
     def _metered(self, i: int) -> float:
-        if self._meter is None:
-            self._meter = RenderCamera(self.world, self.T_world_camera, self.intrinsics.scaled(*IRIS_METER_SIZE))
         t = i / self.fps
+        T = camera_pose(self.scene, t) if self.moving else self.T_world_camera
+        if self._meter is None or not np.array_equal(T, self._meter.T_world_camera):
+            self._meter = RenderCamera(self.world, T, self.intrinsics.scaled(*IRIS_METER_SIZE))
         return metered_brightness(self._meter.render(self.trajectory.state(t), self.world.lamp_states(t)).radiance)
 
     def frame(self, i: int) -> Frame:
         """Frame i (0-based) as the sensor would give it, with .truth."""
         t = i / self.fps
         state = self.trajectory.state(t)
-        out = self.view.render(state, self.world.lamp_states(t))
+        T_wc, view = self.camera_at(t)
+        out = view.render(state, self.world.lamp_states(t))
         s = self.scene.sensor
         color = sense_color(out, s, i, self.iris.gain(i))
         depth = sense_depth(out, s, i)
-        truth = ground_truth(self.world, self.T_world_camera, state, out)
+        truth = ground_truth(self.world, T_wc, state, out)
         return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=t, index=i,
-                     registered=True, T_world_camera=self.T_world_camera.copy(), truth=truth)
+                     registered=True, T_world_camera=T_wc.copy(), truth=truth)

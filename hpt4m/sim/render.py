@@ -115,12 +115,23 @@ def shade(points: NDArray, normals: NDArray, dirs: NDArray, albedo: NDArray, lig
     return albedo * k[:, None], np.abs(cos_v)
 
 
-def camera_pose(scene: Scene) -> NDArray[np.float64]:
-    """T_world_camera of the scene camera (OpenCV camera axes: x right, y down, z forward)."""
+def camera_pose(scene: Scene, t: float = 0.0) -> NDArray[np.float64]:
+    """T_world_camera of the scene camera at time t seconds (OpenCV camera axes: x right, y down, z forward).
+
+    Along camera.path the centre and the point looked at move linearly between waypoints."""
     c = scene.camera
     pos = np.asarray(c.position, dtype=np.float64)
-    if c.look_at is not None:
-        fwd = np.asarray(c.look_at, dtype=np.float64) - pos
+    look = None if c.look_at is None else np.asarray(c.look_at, dtype=np.float64)
+    if c.path:
+        ts = np.array([w.t for w in c.path])
+        j = int(np.clip(np.searchsorted(ts, t), 1, len(ts) - 1)) if len(ts) > 1 else 0
+        w0, w1 = c.path[max(j - 1, 0)], c.path[j]
+        a = float(np.clip((t - w0.t) / (w1.t - w0.t), 0.0, 1.0)) if w1.t > w0.t else 0.0
+        pos = (1 - a) * np.asarray(w0.position, dtype=np.float64) + a * np.asarray(w1.position, dtype=np.float64)
+        l0, l1 = (look if w.look_at is None else np.asarray(w.look_at, dtype=np.float64) for w in (w0, w1))
+        look = None if l0 is None or l1 is None else (1 - a) * l0 + a * l1
+    if look is not None:
+        fwd = look - pos
     else:
         fwd = euler_to_R(np.radians(c.yaw_deg), np.radians(c.pitch_deg)) @ np.array([1.0, 0.0, 0.0])
     R_head_like = look_at_R(fwd)  # columns: forward, left, up

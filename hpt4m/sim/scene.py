@@ -1,6 +1,6 @@
 """Simulator scene files: the schema (typed dataclasses) and loading from YAML.
 
-A scene is a z-up world (metres) holding a static camera, a room with furniture, objects of
+A scene is a z-up world (metres) holding a camera (fixed, or moving along camera.path), a room with furniture, objects of
 interest, lights, and one subject wearing the marker helmet who moves along a trajectory.
 Positions of furniture and objects are the centre of their base (where they stand), in world
 coordinates. See configs/scenes/*.yaml for examples; unknown keys are rejected by name.
@@ -21,8 +21,18 @@ def _list_field(factory, doc: str):
 
 
 @dataclass
+class CameraWaypoint:
+    """Where a moving camera is at one time; between waypoints it moves at constant speed."""
+
+    t: float = param(0.0, "Time the camera is here.", min=0.0, max=600.0, unit="s")
+    position: list = param([0.0, 0.0, 1.2], "Camera centre [x, y, z] in the world.", unit="m")
+    look_at: Optional[list] = param(None, "World point [x, y, z] the optical axis points at; null = the camera's own "
+                                    "look_at (or yaw/pitch).")
+
+
+@dataclass
 class SceneCamera:
-    """The observing agent's camera, fixed in the world."""
+    """The observing agent's camera: fixed in the world, or on a robot moving along `path`."""
 
     position: list = param([0.0, 0.0, 1.2], "Camera centre [x, y, z] in the world.", unit="m")
     look_at: Optional[list] = param(None, "World point [x, y, z] the optical axis points at; null = use yaw/pitch.")
@@ -33,6 +43,8 @@ class SceneCamera:
     fps: float = param(30.0, "Frame rate.", min=1.0, max=240.0, unit="Hz")
     hfov_deg: float = param(58.0, "Horizontal field of view.", min=10.0, max=170.0, unit="deg")
     vfov_deg: float = param(45.0, "Vertical field of view.", min=10.0, max=170.0, unit="deg")
+    path: list[CameraWaypoint] = _list_field(list, "A moving camera: waypoints in time order (before the first and "
+                                             "after the last it waits there); empty = fixed at position / look_at.")
 
 
 @dataclass
@@ -250,6 +262,15 @@ def _validate(s: Scene) -> None:
     _vec("camera.position", s.camera.position, 3)
     if s.camera.look_at is not None:
         _vec("camera.look_at", s.camera.look_at, 3)
+    last_t = -1.0
+    for i, w in enumerate(s.camera.path):
+        _vec(f"camera.path[{i}].position", w.position, 3)
+        if w.look_at is not None:
+            _vec(f"camera.path[{i}].look_at", w.look_at, 3)
+        if w.t <= last_t:
+            raise SceneError(f"camera.path[{i}].t: {w.t} s is not after the previous waypoint's {last_t} s; "
+                             "waypoints go in time order")
+        last_t = w.t
     _vec("room.size", s.room.size, 3)
     for k in ("floor_color", "wall_color", "ceiling_color"):
         _vec(f"room.{k}", getattr(s.room, k), 3)

@@ -6,7 +6,8 @@ Of the envelope's candidate voxels the head sees those that
    occlusion_backface_core of the gaze line, where a back face is the far side of the fixated object itself;
 2. lie on the first surface of the map the head sees along their direction (`first_surface`);
 3. have a head-to-voxel segment that crosses only space the camera saw free (`visible_from`). The subject's own
-   body counts as free; behind it, a static camera's remembered background decides (occlusion_background).
+   body counts as free; behind it, the camera's remembered background decides (occlusion_background). A moving
+   camera carries that background along: each grid's remembered depth is re-projected into the new view.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 from numpy.typing import NDArray
 
+from ...geometry import invert_T
 from ..envelope import gaze_offsets
 from ..normals import facing, grid_normals
 from ..sampling import DepthSample
@@ -24,18 +26,20 @@ from .sightlines import first_surface, visible_from
 
 if TYPE_CHECKING:
     from ...config import CameraConfig, ThermalConfig
+    from ...types import Intrinsics
+    from ..sampling import SampleGrid
 
 
 class VisibilityOcclusion(OcclusionStrategy):
-    """Keeps, per sampling grid, the background a static camera measured behind the subject."""
+    """Keeps, per sampling grid, the background the camera measured behind the subject (re-projected as it moves)."""
 
     def __init__(self, cfg: "ThermalConfig", camera: "CameraConfig") -> None:
         self.cfg, self.camera = cfg, camera
         self.reset()
 
     def reset(self) -> None:
-        self._background: dict = {}  # per sampling grid: (G,) depth last measured off the subject (0: not yet)
-        self._bg_pose: Optional[NDArray] = None  # T_world_camera the background was measured from
+        self._background: dict = {}  # per sampling grid: ((G,) depth last measured off the subject (0: not yet),
+        #                              the T_world_camera (4, 4) it was measured from)
         self._measured: Optional[NDArray] = None  # this frame's (G,) strided depth, 0 = no return
         self._frame_background: Optional[NDArray] = None  # this frame's background (None: occlusion_background off)
 
@@ -46,20 +50,20 @@ class VisibilityOcclusion(OcclusionStrategy):
         self._frame_background = self._update_background(sample, measured) if self.cfg.occlusion_background else None
 
     def _update_background(self, sample: DepthSample, measured: NDArray) -> NDArray:
-        """What the static camera has seen off the subject: body pixels keep the depth measured there before he
-        stepped in front; every other pixel takes this frame's depth (0 where no return). Forgotten on a move."""
+        """What the camera has seen off the subject: body pixels keep the depth measured there before he stepped in
+        front; every other pixel takes this frame's depth (0 where no return). When the camera has moved since, the
+        remembered depth is first re-projected into this view (`reproject_depth`)."""
         T_wc = sample.T_world_camera
-        if self._bg_pose is None or not np.array_equal(self._bg_pose, T_wc):
-            self._background.clear()
-            self._bg_pose = T_wc.copy()
-        prev = self._background.get(sample.grid.key)
+        prev, T_prev = self._background.get(sample.grid.key, (None, None))
         if prev is None or len(prev) != len(measured):
             prev = np.zeros(len(measured), dtype=np.float32)
+        elif not np.array_equal(T_prev, T_wc):
+            prev = reproject_depth(prev, sample.grid, sample.intr, invert_T(T_wc) @ T_prev)
         new = measured.copy()
         if sample.body is not None and sample.body.any():
             bi = sample.valid_idx[sample.body]
             new[bi] = prev[bi]
-        self._background[sample.grid.key] = new
+        self._background[sample.grid.key] = (new, T_wc.copy())
         return new
 
     def visible(self, sample: DepthSample, sight: Sight) -> NDArray[np.bool_]:
@@ -126,6 +130,32 @@ class VisibilityOcclusion(OcclusionStrategy):
         return vis
 
 
+def reproject_depth(depth: NDArray, grid: "SampleGrid", intr: "Intrinsics", T_new_old: NDArray) -> NDArray[np.float32]:
+    """(G,) a strided depth image (0 = none) seen from a camera moved by T_new_old (4, 4: old camera frame -> new):
+    each pixel's point re-projected onto the same grid of the new view, the nearest point winning a pixel; pixels
+    no point lands on read 0 (not seen)."""
+    on = np.flatnonzero(depth > 0)
+    out = np.zeros(len(depth), dtype=np.float32)
+    if not len(on):
+        return out
+    z = depth[on].astype(np.float64)
+    p = np.stack([grid.ray_x[on] * z, grid.ray_y[on] * z, z], axis=1) @ T_new_old[:3, :3].T + T_new_old[:3, 3]
+    zn = p[:, 2]
+    front = zn > 1e-3
+    p, zn = p[front], zn[front]
+    col = np.rint((p[:, 0] / zn * intr.fx + intr.cx - grid.offset[0]) / grid.stride).astype(np.intp)
+    row = np.rint((p[:, 1] / zn * intr.fy + intr.cy - grid.offset[1]) / grid.stride).astype(np.intp)
+    rows, cols = grid.shape
+    ok = (col >= 0) & (col < cols) & (row >= 0) & (row < rows)
+    cell, zn = row[ok] * cols + col[ok], zn[ok].astype(np.float32)
+    order = np.lexsort((zn, cell))  # by cell, nearest first: the first of each cell is its surface
+    cell, zn = cell[order], zn[order]
+    first = np.ones(len(cell), dtype=bool)
+    first[1:] = cell[1:] != cell[:-1]
+    out[cell[first]] = zn[first]
+    return out
+
+
 def occlusion_depth(measured: NDArray, sel: NDArray, body: Optional[NDArray], shape: tuple[int, int],
                     no_return: float, *, background: Optional[NDArray] = None,
                     tolerance: float = 0.03) -> tuple[NDArray, Optional[NDArray]]:
@@ -136,7 +166,7 @@ def occlusion_depth(measured: NDArray, sel: NDArray, body: Optional[NDArray], sh
     (depth_max: nothing within range; 0: unknown). The subject's own body (`body` over the valid pixels
     `sel`), dilated over its edge pixels, counts as free: he does not block his own view. Returns (depth image,
     the body's depth on those pixels (+inf elsewhere; None without a body): behind it the camera has not looked).
-    background: (rows * cols,) depth a static camera measured earlier at each pixel, before the subject covered
+    background: (rows * cols,) depth the camera measured earlier at each pixel, before the subject covered
     it (0: never seen). On body pixels whose background lies behind the body, the image reads that background
     instead of free, and `behind` is +inf there: the camera has looked behind him after all.
     """
