@@ -7,7 +7,8 @@ from hpt4m.errors import SceneError
 from hpt4m.sim import scene_names
 from hpt4m.sources import open_source
 
-SCENES = ["yaw-sweep", "turn-360", "two-balls", "bench", "search-room", "clustered"]
+SCENES = ["yaw-sweep", "turn-360", "two-balls", "bench", "search-room", "clustered", "clustered-moving",
+          "search-room-moving"]
 
 
 def test_all_scenes_shipped():
@@ -47,6 +48,9 @@ def test_scene_file_path_and_seek_determinism(tmp_path):
         ("trajectory: {kind: look_targets, targets: [nope]}\n", ["trajectory.targets[0]", "nope"]),
         ("objects: [{name: a, cls: teapot}]\n", ["objects[0].cls", "teapot"]),
         ("camera: {position: [1, 2]}\n", ["camera.position", "3 numbers"]),
+        ("camera: {path: [{t: 2, position: [0, 0, 1]}, {t: 1, position: [1, 0, 1]}]}\n",
+         ["camera.path[1].t", "not after the previous waypoint"]),
+        ("camera: {path: [{t: 0, position: [0, 0]}]}\n", ["camera.path[0].position", "3 numbers"]),
     ],
 )
 def test_bad_scene_names_file_and_key(tmp_path, text, words):

@@ -153,6 +153,17 @@ def reproject_depth(depth: NDArray, grid: "SampleGrid", intr: "Intrinsics", T_ne
     first = np.ones(len(cell), dtype=bool)
     first[1:] = cell[1:] != cell[:-1]
     out[cell[first]] = zn[first]
+    # a moved view samples the surfaces at other spacings: close the one-cell cracks the forward splat leaves
+    # with the nearest of their 3 x 3 neighbours (nothing is invented beyond a cell of what was seen)
+    import cv2
+
+    img = out.reshape(rows, cols)
+    holes = img == 0
+    if holes.any():
+        far = np.float32(1e9)  # not inf: OpenCV's erode border turns inf into FLT_MAX
+        near = cv2.erode(np.where(holes, far, img), np.ones((3, 3), np.uint8))
+        fill = holes & (near < far)
+        img[fill] = near[fill]
     return out
 
 
