@@ -3,7 +3,8 @@
 URIs:
   openni2:            first OpenNI2 device;  openni2:URI  a given device (e.g. openni2:Dummy)
   PATH.oni            OpenNI2 recording (read by HPT4M's own ONI reader; see sources/oni_file.py)
-  PATH.bag / DIR      ROS1 bag / ROS2 bag folder (sqlite3 or MCAP)   [options: color_topic, depth_topic]
+  PATH.bag / DIR      ROS1 bag / ROS2 bag folder (sqlite3 or MCAP)   [options: color_topic, depth_topic,
+                      world_frame, camera_frame: the camera pose from /tf, see sources/tf.py]
   DIR                 TUM RGB-D folder (rgb.txt, depth.txt), an HPT4M recording (meta.yaml), or
                       an image folder (color/ + depth/)
   synthetic:NAME      a shipped simulator scene (configs/scenes/NAME.yaml); PATH.yaml a scene file
