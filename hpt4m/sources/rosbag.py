@@ -248,9 +248,10 @@ class RosbagSource(IndexedFrameSource):
             d["world_frame"] = self.world_frame or "-"
             d["camera_frame"] = self.camera_frame or "-"
             if self.camera_frame is not None:
-                axes = "optical (OpenCV axes)" if is_optical(self.camera_frame) else "body (x fwd, y left, z up: turned to optical)"
+                axes = "an optical frame (OpenCV axes)" if is_optical(self.camera_frame) else \
+                    "a body frame (x fwd, y left, z up: turned to optical axes)"
                 moving = "static" if self.tf.is_static(self.camera_frame, self.world_frame) else "moving"
-                d["camera_pose"] = f"from tf, {moving}; {self.camera_frame} is a {axes} frame"
+                d["camera_pose"] = f"from tf, {moving}; {self.camera_frame} is {axes}"
         return d
 
     def close(self) -> None:
