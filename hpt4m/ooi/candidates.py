@@ -111,25 +111,7 @@ def find_candidates_and_support(
     cnt = np.bincount(inv, minlength=nv).astype(np.float64)
     vox = np.stack([np.bincount(inv, weights=pw[:, k], minlength=nv) for k in range(3)], 1) / cnt[:, None]
 
-    # depth noise grows with range squared, so a far wall is a thick slab: a found plane also takes the
-    # voxels within its range-dependent noise band, or the slab's fringes would cluster into fake objects
-    rng2 = np.sum((vox - T[:3, 3]) ** 2, axis=1)
-    tol = np.maximum(p.plane_distance, p.plane_noise_at_1m * rng2)
-    alive = np.ones(nv, dtype=bool)
-    o3d.utility.random.seed(seed)
-    for _ in range(p.max_planes):
-        idx = np.flatnonzero(alive)
-        if len(idx) < max(p.plane_min_points, 3):
-            break
-        pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(vox[idx]))
-        model, inliers = pcd.segment_plane(distance_threshold=p.plane_distance, ransac_n=3, num_iterations=200)
-        if len(inliers) < p.plane_min_points:
-            break
-        n = np.asarray(model[:3], dtype=np.float64)
-        dist = np.abs(vox[idx] @ n + model[3]) / max(np.linalg.norm(n), 1e-12)
-        alive[idx[dist < tol[idx]]] = False
-        alive[idx[np.asarray(inliers, dtype=np.intp)]] = False
-
+    alive = _off_planes(vox, T[:3, 3], p, seed)
     on_plane = ~alive[inv]
     for dv in range(s):
         for du in range(s):
@@ -151,33 +133,7 @@ def find_candidates_and_support(
         up = np.asarray(up_world, dtype=np.float64)
         up = up / max(np.linalg.norm(up), 1e-12)
 
-    out: list[Candidate] = []
-    n_lab = int(labels.max()) + 1 if len(labels) else 0
-    for c in range(n_lab):
-        members = idx[labels == c]
-        pts = vox[members]
-        lo, hi = pts.min(0), pts.max(0)
-        ext = hi - lo
-        if len(members) < p.cluster_min_points or not (p.min_size <= ext.max() <= p.max_size):
-            continue
-        cen = pts.mean(0)
-        if head is not None and _is_subject(pts, head, up, p.body_radius):
-            continue
-        pm = pix_label == c
-        pu, pv = u[pm], v[pm]
-        if len(pu) == 0:
-            continue
-        u0, v0 = max(int(pu.min()) - p.padding, 0), max(int(pv.min()) - p.padding, 0)
-        u1, v1 = min(int(pu.max()) + s + p.padding, intr.width), min(int(pv.max()) + s + p.padding, intr.height)
-        if u1 - u0 < MIN_CROP_PX or v1 - v0 < MIN_CROP_PX:
-            continue
-        mask = np.zeros((v1 - v0, u1 - u0), dtype=bool)
-        for dv in range(s):
-            for du in range(s):
-                vv, uu = pv - v0 + dv, pu - u0 + du
-                ok = (vv < mask.shape[0]) & (uu < mask.shape[1])
-                mask[vv[ok], uu[ok]] = True
-        out.append(Candidate(cen, ext, (u0, v0, u1, v1), mask, len(members), points_world=pts))
+    out = _clusters_to_candidates(labels, idx, vox, pix_label, u, v, s, intr, head, up, p)
     out.sort(key=lambda c: -c.n_points)
     return out, support
 
@@ -213,6 +169,66 @@ def reproject_candidates(candidates: list[Candidate], T_world_camera: NDArray, i
         mask[iv[ok], iu[ok]] = 1
         mask = cv2.dilate(mask, np.ones((2 * r + 1, 2 * r + 1), np.uint8)).astype(bool)
         out.append(replace(c, box=(u0, v0, u1, v1), mask=mask))
+    return out
+
+
+def _off_planes(vox: NDArray, camera_position: NDArray, p: CandidateParams, seed: int) -> NDArray[np.bool_]:
+    """(V,) bool: the voxels left after removing up to p.max_planes RANSAC planes (floor, walls, table tops)."""
+    import open3d as o3d
+
+    # depth noise grows with range squared, so a far wall is a thick slab: a found plane also takes the
+    # voxels within its range-dependent noise band, or the slab's fringes would cluster into fake objects
+    rng2 = np.sum((vox - camera_position) ** 2, axis=1)
+    tol = np.maximum(p.plane_distance, p.plane_noise_at_1m * rng2)
+    alive = np.ones(len(vox), dtype=bool)
+    o3d.utility.random.seed(seed)
+    for _ in range(p.max_planes):
+        idx = np.flatnonzero(alive)
+        if len(idx) < max(p.plane_min_points, 3):
+            break
+        pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(vox[idx]))
+        model, inliers = pcd.segment_plane(distance_threshold=p.plane_distance, ransac_n=3, num_iterations=200)
+        if len(inliers) < p.plane_min_points:
+            break
+        n = np.asarray(model[:3], dtype=np.float64)
+        dist = np.abs(vox[idx] @ n + model[3]) / max(np.linalg.norm(n), 1e-12)
+        alive[idx[dist < tol[idx]]] = False
+        alive[idx[np.asarray(inliers, dtype=np.intp)]] = False
+    return alive
+
+
+def _clusters_to_candidates(labels: NDArray, idx: NDArray, vox: NDArray, pix_label: NDArray, u: NDArray, v: NDArray,
+                            s: int, intr, head: Optional[NDArray], up: Optional[NDArray],
+                            p: CandidateParams) -> list[Candidate]:
+    """One Candidate per DBSCAN cluster of object size that is not the subject: world centre and extent, its pixel
+    box (padded) and box-local mask, each sampled pixel drawn as its stride x stride cell."""
+    out: list[Candidate] = []
+    n_lab = int(labels.max()) + 1 if len(labels) else 0
+    for c in range(n_lab):
+        members = idx[labels == c]
+        pts = vox[members]
+        lo, hi = pts.min(0), pts.max(0)
+        ext = hi - lo
+        if len(members) < p.cluster_min_points or not (p.min_size <= ext.max() <= p.max_size):
+            continue
+        cen = pts.mean(0)
+        if head is not None and _is_subject(pts, head, up, p.body_radius):
+            continue
+        pm = pix_label == c
+        pu, pv = u[pm], v[pm]
+        if len(pu) == 0:
+            continue
+        u0, v0 = max(int(pu.min()) - p.padding, 0), max(int(pv.min()) - p.padding, 0)
+        u1, v1 = min(int(pu.max()) + s + p.padding, intr.width), min(int(pv.max()) + s + p.padding, intr.height)
+        if u1 - u0 < MIN_CROP_PX or v1 - v0 < MIN_CROP_PX:
+            continue
+        mask = np.zeros((v1 - v0, u1 - u0), dtype=bool)
+        for dv in range(s):
+            for du in range(s):
+                vv, uu = pv - v0 + dv, pu - u0 + du
+                ok = (vv < mask.shape[0]) & (uu < mask.shape[1])
+                mask[vv[ok], uu[ok]] = True
+        out.append(Candidate(cen, ext, (u0, v0, u1, v1), mask, len(members), points_world=pts))
     return out
 
 
