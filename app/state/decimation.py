@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass
 from typing import Optional
@@ -52,19 +53,28 @@ class CloudSampler:
         self._shape: Optional[tuple] = None
         self._last_geometry = -np.inf
         self.geometry_sends = 0
+        # invalidate() comes from the engine thread (a seek, a new source) while the UI thread samples: without
+        # the lock, _idx could turn None between sample()'s check and its use (the scene update's TypeError)
+        self._lock = threading.Lock()
 
     def set_step(self, step: int) -> None:
-        if int(step) != self.step:
-            self.step = max(1, int(step))
-            self._idx = None
+        with self._lock:
+            if int(step) != self.step:
+                self.step = max(1, int(step))
+                self._idx = None
 
     def invalidate(self) -> None:
-        """Force the next sample to resend geometry (a seek, a new source, a new client)."""
-        self._idx = None
+        """Force the next sample to resend geometry (a seek, a new source, a new client). Any thread."""
+        with self._lock:
+            self._idx = None
 
     def sample(self, depth: NDArray[np.float32], intrinsics: Intrinsics, now: Optional[float] = None) -> CloudSample:
         """depth: (H, W) metres, 0 = no return. now: seconds (monotonic), for the geometry rate limit."""
         now = time.monotonic() if now is None else now
+        with self._lock:
+            return self._sample(depth, intrinsics, now)
+
+    def _sample(self, depth: NDArray[np.float32], intrinsics: Intrinsics, now: float) -> CloudSample:
         h, w = depth.shape
         if self._idx is not None and self._shape == (h, w):
             d = depth.reshape(-1)[self._idx]

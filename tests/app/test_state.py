@@ -47,6 +47,30 @@ def test_cloud_sampler_sends_geometry_once_for_a_static_camera():
     assert len(cs.sample(moved, intr, now=3.0).flat_idx) == 10 * 8
 
 
+def test_cloud_sampler_invalidate_from_another_thread_never_breaks_a_sample():
+    # the scene update's TypeError: the engine thread's invalidate() (a seek, a new source) landed between
+    # sample()'s check of the pixel indices and its use of them, and the UI thread got flat_idx None
+    import threading
+
+    intr = Intrinsics.from_fov(40, 30, 60)
+    depth = np.full((30, 40), 2.0, np.float32)
+    cs = CloudSampler(step=1, geometry_hz=1e-6)  # geometry kept: the path that reads the indices twice
+    stop = threading.Event()
+
+    def invalidate():
+        while not stop.is_set():
+            cs.invalidate()
+
+    t = threading.Thread(target=invalidate)
+    t.start()
+    try:
+        sizes = {len(cs.sample(depth, intr, now=float(i)).flat_idx) for i in range(3000)}
+    finally:
+        stop.set()
+        t.join()
+    assert sizes == {40 * 30}
+
+
 def test_unproject_known_point():
     intr = Intrinsics(100, 100, 50.0, 50.0, 50.0, 50.0)
     depth = np.zeros((100, 100), np.float32)
