@@ -46,10 +46,11 @@ class InstanceView:
     center_world: NDArray[np.float64]  # (3,) map world frame, metres
     size: NDArray[np.float64]  # (3,) extent, metres
     box_px: Optional[tuple[int, int, int, int]] = None  # (u0, v0, u1, v1) in the colour frame, if in view
+    number: int = 0  # 1..n among its class (Instance.number); 0 = none, the id is shown
 
     @property
     def label(self) -> str:
-        return f"{self.cls} #{self.id} · {self.state}"  # the colour says the state too; the score is in the panel
+        return f"{self.cls} #{self.number or self.id} · {self.state}"  # the colour says the state too; the score is in the panel
 
 
 @dataclass
@@ -143,7 +144,7 @@ def _roi_view(roi: "ROI", frame: Any, T_camera_world: NDArray) -> RoiView:
 def _add_ooi(v: View, ooi: "OOIResult", T_camera_world: NDArray) -> None:
     for inst in ooi.instances:
         v.instances.append(InstanceView(
-            id=inst.id, cls=inst.cls, state=inst.state, score=float(np.clip(inst.score, 0.0, 1.0)),
+            id=inst.id, number=inst.number, cls=inst.cls, state=inst.state, score=float(np.clip(inst.score, 0.0, 1.0)),
             center_world=np.asarray(inst.position_world, np.float64), size=np.full(3, INSTANCE_BOX),
             box_px=project_box(T_camera_world, v.frame.intrinsics, inst.position_world, INSTANCE_BOX)))
     v.n_discovered = ooi.n_discovered

@@ -20,6 +20,12 @@ class InstanceInfo:
     cls: str
     position: list[float]  # world frame, metres, rounded to mm
     discovered: str  # "2/3": discovered instances of the type / all of them, when the event was raised
+    number: int = 0  # what the operator sees: 1..n among the instances of its class (Instance.number); 0 = none
+
+    @property
+    def label(self) -> str:
+        """"#2": its number for the operator (the map-wide id where it has none)."""
+        return f"#{self.number or self.id}"
 
     def to_dict(self) -> dict[str, Any]:
         return {"id": self.id, "cls": self.cls, "position": self.position, "discovered": self.discovered}

@@ -67,7 +67,7 @@ class TypeEvidence:
 class Instance:
     """One object of the agent's view, with its discovery state."""
 
-    id: int
+    id: int  # unique in the map, in order of first sighting, over every class (the data's key)
     position_world: NDArray[np.float64]  # (3,) metres, running mean of its candidates' centroids
     votes: dict[str, float] = field(default_factory=dict)  # summed candidate class scores
     n_seen: int = 0  # candidate passes that found it
@@ -77,6 +77,13 @@ class Instance:
     is_current: bool = False
     run: float = 0.0  # s, length of the current run
     last_current: Optional[float] = None  # s
+    number: int = 0  # what the operator sees: 1..n among the map's instances of its class, by first sighting
+
+    @property
+    def label(self) -> str:
+        """"#2": its number for the operator (the ids are shared by every class, so a four-bottle scene shows
+        bottles #9, #10, #12 beside the cups and boxes the candidate passes also found)."""
+        return f"#{self.number or self.id}"
 
     @property
     def cls(self) -> str:
@@ -177,6 +184,14 @@ class OOIMap:
             inst.n_seen += 1
             for cc, ss in cand.scores.items():
                 inst.votes[cc] = inst.votes.get(cc, 0.0) + float(ss)
+        self._renumber()
+
+    def _renumber(self) -> None:
+        """Number the instances 1..n per class in order of first sighting; a number changes only when an older
+        instance's votes move it to another class."""
+        seen: dict[str, int] = {}
+        for inst in self.instances_all:
+            seen[inst.cls] = inst.number = seen.get(inst.cls, 0) + 1
 
     def _match(self, pos: NDArray, cls: str) -> Optional[Instance]:
         """The instance a candidate of class `cls` at `pos` belongs to: the nearest within instance_overlap (the same
@@ -231,7 +246,7 @@ class OOIMap:
 
     def _inst_info(self, inst: Instance) -> InstanceInfo:
         return InstanceInfo(inst.id, inst.cls, [round(float(a), 3) for a in inst.position_world],
-                            f"{self.n_discovered}/{len(self.instances)}")
+                            f"{self.n_discovered}/{len(self.instances)}", number=inst.number)
 
     # ------------------------------------------------------------ subject
     def update_subject(self, present: bool, t: float, frame_index: int = -1) -> None:

@@ -235,7 +235,7 @@ def test_view_of_search_room_puts_the_ooi_on_the_bottle():
     u0, v0, u1, v1 = inst.box_px
     assert u0 <= u <= u1 and v0 <= w <= v1
     assert 0.0 <= inst.score <= 1.0 and 0.0 < v.ooi_evidence <= 1.0 and v.ooi_type == "green_bottle"
-    assert inst.label.startswith("green_bottle #0 · ")
+    assert inst.label.startswith("green_bottle #1 · ")  # the first bottle, whatever else was found
     engine.ooi.close()
 
 

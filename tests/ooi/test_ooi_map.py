@@ -157,3 +157,25 @@ def test_events_write_the_jsonl_lines_they_always_had():
         '"position": [1.0, 2.5, 0.75], "discovered": "2/3"}',
         '{"event": "subject_lost", "t": 20.0, "frame": 600, "alert": true, "lost_s": 3.0, "cls": "green_bottle", '
         '"undiscovered": [{"id": 2, "cls": "green_bottle", "position": [1.0, 2.5, 0.75], "discovered": "2/3"}]}']
+
+
+def test_instances_are_numbered_one_to_n_per_class_and_a_new_map_starts_again():
+    """The operator sees bottle #1, #2, #3 (not #9, #10, #12 beside the cups the candidate passes also found)."""
+    m = OOIMap(MapParams())
+    m.add_candidates([cand([0, 0, 0], "red_ball"), cand([1, 0, 0]), cand([2, 0, 0], "red_ball"), cand([3, 0, 0])], 0.0)
+    m.add_candidates([cand([4, 0, 0]), cand([1.01, 0, 0])], 3.0)  # a new bottle, and the second one again
+    numbers = {(i.cls, float(i.position_world[0]).__round__()): (i.id, i.number) for i in m.instances_all}
+    assert [numbers[("green_bottle", x)][1] for x in (1, 3, 4)] == [1, 2, 3]
+    assert [numbers[("red_ball", x)][1] for x in (0, 2)] == [1, 2]
+    assert [numbers[("green_bottle", x)][0] for x in (1, 3, 4)] == [1, 3, 4]  # the data's ids stay map-wide
+    m.ooi_type = "green_bottle"
+    for k in range(40):  # 1.3 s on bottle #2
+        m.update_attention(np.array([[3.0, 0, 0]]), k / FPS, 1 / FPS)
+    m.update_attention(None, 1.4, 0.0)
+    for k in range(4):
+        m.update_subject(False, 2.0 + k * 1.5)
+    alert = next(e for e in m.events if isinstance(e, Alert))
+    assert [u.label for u in alert.undiscovered] == ["#1", "#3"]  # bottle #2 was discovered
+    fresh = OOIMap(MapParams())
+    fresh.add_candidates([cand([9, 0, 0])], 0.0)
+    assert fresh.instances_all[0].label == "#1"
