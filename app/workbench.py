@@ -13,7 +13,7 @@ import threading
 import time
 import traceback
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
@@ -31,6 +31,7 @@ from hpt4m.errors import HPT4MError
 from hpt4m.export.images import write_png
 from hpt4m.export.ply import write_ply
 from hpt4m.sources import FrameSource, open_source
+from hpt4m.sources.depth_range import sensor_depth_max
 
 NO_LOGIN_WARNING = (
     "WARNING: the workbench is shared on the network at {url} and has no login: anyone who can reach this "
@@ -72,12 +73,18 @@ class Workbench:
     """One workbench: `start()`, then `url`; `stop()` finishes any recording and frees the port."""
 
     def __init__(self, config: Any, source: Union[str, FrameSource, None] = None, *,
-                 host: Optional[str] = None, port: Optional[int] = None, verbose: bool = False) -> None:
+                 host: Optional[str] = None, port: Optional[int] = None, verbose: bool = False,
+                 loop: bool = True) -> None:
         self.live = LiveParams(config)
         cfg = self.live.config()
         self.host = host if host is not None else cfg.server.host
         self.port = port if port is not None else cfg.server.port
         self.verbose = verbose
+        self.loop = loop  # False: pause at the source's end and set `finished` (eval --live plays it once)
+        self.finished = threading.Event()
+        # called on the engine thread with (frame, result) for every frame the engine steps, before the UI sees
+        # it (eval --live collects its truth here); keep them short, they pace the engine like the rest
+        self.frame_observers: list[Callable[[Any, Any], None]] = []
         self._source_arg = source if source is not None else cfg.server.source
         self.source: Optional[FrameSource] = None
         self.source_uri = ""
@@ -175,9 +182,15 @@ class Workbench:
         self.source_uri = src.uri if isinstance(source, FrameSource) else str(source)
         if self.engine is not None:
             self.engine.close()  # the old engine's OOI threads
+        depth_max = sensor_depth_max(src)
+        if depth_max is not None and depth_max > self.live.get("camera.depth_max"):
+            # the engine keeps what the camera returns, as the evaluations do (hpt4m.sources.depth_range)
+            self.live.set("camera.depth_max", depth_max)
+            self.events.add(0.0, "info", f"depth range {depth_max:g} m, the sensor's")
         self.engine = _make_engine(self.live.config())
         self.playback = Playback(frame_count=None if src.is_live else src.frame_count, fps=src.fps or 30.0,
-                                 seekable=src.seekable, loop=True)
+                                 seekable=src.seekable, loop=self.loop)
+        self.finished.clear()
         self.yaw.clear()
         if old is not None and old is not src:
             old.close()
@@ -375,9 +388,13 @@ class Workbench:
                 if self.engine is not None:
                     self.engine.reset()
                 self.events.add(0.0, "info", "looped to the start")
+            else:
+                self.finished.set()
             return
         pb.consumed()
         result = self.engine.step(frame) if self.engine is not None else None
+        for observe in self.frame_observers:
+            observe(frame, result)
         if result is not None and result.ooi is not None:  # every frame's events, not just the frames shown
             for e in result.ooi.events:
                 self.events.add(*event_line(e))

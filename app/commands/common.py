@@ -74,6 +74,13 @@ def add_ooi_eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--width", type=int, help="synthetic sources: render at this width (height keeps 4:3)")
 
 
+def add_live_argument(p: argparse.ArgumentParser) -> None:
+    """--live: judge the pipeline as `serve` runs it (app.live: the workbench's threads, pacing and real time)."""
+    p.add_argument("--live", action="store_true",
+                   help="run the OOI stage as serve does (the workbench's engine and UI threads, async slice search, "
+                        "real-time pacing; every frame, in real time or slower) instead of synchronously")
+
+
 def apply_ooi_eval_arguments(args: argparse.Namespace, cfg: Config) -> dict:
     """Apply add_ooi_eval_arguments' --pose and --model to `cfg`; returns the source options, with --width
     (and its 4:3 height) for a synthetic source."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .common import add_ooi_eval_arguments, apply_ooi_eval_arguments, config_from_args, is_synthetic
+from .common import add_live_argument, add_ooi_eval_arguments, apply_ooi_eval_arguments, config_from_args, is_synthetic
 
 HELP = "search mission vs ground truth: OOI type, discovery precision / recall, hidden object flagged"
 
@@ -24,15 +24,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="synthetic sources: override the scene's sensor depth range (metres); camera.depth_max "
                         "follows the sensor range either way")
     p.add_argument("--dwell", type=float, default=1.0, help="truth dwell time that counts as a discovery (s, default 1)")
+    add_live_argument(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    from app.live import live_search
     from hpt4m.config import save_config
     from hpt4m.evaluation.search import run_search, search_metrics
     from hpt4m.export.events_jsonl import write_events_jsonl
     from hpt4m.export.instances_csv import write_instances_csv
     from hpt4m.export.summary_json import write_json
     from hpt4m.sources import open_source
+    from hpt4m.sources.depth_range import fit_depth_range
 
     cfg = config_from_args(args)
     if args.classifier:
@@ -43,17 +46,15 @@ def run(args: argparse.Namespace) -> int:
     if args.max_range:
         cfg.camera.depth_max = float(args.max_range)
     source = open_source(args.source, **opts)
-    rng = getattr(getattr(getattr(source, "scene", None), "sensor", None), "range", None)
-    if not args.max_range and rng is not None and rng.enabled:
-        # the engine keeps what the camera returns: a scene whose sensor reaches past camera.depth_max (the far
-        # bottles of search-room, 4.5-5.2 m away) would otherwise lose its far objects' heat
-        cfg.camera.depth_max = float(rng.max_range)
+    if not args.max_range:
+        fit_depth_range(cfg, source)  # the engine keeps what the camera returns (as serve does)
     try:
-        run_ = run_search(source, cfg, frames=args.frames, step=args.step)
+        run_ = live_search(source, cfg, frames=args.frames, step=args.step) if args.live else run_search(source, cfg, frames=args.frames,
+                                                                                          step=args.step)
     finally:
         source.close()
     metrics = {"source": args.source, "pose": cfg.thermal.pose, "classifier": cfg.ooi.classifier,
-               "frames": run_.frames, "seconds": round(run_.seconds, 1),
+               "frames": run_.frames, "seconds": round(run_.seconds, 1), **run_.summary,
                **search_metrics(run_.stage, run_.records, run_.objects, dwell=args.dwell, radius=cfg.ooi.instance_radius),
                "events": [e.to_dict() for e in run_.stage.map.events]}
     out = Path(args.json)
@@ -65,5 +66,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.source}: type {metrics['ooi_type']} ({'right' if metrics['type_right'] else 'WRONG'}, truth "
           f"{metrics['true_type']}), precision {metrics['precision']}, recall {metrics['recall']}, discovered "
           f"{metrics['discovered_ratio']}, hidden flagged {metrics['hidden_flagged']}, {run_.frames} frames in "
-          f"{metrics['seconds']} s -> {out}")
+          f"{metrics['seconds']} s{' live' if args.live else ''} -> {out}")
     return 0
+

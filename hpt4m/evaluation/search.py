@@ -138,6 +138,13 @@ class SearchRun:
     objects: list[TruthObject] = field(default_factory=list)
     frames: int = 0
     seconds: float = 0.0
+    search_frames: list[int] = field(default_factory=list)  # frames whose slice search reached the map, in order
+    live: dict = field(default_factory=dict)  # a live run's own figures (app.live.LiveRun.summary); {} synchronous
+
+    @property
+    def summary(self) -> dict:
+        """How the run went, for the JSON: mode, searches, and a live run's rate and drops."""
+        return {"mode": "sync", "searches": len(self.search_frames), **self.live}
 
 
 def frames_of(source, step: int = 1):
@@ -153,6 +160,17 @@ def frames_of(source, step: int = 1):
             return
         yield f
         i += step
+
+
+def collect_truth(run: SearchRun, frame: Frame, res) -> None:
+    """Add one stepped frame's truth record, truth objects and finished slice search to `run`."""
+    rec = truth_record(frame)
+    if rec is not None:
+        run.records.append(rec)
+        run.objects = truth_objects(frame, res.T_world_camera)
+    search = getattr(res.ooi, "search", None)
+    if search is not None and (not run.search_frames or run.search_frames[-1] != search.frame_index):
+        run.search_frames.append(int(search.frame_index))
 
 
 def run_search(source, config: Config, *, frames: Optional[int] = None, step: int = 1, progress=None) -> SearchRun:
@@ -172,10 +190,7 @@ def run_search(source, config: Config, *, frames: Optional[int] = None, step: in
             if frames is not None and run.frames >= frames:
                 break
             res = engine.step(frame)
-            rec = truth_record(frame)
-            if rec is not None:
-                run.records.append(rec)
-                run.objects = truth_objects(frame, res.T_world_camera)
+            collect_truth(run, frame, res)
             run.frames += 1
             if progress is not None:
                 progress(run.frames, res)

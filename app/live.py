@@ -1,0 +1,100 @@
+"""Play a source once through the live workbench, exactly as `hpt4m serve` runs it, and collect what the engine
+made of every frame: `eval search --live` and `eval clustered --live` judge the live pipeline with this.
+
+The workbench itself runs (viser server on 127.0.0.1, port 0, engine thread, UI thread, the async OOI stage,
+the playback pacing at the source's rate); only looping is off, so the run ends at the source's end.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Optional
+
+from hpt4m.errors import HPT4MError
+
+
+@dataclass
+class LiveRun:
+    """What a live run leaves: the OOI stage (its map holds the outcome), the frames, the engine's rate."""
+
+    stage: Any
+    frames: int = 0
+    seconds: float = 0.0  # wall time of the playing
+    source_seconds: float = 0.0  # source time played
+    searches_dropped: int = 0  # requests the searcher replaced before they started
+
+    @property
+    def engine_fps(self) -> float:
+        return self.frames / self.seconds if self.seconds > 0 else 0.0
+
+    def summary(self) -> dict:
+        """The run's own figures, for the evaluations' JSON."""
+        return {"mode": "live", "wall_seconds": round(self.seconds, 1), "source_seconds": round(self.source_seconds, 2),
+                "engine_fps": round(self.engine_fps, 2), "searches_dropped": self.searches_dropped}
+
+
+def run_live(source: Any, config: Any, *, frames: Optional[int] = None,
+             observe: Optional[Callable[[Any, Any], None]] = None, timeout: Optional[float] = None) -> LiveRun:
+    """Play `source` (a URI or an open FrameSource) once through a Workbench; observe(frame, result) sees every
+    frame on the engine thread. Stops after `frames` frames when given; raises HPT4MError after `timeout` s."""
+    from app.workbench import Workbench
+
+    wb = Workbench(config, source, host="127.0.0.1", port=0, loop=False)
+    run = LiveRun(stage=None)
+    first_t: list[float] = []
+    enough = frames is not None and frames <= 0
+
+    def record(frame, result) -> None:
+        nonlocal enough
+        if enough:
+            return
+        run.frames += 1
+        first_t.append(float(frame.timestamp)) if not first_t else None
+        run.source_seconds = float(frame.timestamp) - first_t[0]
+        if observe is not None:
+            observe(frame, result)
+        if frames is not None and run.frames >= frames:
+            enough = True
+            wb.playback.pause()  # the engine thread asks the playback before its next frame: none follows
+
+    wb.frame_observers.append(record)
+    t0 = time.perf_counter()
+    wb.start()
+    try:
+        end = None if timeout is None else t0 + timeout
+        while not (wb.finished.is_set() or enough):
+            if wb.error is not None:
+                raise HPT4MError(f"the live engine failed: {wb.error.strip().splitlines()[-1]}")
+            if end is not None and time.perf_counter() > end:
+                raise HPT4MError(f"the live run did not finish in {timeout:g} s ({run.frames} frames played)")
+            time.sleep(0.05)
+        run.seconds = time.perf_counter() - t0
+        stage = wb.engine.ooi if wb.engine is not None else None
+        if stage is None:
+            raise HPT4MError("the live engine has no OOI stage (ooi.stage is off)")
+        wb.playback.pause()
+        time.sleep(0.1)  # the engine thread finishes the frame it is on
+        stage.finish()  # the last search and candidate pass, as the evaluation's synchronous run has them
+        run.stage = stage
+        run.searches_dropped = stage.searcher.dropped
+    finally:
+        wb.stop()
+    return run
+
+
+def live_search(source: Any, config: Any, *, frames: Optional[int] = None, step: int = 1,
+                timeout: Optional[float] = None) -> Any:
+    """hpt4m.evaluation.search.run_search's SearchRun, from a live run: the truth of every frame the workbench
+    played, and its OOI stage. `step` other than 1 is refused: the live pipeline plays every frame."""
+    import copy
+
+    from hpt4m.evaluation.search import SearchRun, collect_truth
+
+    if step != 1:
+        raise HPT4MError("--live plays every frame as serve does; leave out --step")
+    out = SearchRun(stage=None)
+    live = run_live(source, copy.deepcopy(config), frames=frames, timeout=timeout,
+                    observe=lambda frame, res: collect_truth(out, frame, res))
+    out.stage, out.frames, out.seconds, out.live = live.stage, live.frames, live.seconds, live.summary()
+    return out
