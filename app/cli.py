@@ -15,6 +15,7 @@ VERBS = {
     "process": "process",
     "eval": "evaluate",
     "bench": "bench",
+    "bench-serve": "bench_serve",
     "train-ooi": "train_ooi",
     "config": "config",
 }

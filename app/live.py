@@ -35,9 +35,12 @@ class LiveRun:
 
 
 def run_live(source: Any, config: Any, *, frames: Optional[int] = None,
-             observe: Optional[Callable[[Any, Any], None]] = None, timeout: Optional[float] = None) -> LiveRun:
+             observe: Optional[Callable[[Any, Any], None]] = None, timeout: Optional[float] = None,
+             search_log: Optional[list] = None, opened: Optional[Callable[[Any], None]] = None) -> LiveRun:
     """Play `source` (a URI or an open FrameSource) once through a Workbench; observe(frame, result) sees every
-    frame on the engine thread. Stops after `frames` frames when given; raises HPT4MError after `timeout` s."""
+    frame on the engine thread; search_log (a list) collects every slice search the stage applies; opened(workbench)
+    is called when its engine is built, before the first frame. Stops after
+    `frames` frames when given; raises HPT4MError after `timeout` s."""
     from app.workbench import Workbench
 
     wb = Workbench(config, source, host="127.0.0.1", port=0, loop=False)
@@ -59,6 +62,10 @@ def run_live(source: Any, config: Any, *, frames: Optional[int] = None,
             wb.playback.pause()  # the engine thread asks the playback before its next frame: none follows
 
     wb.frame_observers.append(record)
+    if search_log is not None:  # on the new engine's stage, before its first frame
+        wb.open_observers.append(lambda w: setattr(w.engine.ooi, "search_log", search_log) if w.engine.ooi else None)
+    if opened is not None:
+        wb.open_observers.append(opened)
     t0 = time.perf_counter()
     wb.start()
     try:
@@ -94,7 +101,39 @@ def live_search(source: Any, config: Any, *, frames: Optional[int] = None, step:
     if step != 1:
         raise HPT4MError("--live plays every frame as serve does; leave out --step")
     out = SearchRun(stage=None)
-    live = run_live(source, copy.deepcopy(config), frames=frames, timeout=timeout,
-                    observe=lambda frame, res: collect_truth(out, frame, res))
+
+    def observe(frame, res) -> None:
+        collect_truth(out, frame, res)
+
+    live = run_live(source, copy.deepcopy(config), frames=frames, timeout=timeout, observe=observe,
+                    search_log=out.searches)
     out.stage, out.frames, out.seconds, out.live = live.stage, live.frames, live.seconds, live.summary()
     return out
+
+
+def live_clustered(source: Any, config: Any, *, frames: Optional[int] = None, min_dwell: float = 2.0,
+                   settle: float = 1.5, timeout: Optional[float] = None) -> tuple[list, LiveRun]:
+    """hpt4m.evaluation.clustered's episodes from a live run (live_episodes: the stage's own searches and current
+    instance), and the run."""
+    import copy
+
+    from hpt4m.evaluation.clustered import LiveFrame, live_episodes
+
+    frames_seen: list[LiveFrame] = []
+    cls_of: dict[str, str] = {}
+    searches: list = []
+    stages: list = []
+
+    def observe(frame, res) -> None:
+        tr = frame.truth
+        if tr is None:
+            return
+        for o in tr.objects:
+            cls_of[o.name] = o.cls
+        stage = stages[-1] if stages else None  # every class's instances, as run_clustered reads them
+        cur = next((i.cls for i in stage.map.instances_all if i.is_current), None) if stage is not None else None
+        frames_seen.append(LiveFrame(float(frame.timestamp), tr.looking_at, cur))
+
+    run = run_live(source, copy.deepcopy(config), frames=frames, timeout=timeout, observe=observe, search_log=searches,
+                   opened=lambda wb: stages.append(wb.engine.ooi))
+    return live_episodes(frames_seen, cls_of, searches, min_dwell=min_dwell, settle=settle), run

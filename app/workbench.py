@@ -85,6 +85,7 @@ class Workbench:
         # called on the engine thread with (frame, result) for every frame the engine steps, before the UI sees
         # it (eval --live collects its truth here); keep them short, they pace the engine like the rest
         self.frame_observers: list[Callable[[Any, Any], None]] = []
+        self.open_observers: list[Callable[["Workbench"], None]] = []  # called after a source and its engine open
         self._source_arg = source if source is not None else cfg.server.source
         self.source: Optional[FrameSource] = None
         self.source_uri = ""
@@ -191,6 +192,8 @@ class Workbench:
         self.playback = Playback(frame_count=None if src.is_live else src.frame_count, fps=src.fps or 30.0,
                                  seekable=src.seekable, loop=self.loop)
         self.finished.clear()
+        for opened in self.open_observers:
+            opened(self)
         self.yaw.clear()
         if old is not None and old is not src:
             old.close()

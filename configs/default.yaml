@@ -99,6 +99,7 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   slice_select: tightest  # Slice search: which level wins. tightest: the tightest level whose best class scores at least confident_score (the hottest core is what the subject attends; looser levels only when it is not recognised), else the best score; best: the highest score at any level (a confident neighbour in a loose slice outscores the attended object). [tightest | best]
   search_mode: async  # Slice search off the frame loop (async: a worker takes the latest ROI) or in it (sync: for tests and evaluations). [async | sync]
   search_every: 3  # Frames between slice-search requests. (frames) [1..1000]
+  search_max_lag: 0.25  # Async slice search: when the running search's frame is this much source time older than the frame now, the frame loop waits for it rather than dropping requests (a slow machine then plays slower, and no confident run breaks; keep it under dwell_gap). (s) [0.0..10.0]
   search_masked: false  # Slice search: grey out the ROI box pixels outside the hot cluster before classifying (off: whole boxes, which scored better on synthetic:clustered).
   snap_to_objects: true  # Slice search: crop the object candidates a level's hot pixels touch (their own outlines, planes removed) instead of the hot region's box, which at a tight level may hold only a part of the object.
   crop_context: 0.0  # Slice search: grow each ROI box by this fraction of its longer side before cropping (a tight slice picks the object but may hold only a part of it). [0.0..2.0]
@@ -107,6 +108,7 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   dwell_gap: 0.5  # A dwell or current run survives gaps up to this long. (s) [0.0..10.0]
   type_min_dwells: 1  # Confident dwells a class needs before it can be the subject's OOI type. [1..100]
   candidate_every: 90  # Frames between object-candidate passes over the agent's own view (the camera is static, candidates are stable). (frames) [1..100000]
+  candidate_max_lag: 2.0  # Async candidate pass: when the running pass's frame is this much source time older than the frame now, the frame loop waits for it (instances that arrive late miss the attention before they arrive). (s) [0.0..60.0]
   candidate_stride: 2  # Pixel stride of the candidate point cloud. (px) [1..16]
   candidate_voxel: 0.02  # Voxel averaging of the candidate cloud. (m) [0.005..0.2]
   plane_distance: 0.015  # RANSAC plane inlier distance (floor, walls, table tops are removed). (m) [0.001..0.2]

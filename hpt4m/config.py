@@ -361,6 +361,10 @@ class OOIConfig:
     search_mode: str = param("async", "Slice search off the frame loop (async: a worker takes the latest ROI) or in it "
                              "(sync: for tests and evaluations).", choices=("async", "sync"))
     search_every: int = param(3, "Frames between slice-search requests.", min=1, max=1000, unit="frames")
+    search_max_lag: float = param(0.25, "Async slice search: when the running search's frame is this much source time "
+                                  "older than the frame now, the frame loop waits for it rather than dropping requests (a "
+                                  "slow machine then plays slower, and no confident run breaks; keep it under dwell_gap).",
+                                  min=0.0, max=10.0, unit="s")
     search_masked: bool = param(False, "Slice search: grey out the ROI box pixels outside the hot cluster before "
                                 "classifying (off: whole boxes, which scored better on synthetic:clustered).")
     snap_to_objects: bool = param(True, "Slice search: crop the object candidates a level's hot pixels touch (their "
@@ -375,6 +379,9 @@ class OOIConfig:
     type_min_dwells: int = param(1, "Confident dwells a class needs before it can be the subject's OOI type.", min=1, max=100)
     candidate_every: int = param(90, "Frames between object-candidate passes over the agent's own view (the camera "
                                  "is static, candidates are stable).", min=1, max=100000, unit="frames")
+    candidate_max_lag: float = param(2.0, "Async candidate pass: when the running pass's frame is this much source time "
+                                     "older than the frame now, the frame loop waits for it (instances that arrive late "
+                                     "miss the attention before they arrive).", min=0.0, max=60.0, unit="s")
     candidate_stride: int = param(2, "Pixel stride of the candidate point cloud.", min=1, max=16, unit="px")
     candidate_voxel: float = param(0.02, "Voxel averaging of the candidate cloud.", min=0.005, max=0.2, unit="m")
     plane_distance: float = param(0.015, "RANSAC plane inlier distance (floor, walls, table tops are removed).", min=0.001, max=0.2, unit="m")

@@ -62,12 +62,14 @@ def episodes_from_truth(looking: Sequence[tuple[float, Optional[str]]], *, min_d
     return out
 
 
-def clustered_metrics(episodes: list[Episode], levels: Sequence[float]) -> dict:
-    """Accuracy per method over episodes (and over samples), and the Table-1 style table per target class."""
+def clustered_metrics(episodes: list[Episode], levels: Sequence[float], methods: Sequence[str] = METHODS) -> dict:
+    """Accuracy per method over episodes (and over samples), and the Table-1 style table per target class.
+    Methods not in `methods` (not run: the live run has no instantaneous ROI) get None."""
     eps = [e for e in episodes if e.samples]
-    acc = {m: (sum(e.chosen(m) == e.target_cls for e in eps) / len(eps) if eps else None) for m in METHODS}
+    acc = {m: (sum(e.chosen(m) == e.target_cls for e in eps) / len(eps) if eps and m in methods else None) for m in METHODS}
     samples = [s for e in eps for s in e.samples]
-    acc_s = {m: (sum(s.chosen[m] == s.target_cls for s in samples) / len(samples) if samples else None) for m in METHODS}
+    acc_s = {m: (sum(s.chosen[m] == s.target_cls for s in samples) / len(samples) if samples and m in methods else None)
+             for m in METHODS}
     tables: dict[str, dict[str, dict[str, float]]] = {}
     for cls in sorted({s.target_cls for s in samples}):
         rows: dict[str, dict[str, float]] = {}
@@ -115,6 +117,40 @@ def format_table(rows: dict[str, dict[str, float]], levels: Sequence[float], tar
     for c, vals in rows.items():
         lines.append(f"{c:<28}" + "".join(f"{(vals.get(f'{x:g}') or 0.0):>9.4f}" for x in lv))
     return "\n".join(lines)
+
+
+LIVE_METHODS = ("slice_search", "slice_100")  # what the live stage's own searches give (no instantaneous ROI)
+
+
+@dataclass
+class LiveFrame:
+    """One frame of a live run, as the clustered evaluation needs it."""
+
+    t: float
+    looking_at: Optional[str]
+    current: Optional[str]  # the class of the instance the OOI stage marks current (None: none)
+
+
+def live_episodes(frames: Sequence[LiveFrame], cls_of: dict[str, str], searches: Sequence, *, min_dwell: float = 2.0,
+                  settle: float = 1.5) -> list[Episode]:
+    """Episodes of a live run: the dwells of the truth (`min_dwell` long), each with the stage's current instance per
+    frame and, as samples, the slice searches the stage itself ran on frames from `settle` on (its 100% level is
+    the slice_100 choice). The searches are the stage's: as many as the live pipeline managed, at its frames."""
+    episodes = []
+    for name, start, end in episodes_from_truth([(f.t, f.looking_at) for f in frames], min_dwell=min_dwell):
+        if name not in cls_of:
+            continue
+        e = Episode(name, cls_of[name], start, end)
+        e.current = [f.current for f in frames if start + settle <= f.t <= end]
+        for res in searches:
+            if start + settle <= res.timestamp <= end:
+                s100 = next((lv for lv in res.levels if lv.level == 100.0), None)
+                e.samples.append(Sample(res.frame_index, e.target_cls,
+                                        {"slice_search": res.best_class, "slice_100": s100.best[0] if s100 else None,
+                                         "instant_roi": None},
+                                        {lv.level: lv.scores for lv in res.levels if lv.scores}, res.best_level))
+        episodes.append(e)
+    return episodes
 
 
 def run_clustered(source, config: Config, *, classifier=None, frames: Optional[int] = None, min_dwell: float = 2.0,
@@ -198,5 +234,5 @@ def run_clustered(source, config: Config, *, classifier=None, frames: Optional[i
     return episodes, time.perf_counter() - t0
 
 
-__all__ = ["run_clustered", "clustered_metrics", "current_instance_metrics", "format_table", "episodes_from_truth", "Episode", "Sample",
+__all__ = ["run_clustered", "live_episodes", "LiveFrame", "LIVE_METHODS", "clustered_metrics", "current_instance_metrics", "format_table", "episodes_from_truth", "Episode", "Sample",
            "METHODS", "best_class"]

@@ -138,13 +138,14 @@ class SearchRun:
     objects: list[TruthObject] = field(default_factory=list)
     frames: int = 0
     seconds: float = 0.0
-    search_frames: list[int] = field(default_factory=list)  # frames whose slice search reached the map, in order
+    searches: list = field(default_factory=list)  # every slice search the stage applied (SliceSearchResult), in order
     live: dict = field(default_factory=dict)  # a live run's own figures (app.live.LiveRun.summary); {} synchronous
 
     @property
     def summary(self) -> dict:
         """How the run went, for the JSON: mode, searches, and a live run's rate and drops."""
-        return {"mode": "sync", "searches": len(self.search_frames), **self.live}
+        return {"mode": "sync", "searches": len(self.searches),
+                "search_frames": [s.frame_index for s in self.searches], **self.live}
 
 
 def frames_of(source, step: int = 1):
@@ -163,14 +164,11 @@ def frames_of(source, step: int = 1):
 
 
 def collect_truth(run: SearchRun, frame: Frame, res) -> None:
-    """Add one stepped frame's truth record, truth objects and finished slice search to `run`."""
+    """Add one stepped frame's truth record and truth objects to `run`."""
     rec = truth_record(frame)
     if rec is not None:
         run.records.append(rec)
         run.objects = truth_objects(frame, res.T_world_camera)
-    search = getattr(res.ooi, "search", None)
-    if search is not None and (not run.search_frames or run.search_frames[-1] != search.frame_index):
-        run.search_frames.append(int(search.frame_index))
 
 
 def run_search(source, config: Config, *, frames: Optional[int] = None, step: int = 1, progress=None) -> SearchRun:
@@ -184,6 +182,7 @@ def run_search(source, config: Config, *, frames: Optional[int] = None, step: in
     stage = OOIStage(engine.config, thermal=engine.thermal, mode="sync")
     engine.ooi = stage
     run = SearchRun(stage)
+    stage.search_log = run.searches
     t0 = time.perf_counter()
     try:
         for frame in frames_of(source, step):

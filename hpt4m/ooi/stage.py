@@ -104,6 +104,27 @@ class OOIStage:
         self._objects: list[Candidate] = []  # the latest candidate pass: slice-search crops snap to these
         self._cand_lock = threading.Lock()
         self.errors: list[str] = []
+        self.search_log: Optional[list[SliceSearchResult]] = None  # evaluations set a list: every applied search
+        self._search_t = self._cand_t = 0.0  # source time of the latest search request / candidate pass
+        self.lag_waits = {"search": 0, "candidates": 0}  # times the frame loop waited for async work (search_max_lag...)
+
+    def _search_slot(self, t: float) -> bool:
+        """May a search be submitted at source time t? Async: when the worker is free; when it is busy with a request
+        less than search_max_lag old, not yet (the next frame asks again: no request is replaced unseen); when it is
+        busy with an older one, after waiting for it. So the time between searches that reach the map depends on the
+        source's time, not on how loaded the machine is, and a dwell's confident run never breaks for want of CPU."""
+        if self.mode == "sync" or not self.searcher.busy:
+            return True
+        if t - self._search_t < self.config.ooi.search_max_lag:
+            return False
+        self.searcher.wait(timeout=60.0)
+        self.lag_waits["search"] += 1
+        return True
+
+    def _apply_search(self, res: SliceSearchResult) -> None:
+        self.map.add_search(res)
+        if self.search_log is not None:
+            self.search_log.append(res)
 
     # ------------------------------------------------------------ pieces
     def _candidates(self, frame: Frame, T_wc: NDArray, T_ch: Optional[NDArray], up: NDArray) -> None:
@@ -148,21 +169,25 @@ class OOIStage:
         rois = list(result.rois)
         if self._last_search is not None and idx < self._last_search:
             self._last_search = None
-        if pose is not None and rois and (self._last_search is None or idx - self._last_search >= cfg.search_every):
+        if pose is not None and rois and (self._last_search is None or idx - self._last_search >= cfg.search_every) \
+                and self._search_slot(t):
             view = self.thermal.slice_view() if self.thermal is not None else None
             self.searcher.submit(view if view is not None else _FixedROIs(rois), frame.color, idx, t,
                                  objects=self._objects if cfg.snap_to_objects else None)
-            self._last_search = idx
+            self._last_search, self._search_t = idx, t
         for res in self.searcher.poll():
-            self.map.add_search(res)
+            self._apply_search(res)
 
         # candidates from the agent's own view, at a low rate, and only with a head pose: without one the
         # subject's body and helmet cannot be told from the objects
         if self._last_cand is not None and idx < self._last_cand:
             self._last_cand = None  # the source looped or seeked back
+        if self._cand_thread is not None and self._cand_thread.is_alive() and t - self._cand_t > cfg.candidate_max_lag:
+            self._cand_thread.join()  # the pass is too far behind the frames: wait rather than lose attention
+            self.lag_waits["candidates"] += 1
         if pose is not None and (self._cand_thread is None or not self._cand_thread.is_alive()):
             if self._last_cand is None or idx - self._last_cand >= cfg.candidate_every:
-                self._last_cand = idx
+                self._last_cand, self._cand_t = idx, t
                 T_ch = None if pose is None else np.asarray(pose.T_camera_head)
                 args = (frame, T_wc, T_ch, self._up_world(T_wc))
                 if self.mode == "sync":
@@ -212,6 +237,7 @@ class OOIStage:
         self.frontier_map.reset()
         self._frontiers = None
         self._last_search = self._last_cand = self._last_frontier = self._last_t = None
+        self._search_t = self._cand_t = 0.0
         with self._cand_lock:
             self._cand_ready = None
         self._cand_frame = -1
@@ -221,7 +247,7 @@ class OOIStage:
         """Wait for the running search and candidate pass (evaluations call this before reading the map)."""
         self.searcher.wait(timeout)
         for res in self.searcher.poll():
-            self.map.add_search(res)
+            self._apply_search(res)
         if self._cand_thread is not None:
             self._cand_thread.join(timeout)
 

@@ -11,12 +11,7 @@ import pytest
 
 from hpt4m.config import SCENES_DIR, load_config
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-]
+from app.browser import CHROMIUM, CHROMIUM_ARGS  # noqa: F401 (the browser tests import them from here)
 
 
 def demo_scene() -> str:

@@ -17,6 +17,7 @@ VERB_ARGS = {
     "process": ["synthetic:two-balls", "--out", "{tmp}/proc", "--frames", "1"],
     "eval": ["tracking", "synthetic:two-balls", "--json", "{tmp}/e.json", "--frames", "1"],
     "bench": ["synthetic:two-balls", "--frames", "1"],
+    "bench-serve": ["synthetic:two-balls", "--seconds", "1"],
     "train-ooi": ["--out", "{tmp}/m.onnx"],
     "config": [],
 }

@@ -94,6 +94,46 @@ def test_async_update_returns_at_once_and_applies_later():
         s.close()
 
 
+def test_async_search_that_falls_behind_is_waited_for_not_dropped():
+    """A machine too slow for the searches: requests are neither replaced unseen nor spaced by the wall clock. While
+    the running search is younger than search_max_lag of source time the stage submits nothing new; once it is
+    older, the frame loop waits for it. The searches that reach the map are then at most search_max_lag (plus one
+    frame) of source time apart, however slow the classifier."""
+    import threading
+
+    cfg = Config()
+    cfg.ooi.classifier = "classic"
+    cfg.ooi.search_every = 1
+    cfg.ooi.search_max_lag = 0.25
+    gated = GatedClassifier(make_classifier(cfg.ooi))
+    s = OOIStage(cfg, classifier=gated, mode="async")
+    s.search_log = []
+    box = [roi((26, 22, 54, 50))]
+    try:
+        for i in range(8):  # 0 .. 0.233 s: the first search hangs in the classifier, younger than the lag
+            f = frame(i)
+            s.update(f, result(f, pose=True, rois=box))
+        assert gated.started.wait(10.0) and gated.calls == 1 and s.lag_waits["search"] == 0
+        waiting, wait = threading.Event(), s.searcher.wait
+
+        def observed_wait(timeout: float = 10.0) -> bool:  # tells the opener the frame loop is waiting
+            waiting.set()
+            return wait(timeout)
+
+        s.searcher.wait = observed_wait
+        opener = threading.Thread(target=lambda: (waiting.wait(30.0), gated.gate.set()))
+        opener.start()  # the update below blocks until the classifier answers
+        f = frame(8)  # 0.267 s: the running search is now too old; this frame waits for it, then submits its own
+        s.update(f, result(f, pose=True, rois=box))
+        opener.join()
+        s.finish()
+        assert s.lag_waits["search"] == 1 and s.searcher.dropped == 0
+        assert [r.frame_index for r in s.search_log] == [0, 8]
+        assert all(r.best_class == "red_ball" for r in s.search_log)
+    finally:
+        s.close()
+
+
 def test_engine_builds_the_stage_by_default():
     cfg = Config()
     cfg.thermal.pose = "truth"

@@ -1,0 +1,159 @@
+"""How fast the workbench's engine runs while it serves clients, and how many frames of the source it drops.
+
+`bench_serving(config, source, clients=N, kind="headless"|"browser", seconds=S)` starts the workbench (exactly as
+`hpt4m serve`: port 0 on 127.0.0.1, looping), attaches N clients, and measures over S seconds:
+- the engine's rate (frames stepped / wall second) and the UI's browser updates per second;
+- drops at the playback speed: a finite source is never skipped, so the frames the engine fell behind the
+  source's clock (fps x speed x elapsed - frames stepped) are its drops; a live camera would lose exactly those;
+- per client: websocket messages and bytes received (headless), or that the page is up (browser).
+A headless client is viser's own protocol read off a websocket and decoded, nothing drawn: what a client that
+only receives costs the server. A browser client is headless Chromium with software WebGL on this machine, so
+it also takes CPU from the engine.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+from hpt4m.errors import HPT4MError
+
+
+@dataclass
+class ClientStats:
+    messages: int = 0
+    bytes: int = 0
+    cloud_updates: int = 0  # updates of the cloud's colours or points
+    error: str = ""
+
+
+class HeadlessClient(threading.Thread):
+    """A websocket client that speaks viser's protocol and only receives: it decodes every message and draws nothing."""
+
+    def __init__(self, url: str, cloud_node: str) -> None:
+        super().__init__(name="hpt4m-bench-client", daemon=True)
+        self.url, self.cloud_node = url.replace("http://", "ws://"), cloud_node
+        self.stats = ClientStats()
+        self.counting = threading.Event()  # set: count what arrives (the replay on connecting is not counted)
+        self._stop = threading.Event()
+
+    def run(self) -> None:
+        import msgspec
+        import viser
+        import zstandard
+        from websockets.sync.client import connect
+
+        dctx = zstandard.ZstdDecompressor()
+        try:
+            with connect(self.url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=30) as ws:
+                while not self._stop.is_set():
+                    try:
+                        raw = ws.recv(timeout=0.5)
+                    except TimeoutError:
+                        continue
+                    n_inner = int.from_bytes(raw[0:8], "little")
+                    n_comp = int.from_bytes(raw[8:16], "little")
+                    body = msgspec.msgpack.decode(dctx.decompress(raw[16:16 + n_comp], max_output_size=n_inner))
+                    if not self.counting.is_set():
+                        continue
+                    self.stats.bytes += len(raw)
+                    for m in body["messages"]:
+                        self.stats.messages += 1
+                        if m.get("type") == "SceneNodeUpdateMessage" and m.get("name") == self.cloud_node:
+                            self.stats.cloud_updates += 1
+        except Exception as e:  # reported with the figures, not raised in a thread nobody joins
+            self.stats.error = f"{type(e).__name__}: {e}"
+
+    def stop(self) -> None:
+        self._stop.set()
+        self.join(timeout=5.0)
+
+
+@dataclass
+class ServingFigures:
+    clients: int
+    kind: str
+    seconds: float
+    frames: int  # frames the engine stepped in the window
+    due: int  # frames the source's clock brought in the window (fps x speed x seconds)
+    updates: int  # browser updates the UI thread sent
+    source_fps: float
+    per_client: list[dict] = field(default_factory=list)
+
+    @property
+    def engine_fps(self) -> float:
+        return self.frames / self.seconds if self.seconds > 0 else 0.0
+
+    @property
+    def dropped(self) -> int:
+        return max(0, self.due - self.frames)
+
+    def to_dict(self) -> dict:
+        return {"clients": self.clients, "kind": self.kind, "seconds": round(self.seconds, 2), "frames": self.frames,
+                "due": self.due, "dropped": self.dropped, "dropped_share": round(self.dropped / max(self.due, 1), 4),
+                "engine_fps": round(self.engine_fps, 2), "source_fps": self.source_fps,
+                "updates_per_s": round(self.updates / max(self.seconds, 1e-6), 2), "per_client": self.per_client}
+
+    def line(self) -> str:
+        return (f"{self.clients} {self.kind} client(s): engine {self.engine_fps:.1f} fps of a {self.source_fps:g} fps "
+                f"source, {self.dropped}/{self.due} frames dropped ({100 * self.dropped / max(self.due, 1):.0f}%), "
+                f"{self.updates / max(self.seconds, 1e-6):.1f} browser updates/s")
+
+
+def _attach(wb: Any, clients: int, kind: str, stack: list) -> list:
+    """Start `clients` clients of `kind`; returns the headless ones (the browsers are only kept open)."""
+    if kind == "headless":
+        out = [HeadlessClient(wb.url, wb.scene.cloud.name) for _ in range(clients)]
+        for c in out:
+            c.start()
+        return out
+    from playwright.sync_api import sync_playwright
+
+    from app.browser import CHROMIUM, CHROMIUM_ARGS
+
+    pw = sync_playwright().start()
+    stack.append(pw.stop)
+    browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+    stack.append(browser.close)
+    for _ in range(clients):
+        page = browser.new_page(viewport={"width": 960, "height": 640})
+        page.goto(wb.url)
+        page.wait_for_selector("text=Heat rate", timeout=120_000)
+    return []
+
+
+def bench_serving(config: Any, source: Any, *, clients: int = 1, kind: str = "headless", seconds: float = 10.0,
+                  warmup: float = 3.0) -> ServingFigures:
+    """Serve `source` (URI or FrameSource) with `clients` clients of `kind` and measure for `seconds`."""
+    from app.workbench import Workbench
+
+    if kind not in ("headless", "browser"):
+        raise HPT4MError(f"client kind must be headless or browser, got {kind!r}")
+    wb = Workbench(config, source, host="127.0.0.1", port=0).start()
+    stack: list = []
+    headless: list = []
+    try:
+        headless = _attach(wb, clients, kind, stack)
+        time.sleep(warmup)  # connected, the replay sent, the engine at its pace
+        for c in headless:
+            c.counting.set()
+        f0, u0, t0 = wb.frames_processed, wb.updates_sent, time.monotonic()
+        time.sleep(seconds)
+        f1, u1, t1 = wb.frames_processed, wb.updates_sent, time.monotonic()
+        pb = wb.playback
+        fps = float(pb.fps)
+        fig = ServingFigures(clients, kind, t1 - t0, f1 - f0, int(round(fps * pb.speed * (t1 - t0))), u1 - u0, fps)
+        for c in headless:
+            c.counting.clear()
+            s = c.stats
+            fig.per_client.append({"messages": s.messages, "mb": round(s.bytes / 1e6, 2),
+                                   "cloud_updates_per_s": round(s.cloud_updates / fig.seconds, 2), "error": s.error})
+        return fig
+    finally:
+        for c in headless:
+            c.stop()
+        for close in reversed(stack):
+            close()
+        wb.stop()
