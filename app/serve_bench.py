@@ -37,7 +37,7 @@ class HeadlessClient(threading.Thread):
         self.url, self.cloud_node = url.replace("http://", "ws://"), cloud_node
         self.stats = ClientStats()
         self.counting = threading.Event()  # set: count what arrives (the replay on connecting is not counted)
-        self._stop = threading.Event()
+        self._quit = threading.Event()
 
     def run(self) -> None:
         import msgspec
@@ -48,7 +48,7 @@ class HeadlessClient(threading.Thread):
         dctx = zstandard.ZstdDecompressor()
         try:
             with connect(self.url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=30) as ws:
-                while not self._stop.is_set():
+                while not self._quit.is_set():
                     try:
                         raw = ws.recv(timeout=0.5)
                     except TimeoutError:
@@ -67,7 +67,7 @@ class HeadlessClient(threading.Thread):
             self.stats.error = f"{type(e).__name__}: {e}"
 
     def stop(self) -> None:
-        self._stop.set()
+        self._quit.set()
         self.join(timeout=5.0)
 
 

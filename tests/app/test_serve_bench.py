@@ -1,0 +1,21 @@
+"""bench-serve's parts: the headless client receives what a browser would, and the figures add up. (The rates
+themselves are the measurement, `hpt4m bench-serve`; nothing here asserts a speed.)"""
+
+from __future__ import annotations
+
+from app.serve_bench import bench_serving
+from hpt4m.sources import open_source
+
+from .conftest import make_config
+
+
+def test_headless_clients_receive_the_cloud_and_the_figures_add_up(tmp_path):
+    cfg = make_config(tmp_path)
+    fig = bench_serving(cfg, open_source("synthetic:two-balls", width=160, height=120), clients=2, kind="headless",
+                        seconds=2.0, warmup=2.0)
+    d = fig.to_dict()
+    assert d["clients"] == 2 and len(d["per_client"]) == 2
+    for c in d["per_client"]:
+        assert c["error"] == "" and c["messages"] > 0 and c["mb"] >= 0
+    assert fig.frames > 0 and fig.due == round(30.0 * fig.seconds) and d["dropped"] == max(0, fig.due - fig.frames)
+    assert "client(s): engine" in fig.line()
