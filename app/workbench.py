@@ -416,10 +416,13 @@ class Workbench:
         cfg = self.live.config().server
         pacer = Pacer(cfg.max_update_hz)
         slow = Pacer(5.0)  # panels (images, text, plot) need not follow every update
-        last_seq, last_fresh = -1, 0.0
+        yield_to_engine = Pacer(1.0)
+        last_seq, last_fresh, late = -1, 0.0, 0
         while not self._stop.is_set():
             latest = self._latest
             now = time.monotonic()
+            if yield_to_engine.ready(now) and self.playback is not None:
+                late = self._adapt_update_rate(pacer, late)
             fresh = latest is not None and latest[0] != last_seq
             stalled = latest is not None and not fresh and now - last_fresh > 0.3  # paused, or a stalled source
             if not (fresh and pacer.ready(now)) and not (stalled and slow.ready(now)):
@@ -435,6 +438,15 @@ class Workbench:
                 self.error = traceback.format_exc()
                 print(self.error)
                 self._stop.wait(0.5)
+
+    def _adapt_update_rate(self, pacer: Pacer, late_before: int) -> int:
+        """The engine comes first: each second the engine fell behind the source's clock, halve the browser update
+        rate (down to 2 Hz); each second it kept up, raise it back towards server.max_update_hz. Sending the cloud
+        costs the CPU the engine needs on a small machine. Returns the playback's late count now."""
+        late = self.playback.late
+        top = self.live.get("server.max_update_hz")
+        pacer.max_hz = max(2.0, pacer.max_hz / 2.0) if late > late_before else min(top, pacer.max_hz * 1.25)
+        return late
 
     def _refresh_panels(self, latest: tuple) -> None:
         _, frame, result = latest

@@ -24,6 +24,7 @@ class Playback:
         self._steps = 0
         self._seek: Optional[int] = None
         self._next_due = 0.0
+        self.late = 0  # frames read more than a period after they were due (the engine fell behind the source)
         self._lock = threading.Lock()
 
     @property
@@ -32,6 +33,8 @@ class Playback:
 
     def play(self) -> None:
         with self._lock:
+            if not self.playing:
+                self._next_due = 0.0  # the clock restarts at the next frame; the pause made nothing late
             self.playing = True
 
     def pause(self) -> None:
@@ -78,7 +81,11 @@ class Playback:
             if self._steps > 0:
                 self._steps -= 1
             period = 1.0 / (self.fps * self.speed)
-            self._next_due = max(self._next_due + period, now) if now - self._next_due < period else now + period
+            if now - self._next_due < period:
+                self._next_due = max(self._next_due + period, now)
+            else:  # behind by a period or more: the clock restarts from now (a finite source loses no frame)
+                self.late += self._next_due > 0 and self.playing
+                self._next_due = now + period
 
     def at_end(self) -> bool:
         """The source ran out: True = seek to 0 and go on (loop), False = pause."""

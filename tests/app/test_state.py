@@ -255,3 +255,17 @@ def test_view_carries_the_envelope_the_engine_used():
     assert (result.envelope_range, result.envelope_diameter) == (2.5, 0.8)
     v = view_from_result(frame, result, cfg)
     assert (v.envelope_range, v.envelope_diameter) == (2.5, 0.8) and cfg.thermal.max_range == 4.0
+
+
+def test_playback_counts_the_frames_the_engine_read_late():
+    pb = Playback(frame_count=100, fps=10.0, seekable=True)
+    pb.consumed(now=0.0)  # the first frame starts the clock
+    pb.consumed(now=0.1)  # on time
+    pb.consumed(now=0.25)  # 0.05 s after it was due: within a period, the clock catches up
+    assert pb.late == 0 and pb.due(now=0.25) == pytest.approx(0.05)
+    pb.consumed(now=0.9)  # 0.6 s after it was due: the engine fell behind
+    assert pb.late == 1 and pb.due(now=0.9) == pytest.approx(0.1)
+    pb.pause()
+    pb.play()
+    pb.consumed(now=5.0)
+    assert pb.late == 1  # a pause made nothing late
