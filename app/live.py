@@ -23,6 +23,7 @@ class LiveRun:
     seconds: float = 0.0  # wall time of the playing
     source_seconds: float = 0.0  # source time played
     searches_dropped: int = 0  # requests the searcher replaced before they started
+    lag_waits: Optional[dict] = None  # times the engine waited for async work that fell behind (OOIStage.lag_waits)
 
     @property
     def engine_fps(self) -> float:
@@ -31,7 +32,8 @@ class LiveRun:
     def summary(self) -> dict:
         """The run's own figures, for the evaluations' JSON."""
         return {"mode": "live", "wall_seconds": round(self.seconds, 1), "source_seconds": round(self.source_seconds, 2),
-                "engine_fps": round(self.engine_fps, 2), "searches_dropped": self.searches_dropped}
+                "engine_fps": round(self.engine_fps, 2), "searches_dropped": self.searches_dropped,
+                "lag_waits": self.lag_waits}
 
 
 def run_live(source: Any, config: Any, *, frames: Optional[int] = None,
@@ -85,6 +87,7 @@ def run_live(source: Any, config: Any, *, frames: Optional[int] = None,
         stage.finish()  # the last search and candidate pass, as the evaluation's synchronous run has them
         run.stage = stage
         run.searches_dropped = stage.searcher.dropped
+        run.lag_waits = dict(stage.lag_waits)
     finally:
         wb.stop()
     return run

@@ -5,6 +5,11 @@ search runs on a worker thread (ooi.search_mode: async) so a slow classifier nev
 and the candidate pass over the agent's whole view, which costs about a second, runs on its own thread
 every `candidate_every` frames; their results are applied when ready, tagged with their frame. In sync
 mode both run inline, for tests and evaluations.
+
+When the machine is too slow for the async work, the frame loop waits for it rather than dropping it: a search
+more than `search_max_lag` of source time behind, or a candidate pass more than `candidate_max_lag` behind, is
+waited for (lag_waits counts it). What the map sees then depends on the source's time, not on the wall clock: a
+slow machine plays slower (a live camera drops frames instead) but loses no dwell.
 """
 
 from __future__ import annotations

@@ -56,3 +56,14 @@ def test_live_clustered_judges_the_stage_from_its_own_searches(tmp_path):
     for e in episodes:
         assert e.end - e.start >= 1.0
         assert all(e.start + 0.5 <= s.frame_index / 30.0 <= e.end + 1e-6 for s in e.samples)
+
+
+def test_eval_clustered_live_reports_no_instant_roi_column(tmp_path, capsys):
+    out = tmp_path / "c.json"
+    assert main(["eval", "clustered", "synthetic:clustered", "--live", "--frames", "40", "--width", "160",
+                 "--classifier", "classic", "--pose", "truth", "--json", str(out)]) == 0
+    m = json.loads(out.read_text())
+    assert m["mode"] == "live" and m["accuracy"]["instant_roi"] is None and m["searches_dropped"] == 0
+    assert "instant_roi -" in capsys.readouterr().out
+    assert main(["eval", "clustered", "synthetic:clustered", "--live", "--reset-each-dwell", "--json", str(out)]) == 2
+    assert "--reset-each-dwell" in capsys.readouterr().err
