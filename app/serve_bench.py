@@ -37,6 +37,7 @@ class HeadlessClient(threading.Thread):
         self.url, self.cloud_node = url.replace("http://", "ws://"), cloud_node
         self.stats = ClientStats()
         self.counting = threading.Event()  # set: count what arrives (the replay on connecting is not counted)
+        self.receiving = threading.Event()  # set at the first message (viser lists only clients that send)
         self._quit = threading.Event()
 
     def run(self) -> None:
@@ -56,6 +57,7 @@ class HeadlessClient(threading.Thread):
                     n_inner = int.from_bytes(raw[0:8], "little")
                     n_comp = int.from_bytes(raw[8:16], "little")
                     body = msgspec.msgpack.decode(dctx.decompress(raw[16:16 + n_comp], max_output_size=n_inner))
+                    self.receiving.set()
                     if not self.counting.is_set():
                         continue
                     self.stats.bytes += len(raw)
@@ -108,6 +110,9 @@ def _attach(wb: Any, clients: int, kind: str, stack: list) -> list:
         out = [HeadlessClient(wb.url, wb.scene.cloud.name) for _ in range(clients)]
         for c in out:
             c.start()
+        for c in out:
+            if not c.receiving.wait(300.0):
+                raise HPT4MError(f"a headless client received nothing in 300 s ({c.stats.error or 'no error'})")
         return out
     from playwright.sync_api import sync_playwright
 
@@ -117,11 +122,20 @@ def _attach(wb: Any, clients: int, kind: str, stack: list) -> list:
     stack.append(pw.stop)
     browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
     stack.append(browser.close)
-    for _ in range(clients):
+    for k in range(clients):
         page = browser.new_page(viewport={"width": 960, "height": 640})
-        page.goto(wb.url)
-        page.wait_for_selector("text=Heat rate", timeout=120_000)
+        page.goto(wb.url, timeout=300_000)
+        _wait_clients(wb, k + 1)
     return []
+
+
+def _wait_clients(wb: Any, n: int, timeout: float = 300.0) -> None:
+    """Until the server has `n` clients connected (their websockets open: the page loaded and runs)."""
+    end = time.monotonic() + timeout
+    while len(wb.server.get_clients()) < n:
+        if time.monotonic() > end:
+            raise HPT4MError(f"only {len(wb.server.get_clients())} of {n} clients connected after {timeout:g} s")
+        time.sleep(0.2)
 
 
 def bench_serving(config: Any, source: Any, *, clients: int = 1, kind: str = "headless", seconds: float = 10.0,

@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
                             seconds=args.seconds, warmup=args.warmup)
         print(f"{uri}: {fig.line()}", flush=True)
         out.append(fig.to_dict())
-    if args.json_out:
-        Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json_out).write_text(json.dumps({"source": uri, "cases": out}, indent=2) + "\n")
+        if args.json_out:  # after every case: a long run that fails later keeps what it measured
+            Path(args.json_out).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json_out).write_text(json.dumps({"source": uri, "cases": out}, indent=2) + "\n")
     return 0
