@@ -18,6 +18,7 @@ VERBS = {
     "bench-serve": "bench_serve",
     "train-ooi": "train_ooi",
     "config": "config",
+    "classify": "classify",
 }
 
 

@@ -20,6 +20,7 @@ VERB_ARGS = {
     "bench-serve": ["synthetic:two-balls", "--seconds", "1"],
     "train-ooi": ["--out", "{tmp}/m.onnx"],
     "config": [],
+    "classify": ["{tmp}/photo.jpg"],
 }
 
 
