@@ -87,7 +87,7 @@ def test_roi_panel_and_ooi_labels(page, workbench):
     inst = workbench.latest_view().instances[0]
     # labels are drawn in WebGL, not the DOM: the scene's label node is checked, and the panels' text in the page
     label = workbench.scene.inst_labels[0]
-    wait_for(lambda: label.visible and label.text.startswith(f"{inst.cls} #{inst.id} · "), 10, "the OOI label node")
+    wait_for(lambda: label.visible and label.text.startswith(f"{inst.cls} #{inst.number} · "), 10, "the OOI label node")
     box = workbench.scene.inst_boxes[0]
     assert np.allclose(box.position, workbench.latest_view().instances[0].center_world, atol=0.05)
     wait_for(lambda: page.get_by_text(f"object type: {inst.cls}").count() > 0, 20, "the type event in the log")
