@@ -17,6 +17,7 @@ VERBS = {
     "batch": "batch",
     "eval": "evaluate",
     "bench": "bench",
+    "bench-serve": "bench_serve",
     "train-ooi": "train_ooi",
     "config": "config",
     "classify": "classify",

@@ -13,7 +13,7 @@ import threading
 import time
 import traceback
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
@@ -32,6 +32,7 @@ from hpt4m.errors import HPT4MError
 from hpt4m.export.images import write_png
 from hpt4m.export.ply import write_ply
 from hpt4m.sources import FrameSource, open_source
+from hpt4m.sources.depth_range import sensor_depth_max
 
 NO_LOGIN_WARNING = (
     "WARNING: the workbench is shared on the network at {url} and has no login: anyone who can reach this "
@@ -82,12 +83,19 @@ class Workbench:
     """One workbench: `start()`, then `url`; `stop()` finishes any recording and frees the port."""
 
     def __init__(self, config: Any, source: Union[str, FrameSource, None] = None, *,
-                 host: Optional[str] = None, port: Optional[int] = None, verbose: bool = False) -> None:
+                 host: Optional[str] = None, port: Optional[int] = None, verbose: bool = False,
+                 loop: bool = True) -> None:
         self.live = LiveParams(config)
         cfg = self.live.config()
         self.host = host if host is not None else cfg.server.host
         self.port = port if port is not None else cfg.server.port
         self.verbose = verbose
+        self.loop = loop  # False: pause at the source's end and set `finished` (eval --live plays it once)
+        self.finished = threading.Event()
+        # called on the engine thread with (frame, result) for every frame the engine steps, before the UI sees
+        # it (eval --live collects its truth here); keep them short, they pace the engine like the rest
+        self.frame_observers: list[Callable[[Any, Any], None]] = []
+        self.open_observers: list[Callable[["Workbench"], None]] = []  # called after a source and its engine open
         self._source_arg = source if source is not None else cfg.server.source
         self.source: Optional[FrameSource] = None
         self.source_uri = ""
@@ -193,9 +201,17 @@ class Workbench:
         self.source_uri = src.uri if isinstance(source, FrameSource) else str(source)
         if self.engine is not None:
             self.engine.close()  # the old engine's OOI threads
+        depth_max = sensor_depth_max(src)
+        if depth_max is not None and depth_max > self.live.get("camera.depth_max"):
+            # the engine keeps what the camera returns, as the evaluations do (hpt4m.sources.depth_range)
+            self.live.set("camera.depth_max", depth_max)
+            self.events.add(0.0, "info", f"depth range {depth_max:g} m, the sensor's")
         self.engine = _make_engine(self.live.config())
         self.playback = Playback(frame_count=None if src.is_live else src.frame_count, fps=src.fps or 30.0,
-                                 seekable=src.seekable, loop=True)
+                                 seekable=src.seekable, loop=self.loop)
+        self.finished.clear()
+        for opened in self.open_observers:
+            opened(self)
         self.yaw.clear()
         if old is not None and old is not src:
             old.close()
@@ -493,6 +509,8 @@ class Workbench:
                 if self.engine is not None:
                     self.engine.reset()
                 self._new_run("looped to the start", 0.0)
+            else:
+                self.finished.set()
             return
         pb.consumed()
         if self.events.run == 0:
@@ -504,6 +522,8 @@ class Workbench:
         """One engine step; its OOI events go to the log (every frame's, not just the frames shown) and, unless
         replaying, raise notifications: the alert stays until acknowledged, a discovery closes by itself."""
         result = self.engine.step(frame) if self.engine is not None else None
+        for observe in self.frame_observers:
+            observe(frame, result)
         if result is not None and result.ooi is not None:
             for e in result.ooi.events:
                 t, kind, text = event_line(e)
@@ -592,10 +612,13 @@ class Workbench:
         cfg = self.live.config().server
         pacer = Pacer(cfg.max_update_hz)
         slow = Pacer(5.0)  # panels (images, text, plot) need not follow every update
-        last_seq, last_fresh = -1, 0.0
+        yield_to_engine = Pacer(1.0)
+        last_seq, last_fresh, late = -1, 0.0, 0
         while not self._stop.is_set():
             latest = self._latest
             now = time.monotonic()
+            if yield_to_engine.ready(now) and self.playback is not None:
+                late = self._adapt_update_rate(pacer, late)
             fresh = latest is not None and latest[0] != last_seq
             stalled = latest is not None and not fresh and now - last_fresh > 0.3  # paused, or a stalled source
             if not (fresh and pacer.ready(now)) and not (stalled and slow.ready(now)):
@@ -611,6 +634,15 @@ class Workbench:
                 self.error = traceback.format_exc()
                 print(self.error)
                 self._stop.wait(0.5)
+
+    def _adapt_update_rate(self, pacer: Pacer, late_before: int) -> int:
+        """The engine comes first: each second the engine fell behind the source's clock, halve the browser update
+        rate (down to 2 Hz); each second it kept up, raise it back towards server.max_update_hz. Sending the cloud
+        costs the CPU the engine needs on a small machine. Returns the playback's late count now."""
+        late = self.playback.late
+        top = self.live.get("server.max_update_hz")
+        pacer.max_hz = max(2.0, pacer.max_hz / 2.0) if late > late_before else min(top, pacer.max_hz * 1.25)
+        return late
 
     def _refresh_panels(self, latest: tuple) -> None:
         _, frame, result = latest

@@ -138,6 +138,14 @@ class SearchRun:
     objects: list[TruthObject] = field(default_factory=list)
     frames: int = 0
     seconds: float = 0.0
+    searches: list = field(default_factory=list)  # every slice search the stage applied (SliceSearchResult), in order
+    live: dict = field(default_factory=dict)  # a live run's own figures (app.live.LiveRun.summary); {} synchronous
+
+    @property
+    def summary(self) -> dict:
+        """How the run went, for the JSON: mode, searches, and a live run's rate and drops."""
+        return {"mode": "sync", "searches": len(self.searches),
+                "search_frames": [s.frame_index for s in self.searches], **self.live}
 
 
 def frames_of(source, step: int = 1):
@@ -155,6 +163,14 @@ def frames_of(source, step: int = 1):
         i += step
 
 
+def collect_truth(run: SearchRun, frame: Frame, res) -> None:
+    """Add one stepped frame's truth record and truth objects to `run`."""
+    rec = truth_record(frame)
+    if rec is not None:
+        run.records.append(rec)
+        run.objects = truth_objects(frame, res.T_world_camera)
+
+
 def run_search(source, config: Config, *, frames: Optional[int] = None, step: int = 1, progress=None) -> SearchRun:
     """Play `source` (every `step`-th frame) through an Engine with a synchronous OOI stage; collect the truth."""
     from ..engine import Engine
@@ -166,16 +182,14 @@ def run_search(source, config: Config, *, frames: Optional[int] = None, step: in
     stage = OOIStage(engine.config, thermal=engine.thermal, mode="sync")
     engine.ooi = stage
     run = SearchRun(stage)
+    stage.search_log = run.searches
     t0 = time.perf_counter()
     try:
         for frame in frames_of(source, step):
             if frames is not None and run.frames >= frames:
                 break
             res = engine.step(frame)
-            rec = truth_record(frame)
-            if rec is not None:
-                run.records.append(rec)
-                run.objects = truth_objects(frame, res.T_world_camera)
+            collect_truth(run, frame, res)
             run.frames += 1
             if progress is not None:
                 progress(run.frames, res)

@@ -47,6 +47,30 @@ def test_cloud_sampler_sends_geometry_once_for_a_static_camera():
     assert len(cs.sample(moved, intr, now=3.0).flat_idx) == 10 * 8
 
 
+def test_cloud_sampler_invalidate_from_another_thread_never_breaks_a_sample():
+    # the scene update's TypeError: the engine thread's invalidate() (a seek, a new source) landed between
+    # sample()'s check of the pixel indices and its use of them, and the UI thread got flat_idx None
+    import threading
+
+    intr = Intrinsics.from_fov(40, 30, 60)
+    depth = np.full((30, 40), 2.0, np.float32)
+    cs = CloudSampler(step=1, geometry_hz=1e-6)  # geometry kept: the path that reads the indices twice
+    stop = threading.Event()
+
+    def invalidate():
+        while not stop.is_set():
+            cs.invalidate()
+
+    t = threading.Thread(target=invalidate)
+    t.start()
+    try:
+        sizes = {len(cs.sample(depth, intr, now=float(i)).flat_idx) for i in range(3000)}
+    finally:
+        stop.set()
+        t.join()
+    assert sizes == {40 * 30}
+
+
 def test_unproject_known_point():
     intr = Intrinsics(100, 100, 50.0, 50.0, 50.0, 50.0)
     depth = np.zeros((100, 100), np.float32)
@@ -211,7 +235,7 @@ def test_view_of_search_room_puts_the_ooi_on_the_bottle():
     u0, v0, u1, v1 = inst.box_px
     assert u0 <= u <= u1 and v0 <= w <= v1
     assert 0.0 <= inst.score <= 1.0 and 0.0 < v.ooi_evidence <= 1.0 and v.ooi_type == "green_bottle"
-    assert inst.label.startswith("green_bottle #0 · ")
+    assert inst.label.startswith("green_bottle #1 · ")  # the first bottle, whatever else was found
     engine.ooi.close()
 
 
@@ -231,3 +255,17 @@ def test_view_carries_the_envelope_the_engine_used():
     assert (result.envelope_range, result.envelope_diameter) == (2.5, 0.8)
     v = view_from_result(frame, result, cfg)
     assert (v.envelope_range, v.envelope_diameter) == (2.5, 0.8) and cfg.thermal.max_range == 4.0
+
+
+def test_playback_counts_the_frames_the_engine_read_late():
+    pb = Playback(frame_count=100, fps=10.0, seekable=True)
+    pb.consumed(now=0.0)  # the first frame starts the clock
+    pb.consumed(now=0.1)  # on time
+    pb.consumed(now=0.25)  # 0.05 s after it was due: within a period, the clock catches up
+    assert pb.late == 0 and pb.due(now=0.25) == pytest.approx(0.05)
+    pb.consumed(now=0.9)  # 0.6 s after it was due: the engine fell behind
+    assert pb.late == 1 and pb.due(now=0.9) == pytest.approx(0.1)
+    pb.pause()
+    pb.play()
+    pb.consumed(now=5.0)
+    assert pb.late == 1  # a pause made nothing late
