@@ -63,6 +63,7 @@ def run(args) -> int:
     from hpt4m.engine import Engine
     from hpt4m.export import ExportContext, close_exporters, make_exporters
     from hpt4m.sources import open_source
+    from hpt4m.sources.depth_range import fit_depth_range
 
     cfg = config_from_args(args)
     if args.pose:
@@ -70,9 +71,12 @@ def run(args) -> int:
     names, options = export_selection(args)  # bad names fail before anything is written
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    engine = Engine(cfg)
+    engine = None
     try:
         with open_source(args.source, **source_options(args)) as src:
+            if fit_depth_range(cfg, src) is not None:  # the engine keeps what the camera returns, as serve and eval do
+                print(f"process: depth range {cfg.camera.depth_max:g} m, the sensor's", file=sys.stderr)
+            engine = Engine(cfg)
             ctx = ExportContext(out_dir=out, config=cfg, source=args.source, fps=float(src.fps or 0.0), engine=engine)
             exporters = make_exporters(names, ctx, options)
             try:
@@ -85,7 +89,8 @@ def run(args) -> int:
         print(f"processed {n} frames -> {out} ({summary.get('warm_voxels', 0)} warm voxels, "
               f"pose {100 * summary.get('pose_rate', 0.0):.0f}% of frames)")
     finally:
-        engine.close()  # join the OOI threads before exit
+        if engine is not None:
+            engine.close()  # join the OOI threads before exit
     return 0
 
 

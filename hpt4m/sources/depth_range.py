@@ -4,7 +4,7 @@ A simulated scene can declare a sensor that reaches past camera.depth_max (searc
 4.5-5.2 m from the camera, sensor.range.max_range 6 m). The engine drops returns beyond camera.depth_max, so
 with the default 4.5 m the far bottles never took heat: the live workbench, which kept the default, never
 discovered the floor bottle, while `eval search`, which followed the sensor, did. Every verb that plays a
-source goes through `fit_depth_range`, so they all see the same depths.
+source for the mission (serve, process, eval search) goes through `fit_depth_range`, so they see the same depths.
 """
 
 from __future__ import annotations
