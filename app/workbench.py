@@ -27,7 +27,7 @@ from app.state.params import LiveParams
 from app.state.playback import Playback
 from app.state.views import DEFAULT_T_WORLD_CAMERA, View, view_from_result
 from hpt4m.config import SCENES_DIR, save_config
-from hpt4m.errors import HPT4MError
+from hpt4m.errors import HPT4MError, SourceError
 from hpt4m.export.images import write_png
 from hpt4m.export.ply import write_ply
 from hpt4m.sources import FrameSource, open_source
@@ -104,6 +104,11 @@ class Workbench:
         self.server: Any = None
         self.scene: Any = None
         self.error: Optional[str] = None
+        self.disconnected: Optional[str] = None  # why the live source stopped, while it is away
+        self._retry_at = 0.0  # monotonic time of the next reopen attempt
+        self._lost_at = 0.0
+        self._clock: Optional[tuple[float, int]] = None  # (timestamp, index) a reopened device continues from
+        self._shift: Optional[tuple[float, int]] = None  # what its frames get added to do so
 
     # ------------------------------------------------------------ life cycle
 
@@ -128,6 +133,7 @@ class Workbench:
         self.server.gui.configure_theme(show_share_button=False, control_width="medium", dark_mode=False,
                                         titlebar_content=None)
         self.scene = SceneView(self.server)
+        self.server.on_client_connect(self._greet)
         self._set_initial_camera()
         self.status_panel = status.build(self)
         self.playback_panel = playback.build(self)
@@ -170,7 +176,11 @@ class Workbench:
     def _open(self, source: Union[str, FrameSource]) -> None:
         """Open a source and a fresh engine for it (engine thread, or before it starts)."""
         src = source if isinstance(source, FrameSource) else open_source(str(source))
+        src.on_skip = self._frame_skipped
+        for index, reason in src.skipped:  # dropped while it opened (a truncated .oni's lost tail)
+            self._frame_skipped(index, reason)
         old = self.source
+        self.disconnected, self._clock, self._shift = None, None, None
         self.source = src
         self.source_uri = src.uri if isinstance(source, FrameSource) else str(source)
         if self.engine is not None:
@@ -325,6 +335,75 @@ class Workbench:
         self.events.add(self._now(), "info", f"recording saved: {out.name}")
         return out
 
+    # ------------------------------------------------------------ faults (engine thread)
+
+    def _frame_skipped(self, index: int, reason: str) -> None:
+        fps = (self.source.fps if self.source is not None else 0.0) or 30.0
+        self.events.add(index / fps, "alert", f"frame {index} skipped: {reason}")
+
+    def notify(self, title: str, body: str, *, color: str = "blue", auto_close_seconds: Optional[float] = None) -> None:
+        """A viser notification on every connected page (a page that connects while the camera is away gets
+        its own, from _greet)."""
+        for client in list(self.server.get_clients().values()) if self.server else []:
+            try:
+                client.add_notification(title, body, color=color, auto_close_seconds=auto_close_seconds)
+            except Exception:  # a page closing meanwhile
+                pass
+
+    def _greet(self, client: Any) -> None:
+        if self.disconnected is not None:
+            client.add_notification("Camera disconnected", f"{self.disconnected}. The map and OOIs are kept; the "
+                                    "stream resumes when the camera is back.", color="red")
+
+    def _source_lost(self, reason: str) -> None:
+        """A live source failed: keep the engine (map, OOIs) and reopen the device every reconnect_interval."""
+        self.disconnected = reason
+        self._lost_at = time.monotonic()
+        self._retry_at = self._lost_at + self.live.config().server.reconnect_interval
+        latest = self._latest
+        if latest is not None:
+            self._clock = (float(latest[1].timestamp) + 1.0 / (self.source.fps or 30.0), int(latest[1].index) + 1)
+            self._shift = None
+        self.source.close()  # a device may allow one handle at a time
+        self.events.add(self._now(), "alert", f"camera disconnected: {reason}; map and OOIs kept, reconnecting")
+        self.notify("Camera disconnected", f"{reason}. The map and OOIs are kept; the stream resumes when the "
+                    "camera is back.", color="red")
+
+    def _try_reconnect(self) -> None:
+        now = time.monotonic()
+        if now < self._retry_at:
+            self._stop.wait(min(self._retry_at - now, 0.05))
+            return
+        self._retry_at = now + self.live.config().server.reconnect_interval
+        try:
+            src = self.source.reopen()
+        except HPT4MError as e:
+            self.disconnected = str(e)  # still away: say the latest reason
+            return
+        with self._lock:
+            self.source = src
+        self.disconnected = None
+        took = time.monotonic() - self._lost_at
+        self.events.add(self._now(), "info", f"camera back after {took:.1f} s: stream resumed")
+        self.notify("Camera back", f"{self.source_uri}: the stream resumed after {took:.1f} s.", color="green",
+                    auto_close_seconds=10.0)
+
+    def _read_frame(self, src: FrameSource) -> Any:
+        """src.read(); a live source that fails starts the reconnection (None meanwhile). A reopened device's
+        frames continue the old clock and numbering, so the tracker's filter and the map see one stream."""
+        try:
+            frame = src.read()
+        except SourceError as e:
+            if not src.is_live:
+                raise
+            self._source_lost(str(e))
+            return None
+        if frame is not None and self._clock is not None:
+            if self._shift is None:  # the first frame after a reopen fixes the shift
+                self._shift = (self._clock[0] - frame.timestamp, self._clock[1] - frame.index)
+            frame.timestamp, frame.index = frame.timestamp + self._shift[0], frame.index + self._shift[1]
+        return frame
+
     # ------------------------------------------------------------ engine thread
 
     def _engine_loop(self) -> None:
@@ -355,6 +434,9 @@ class Workbench:
         if changes and self.engine is not None:
             self.engine.apply_params(changes)
         self.applied.update(changes)
+        if self.disconnected is not None:
+            self._try_reconnect()
+            return
         pb, src = self.playback, self.source
         seek = pb.take_seek()
         if seek is not None:
@@ -368,9 +450,9 @@ class Workbench:
         if wait > 0:
             self._stop.wait(min(wait, 0.02))
             return
-        frame = src.read()
+        frame = self._read_frame(src)
         if frame is None:
-            if pb.at_end():
+            if pb.at_end() and not src.is_live:
                 src.seek(0)
                 if self.engine is not None:
                     self.engine.reset()

@@ -137,6 +137,8 @@ server:  # The viser workbench.
   recordings_dir: recordings  # Folder whose recordings the source picker offers, and where record writes.
   output_dir: output  # Folder for snapshots (PLY + PNG + parameters) and saved configs.
   training_dir: training  # Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.
+  models_dir: models  # Folder of trained .onnx classifiers (train-ooi --out) the Model dropdown offers, with static/models/ and output_dir.
+  reconnect_interval: 1.0  # Seconds between attempts to reopen a live camera that stopped or was unplugged (the map and OOIs are kept meanwhile). (s) [0.1..60.0]
   color_mode: thermal  # Cloud colouring: heat over the camera colours, camera colours, or heat only. [thermal | rgb | heat]
   point_size: 0.012  # Size of one displayed point. (m) [0.001..0.1]
   decimation: 0  # Display pixel stride; 0 = automatic, keeping at most max_points points. (px) [0..16]

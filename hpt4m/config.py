@@ -417,6 +417,10 @@ class ServerConfig:
     recordings_dir: str = param("recordings", "Folder whose recordings the source picker offers, and where record writes.")
     output_dir: str = param("output", "Folder for snapshots (PLY + PNG + parameters) and saved configs.")
     training_dir: str = param("training", "Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.")
+    models_dir: str = param("models", "Folder of trained .onnx classifiers (train-ooi --out) the Model dropdown offers, "
+                            "with static/models/ and output_dir.")
+    reconnect_interval: float = param(1.0, "Seconds between attempts to reopen a live camera that stopped or was unplugged "
+                                      "(the map and OOIs are kept meanwhile).", min=0.1, max=60.0, unit="s")
     color_mode: str = param("thermal", "Cloud colouring: heat over the camera colours, camera colours, or heat only.",
                             choices=("thermal", "rgb", "heat"))
     point_size: float = param(0.012, "Size of one displayed point.", min=0.001, max=0.1, unit="m")

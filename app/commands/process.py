@@ -68,7 +68,8 @@ def run(args) -> int:
     engine = Engine(cfg)
     try:
         with open_source(args.source, **source_options(args)) as src:
-            ctx = ExportContext(out_dir=out, config=cfg, source=args.source, fps=float(src.fps or 0.0), engine=engine)
+            ctx = ExportContext(out_dir=out, config=cfg, source=args.source, fps=float(src.fps or 0.0), engine=engine,
+                                frames_skipped=src.skipped)
             exporters = make_exporters(names, ctx, options)
             try:
                 n = _run_frames(args, src, engine, exporters)
@@ -79,6 +80,10 @@ def run(args) -> int:
         summary = close_exporters(exporters)
         print(f"processed {n} frames -> {out} ({summary.get('warm_voxels', 0)} warm voxels, "
               f"pose {100 * summary.get('pose_rate', 0.0):.0f}% of frames)")
+        if src.skipped:
+            print(f"skipped {len(src.skipped)} unreadable frame{'s' if len(src.skipped) != 1 else ''} "
+                  f"({', '.join(str(i) for i, _ in src.skipped[:10])}{', ...' if len(src.skipped) > 10 else ''}); "
+                  "see frames_skipped in summary.json", file=sys.stderr)
     finally:
         engine.close()  # join the OOI threads before exit
     return 0
@@ -87,6 +92,12 @@ def run(args) -> int:
 def _run_frames(args, src, engine, exporters) -> int:
     from tqdm import tqdm
 
+    def skip_line(index: int, reason: str) -> None:
+        tqdm.write(f"skipped frame {index}: {reason}", file=sys.stderr)
+
+    for index, reason in src.skipped:  # dropped while the source opened (e.g. a truncated .oni's lost tail)
+        skip_line(index, reason)
+    src.on_skip = skip_line
     n = 0
     total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
     for f in tqdm(src, total=total, file=sys.stderr, unit="frame", desc="process"):

@@ -26,6 +26,7 @@ def run(args) -> int:
 
     cfg = config_from_args(args)
     with open_source(args.source, **source_options(args)) as src:
+        src.on_skip = lambda index, reason: print(f"\nskipped frame {index}: {reason}", file=sys.stderr)
         cls = RecordingWriter if args.format == "hpt4m" else Rosbag2Writer
         writer = cls(args.out, src.intrinsics, cfg, fps=src.fps, source=args.source, registered=src.registered)
         t0, n = time.monotonic(), 0

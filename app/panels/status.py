@@ -45,6 +45,9 @@ class StatusPanel:
         if view.alert:
             ooi += "  \n⚠️ **subject left with objects undiscovered**"
         engine = "" if wb.engine is not None else " · _engine not loaded: raw cloud_"
+        if wb.disconnected is not None:
+            engine += (f"  \n**camera disconnected:** {wb.disconnected}  \nreconnecting every "
+                       f"{wb.live.config().server.reconnect_interval:g} s; the map and OOIs are kept")
         self.text.content = (
             f"engine **{wb.engine_fps:.1f}** fps · browser **{wb.update_rate:.1f}** updates/s · "
             f"{wb.scene.points_shown:,} points{engine}  \n"

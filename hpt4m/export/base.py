@@ -27,6 +27,8 @@ class ExportContext:
     fps: float  # the source's frame rate; 0 when it does not say
     engine: "Engine"  # end-of-run state: engine.thermal (the map), engine.ooi (the OOI stage)
     options: dict[str, Any] = field(default_factory=dict)  # this exporter's own options, e.g. {"path": "trial.mcap"}
+    # (index, reason) of every frame the source dropped (FrameSource.skipped: the same list, filled as the run goes)
+    frames_skipped: list[tuple[int, str]] = field(default_factory=list)
 
     def file_name(self, default: str) -> str:
         """The file this exporter writes: options["path"] when given, else `default` (relative to out_dir)."""

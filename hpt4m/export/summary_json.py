@@ -1,4 +1,5 @@
-"""summary.json: the run in one object (frames, pose rate, map size, mean stage timings, last ROIs, files, OOIs).
+"""summary.json: the run in one object (frames, pose rate, map size, mean stage timings, last ROIs, files, OOIs,
+and frames_skipped: each frame the source dropped, as {"index", "reason"}).
 
 Closed after every other exporter, so that its "files" lists what each of them wrote.
 """
@@ -45,7 +46,8 @@ class SummaryJsonExporter(Exporter):
                "warm_voxels": int((heat > 0).sum()), "max_heat": float(heat.max()) if len(heat) else 0.0,
                "mean_ms": {k: v / n for k, v in self.total_ms.items()},
                "rois_last_frame": [{"box": list(r.box), "total_heat": r.total_heat, "n_voxels": r.n_voxels,
-                                    "centroid_world": [float(x) for x in r.centroid_world]} for r in rois]}
+                                    "centroid_world": [float(x) for x in r.centroid_world]} for r in rois],
+               "frames_skipped": [{"index": int(i), "reason": str(why)} for i, why in self.ctx.frames_skipped]}
         doc.update(summary)  # "files" and whatever the other exporters added
         ooi = self._ooi_summary()
         if ooi is not None:

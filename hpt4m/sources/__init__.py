@@ -52,10 +52,18 @@ def _load_builtin() -> None:
 
 
 def open_source(uri: str, **options: Any) -> FrameSource:
-    """Open any frame source by URI or path (see the module docstring). Raises SourceError with the reason."""
+    """Open any frame source by URI or path (see the module docstring). Raises SourceError with the reason.
+
+    The source remembers (uri, options) in `open_args`, so FrameSource.reopen() can open it again.
+    """
+    src = _open(str(uri), dict(options))
+    src.open_args = (str(uri), dict(options))
+    return src
+
+
+def _open(uri: str, options: dict) -> FrameSource:
     if not _LOADED:
         _load_builtin()
-    uri = str(uri)
     scheme, sep, rest = uri.partition(":")
     if sep and scheme in _SCHEMES and not (len(scheme) == 1 and Path(uri).exists()):
         return _SCHEMES[scheme](rest, **options)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 import time
-from typing import Iterator, Optional
+from typing import Callable, Iterator, Optional
 
 from ..errors import FrameError
 from ..types import Frame, Intrinsics
@@ -29,11 +29,26 @@ class FrameSource:
     registered: bool = True  # depth is registered to colour
     has_truth: bool = False  # frames carry simulator ground truth
     realtime: bool = False  # pace reads to the source's own clock (file playback)
+    # called with (index, reason) for every frame the reader drops; None: the drop is logged as a warning
+    on_skip: Optional[Callable[[int, str], None]] = None
+    open_args: Optional[tuple[str, dict]] = None  # (uri, options) open_source was given: what reopen() opens again
 
     def __init__(self) -> None:
         self._pace_t0: Optional[float] = None
         self._pace_ts0: float = 0.0
         self.skipped: list[tuple[int, str]] = []  # (index, reason) of corrupt frames skipped
+
+    def report_skip(self, index: int, reason: str) -> None:
+        """Record a dropped frame (corrupt, truncated, missing depth) in `skipped` and tell `on_skip`.
+
+        Every reader calls this for each frame it passes over, so `process`, `record` and the workbench
+        report every one (progress output, summary.json's frames_skipped, the events log).
+        """
+        self.skipped.append((int(index), str(reason)))
+        if self.on_skip is not None:
+            self.on_skip(int(index), str(reason))
+        else:
+            log.warning("%s: skipping frame %d: %s", self.uri, index, reason)
 
     # --- to implement
     def _read(self) -> Optional[Frame]:
@@ -69,6 +84,23 @@ class FrameSource:
 
     def close(self) -> None:
         """Release files and devices. Safe to call twice."""
+
+    def reopen(self) -> "FrameSource":
+        """A fresh source on the same input (a device unplugged and plugged back), with the same `on_skip`.
+
+        Raises SourceError while the device is still away. Works for every source open_source made (it opens
+        the same URI and options again); close this one first, since a device may allow one handle at a time.
+        """
+        from ..errors import SourceError
+
+        if self.open_args is None:
+            raise SourceError(f"{self.uri}: this source was not opened by open_source, so it cannot reopen")
+        from . import open_source
+
+        uri, options = self.open_args
+        src = open_source(uri, **options)
+        src.on_skip = self.on_skip
+        return src
 
     def info(self) -> dict:
         """What `hpt4m info` prints."""
@@ -124,8 +156,7 @@ class IndexedFrameSource(FrameSource):
             try:
                 return self.load(i)
             except self.skip_errors as e:
-                self.skipped.append((i, str(e)))
-                log.warning("%s: skipping frame %d: %s", self.uri, i, e)
+                self.report_skip(i, str(e))
         return None
 
     def _seek(self, index: int) -> None:

@@ -334,7 +334,7 @@ class OniFileSource(IndexedFrameSource):
         missing = max(d.declared_frames - len(d.frames), 0)
         if oni.truncated:
             for i in range(self.frame_count, self.frame_count + missing):
-                self.skipped.append((i, oni.truncated))
+                self.skipped.append((i, oni.truncated))  # on_skip is not set yet while the file opens
             log.warning("%s: %s; playing the %d frames before the cut", self.uri, oni.truncated, self.frame_count)
         w, h, fps, _, _ = c.frames[0][4]
         self.fps = float(fps or d.frames[0][4][2] or 30)

@@ -159,8 +159,7 @@ class OpenNI2Source(FrameSource):
             f = Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=df.timestamp * 1e-6,
                       index=self._index, registered=self.registered)
         except (ValueError, FrameError) as e:
-            self.skipped.append((self._index, str(e)))
-            log.warning("%s: skipping frame %d: %s", self.uri, self._index, e)
+            self.report_skip(self._index, str(e))
             self._index += 1
             return self._read()
         self._index += 1
