@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
+from hpt4m.errors import HPT4MError
 from hpt4m.sources import open_source
 
 from .common import add_source_arguments, config_from_args, source_options
@@ -44,6 +45,9 @@ def run(args) -> int:
                           end="", file=sys.stderr, flush=True)
         except KeyboardInterrupt:
             print(f"\ninterrupted: the recording is closed with {n} frames", file=sys.stderr)
+        except HPT4MError:
+            print(f"\nthe source failed: the recording is closed with the {n} frames before the fault", file=sys.stderr)
+            raise
     print(f"\nwrote {n} frames to {args.out}" + (f" ({len(src.skipped)} corrupt frames skipped)" if src.skipped else ""),
           file=sys.stderr)
     return 0

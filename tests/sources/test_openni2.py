@@ -204,3 +204,34 @@ def test_info_cli_on_recorded_oni(recorded):
     info = json.loads(r.stdout)
     assert info["kind"] == "oni" and info["resolution"] == "320x240" and info["seekable"] is True
     assert N_REC - 1 <= info["frames"] <= N_REC + 1 and info["codecs"] == {"depth": "16zT", "colour": "NONE"}
+
+
+def test_record_keeps_every_frame_before_the_device_stops(tmp_path):
+    out = tmp_path / "rec"
+    r = py(f"""
+import os, sys
+from app.cli import main
+from hpt4m.sources import register_scheme
+from hpt4m.sources.openni2 import OpenNI2Source
+
+class StopsAfter(OpenNI2Source):  # the real Dummy device, unplugged (its streams stopped) after 12 frames
+    def _read(self):
+        if self._index == 12:
+            self.stop()
+        return super()._read()
+
+register_scheme("stops", lambda rest, **o: StopsAfter("Dummy"))
+rc = main(["record", "stops:", "--out", {str(out)!r}])
+print("RC", rc)
+sys.stdout.flush()
+os._exit(0)
+""")
+    assert "RC 2" in r.stdout, r.stdout + r.stderr
+    assert "the OpenNI2 stream was stopped" in r.stderr
+    assert "the recording is closed with the 12 frames before the fault" in r.stderr
+    from hpt4m.sources import open_source
+
+    with open_source(out) as rec:
+        frames = list(rec)
+    assert [f.index for f in frames] == list(range(12)) and not rec.skipped
+    assert frames[0].color.shape == (240, 320, 3) and float(frames[0].depth.max()) == 2.0
