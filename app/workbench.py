@@ -20,13 +20,13 @@ import numpy as np
 from app.state.colouring import blend_colors, draw_overlays
 from app.state.decimation import cloud_points
 from app.state.events import EventLog, event_line
-from app.state.files import safe_class_name, source_choices, timestamped_name
+from app.state.files import model_choices, safe_class_name, source_choices, timestamped_name
 from app.state.history import YawHistory, head_yaw_deg
 from app.state.pacing import Pacer, RateMeter
 from app.state.params import LiveParams
 from app.state.playback import Playback
 from app.state.views import DEFAULT_T_WORLD_CAMERA, View, view_from_result
-from hpt4m.config import SCENES_DIR, save_config
+from hpt4m.config import SCENES_DIR, STATIC_DIR, save_config
 from hpt4m.errors import HPT4MError, SourceError
 from hpt4m.export.images import write_png
 from hpt4m.export.ply import write_ply
@@ -229,6 +229,24 @@ class Workbench:
         cfg = self.live.config()
         choices = source_choices(cfg.server.scenes, SCENES_DIR, _resolve(cfg.server.recordings_dir))
         return choices if self.source_uri in choices else [self.source_uri] + choices
+
+    def model_choices(self) -> list[str]:
+        """ONNX classifiers on disk now (static/models, server.models_dir, server.output_dir), the current first."""
+        s = self.live.config().server
+        choices = model_choices(STATIC_DIR / "models", _resolve(s.models_dir), _resolve(s.output_dir))
+        from hpt4m.ooi.classify import resolve_model_path
+
+        current = str(resolve_model_path(self.live.get("ooi.model")).resolve())
+        return choices if current in choices else [current] + choices
+
+    def use_model(self, path: str) -> str:
+        """Classify with the ONNX model `path` (one of model_choices()); the engine rebuilds its classifier."""
+        if path not in self.model_choices():
+            raise HPT4MError(f"{path}: not one of the models in static/models, the models or output folder")
+        self.live.set("ooi.model", path)
+        self.live.set("ooi.classifier", "onnx")
+        self.events.add(self._now(), "info", f"classifier: {Path(path).name}")
+        return path
 
     def switch_source(self, uri: str) -> None:
         """Open another source from the picker; only the configured scenes and recordings are allowed."""

@@ -86,6 +86,10 @@ class Engine:
     def _changed(self, name: str) -> None:
         if name.startswith("tracker."):
             self._tracker = None  # rebuilt from the new settings on the next step
+        elif name in ("ooi.classifier", "ooi.model") and hasattr(self.ooi, "set_classifier"):
+            from .ooi.classify import make_classifier
+
+            self.ooi.set_classifier(make_classifier(self.config.ooi))  # at once: the next search uses it
 
     def get_param(self, name: str) -> Any:
         with self._lock:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from app.state.params import param_spec
+from hpt4m.errors import HPT4MError
 
 if TYPE_CHECKING:
     from app.workbench import Workbench
@@ -40,6 +41,11 @@ def build(wb: "Workbench") -> None:
         for path, label in DROPDOWNS.items():
             spec = param_spec(path)
             handles[path] = gui.add_dropdown(label, options=spec.choices, initial_value=wb.live.get(path), hint=spec.doc)
+        models = wb.model_choices()
+        model = gui.add_dropdown("Model", options=models, initial_value=models[0],
+                                 hint="ONNX classifier: static/models, server.models_dir and server.output_dir "
+                                      "(train-ooi --out); choosing one switches the classifier to it at once")
+        refresh = gui.add_button("Refresh models", hint="look for models trained since the page opened")
         handles["thermal.motion_weighting"] = gui.add_checkbox(
             "Head-motion weighting", initial_value=wb.live.get("thermal.motion_weighting"),
             hint=param_spec("thermal.motion_weighting").doc)
@@ -51,6 +57,23 @@ def build(wb: "Workbench") -> None:
             wb.set_param(path, handle.value)
 
         handle.on_update(on_update)
+
+    @model.on_update
+    def _(event) -> None:
+        if event.client is None:
+            return
+        try:
+            wb.use_model(model.value)
+        except HPT4MError as e:
+            if wb.message is not None:
+                wb.message.content = f"**model rejected:** {e}"
+
+    @refresh.on_click
+    def _(_) -> None:
+        current = model.value
+        model.options = wb.model_choices()
+        if current in model.options:
+            model.value = current
 
     def show(path: str, value) -> None:  # every accepted change, whoever made it, shows in every client
         if path in handles:

@@ -25,6 +25,19 @@ def safe_class_name(name: str) -> str:
     return clean
 
 
+def model_choices(*folders: str | Path) -> list[str]:
+    """The .onnx classifiers the Model dropdown offers: every *.onnx directly in, or one level under, each folder
+    (static/models, server.models_dir, server.output_dir), as absolute paths, each once, in folder order."""
+    out: list[str] = []
+    for folder in folders:
+        d = Path(folder)
+        if d.is_dir():
+            for p in sorted(d.glob("*.onnx")) + sorted(d.glob("*/*.onnx")):
+                if str(p.resolve()) not in out:
+                    out.append(str(p.resolve()))
+    return out
+
+
 def source_choices(scenes: list[str], scenes_dir: str | Path, recordings_dir: str | Path) -> list[str]:
     """What the browser's source picker may open: configured scenes that exist, and recordings (folders with
     meta.yaml) directly inside the configured recordings folder. Nothing else is ever opened from the browser."""

@@ -105,6 +105,12 @@ class OOIStage:
         self._cand_lock = threading.Lock()
         self.errors: list[str] = []
 
+    def set_classifier(self, classifier: Classifier) -> None:
+        """Classify with `classifier` from the next search on (a new model chosen live); the map and its
+        evidence are kept, so classes the new model names add to what the old one found."""
+        self.classifier = classifier
+        self.searcher.classifier = classifier
+
     # ------------------------------------------------------------ pieces
     def _candidates(self, frame: Frame, T_wc: NDArray, T_ch: Optional[NDArray], up: NDArray) -> None:
         try:
