@@ -25,16 +25,19 @@ def _has_crop(wb) -> bool:
 
 def test_capture_train_and_choose_the_new_model(browser, tmp_path):
     models = tmp_path / "models"
-    with running_workbench(tmp_path, decimation=2, models_dir=str(models)) as wb:
+    with running_workbench(tmp_path, decimation=4, models_dir=str(models)) as wb:
         page = browser.new_page(viewport={"width": 960, "height": 640})
         page.goto(wb.url)
         page.wait_for_selector("text=Heat rate", timeout=240_000)  # a loaded machine draws slowly
         try:
             wait_for(lambda: _has_crop(wb), 180, "an ROI crop")
             train = tmp_path / "train"
+            previous = "red_ball"  # the Class name box's initial text
             for cls in ("alpha", "beta"):
-                _field(page, "Class name").fill(cls)
-                _field(page, "Class name").press("Enter")
+                box = page.locator(f"input[value='{previous}']").first  # the Class name box
+                box.fill(cls, timeout=120_000)
+                box.press("Enter")
+                previous = cls
                 for n in range(1, 4):
                     wait_for(lambda: _has_crop(wb), 60, "an ROI crop")
                     page.get_by_role("button", name="Capture ROI crop").click(timeout=90_000)

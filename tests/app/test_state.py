@@ -231,3 +231,15 @@ def test_view_carries_the_envelope_the_engine_used():
     assert (result.envelope_range, result.envelope_diameter) == (2.5, 0.8)
     v = view_from_result(frame, result, cfg)
     assert (v.envelope_range, v.envelope_diameter) == (2.5, 0.8) and cfg.thermal.max_range == 4.0
+
+
+def test_model_choices_lists_onnx_files_once_in_folder_order(tmp_path):
+    from app.state.files import model_choices
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    (a / "run-1").mkdir(parents=True)
+    (b / "deep" / "er").mkdir(parents=True)
+    for p in (a / "z.onnx", a / "run-1" / "m.onnx", b / "x.onnx", b / "deep" / "er" / "no.onnx", b / "card.yaml"):
+        p.write_bytes(b"")
+    got = model_choices(a, b, a, tmp_path / "missing")
+    assert got == [str((a / "z.onnx").resolve()), str((a / "run-1" / "m.onnx").resolve()), str((b / "x.onnx").resolve())]
