@@ -176,6 +176,7 @@ class Workbench:
     def _open(self, source: Union[str, FrameSource]) -> None:
         """Open a source and a fresh engine for it (engine thread, or before it starts)."""
         src = source if isinstance(source, FrameSource) else open_source(str(source))
+        self._skips_shown: set[int] = set()
         src.on_skip = self._frame_skipped
         for index, reason in src.skipped:  # dropped while it opened (a truncated .oni's lost tail)
             self._frame_skipped(index, reason)
@@ -356,6 +357,9 @@ class Workbench:
     # ------------------------------------------------------------ faults (engine thread)
 
     def _frame_skipped(self, index: int, reason: str) -> None:
+        if index in self._skips_shown:  # a looping file skips the same frame every lap: say it once
+            return
+        self._skips_shown.add(index)
         fps = (self.source.fps if self.source is not None else 0.0) or 30.0
         self.events.add(index / fps, "alert", f"frame {index} skipped: {reason}")
 
