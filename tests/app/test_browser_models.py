@@ -34,8 +34,8 @@ def test_capture_train_and_choose_the_new_model(browser, tmp_path):
             train = tmp_path / "train"
             previous = "red_ball"  # the Class name box's initial text
             for cls in ("alpha", "beta"):
-                box = page.locator(f"input[value='{previous}']").first  # the Class name box
-                box.fill(cls, timeout=120_000)
+                box = page.locator(f"input[value='{previous}']").first.element_handle(timeout=120_000)  # Class name
+                box.fill(cls)
                 box.press("Enter")
                 previous = cls
                 for n in range(1, 4):
