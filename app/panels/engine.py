@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING
 
 from app.panels.common import BoundControl, bind_all
 from app.state.params import param_spec
+from hpt4m.errors import HPT4MError
 
 if TYPE_CHECKING:
     from app.workbench import Workbench
@@ -17,7 +18,6 @@ SLIDERS = {  # config path -> (label, step)
     "thermal.slice_percent": ("Gradient slice", 1.0),
 }
 DROPDOWNS = {
-    "tracker.kind": "Tracker",
     "thermal.mode": "Map mode",
     "thermal.occlusion": "Occlusion",
     "ooi.classifier": "Classifier",
@@ -44,9 +44,35 @@ def build(wb: "Workbench") -> dict[str, BoundControl]:
             spec = param_spec(path)
             h = gui.add_dropdown(label, options=spec.choices, initial_value=wb.live.get(path), hint=spec.doc)
             controls[path] = BoundControl(wb, path, h, label, settle=False)
+        models = wb.model_choices()
+        model = gui.add_dropdown("Model", options=models, initial_value=models[0],
+                                 hint="ONNX classifier: static/models, server.models_dir and server.output_dir "
+                                      "(train-ooi --out); choosing one switches the classifier to it at once")
+        refresh = gui.add_button("Refresh models", hint="look for models trained since the page opened")
         h = gui.add_checkbox("Head-motion weighting", initial_value=wb.live.get("thermal.motion_weighting"),
                              hint=param_spec("thermal.motion_weighting").doc)
         controls["thermal.motion_weighting"] = BoundControl(wb, "thermal.motion_weighting", h, "Head-motion weighting",
                                                             settle=False)
     bind_all(wb, controls)
+
+    @model.on_update
+    def _(event) -> None:
+        if event.client is None:
+            return
+        if not wb.roles.may_control(event.client.client_id):
+            wb.refuse(event.client, "Model")
+            return
+        try:
+            wb.use_model(model.value)
+        except HPT4MError as e:
+            if wb.message is not None:
+                wb.message.content = f"**model rejected:** {e}"
+
+    @refresh.on_click
+    def _(_) -> None:
+        current = model.value
+        model.options = wb.model_choices()
+        if current in model.options:
+            model.value = current
+
     return controls

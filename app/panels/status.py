@@ -70,6 +70,9 @@ class StatusPanel:
         if view.alert:
             ooi += "<br><b style='color:#c92a2a'>subject left with objects undiscovered</b>"
         engine = "" if wb.engine is not None else " · <i>engine not loaded: raw cloud</i>"
+        if wb.disconnected is not None:
+            engine += (f"<br><b style='color:#c92a2a'>camera disconnected:</b> {wb.disconnected}<br>reconnecting every "
+                       f"{wb.live.config().server.reconnect_interval:g} s; the map and OOIs are kept")
         self.text.content = self._box(
             f"engine <b>{wb.engine_fps:.1f}</b> fps · browser <b>{wb.update_rate:.1f}</b> updates/s · "
             f"{wb.scene.points_shown:,} points{engine}<br>stages (ms): {stages}<br>{track}<br>{ooi}")

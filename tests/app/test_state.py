@@ -269,3 +269,15 @@ def test_playback_counts_the_frames_the_engine_read_late():
     pb.play()
     pb.consumed(now=5.0)
     assert pb.late == 1  # a pause made nothing late
+
+
+def test_model_choices_lists_onnx_files_once_in_folder_order(tmp_path):
+    from app.state.files import model_choices
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    (a / "run-1").mkdir(parents=True)
+    (b / "deep" / "er").mkdir(parents=True)
+    for p in (a / "z.onnx", a / "run-1" / "m.onnx", b / "x.onnx", b / "deep" / "er" / "no.onnx", b / "card.yaml"):
+        p.write_bytes(b"")
+    got = model_choices(a, b, a, tmp_path / "missing")
+    assert got == [str((a / "z.onnx").resolve()), str((a / "run-1" / "m.onnx").resolve()), str((b / "x.onnx").resolve())]

@@ -1,0 +1,75 @@
+"""Capture, train and use, end to end in a real headless Chromium: ROI crops of two classes captured from the
+page, a tiny model trained on them by `hpt4m train-ooi --data`, picked in the Model dropdown after a Refresh
+(no restart): the OOI stage classifies with its classes at once."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.cli import main
+
+from .conftest import running_workbench, wait_for
+
+pytestmark = pytest.mark.browser
+
+
+def _field(page, label: str):
+    for_id = page.locator("label", has_text=label).first.get_attribute("for", timeout=90_000)
+    return page.locator(f"[id='{for_id}']")
+
+
+def _has_crop(wb) -> bool:
+    view = wb.latest_view()
+    return view is not None and any(r.crop is not None for r in view.rois)
+
+
+def _capture(page, wb, folder, n: int) -> None:
+    """Press Capture ROI crop until the folder holds n crops (a press while the frame has no ROI saves none)."""
+    for _ in range(5):
+        wait_for(lambda: _has_crop(wb), 60, "an ROI crop")
+        page.get_by_role("button", name="Capture ROI crop").click(timeout=90_000)
+        try:
+            wait_for(lambda: len(list(folder.glob("*.png"))) >= n, 20, f"crop {n} in {folder.name}")
+            return
+        except AssertionError:
+            continue
+    raise AssertionError(f"no crop {n} in {folder} after five presses; Actions says: {wb.message.content}")
+
+
+@pytest.mark.timeout(1200)  # a page, four captures and a training run: minutes on a loaded 2-core machine
+def test_capture_train_and_choose_the_new_model(browser, tmp_path):
+    models = tmp_path / "models"
+    with running_workbench(tmp_path, decimation=4, models_dir=str(models)) as wb:
+        page = browser.new_page(viewport={"width": 960, "height": 640})
+        page.goto(wb.url)
+        page.wait_for_selector("text=Heat rate", timeout=240_000)  # a loaded machine draws slowly
+        try:
+            wait_for(lambda: _has_crop(wb), 180, "an ROI crop")
+            train = tmp_path / "train"
+            previous = "red_ball"  # the Class name box's initial text
+            for cls in ("alpha", "beta"):
+                box = page.locator(f"input[value='{previous}']").first.element_handle(timeout=120_000)  # Class name
+                box.fill(cls)
+                box.press("Enter")
+                previous = cls
+                for n in range(1, 3):
+                    _capture(page, wb, train / cls, n)
+            assert sorted(p.name for p in train.iterdir()) == ["alpha", "beta"]
+
+            out = models / "mine.onnx"
+            assert main(["train-ooi", "--data", str(train), "--tune-blocks", "0", "--epochs", "5", "--input-size", "96",
+                         "--out", str(out), "--debug-dir", ""]) == 0
+
+            wb.playback.pause()  # the panels above the dropdown stop moving it
+            page.get_by_role("button", name="Refresh models").click(timeout=90_000)
+            _field(page, "Model").click(timeout=90_000)
+            option = page.get_by_role("option", name=str(out.resolve()))
+            wait_for(lambda: option.count() > 0, 30, "the new model in the Model dropdown")
+            option.first.click(timeout=90_000)
+            wait_for(lambda: wb.applied.get("ooi.model") == str(out.resolve()), 30, "the engine to take the model")
+            assert wb.engine.ooi.classifier.classes[:2] == ["alpha", "beta"]
+            wb.playback.play()
+            page.get_by_text("classifier: mine.onnx").first.wait_for(timeout=120_000)  # the events log
+            page.screenshot(path=str(tmp_path / "model.png"))
+        finally:
+            page.close()
