@@ -51,7 +51,8 @@ def test_unplugged_realsense_reconnects(tmp_path):
         cam.close()  # unplugged: the device leaves the SDK's list
         wait_for(lambda: "no frame in 1 s" in (wb.disconnected or ""), 30, "the disconnect")
         wait_for(lambda: "no RealSense device" in (wb.disconnected or ""), 30, "a failed reopen")
-        assert "camera disconnected" in wb.events.as_markdown() and wb.frames_processed > before
+        # reported, and nothing the engine did is undone (frames still queued at the stop may or may not arrive)
+        assert "camera disconnected" in wb.events.as_markdown() and wb.frames_processed >= before
         cam, stop = SoftwareCamera(K, serial=SERIAL), threading.Event()  # plugged back
         th = stream(cam, stop)
         wait_for(lambda: wb.disconnected is None, 60, "the reconnect")

@@ -85,9 +85,11 @@ def test_builtins_are_registered_and_build_from_their_names(tracker_cfg):
 def test_unknown_tracker_name_lists_the_registered_ones(tracker_cfg, toy):
     cfg = copy.deepcopy(tracker_cfg)
     cfg.kind = "magic"
-    with pytest.raises(ConfigError, match=r"'magic' is not a registered tracker; registered: helmet, aruco, toy"):
+    names = ", ".join(tracker_names())  # the built-ins (helmet, aruco, face) and the test's toy
+    assert names.startswith("helmet, aruco") and names.endswith("toy")
+    with pytest.raises(ConfigError, match=rf"'magic' is not a registered tracker; registered: {names}$"):
         make_tracker(cfg)
-    with pytest.raises(ConfigError, match=r"tracker.kind: 'magic' is not one of helmet, aruco, toy"):
+    with pytest.raises(ConfigError, match=rf"tracker.kind: 'magic' is not one of {names}$"):
         load_config(overrides={"tracker": {"kind": "magic"}})
 
 
