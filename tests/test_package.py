@@ -55,3 +55,21 @@ def test_tests_do_not_shadow_the_project_packages():
     assert Path(app.commands.__file__).resolve().parent == REPO / "app" / "commands"
     assert Path(hpt4m.sources.__file__).resolve().parent == REPO / "hpt4m" / "sources"
     assert Path(hpt4m.tracking.__file__).resolve().parent == REPO / "hpt4m" / "tracking"
+
+
+def test_no_engine_function_runs_past_80_lines():
+    # a stage reads at once when its steps do: a function over 80 lines is split, or says why next to its def
+    # with a comment containing "long:"
+    import ast
+
+    from tests.paths import REPO
+
+    too_long = []
+    for path in sorted((REPO / "hpt4m").rglob("*.py")):
+        text = path.read_text()
+        lines = text.splitlines()
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.end_lineno - node.lineno + 1 > 80:
+                if "long:" not in lines[node.lineno - 2]:
+                    too_long.append(f"{path.relative_to(REPO)}:{node.lineno} {node.name}")
+    assert not too_long, "split these: " + ", ".join(too_long)
