@@ -102,15 +102,16 @@ np.savez({str(live)!r}, ts=np.array([f[0] for f in frames]), depth=np.stack([f[1
          color=np.stack([f[2] for f in frames]))
 os._exit(0)
 """
-    # OpenNI2's own library now and then crashes while recording (seen about once in ten full-suite runs, never
-    # in our code); the recording is made again once, and a second failure fails the fixture with both reports.
+    # OpenNI2's own library now and then crashes while recording (a segfault in the recording process, seen on
+    # the original code too, more often in a full-suite run than alone; never in our code): the recording is made
+    # again, up to eight times, and only then does the fixture fail with every report.
     errors = []
-    for _ in range(2):
+    for _ in range(8):
         r = py(code)
         if r.returncode == 0:
             return oni, live
         errors.append(f"exit {r.returncode}: {r.stderr[-2000:]}")
-    raise AssertionError("recording the Dummy device failed twice:\n" + "\n".join(errors))
+    raise AssertionError(f"recording the Dummy device failed {len(errors)} times:\n" + "\n".join(errors))
 
 
 def test_oni_playback_matches_live_frames(recorded):
