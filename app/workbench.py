@@ -31,7 +31,7 @@ from hpt4m.config import SCENES_DIR, STATIC_DIR, save_config
 from hpt4m.errors import HPT4MError, SourceError
 from hpt4m.export.images import write_png
 from hpt4m.export.ply import write_ply
-from hpt4m.sources import FrameSource, open_source
+from hpt4m.sources import READ_AHEAD, FrameSource, open_source
 from hpt4m.sources.depth_range import sensor_depth_max
 
 NO_LOGIN_WARNING = (
@@ -204,6 +204,7 @@ class Workbench:
         src = source if isinstance(source, FrameSource) else open_source(str(source))
         self._skips_shown: set[int] = set()
         src.on_skip = self._frame_skipped
+        src.read_ahead = READ_AHEAD  # a file's decoding overlaps the engine's work (live sources ignore it)
         for index, reason in src.skipped:  # dropped while it opened (a truncated .oni's lost tail)
             self._frame_skipped(index, reason)
         old = self.source

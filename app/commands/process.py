@@ -62,7 +62,7 @@ def export_selection(args) -> tuple[list[str], dict[str, dict]]:
 def run(args) -> int:
     from hpt4m.engine import Engine
     from hpt4m.export import ExportContext, close_exporters, make_exporters
-    from hpt4m.sources import open_source
+    from hpt4m.sources import READ_AHEAD, open_source
     from hpt4m.sources.depth_range import fit_depth_range
 
     cfg = config_from_args(args)
@@ -74,6 +74,7 @@ def run(args) -> int:
     engine = None
     try:
         with open_source(args.source, **source_options(args)) as src:
+            src.read_ahead = READ_AHEAD  # decoding the next frames overlaps the engine's work
             if fit_depth_range(cfg, src) is not None:  # the engine keeps what the camera returns, as serve and eval do
                 print(f"process: depth range {cfg.camera.depth_max:g} m, the sensor's", file=sys.stderr)
             engine = Engine(cfg)

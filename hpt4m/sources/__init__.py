@@ -18,9 +18,9 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import SourceError
-from .base import FrameSource
+from .base import READ_AHEAD, FrameSource
 
-__all__ = ["FrameSource", "open_source", "register_scheme", "register_path_kind"]
+__all__ = ["READ_AHEAD", "FrameSource", "open_source", "register_scheme", "register_path_kind"]
 
 # scheme -> opener(rest_of_uri, **options); path kinds are tried in order: (probe(path) -> bool, opener(path, **options))
 _SCHEMES: dict[str, Callable[..., FrameSource]] = {}

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import logging
+import queue
+import threading
 import time
 from typing import Callable, Iterator, Optional
 
@@ -10,6 +12,8 @@ from ..errors import FrameError
 from ..types import Frame, Intrinsics
 
 log = logging.getLogger(__name__)
+
+READ_AHEAD = 4  # frames that serve and process read ahead of the engine (FrameSource.read_ahead)
 
 
 class FrameSource:
@@ -32,6 +36,10 @@ class FrameSource:
     # called with (index, reason) for every frame the reader drops; None: the drop is logged as a warning
     on_skip: Optional[Callable[[int, str], None]] = None
     open_args: Optional[tuple[str, dict]] = None  # (uri, options) open_source was given: what reopen() opens again
+    # frames a file source reads ahead on a worker thread (0: none); serve and process set it, see ReadAhead
+    read_ahead: int = 0
+    _ahead: Optional["ReadAhead"] = None
+    _ahead_ended = False  # the read-ahead met the end: further reads return None until a seek
 
     def __init__(self) -> None:
         self._pace_t0: Optional[float] = None
@@ -44,6 +52,9 @@ class FrameSource:
         Every reader calls this for each frame it passes over, so `process`, `record` and the workbench
         report every one (progress output, summary.json's frames_skipped, the events log).
         """
+        if self._ahead is not None and self._ahead.on_worker():
+            self._ahead.defer_skip(index, reason)  # reported when the consumer reaches it, in frame order
+            return
         self.skipped.append((int(index), str(reason)))
         if self.on_skip is not None:
             self.on_skip(int(index), str(reason))
@@ -61,7 +72,7 @@ class FrameSource:
     # --- public API
     def read(self) -> Optional[Frame]:
         """Next frame (None at the end). With `realtime`, waits until the frame's timestamp is due."""
-        frame = self._read()
+        frame = self._next_frame()
         if frame is not None and self.realtime and not self.is_live:
             now = time.monotonic()
             if self._pace_t0 is None:
@@ -80,10 +91,41 @@ class FrameSource:
 
             raise SourceError(f"{self.uri}: frame {index} out of range 0..{self.frame_count - 1}")
         self._pace_t0 = None
+        self._stop_read_ahead()
+        self._ahead_ended = False
         self._seek(index)
+
+    def _next_frame(self) -> Optional[Frame]:
+        if self.read_ahead <= 0 or self.is_live:  # a device's frames come when they come
+            return self._read()
+        if self._ahead is None:
+            if self._ahead_ended:
+                return None
+            self._ahead = ReadAhead(self._read, self.read_ahead)
+            self._ahead.start()  # once self._ahead is set: report_skip asks it whose thread is calling
+        frame, skips, error = self._ahead.get()
+        for index, reason in skips:
+            self.report_skip(index, reason)
+        if error is not None:
+            self._stop_read_ahead()  # the next read starts a new worker from where this one failed
+            raise error
+        if frame is None:
+            self._stop_read_ahead()
+            self._ahead_ended = True
+        return frame
+
+    def _stop_read_ahead(self) -> None:
+        if self._ahead is not None:
+            self._ahead.stop()
+            self._ahead = None
 
     def close(self) -> None:
         """Release files and devices. Safe to call twice."""
+        self._stop_read_ahead()  # before the files go: the worker may be inside _read()
+        self._close()
+
+    def _close(self) -> None:
+        """What a subclass releases."""
 
     def reopen(self) -> "FrameSource":
         """A fresh source on the same input (a device unplugged and plugged back), with the same `on_skip`.
@@ -129,6 +171,56 @@ class FrameSource:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class ReadAhead:
+    """Calls a file source's _read() on a worker thread, up to `depth` frames ahead of the consumer.
+
+    Decoding a recording's PNG pair takes about 25 ms of a 33 ms frame at 640x480, and OpenCV's decoder and the
+    simulator's ray casting release the GIL: read ahead, they run on the other core while the engine works on
+    the frame before. Frames, the end (None), errors and the frames skipped on the way reach the consumer
+    in order; the worker is the only caller of _read() until stop() returns, so sources need not be thread-safe.
+    """
+
+    def __init__(self, read: Callable[[], Optional[Frame]], depth: int) -> None:
+        self._queue: queue.Queue = queue.Queue(maxsize=max(1, depth))
+        self._stopping = threading.Event()
+        self._skips: list[tuple[int, str]] = []  # skipped while reading the next frame (worker thread only)
+        self._thread = threading.Thread(target=self._work, args=(read,), name="hpt4m-read-ahead", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def on_worker(self) -> bool:
+        return threading.current_thread() is self._thread
+
+    def defer_skip(self, index: int, reason: str) -> None:
+        self._skips.append((index, reason))
+
+    def _work(self, read: Callable[[], Optional[Frame]]) -> None:
+        while not self._stopping.is_set():
+            try:
+                frame, error = read(), None
+            except BaseException as e:  # handed to the consumer, which raises it
+                frame, error = None, e
+            item, self._skips = (frame, self._skips, error), []
+            while not self._stopping.is_set():
+                try:
+                    self._queue.put(item, timeout=0.05)
+                    break
+                except queue.Full:
+                    continue
+            if frame is None:  # the end, or an error: the worker's job is done
+                return
+
+    def get(self) -> tuple[Optional[Frame], list[tuple[int, str]], Optional[BaseException]]:
+        """The next (frame or None, frames skipped before it, error or None)."""
+        return self._queue.get()
+
+    def stop(self) -> None:
+        """Stop the worker and drop what it read ahead; returns once it is out of _read()."""
+        self._stopping.set()
+        self._thread.join()
 
 
 class IndexedFrameSource(FrameSource):

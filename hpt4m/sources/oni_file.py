@@ -379,7 +379,7 @@ class OniFileSource(IndexedFrameSource):
         return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=float(self._d_ts[i]) * 1e-6,
                      index=i, registered=self.registered)
 
-    def close(self) -> None:
+    def _close(self) -> None:
         self._oni.close()
 
     def info(self) -> dict:

@@ -173,7 +173,7 @@ class OpenNI2Source(FrameSource):
         self._started = False
         self._stopped = True
 
-    def close(self) -> None:
+    def _close(self) -> None:
         for s in (self._ds, self._cs):
             if s is not None:
                 try:

@@ -283,7 +283,7 @@ class RealSenseDevice(_RealSenseBase):
                 return f
         return None
 
-    def close(self) -> None:
+    def _close(self) -> None:
         self._close_streams()
 
 
@@ -348,7 +348,7 @@ class RealSenseRecording(_RealSenseBase):
                 raise SourceError(f"{self.uri}: playback ended before frame {index}")
             self._pos += 1
 
-    def close(self) -> None:
+    def _close(self) -> None:
         self._close_streams()
 
 

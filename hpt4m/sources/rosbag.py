@@ -254,7 +254,7 @@ class RosbagSource(IndexedFrameSource):
                 d["camera_pose"] = f"from tf, {moving}; {self.camera_frame} is {axes}"
         return d
 
-    def close(self) -> None:
+    def _close(self) -> None:
         if getattr(self, "_reader", None) is not None:
             self._reader.close()
             self._reader = None
