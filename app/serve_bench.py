@@ -5,7 +5,11 @@
 - the engine's rate (frames stepped / wall second) and the UI's browser updates per second;
 - drops at the playback speed: a finite source is never skipped, so the frames the engine fell behind the
   source's clock (fps x speed x elapsed - frames stepped) are its drops; a live camera would lose exactly those;
-- per client: websocket messages and bytes received (headless), or that the page is up (browser).
+- per client: websocket messages and bytes received (headless), or that the page is up (browser);
+- CPU time per stepped frame: the engine thread's, the read-ahead thread's and the whole process's (headless
+  clients run in this process, so theirs is in it). Unlike the rates, these hardly move with the machine's load:
+  the engine keeps up at 30 fps on an idle 2-core machine while its thread needs under 33 ms a frame and the
+  process under 66.
 A headless client is viser's own protocol read off a websocket and decoded, nothing drawn: what a client that
 only receives costs the server. A browser client is headless Chromium with software WebGL on this machine, so
 it also takes CPU from the engine.
@@ -83,6 +87,7 @@ class ServingFigures:
     updates: int  # browser updates the UI thread sent
     source_fps: float
     per_client: list[dict] = field(default_factory=list)
+    cpu_ms: dict = field(default_factory=dict)  # CPU ms per stepped frame: engine thread, read-ahead, process
 
     @property
     def engine_fps(self) -> float:
@@ -96,12 +101,39 @@ class ServingFigures:
         return {"clients": self.clients, "kind": self.kind, "seconds": round(self.seconds, 2), "frames": self.frames,
                 "due": self.due, "dropped": self.dropped, "dropped_share": round(self.dropped / max(self.due, 1), 4),
                 "engine_fps": round(self.engine_fps, 2), "source_fps": self.source_fps,
-                "updates_per_s": round(self.updates / max(self.seconds, 1e-6), 2), "per_client": self.per_client}
+                "updates_per_s": round(self.updates / max(self.seconds, 1e-6), 2), "per_client": self.per_client,
+                "cpu_ms_per_frame": self.cpu_ms}
 
     def line(self) -> str:
         return (f"{self.clients} {self.kind} client(s): engine {self.engine_fps:.1f} fps of a {self.source_fps:g} fps "
                 f"source, {self.dropped}/{self.due} frames dropped ({100 * self.dropped / max(self.due, 1):.0f}%), "
-                f"{self.updates / max(self.seconds, 1e-6):.1f} browser updates/s")
+                f"{self.updates / max(self.seconds, 1e-6):.1f} browser updates/s; CPU per frame: "
+                + ", ".join(f"{k} {v:.1f} ms" for k, v in self.cpu_ms.items()))
+
+
+class CpuClocks:
+    """CPU seconds of named threads (by their pthread CPU clocks) and of the whole process."""
+
+    def __init__(self, threads: dict[str, threading.Thread]) -> None:
+        self.clocks = {name: time.pthread_getcpuclockid(t.ident) for name, t in threads.items() if t.ident}
+
+    def read(self) -> dict[str, float]:
+        out = {}
+        for name, clock in self.clocks.items():
+            try:
+                out[name] = time.clock_gettime(clock)
+            except OSError:  # the thread ended (a seek or a loop restarts the read-ahead)
+                out[name] = float("nan")
+        out["process"] = time.process_time()
+        return out
+
+
+def _cpu_threads(wb: Any) -> dict[str, threading.Thread]:
+    threads = {t.name.removeprefix("hpt4m-"): t for t in wb._threads if t.name in ("hpt4m-engine", "hpt4m-ui")}
+    ahead = getattr(wb.source, "_ahead", None)
+    if ahead is not None:
+        threads["read-ahead"] = ahead._thread
+    return threads
 
 
 def _attach(wb: Any, clients: int, kind: str, stack: list) -> list:
@@ -153,12 +185,14 @@ def bench_serving(config: Any, source: Any, *, clients: int = 1, kind: str = "he
         time.sleep(warmup)  # connected, the replay sent, the engine at its pace
         for c in headless:
             c.counting.set()
-        f0, u0, t0 = wb.frames_processed, wb.updates_sent, time.monotonic()
+        clocks = CpuClocks(_cpu_threads(wb))
+        f0, u0, c0, t0 = wb.frames_processed, wb.updates_sent, clocks.read(), time.monotonic()
         time.sleep(seconds)
-        f1, u1, t1 = wb.frames_processed, wb.updates_sent, time.monotonic()
+        f1, u1, c1, t1 = wb.frames_processed, wb.updates_sent, clocks.read(), time.monotonic()
         pb = wb.playback
         fps = float(pb.fps)
         fig = ServingFigures(clients, kind, t1 - t0, f1 - f0, int(round(fps * pb.speed * (t1 - t0))), u1 - u0, fps)
+        fig.cpu_ms = {k: round(1000 * (c1[k] - c0[k]) / max(fig.frames, 1), 2) for k in c0}
         for c in headless:
             c.counting.clear()
             s = c.stats

@@ -19,3 +19,6 @@ def test_headless_clients_receive_the_cloud_and_the_figures_add_up(tmp_path):
         assert c["error"] == "" and c["messages"] > 0 and c["mb"] >= 0
     assert fig.frames > 0 and fig.due == round(30.0 * fig.seconds) and d["dropped"] == max(0, fig.due - fig.frames)
     assert "client(s): engine" in fig.line()
+    cpu = d["cpu_ms_per_frame"]  # CPU clocks of the engine, UI and read-ahead threads and of the process
+    assert {"engine", "ui", "read-ahead", "process"} <= set(cpu) and all(v > 0 for v in cpu.values())
+    assert cpu["process"] >= cpu["engine"]
