@@ -33,7 +33,15 @@ def invert_T(T: NDArray) -> NDArray[np.float64]:
 def transform_points(T: NDArray, points: NDArray) -> NDArray[np.float64]:
     """Apply a (4, 4) transform to (N, 3) points."""
     points = np.asarray(points, dtype=np.float64)
-    return points @ T[:3, :3].T + T[:3, 3]
+    return points @ rotation_T(T) + T[:3, 3]
+
+
+def rotation_T(T: NDArray) -> NDArray[np.float64]:
+    """T's rotation transposed, as a C-contiguous (3, 3): `points @ rotation_T(T)` rotates (N, 3) points.
+
+    numpy's matmul takes a slow path for the transposed view `T[:3, :3].T`: 1.5 ms against 0.04 ms for 20k
+    points, and 140 ms for a 640x480 image's rays (the moving-camera simulator re-casts them every frame)."""
+    return np.ascontiguousarray(T[:3, :3].T)
 
 
 def rot_x(a: float) -> NDArray[np.float64]:

@@ -12,7 +12,7 @@ from typing import Any, Optional
 import numpy as np
 
 from ..errors import HPT4MError
-from ..geometry import invert_T
+from ..geometry import invert_T, transform_points
 from . import register_exporter
 from .base import Exporter
 
@@ -21,7 +21,7 @@ AXIS_M = 0.15
 
 def _project(T_cw: np.ndarray, intr, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(N, 2) pixels and (N,) depth of (N, 3) world points."""
-    p = np.asarray(pts, dtype=np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+    p = transform_points(T_cw, pts)
     z = p[:, 2]
     zs = np.where(z > 1e-6, z, 1e-6)
     return np.stack([p[:, 0] / zs * intr.fx + intr.cx, p[:, 1] / zs * intr.fy + intr.cy], axis=1), z

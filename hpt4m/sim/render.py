@@ -20,7 +20,7 @@ import numpy as np
 import open3d as o3d
 from numpy.typing import NDArray
 
-from ..geometry import euler_to_R, invert_T, look_at_R, make_T, transform_points
+from ..geometry import euler_to_R, invert_T, look_at_R, make_T, rotation_T, transform_points
 from ..types import Intrinsics
 from .face_head import face_head_parts, poster_part
 from .meshes import Part, body_parts, box, furniture_parts, helmet_parts, object_parts, room_parts, transform_parts
@@ -266,7 +266,7 @@ class RenderCamera:
         d = np.stack(np.broadcast_arrays(u[None, :], v[:, None], np.ones((H, W))), axis=-1).reshape(-1, 3)
         d /= np.linalg.norm(d, axis=1, keepdims=True)
         self.dir_z = d[:, 2].astype(np.float32)  # depth = t * dir_z for unit rays
-        self.dirs = (d @ T_world_camera[:3, :3].T).astype(np.float32)  # world frame
+        self.dirs = (d @ rotation_T(T_world_camera)).astype(np.float32)  # world frame
         self.origin = T_world_camera[:3, 3].astype(np.float32)
         origins = np.broadcast_to(self.origin, self.dirs.shape)
         g = world.static
@@ -354,7 +354,7 @@ class RenderCamera:
                 sel = idx[closer]
                 tt = gt[closer]
                 pts = self.origin + d_world[closer] * tt[:, None]
-                n_world = gn[closer] @ R.T
+                n_world = gn[closer] @ np.ascontiguousarray(R.T)  # not the transposed view: see rotation_T
                 r, c = shade(pts, n_world, d_world[closer], albedo[closer], w.lights)
                 t[sel], rad[sel], cosi[sel], owner[sel] = tt, r, c, code
         if lamp_px:

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import CameraConfig, ThermalConfig
-from ..geometry import invert_T, world_camera_pose
+from ..geometry import invert_T, transform_points, world_camera_pose
 from ..types import Frame, Intrinsics
 from .envelope import envelope_weights
 from .occlusion import EnvelopeHits, OcclusionStrategy, Sight, make_occlusion
@@ -311,7 +311,7 @@ class ThermalMap:
         """(K,) True where the camera now measures a surface at least free_margin behind the voxel centre (K, 3)
         world, at every full-resolution pixel of the voxel's footprint (so a voxel at an object's edge is not
         carved by the background beside it). depth: the frame's (H, W) depth; no return never carves."""
-        p = centres.astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+        p = transform_points(T_cw, centres)
         z = p[:, 2]
         zs = np.maximum(z, 1e-3)
         u = np.rint(p[:, 0] / zs * intr.fx + intr.cx).astype(np.intp)
@@ -365,7 +365,7 @@ class ThermalMap:
             has = pw >= 0
             T_cw = invert_T(v["T_wc"])
             wp = st.points(warm)
-            pcam = wp.astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+            pcam = transform_points(T_cw, wp)
             intr: Intrinsics = v["intr"]
             z = pcam[:, 2]
             with np.errstate(divide="ignore", invalid="ignore"):

@@ -7,7 +7,7 @@ from typing import Optional, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..geometry import invert_T
+from ..geometry import invert_T, transform_points
 from ..types import Intrinsics
 from .palette import heat_to_rgb
 from .slicing import ROI
@@ -24,7 +24,7 @@ def thermal_overlay(
     out = np.array(color, dtype=np.uint8, copy=True)
     if len(centres):
         T_cw = invert_T(np.asarray(T_world_camera, dtype=np.float64))
-        p = np.asarray(centres, dtype=np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+        p = transform_points(T_cw, centres)
         front = p[:, 2] > 0.05
         p, h = p[front], np.asarray(heat)[front]
         order = np.argsort(-p[:, 2])

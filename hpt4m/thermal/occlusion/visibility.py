@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from ...geometry import invert_T
+from ...geometry import invert_T, rotation_T, transform_points
 from ..envelope import gaze_offsets
 from ..normals import facing, grid_normals
 from ..sampling import DepthSample
@@ -90,7 +90,7 @@ class VisibilityOcclusion(OcclusionStrategy):
         dgrid = np.where(sample.valid, sample.depth, np.float32(0)).astype(np.float32).reshape(g.shape)
         n_c = grid_normals(dgrid, g.ray_x.reshape(g.shape), g.ray_y.reshape(g.shape), sample.idx[hits.points[out]],
                            spacing=g.stride / sample.intr.fx)
-        n_w = n_c if sample.identity else n_c @ sample.T_world_camera[:3, :3].T.astype(np.float32)
+        n_w = n_c if sample.identity else n_c @ rotation_T(sample.T_world_camera).astype(np.float32)
         sight.store.add_normals(hits.voxels, n_w, inverse=hits.inverse[out])
 
     def _facing_head(self, sight: Sight) -> NDArray[np.bool_]:
@@ -113,7 +113,7 @@ class VisibilityOcclusion(OcclusionStrategy):
         n_obs = sight.n_observed if every else int(np.searchsorted(idx, sight.n_observed))
         rep = sight.rep if every else sight.rep[idx[:n_obs]]
         T_cw = sample.T_camera_world
-        c_un = pc[n_obs:].astype(np.float64) @ T_cw[:3, :3].T + T_cw[:3, 3]
+        c_un = transform_points(T_cw, pc[n_obs:])
         tc = np.concatenate([np.stack([sample.xc[rep], sample.yc[rep], sample.zc[rep]], axis=1), c_un.astype(np.float32)])
         occ_depth, behind = occlusion_depth(self._measured, sample.valid_idx, sample.body, sample.grid.shape,
                                             self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0,
@@ -139,7 +139,7 @@ def reproject_depth(depth: NDArray, grid: "SampleGrid", intr: "Intrinsics", T_ne
     if not len(on):
         return out
     z = depth[on].astype(np.float64)
-    p = np.stack([grid.ray_x[on] * z, grid.ray_y[on] * z, z], axis=1) @ T_new_old[:3, :3].T + T_new_old[:3, 3]
+    p = transform_points(T_new_old, np.stack([grid.ray_x[on] * z, grid.ray_y[on] * z, z], axis=1))
     zn = p[:, 2]
     front = zn > 1e-3
     p, zn = p[front], zn[front]
