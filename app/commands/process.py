@@ -89,6 +89,8 @@ def run(args) -> int:
         summary = close_exporters(exporters)
         print(f"processed {n} frames -> {out} ({summary.get('warm_voxels', 0)} warm voxels, "
               f"pose {100 * summary.get('pose_rate', 0.0):.0f}% of frames)")
+        if summary.get("video", {}).get("note"):
+            print(f"process: video: {summary['video']['note']}", file=sys.stderr)
         if src.skipped:
             print(f"skipped {len(src.skipped)} unreadable frame{'s' if len(src.skipped) != 1 else ''} "
                   f"({', '.join(str(i) for i, _ in src.skipped[:10])}{', ...' if len(src.skipped) > 10 else ''}); "

@@ -128,3 +128,45 @@ def test_video_frame_count_size_and_overlays(run):
     plain = cv2.imread(str(out / "camera_last.png"))
     diff = np.abs(frames[-1].astype(int) - plain.astype(int)).sum(axis=2)
     assert (diff > 60).mean() > 0.002
+
+
+def test_video_is_browser_playable_h264(run):
+    """What browsers play: H.264 in yuv420p, read back from the file's own stream header (not our summary)."""
+    av = pytest.importorskip("av")
+    out, *_ = run
+    with av.open(str(out / "t.mp4")) as box:
+        stream = box.streams.video[0]
+        assert stream.codec_context.name == "h264" and stream.codec_context.pix_fmt == "yuv420p"
+        assert (stream.width, stream.height) == (W, H) and stream.frames == N
+        assert sum(1 for _ in box.decode(stream)) == N
+    summary = run[3]
+    assert summary["video"]["codec"] == "h264" and "note" not in summary["video"]
+
+
+def test_video_odd_size_is_padded_and_mp4v_fallback_says_so(tmp_path, monkeypatch):
+    """An odd frame size still encodes (yuv420p needs even sides), and without PyAV the writer falls back to OpenCV's
+    mp4v with a note that names why."""
+    import sys
+
+    from hpt4m.export.video import open_video_writer
+
+    pytest.importorskip("av")
+    img = np.zeros((45, 61, 3), np.uint8)
+    img[:, :30] = (200, 40, 40)
+    w, note = open_video_writer(tmp_path / "odd.mp4", 30.0, 61, 45)
+    for _ in range(5):
+        w.write(img)
+    w.release()
+    assert note is None and w.codec == "h264"
+    cap = cv2.VideoCapture(str(tmp_path / "odd.mp4"))
+    ok, back = cap.read()
+    cap.release()
+    assert ok and back.shape[:2] in ((46, 62), (45, 61))
+    monkeypatch.setitem(sys.modules, "av", None)  # import av now raises ImportError, as on a machine without it
+    w, note = open_video_writer(tmp_path / "old.mp4", 30.0, 64, 48)
+    w.write(np.zeros((48, 64, 3), np.uint8))
+    w.release()
+    assert w.codec == "mpeg4" and "mp4v" in note and "not installed" in note
+    cap = cv2.VideoCapture(str(tmp_path / "old.mp4"))
+    assert cap.read()[0]
+    cap.release()
