@@ -164,6 +164,7 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   candidate_min_score: 0.5  # Candidates scoring less than this make no instance. [0.0..1.0]
   instance_radius: 0.3  # Candidates this close to an instance of their class are that instance; evaluation matches truth objects within it too. (m) [0.01..5.0]
   instance_overlap: 0.1  # Candidates this close to an instance of any class are that instance (one object classified differently by two passes); farther only the class decides, so neighbours on a cluttered table stay apart. (m) [0.0..5.0]
+  dwell_instances: true  # A confident dwell on a class with no instance of it within instance_radius (and none of any class within instance_overlap) makes one at the attended hot cluster's centre, once a candidate pass has run: an object the agent's own view cannot separate (a flat tool on the table, half hidden behind another) is still an instance.
   current_radius: 0.15  # Hot-slice voxels this close to an instance (and nearer it than any other) are its. (m) [0.01..2.0]
   current_share: 0.25  # The instance whose voxels hold the largest share of the hot slice's heat is current when that share is at least this (one instance: a hot slice on one object of a cluster also covers part of its neighbours). [0.0..1.0]
   current_slice: 50.0  # Gradient slice that counts as the subject's hot slice for instance states. (%) [1.0..100.0]

@@ -405,6 +405,11 @@ class OOIConfig:
     instance_overlap: float = param(0.1, "Candidates this close to an instance of any class are that instance (one "
                                     "object classified differently by two passes); farther only the class decides, so "
                                     "neighbours on a cluttered table stay apart.", min=0.0, max=5.0, unit="m")
+    dwell_instances: bool = param(True, "A confident dwell on a class with no instance of it within instance_radius "
+                                  "(and none of any class within instance_overlap) makes one at the attended hot "
+                                  "cluster's centre, once a candidate pass has run: an object the agent's own view "
+                                  "cannot separate (a flat tool on the table, half hidden behind another) is still an "
+                                  "instance.")
     current_radius: float = param(0.15, "Hot-slice voxels this close to an instance (and nearer it than any other) are "
                                   "its.", min=0.01, max=2.0, unit="m")
     current_share: float = param(0.25, "The instance whose voxels hold the largest share of the hot slice's heat is "

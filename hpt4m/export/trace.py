@@ -120,7 +120,7 @@ class TraceExporter(Exporter):
         stage = self.ctx.ooi_stage()  # its pending searches finished: the instances as the run ends
         omap = getattr(stage, "map", None)
         instances = [] if omap is None else [
-            {**i.row(), "of_type": omap.ooi_type is not None and i.cls == omap.ooi_type} for i in omap.instances_all]
+            {**i.row(), "of_type": omap.ooi_type is not None and i.cls == omap.ooi_type, "origin": i.origin} for i in omap.instances_all]
         trial = {
             "format": TRACE_FORMAT, "source": self.ctx.source, "fps": self.ctx.fps, "frames": summary.get("frames", 0),
             "ooi_stage": omap is not None, "ooi_type": None if omap is None else omap.ooi_type,

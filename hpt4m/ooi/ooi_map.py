@@ -4,7 +4,9 @@
   naming the same class with a score >= `confident_score` for at least `dwell_time`). The evidence per
   class (accumulated score, confident dwells) is kept; the type is the class with the most accumulated
   score among those with enough dwells, so it changes when the evidence does.
-- Instances: object candidates of the agent's own view, merged by world position and class; each has a class
+- Instances: object candidates of the agent's own view, merged by world position and class, and the confident
+  dwells of the subject on a class with no instance there (an object the view cannot separate, e.g. a flat tool
+  half hidden behind another: it sits at the attended hot cluster's centre); each has a class
   (its accumulated votes) and a state: `undiscovered` (blue), `current` (red: holding most of the subject's hot slice
   now), `discovered` (green: was current for at least `dwell_time` in one run), with first-seen and
   discovery times and the total time it was current.
@@ -46,6 +48,7 @@ class MapParams:
     candidate_min_score: float = 0.5  # candidates scoring less (or background) make no instance
     instance_radius: float = 0.3  # m, a candidate this close to an instance of its class is that instance
     instance_overlap: float = 0.1  # m, ... this close to an instance of any class is that instance
+    dwell_instances: bool = True  # a confident dwell with no instance of its class there makes one
     current_radius: float = 0.15  # m, hot-slice voxels this close to an instance can be its
     current_share: float = 0.25  # the instance holding the largest share of the hot slice's heat, at least this, is current
     lost_alert_after: float = 3.0  # s without a head pose before the alert
@@ -78,6 +81,7 @@ class Instance:
     run: float = 0.0  # s, length of the current run
     last_current: Optional[float] = None  # s
     number: int = 0  # what the operator sees: 1..n among the map's instances of its class, by first sighting
+    origin: str = "view"  # "view": a candidate pass found it; "dwell": the subject's confident dwell made it
 
     @property
     def label(self) -> str:
@@ -122,7 +126,10 @@ class OOIMap:
         self._run_cls: Optional[str] = None
         self._run_start = self._run_last = 0.0
         self._run_scores: list[float] = []
+        self._run_where: list[NDArray] = []  # the attended clusters' centres of the run's searches
         self._run_counted = False
+        self._passes = 0  # candidate passes merged so far
+        self._pending: list[tuple[str, NDArray, float, float]] = []  # dwells before the first pass: (cls, where, score, t)
         self._lost_since: Optional[float] = None
         self._alerted = False
         self._next_id = 0
@@ -141,8 +148,11 @@ class OOIMap:
             return
         if self._run_cls is None:
             self._run_cls, self._run_start, self._run_scores, self._run_counted = c, t, [], False
+            self._run_where = []
         self._run_last = t
         self._run_scores.append(s)
+        if res.where is not None:
+            self._run_where.append(res.where)
         if not self._run_counted and t - self._run_start >= self.p.dwell_time:
             ev = self.evidence.setdefault(c, TypeEvidence())
             ev.dwells += 1
@@ -150,6 +160,9 @@ class OOIMap:
             ev.last_t = t
             self._run_counted = True
             self._update_type(t, res.frame_index)
+            if self.p.dwell_instances and self._run_where:
+                # the median centre: a search or two of the run may have caught the heat still on the last object
+                self._dwell_instance(c, np.median(np.stack(self._run_where), axis=0), float(np.mean(self._run_scores)), t)
         elif self._run_counted:
             ev = self.evidence[c]
             ev.score += s
@@ -167,8 +180,25 @@ class OOIMap:
                                          evidence={c: e.to_dict() for c, e in self.evidence.items()}))
 
     # ------------------------------------------------------------ instances
+    def _dwell_instance(self, cls: str, where: NDArray, score: float, t: float) -> None:
+        """A confident dwell on `cls` at `where` (3,) world: a new instance there when the map has none of `cls`
+        within instance_radius and none of any class within instance_overlap (the agent's view missed the object).
+        Before the first candidate pass the dwell waits for it, so that a pass still running does not find its
+        objects already taken by dwells."""
+        if self._passes == 0:
+            self._pending.append((cls, where, score, t))
+            return
+        if self._match(where, cls) is not None:
+            return
+        inst = Instance(self._next_id, np.asarray(where, dtype=np.float64).copy(), votes={cls: score}, n_seen=1,
+                        first_seen=t, origin="dwell")
+        self._next_id += 1
+        self.instances_all.append(inst)
+        self._renumber()
+
     def add_candidates(self, candidates: list[Candidate], t: float) -> None:
-        """Merge one pass of classified candidates into the instances (by world position)."""
+        """Merge one pass of classified candidates into the instances (by world position), then the dwells that
+        waited for the first pass."""
         for cand in candidates:
             c, s = cand.best
             if c is None or s < self.p.candidate_min_score or cand.scores.get(BACKGROUND, 0.0) > s:
@@ -185,6 +215,10 @@ class OOIMap:
             for cc, ss in cand.scores.items():
                 inst.votes[cc] = inst.votes.get(cc, 0.0) + float(ss)
         self._renumber()
+        self._passes += 1
+        pending, self._pending = self._pending, []
+        for args in pending:
+            self._dwell_instance(*args)
 
     def _renumber(self) -> None:
         """Number the instances 1..n per class in order of first sighting; a number changes only when an older

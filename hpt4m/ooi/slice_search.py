@@ -70,6 +70,13 @@ class SliceSearchResult:
         """{level: {class: score}} of the classified levels."""
         return {lv.level: dict(lv.scores) for lv in self.levels if lv.scores}
 
+    @property
+    def where(self) -> Optional[NDArray[np.float64]]:
+        """(3,) world, metres: the heat-weighted centre of the winning level's attended cluster (what the subject
+        looked at, as the map saw it); None when nothing won."""
+        lv = next((r for r in self.levels if r.level == self.best_level and r.roi is not None), None)
+        return None if lv is None else np.asarray(lv.roi.centroid_world, dtype=np.float64)
+
 
 def best_class(scores: dict[str, float]) -> tuple[Optional[str], float]:
     """(class, score) with the highest score other than background; (None, 0.0) for no scores."""

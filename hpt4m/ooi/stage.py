@@ -78,6 +78,7 @@ def map_params(cfg) -> MapParams:
     return MapParams(confident_score=cfg.confident_score, dwell_time=cfg.dwell_time, dwell_gap=cfg.dwell_gap,
                      type_min_dwells=cfg.type_min_dwells, candidate_min_score=cfg.candidate_min_score,
                      instance_radius=cfg.instance_radius, instance_overlap=cfg.instance_overlap,
+                     dwell_instances=cfg.dwell_instances,
                      current_radius=cfg.current_radius, current_share=cfg.current_share,
                      lost_alert_after=cfg.lost_alert_after)
 

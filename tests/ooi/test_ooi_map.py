@@ -179,3 +179,45 @@ def test_instances_are_numbered_one_to_n_per_class_and_a_new_map_starts_again():
     fresh = OOIMap(MapParams())
     fresh.add_candidates([cand([9, 0, 0])], 0.0)
     assert fresh.instances_all[0].label == "#1"
+
+
+def dwell_at(m: OOIMap, start: int, n: int, cls: str, where, score: float = 0.8) -> int:
+    """n confident searches of `cls` whose winning level's attended cluster is centred at `where` (world, m)."""
+    from hpt4m.ooi.slice_search import LevelResult
+    from hpt4m.thermal.slicing import ROI
+
+    roi = ROI((0, 0, 10, 10), np.ones((10, 10), bool), np.asarray(where, dtype=float), 1.0, 20, 40.0)
+    for i in range(start, start + n):
+        lv = LevelResult(40.0, roi, {cls: score, "background": 1.0 - score})
+        m.add_search(SliceSearchResult(i, i / FPS, [lv], best_level=40.0, best_class=cls, best_score=score))
+    return start + n
+
+
+def test_a_confident_dwell_where_the_view_has_no_instance_makes_one():
+    # a flat screwdriver 25 cm behind a drill: the candidate pass found only the drill
+    m = OOIMap(MapParams(dwell_time=1.0, instance_radius=0.3, instance_overlap=0.1))
+    m.add_candidates([cand([1.5, 2.3, 0.9], "drill")], 0.0)
+    i = dwell_at(m, 0, 40, "screwdriver", [1.7, 2.32, 0.75])
+    assert [(x.cls, x.origin) for x in m.instances_all] == [("drill", "view"), ("screwdriver", "dwell")]
+    made = m.instances_all[1]
+    assert np.allclose(made.position_world, [1.7, 2.32, 0.75]) and made.first_seen == 30 / FPS  # when it became a dwell
+    # a dwell on what the view already has (its class within instance_radius) makes nothing new
+    i = dwell_at(m, i + 30, 40, "drill", [1.45, 2.35, 0.85])
+    # nor one of another class on the spot of an instance (within instance_overlap): the view's class stands
+    i = dwell_at(m, i + 30, 40, "paddle", [1.52, 2.3, 0.88])
+    # a later dwell on the made instance is that instance, and a later pass merges into it
+    dwell_at(m, i + 30, 40, "screwdriver", [1.72, 2.31, 0.75])
+    m.add_candidates([cand([1.5, 2.3, 0.9], "drill"), cand([1.7, 2.30, 0.76], "screwdriver")], 5.0)
+    assert [(x.cls, x.n_seen) for x in m.instances_all] == [("drill", 2), ("screwdriver", 2)]
+
+
+def test_dwells_before_the_first_pass_wait_for_it_and_can_be_switched_off():
+    m = OOIMap(MapParams(dwell_time=1.0))
+    dwell_at(m, 0, 40, "drill", [1.48, 2.33, 0.9])  # the pass is still running: nothing yet
+    assert m.instances_all == []
+    m.add_candidates([cand([1.5, 2.3, 0.9], "drill")], 1.5)  # the pass has the drill: the waiting dwell is it
+    assert [(x.cls, x.origin) for x in m.instances_all] == [("drill", "view")]
+    off = OOIMap(MapParams(dwell_time=1.0, dwell_instances=False))
+    off.add_candidates([], 0.0)
+    dwell_at(off, 0, 40, "screwdriver", [1.7, 2.32, 0.75])
+    assert off.instances_all == [] and off.ooi_type == "screwdriver"
