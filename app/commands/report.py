@@ -11,7 +11,7 @@ def add_arguments(p) -> None:
     p.add_argument("--attention", choices=("gaze", "current"), default="gaze",
                    help="what attends an instance: the still gaze line (default) or the OOI stage's current instance")
     p.add_argument("--fixation", type=float, metavar="DEG_S",
-                   help="gaze hits need the head slower than this (default 30 deg/s, Tobii's I-VT default)")
+                   help="gaze hits need the head slower than this over 0.5 s (default 5 deg/s: I-VT sized for the head)")
     p.add_argument("--aoi-radius", type=float, metavar="M", help="a gaze line this close to an instance hits it (default ooi.current_radius)")
     p.add_argument("--json", metavar="OUT.json", help="also write the metrics (per instance, per trial, vs truth) as JSON")
 

@@ -1,10 +1,13 @@
 """Attention metrics: each OOI instance as an area of interest, and the trial as a whole.
 
 A frame attends an instance when the OOI stage marks it current (it holds most of the subject's hot slice:
-`attention="current"`, the issue's definition), or when the head is still (I-VT: below 30 deg/s) and its gaze line passes within
+`attention="current"`, the issue's definition), or when the head is still and its gaze line passes within
 ooi.current_radius of the instance's final position (`attention="gaze"`, the default: an eye tracker's AOI hit
 during an I-VT fixation; the AOIs are the instances the run ended with, as an eye tracker's AOIs are drawn after
-the recording). "current" lags the gaze by the heat's build-up and outlasts it by the heat's decay.
+the recording). "Still" is an I-VT test sized for the head, not the eye: the gaze's angular speed over a 0.5 s
+window (`head_speed`) below 5 deg/s. A head holds still at 1-3 deg/s of wobble and tracker jitter (single frames
+of a tracked pose far from the camera jump by up to 90 deg/s, which the window averages out), and a turn between
+neighbours 20 cm apart peaks under 20 deg/s, so the eye's 30 deg/s would count the slow ends of every turn. "current" lags the gaze by the heat's build-up and outlasts it by the heat's decay.
 A visit is a run of such frames, bridging gaps up to `gap` seconds; its duration runs from its first to
 its last frame plus one frame period. Definitions, one sentence each, are in the README ("Attention metrics").
 """
@@ -29,7 +32,8 @@ class MetricParams:
     min_visit: float = 0.0  # s, shorter visits are not counted (Tobii's "discard short fixations")
     still_below_deg_s: float = 60.0  # head still (fixation-like) below this gaze speed (thermal.motion_threshold_deg)
     fast_above_deg_s: float = 120.0  # a fast turn above this (threshold + thermal.motion_falloff_deg: no heating)
-    fixation_below_deg_s: float = 30.0  # gaze hits need the head slower than this (Tobii's I-VT default, 30 deg/s)
+    fixation_below_deg_s: float = 5.0  # gaze hits need the head slower than this over speed_window_s (I-VT for the head)
+    speed_window_s: float = 0.5  # s, the head's speed is its gaze's turn across this window (0: the trace's per-frame speed)
     aoi_radius: float = 0.15  # m, a gaze line this close to an instance hits it (the run's ooi.current_radius)
     attention: str = "gaze"  # what attends an instance: "current" (the OOI stage's) or "gaze" (the still gaze line)
 
@@ -104,11 +108,27 @@ def gaze_hits(trial: Trial, params: MetricParams) -> NDArray[np.int64]:
     along = np.einsum("fid,fd->fi", d, g)
     perp = np.linalg.norm(d - along[..., None] * g[:, None, :], axis=2)
     ok = (along > 0) & (along <= max_range) & (perp <= radius)
-    ok &= (trial.gaze_speed < params.fixation_below_deg_s)[:, None]  # NaN speed (no pose, first frame) is not still
+    ok &= (head_speed(trial, params.speed_window_s) < params.fixation_below_deg_s)[:, None]  # NaN (no pose) is not still
     k = np.argmin(np.where(ok, perp, np.inf), axis=1)
     hit = ok.any(axis=1)
     out[hit] = np.array([int(i["id"]) for i in insts])[k[hit]]
     return out
+
+
+def head_speed(trial: Trial, window: float) -> NDArray[np.float64]:
+    """(F,) deg/s: the angle between the gaze directions half a window before and after each frame, over the time
+    between them (clipped at the trial's ends); NaN where either end has no pose. window <= 0: the trace's own
+    per-frame gaze speed (what the thermal map used)."""
+    n = len(trial.t)
+    if window <= 0 or n < 2:
+        return trial.gaze_speed
+    h = max(int(round(0.5 * window / trial.period)), 1)
+    a, b = np.clip(np.arange(n) - h, 0, n - 1), np.clip(np.arange(n) + h, 0, n - 1)
+    g = trial.gaze_dir
+    dt = trial.t[b] - trial.t[a]
+    with np.errstate(invalid="ignore", divide="ignore"):  # NaN directions (no pose) give NaN, as they should
+        cos = np.clip(np.einsum("fd,fd->f", g[a], g[b]), -1.0, 1.0)
+        return np.degrees(np.arccos(cos)) / np.where(dt > 0, dt, np.nan)
 
 
 def head_motion_shares(trial: Trial, params: MetricParams) -> dict:
