@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from hpt4m.config import Config
+from hpt4m.config import STATIC_DIR, Config
 from hpt4m.engine import Engine, FrameResult
 from hpt4m.ooi.classify import make_classifier
 from hpt4m.ooi.stage import OOIResult, OOIStage
@@ -168,3 +168,35 @@ def test_clustered_table_the_looked_at_object_is_current_not_its_neighbours():
         discovered = {i.cls for i in eng.ooi.map.instances_all if i.discovered_at is not None}
     assert len(classes) >= 4 and "drill" in classes and "red_ball" in classes  # neighbours are not merged
     assert current == {"drill"} and discovered == {"drill"}
+
+
+@pytest.mark.slow  # a 10 s engine run at 640x480: about a minute on a quiet machine
+@pytest.mark.skipif(not (STATIC_DIR / "models" / "ooi.onnx").is_file(),
+                    reason="needs the shipped ONNX model (it names the screwdriver; the classic classifier does not)")
+def test_the_flat_screwdriver_behind_the_drill_becomes_an_instance_from_its_dwell():
+    """On the clustered table the screwdriver lies flat behind the drill: the candidate finder's table plane takes it,
+    so only the subject's confident dwell can make it an instance; it must sit on the screwdriver, and the paddle
+    beside it keep its own instance."""
+    cfg = Config()
+    cfg.thermal.pose = "truth"
+    cfg.ooi.classifier = "onnx"
+    cfg.ooi.search_mode = "sync"
+    engine = Engine(cfg)
+    looks = {"trajectory": {"targets": ["screwdriver", "paddle"], "duration": 10.0}}
+    try:
+        with open_source("synthetic:clustered", scene=looks) as src:
+            truth = None
+            for f in src:
+                engine.step(f)
+                truth = truth or {o.name: (f.T_world_camera @ np.r_[o.position_camera, 1.0])[:3] for o in f.truth.objects}
+        engine.ooi.finish()
+        insts = engine.ooi.map.instances_all
+    finally:
+        engine.close()
+    by_cls = {i.cls: i for i in insts}
+    assert {"drill", "red_ball", "paddle", "screwdriver"} <= set(by_cls)
+    sd = by_cls["screwdriver"]
+    assert sd.origin == "dwell" and np.linalg.norm(sd.position_world - truth["screwdriver"]) < 0.06
+    assert np.linalg.norm(by_cls["paddle"].position_world - truth["paddle"]) < np.linalg.norm(
+        by_cls["paddle"].position_world - truth["screwdriver"])
+    assert sum(i.cls == "screwdriver" for i in insts) == 1
