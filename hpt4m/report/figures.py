@@ -8,7 +8,8 @@ from typing import Optional
 
 import numpy as np
 
-from ..metrics import Trial
+from ..metrics import MetricParams, Trial
+from ..metrics.attention import head_speed
 
 STATE_HEX = {"undiscovered": "#2858ff", "current": "#ff2828", "discovered": "#28c83c"}
 ATTEND, TRUTH, DISCOVERY, ALERT, TYPE = "#e8590c", "#868e96", "#2f9e44", "#e03131", "#7048e8"
@@ -72,8 +73,9 @@ def timeline_svg(trial: Trial, rows: list[dict], truth: Optional[dict] = None, a
     return _svg(fig)
 
 
-def head_svg(trial: Trial) -> str:
-    """Head yaw and pitch over time (degrees; gaps where there is no pose), and gaze speed."""
+def head_svg(trial: Trial, params: Optional[MetricParams] = None) -> str:
+    """Head yaw and pitch over time (degrees; gaps where there is no pose), and gaze speed: per frame with the
+    thermal map's thresholds, and over the metrics' window with their fixation threshold (`params`)."""
     plt = _plt()
     fig, (a, b) = plt.subplots(2, 1, figsize=(10, 3.6), sharex=True)
     t = trial.t - trial.t0
@@ -84,7 +86,11 @@ def head_svg(trial: Trial) -> str:
     a.plot(t, trial.pitch_deg, color="#1c7ed6", lw=1.2, label="pitch (+ looks down)")
     a.set_ylabel("degrees")
     a.legend(loc="upper right", fontsize=8, frameon=False)
-    b.plot(t, trial.gaze_speed, color="#495057", lw=0.8)
+    b.plot(t, trial.gaze_speed, color="#495057", lw=0.8, label="per frame")
+    if params is not None and params.attention == "gaze" and params.speed_window_s > 0:
+        b.plot(t, head_speed(trial, params.speed_window_s), color=TYPE, lw=1.0, label=f"over {params.speed_window_s:g} s")
+        b.axhline(params.fixation_below_deg_s, color=TYPE, ls=":", lw=1.2,
+                  label=f"fixation (attention) below {params.fixation_below_deg_s:g} deg/s")
     p = trial.meta.get("params", {})
     thr = float(p.get("motion_threshold_deg", 60.0))
     b.axhline(thr, color="#2f9e44", ls="--", lw=1, label=f"still below {thr:g} deg/s")
