@@ -73,8 +73,8 @@ def aoi_figures(vis: Sequence[tuple[float, float]], t0: float) -> dict:
 
 
 def instance_metrics(trial: Trial, params: Optional[MetricParams] = None) -> list[dict]:
-    """One row per instance the OOI map made (instances of the inferred type first): id, class, of_type,
-    position, first_seen_s, the AOI figures, discovery_s (time to discovery) and state at the end."""
+    """One row per instance the OOI map made (instances of the inferred type first): id, class, of_type, origin
+    (view: a candidate pass found it; dwell: the subject's dwell made it), position, first_seen_s, the AOI figures, discovery_s (time to discovery) and state at the end."""
     p = params or MetricParams.of(trial)
     rows = []
     ids = gaze_hits(trial, p) if p.attention == "gaze" else trial.current_id
@@ -82,6 +82,7 @@ def instance_metrics(trial: Trial, params: Optional[MetricParams] = None) -> lis
         vis = visits(trial.t, ids == int(inst["id"]), trial.period, gap=p.gap, min_visit=p.min_visit)
         disc = inst.get("discovered_s")
         rows.append({"id": int(inst["id"]), "cls": inst["cls"], "of_type": bool(inst.get("of_type")),
+                     "origin": inst.get("origin", "view"),  # older traces: every instance came from a candidate pass
                      "x": inst["x"], "y": inst["y"], "z": inst["z"],
                      "first_seen_s": round(float(inst["first_seen_s"]) - trial.t0, 3), **aoi_figures(vis, trial.t0),
                      "discovery_s": None if disc is None else round(float(disc) - trial.t0, 3),

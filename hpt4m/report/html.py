@@ -27,7 +27,8 @@ figcaption{font-size:12px;color:#495057} img{max-width:100%} pre{background:#f8f
 svg{max-width:100%;height:auto}
 """
 CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'"
-INSTANCE_COLUMNS = (("id", "#"), ("cls", "class"), ("of_type", "of the type"), ("first_seen_s", "first seen s"),
+INSTANCE_COLUMNS = (("id", "#"), ("cls", "class"), ("of_type", "of the type"), ("origin", "found by"),
+                    ("first_seen_s", "first seen s"),
                     ("first_attention_s", "first attention s"), ("dwell_s", "dwell s"), ("visits", "visits"),
                     ("mean_visit_s", "mean visit s"), ("revisits", "revisits"), ("discovery_s", "discovery s"),
                     ("state_end", "state at end"))
