@@ -27,7 +27,8 @@ figcaption{font-size:12px;color:#495057} img{max-width:100%} pre{background:#f8f
 svg{max-width:100%;height:auto}
 """
 CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'"
-INSTANCE_COLUMNS = (("id", "#"), ("cls", "class"), ("of_type", "of the type"), ("first_seen_s", "first seen s"),
+INSTANCE_COLUMNS = (("id", "#"), ("cls", "class"), ("of_type", "of the type"), ("origin", "found by"),
+                    ("first_seen_s", "first seen s"),
                     ("first_attention_s", "first attention s"), ("dwell_s", "dwell s"), ("visits", "visits"),
                     ("mean_visit_s", "mean visit s"), ("revisits", "revisits"), ("discovery_s", "discovery s"),
                     ("state_end", "state at end"))
@@ -147,7 +148,7 @@ def render_report(run_dir: Union[str, Path], *, attention: str = "gaze", **overr
     parts += ["<h2>Instances (areas of interest)</h2>",
               _table(rows, INSTANCE_COLUMNS) if rows else "<p>The OOI map made no instance.</p>", _truth(check)]
     if tm["frames"]:
-        parts += ["<h2>Head yaw and pitch</h2>", figures.head_svg(trial),
+        parts += ["<h2>Head yaw and pitch</h2>", figures.head_svg(trial, params),
                   "<h2>Discovered ratio and coverage</h2>", figures.progress_svg(trial)]
     parts += ["<h2>Camera view and top view</h2>", _views(trial), "<h2>Events</h2>", _events(trial),
               "<h2>Parameters</h2>", "<p>Metric filter parameters:</p>",
