@@ -26,7 +26,7 @@ from app.state.pacing import Pacer, RateMeter
 from app.state.params import LiveParams
 from app.state.roles import Roles
 from app.state.playback import Playback
-from app.state.views import DEFAULT_T_WORLD_CAMERA, View, view_from_result
+from app.state.views import DEFAULT_T_WORLD_CAMERA, View, default_viewpoint, view_from_result
 from hpt4m.config import SCENES_DIR, STATIC_DIR, save_config
 from hpt4m.errors import HPT4MError, SourceError
 from hpt4m.export.images import write_png
@@ -230,8 +230,7 @@ class Workbench:
             self.scene.invalidate()
 
     def _set_initial_camera(self) -> None:
-        T = DEFAULT_T_WORLD_CAMERA
-        frame = None
+        T, frame = DEFAULT_T_WORLD_CAMERA, None
         try:
             if self.source is not None and self.source.seekable:
                 frame = self.source.read()
@@ -241,19 +240,7 @@ class Workbench:
         if frame is not None:
             v = view_from_result(frame, None, self.live.config())
             T = v.T_display_world @ v.T_world_camera
-        p, f = T[:3, 3], T[:3, 2]
-        target, dist = p + 2.5 * f, 4.0
-        if frame is not None:  # frame what the sensor sees: the room's middle, from far enough to hold it all
-            idx = np.flatnonzero(frame.depth.reshape(-1) > 0)[::37]
-            if len(idx) > 50:
-                pts = cloud_points(frame.depth, frame.intrinsics, idx) @ T[:3, :3].T + T[:3, 3]
-                target = np.median(pts, axis=0)
-                dist = 1.6 * float(np.percentile(np.linalg.norm(pts - target, axis=1), 90))
-        back = target - p
-        back[2] = 0.0
-        back = back / max(np.linalg.norm(back), 1e-6)
-        # from the sensor's side, raised about 30 degrees: the floor, the objects and the subject all show
-        eye = target - dist * (0.87 * back - np.array([0.0, 0.0, 0.5]))
+        eye, target = default_viewpoint(frame, T)
         self.server.initial_camera.position = tuple(eye)
         self.server.initial_camera.look_at = tuple(target)
         self.server.initial_camera.up = (0.0, 0.0, 1.0)

@@ -122,6 +122,33 @@ def display_T_world_camera(frame: Any, config: Any = None) -> NDArray[np.float64
     return world_camera_pose(frame, None if config is None else config.camera.T_world_camera, DEFAULT_T_WORLD_CAMERA)
 
 
+def default_viewpoint(frame: Optional["Frame"], T_display_camera: NDArray) -> tuple[NDArray, NDArray]:
+    """(eye, target), (3,) each in the viewer frame (z up), of the 3D view's opening camera: it looks at what
+    the sensor's optical axis meets (the median depth of the image's central patch, else of the whole image),
+    from the sensor's side, raised about 30 degrees, about as far from it as the sensor is (2.2-4.5 m). Framing the whole
+    cloud instead (the back wall included) put clustered's table 4.5 m away, its objects a few pixels wide."""
+    R, p = T_display_camera[:3, :3], T_display_camera[:3, 3]
+    forward = R[:, 2]
+    z = 2.5
+    if frame is not None:
+        d = frame.depth
+        h, w = d.shape
+        patch = d[h // 2 - h // 20: h // 2 + h // 20 + 1, w // 2 - w // 20: w // 2 + w // 20 + 1]
+        valid = patch[patch > 0] if np.count_nonzero(patch) >= 10 else d[d > 0]
+        if len(valid):
+            z = float(np.median(valid))
+    target = p + z * forward
+    back = target - p
+    back[2] = 0.0
+    n = np.linalg.norm(back)
+    back = back / n if n > 1e-6 else np.array([1.0, 0.0, 0.0])  # a sensor looking straight down: any side
+    # no nearer than 2.2 m (a table's objects and the subject behind it fit), no farther than 4.5 m (a room's
+    # bottles stay readable)
+    dist = float(np.clip(z, 2.2, 4.5))
+    eye = target - dist * (0.87 * back - np.array([0.0, 0.0, 0.5]))
+    return eye, target
+
+
 def project_box(T_camera_world: NDArray, intrinsics: Intrinsics, center_world: NDArray,
                 size: float) -> Optional[tuple[int, int, int, int]]:
     """Pixel box (u0, v0, u1, v1) of a cube of side `size` m centred at a world point; None when behind the

@@ -281,3 +281,36 @@ def test_model_choices_lists_onnx_files_once_in_folder_order(tmp_path):
         p.write_bytes(b"")
     got = model_choices(a, b, a, tmp_path / "missing")
     assert got == [str((a / "z.onnx").resolve()), str((a / "run-1" / "m.onnx").resolve()), str((b / "x.onnx").resolve())]
+
+
+def _in_viewer(eye, target, points, vfov_deg: float = 75.0, aspect: float = 1.6):
+    """(N, 2) normalised image coordinates (-1..1 inside) of world points in a z-up viewer camera at eye
+    looking at target (viser's initial camera: 75 degrees vertical), and their depths."""
+    f = (target - eye) / np.linalg.norm(target - eye)
+    r = np.cross(f, [0.0, 0.0, 1.0])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    rel = np.asarray(points, float) - eye
+    z = rel @ f
+    t = np.tan(np.radians(vfov_deg) / 2)
+    return np.stack([(rel @ r) / (z * t * aspect), (rel @ u) / (z * t)], axis=1), z
+
+
+@pytest.mark.parametrize("scene, nearest_m", [("clustered", 2.5), ("search-room", 5.5)])
+def test_the_default_view_frames_the_scenes_objects_readably(scene, nearest_m):
+    import yaml
+
+    from app.state.views import default_viewpoint
+    from hpt4m.config import SCENES_DIR
+    from hpt4m.sources import open_source
+
+    objects = np.array([o["position"] for o in yaml.safe_load((SCENES_DIR / f"{scene}.yaml").read_text())["objects"]])
+    with open_source(f"synthetic:{scene}", width=160, height=120) as src:
+        frame = src.read()
+    v = view_from_result(frame, None, None)
+    eye, target = default_viewpoint(frame, v.T_display_world @ v.T_world_camera)
+    uv, z = _in_viewer(eye, target, objects)
+    assert (z > 0).all() and (np.abs(uv) < 0.95).all(), f"objects outside the default view: {uv}"
+    # clustered's six objects stand 20 cm apart on one table: framing the whole room (its back wall 4 m
+    # behind the table) put the table 3.9 m from the eye, each object a few pixels wide
+    assert np.linalg.norm(objects - eye, axis=1).mean() < nearest_m
