@@ -578,9 +578,12 @@ class Workbench:
         # validated once, by LiveParams.set; the engine takes them as they are
         changes = {p: v for p, v in self.live.take_pending().items() if not p.startswith("server.")}
         if changes and self.engine is not None:
+            from hpt4m.engine import CLASSIFIER_PARAMS
+
             self.engine.apply_params(changes)
-            if any(p.startswith("ooi.") for p in changes):
-                self._rebuild_ooi(changes)
+            rebuild = {p: v for p, v in changes.items() if p.startswith("ooi.") and p not in CLASSIFIER_PARAMS}
+            if rebuild:  # the engine swaps a new classifier in itself, keeping the map: no rebuild for that
+                self._rebuild_ooi(rebuild)
         self.applied.update(changes)
         if self.disconnected is not None:
             self._try_reconnect()
@@ -630,8 +633,8 @@ class Workbench:
         self.events.new_run(why, t)
 
     def _rebuild_ooi(self, changes: dict) -> None:
-        """The OOI stage reads its section once (the classifier above all): build it again from the new settings.
-        Type evidence from another classifier does not carry over, so the mission starts afresh."""
+        """The OOI stage reads its section once: build it again from the new settings (a classifier or model
+        change is not one of them: the engine swaps the classifier and keeps the map). The mission starts afresh."""
         from hpt4m.ooi.stage import make_ooi_stage
 
         eng = self.engine

@@ -18,6 +18,9 @@ from .config import Config, ThermalConfig, get_path, set_path
 from .thermal import ROI, ThermalMap
 from .types import Frame, HeadPose, TrackResult
 
+CLASSIFIER_PARAMS = ("ooi.classifier", "ooi.model")
+"""Parameters the engine applies by swapping the OOI stage's classifier (set_classifier), map and evidence kept."""
+
 if TYPE_CHECKING:
     from .ooi.stage import OOIResult
     from .tracking.base import Tracker
@@ -86,7 +89,7 @@ class Engine:
     def _changed(self, name: str) -> None:
         if name.startswith("tracker."):
             self._tracker = None  # rebuilt from the new settings on the next step
-        elif name in ("ooi.classifier", "ooi.model") and hasattr(self.ooi, "set_classifier"):
+        elif name in CLASSIFIER_PARAMS and hasattr(self.ooi, "set_classifier"):
             from .ooi.classify import make_classifier
 
             self.ooi.set_classifier(make_classifier(self.config.ooi))  # at once: the next search uses it
