@@ -1,6 +1,7 @@
 """The workbench's operator-facing behaviour in a real headless Chromium: the subject-left alert stays until it is
 acknowledged, seeks replay the map, the classifier switch and the slice slider take effect at once, number boxes
-apply when typing stops (Enter), and a read-only viewer cannot change the trial."""
+apply when typing stops (Enter), a read-only viewer cannot change the trial, and the printed token hands control to
+a viewer."""
 
 from __future__ import annotations
 
@@ -32,18 +33,18 @@ def paused(workbench):
     workbench.playback.play()
 
 
-def _number_box(page, label: str):
-    """The number input next to the GUI slider labelled `label`."""
-    for_id = page.locator("label", has_text=label).first.get_attribute("for")
-    return page.locator(f"xpath=//*[@id='{for_id}']/ancestor::div[.//input[not(@type='hidden')]][1]"
-                        "//input[not(@type='hidden')]").first
+def _input_by_label(page, label: str):
+    """The input next to the GUI label `label`: a slider's number box, or a text box. (viser's label points at
+    the control's uuid, but its text box carries no id, so get_by_label finds nothing: go through the row.)"""
+    return page.locator("label", has_text=label).first.locator(
+        "xpath=ancestor::div[.//input[not(@type='hidden')]][1]//input[not(@type='hidden')]").first
 
 
 def test_number_box_applies_on_enter_not_at_each_keystroke(page, workbench, paused):
     path = "thermal.envelope_diameter"  # min 0.05: the "0" of a half-typed "0.5" would be rejected
     seen: list = []
     workbench.live.on_change(lambda p, v: seen.append(v) if p == path else None)
-    box = _number_box(page, slider_label(path))
+    box = _input_by_label(page, slider_label(path))
     box.select_text()
     box.press_sequentially("0.7", delay=150)
     box.press("Enter")
@@ -126,18 +127,32 @@ def test_read_only_viewer_cannot_change_a_parameter(browser, page, workbench, pa
         wait_for(lambda: page.get_by_text("You control this trial").count() > 0, 20, "control to come back")
 
 
-@pytest.mark.xfail(reason="the viewer's per-client 'Control token' box is labelled on the page but the test cannot "
-                          "reach its input (no element carries the label's id); the handover itself is covered by "
-                          "tests/app/test_state_ui.py (Roles)", strict=False)
 def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
+    from app.state.roles import Roles
+
     viewer = open_page(browser, workbench, width=800, height=600)
-    viewer.set_default_timeout(30_000)
+    viewer.set_default_timeout(60_000)
+    path = "thermal.heat_rate"
+    before = workbench.live.get(path)
     try:
         wait_for(lambda: viewer.get_by_text("Read-only viewer").count() > 0, 20, "the viewer's role")
-        viewer.get_by_label("Control token").fill(workbench.roles.token)
+        viewer_id = next(c for c in workbench._clients() if not workbench.roles.may_control(c))
+        _input_by_label(viewer, "Control token").fill(workbench.roles.token)
         viewer.get_by_role("button", name="Take control").click()
-        wait_for(lambda: viewer.get_by_text("You control this trial").count() > 0, 10, "control to pass on")
+        wait_for(lambda: viewer.get_by_text("You control this trial").count() > 0, 20, "control to pass on")
+        wait_for(lambda: page.get_by_text("Read-only viewer").count() > 0, 20, "the first client to become a viewer")
+        assert workbench.roles.controller == viewer_id
+        system = lambda: [e.text for e in workbench.events.newest_first(system=True)]  # noqa: E731
+        assert f"{Roles.name(viewer_id)} took control with the token" in system()
+        # the new controller's change goes through, logged with its name
+        thumb = slider(viewer, slider_label(path))
+        thumb.focus()
+        thumb.press("ArrowRight")
+        wait_for(lambda: abs(workbench.live.get(path) - (before + 0.01)) < 1e-9, 20, "the new controller's change")
+        wait_for(lambda: any(t.startswith(f"{Roles.name(viewer_id)}: Heat rate") for t in system()), 10,
+                 "the change in the events, naming the client")
     finally:
+        workbench.set_param(path, before)
         viewer.close()
         wait_for(lambda: page.get_by_text("You control this trial").count() > 0, 20, "control to come back")
 
