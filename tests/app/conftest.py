@@ -21,23 +21,30 @@ def demo_scene() -> str:
     return "synthetic:" + sorted(SCENES_DIR.glob("*.yaml"))[0].stem
 
 
-def make_config(tmp: Path, **server):
+def make_config(tmp: Path, overrides: dict | None = None, **server):
     """The test workbench's config: output folders under tmp, the true head pose (mapping and display are
-    under test here, not tracking; the tracker has its own tests)."""
-    return load_config(overrides={"thermal": {"pose": "truth"},
-                                  "server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
-                                             "training_dir": str(tmp / "train"), **server}})
+    under test here, not tracking; the tracker has its own tests), then `overrides` by section (e.g.
+    {"tracker": {"kind": "face"}}) and `server` keys on top."""
+    sections = {"thermal": {"pose": "truth"},
+                "server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
+                           "training_dir": str(tmp / "train")}}
+    for name, values in {**(overrides or {}), "server": {**(overrides or {}).get("server", {}), **server}}.items():
+        sections[name] = {**sections.get(name, {}), **values}
+    return load_config(overrides=sections)
 
 
 @contextlib.contextmanager
-def running_workbench(tmp: Path, *, width: int = 320, height: int = 240, scene: str | None = None, **server):
+def running_workbench(tmp: Path, *, width: int = 320, height: int = 240, scene: str | None = None,
+                      overrides: dict | None = None, first_update_s: float = 30.0, **server):
+    """A started Workbench on `scene` (default demo_scene()) with make_config(tmp, overrides, **server), once it
+    has sent its first browser update; stopped afterwards."""
     from app.workbench import Workbench
     from hpt4m.sources import open_source
 
     src = open_source(scene or demo_scene(), width=width, height=height)
-    wb = Workbench(make_config(tmp, **server), src, port=0).start()
+    wb = Workbench(make_config(tmp, overrides, **server), src, port=0).start()
     try:
-        wait_for(lambda: wb.updates_sent > 0, 30, "the first browser update")
+        wait_for(lambda: wb.updates_sent > 0, first_update_s, "the first browser update")
         yield wb
     finally:
         wb.stop()

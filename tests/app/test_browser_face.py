@@ -6,30 +6,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hpt4m.config import SCENES_DIR, load_config
+from hpt4m.config import SCENES_DIR
 
-from .conftest import open_page, wait_for
+from .conftest import open_page, running_workbench, wait_for
 
 pytestmark = pytest.mark.browser
 
 
 @pytest.fixture(scope="module")
 def face_workbench(tmp_path_factory):
-    from app.workbench import Workbench
-    from hpt4m.sources import open_source
-
     if not (SCENES_DIR / "face-sweep.yaml").is_file():
         pytest.skip("the face-sweep scene is not in this checkout")
-    tmp = tmp_path_factory.mktemp("wbface")
-    cfg = load_config(overrides={"tracker": {"kind": "face"},
-                                 "server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
-                                            "training_dir": str(tmp / "train"), "decimation": 2}})
-    wb = Workbench(cfg, open_source("synthetic:face-sweep", width=320, height=240), port=0).start()
-    try:
-        wait_for(lambda: wb.updates_sent > 0, 60, "the first browser update")
+    # the face tracker drives the map (thermal.pose: truth would skip it)
+    with running_workbench(tmp_path_factory.mktemp("wbface"), scene="synthetic:face-sweep",
+                           overrides={"tracker": {"kind": "face"}, "thermal": {"pose": "tracked"}},
+                           first_update_s=60, decimation=2) as wb:
         yield wb
-    finally:
-        wb.stop()
 
 
 def test_face_tracker_runs_in_the_workbench(browser, face_workbench):

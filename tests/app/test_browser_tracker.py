@@ -6,30 +6,21 @@ from __future__ import annotations
 
 import pytest
 
-from hpt4m.config import load_config
 from hpt4m.tracking import tracker_names
 
-from .conftest import open_page, wait_for
+from .conftest import open_page, running_workbench, wait_for
 
 pytestmark = pytest.mark.browser
 
 
 @pytest.fixture(scope="module")
 def tracked_workbench(tmp_path_factory):
-    from app.workbench import Workbench
-    from hpt4m.sources import open_source
-
-    tmp = tmp_path_factory.mktemp("wb-tracked")
-    cfg = load_config(overrides={"ooi": {"stage": False},
-                                 "server": {"output_dir": str(tmp / "out"), "recordings_dir": str(tmp / "rec"),
-                                            "training_dir": str(tmp / "train"), "decimation": 2}})
-    assert cfg.thermal.pose == "tracked"
-    wb = Workbench(cfg, open_source("synthetic:yaw-sweep", width=640, height=480), port=0).start()
-    try:
-        wait_for(lambda: wb.updates_sent > 0, 120, "the first browser update")
+    # the tracker drives the map here (the shared fixture's default is the true pose)
+    with running_workbench(tmp_path_factory.mktemp("wb-tracked"), scene="synthetic:yaw-sweep", width=640, height=480,
+                           overrides={"thermal": {"pose": "tracked"}, "ooi": {"stage": False}},
+                           first_update_s=120, decimation=2) as wb:
+        assert wb.live.config().thermal.pose == "tracked"
         yield wb
-    finally:
-        wb.stop()
 
 
 def _status(wb) -> str:
