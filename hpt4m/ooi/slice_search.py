@@ -367,6 +367,13 @@ class SliceSearcher:
         with self._cv:
             return self._latest
 
+    def forget(self) -> None:
+        """Drop the finished results: a new run (loop, seek, source) numbers its frames from 0 again, and latest()
+        keeps the highest frame index, so the old run's last search would stand for the whole new run."""
+        with self._cv:
+            self._latest = None
+            self._done.clear()
+
     def poll(self) -> list[SliceSearchResult]:
         """Finished results not collected yet, oldest first."""
         with self._cv:

@@ -270,7 +270,7 @@ class OOIStage:
     def reset(self) -> None:
         """Forget the mission (a new source): type, instances, events, frontiers; the worker keeps running."""
         self.finish()
-        self.searcher.poll()
+        self.searcher.forget()
         self.map = OOIMap(map_params(self.config.ooi))
         self.frontier_map.reset()
         self._frontiers = None

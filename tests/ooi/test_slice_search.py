@@ -129,6 +129,17 @@ def test_sync_runs_inline(classic):
     s.close()
 
 
+def test_forget_starts_a_new_run_whose_frames_count_from_zero(classic):
+    with SliceSearcher(classic, levels=(100,), mode="sync") as s:
+        s.submit(Levels({100.0: (84, 94, 136, 146)}), scene(), 676, 22.5)
+        s.submit(Levels({100.0: (84, 94, 136, 146)}), scene(), 5, 0.2)  # an older frame: not the latest
+        assert s.latest().frame_index == 676
+        s.forget()  # the stage's reset: a loop or a seek back to the start
+        assert s.latest() is None and s.poll() == []
+        s.submit(Levels({100.0: (84, 94, 136, 146)}), scene(), 5, 0.2)
+        assert s.latest().frame_index == 5
+
+
 def test_async_survives_a_failing_classifier(classic):
     class Broken(Classifier):
         classes = classic.classes

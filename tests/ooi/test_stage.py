@@ -134,6 +134,18 @@ def test_async_search_that_falls_behind_is_waited_for_not_dropped():
         s.close()
 
 
+def test_after_a_reset_the_result_carries_the_new_runs_search(stage):
+    box = [roi((26, 22, 54, 50))]
+    for i in range(600, 603):  # late in a run
+        out = stage.update(frame(i), result(frame(i), pose=True, rois=box))
+    assert out.search.frame_index == 602
+    stage.reset()  # a loop or a seek to the start: frames count from 0 again
+    out = stage.update(frame(0), result(frame(0), pose=False, rois=[]))
+    assert out.search is None  # not the old run's last search
+    out = stage.update(frame(1), result(frame(1), pose=True, rois=box))
+    assert out.search.frame_index == 1 and out.search.best_class == "red_ball"
+
+
 def test_engine_builds_the_stage_by_default():
     cfg = Config()
     cfg.thermal.pose = "truth"
