@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -32,7 +33,9 @@ class CameraPanel:
         roi = view.rois[0] if view.rois else None
         if roi is not None:
             self.crop.image = roi.crop
-        self.scores.content = slice_table(view, self.wb.live.get("ooi.classifier"))
+        classifier = self.wb.live.get("ooi.classifier")
+        model = Path(self.wb.live.get("ooi.model")).name if classifier == "onnx" else None
+        self.scores.content = slice_table(view, classifier, model)
 
 
 READABLE_WIDTH = 640  # px: smaller frames are enlarged before the labels are drawn, so the text stays legible
@@ -49,13 +52,14 @@ def readable_overlays(color: np.ndarray, boxes: list, text: str) -> np.ndarray:
     return draw_overlays(color, boxes, text)
 
 
-def slice_table(view: View, classifier: str) -> str:
+def slice_table(view: View, classifier: str, model: str | None = None) -> str:
     """The gradient slice at the slider's level (its ROIs, voxels) and the newest slice search's class scores
-    per level (it may lag the frame by its run time), the row nearest the slider's level marked."""
+    per level (it may lag the frame by its run time), the row nearest the slider's level marked; the header
+    names the classifier, and the ONNX model's file (one trained from the workbench's crops is picked by file)."""
     level = view.slice_percent
     n_vox = 0 if view.slice_points is None else len(view.slice_points)
     head = (f"**slider slice {level:g}%**: {len(view.rois)} ROI{'' if len(view.rois) == 1 else 's'}, "
-            f"{n_vox} voxels · classifier `{classifier}`")
+            f"{n_vox} voxels · classifier `{classifier}`" + (f" (`{model}`)" if model else ""))
     if not view.search_scores:
         return head + ("  \n_no slice search yet_" if view.rois else "  \n_no ROI yet_")
     levels = sorted(view.search_scores, key=lambda lv: -float(lv))

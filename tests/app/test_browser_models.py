@@ -1,8 +1,10 @@
 """Capture, train and use, end to end in a real headless Chromium: ROI crops of two classes captured from the
 page, a tiny model trained on them by `hpt4m train-ooi --data`, picked in the Model dropdown after a Refresh
-(no restart): the OOI stage classifies with its classes at once."""
+(no restart): the OOI stage classifies with its classes at once, and the page's slice table shows them."""
 
 from __future__ import annotations
+
+import re
 
 import pytest
 
@@ -68,8 +70,20 @@ def test_capture_train_and_choose_the_new_model(browser, tmp_path):
             option.first.click(timeout=90_000)
             wait_for(lambda: wb.applied.get("ooi.model") == str(out.resolve()), 30, "the engine to take the model")
             assert wb.engine.ooi.classifier.classes[:2] == ["alpha", "beta"]
+            # from the start: the subject's first dwell comes within seconds (where the training left the source,
+            # the subject may be walking out, with no search until the loop, minutes away on a loaded machine)
+            wb.seek(0)
             wb.playback.play()
             page.get_by_text("classifier: mine.onnx").first.wait_for(timeout=120_000)  # the events log
+            # the slice table on the page names the model, and its rows score the new model's classes
+            page.get_by_text("classifier onnx (mine.onnx)").first.wait_for(timeout=60_000)
+
+            def new_scores() -> bool:
+                latest = wb.engine.ooi.searcher.latest()
+                return latest is not None and any({"alpha", "beta"} & set(s) for s in latest.table().values())
+            wait_for(new_scores, 180, "a slice search scored by the new model", period=0.5)
+            row = page.get_by_role("cell", name=re.compile(r"\b(alpha|beta) \d\.\d\d"))
+            wait_for(lambda: row.count() > 0, 60, "the new model's labels in the slice table")
             page.screenshot(path=str(tmp_path / "model.png"))
         finally:
             page.close()
