@@ -138,6 +138,7 @@ def _frame_index(wb) -> int:
     return wb._latest[1].index
 
 
+@pytest.mark.slow  # 100 s under load; the seek replay has a quick test in test_browser_ui.py
 def test_play_pause_step_and_seek(page, workbench):
     page.get_by_role("button", name="Pause").click()
     wait_for(lambda: not workbench.playback.playing, 5, "pause")

@@ -1,16 +1,19 @@
-"""Capture, train and use, end to end in a real headless Chromium: ROI crops of two classes captured from the
-page, a tiny model trained on them by `hpt4m train-ooi --data`, picked in the Model dropdown after a Refresh
-(no restart): the OOI stage classifies with its classes at once, and the page's slice table shows them."""
+"""Models in the workbench, in a real headless Chromium. Quick: a model put in the models folder while the page is
+open is offered after a Refresh (no restart) and classifies at once. Slow, end to end: ROI crops of two classes
+captured from the page, a tiny model trained on them by `hpt4m train-ooi --data`, picked the same way; the OOI
+stage classifies with its classes at once, and the page's slice table shows them."""
 
 from __future__ import annotations
 
 import re
+import shutil
 
 import pytest
 
 from app.cli import main
+from hpt4m.config import STATIC_DIR
 
-from .conftest import running_workbench, wait_for
+from .conftest import open_page, running_workbench, wait_for
 
 pytestmark = pytest.mark.browser
 
@@ -38,6 +41,37 @@ def _capture(page, wb, folder, n: int) -> None:
     raise AssertionError(f"no crop {n} in {folder} after five presses; Actions says: {wb.message.content}")
 
 
+def _choose_model(page, wb, path) -> None:
+    """Refresh the Model dropdown and pick `path` in it (paused, so the panels above stop moving it)."""
+    wb.playback.pause()
+    page.get_by_role("button", name="Refresh models").click(timeout=90_000)
+    _field(page, "Model").click(timeout=90_000)
+    option = page.get_by_role("option", name=str(path.resolve()))
+    wait_for(lambda: option.count() > 0, 30, "the new model in the Model dropdown")
+    option.first.click(timeout=90_000)
+    wait_for(lambda: wb.applied.get("ooi.model") == str(path.resolve()), 30, "the engine to take the model")
+
+
+def test_a_model_put_in_the_models_folder_is_offered_after_refresh(browser, tmp_path):
+    models = tmp_path / "models"
+    with running_workbench(tmp_path, decimation=4, models_dir=str(models)) as wb:
+        page = open_page(browser, wb)
+        try:
+            assert len(wb.model_choices()) == 1  # the shipped model alone
+            models.mkdir()
+            copy = models / "copy.onnx"
+            for suffix in (".onnx", ".yaml"):  # the model and its card
+                shutil.copy(STATIC_DIR / "models" / f"ooi{suffix}", copy.with_suffix(suffix))
+            _choose_model(page, wb, copy)
+            assert wb.applied.get("ooi.classifier") == "onnx"
+            assert type(wb.engine.ooi.classifier).__name__ == "OnnxClassifier"
+            wb.playback.play()
+            page.get_by_text("classifier onnx (copy.onnx)").first.wait_for(timeout=60_000)  # the slice table
+        finally:
+            page.close()
+
+
+@pytest.mark.slow
 @pytest.mark.timeout(1200)  # a page, four captures and a training run: minutes on a loaded 2-core machine
 def test_capture_train_and_choose_the_new_model(browser, tmp_path):
     models = tmp_path / "models"
@@ -62,13 +96,7 @@ def test_capture_train_and_choose_the_new_model(browser, tmp_path):
             assert main(["train-ooi", "--data", str(train), "--tune-blocks", "0", "--epochs", "5", "--input-size", "96",
                          "--out", str(out), "--debug-dir", ""]) == 0
 
-            wb.playback.pause()  # the panels above the dropdown stop moving it
-            page.get_by_role("button", name="Refresh models").click(timeout=90_000)
-            _field(page, "Model").click(timeout=90_000)
-            option = page.get_by_role("option", name=str(out.resolve()))
-            wait_for(lambda: option.count() > 0, 30, "the new model in the Model dropdown")
-            option.first.click(timeout=90_000)
-            wait_for(lambda: wb.applied.get("ooi.model") == str(out.resolve()), 30, "the engine to take the model")
+            _choose_model(page, wb, out)
             assert wb.engine.ooi.classifier.classes[:2] == ["alpha", "beta"]
             # from the start: the subject's first dwell comes within seconds (where the training left the source,
             # the subject may be walking out, with no search until the loop, minutes away on a loaded machine)

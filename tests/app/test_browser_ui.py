@@ -99,6 +99,7 @@ def test_classifier_switch_takes_effect_at_once(page, workbench):
         workbench.set_param("ooi.classifier", "classic")
 
 
+@pytest.mark.slow  # 50 s; the token handover below keeps a viewer page in the default run
 def test_read_only_viewer_cannot_change_a_parameter(browser, page, workbench, paused):
     viewer = open_page(browser, workbench, width=800, height=600)
     viewer.set_default_timeout(180_000)
@@ -171,6 +172,7 @@ def test_seek_replays_the_map_up_to_the_frame(page, workbench, paused):
     assert any(e.text.startswith("discovered") for e in workbench.events.newest_first())
 
 
+@pytest.mark.slow  # 50 s: two pages and an 8 s wait
 def test_alert_notification_stays_until_acknowledged(browser, page, workbench):
     from app.state.events import event_line
     from hpt4m.ooi.events import Alert, InstanceInfo
