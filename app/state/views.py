@@ -125,8 +125,9 @@ def display_T_world_camera(frame: Any, config: Any = None) -> NDArray[np.float64
 def default_viewpoint(frame: Optional["Frame"], T_display_camera: NDArray) -> tuple[NDArray, NDArray]:
     """(eye, target), (3,) each in the viewer frame (z up), of the 3D view's opening camera: it looks at what
     the sensor's optical axis meets (the median depth of the image's central patch, else of the whole image),
-    from the sensor's side, raised about 30 degrees, about as far from it as the sensor is (2.2-4.5 m). Framing the whole
-    cloud instead (the back wall included) put clustered's table 4.5 m away, its objects a few pixels wide."""
+    from the sensor's side, raised about 30 degrees, about as far from it as the sensor is (2.2-4.5 m).
+    Framing the whole cloud instead (the back wall included) put clustered's table 3.9 m from the eye, its
+    objects a few pixels wide."""
     R, p = T_display_camera[:3, :3], T_display_camera[:3, 3]
     forward = R[:, 2]
     z = 2.5
