@@ -5,7 +5,6 @@ a viewer."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from app.panels.engine import slider_label
