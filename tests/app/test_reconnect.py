@@ -70,7 +70,8 @@ os._exit(0)
 
 def _run_child(tmp_path: Path, tries: int = 3) -> subprocess.CompletedProcess:
     """The child, again when libOpenNI2 segfaulted in it (it does now and then under load, as in the recording
-    fixture of tests/sources/test_openni2.py; seen here, exit -11, after other browser tests in the same run): any other end counts."""
+    fixture of tests/sources/test_openni2.py; seen here, exit -11, after other browser tests in the same run);
+    any other end counts."""
     for _ in range(tries):
         r = subprocess.run([sys.executable, "-c", CHILD, str(tmp_path)], cwd=REPO, capture_output=True, text=True,
                            timeout=240)
