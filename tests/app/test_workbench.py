@@ -26,6 +26,8 @@ def test_a_classifier_switch_keeps_the_ooi_map_and_other_ooi_changes_rebuild_it(
         assert not any("OOI stage rebuilt" in e.text for e in wb.events.newest_first(system=True))
         # a setting the stage reads once still builds it again, with the classifier just chosen
         assert wb.set_param("ooi.search_every", 4) is None
-        wait_for(lambda: wb.engine.ooi is not stage, 30, "the OOI stage to be rebuilt")
+        # the stage is swapped in before the rebuild is logged: wait for the log line, then look at the stage
+        wait_for(lambda: any("OOI stage rebuilt (ooi.search_every = 4)" in e.text
+                             for e in wb.events.newest_first(system=True)), 30, "the OOI stage to be rebuilt")
+        assert wb.engine.ooi is not stage
         assert isinstance(wb.engine.ooi.classifier, OnnxClassifier) and not wb.engine.ooi.map.instances_all
-        assert any("OOI stage rebuilt (ooi.search_every = 4)" in e.text for e in wb.events.newest_first(system=True))
