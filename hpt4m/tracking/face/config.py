@@ -21,6 +21,9 @@ class FaceTrackerConfig:
                                 "(the score is ~1 on any face, so it does not grade the landmarks).", min=0.0, max=1.0)
     redetect_every: int = param(1, "While depth carries the pose, look for the face again every this many frames (3 "
                                 "saves time; on face-sweep it also kept depth-only stretches longer).", min=1, max=100)
+    redetect_max_yaw_deg: float = param(70.0, "While depth carries the pose, the detector runs (on a crop round the head) "
+                                        "only when the depth pose turns the face less than this from the camera.",
+                                        min=10.0, max=180.0, unit="deg")
     max_face_yaw_deg: float = param(55.0, "Beyond this yaw of the face from the camera the landmarks are not trusted (past the "
                                     "landmark model's range) and depth alone carries the pose.", min=10.0, max=90.0, unit="deg")
     cold_start_yaw_deg: float = param(35.0, "Tracking starts only from a face within this yaw of the camera (the landmarks "
@@ -66,7 +69,7 @@ class FaceTrackerConfig:
     model_every: int = param(3, "Add the head's depth points to the model every this many face-tracked frames.", min=1, max=100)
     icp_max_distance: float = param(0.02, "ICP correspondence distance.", min=0.002, max=0.2, unit="m")
     icp_points: int = param(800, "Most depth points of the head registered per frame.", min=50, max=100000)
-    icp_iterations: int = param(15, "ICP iterations per frame.", min=1, max=200)
+    icp_iterations: int = param(10, "ICP iterations per frame (15 cost a third more ICP time for no better pose on face-sweep).", min=1, max=200)
     icp_min_fitness: float = param(0.6, "Share of the head's depth points the model must explain for a depth-only pose.", min=0.0, max=1.0)
     icp_grow: bool = param(True, "Grow the head model with depth-only fits (the back of the head is never seen while the "
                            "face is tracked).")

@@ -66,12 +66,14 @@ class HeadModel:
         self.voxel, self.max_points = voxel, max_points
         self.points = np.zeros((0, 3))
         self._cloud: Optional[o3d.geometry.PointCloud] = None
+        self._cloud_points = 0  # model points when the cloud (and its normals) was last built
 
     def __len__(self) -> int:
         return len(self.points)
 
     def add(self, points_camera: NDArray, T_camera_head: NDArray) -> None:
-        """Add camera-frame points seen at pose T_camera_head; one point per voxel is kept (the older one)."""
+        """Add camera-frame points seen at pose T_camera_head; one point per voxel is kept (the older one), so the
+        points already in the model stay as they are and the new ones follow them."""
         if not len(points_camera):
             return
         p = np.concatenate([self.points, transform_points(invert_T(T_camera_head), points_camera)])
@@ -80,11 +82,16 @@ class HeadModel:
         p = p[np.sort(first)]
         if len(p) > self.max_points:
             p = p[np.linspace(0, len(p) - 1, self.max_points).astype(np.int64)]
+            self._cloud = None  # thinned: the old points moved
         self.points = p
-        self._cloud = None
 
     def cloud(self) -> o3d.geometry.PointCloud:
+        """The model with normals for ICP, rebuilt only when points joined (estimating normals is the costly part;
+        once the head is covered, most adds bring nothing new). Stale normals, even a few, cost accuracy on face-sweep."""
+        if self._cloud is not None and len(self.points) != self._cloud_points:
+            self._cloud = None
         if self._cloud is None:
+            self._cloud_points = len(self.points)
             pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(self.points))
             pc.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=3 * self.voxel, max_nn=20))
             # head-frame normals point away from the head centre

@@ -43,6 +43,7 @@ class _FacePose:
     reason: str = ""
     note: str = ""
     rms: Optional[float] = None
+    turned: bool = False  # no pose only because the face is turned past the landmark model's range
 
 
 def make_face_tracker(tracker_cfg: "TrackerConfig") -> "FaceTracker":
@@ -75,6 +76,7 @@ class FaceTracker(Tracker):
         self.last_T: Optional[NDArray[np.float64]] = None  # last accepted raw pose
         self.last_ts: Optional[float] = None
         self.scale_samples: list[float] = []
+        self._scale = self.cfg.default_scale
         self.model = HeadModel(self.cfg.model_voxel, self.cfg.model_max_points)
         self.depth_only_since: Optional[float] = None
         self._face_frames = 0
@@ -87,7 +89,7 @@ class FaceTracker(Tracker):
     @property
     def scale(self) -> float:
         """The subject's scale: the median of the depth fits so far (held after scale_frames), else the default."""
-        return float(np.median(self.scale_samples)) if self.scale_samples else self.cfg.default_scale
+        return self._scale
 
     # ------------------------------------------------------------------ per frame
     def update(self, frame: Frame) -> TrackResult:
@@ -113,7 +115,9 @@ class FaceTracker(Tracker):
                 detail.state, detail.fit_rms_mm = STATE_FACE, fp.rms
                 detail.note = fp.note or detail.note or ("turned face: refined on the head model" if refined else "")
                 return self._accept(T, fp.confidence, fp.used, ts, detail, timings, t0)
-            self.roi = None  # the landmarks were not good enough: the detector restarts next frame
+            # a face merely turned past the landmark model's range is followed by its landmarks (no detector run
+            # next frame); landmarks that were not good enough restart the detector
+            self.roi = roi_from_landmarks(lm.uv, cfg.roi_scale) if fp.turned else None
             face_reason = fp.reason
         if self.last_T is not None and cfg.depth_only and len(self.model) and frame.registered:
             T, conf, why_depth = self._depth_only(frame)
@@ -146,15 +150,20 @@ class FaceTracker(Tracker):
         """Landmarks from the tracked ROI; when there is none, or they fail, from a fresh detection."""
         t0 = time.perf_counter()
         cfg = self.cfg
+        tracking_depth = self.depth_only_since is not None and self.last_T is not None
+        if tracking_depth and _facing_deg(self.last_T) > cfg.redetect_max_yaw_deg:
+            # the depth pose has the face turned past where the landmark model could use it: no model run
+            self.roi = None
+            return None, f"face turned {_facing_deg(self.last_T):.0f}° away (depth pose)"
         if self.roi is not None:
             lm = self.landmarks.run(frame.color, self.roi)
             if lm.presence >= cfg.min_presence:
                 detail.landmarks_px, detail.box, detail.faces_found = lm.uv, self.roi.box, 1
                 timings["landmarks"] = (time.perf_counter() - t0) * 1e3
                 return lm, ""
-        if self.depth_only_since is not None and frame.index % cfg.redetect_every:
+        if tracking_depth and frame.index % cfg.redetect_every:
             return None, "face away (the detector runs every few frames while depth tracks)"
-        faces = self._detect(frame)
+        faces = self._detect(frame, crop_only=tracking_depth)
         timings["detector"] = (time.perf_counter() - t0) * 1e3
         detail.faces_found = len(faces)
         if not faces:
@@ -170,9 +179,10 @@ class FaceTracker(Tracker):
         detail.landmarks_px = lm.uv
         return lm, ""
 
-    def _detect(self, frame: Frame) -> list[FaceBox]:
+    def _detect(self, frame: Frame, crop_only: bool = False) -> list[FaceBox]:
         """With a recent pose, the short-range detector on a crop round the head first (cheap, and it sees far
-        faces large); then the configured detector on the whole frame."""
+        faces large); then, unless crop_only (depth tracks the head, so the face can only be there), the
+        configured detector on the whole frame."""
         if self.last_T is not None:
             c = self.last_T[:3, 3]
             uv, _ = project_points(c[None], frame.intrinsics)
@@ -182,7 +192,7 @@ class FaceTracker(Tracker):
             u1, v1 = min(w, int(uv[0, 0]) + half), min(h, int(uv[0, 1]) + half)
             if u1 - u0 > 16 and v1 - v0 > 16:
                 faces = self.crop_detector.detect(frame.color[v0:v1, u0:u1], offset=(u0, v0))
-                if faces:
+                if faces or crop_only:
                     return faces
         return self.detector.detect(frame.color)
 
@@ -214,7 +224,7 @@ class FaceTracker(Tracker):
         R_c, t_c, _ = colour_fit(lm.uv, lm.z, intr, face, self.scale, distance)
         yaw_off = np.degrees(np.arccos(np.clip(R_c[:, 2] @ -t_c / np.linalg.norm(t_c), -1.0, 1.0)))
         if yaw_off > cfg.max_face_yaw_deg:
-            return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range")
+            return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range", turned=True)
         usable = facing_camera(R_c, t_c, face, self.scale, cfg.visible_cos)
         if lifted is not None:
             usable &= lifted.ok
@@ -239,11 +249,12 @@ class FaceTracker(Tracker):
             return _FacePose(reason=f"the face's depth does not fit the face model{rms}")
         yaw_off = np.degrees(np.arccos(np.clip(fit.R[:, 2] @ -fit.t / np.linalg.norm(fit.t), -1.0, 1.0)))
         if yaw_off > cfg.max_face_yaw_deg:
-            return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range")
+            return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range", turned=True)
         if not len(self.model) and yaw_off > cfg.cold_start_yaw_deg:  # no head model yet to check a turned face on
             return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera: waiting for a frontal view to start")
         if len(self.scale_samples) < cfg.scale_frames:
             self.scale_samples.append(fit.scale)
+            self._scale = float(np.median(self.scale_samples))
         n = int(fit.inliers.sum())
         conf = float(np.clip(n / 150.0, 0.2, 1.0) * (1.0 - 0.5 * fit.rms / cfg.max_fit_rms))
         return _FacePose(T=head_pose(fit.R, fit.t, self.scale, self.head_centre), confidence=conf, used=n, rms=1e3 * fit.rms)
