@@ -54,6 +54,7 @@ tracker:  # Head pose tracking: which tracker runs, the settings every tracker s
     max_face_yaw_deg: 55.0  # Beyond this yaw of the face from the camera the landmarks are not trusted (past the landmark model's range) and depth alone carries the pose. (deg) [10.0..90.0]
     cold_start_yaw_deg: 35.0  # Tracking starts only from a face within this yaw of the camera (the landmarks of a profile under-estimate its turn, and there is no head model yet to check them on). (deg) [0.0..90.0]
     refine_yaw_deg: 35.0  # A face turned further than this from the camera is refined by ICP against the head model (its landmarks under-estimate large turns). (deg) [0.0..90.0]
+    refine_yaw_only: true  # That ICP refinement corrects only the turn about the head's vertical axis (what the landmarks under-estimate); the face's own pitch and roll stand (false: ICP's, which carry the drift of the depth-only stretch before: face-sweep 3.1° mean, p95 7.8° instead of 2.6° / 7.2°).
     reacquire_max_deg: 180.0  # Back from depth-only, the face is taken again only when its pose is within this of the depth fit's (180: always). 20 helps a smooth head that turns with its body (the tests' render) but on face-sweep it held a drifted depth fit: 8.6° mean instead of 3.7°. (deg) [1.0..180.0]
     lift_window: 5  # Side of the depth window whose median lifts a landmark. (px) [1..15]
     lift_min_valid: 0.6  # Share of that window that must have a depth return (holes). [0.0..1.0]
@@ -71,7 +72,7 @@ tracker:  # Head pose tracking: which tracker runs, the settings every tracker s
     colour_only_confidence: 0.3  # Confidence of a colour-only pose. [0.0..1.0]
     depth_only: true  # Keep tracking from depth (ICP against the head model) when the face turns away.
     depth_only_max_time: 30.0  # Longest run of depth-only frames before the tracker gives up. (s) [0.0..3600.0]
-    head_radius: 0.15  # Depth points within this distance of the head centre belong to the head. (m) [0.05..0.5]
+    head_radius: 0.12  # Depth points within this distance of the head centre belong to the head. 0.15 took in the neck, which stays with the body while the head pitches, and depth-only stretches drifted in pitch: face-sweep 2.6° mean, p95 7.2° instead of 1.4° / 2.7°. (m) [0.05..0.5]
     body_cue: false  # The shoulders below the head join the depth model, so that the body's shape keeps front and back apart when the face is away (for a smooth, nearly round head); it assumes the head stays in line with the body, and on face-sweep (the head turning on a still body) it held the pose to the body, 20-45° off. Off: the head alone (face, ears, hair) carries the ICP.
     body_reach: 0.3  # Body cue: shoulder points within this distance of the head's vertical axis. (m) [0.05..1.0]
     body_drop: 0.4  # Body cue: shoulder points down to this far below the head centre. (m) [0.1..1.5]

@@ -31,6 +31,10 @@ class FaceTrackerConfig:
                                       "on).", min=0.0, max=90.0, unit="deg")
     refine_yaw_deg: float = param(35.0, "A face turned further than this from the camera is refined by ICP against the "
                                   "head model (its landmarks under-estimate large turns).", min=0.0, max=90.0, unit="deg")
+    refine_yaw_only: bool = param(True, "That ICP refinement corrects only the turn about the head's vertical axis (what "
+                                  "the landmarks under-estimate); the face's own pitch and roll stand (false: ICP's, which "
+                                  "carry the drift of the depth-only stretch before: face-sweep 3.1° mean, p95 7.8° "
+                                  "instead of 2.6° / 7.2°).")
     reacquire_max_deg: float = param(180.0, "Back from depth-only, the face is taken again only when its pose is within "
                                      "this of the depth fit's (180: always). 20 helps a smooth head that turns with its "
                                      "body (the tests' render) but on face-sweep it held a drifted depth fit: 8.6° mean "
@@ -57,7 +61,10 @@ class FaceTrackerConfig:
     colour_only_confidence: float = param(0.3, "Confidence of a colour-only pose.", min=0.0, max=1.0)
     depth_only: bool = param(True, "Keep tracking from depth (ICP against the head model) when the face turns away.")
     depth_only_max_time: float = param(30.0, "Longest run of depth-only frames before the tracker gives up.", min=0.0, max=3600.0, unit="s")
-    head_radius: float = param(0.15, "Depth points within this distance of the head centre belong to the head.", min=0.05, max=0.5, unit="m")
+    head_radius: float = param(0.12, "Depth points within this distance of the head centre belong to the head. 0.15 took "
+                               "in the neck, which stays with the body while the head pitches, and depth-only stretches "
+                               "drifted in pitch: face-sweep 2.6° mean, p95 7.2° instead of 1.4° / 2.7°.", min=0.05,
+                               max=0.5, unit="m")
     body_cue: bool = param(False, "The shoulders below the head join the depth model, so that the body's shape keeps "
                            "front and back apart when the face is away (for a smooth, nearly round head); it assumes the head "
                            "stays in line with the body, and on face-sweep (the head turning on a still body) it held the "

@@ -17,7 +17,7 @@ from typing import Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from ...geometry import kabsch, make_T
+from ...geometry import kabsch, make_T, rot_z
 from ...types import Intrinsics
 from .models import CanonicalFace
 
@@ -110,3 +110,10 @@ def flatness(points: NDArray) -> float:
 def head_pose(R: NDArray, t: NDArray, scale: float, head_centre_face: NDArray) -> NDArray[np.float64]:
     """(4, 4) T_camera_head from the face pose: the canonical face (scaled) -> camera is (R, t)."""
     return make_T(R @ R_FACE_HEAD, t + R @ (scale * np.asarray(head_centre_face)))
+
+
+def vertical_turn(T_from: NDArray, T_to: NDArray) -> NDArray[np.float64]:
+    """(4, 4) T_from turned about its own vertical (head z) axis by the yaw part of the rotation from T_from to
+    T_to, at T_to's position: T_to's turn without its pitch and roll."""
+    D = T_from[:3, :3].T @ T_to[:3, :3]
+    return make_T(T_from[:3, :3] @ rot_z(float(np.arctan2(D[1, 0], D[0, 0]))), T_to[:3, 3])

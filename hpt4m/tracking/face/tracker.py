@@ -19,7 +19,7 @@ from ..filter import PoseFilter
 from .config import FaceTrackerConfig
 from .detail import STATE_DEPTH, STATE_FACE, STATE_LOST, FaceDetail
 from .detector import FaceBox, FaceDetector
-from .fit import colour_fit, depth_fit, facing_camera, flatness, head_pose
+from .fit import colour_fit, depth_fit, facing_camera, flatness, head_pose, vertical_turn
 from .headmodel import HeadModel, head_points
 from .landmarks import LandmarkModel, Landmarks, roi_from_detection, roi_from_landmarks
 from .lift import lift_landmarks
@@ -281,7 +281,13 @@ class FaceTracker(Tracker):
             return T, False
         r = self.model.register(pts, T, cfg.icp_max_distance, cfg.icp_iterations)
         ok = r.fitness >= cfg.icp_min_fitness and np.degrees(rotation_angle(r.T_camera_head[:3, :3], T[:3, :3])) <= 30.0
-        return (r.T_camera_head, True) if ok else (T, False)
+        if not ok:
+            return T, False
+        if not cfg.refine_yaw_only:
+            return r.T_camera_head, True
+        # only the turn about the head's vertical axis, the one the landmarks under-estimate: the face's own pitch
+        # and roll stand, rather than those of a model that depth-only stretches may have bent
+        return vertical_turn(T, r.T_camera_head), True
 
     def _grow_model(self, frame: Frame, T: NDArray) -> None:
         self._face_frames += 1

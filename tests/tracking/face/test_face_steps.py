@@ -8,7 +8,7 @@ import pytest
 
 from hpt4m.geometry import euler_to_R, make_T, rotation_angle, transform_points
 from hpt4m.tracking.face.detector import FaceDetector, decode_boxes, make_anchors, weighted_nms
-from hpt4m.tracking.face.fit import colour_fit, depth_fit, flatness, head_pose, umeyama
+from hpt4m.tracking.face.fit import colour_fit, depth_fit, flatness, head_pose, umeyama, vertical_turn
 from hpt4m.tracking.face.headmodel import HeadModel, head_points
 from hpt4m.tracking.face.landmarks import LandmarkModel, roi_from_detection, roi_from_landmarks
 from hpt4m.tracking.face.lift import lift_landmarks
@@ -155,6 +155,34 @@ def test_icp_on_the_head_model_follows_a_turn(face_scene):
     assert r.fitness > 0.6
     assert np.degrees(rotation_angle(r.T_camera_head[:3, :3], T_true[:3, :3])) < 3.0
     assert np.linalg.norm(r.T_camera_head[:3, 3] - T_true[:3, 3]) < 0.01
+
+
+def test_vertical_turn_keeps_the_face_pitch_and_roll():
+    """The refinement of a turned face takes ICP's turn about the head's vertical axis and nothing else."""
+    T_face = make_T(frontal_R() @ euler_to_R(np.radians(40), np.radians(12), np.radians(-3)), [0.05, 0.0, 1.1])
+    T_icp = make_T(T_face[:3, :3] @ euler_to_R(np.radians(9), np.radians(5), np.radians(4)), [0.06, 0.01, 1.12])
+    T = vertical_turn(T_face, T_icp)
+    want = T_face[:3, :3] @ euler_to_R(np.radians(9))
+    assert np.degrees(rotation_angle(T[:3, :3], want)) < 1e-6
+    np.testing.assert_allclose(T[:3, 3], T_icp[:3, 3])
+
+
+def test_head_model_normals_are_estimated_only_when_points_join(face_scene):
+    """ICP's target (the model with normals) is rebuilt when new surface joins, not when a view adds nothing."""
+    model = HeadModel(voxel=0.008, max_points=4000)
+    T = pose(0.0, distance=1.0)
+    pts = head_points(face_scene.render(T), T, 0.15)
+    model.add(pts, T)
+    first = model.cloud()
+    assert len(first.normals) == len(model) > 300
+    model.add(pts, T)  # the same view again: no new voxel
+    assert model.cloud() is first
+    T2 = pose(40.0, distance=1.0)
+    model.add(head_points(face_scene.render(T2), T2, 0.15), T2)  # the side of the head: new points
+    rebuilt = model.cloud()
+    assert rebuilt is not first and len(rebuilt.normals) == len(model) > len(first.points)
+    n = np.asarray(rebuilt.normals)
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-6)
 
 
 def test_frontal_helper_is_the_frontal_pose():

@@ -62,15 +62,19 @@ def test_depth_only_carries_a_full_turn(face_scene):
     """Turn 360° (9° a frame at 30 fps): the face while it is in view, depth-only round the back, no flip.
     This render's head is a smooth ellipsoid that turns with its shoulders, so the body cue is what holds the yaw."""
     tracker = make_face_tracker(body_cue=True, reacquire_max_deg=20.0)
-    states, errors = [], []
+    states, errors, back = [], [], None
     for i in range(41):
         T = pose(9.0 * i, distance=1.1)
         res = tracker.update(face_scene.render(T, t=i / 30, index=i))
         states.append(res.detail.state)
         errors.append(_err(res, T) if res.pose is not None else np.nan)
+        back = res if i == 20 else back
     errors = np.array(errors)
     assert states[0] == "face" and states[-1] == "face"
     assert states[20] == "depth-only"  # the back of the head
+    # with the face turned far away by the depth pose, neither the detector nor the landmark model runs
+    assert "detector" not in back.timings_ms and "landmarks" not in back.timings_ms
+    assert "away (depth pose)" in back.detail.note
     assert np.isfinite(errors).all() and errors.max() < 10.0 and np.median(errors) < 5.0
     assert res.detail.model_points > 500
 
