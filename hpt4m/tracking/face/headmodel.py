@@ -36,7 +36,7 @@ def head_points(frame: Frame, T_camera_head: NDArray, radius: float, body: Optio
     v0, v1 = int(max(0, uv[0, 1] - r_px)), int(min(h, uv[0, 1] + r_px + 1))
     if u1 <= u0 or v1 <= v0:
         return np.zeros((0, 3))
-    stride = max(1, int(np.sqrt((u1 - u0) * (v1 - v0) / (8 * max_points))))
+    stride = max(1, int(np.ceil(np.sqrt((u1 - u0) * (v1 - v0) / (8 * max_points)))))  # ~8 pixels for each point kept
     vv, uu = np.mgrid[v0:v1:stride, u0:u1:stride]
     z = frame.depth[v0:v1:stride, u0:u1:stride].astype(np.float64).ravel()
     ok = (z > 0) & np.isfinite(z)
