@@ -50,7 +50,7 @@ tracker:  # Head pose tracking: which tracker runs, the settings every tracker s
     roi_scale: 1.5  # Landmark crop side as a multiple of the face's extent (MediaPipe: 1.5). [1.0..3.0]
     min_presence: 0.5  # Lowest landmark presence score; below it the face is lost and the detector runs (the score is ~1 on any face, so it does not grade the landmarks). [0.0..1.0]
     redetect_every: 1  # While depth carries the pose, look for the face again every this many frames (3 saves time; on face-sweep it also kept depth-only stretches longer). [1..100]
-    redetect_max_yaw_deg: 70.0  # While depth carries the pose, the detector runs (on a crop round the head) only when the depth pose turns the face less than this from the camera. (deg) [10.0..180.0]
+    redetect_max_yaw_deg: 60.0  # While depth carries the pose, the detector and landmarks run (the detector on a crop round the head) only when the depth pose turns the face less than this from the camera (70: the same poses on face-sweep, with landmark runs that were all refused as turned). (deg) [10.0..180.0]
     max_face_yaw_deg: 55.0  # Beyond this yaw of the face from the camera the landmarks are not trusted (past the landmark model's range) and depth alone carries the pose. (deg) [10.0..90.0]
     cold_start_yaw_deg: 35.0  # Tracking starts only from a face within this yaw of the camera (the landmarks of a profile under-estimate its turn, and there is no head model yet to check them on). (deg) [0.0..90.0]
     refine_yaw_deg: 35.0  # A face turned further than this from the camera is refined by ICP against the head model (its landmarks under-estimate large turns). (deg) [0.0..90.0]

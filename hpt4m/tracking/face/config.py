@@ -21,8 +21,10 @@ class FaceTrackerConfig:
                                 "(the score is ~1 on any face, so it does not grade the landmarks).", min=0.0, max=1.0)
     redetect_every: int = param(1, "While depth carries the pose, look for the face again every this many frames (3 "
                                 "saves time; on face-sweep it also kept depth-only stretches longer).", min=1, max=100)
-    redetect_max_yaw_deg: float = param(70.0, "While depth carries the pose, the detector runs (on a crop round the head) "
-                                        "only when the depth pose turns the face less than this from the camera.",
+    redetect_max_yaw_deg: float = param(60.0, "While depth carries the pose, the detector and landmarks run (the detector on "
+                                        "a crop round the head) only when the depth pose turns the face less than this "
+                                        "from the camera (70: the same poses on face-sweep, with landmark runs that were "
+                                        "all refused as turned).",
                                         min=10.0, max=180.0, unit="deg")
     max_face_yaw_deg: float = param(55.0, "Beyond this yaw of the face from the camera the landmarks are not trusted (past the "
                                     "landmark model's range) and depth alone carries the pose.", min=10.0, max=90.0, unit="deg")
