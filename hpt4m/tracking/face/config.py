@@ -78,7 +78,8 @@ class FaceTrackerConfig:
     model_every: int = param(3, "Add the head's depth points to the model every this many face-tracked frames.", min=1, max=100)
     icp_max_distance: float = param(0.02, "ICP correspondence distance.", min=0.002, max=0.2, unit="m")
     icp_points: int = param(800, "Most depth points of the head registered per frame.", min=50, max=100000)
-    icp_iterations: int = param(10, "ICP iterations per frame (15 cost a third more ICP time for no better pose on face-sweep).", min=1, max=200)
+    icp_iterations: int = param(10, "ICP iterations per frame (15 cost a third more ICP time for no better pose on "
+                                "face-sweep).", min=1, max=200)
     icp_min_fitness: float = param(0.6, "Share of the head's depth points the model must explain for a depth-only pose.", min=0.0, max=1.0)
     icp_grow: bool = param(True, "Grow the head model with depth-only fits (the back of the head is never seen while the "
                            "face is tracked).")
