@@ -19,10 +19,11 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from hpt4m.errors import HPT4MError
+from hpt4m.sources import FrameSource
 
 
 @dataclass
@@ -75,6 +76,42 @@ class HeadlessClient(threading.Thread):
     def stop(self) -> None:
         self._quit.set()
         self.join(timeout=5.0)
+
+
+class PreloadedSource(FrameSource):
+    """The first `n` frames of a source, decoded once and held in memory, played as the workbench plays a file.
+
+    A live camera hands over decoded frames; a recording costs a PNG decode (about 16 ms of CPU a 640x480
+    frame here) and the simulator a render. Preloaded, the figures are the engine's and the server's alone.
+    """
+
+    kind = "preloaded"
+    seekable = True
+
+    def __init__(self, src: FrameSource, n: int) -> None:
+        super().__init__()
+        self.frames = []
+        while len(self.frames) < n:
+            f = src.read()
+            if f is None:
+                break
+            self.frames.append(f)
+        src.close()
+        if not self.frames:
+            raise HPT4MError(f"{src.uri}: no frame to preload")
+        self.uri = f"{src.uri} (first {len(self.frames)} frames, in memory)"
+        self.intrinsics, self.fps, self.frame_count = src.intrinsics, src.fps, len(self.frames)
+        self.registered, self.has_truth = src.registered, src.has_truth
+        self._next = 0
+
+    def _read(self) -> Any:
+        if self._next >= len(self.frames):
+            return None
+        self._next += 1
+        return replace(self.frames[self._next - 1])  # a shallow copy: the workbench may renumber a frame
+
+    def _seek(self, index: int) -> None:
+        self._next = index
 
 
 @dataclass
@@ -192,7 +229,8 @@ def bench_serving(config: Any, source: Any, *, clients: int = 1, kind: str = "he
         pb = wb.playback
         fps = float(pb.fps)
         fig = ServingFigures(clients, kind, t1 - t0, f1 - f0, int(round(fps * pb.speed * (t1 - t0))), u1 - u0, fps)
-        fig.cpu_ms = {k: round(1000 * (c1[k] - c0[k]) / max(fig.frames, 1), 2) for k in c0}
+        fig.cpu_ms = {k: round(1000 * (c1[k] - c0[k]) / max(fig.frames, 1), 2) for k in c0
+                      if c1[k] == c1[k]}  # not a thread that ended in the window (NaN)
         for c in headless:
             c.counting.clear()
             s = c.stats

@@ -5,7 +5,8 @@
 For each client count and kind: serve the source as `hpt4m serve` does, attach the clients (headless: a
 websocket client that only receives; browser: headless Chromium with software WebGL, on this machine), and
 report the engine's fps, the browser updates per second and the frames dropped at 1x (frames the engine fell
-behind the source's clock). Figures depend on the machine's load: say what else ran.
+behind the source's clock). Figures depend on the machine's load: say what else ran. `--preload N` serves the
+source's first N frames from memory, as a camera hands them over (no PNG decode or simulator render a frame).
 """
 
 from __future__ import annotations
@@ -26,12 +27,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="client kinds (default headless)")
     p.add_argument("--seconds", type=float, default=10.0, help="measured seconds per case (default 10)")
     p.add_argument("--warmup", type=float, default=3.0, help="seconds after the clients connect, not measured (default 3)")
+    p.add_argument("--preload", type=int, default=0, metavar="N",
+                   help="serve the first N frames from memory, decoded once, as a live camera's come (default: read "
+                        "the source as serve does)")
     p.add_argument("--no-clients-baseline", action="store_true", help="skip the case with no client")
     p.add_argument("--json", dest="json_out", help="write the figures here")
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.serve_bench import bench_serving
+    from app.serve_bench import PreloadedSource, bench_serving
     from hpt4m.sources import open_source
 
     cfg = config_from_args(args)
@@ -40,8 +44,10 @@ def run(args: argparse.Namespace) -> int:
     cases += [(n, k) for k in args.kind for n in args.clients]
     out = []
     for n, kind in cases:
-        fig = bench_serving(cfg, open_source(uri, **source_options(args)), clients=n, kind=kind,
-                            seconds=args.seconds, warmup=args.warmup)
+        src = open_source(uri, **source_options(args))
+        if args.preload > 0:
+            src = PreloadedSource(src, args.preload)
+        fig = bench_serving(cfg, src, clients=n, kind=kind, seconds=args.seconds, warmup=args.warmup)
         print(f"{uri}: {fig.line()}", flush=True)
         out.append(fig.to_dict())
         if args.json_out:  # after every case: a long run that fails later keeps what it measured

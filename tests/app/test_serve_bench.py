@@ -22,3 +22,18 @@ def test_headless_clients_receive_the_cloud_and_the_figures_add_up(tmp_path):
     cpu = d["cpu_ms_per_frame"]  # CPU clocks of the engine, UI and read-ahead threads and of the process
     assert {"engine", "ui", "read-ahead", "process"} <= set(cpu) and all(v > 0 for v in cpu.values())
     assert cpu["process"] >= cpu["engine"]
+
+
+def test_a_preloaded_source_serves_its_frames_from_memory_and_loops(tmp_path):
+    from app.serve_bench import PreloadedSource
+
+    src = PreloadedSource(open_source("synthetic:two-balls", width=160, height=120), 12)
+    assert src.frame_count == 12 and "first 12 frames, in memory" in src.uri
+    first = [src.read() for _ in range(12)]
+    assert [f.index for f in first] == list(range(12)) and src.read() is None
+    src.seek(3)
+    again = src.read()
+    assert again.index == 3 and again is not first[3] and again.color is first[3].color  # a copy, same pixels
+    fig = bench_serving(make_config(tmp_path), src, clients=0, kind="headless", seconds=1.0, warmup=1.0)
+    # the source loops every 12 frames, so the read-ahead thread ends in the window and is left out
+    assert fig.frames > 0 and "read-ahead" not in fig.cpu_ms and fig.cpu_ms["engine"] > 0
