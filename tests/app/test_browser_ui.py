@@ -33,10 +33,14 @@ def paused(workbench):
 
 
 def _input_by_label(page, label: str):
-    """The input next to the GUI label `label`: a slider's number box, or a text box. (viser's label points at
-    the control's uuid, but its text box carries no id, so get_by_label finds nothing: go through the row.)"""
-    return page.locator("label", has_text=label).first.locator(
-        "xpath=ancestor::div[.//input[not(@type='hidden')]][1]//input[not(@type='hidden')]").first
+    """The input next to the GUI label `label`: a slider's number box, or a text box. viser's label points at the
+    control's uuid: a slider carries it (start there: the label's own row may hold another control's input), its
+    text box does not, so get_by_label finds nothing: then go through the label's row."""
+    lab = page.locator("label", has_text=label).first
+    for_id = lab.get_attribute("for")
+    anchor = page.locator(f"xpath=//*[@id='{for_id}']") if for_id and page.locator(f"[id='{for_id}']").count() else lab
+    return anchor.first.locator("xpath=ancestor::div[.//input[not(@type='hidden')]][1]"
+                                "//input[not(@type='hidden')]").first
 
 
 def test_number_box_applies_on_enter_not_at_each_keystroke(page, workbench, paused):
