@@ -190,11 +190,15 @@ class OOIMap:
             return
         if self._match(where, cls) is not None:
             return
-        inst = Instance(self._next_id, np.asarray(where, dtype=np.float64).copy(), votes={cls: score}, n_seen=1,
-                        first_seen=t, origin="dwell")
+        self._new_instance(where, t, votes={cls: score}, n_seen=1, origin="dwell")
+        self._renumber()
+
+    def _new_instance(self, position: NDArray, t: float, **fields) -> Instance:
+        """A new instance at `position` (3,) world, first seen at t, with the next id."""
+        inst = Instance(self._next_id, np.asarray(position, dtype=np.float64).copy(), first_seen=t, **fields)
         self._next_id += 1
         self.instances_all.append(inst)
-        self._renumber()
+        return inst
 
     def add_candidates(self, candidates: list[Candidate], t: float) -> None:
         """Merge one pass of classified candidates into the instances (by world position), then the dwells that
@@ -205,9 +209,7 @@ class OOIMap:
                 continue
             inst = self._match(cand.position_world, c)
             if inst is None:
-                inst = Instance(self._next_id, np.asarray(cand.position_world, dtype=np.float64).copy(), first_seen=t)
-                self._next_id += 1
-                self.instances_all.append(inst)
+                inst = self._new_instance(cand.position_world, t)
             else:
                 k = inst.n_seen
                 inst.position_world = (inst.position_world * k + cand.position_world) / (k + 1)
