@@ -35,6 +35,15 @@ def _facing_deg(T: NDArray) -> float:
     return float(np.degrees(np.arccos(np.clip(-T[:3, 0] @ c / max(np.linalg.norm(c), 1e-9), -1.0, 1.0))))
 
 
+def _face_turn_deg(R: NDArray, t: NDArray) -> float:
+    """Angle between a fitted canonical face's forward (its z axis, R[:, 2]) and its line of sight to the camera."""
+    return float(np.degrees(np.arccos(np.clip(R[:, 2] @ -t / np.linalg.norm(t), -1.0, 1.0))))
+
+
+def _past_landmark_range(yaw_off: float) -> "_FacePose":
+    return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range", turned=True)
+
+
 @dataclass
 class _FacePose:
     T: Optional[NDArray[np.float64]] = None
@@ -151,10 +160,11 @@ class FaceTracker(Tracker):
         t0 = time.perf_counter()
         cfg = self.cfg
         tracking_depth = self.depth_only_since is not None and self.last_T is not None
-        if tracking_depth and _facing_deg(self.last_T) > cfg.redetect_max_yaw_deg:
+        facing = _facing_deg(self.last_T) if tracking_depth else 0.0
+        if facing > cfg.redetect_max_yaw_deg:
             # the depth pose has the face turned past where the landmark model could use it: no model run
             self.roi = None
-            return None, f"face turned {_facing_deg(self.last_T):.0f}° away (depth pose)"
+            return None, f"face turned {facing:.0f}° away (depth pose)"
         if self.roi is not None:
             lm = self.landmarks.run(frame.color, self.roi)
             if lm.presence >= cfg.min_presence:
@@ -222,9 +232,9 @@ class FaceTracker(Tracker):
                                     max_spread=cfg.lift_max_spread)
         distance = float(np.median(lifted.points[lifted.ok, 2])) if lifted is not None and lifted.ok.sum() >= 3 else None
         R_c, t_c, _ = colour_fit(lm.uv, lm.z, intr, face, self.scale, distance)
-        yaw_off = np.degrees(np.arccos(np.clip(R_c[:, 2] @ -t_c / np.linalg.norm(t_c), -1.0, 1.0)))
+        yaw_off = _face_turn_deg(R_c, t_c)
         if yaw_off > cfg.max_face_yaw_deg:
-            return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range", turned=True)
+            return _past_landmark_range(yaw_off)
         usable = facing_camera(R_c, t_c, face, self.scale, cfg.visible_cos)
         if lifted is not None:
             usable &= lifted.ok
@@ -247,9 +257,9 @@ class FaceTracker(Tracker):
         if fit is None or fit.rms > cfg.max_fit_rms:
             rms = "" if fit is None else f" (rms {1e3 * fit.rms:.1f} mm)"
             return _FacePose(reason=f"the face's depth does not fit the face model{rms}")
-        yaw_off = np.degrees(np.arccos(np.clip(fit.R[:, 2] @ -fit.t / np.linalg.norm(fit.t), -1.0, 1.0)))
+        yaw_off = _face_turn_deg(fit.R, fit.t)
         if yaw_off > cfg.max_face_yaw_deg:
-            return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera, past the landmark model's range", turned=True)
+            return _past_landmark_range(yaw_off)
         if not len(self.model) and yaw_off > cfg.cold_start_yaw_deg:  # no head model yet to check a turned face on
             return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera: waiting for a frontal view to start")
         if len(self.scale_samples) < cfg.scale_frames:
