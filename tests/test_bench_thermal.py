@@ -6,6 +6,8 @@ the work produced, never a duration (the machine is shared: compare medians, not
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 from hpt4m.config import Config
@@ -31,13 +33,11 @@ def _warm_map(frames, cfg):
 def test_bench_thermal_update(benchmark, dwell_frames):
     cfg = Config()
     m = _warm_map(dwell_frames, cfg)
-    state = {"k": 0, "t": dwell_frames[-1].timestamp}
+    frames, times = itertools.cycle(dwell_frames), itertools.count(dwell_frames[-1].timestamp + 1 / 30, 1 / 30)
 
     def step():
-        f = dwell_frames[state["k"] % len(dwell_frames)]
-        state["k"] += 1
-        state["t"] += 1 / 30
-        return m.update(f, f.truth.T_camera_head, t=state["t"])
+        f = next(frames)
+        return m.update(f, f.truth.T_camera_head, t=next(times))
 
     u = benchmark(step)
     assert u.n_heated > 0 and len(u.points_world) > 5000
@@ -49,12 +49,6 @@ def test_bench_engine_step(benchmark, dwell_frames):
     eng = Engine(cfg)
     for f in dwell_frames:
         eng.step(f)
-    state = {"k": 0}
-
-    def step():
-        f = dwell_frames[state["k"] % len(dwell_frames)]
-        state["k"] += 1
-        return eng.step(f)
-
-    r = benchmark(step)
+    frames = itertools.cycle(dwell_frames)
+    r = benchmark(lambda: eng.step(next(frames)))
     assert r.pose is not None and len(r.voxel_heat) > 0

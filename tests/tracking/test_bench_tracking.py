@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import cv2
 
 from hpt4m.tracking import make_tracker
@@ -10,13 +12,6 @@ from hpt4m.tracking import make_tracker
 def test_bench_helmet_update(benchmark, sweep_frames, tracker_cfg):
     cv2.setNumThreads(1)  # the target is one core
     tr = make_tracker(tracker_cfg)
-    frames = sweep_frames[:8]
-    state = {"k": 0}
-
-    def step():
-        f = frames[state["k"] % len(frames)]
-        state["k"] += 1
-        return tr.update(f)
-
-    r = benchmark(step)
+    frames = itertools.cycle(sweep_frames[:8])
+    r = benchmark(lambda: tr.update(next(frames)))
     assert r.pose is not None

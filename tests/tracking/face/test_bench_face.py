@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 from hpt4m.config import SCENES_DIR
@@ -26,12 +28,6 @@ def test_bench_face_tracker(benchmark, sweep_frames):
     tracker = make_face_tracker()
     for f in sweep_frames[:5]:
         tracker.update(f)
-    state = {"i": 5}
-
-    def step():
-        f = sweep_frames[state["i"] % len(sweep_frames)]
-        state["i"] += 1
-        return tracker.update(f)
-
-    res = benchmark.pedantic(step, rounds=25, iterations=1)
+    frames = itertools.cycle(sweep_frames[5:] + sweep_frames[:5])
+    res = benchmark.pedantic(lambda: tracker.update(next(frames)), rounds=25, iterations=1)
     assert res.pose is not None
