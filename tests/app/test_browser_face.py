@@ -35,9 +35,14 @@ def test_face_tracker_runs_in_the_workbench(browser, face_workbench):
         wait_for(lambda: "face tracker: " in wb.status_panel.text.content, 30, "the face tracker's state in the status panel")
         wait_for(lambda: page.get_by_text("face tracker:").count() > 0, 60, "the face tracker's state on the page")
         assert page.locator("label", has_text="Tracker").count() > 0  # the tracker picker in the Engine folder
-        # the camera image sent to the browser carries the landmarks in the state's colour
-        shown = np.asarray(wb.camera_panel.color.image)
-        near = lambda rgb: int(np.all(np.abs(shown.astype(int) - rgb) < 60, axis=2).sum())  # noqa: E731
-        assert near((60, 220, 60)) + near((240, 180, 40)) > 20  # face (green) or depth-only (amber) landmarks
+        # the camera image sent to the browser carries the landmarks in the state's colour. The image is the panel's
+        # latest (5 Hz), not the frame above: the subject turns on, and past 60° from the camera the tracker runs no
+        # landmark model, so wait for an image of a frame with landmarks
+        def landmark_pixels() -> int:
+            shown = np.asarray(wb.camera_panel.color.image).astype(int)
+            near = lambda rgb: int(np.all(np.abs(shown - rgb) < 60, axis=2).sum())  # noqa: E731
+            return near((60, 220, 60)) + near((240, 180, 40))  # face (green) or depth-only (amber) landmarks
+
+        wait_for(lambda: landmark_pixels() > 20, 60, "landmarks on the camera image sent to the browser")
     finally:
         page.close()
