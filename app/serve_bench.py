@@ -6,21 +6,24 @@
 - drops at the playback speed: a finite source is never skipped, so the frames the engine fell behind the
   source's clock (fps x speed x elapsed - frames stepped) are its drops; a live camera would lose exactly those;
 - per client: websocket messages and bytes received (headless), or that the page is up (browser);
-- CPU time per stepped frame: the engine thread's, the read-ahead thread's and the whole process's (headless
-  clients run in this process, so theirs is in it). Unlike the rates, these hardly move with the machine's load:
-  the engine keeps up at 30 fps on an idle 2-core machine while its thread needs under 33 ms a frame and the
-  process under 66.
-A headless client is viser's own protocol read off a websocket and decoded, nothing drawn: what a client that
-only receives costs the server. A browser client is headless Chromium with software WebGL on this machine, so
-it also takes CPU from the engine.
+- CPU time per stepped frame: the engine thread's, the read-ahead thread's (which also tracks the head: see
+  Engine.track_ahead) and the whole server process's. These move with the machine's load less than the rates do,
+  but they move: on this 2-core virtual machine the same run has measured 1.5x apart at different hours.
+A headless client is viser's own protocol read off a websocket and decoded, nothing drawn, in a process of its
+own as a viewer's browser is: what a client that only receives costs the server. A browser client is headless
+Chromium with software WebGL on this machine, so it also takes CPU from the engine.
 """
 
 from __future__ import annotations
 
+import json
+import select
+import subprocess
+import sys
 import threading
 import time
-from dataclasses import dataclass, field, replace
-from typing import Any
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any, Optional
 
 from hpt4m.errors import HPT4MError
 from hpt4m.sources import FrameSource
@@ -34,48 +37,113 @@ class ClientStats:
     error: str = ""
 
 
-class HeadlessClient(threading.Thread):
-    """A websocket client that speaks viser's protocol and only receives: it decodes every message and draws nothing."""
+class HeadlessClient:
+    """A websocket client that speaks viser's protocol and only receives: it decodes every message and draws nothing.
+
+    It runs in a process of its own (`python -m app.serve_bench URL CLOUD_NODE`), as a viewer's browser would, so
+    its decoding takes no GIL from the server's threads. Commands on its stdin: `count` (count what arrives from
+    now: the replay on connecting is not counted), `stop` (print the counts as one JSON line, and exit); it prints
+    `receiving` at its first message (viser lists only clients that send).
+    """
 
     def __init__(self, url: str, cloud_node: str) -> None:
-        super().__init__(name="hpt4m-bench-client", daemon=True)
         self.url, self.cloud_node = url.replace("http://", "ws://"), cloud_node
         self.stats = ClientStats()
-        self.counting = threading.Event()  # set: count what arrives (the replay on connecting is not counted)
-        self.receiving = threading.Event()  # set at the first message (viser lists only clients that send)
-        self._quit = threading.Event()
+        self._proc: Optional[subprocess.Popen] = None
 
-    def run(self) -> None:
-        import msgspec
-        import viser
-        import zstandard
-        from websockets.sync.client import connect
+    def start(self) -> None:
+        self._proc = subprocess.Popen([sys.executable, "-m", "app.serve_bench", self.url, self.cloud_node],
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
 
-        dctx = zstandard.ZstdDecompressor()
+    def wait_receiving(self, timeout: float) -> bool:
+        """True once the client got its first message; False after `timeout` s or when it ended (stats.error)."""
+        line = self._line(timeout)
+        if line == "receiving":
+            return True
+        if line is not None and line.startswith("{"):
+            self.stats = ClientStats(**json.loads(line))
+        return False
+
+    def start_counting(self) -> None:
+        self._send("count")
+
+    def stop(self) -> ClientStats:
+        """Stop the client; returns what it counted (stats also keeps it)."""
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return self.stats
+        if proc.poll() is None:
+            self._send_to(proc, "stop")
+        line = self._line_from(proc, 10.0)
+        if line is not None and line.startswith("{"):
+            self.stats = ClientStats(**json.loads(line))
         try:
-            with connect(self.url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=30) as ws:
-                while not self._quit.is_set():
-                    try:
-                        raw = ws.recv(timeout=0.5)
-                    except TimeoutError:
-                        continue
-                    n_inner = int.from_bytes(raw[0:8], "little")
-                    n_comp = int.from_bytes(raw[8:16], "little")
-                    body = msgspec.msgpack.decode(dctx.decompress(raw[16:16 + n_comp], max_output_size=n_inner))
-                    self.receiving.set()
-                    if not self.counting.is_set():
-                        continue
-                    self.stats.bytes += len(raw)
-                    for m in body["messages"]:
-                        self.stats.messages += 1
-                        if m.get("type") == "SceneNodeUpdateMessage" and m.get("name") == self.cloud_node:
-                            self.stats.cloud_updates += 1
-        except Exception as e:  # reported with the figures, not raised in a thread nobody joins
-            self.stats.error = f"{type(e).__name__}: {e}"
+            proc.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        proc.stdin.close()
+        proc.stdout.close()
+        return self.stats
 
-    def stop(self) -> None:
-        self._quit.set()
-        self.join(timeout=5.0)
+    def _send(self, command: str) -> None:
+        self._send_to(self._proc, command)
+
+    def _line(self, timeout: float) -> Optional[str]:
+        return self._line_from(self._proc, timeout)
+
+    @staticmethod
+    def _send_to(proc: subprocess.Popen, command: str) -> None:
+        try:
+            proc.stdin.write(command + "\n")
+            proc.stdin.flush()
+        except (BrokenPipeError, OSError):  # it ended: its last line says why
+            pass
+
+    @staticmethod
+    def _line_from(proc: subprocess.Popen, timeout: float) -> Optional[str]:
+        ready, _, _ = select.select([proc.stdout], [], [], timeout)
+        line = proc.stdout.readline() if ready else ""
+        return line.strip() or None
+
+
+def _client_main(url: str, cloud_node: str) -> None:
+    """The headless client's process: receive and decode until `stop` comes on stdin (see HeadlessClient)."""
+    import msgspec
+    import viser
+    import zstandard
+    from websockets.sync.client import connect
+
+    stats, counting, told = ClientStats(), False, False
+    dctx = zstandard.ZstdDecompressor()
+    try:
+        with connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=30) as ws:
+            while True:
+                if select.select([sys.stdin], [], [], 0)[0]:
+                    command = sys.stdin.readline().strip()
+                    if command in ("stop", ""):
+                        break
+                    counting = command == "count"
+                try:
+                    raw = ws.recv(timeout=0.1)
+                except TimeoutError:
+                    continue
+                n_inner = int.from_bytes(raw[0:8], "little")
+                n_comp = int.from_bytes(raw[8:16], "little")
+                body = msgspec.msgpack.decode(dctx.decompress(raw[16:16 + n_comp], max_output_size=n_inner))
+                if not told:
+                    print("receiving", flush=True)
+                    told = True
+                if not counting:
+                    continue
+                stats.bytes += len(raw)
+                for m in body["messages"]:
+                    stats.messages += 1
+                    if m.get("type") == "SceneNodeUpdateMessage" and m.get("name") == cloud_node:
+                        stats.cloud_updates += 1
+    except Exception as e:  # reported with the figures
+        stats.error = f"{type(e).__name__}: {e}"
+    print(json.dumps(asdict(stats)), flush=True)
 
 
 class PreloadedSource(FrameSource):
@@ -180,7 +248,9 @@ def _attach(wb: Any, clients: int, kind: str, stack: list) -> list:
         for c in out:
             c.start()
         for c in out:
-            if not c.receiving.wait(300.0):
+            stack.append(c.stop)  # also when a later one fails to connect
+        for c in out:
+            if not c.wait_receiving(300.0):
                 raise HPT4MError(f"a headless client received nothing in 300 s ({c.stats.error or 'no error'})")
         return out
     from playwright.sync_api import sync_playwright
@@ -221,7 +291,7 @@ def bench_serving(config: Any, source: Any, *, clients: int = 1, kind: str = "he
         headless = _attach(wb, clients, kind, stack)
         time.sleep(warmup)  # connected, the replay sent, the engine at its pace
         for c in headless:
-            c.counting.set()
+            c.start_counting()
         clocks = CpuClocks(_cpu_threads(wb))
         f0, u0, c0, t0 = wb.frames_processed, wb.updates_sent, clocks.read(), time.monotonic()
         time.sleep(seconds)
@@ -232,14 +302,15 @@ def bench_serving(config: Any, source: Any, *, clients: int = 1, kind: str = "he
         fig.cpu_ms = {k: round(1000 * (c1[k] - c0[k]) / max(fig.frames, 1), 2) for k in c0
                       if c1[k] == c1[k]}  # not a thread that ended in the window (NaN)
         for c in headless:
-            c.counting.clear()
-            s = c.stats
+            s = c.stop()
             fig.per_client.append({"messages": s.messages, "mb": round(s.bytes / 1e6, 2),
                                    "cloud_updates_per_s": round(s.cloud_updates / fig.seconds, 2), "error": s.error})
         return fig
     finally:
-        for c in headless:
-            c.stop()
-        for close in reversed(stack):
+        for close in reversed(stack):  # the clients, the browser
             close()
         wb.stop()
+
+
+if __name__ == "__main__":
+    _client_main(sys.argv[1], sys.argv[2])

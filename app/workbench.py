@@ -219,6 +219,7 @@ class Workbench:
             self.live.set("camera.depth_max", depth_max)
             self.events.add(0.0, "info", f"depth range {depth_max:g} m, the sensor's")
         self.engine = _make_engine(self.live.config())
+        src.prepare = self.engine.track_ahead  # the head is tracked on the read-ahead worker, beside the map's work
         self.playback = Playback(frame_count=None if src.is_live else src.frame_count, fps=src.fps or 30.0,
                                  seekable=src.seekable, loop=self.loop)
         self.finished.clear()
@@ -236,6 +237,8 @@ class Workbench:
             if self.source is not None and self.source.seekable:
                 frame = self.source.read()
                 self.source.seek(0)
+                if self.engine is not None:
+                    self.engine.reset()  # the read-ahead tracked the first frames: they come again
         except HPT4MError:
             frame = None
         if frame is not None:
@@ -655,10 +658,12 @@ class Workbench:
         here = latest[1].index + 1 if latest is not None else 0
         start = here if 0 < here <= target else 0
         if start == 0:
+            src.seek(0)  # first: it stops the read-ahead, which tracks frames of the old time
             if self.engine is not None:
                 self.engine.reset()  # the tracker's filter and the map belong to the old time
             self._new_run(f"seek to frame {target} (replayed from frame 0)", target / (src.fps or 30.0))
-        src.seek(start)
+        # forward, the source is already at `start`; a seek would drop the frames read ahead, which the tracker
+        # has already seen, and give them to it a second time
         if self.scene is not None:
             self.scene.invalidate()
         notes = {cid: c.add_notification("Seeking", f"replaying frames {start}-{target} to rebuild the map",

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import copy
 import threading
+from collections import OrderedDict
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Mapping, Optional, Protocol
@@ -48,20 +49,31 @@ class FrameResult:
     point_colors: NDArray[np.uint8]  # (M, 3) display colours: palette where warm, camera colour where cold
     point_uv: NDArray[np.intp]  # (M, 2) pixel (u, v) of each current point
     rois: list[ROI]  # ROIs at the configured slice level, hottest first
-    timings_ms: dict[str, float] = field(default_factory=dict)  # per stage: track, thermal, rois, ooi, total
+    # per stage, ms: track, thermal, rois, ooi, and total: the step's own (a frame tracked ahead, Engine.track_ahead,
+    # spent its track time on the read-ahead worker, outside total)
+    timings_ms: dict[str, float] = field(default_factory=dict)
     motion_factor: float = 1.0  # heating scale from head angular speed
     envelope_diameter: float = ThermalConfig.envelope_diameter  # m, the gaze envelope this frame was mapped with
     envelope_range: float = ThermalConfig.max_range  # m, its length from the head (thermal.max_range)
     ooi: Optional["OOIResult"] = None  # what the OOI stage returned, when there is one
 
 
+TRACKED_AHEAD_KEPT = 16  # results of track_ahead waiting for their step (the read-ahead is 4 frames deep)
+
+
 class Engine:
-    """Composes tracker -> thermal map -> ROIs (-> OOI stage). Thread-safe: one lock guards step and parameters."""
+    """Composes tracker -> thermal map -> ROIs (-> OOI stage). Thread-safe: one lock guards step and parameters,
+    another the tracker, so that track_ahead can run on the read-ahead worker while step maps the frame before."""
 
     def __init__(self, config: Optional[Config] = None, *, tracker: Optional[Tracker] = None,
                  ooi: Optional[OOIStage] = None) -> None:
         self.config = copy.deepcopy(config) if config is not None else Config()
         self._lock = threading.RLock()
+        self._track_lock = threading.RLock()  # the tracker's; taken after _lock where both are
+        # id(frame) -> (frame, (TrackResult, pose) or the exception, tracker ms): made by track_ahead, taken by step;
+        # under its own lock, so that step need not wait while the worker tracks the frame after
+        self._tracked_ahead: OrderedDict[int, tuple[Frame, Any, float]] = OrderedDict()
+        self._ahead_lock = threading.Lock()
         self._tracker: Optional[Tracker] = tracker  # None: built from config.tracker on first use
         self.ooi = ooi  # the OOI engineer's stage: an object with update(frame, result)
         self.thermal = ThermalMap(self.config.thermal, self.config.camera)
@@ -73,7 +85,7 @@ class Engine:
     # ------------------------------------------------------------ parameters
     def set_param(self, name: str, value: Any) -> Any:
         """Set one parameter by dotted name ("thermal.heat_rate"), validated like the config files; returns it coerced."""
-        with self._lock:
+        with self._lock, self._track_lock:
             value = set_path(self.config, name, value)
             self._changed(name)
         return value
@@ -81,7 +93,7 @@ class Engine:
     def apply_params(self, changes: Mapping[str, Any]) -> None:
         """Apply parameters that config.set_path has already validated and coerced (the workbench's LiveParams),
         all before the next frame; they are not validated a second time."""
-        with self._lock:
+        with self._lock, self._track_lock:
             for name, value in changes.items():
                 set_path(self.config, name, value, check=False)
                 self._changed(name)
@@ -116,9 +128,12 @@ class Engine:
         self.close()
 
     def reset(self) -> None:
-        """Forget heat and tracker state (a new source, a seek)."""
-        with self._lock:
+        """Forget heat and tracker state (a new source, a seek). Seek the source first: a read-ahead worker
+        still tracking the old frames would otherwise feed one of them to the fresh tracker."""
+        with self._lock, self._track_lock:
             self.thermal.reset()
+            with self._ahead_lock:
+                self._tracked_ahead.clear()
             if self._tracker is not None:
                 self._tracker.reset()
             if hasattr(self.ooi, "reset"):
@@ -144,11 +159,39 @@ class Engine:
         tr = self.tracker.update(frame)
         return tr, tr.pose
 
+    def track_ahead(self, frame: Frame) -> None:
+        """Track `frame` before its step, on the thread that reads the frames (FrameSource.prepare, called on the
+        read-ahead worker in frame order): the tracker's work on the next frames then overlaps the map's work on
+        this one, on the other core. step(frame) takes the result, or raises what the tracker raised."""
+        with self._track_lock:
+            t0 = time.perf_counter()
+            try:
+                out: Any = self._pose(frame)
+            except Exception as e:  # raised by step, on the engine's thread, as an inline tracker's would be
+                out = e
+            with self._ahead_lock:
+                self._tracked_ahead[id(frame)] = (frame, out, (time.perf_counter() - t0) * 1e3)
+                while len(self._tracked_ahead) > TRACKED_AHEAD_KEPT:  # frames read but never stepped (a seek)
+                    self._tracked_ahead.popitem(last=False)
+
+    def _track(self, frame: Frame) -> tuple[TrackResult, Optional[HeadPose], float]:
+        """(what the tracker said, the pose, tracker ms): track_ahead's result for this frame, else tracked now."""
+        with self._ahead_lock:
+            ahead = self._tracked_ahead.pop(id(frame), None)
+        if ahead is None or ahead[0] is not frame:
+            with self._track_lock:
+                t0 = time.perf_counter()
+                track, pose = self._pose(frame)
+                return track, pose, (time.perf_counter() - t0) * 1e3
+        if isinstance(ahead[1], Exception):
+            raise ahead[1]
+        return ahead[1][0], ahead[1][1], ahead[2]
+
     def step(self, frame: Frame) -> FrameResult:
         """Run every stage on one frame."""
         with self._lock:
             t0 = time.perf_counter()
-            track, pose = self._pose(frame)
+            track, pose, track_ms = self._track(frame)
             t1 = time.perf_counter()
             upd = self.thermal.update(frame, None if pose is None else pose.T_camera_head)
             t2 = time.perf_counter()
@@ -162,7 +205,7 @@ class Engine:
                 motion_factor=upd.motion_factor, envelope_diameter=self.config.thermal.envelope_diameter,
                 envelope_range=self.config.thermal.max_range,
             )
-            res.timings_ms = {"track": (t1 - t0) * 1e3, "thermal": (t2 - t1) * 1e3, "rois": (t3 - t2) * 1e3}
+            res.timings_ms = {"track": track_ms, "thermal": (t2 - t1) * 1e3, "rois": (t3 - t2) * 1e3}
             if self.ooi is not None:
                 t4 = time.perf_counter()
                 res.ooi = self.ooi.update(frame, res)

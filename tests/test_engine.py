@@ -8,7 +8,9 @@ import pytest
 
 from hpt4m import ConfigError, Engine, FrameResult
 from hpt4m.config import Config
-from hpt4m.types import GroundTruth
+from hpt4m.errors import ModelError
+from hpt4m.sources.base import FrameSource
+from hpt4m.types import GroundTruth, TrackResult
 from tests.thermal.thermal_scenes import head_looking_at, pixel_point, wall_frame
 
 HEAD = np.array([-0.8, -0.2, 1.5])
@@ -140,3 +142,80 @@ def test_default_engine_maps_with_the_trackers_pose():
     def centroid(r):
         return (r.voxel_centres * r.voxel_heat[:, None]).sum(0) / r.voxel_heat.sum()
     assert np.linalg.norm(centroid(got) - centroid(want)) < 0.05
+
+
+class _FrameList(FrameSource):
+    """Frames held in a list, played as a finite, seekable file: the read-ahead worker runs over them."""
+
+    kind, seekable = "list", True
+
+    def __init__(self, frames):
+        super().__init__()
+        self.frames, self.frame_count, self.intrinsics, self._next = frames, len(frames), frames[0].intrinsics, 0
+
+    def _read(self):
+        self._next += 1
+        return self.frames[self._next - 1] if self._next <= len(self.frames) else None
+
+    def _seek(self, index):
+        self._next = index
+
+
+def test_tracking_ahead_on_the_read_ahead_worker_gives_the_poses_of_tracking_inline():
+    # serve and process track the head on the read-ahead worker (FrameSource.prepare = Engine.track_ahead) while
+    # the engine maps the frame before: the tracker must see the same frames in the same order, so the poses and
+    # the map are exactly those of a plain step-by-step run, across a seek back to the start and a reset
+    from hpt4m.sources import open_source
+
+    cfg = Config()
+    cfg.ooi.stage = False
+    with open_source("synthetic:yaw-sweep") as sim:
+        frames = [sim.read() for _ in range(24)]
+    with Engine(cfg) as inline:
+        want = [inline.step(f) for f in frames]
+    with Engine(cfg) as eng:
+        src = _FrameList(frames)
+        src.read_ahead = 4
+        workers = set()
+        src.prepare = lambda f: (workers.add(threading.current_thread().name), eng.track_ahead(f))
+        got = [eng.step(src.read()) for _ in range(10)]
+        src.seek(0)  # as the workbench loops: the seek stops the worker, then the engine forgets the old time
+        eng.reset()
+        assert not eng._tracked_ahead
+        got = [eng.step(f) for f in iter(src.read, None)]
+    assert workers == {"hpt4m-read-ahead"}
+    assert len(got) == len(want) == 24 and sum(r.pose is not None for r in got) >= 20
+    for a, b in zip(got, want):
+        assert (a.pose is None) == (b.pose is None)
+        if a.pose is not None:
+            np.testing.assert_array_equal(a.pose.T_camera_head, b.pose.T_camera_head)
+        assert a.timings_ms["track"] > 0  # the tracker's time, spent on the worker, is still reported
+    np.testing.assert_array_equal(got[-1].voxel_heat, want[-1].voxel_heat)
+
+
+def test_a_tracker_error_raised_ahead_is_raised_by_the_step_of_its_frame():
+    class Failing:
+        def __init__(self):
+            self.seen = []
+
+        def update(self, frame):
+            self.seen.append(frame.index)
+            if frame.index == 3:
+                raise ModelError("the tracker's model broke on frame 3")
+            return TrackResult(pose=None, reason="nothing to see")
+
+        def reset(self):
+            pass
+
+    tracker = Failing()
+    frames = [truth_frame(i) for i in range(6)]
+    with Engine(Config(), tracker=tracker) as eng:
+        eng.ooi = None
+        src = _FrameList(frames)
+        src.read_ahead, src.prepare = 4, eng.track_ahead
+        for i in range(3):
+            assert eng.step(src.read()).track.reason == "nothing to see"
+        with pytest.raises(ModelError, match="frame 3"):
+            eng.step(src.read())  # raised here, on the engine's thread, not lost on the worker
+        assert eng.step(src.read()).frame.index == 4
+    assert tracker.seen[:6] == [0, 1, 2, 3, 4, 5]  # each frame tracked once, in order

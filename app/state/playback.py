@@ -9,6 +9,8 @@ from typing import Optional
 
 import numpy as np
 
+CATCH_UP_S = 0.5  # behind the source's clock by up to this, the engine reads the next frames at once and catches up
+
 
 class Playback:
     """Play/pause/step/seek/speed/loop for a finite source, as state the engine thread polls.
@@ -24,7 +26,8 @@ class Playback:
         self._steps = 0
         self._seek: Optional[int] = None
         self._next_due = 0.0
-        self.late = 0  # frames read more than a period after they were due (the engine fell behind the source)
+        self.late = 0  # frames read a period or more after they were due (the engine fell behind the source)
+        self.restarts = 0  # times it fell more than CATCH_UP_S behind and the clock restarted
         self._lock = threading.Lock()
 
     @property
@@ -80,17 +83,23 @@ class Playback:
             return max(0.0, self._next_due - now)
 
     def consumed(self, now: Optional[float] = None) -> None:
-        """The engine thread read one frame."""
+        """The engine thread read one frame. A frame read late does not move the clock: the next ones are due at
+        once, so the engine catches up on the frames after a slow one, as it would on a camera's buffered frames.
+        Only when it falls more than CATCH_UP_S behind does the clock restart from now (a finite source loses no
+        frame; those are the frames a live camera would have dropped)."""
         now = time.monotonic() if now is None else now
         with self._lock:
             if self._steps > 0:
                 self._steps -= 1
             period = 1.0 / (self.fps * self.speed)
-            if now - self._next_due < period:
-                self._next_due = max(self._next_due + period, now)
-            else:  # behind by a period or more: the clock restarts from now (a finite source loses no frame)
-                self.late += self._next_due > 0 and self.playing
+            lag = now - self._next_due
+            counted = self._next_due > 0 and self.playing  # not the first frame, nor a step while paused
+            if self._next_due <= 0 or lag > CATCH_UP_S:
+                self.restarts += counted and lag > CATCH_UP_S
                 self._next_due = now + period
+            else:
+                self._next_due += period
+            self.late += counted and lag >= period
 
     def at_end(self) -> bool:
         """The source ran out: True = seek to 0 and go on (loop), False = pause."""

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import transform_points, unproject_pixels
+from ..thermal.voxels import coords_to_keys
 from ..types import Frame
 from .classify import MIN_CROP_PX, Classifier
 from .slice_search import best_class
@@ -104,9 +105,10 @@ def find_candidates_and_support(
     pw = transform_points(T, unproject_pixels(np.stack([u, v], 1), d, intr))
 
     # voxel averaging; `inv` maps every pixel point to its voxel
-    keys = np.floor(pw / p.voxel).astype(np.int64)
-    _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    inv = inv.ravel()
+    # one int64 key a voxel, in the (x, y, z) order of the rows: a 1-D unique sorts without holding the GIL,
+    # where unique(axis=0) sorts structured rows with it (80 ms a pass, while the engine thread waited)
+    keys = coords_to_keys(np.floor(pw / p.voxel).astype(np.int64))
+    _, first, inv = np.unique(keys, return_index=True, return_inverse=True)
     nv = len(first)
     cnt = np.bincount(inv, minlength=nv).astype(np.float64)
     vox = np.stack([np.bincount(inv, weights=pw[:, k], minlength=nv) for k in range(3)], 1) / cnt[:, None]

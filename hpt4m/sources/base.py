@@ -38,6 +38,9 @@ class FrameSource:
     open_args: Optional[tuple[str, dict]] = None  # (uri, options) open_source was given: what reopen() opens again
     # frames a file source reads ahead on a worker thread (0: none); serve and process set it, see ReadAhead
     read_ahead: int = 0
+    # called with each frame on the read-ahead worker, in frame order, before the consumer gets it: work that
+    # overlaps the consumer's on the frame before (the workbench tracks the head there: Engine.track_ahead)
+    prepare: Optional[Callable[[Frame], None]] = None
     _ahead: Optional["ReadAhead"] = None
     _ahead_ended = False  # the read-ahead met the end: further reads return None until a seek
 
@@ -101,7 +104,7 @@ class FrameSource:
         if self._ahead is None:
             if self._ahead_ended:
                 return None
-            self._ahead = ReadAhead(self._read, self.read_ahead)
+            self._ahead = ReadAhead(self._read_prepared, self.read_ahead)
             self._ahead.start()  # once self._ahead is set: report_skip asks it whose thread is calling
         frame, skips, error = self._ahead.get()
         for index, reason in skips:
@@ -112,6 +115,12 @@ class FrameSource:
         if frame is None:
             self._stop_read_ahead()
             self._ahead_ended = True
+        return frame
+
+    def _read_prepared(self) -> Optional[Frame]:
+        frame = self._read()
+        if frame is not None and self.prepare is not None:
+            self.prepare(frame)
         return frame
 
     def _stop_read_ahead(self) -> None:

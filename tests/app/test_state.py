@@ -257,18 +257,23 @@ def test_view_carries_the_envelope_the_engine_used():
     assert (v.envelope_range, v.envelope_diameter) == (2.5, 0.8) and cfg.thermal.max_range == 4.0
 
 
-def test_playback_counts_the_frames_the_engine_read_late():
+def test_playback_catches_up_after_a_slow_frame_and_restarts_its_clock_only_when_far_behind():
     pb = Playback(frame_count=100, fps=10.0, seekable=True)
     pb.consumed(now=0.0)  # the first frame starts the clock
     pb.consumed(now=0.1)  # on time
-    pb.consumed(now=0.25)  # 0.05 s after it was due: within a period, the clock catches up
+    pb.consumed(now=0.25)  # 0.05 s after it was due: within a period
     assert pb.late == 0 and pb.due(now=0.25) == pytest.approx(0.05)
-    pb.consumed(now=0.9)  # 0.6 s after it was due: the engine fell behind
-    assert pb.late == 1 and pb.due(now=0.9) == pytest.approx(0.1)
+    pb.consumed(now=0.45)  # a slow frame: the one due at 0.3 read 0.15 s late
+    assert pb.late == 1 and pb.due(now=0.45) == 0.0  # the next, due at 0.4, is read at once: catching up
+    pb.consumed(now=0.46)
+    pb.consumed(now=0.47)  # due at 0.5: caught up, the clock kept
+    assert pb.late == 1 and pb.restarts == 0 and pb.due(now=0.47) == pytest.approx(0.13)
+    pb.consumed(now=1.5)  # due at 0.6, read 0.9 s late: more than CATCH_UP_S behind, the clock restarts
+    assert pb.late == 2 and pb.restarts == 1 and pb.due(now=1.5) == pytest.approx(0.1)
     pb.pause()
     pb.play()
     pb.consumed(now=5.0)
-    assert pb.late == 1  # a pause made nothing late
+    assert pb.late == 2 and pb.restarts == 1  # a pause made nothing late
 
 
 def test_model_choices_lists_onnx_files_once_in_folder_order(tmp_path):
