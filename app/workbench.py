@@ -71,7 +71,7 @@ def _make_engine(config: Any) -> Any:
         if e.name != "hpt4m.engine":
             raise
         return None
-    return Engine(config)
+    return Engine(config, tracker_process=config.server.tracker_process)
 
 
 def _resolve(path: str) -> Path:
@@ -588,6 +588,8 @@ class Workbench:
             rebuild = {p: v for p, v in changes.items() if p.startswith("ooi.") and p not in CLASSIFIER_PARAMS}
             if rebuild:  # the engine swaps a new classifier in itself, keeping the map: no rebuild for that
                 self._rebuild_ooi(rebuild)
+        if any(p.startswith("tracker.") or p == "thermal.pose" for p in changes) and self.engine is not None:
+            self._track_again()
         self.applied.update(changes)
         if self.disconnected is not None:
             self._try_reconnect()
@@ -631,6 +633,15 @@ class Workbench:
                 elif notify and kind == "discovery":
                     self._notify("Discovered", text, "green", 4.0)
         return result
+
+    def _track_again(self) -> None:
+        """New tracker settings: the frames read ahead were tracked with the old ones (Engine.track_ahead). Read
+        them again from the next frame, and track them from no history, as a tracker built afresh would."""
+        src, latest = self.source, self._latest
+        nxt = latest[1].index + 1 if latest is not None else 0
+        if src is not None and src.seekable and (src.frame_count is None or nxt < src.frame_count):
+            src.seek(nxt)  # first: it stops the read-ahead, which would track one more frame with the new settings
+        self.engine.reset_tracker()
 
     def _new_run(self, why: str, t: float) -> None:
         self._clear_alert()

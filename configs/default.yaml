@@ -184,6 +184,7 @@ server:  # The viser workbench.
   output_dir: output  # Folder for snapshots (PLY + PNG + parameters) and saved configs.
   training_dir: training  # Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.
   models_dir: models  # Folder of trained .onnx classifiers (train-ooi --out) the Model dropdown offers, with static/models/ and output_dir.
+  tracker_process: true  # Run a built-in head tracker in a process of its own while serving and in process: its Python work then takes no GIL from the engine, UI and server threads (on 2 cores the workbench kept 30 fps with it, 25 without).
   reconnect_interval: 1.0  # Seconds between attempts to reopen a live camera that stopped or was unplugged (the map and OOIs are kept meanwhile). (s) [0.1..60.0]
   color_mode: thermal  # Cloud colouring: heat over the camera colours, camera colours, or heat only. [thermal | rgb | heat]
   point_size: 0.012  # Size of one displayed point. (m) [0.001..0.1]

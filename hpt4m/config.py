@@ -436,6 +436,9 @@ class ServerConfig:
     training_dir: str = param("training", "Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.")
     models_dir: str = param("models", "Folder of trained .onnx classifiers (train-ooi --out) the Model dropdown offers, "
                             "with static/models/ and output_dir.")
+    tracker_process: bool = param(True, "Run a built-in head tracker in a process of its own while serving and in "
+                                  "process: its Python work then takes no GIL from the engine, UI and server threads "
+                                  "(on 2 cores the workbench kept 30 fps with it, 25 without).")
     reconnect_interval: float = param(1.0, "Seconds between attempts to reopen a live camera that stopped or was unplugged "
                                       "(the map and OOIs are kept meanwhile).", min=0.1, max=60.0, unit="s")
     color_mode: str = param("thermal", "Cloud colouring: heat over the camera colours, camera colours, or heat only.",

@@ -66,8 +66,11 @@ class Engine:
     another the tracker, so that track_ahead can run on the read-ahead worker while step maps the frame before."""
 
     def __init__(self, config: Optional[Config] = None, *, tracker: Optional[Tracker] = None,
-                 ooi: Optional[OOIStage] = None) -> None:
+                 ooi: Optional[OOIStage] = None, tracker_process: bool = False) -> None:
+        """tracker_process: run a built-in tracker in a process of its own (tracking.process.TrackerProcess), as
+        the workbench does, so that its Python work takes no GIL from the threads beside the engine."""
         self.config = copy.deepcopy(config) if config is not None else Config()
+        self.tracker_process = tracker_process
         self._lock = threading.RLock()
         self._track_lock = threading.RLock()  # the tracker's; taken after _lock where both are
         # id(frame) -> (frame, (TrackResult, pose) or the exception, tracker ms): made by track_ahead, taken by step;
@@ -100,7 +103,7 @@ class Engine:
 
     def _changed(self, name: str) -> None:
         if name.startswith("tracker."):
-            self._tracker = None  # rebuilt from the new settings on the next step
+            self._retune_tracker()
         elif name in CLASSIFIER_PARAMS and hasattr(self.ooi, "set_classifier"):
             from .ooi.classify import make_classifier
 
@@ -116,10 +119,34 @@ class Engine:
             self.thermal.reset()
 
     def close(self) -> None:
-        """Stop the OOI stage's worker threads. Call before the process exits: a thread still inside
-        onnxruntime/Open3D at interpreter shutdown aborts the process ("terminate called ...")."""
+        """Stop the OOI stage's worker threads and a tracker process. Call before the process exits: a thread still
+        inside onnxruntime/Open3D at interpreter shutdown aborts the process ("terminate called ...")."""
         if hasattr(self.ooi, "close"):
             self.ooi.close()
+        with self._track_lock:
+            self._close_tracker()
+
+    def _retune_tracker(self) -> None:
+        """New tracker settings: a tracker process builds its tracker again (no restart); any other tracker is
+        dropped and built from the new settings at the next step."""
+        from .tracking.process import TrackerProcess
+
+        if isinstance(self._tracker, TrackerProcess) and not self._builds_in_process(self.config.tracker.kind):
+            self._tracker.configure(copy.deepcopy(self.config.tracker))
+        else:
+            self._close_tracker()
+
+    def _close_tracker(self) -> None:
+        if hasattr(self._tracker, "close"):
+            self._tracker.close()
+        self._tracker = None
+
+    @staticmethod
+    def _builds_in_process(kind: str) -> bool:
+        """True where tracker `kind` must be built here: a plugin's, which a fresh interpreter may not import."""
+        from .tracking import BUILTIN_TRACKERS
+
+        return kind not in BUILTIN_TRACKERS
 
     def __enter__(self) -> "Engine":
         return self
@@ -139,13 +166,26 @@ class Engine:
             if hasattr(self.ooi, "reset"):
                 self.ooi.reset()
 
+    def reset_tracker(self) -> None:
+        """Forget the tracker's history and the frames tracked ahead (new tracker settings: the reader drops the
+        frames it read ahead and reads them again, so that the new settings track them, in order)."""
+        with self._track_lock:
+            with self._ahead_lock:
+                self._tracked_ahead.clear()
+            if self._tracker is not None:
+                self._tracker.reset()
+
     @property
     def tracker(self) -> Tracker:
         """The tracker config.tracker.kind names (any registered one), built on first use."""
         if self._tracker is None:
             from .tracking import make_tracker
+            from .tracking.process import TrackerProcess  # its errors come back on the frame, as a tracker's do
 
-            self._tracker = make_tracker(self.config.tracker)
+            if self.tracker_process and not self._builds_in_process(self.config.tracker.kind):
+                self._tracker = TrackerProcess(copy.deepcopy(self.config.tracker))
+            else:
+                self._tracker = make_tracker(self.config.tracker)
         return self._tracker
 
     # ------------------------------------------------------------ the pipeline

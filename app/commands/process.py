@@ -77,7 +77,7 @@ def run(args) -> int:
             src.read_ahead = READ_AHEAD  # decoding the next frames overlaps the engine's work
             if fit_depth_range(cfg, src) is not None:  # the engine keeps what the camera returns, as serve and eval do
                 print(f"process: depth range {cfg.camera.depth_max:g} m, the sensor's", file=sys.stderr)
-            engine = Engine(cfg)
+            engine = Engine(cfg, tracker_process=cfg.server.tracker_process)
             src.prepare = engine.track_ahead  # the head is tracked on the read-ahead worker, beside the map's work
             ctx = ExportContext(out_dir=out, config=cfg, source=args.source, fps=float(src.fps or 0.0), engine=engine,
                                 frames_skipped=src.skipped)

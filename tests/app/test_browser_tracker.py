@@ -45,7 +45,8 @@ def test_status_shows_the_helmet_detail_and_the_dropdown_switches_tracker(browse
         assert page.get_by_role("option").count() == len(tracker_names())
         option.first.click(timeout=90_000)
         wait_for(lambda: wb.applied.get("tracker.kind") == "aruco", 30, "the engine to apply tracker.kind")
-        wait_for(lambda: type(wb.engine.tracker).__name__ == "ArucoTracker", 10, "the ArUco tracker in the engine")
+        # serve runs the tracker in a process of its own (server.tracker_process): the new kind goes to it
+        wait_for(lambda: wb.engine.tracker.config.kind == "aruco", 10, "the ArUco tracker in the engine")
         wb.playback.step(1)
         wait_for(lambda: "ArUco: no configured marker found" in _status(wb), 60, "the ArUco detail line")
         wait_for(lambda: page.get_by_text("no pose: no ArUco marker in view").count() > 0, 30, "the no-pose reason")
