@@ -21,7 +21,7 @@ from hpt4m.sources import open_source
 
 from tests.paths import REAL
 
-FACE_SCENES = ["face-sweep", "face-turn-360", "face-search-room", "face-poster"]
+FACE_SCENES = ["face-sweep", "face-turn-360", "face-search-room", "face-search-room-facing", "face-poster"]
 NO_NOISE = {"depth_noise": {"enabled": False}, "quantisation": {"enabled": False}, "color_noise": {"enabled": False}}
 
 
@@ -72,6 +72,41 @@ def test_face_turn_360_comes_all_the_way_round():
     s = Simulator(load_scene("face-turn-360"), width=64, height=48)
     yaw = np.unwrap([s.trajectory.state(t).yaw for t in np.arange(0, s.scene.trajectory.duration, 1 / 30)])
     assert np.degrees(yaw[-1] - yaw[0]) > 3 * 350
+
+
+def _facing_deg(state, camera_centre):
+    """Angle between the head's forward axis and its line of sight to the camera (0: facing it squarely)."""
+    to_cam = camera_centre - state.position
+    return float(np.degrees(np.arccos(state.T_world_head[:3, 0] @ to_cam / np.linalg.norm(to_cam))))
+
+
+def test_face_search_room_facing_shows_the_face_during_the_dwells():
+    """The facing twin of face-search-room: on every dwell the subject's face is within 60 deg of the camera and
+    1.5-4 m from it, each bottle looked at is in the subject's sight, the hidden bottle never is, and the camera
+    sees all four bottles. face-search-room itself sees the face on no dwell (its camera is behind the subject)."""
+    from hpt4m.sim.truth import visible_all
+
+    s = Simulator(load_scene("face-search-room-facing"), width=160, height=120)
+    c = s.T_world_camera[:3, 3]
+    names = s.world.object_names
+    dwells: dict[str, list[float]] = {}
+    for t in np.arange(0, s.scene.trajectory.duration, 0.2):
+        st = s.trajectory.state(t)
+        seen = visible_all(s.world, st.position)
+        assert not seen[names.index("bottle_hidden")], f"the subject sees the hidden bottle at t = {t:.1f} s"
+        assert 1.5 < np.linalg.norm(c - st.position) < 4.0
+        if st.looking_at:
+            assert seen[names.index(st.looking_at)]
+            dwells.setdefault(st.looking_at, []).append(_facing_deg(st, c))
+    assert set(dwells) == {"bottle_1", "bottle_2", "bottle_3"}
+    assert max(max(v) for v in dwells.values()) < 60.0
+    f = s.frame(s.frame_count // 2)
+    assert all(o.visible_from_camera for o in f.truth.objects)  # the hidden bottle too: the agent can flag it
+    assert f.truth.helmet_visible  # the head is in the image
+    back = Simulator(load_scene("face-search-room"), width=64, height=48)
+    c0 = back.T_world_camera[:3, 3]
+    behind = [_facing_deg(st, c0) for st in (back.trajectory.state(t) for t in np.arange(0, 40, 0.2)) if st.looking_at]
+    assert min(behind) > 90.0
 
 
 def test_rendered_depth_agrees_with_the_landmarks_truth():
