@@ -7,9 +7,9 @@
 # at where the subject walks, and the furniture stands between them:
 # - bottle_1 on a 1.45 m cabinet, bottle_2 on a bench, bottle_3 on a table: 2.0-2.3 m from the camera, within 55 deg
 #   of the subject's face during every dwell, the subject 2.5-3.9 m from the camera (face 30-45 px tall);
-# - bottle_hidden on a table behind the cabinet: in the camera's view, never in the subject's line of sight.
-# The subject comes in far from the camera, never turns their back on it (from behind, pitch is lost again),
-# and ends with a second look at the first find instead of walking out.
+# - bottle_hidden on a table behind the cabinet and a partition: in the camera's view, never in the subject's sight.
+# The subject comes in far from the camera and does not turn their back on it while searching (from behind, pitch
+# is lost again); after a second look at the first find they walk out of the camera's view, sideways.
 name: face-search-room-facing
 description: "face-search-room with the camera facing the subject: walk-and-look search for green bottles, the face in view (markerless tracking)."
 camera:
@@ -21,8 +21,9 @@ sensor:
   iris: {enabled: true}
   range: {max_range: 6.0}
 furniture:
-  - {name: cabinet, kind: box, position: [3.0, 3.1, 0.0], size: [0.3, 0.8, 1.45]}
-  - {name: table_c, kind: table, position: [3.4, 3.1, 0.0], size: [0.5, 0.6, 0.75]}  # behind the cabinet
+  - {name: cabinet, kind: box, position: [3.0, 3.05, 0.0], size: [0.3, 0.9, 1.45]}
+  - {name: partition, kind: box, position: [3.4, 2.675, 0.0], size: [0.5, 0.15, 1.45]}
+  - {name: table_c, kind: table, position: [3.4, 3.1, 0.0], size: [0.5, 0.6, 0.75]}  # behind the cabinet and partition
   - {name: bench, kind: bench, position: [3.05, 2.2, 0.0], yaw_deg: 90, size: [0.7, 0.35, 0.45]}
   - {name: table_b, kind: table, position: [3.35, 1.55, 0.0], size: [0.6, 0.6, 0.75]}
   - {name: chair, kind: chair, position: [1.1, 0.9, 0.0], yaw_deg: 45, size: [0.45, 0.45, 0.9]}
@@ -37,7 +38,7 @@ subject:
   head_height: 1.65
 trajectory:
   kind: search
-  duration: 25.0
+  duration: 30.0
   position: [1.2, 3.6]
   yaw_deg: -15.0
   walk_speed: 0.6
@@ -46,7 +47,8 @@ trajectory:
     - {position: [1.8, 3.0], look_at: bottle_1, dwell: 3.0}
     - {position: [1.8, 3.0], look_at: bottle_2, dwell: 3.0}  # a turn of the head, no walk
     - {position: [2.4, 2.3], look_at: bottle_3, dwell: 3.0}  # the walk there keeps the face towards the camera
-    - {position: [2.4, 2.3], look_at: bottle_1, dwell: 3.0}  # a second look at the first find, until the end
+    - {position: [2.4, 2.3], look_at: bottle_1, dwell: 3.0}  # a second look at the first find
+    - {position: [2.4, 0.5]}  # out of the camera's view, past the partition that hides bottle_hidden
   wobble_deg: 1.0
 ambient: 0.35
 lights:
