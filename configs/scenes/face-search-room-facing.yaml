@@ -2,7 +2,7 @@
 # that sees the face. face-search-room's camera sees the subject only from behind, and from behind a head's pitch is
 # not observable; a lab with a markerless participant puts the camera where it faces them. It cannot stay where
 # face-search-room has it: there the bottles stand at the walls, and no camera that sees all four also faces the
-# subject while they look at them. So the same room (size, window, lights), the same four green bottles (one of them
+# subject while they look at them (scripts/face_search_camera_bound.py: the best leaves the face 97° from it). So the same room (size, window, lights), the same four green bottles (one of them
 # hidden) and the same subject; the camera is on the window wall, high, looking back and down over the furniture
 # at where the subject walks, and the furniture stands between them:
 # - bottle_1 on a 1.45 m cabinet, bottle_2 on a bench, bottle_3 on a table: 2.0-2.3 m from the camera, within 55 deg
