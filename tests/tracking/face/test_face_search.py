@@ -1,0 +1,27 @@
+"""Issue 13's search target with the face tracker, end to end: `hpt4m eval search` on face-search-room-facing (the
+camera faces the subject) finds the type, the three discoveries and the hidden bottle from the tracked pose."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from hpt4m.config import REPO_ROOT
+
+
+@pytest.mark.slow  # 900 frames at 640x480: 2-3 min under load
+def test_face_tracker_passes_the_facing_search(tmp_path):
+    (tmp_path / "c.yaml").write_text("tracker:\n  kind: face\n")
+    out = tmp_path / "search.json"
+    r = subprocess.run([sys.executable, "-m", "app.cli", "--config", str(tmp_path / "c.yaml"), "eval", "search",
+                        "synthetic:face-search-room-facing", "--classifier", "classic", "--json", str(out)],
+                       capture_output=True, text=True, cwd=REPO_ROOT)
+    assert r.returncode == 0, r.stderr
+    m = json.loads(out.read_text())
+    assert m["pose"] == "tracked" and m["type_right"] and m["ooi_type"] == "green_bottle"
+    assert set(m["truth_discoveries"]) == {"bottle_1", "bottle_2", "bottle_3"}
+    assert m["precision"] >= 0.9 and m["recall"] >= 0.9
+    assert m["hidden_flagged"]  # found by the camera, never looked at, listed when the subject left
