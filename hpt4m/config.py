@@ -329,6 +329,11 @@ class ThermalConfig:
     stride: int = param(4, "Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m).", min=1, max=16, unit="px")
     body_radius: float = param(0.4, "Points within this radius of the head, or of the vertical column below it, are "
                                "the subject's own and get no heat.", min=0.0, max=2.0, unit="m")
+    subject_mask: str = param("column", "Which points are the subject's own (no heat; the visibility test sees "
+                              "through them): column = the ball of body_radius round the head and the vertical "
+                              "column below it; silhouette = the depth-continuous region grown from the head, cut at "
+                              "depth jumps, the floor and level surfaces (hpt4m/thermal/silhouette.py).",
+                              choices=("column", "silhouette"))
     up_camera: list = param([0.0, -1.0, 0.0], "Up direction in the camera frame (a level camera: -y) for the body column, "
                             "used when no camera pose is known; with a camera pose the world is taken as z-up (ROS, the simulator).")
     max_voxels: int = param(2_000_000, "Map size cap; beyond it the coldest least-recently-seen voxels are dropped.", min=1000, max=50_000_000)

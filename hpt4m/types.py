@@ -78,6 +78,9 @@ class GroundTruth:
     objects: list[ObjectTruth] = field(default_factory=list)
     looking_at: Optional[str] = None  # instance name the subject intends to look at, if any
     helmet_visible: bool = True
+    # (H, W) int32 what each pixel shows: object index >= 0 (objects' order), -1 room/furniture/nothing, -2 the
+    # subject's head (and helmet), -3 his body. The simulator's own; not recorded (None from recordings)
+    pixel_owner: Optional[NDArray[np.int32]] = None
 
     @property
     def gaze_origin(self) -> NDArray[np.float64]:

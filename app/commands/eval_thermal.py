@@ -78,4 +78,9 @@ def run(args) -> int:
               f"visible {fmt(r['landing_floor_visible_m']['mean'], 100, 1)} cm, "
               f"off it {fmt(r['landing_offset_visible_m']['mean'], 100, 1)} cm)   "
               f"switch {fmt(sw['mean'], 1, 2)} s   x-ray {fmt(r['xray_heat_fraction'], 100, 2)} %")
+        if "subject_heat_fraction" in r:
+            print(f"{'':13s} subject mask: heat on the subject {fmt(r['subject_heat_fraction'], 100, 2)} %, subject "
+                  f"missed {fmt(r['subject_missed_fraction'], 100, 2)} %, objects masked "
+                  f"{fmt(r['object_masked_fraction'], 100, 2)} %, room/furniture masked "
+                  f"{fmt(r['other_masked_fraction'], 100, 2)} %")
     return 0

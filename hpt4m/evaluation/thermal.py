@@ -45,6 +45,14 @@ DEFINITIONS = {
                           f"{XRAY_MARGIN * 100:.0f} cm before that point and outside the voxel's own cube grown by "
                           f"{XRAY_MARGIN * 100:.0f} cm (a hit inside it is a surface of that voxel the eye sees: an edge "
                           "voxel holds two faces and its mean point lies behind the visible one)",
+    "subject_heat_fraction": "heat of this frame's kept points (the map's view of the frame) on the subject's own "
+                             "head and body, over all their heat, summed over frames (simulator pixel truth): what "
+                             "the subject mask let through",
+    "subject_missed_fraction": "the subject's own sampled pixels that the subject mask left in the map, over all of "
+                               "his sampled pixels (frames with a pose)",
+    "object_masked_fraction": "objects' sampled pixels the subject mask dropped as the subject's, over all sampled "
+                              "object pixels (frames with a pose)",
+    "other_masked_fraction": "room and furniture sampled pixels dropped as the subject's, over all of them",
 }
 
 
@@ -107,6 +115,34 @@ class _Track:
     switches: list[float] = field(default_factory=list)
     unfinished: int = 0
     pending: Optional[tuple[str, str, float]] = None  # (old, new, time gaze left old)
+    subject: Optional["_SubjectTally"] = None  # the subject mask against the simulator's pixel truth
+
+
+@dataclass
+class _SubjectTally:
+    """Sampled points by what the simulator says they are and whether the subject mask dropped them."""
+
+    subject_heat: float = 0.0
+    point_heat: float = 0.0
+    counts: NDArray = field(default_factory=lambda: np.zeros((3, 2), dtype=np.int64))  # [subject/object/other, kept/masked]
+
+    def add(self, u, owner: NDArray) -> None:
+        """One update `u` (ThermalUpdate) against the (H, W) pixel owner truth (hpt4m.types.GroundTruth)."""
+        kept = owner[u.point_uv[:, 1], u.point_uv[:, 0]]
+        on_subject = kept <= -2
+        self.subject_heat += float(u.point_heat[on_subject].sum())
+        self.point_heat += float(u.point_heat.sum())
+        if u.body_uv is None:
+            return  # no pose: nothing masked, and the mask is not to blame
+        masked = owner[u.body_uv[:, 1], u.body_uv[:, 0]]
+        for col, o in enumerate((kept, masked)):
+            self.counts[:, col] += [np.count_nonzero(o <= -2), np.count_nonzero(o >= 0), np.count_nonzero(o == -1)]
+
+    def summary(self) -> dict:
+        share = lambda k, col: float(self.counts[k, col] / self.counts[k].sum()) if self.counts[k].sum() else None
+        return {"subject_heat_fraction": self.subject_heat / self.point_heat if self.point_heat > 0 else 0.0,
+                "subject_missed_fraction": share(0, 0), "object_masked_fraction": share(1, 1),
+                "other_masked_fraction": share(2, 1)}
 
 
 def _stats(v: Sequence[float]) -> dict:
@@ -167,8 +203,11 @@ def evaluate_thermal(
         eye_w = transform_points(T_wc, truth.T_camera_head[:3, 3][None])[0]
         dwelling = current is not None and current in objs and f.timestamp - since >= settle_s
         for occ, m in maps.items():
-            m.update(f, T)
+            u = m.update(f, T)
             tr = tracks[occ]
+            if truth.pixel_owner is not None:
+                tr.subject = tr.subject or _SubjectTally()
+                tr.subject.add(u, truth.pixel_owner)
             centres, heat, _ = m.voxels()
             if dwelling:
                 _measure_landing(tr, m, centres, heat, objs[current], T_wc, eye_w, float(f.timestamp), cast=cast, vs=vs)
@@ -246,6 +285,7 @@ def _summary(tr: _Track, has_cast: bool) -> dict:
         "landing_offset_visible_m": _stats(tr.visible_offsets),
         "switch_time_s": {**_stats(tr.switches), "unfinished": tr.unfinished + (tr.pending is not None)},
         "xray_heat_fraction": (tr.hidden_heat / tr.total_heat) if tr.total_heat > 0 else (0.0 if has_cast else None),
+        **(tr.subject.summary() if tr.subject is not None else {}),
     }
 
 

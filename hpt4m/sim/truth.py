@@ -58,5 +58,5 @@ def ground_truth(world: World, T_world_camera: NDArray, state: HeadState, out: R
     helmet_visible = bool((out.owner == OWNER_HEAD).sum() >= MIN_PIXELS)
     return GroundTruth(
         T_camera_head=T_cw @ state.T_world_head, T_world_camera=np.array(T_world_camera, dtype=np.float64),
-        objects=objs, looking_at=state.looking_at, helmet_visible=helmet_visible,
+        objects=objs, looking_at=state.looking_at, helmet_visible=helmet_visible, pixel_owner=out.owner,
     )

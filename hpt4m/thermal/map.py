@@ -16,6 +16,7 @@ from .envelope import envelope_weights
 from .occlusion import EnvelopeHits, OcclusionStrategy, Sight, make_occlusion
 from .palette import colorize
 from .sampling import DepthSample, SampleGrid, body_mask, head_in_camera, sample_grid, to_world
+from .silhouette import subject_silhouette
 from .slicing import ROI, SliceView
 from .voxels import VoxelStore, column_keys
 
@@ -39,6 +40,7 @@ class ThermalUpdate:
     n_envelope: int  # current voxels inside the envelope
     n_heated: int  # of those, heated (visible from the head)
     n_body: int = 0  # points dropped as the subject's own body
+    body_uv: Optional[NDArray[np.intp]] = None  # (B, 2) full-res pixel (u, v) of each of those points
     timings_ms: dict[str, float] = field(default_factory=dict)
 
 
@@ -141,7 +143,12 @@ class ThermalMap:
         self._slice_view = None
         pw = np.stack([sample.x, sample.y, sample.z], axis=1).astype(np.float32, copy=False)
         tm["total"] = (clock() - t0) * 1e3
-        return ThermalUpdate(pw, point_heat, colors, uv, dt, factor, self._speed, n_env, len(heat_idx), sample.n_body, tm)
+        body_uv = None
+        if sample.body is not None:
+            bi = sample.valid_idx[sample.body]
+            body_uv = np.stack([sample.grid.u[bi], sample.grid.v[bi]], axis=1)
+        return ThermalUpdate(pw, point_heat, colors, uv, dt, factor, self._speed, n_env, len(heat_idx), sample.n_body,
+                             body_uv, tm)
 
     def _advance_clock(self, frame: Frame, t: Optional[float]) -> tuple[float, float, float]:
         """(t, dt clamped to [0, max_dt], raw dt) for this frame; remembers t."""
@@ -176,12 +183,7 @@ class ThermalMap:
         T_wc = self.camera_pose(frame)
         identity = bool(np.array_equal(T_wc, np.eye(4)))
         head_c, gaze_c = head_in_camera(T_camera_head)
-        body = None
-        if head_c is not None and cfg.body_radius > 0 and len(sel):
-            up = np.asarray(cfg.up_camera, dtype=np.float32) if identity else \
-                T_wc[2, :3].astype(np.float32)  # world +z seen from the camera: row 2 of R_wc
-            up = up / max(float(np.linalg.norm(up)), 1e-9)
-            body = body_mask(x, y, z, head_c, up, cfg.body_radius)
+        body = self._body(grid, d, sel, (x, y, z), head_c, T_wc, identity)
         idx = sel
         if body is not None and body.any():
             keep = ~body
@@ -189,6 +191,24 @@ class ThermalMap:
         xw, yw, zw = (x, y, z) if identity else to_world(x, y, z, T_wc)
         return DepthSample(grid, frame.intrinsics, d, valid, sel, dv, body, idx, x, y, z, xw, yw, zw, T_wc, identity,
                            head_c, gaze_c)
+
+    def _body(self, grid: SampleGrid, d: NDArray, sel: NDArray, xyz: tuple, head_c: Optional[NDArray], T_wc: NDArray,
+              identity: bool) -> Optional[NDArray[np.bool_]]:
+        """(V,) the valid pixels sel on the subject's own head and body (cfg.subject_mask), or None (no head)."""
+        cfg = self.cfg
+        if head_c is None or not len(sel):
+            return None
+        up = np.asarray(cfg.up_camera, dtype=np.float32) if identity else \
+            T_wc[2, :3].astype(np.float32)  # world +z seen from the camera: row 2 of R_wc
+        up = up / max(float(np.linalg.norm(up)), 1e-9)
+        if cfg.subject_mask == "silhouette":
+            dg = np.where(np.isfinite(d), d, np.float32(0)).reshape(grid.shape)
+            dg = np.where((dg > max(self.camera.depth_min, 1e-6)) & (dg <= self.camera.depth_max), dg, np.float32(0))
+            sil = subject_silhouette(dg, grid.ray_x.reshape(grid.shape), grid.ray_y.reshape(grid.shape), head_c, up)
+            return sil.ravel()[sel]
+        if cfg.body_radius <= 0:
+            return None
+        return body_mask(*xyz, head_c, up, cfg.body_radius)
 
     def _occlusion(self) -> OcclusionStrategy:
         """The strategy named by cfg.occlusion (read at every update: it may be switched live), one per name."""
