@@ -123,6 +123,7 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
   occlusion_background: true  # The camera remembers the depth it last measured at each pixel not covered by the subject; behind his body the visibility test reads that background (behind it blocks, in front is free) instead of occlusion_body_reach, which applies only where no background has been seen yet. A moving camera re-projects it into each new view.
   stride: 4  # Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m). (px) [1..16]
   body_radius: 0.4  # Points within this radius of the head, or of the vertical column below it, are the subject's own and get no heat. (m) [0.0..2.0]
+  subject_mask: column  # Which points are the subject's own (no heat; the visibility test sees through them): column = the ball of body_radius round the head and the vertical column below it; silhouette = the depth-continuous region grown from the head, cut at depth jumps, the floor and level surfaces (hpt4m/thermal/silhouette.py). [column | silhouette]
   up_camera: [0.0, -1.0, 0.0]  # Up direction in the camera frame (a level camera: -y) for the body column, used when no camera pose is known; with a camera pose the world is taken as z-up (ROS, the simulator).
   max_voxels: 2000000  # Map size cap; beyond it the coldest least-recently-seen voxels are dropped. [1000..50000000]
   roi_padding: 8  # Padding round each ROI's box. (px) [0..200]

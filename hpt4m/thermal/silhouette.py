@@ -7,8 +7,8 @@ from the torso below it), on the map's strided sampling grid. It is cut
 - at the floor (the lowest FLOOR_MARGIN of the points along `up`) and at level surfaces below the chest
   (a table top he leans on, the floor round his feet): where the grid's vertical neighbours barely differ in
   height, the surface is not a body's;
-- at a generous body box round the head's vertical axis (REACH: an outstretched arm), so a region that leaks
-  through a touched object stays bounded.
+- at a generous body box round the head's vertical axis (REACH: an outstretched arm; LOW_REACH below the hip),
+  so a region that leaks into a touched object (the edge of a bench he stands against) stays bounded.
 A ball of HEAD_BALL round the head centre is always the subject's (helmet balls stand off the head on stalks,
 hair gives no return). Without a head there is no silhouette.
 """
@@ -25,7 +25,8 @@ JUMP_REL = 0.03  # a depth step over 3 % of the depth between grid neighbours is
 HEAD_BALL = 0.27  # m round the head centre: head, helmet and its marker balls
 SEED_BALL = 0.15  # m: grid points this near the head centre seed the region (its surface)
 TORSO_SEED = (-0.9, -0.2, 0.3)  # (lowest, highest) height below the head and radius (m) of the body seeds: torso, arms
-REACH = 0.9  # m from the head's vertical axis: nothing farther is the subject
+REACH = 0.9  # m from the head's vertical axis: nothing farther is the subject (an outstretched arm)
+LOW_REACH, HIP = 0.45, 0.75  # m: more than HIP below the head centre, legs and feet reach only LOW_REACH
 ABOVE_HEAD = 0.3  # m above the head centre: nothing higher is the subject
 FLOOR_MARGIN = 0.06  # m above the lowest point seen: the floor
 LEVEL_BELOW = 0.35  # m below the head centre, level surfaces are furniture or floor
@@ -48,7 +49,8 @@ def subject_silhouette(depth: NDArray, ray_x: NDArray, ray_y: NDArray, head: Opt
     h = rx * up[0] + ry * up[1] + rz * up[2]  # height above the head centre
     r2 = rx * rx + ry * ry + rz * rz
     radial2 = r2 - h * h
-    allowed = valid & (h <= ABOVE_HEAD) & (radial2 <= REACH * REACH)
+    reach = np.where(h < -HIP, np.float32(LOW_REACH), np.float32(REACH))
+    allowed = valid & (h <= ABOVE_HEAD) & (radial2 <= reach * reach)
     if valid.any():
         floor = float(np.percentile(h[valid], 1.0)) + FLOOR_MARGIN
         allowed &= h > floor
