@@ -5,7 +5,10 @@ otherwise, and prints one table row per run: landing error, x-ray heat, switch t
 simulator's pixel truth (heat on the subject, subject pixels missed, object and room pixels masked).
 
   python scripts/subject_mask_compare.py --out /tmp/masks synthetic:clustered synthetic:two-balls \\
-      --frames 1200 --stride 2 [--tracker face] [--pose truth] [--repeat 1]
+      --frames 1200 --stride 2 [--tracker face] [--pose truth] [--repeat 1] [--subject-at X,Y]
+
+--subject-at moves the subject of each synthetic:NAME scene (trajectory.position) to X,Y in a copy of its scene
+file, e.g. clustered's subject to 2.05,2.5: against the table's edge, leaning over the objects.
 """
 
 from __future__ import annotations
@@ -16,6 +19,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import yaml
+
+SCENES = Path(__file__).resolve().parents[1] / "configs" / "scenes"
+
 MASKS = ("column", "silhouette")
 
 
@@ -25,11 +32,22 @@ def run_one(source: str, mask: str, out: Path, args) -> dict:
     if args.tracker:
         lines.append(f"tracker:\n  kind: {args.tracker}\n")
     cfg.write_text("".join(lines))
-    js = out / f"{source.replace(':', '_')}-{mask}-{args.pose}-{args.tracker or 'default'}.json"
+    js = out / f"{Path(source.replace(':', '_')).stem}-{mask}-{args.pose}-{args.tracker or 'default'}.json"
     cmd = [sys.executable, "-m", "app.cli", "--config", str(cfg), "eval", "thermal", source, "--json", str(js),
            "--pose", args.pose, "--occlusion", args.occlusion, "--frames", str(args.frames), "--stride", str(args.stride)]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return json.loads(js.read_text())
+
+
+def moved_subject(source: str, at: str, out: Path) -> str:
+    """A copy of scene synthetic:NAME with the subject's trajectory.position at `at` ("X,Y"); its file path."""
+    name = source.split(":", 1)[1]
+    scene = yaml.safe_load((SCENES / f"{name}.yaml").read_text())
+    scene["trajectory"]["position"] = [float(v) for v in at.split(",")]
+    scene["name"] = f"{name}-at-{at.replace(',', '-')}"
+    path = out / f"{scene['name']}.yaml"
+    path.write_text(yaml.safe_dump(scene, sort_keys=False))
+    return str(path)
 
 
 def row(source: str, mask: str, res: dict, occ: str) -> str:
@@ -53,6 +71,7 @@ def main() -> int:
     p.add_argument("--occlusion", default="visibility")
     p.add_argument("--frames", type=int, default=0)
     p.add_argument("--stride", type=int, default=2)
+    p.add_argument("--subject-at", metavar="X,Y", help="move each synthetic scene's subject here (a scene copy)")
     p.add_argument("--repeat", type=int, default=1, help="runs of each mask, alternating")
     args = p.parse_args()
     out = Path(args.out)
@@ -61,6 +80,8 @@ def main() -> int:
           "subject missed % | objects masked % | room masked % |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for source in args.sources:
+        if args.subject_at:
+            source = moved_subject(source, args.subject_at, out)
         for _ in range(args.repeat):
             for mask in MASKS:
                 print(row(source, mask, run_one(source, mask, out, args), args.occlusion), flush=True)

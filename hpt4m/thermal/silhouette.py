@@ -86,15 +86,14 @@ def _flood(z: NDArray, allowed: NDArray, seeds: NDArray) -> NDArray[np.bool_]:
     logz = np.log(np.where(allowed, z, np.float32(1.0))).astype(np.float32)
     tol = float(np.log1p(JUMP_REL))
     flags = 4 | cv2.FLOODFILL_MASK_ONLY | (2 << 8)  # filled pixels read 2 in the mask
-    tried = 0
-    for s in seeds:
-        r, c = divmod(int(s), cols)
-        if mask[r + 1, c + 1]:
-            continue  # already in a region
-        cv2.floodFill(logz, mask, (c, r), 0, tol, tol, flags)
-        tried += 1
-        if tried >= MAX_SEEDS:
+    inner = mask[1:-1, 1:-1]  # a view: the fills show in it
+    seeds = np.asarray(seeds, dtype=np.intp)
+    for _ in range(MAX_SEEDS):
+        seeds = seeds[inner.ravel()[seeds] == 0]  # not yet in a region
+        if not len(seeds):
             break
+        r, c = divmod(int(seeds[0]), cols)
+        cv2.floodFill(logz, mask, (c, r), 0, tol, tol, flags)
     return mask[1:-1, 1:-1] == 2
 
 

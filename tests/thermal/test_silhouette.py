@@ -96,3 +96,14 @@ def test_with_no_depth_on_the_head_the_body_is_still_found(sim_frame):
     body = (on == BODY) & (dg.ravel() > 0)
     assert sil[body].mean() > 0.98  # grown from the torso below the head
     assert not sil[on >= 0].any() and not sil[(on == -1) & (dg.ravel() > 0)].any()
+
+
+def test_leaning_over_the_table_the_silhouette_leaves_the_objects_the_column_takes():
+    # clustered's subject moved to the table's edge: his torso meets the table, the nearer objects lie 0.35 m
+    # from his axis, inside the column's 0.4 m
+    with open_source("synthetic:clustered", scene={"trajectory": {"position": [2.05, 2.5]}}) as src:
+        frame = src.read()
+    subject, objects, room = mask_vs_truth(frame, "silhouette")
+    c_subject, c_objects, c_room = mask_vs_truth(frame, "column")
+    assert c_subject == 1.0 and c_objects > 100 and c_room > 300
+    assert subject > 0.98 and objects < 0.1 * c_objects and room < 0.1 * c_room
