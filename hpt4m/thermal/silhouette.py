@@ -4,7 +4,8 @@ The region of depth-continuous pixels grown from the tracked head (and, when the
 from the torso below it), on the map's strided sampling grid. It is cut
 - at depth jumps: neighbours whose depths differ by more than JUMP_REL of their depth (a log-depth flood fill,
   so the cut scales with the lateral spacing of the grid's pixels and with the sensor's noise);
-- at the floor (the lowest FLOOR_MARGIN of the points along `up`) and at level surfaces below the chest
+- at the floor (the lowest FLOOR_MARGIN of the points along `up`; the shoes in it are taken back next to the
+  legs) and at level surfaces below the chest
   (a table top he leans on, the floor round his feet): where the grid's vertical neighbours barely differ in
   height, the surface is not a body's;
 - at a generous body box round the head's vertical axis (REACH: an outstretched arm; LOW_REACH below the hip),
@@ -29,6 +30,7 @@ REACH = 0.9  # m from the head's vertical axis: nothing farther is the subject (
 LOW_REACH, HIP = 0.45, 0.75  # m: more than HIP below the head centre, legs and feet reach only LOW_REACH
 ABOVE_HEAD = 0.3  # m above the head centre: nothing higher is the subject
 FLOOR_MARGIN = 0.06  # m above the lowest point seen: the floor
+FOOT_BAND, FOOT_STEPS = 0.06, 3  # m above the floor cut, and grid cells: the shoes, taken back near the legs
 LEVEL_BELOW = 0.35  # m below the head centre, level surfaces are furniture or floor
 LEVEL_SLOPE = 0.3  # height change over distance to the vertical neighbour below which a surface is level
 MAX_SEEDS = 16  # flood fills tried from distinct seeds (most seeds fall in the first region)
@@ -51,17 +53,19 @@ def subject_silhouette(depth: NDArray, ray_x: NDArray, ray_y: NDArray, head: Opt
     radial2 = r2 - h * h
     reach = np.where(h < -HIP, np.float32(LOW_REACH), np.float32(REACH))
     allowed = valid & (h <= ABOVE_HEAD) & (radial2 <= reach * reach)
-    if valid.any():
-        floor = float(np.percentile(h[valid], 1.0)) + FLOOR_MARGIN
-        allowed &= h > floor
+    floor = float(np.percentile(h[valid], 1.0)) + FLOOR_MARGIN if valid.any() else -np.inf
+    allowed &= h > floor
     allowed &= ~_level_surface(h, rx, ry, rz, valid) | (h > -LEVEL_BELOW)
     # seeds: the head's surface, and the torso straight below it (the neck's step from the head can exceed the
     # jump, and the head may have no depth at all)
     lo, hi, rad = TORSO_SEED
     seed = allowed & ((r2 <= SEED_BALL * SEED_BALL) | ((h >= lo) & (h <= hi) & (radial2 <= rad * rad)))
     seeds = np.flatnonzero(seed.ravel())
-    region = _flood(z, allowed, seeds)
-    region = _grow_rim(region, z, allowed)
+    region = _grow_rim(_flood(z, allowed, seeds), z, allowed)
+    # the shoes stand in the floor's band: grow into it a few cells, close to the legs only
+    feet = valid & (h <= floor + FOOT_BAND) & (radial2 <= LOW_REACH * LOW_REACH)
+    for _ in range(FOOT_STEPS):
+        region = _grow_rim(region, z, feet)
     return region | (valid & (r2 <= HEAD_BALL * HEAD_BALL))
 
 
@@ -98,8 +102,8 @@ def _flood(z: NDArray, allowed: NDArray, seeds: NDArray) -> NDArray[np.bool_]:
 
 
 def _grow_rim(region: NDArray, z: NDArray, allowed: NDArray) -> NDArray[np.bool_]:
-    """The region and its 8-neighbours whose depth lies within 4 JUMP_REL of the neighbour's: the steep rim of
-    a limb or of the torso, whose step to the next pixel inward is over the jump."""
+    """The region and its `allowed` 8-neighbours whose depth lies within 4 JUMP_REL of the region's there: the
+    steep rim of a limb or of the torso, whose step to the next pixel inward is over the jump."""
     if not region.any():
         return region
     far = np.float32(1e9)
