@@ -52,21 +52,28 @@ def subject_silhouette(depth: NDArray, ray_x: NDArray, ray_y: NDArray, head: Opt
     r2 = rx * rx + ry * ry + rz * rz
     radial2 = r2 - h * h
     reach = np.where(h < -HIP, np.float32(LOW_REACH), np.float32(REACH))
-    allowed = valid & (h <= ABOVE_HEAD) & (radial2 <= reach * reach)
-    floor = float(np.percentile(h[valid], 1.0)) + FLOOR_MARGIN if valid.any() else -np.inf
-    allowed &= h > floor
-    allowed &= ~_level_surface(h, rx, ry, rz, valid) | (h > -LEVEL_BELOW)
+    box = valid & (h <= ABOVE_HEAD) & (radial2 <= reach * reach)  # holds the head ball too
+    out = np.zeros(z.shape, dtype=bool)
+    rows, cols = np.flatnonzero(box.any(axis=1)), np.flatnonzero(box.any(axis=0))
+    if not len(rows):
+        return out
+    floor = float(np.percentile(h[valid], 1.0)) + FLOOR_MARGIN  # from the whole image: the floor lies round the box
+    # the rest on the body box's rows and columns only (a grid cell of margin for the neighbour tests)
+    crop = (slice(max(rows[0] - 1, 0), rows[-1] + 2), slice(max(cols[0] - 1, 0), cols[-1] + 2))
+    z, valid, h, r2, radial2, box = z[crop], valid[crop], h[crop], r2[crop], radial2[crop], box[crop]
+    allowed = box & (h > floor)
+    allowed &= ~_level_surface(h, rx[crop], ry[crop], rz[crop], valid) | (h > -LEVEL_BELOW)
     # seeds: the head's surface, and the torso straight below it (the neck's step from the head can exceed the
     # jump, and the head may have no depth at all)
     lo, hi, rad = TORSO_SEED
     seed = allowed & ((r2 <= SEED_BALL * SEED_BALL) | ((h >= lo) & (h <= hi) & (radial2 <= rad * rad)))
-    seeds = np.flatnonzero(seed.ravel())
-    region = _grow_rim(_flood(z, allowed, seeds), z, allowed)
+    region = _grow_rim(_flood(z, allowed, np.flatnonzero(seed.ravel())), z, allowed)
     # the shoes stand in the floor's band: grow into it a few cells, close to the legs only
     feet = valid & (h <= floor + FOOT_BAND) & (radial2 <= LOW_REACH * LOW_REACH)
     for _ in range(FOOT_STEPS):
         region = _grow_rim(region, z, feet)
-    return region | (valid & (r2 <= HEAD_BALL * HEAD_BALL))
+    out[crop] = region | (valid & (r2 <= HEAD_BALL * HEAD_BALL))
+    return out
 
 
 def _level_surface(h: NDArray, dx: NDArray, dy: NDArray, dz: NDArray, valid: NDArray) -> NDArray[np.bool_]:
