@@ -49,7 +49,11 @@ def test_eval_thermal_on_two_balls(tmp_path, capsys):
     # the ball so much that the hottest slice leaves the ball
     assert vis["xray_heat_fraction"] < 0.01 and none["xray_heat_fraction"] > 0.3
     assert none["landing_error_m"]["mean"] > 0.1
-    assert "visibility" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "visibility" in printed and "subject mask" in printed
+    # the subject mask (the default silhouette) against the simulator's pixel truth: all of him, nothing else
+    assert vis["subject_missed_fraction"] < 0.01 and vis["object_masked_fraction"] == 0.0
+    assert vis["other_masked_fraction"] < 0.001 and vis["subject_heat_fraction"] < 0.001
     assert len(vis["landing_series"]["t"]) == le["n"] and len(vis["landing_series"]["floor_t"]) == floor["n"]
     img = cv2.imread(str(tmp_path / "p.png"))  # BGR; the visibility points are matplotlib's tab:red (214, 39, 40)
     red = (np.abs(img.astype(int) - (40, 39, 214)).sum(axis=2) < 30).sum()
