@@ -327,8 +327,9 @@ class ThermalConfig:
                                        "which applies only where no background has been seen yet. A moving camera "
                                        "re-projects it into each new view.")
     stride: int = param(4, "Pixel stride when unprojecting the depth image into the map (4 at 640x480 still puts a point in every 3 cm voxel out to about 4 m).", min=1, max=16, unit="px")
-    body_radius: float = param(0.4, "Points within this radius of the head, or of the vertical column below it, are "
-                               "the subject's own and get no heat.", min=0.0, max=2.0, unit="m")
+    body_radius: float = param(0.4, "With subject_mask: column, points within this radius of the head, or of the "
+                               "vertical column below it, are the subject's own and get no heat (the OOI "
+                               "candidates' subject test reads it too).", min=0.0, max=2.0, unit="m")
     subject_mask: str = param("silhouette", "Which points are the subject's own (no heat; the visibility test sees "
                               "through them): column = the ball of body_radius round the head and the vertical "
                               "column below it; silhouette = the depth-continuous region grown from the head, cut at "

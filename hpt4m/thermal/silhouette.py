@@ -1,7 +1,7 @@
 """The subject's depth silhouette: the pixels of his own head and body, for the thermal map to leave unheated.
 
-The region of depth-continuous pixels grown from the tracked head (and, when the head's pixels have no depth,
-from the torso below it), on the map's strided sampling grid. It is cut
+The region of depth-continuous pixels grown from the tracked head and from the torso and arms below it (so it
+holds when the head has no depth), on the map's strided sampling grid. It is cut
 - at depth jumps: neighbours whose depths differ by more than JUMP_REL of their depth (a log-depth flood fill,
   so the cut scales with the lateral spacing of the grid's pixels and with the sensor's noise);
 - at the floor (the lowest FLOOR_MARGIN of the points along `up`; the shoes in it are taken back next to the

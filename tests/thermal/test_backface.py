@@ -78,7 +78,7 @@ def stare_at_floor(head, target, backface: float, core: float = 0.0) -> ThermalM
     cfg.thermal.occlusion_backface = backface
     cfg.thermal.occlusion_backface_core = core
     cfg.thermal.occlusion_margin = 1.0  # the segment test stops short of the floor: only the back-face test is left
-    cfg.thermal.body_radius = 0.0
+    cfg.thermal.subject_mask, cfg.thermal.body_radius = "column", 0.0  # no subject mask
     m = ThermalMap(cfg.thermal, cfg.camera)
     T = head_looking_at(head, target)
     for i in range(31):
