@@ -46,7 +46,8 @@ class TrackerProcess:
 
     def update(self, frame: Frame) -> TrackResult:
         conn = self._conn or self._start()
-        meta = {k: getattr(frame, k) for k in ("intrinsics", "timestamp", "index", "registered", "T_world_camera", "truth")}
+        # not the simulator's truth: no tracker reads it, and its pixel labels would double what the pipe carries
+        meta = {k: getattr(frame, k) for k in ("intrinsics", "timestamp", "index", "registered", "T_world_camera")}
         try:
             conn.send(("update", meta, frame.color.shape, frame.depth.shape))
             for image, dtype in ((frame.color, np.uint8), (frame.depth, np.float32)):  # as flat bytes: send_bytes
