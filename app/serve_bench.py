@@ -57,15 +57,19 @@ class HeadlessClient:
 
     def wait_receiving(self, timeout: float) -> bool:
         """True once the client got its first message; False after `timeout` s or when it ended (stats.error)."""
-        line = self._line(timeout)
+        line = self._line_from(self._proc, timeout)
         if line == "receiving":
             return True
-        if line is not None and line.startswith("{"):
-            self.stats = ClientStats(**json.loads(line))
+        self._take_stats(line)
         return False
 
     def start_counting(self) -> None:
-        self._send("count")
+        self._send_to(self._proc, "count")
+
+    def _take_stats(self, line: Optional[str]) -> None:
+        """The client's last line, its counts as JSON, into stats (nothing if it printed none)."""
+        if line is not None and line.startswith("{"):
+            self.stats = ClientStats(**json.loads(line))
 
     def stop(self) -> ClientStats:
         """Stop the client; returns what it counted (stats also keeps it)."""
@@ -74,9 +78,7 @@ class HeadlessClient:
             return self.stats
         if proc.poll() is None:
             self._send_to(proc, "stop")
-        line = self._line_from(proc, 10.0)
-        if line is not None and line.startswith("{"):
-            self.stats = ClientStats(**json.loads(line))
+        self._take_stats(self._line_from(proc, 10.0))
         try:
             proc.wait(timeout=5.0)
         except subprocess.TimeoutExpired:
@@ -85,12 +87,6 @@ class HeadlessClient:
         proc.stdin.close()
         proc.stdout.close()
         return self.stats
-
-    def _send(self, command: str) -> None:
-        self._send_to(self._proc, command)
-
-    def _line(self, timeout: float) -> Optional[str]:
-        return self._line_from(self._proc, timeout)
 
     @staticmethod
     def _send_to(proc: subprocess.Popen, command: str) -> None:

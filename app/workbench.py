@@ -634,11 +634,15 @@ class Workbench:
                     self._notify("Discovered", text, "green", 4.0)
         return result
 
+    def _next_index(self) -> int:
+        """The index of the frame after the one last stepped (0 before any)."""
+        latest = self._latest
+        return latest[1].index + 1 if latest is not None else 0
+
     def _track_again(self) -> None:
         """New tracker settings: the frames read ahead were tracked with the old ones (Engine.track_ahead). Read
         them again from the next frame, and track them from no history, as a tracker built afresh would."""
-        src, latest = self.source, self._latest
-        nxt = latest[1].index + 1 if latest is not None else 0
+        src, nxt = self.source, self._next_index()
         if src is not None and src.seekable and (src.frame_count is None or nxt < src.frame_count):
             src.seek(nxt)  # first: it stops the read-ahead, which would track one more frame with the new settings
         self.engine.reset_tracker()
@@ -665,8 +669,7 @@ class Workbench:
         the engine goes (forward from the current frame when ahead of it, else from frame 0), with a progress
         notification; then playback goes on from `target`. A newer seek or a stop ends the replay early."""
         src, pb = self.source, self.playback
-        latest = self._latest
-        here = latest[1].index + 1 if latest is not None else 0
+        here = self._next_index()
         start = here if 0 < here <= target else 0
         if start == 0:
             src.seek(0)  # first: it stops the read-ahead, which tracks frames of the old time

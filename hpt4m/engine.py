@@ -157,12 +157,9 @@ class Engine:
     def reset(self) -> None:
         """Forget heat and tracker state (a new source, a seek). Seek the source first: a read-ahead worker
         still tracking the old frames would otherwise feed one of them to the fresh tracker."""
-        with self._lock, self._track_lock:
+        with self._lock:
             self.thermal.reset()
-            with self._ahead_lock:
-                self._tracked_ahead.clear()
-            if self._tracker is not None:
-                self._tracker.reset()
+            self.reset_tracker()
             if hasattr(self.ooi, "reset"):
                 self.ooi.reset()
 

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import transform_points, unproject_pixels
-from ..thermal.voxels import coords_to_keys
+from ..thermal.voxels import point_keys
 from ..types import Frame
 from .classify import MIN_CROP_PX, Classifier
 from .slice_search import best_class
@@ -107,7 +107,7 @@ def find_candidates_and_support(
     # voxel averaging; `inv` maps every pixel point to its voxel
     # one int64 key a voxel, in the (x, y, z) order of the rows: a 1-D unique sorts without holding the GIL,
     # where unique(axis=0) sorts structured rows with it (80 ms a pass, while the engine thread waited)
-    keys = coords_to_keys(np.floor(pw / p.voxel).astype(np.int64))
+    keys = point_keys(pw, p.voxel)
     _, first, inv = np.unique(keys, return_index=True, return_inverse=True)
     nv = len(first)
     cnt = np.bincount(inv, minlength=nv).astype(np.float64)
