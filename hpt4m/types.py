@@ -69,6 +69,12 @@ class ObjectTruth:
     is_ooi: bool = True  # an object of interest (False for furniture-like distractors)
 
 
+# codes of GroundTruth.pixel_owner besides the objects' indices 0..N-1
+OWNER_NONE = -1  # room, furniture, lamps, no hit
+OWNER_HEAD = -2  # head, helmet and balls
+OWNER_BODY = -3  # the rest of the subject
+
+
 @dataclass
 class GroundTruth:
     """What the simulator knows about one frame."""
@@ -78,8 +84,9 @@ class GroundTruth:
     objects: list[ObjectTruth] = field(default_factory=list)
     looking_at: Optional[str] = None  # instance name the subject intends to look at, if any
     helmet_visible: bool = True
-    # (H, W) int32 what each pixel shows: object index >= 0 (objects' order), -1 room/furniture/nothing, -2 the
-    # subject's head (and helmet), -3 his body. The simulator's own; not recorded (None from recordings)
+    # (H, W) int32 what each pixel shows: object index >= 0 (objects' order), OWNER_NONE (room, furniture,
+    # nothing), OWNER_HEAD (the subject's head and helmet), OWNER_BODY. The simulator's own; not recorded (None
+    # from recordings)
     pixel_owner: Optional[NDArray[np.int32]] = None
 
     @property

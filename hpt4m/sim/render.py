@@ -21,7 +21,7 @@ import open3d as o3d
 from numpy.typing import NDArray
 
 from ..geometry import euler_to_R, invert_T, look_at_R, make_T, rotation_T, transform_points
-from ..types import Intrinsics
+from ..types import OWNER_BODY, OWNER_HEAD, OWNER_NONE, Intrinsics
 from .face_head import face_head_parts, poster_part
 from .meshes import Part, body_parts, box, furniture_parts, helmet_parts, object_parts, room_parts, transform_parts
 from .scene import Scene
@@ -29,10 +29,6 @@ from .trajectory import HeadState
 
 INVALID = o3d.t.geometry.RaycastingScene.INVALID_ID
 
-# owner codes in the per-pixel owner map (objects use their index 0..N-1)
-OWNER_NONE = -1  # room, furniture, lamps, no hit
-OWNER_HEAD = -2  # head, helmet and balls
-OWNER_BODY = -3
 FACE_TEXTURE_SPAN = 0.16  # metres of face across the width of the canonical mesh's UV square
 
 

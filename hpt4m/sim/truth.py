@@ -6,8 +6,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import invert_T, transform_points
-from ..types import GroundTruth, ObjectTruth
-from .render import OWNER_HEAD, RenderOut, World
+from ..types import OWNER_HEAD, GroundTruth, ObjectTruth
+from .render import RenderOut, World
 from .trajectory import HeadState
 
 MIN_PIXELS = 3  # pixels of an object that make it "in the camera image"

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import ConfigError
+from ...types import OWNER_NONE
 from ..classify import BACKGROUND, MASK_GREY, MIN_CROP_PX
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
@@ -523,7 +524,7 @@ def background_crop(color: NDArray[np.uint8], owner: NDArray[np.int32], rng: np.
     H, W = owner.shape
     ids = [i for i in np.unique(owner) if i >= 0]
     centres = [np.argwhere(owner == i).mean(0) for i in ids]  # (v, u)
-    anchors = np.argwhere(owner == -1)  # room and table pixels
+    anchors = np.argwhere(owner == OWNER_NONE)  # room and table pixels
     for _ in range(tries):
         side = rng.uniform(24, 160)
         w, h = int(side * rng.uniform(0.75, 1.33)), int(side)
