@@ -14,6 +14,9 @@ from ..types import Frame, Intrinsics
 log = logging.getLogger(__name__)
 
 READ_AHEAD = 4  # frames that serve and process read ahead of the engine (FrameSource.read_ahead)
+# a live device's frames wait at most this many for the engine: further behind, the device's own buffer drops
+# frames, as it did before they were read ahead (its frames come when they come, read ahead or not)
+LIVE_READ_AHEAD = 2
 
 
 class FrameSource:
@@ -21,6 +24,10 @@ class FrameSource:
 
     Finite sources (files, simulator scenes) know `frame_count` and may be `seekable`;
     live sources (devices) have frame_count None and `is_live` True.
+
+    With `read_ahead` > 0 a worker thread reads the frames (and calls `prepare` on each) ahead of the consumer:
+    a file's next frames are decoded, a device's next frame taken off the device and its head tracked, while
+    the consumer works on the frame before (ReadAhead). A device is read at most LIVE_READ_AHEAD frames ahead.
     """
 
     kind: str = "?"  # short name of the source type, e.g. "tum", "oni", "synthetic"
@@ -36,8 +43,9 @@ class FrameSource:
     # called with (index, reason) for every frame the reader drops; None: the drop is logged as a warning
     on_skip: Optional[Callable[[int, str], None]] = None
     open_args: Optional[tuple[str, dict]] = None  # (uri, options) open_source was given: what reopen() opens again
-    # frames a file source reads ahead on a worker thread (0: none); serve and process set it, see ReadAhead
+    # frames read ahead on a worker thread (0: none; a device at most LIVE_READ_AHEAD); serve and process set it
     read_ahead: int = 0
+    threaded_reads: bool = True  # False: the library must be read on the consumer's thread (never read ahead)
     # called with each frame on the read-ahead worker, in frame order, before the consumer gets it: work that
     # overlaps the consumer's on the frame before (the workbench tracks the head there: Engine.track_ahead)
     prepare: Optional[Callable[[Frame], None]] = None
@@ -99,12 +107,13 @@ class FrameSource:
         self._seek(index)
 
     def _next_frame(self) -> Optional[Frame]:
-        if self.read_ahead <= 0 or self.is_live:  # a device's frames come when they come
+        if self.read_ahead <= 0 or not self.threaded_reads:
             return self._read()
         if self._ahead is None:
             if self._ahead_ended:
                 return None
-            self._ahead = ReadAhead(self._read_prepared, self.read_ahead)
+            depth = min(self.read_ahead, LIVE_READ_AHEAD) if self.is_live else self.read_ahead
+            self._ahead = ReadAhead(self._read_prepared, depth)
             self._ahead.start()  # once self._ahead is set: report_skip asks it whose thread is calling
         frame, skips, error = self._ahead.get()
         for index, reason in skips:
@@ -183,11 +192,12 @@ class FrameSource:
 
 
 class ReadAhead:
-    """Calls a file source's _read() on a worker thread, up to `depth` frames ahead of the consumer.
+    """Calls a source's _read() (and its prepare) on a worker thread, up to `depth` frames ahead of the consumer.
 
-    Decoding a recording's PNG pair takes about 25 ms of a 33 ms frame at 640x480, and OpenCV's decoder and the
-    simulator's ray casting release the GIL: read ahead, they run on the other core while the engine works on
-    the frame before. Frames, the end (None), errors and the frames skipped on the way reach the consumer
+    Decoding a recording's PNG pair takes about 16-25 ms of CPU at 640x480, a device's frame waits on the device,
+    and tracking the head (in a process of its own) takes 6-10 ms; OpenCV's decoder, the simulator's ray casting
+    and those waits release the GIL: read ahead, they run on the other core while the engine works on the frame
+    before. Frames, the end (None), errors and the frames skipped on the way reach the consumer
     in order; the worker is the only caller of _read() until stop() returns, so sources need not be thread-safe.
     """
 

@@ -83,6 +83,11 @@ class OpenNI2Source(FrameSource):
     .oni files are read by oni_file.OniFileSource, not by OpenNI2's own playback (see the module docstring).
     """
 
+    # not read ahead: a worker would start the streams and must stop them itself (a stream stopped while
+    # another thread reads it is what crashes the library), and libOpenNI2 stopped on its reading thread
+    # segfaulted in 7 of 7 runs of tests/app/test_reconnect.py; read by the engine, as before, it passes
+    threaded_reads = False
+
     def __init__(self, uri: str, *, timeout: float = 2.0) -> None:
         super().__init__()
         o = _init()

@@ -119,8 +119,20 @@ def test_close_stops_the_worker_before_the_source_closes():
     assert src.closed and not any(t.name == "hpt4m-read-ahead" for t in threading.enumerate())
 
 
-def test_live_sources_never_read_ahead():
+def test_a_live_source_is_read_ahead_by_at_most_two_frames():
+    """A device's frames are taken off it (and prepared: the head tracked) on the worker, but never more than
+    LIVE_READ_AHEAD ahead: further behind, the device's own buffer drops frames, as it would unread."""
+    import time
+
+    from hpt4m.sources.base import LIVE_READ_AHEAD
+
     src = _FailingSource()
-    src.failed, src.is_live, src.read_ahead = True, True, 3
+    src.failed, src.is_live, src.read_ahead = True, True, 4
+    prepared = []
+    src.prepare = lambda f: prepared.append((f.index, threading.current_thread() is threading.main_thread()))
     assert src.read().index == 0
-    assert src._ahead is None
+    time.sleep(0.3)  # the worker fills the queue and waits with one more frame in hand
+    assert src._next == 1 + LIVE_READ_AHEAD + 1  # a file source would have read all 5 by now (read_ahead 4)
+    assert [f.index for f in _frames(src)] == [1, 2, 3, 4]
+    assert prepared == [(i, False) for i in range(5)]  # every frame, in order, on the worker
+    src.close()
