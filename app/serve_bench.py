@@ -5,6 +5,8 @@
 - the engine's rate (frames stepped / wall second) and the UI's browser updates per second;
 - drops at the playback speed: a finite source is never skipped, so the frames the engine fell behind the
   source's clock (fps x speed x elapsed - frames stepped) are its drops; a live camera would lose exactly those;
+  with a CameraFeed the frames go through a RealSense software camera, and its drops are the frames pushed
+  that the engine never stepped;
 - per client: websocket messages and bytes received (headless), or that the page is up (browser);
 - CPU time per stepped frame: the engine thread's, the read-ahead thread's (which also tracks the head: see
   Engine.track_ahead) and the whole server process's. These move with the machine's load less than the rates do,
@@ -178,6 +180,46 @@ class PreloadedSource(FrameSource):
         self._next = index
 
 
+class CameraFeed:
+    """Frames played live through a RealSense `software_device` at the source's rate, as a camera streams them.
+
+    The workbench opens `realsense:SERIAL` and reads it as it reads a camera: through the SDK's syncer, read
+    ahead as devices are (FrameSource.read_ahead), and a frame it does not take in time is lost, not waited for.
+    Its drops are the frames pushed that it never stepped. The frames loop; pushing one costs this process
+    about a millisecond (the depth quantised to millimetres, two copies into the SDK), as a camera's driver does.
+    """
+
+    def __init__(self, frames: list, fps: float, serial: str = "HPT4M-BENCH") -> None:
+        from hpt4m.sources.realsense import SoftwareCamera
+
+        self.frames, self.fps = frames, float(fps)
+        self.camera = SoftwareCamera(frames[0].intrinsics, serial=serial, fps=int(round(fps)))
+        self.uri = f"realsense:{serial}"
+        self.pushed = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="hpt4m-camera-feed", daemon=True)
+
+    def start(self) -> None:
+        """Stream from now on; call once the workbench has opened the camera."""
+        if not self.camera.wait_until_opened():
+            raise HPT4MError(f"{self.uri}: the workbench did not open the software camera")
+        self._thread.start()
+
+    def _run(self) -> None:
+        t0 = time.monotonic()
+        while not self._stop.is_set():
+            f = self.frames[self.pushed % len(self.frames)]
+            self.camera.push(f.color, f.depth, self.pushed / self.fps)  # the device clock starts at 0
+            self.pushed += 1
+            self._stop.wait(max(0.0, t0 + self.pushed / self.fps - time.monotonic()))
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join()
+        self.camera.close()
+
+
 @dataclass
 class ServingFigures:
     clients: int
@@ -274,27 +316,34 @@ def _wait_clients(wb: Any, n: int, timeout: float = 300.0) -> None:
 
 
 def bench_serving(config: Any, source: Any, *, clients: int = 1, kind: str = "headless", seconds: float = 10.0,
-                  warmup: float = 3.0) -> ServingFigures:
-    """Serve `source` (URI or FrameSource) with `clients` clients of `kind` and measure for `seconds`."""
+                  warmup: float = 3.0, feed: Optional[CameraFeed] = None) -> ServingFigures:
+    """Serve `source` (URI or FrameSource) with `clients` clients of `kind` and measure for `seconds`; with a
+    `feed`, serve its camera instead (source is then ignored) and count drops against the frames it pushed."""
     from app.workbench import Workbench
 
     if kind not in ("headless", "browser"):
         raise HPT4MError(f"client kind must be headless or browser, got {kind!r}")
-    wb = Workbench(config, source, host="127.0.0.1", port=0).start()
+    wb = Workbench(config, feed.uri if feed is not None else source, host="127.0.0.1", port=0).start()
     stack: list = []
     headless: list = []
     try:
+        if feed is not None:
+            feed.start()
+            stack.append(feed.stop)
         headless = _attach(wb, clients, kind, stack)
         time.sleep(warmup)  # connected, the replay sent, the engine at its pace
         for c in headless:
             c.start_counting()
         clocks = CpuClocks(_cpu_threads(wb))
-        f0, u0, c0, t0 = wb.frames_processed, wb.updates_sent, clocks.read(), time.monotonic()
+        pushed = (lambda: feed.pushed) if feed is not None else (lambda: 0)
+        f0, u0, c0, p0, t0 = wb.frames_processed, wb.updates_sent, clocks.read(), pushed(), time.monotonic()
         time.sleep(seconds)
-        f1, u1, c1, t1 = wb.frames_processed, wb.updates_sent, clocks.read(), time.monotonic()
+        f1, u1, c1, p1, t1 = wb.frames_processed, wb.updates_sent, clocks.read(), pushed(), time.monotonic()
         pb = wb.playback
         fps = float(pb.fps)
-        fig = ServingFigures(clients, kind, t1 - t0, f1 - f0, int(round(fps * pb.speed * (t1 - t0))), u1 - u0, fps)
+        due = p1 - p0 if feed is not None else int(round(fps * pb.speed * (t1 - t0)))
+        fig = ServingFigures(clients, kind if feed is None else f"{kind}, live camera", t1 - t0, f1 - f0, due,
+                             u1 - u0, fps)
         fig.cpu_ms = {k: round(1000 * (c1[k] - c0[k]) / max(fig.frames, 1), 2) for k in c0
                       if c1[k] == c1[k]}  # not a thread that ended in the window (NaN)
         for c in headless:

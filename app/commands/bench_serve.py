@@ -6,7 +6,8 @@ For each client count and kind: serve the source as `hpt4m serve` does, attach t
 websocket client that only receives; browser: headless Chromium with software WebGL, on this machine), and
 report the engine's fps, the browser updates per second and the frames dropped at 1x (frames the engine fell
 behind the source's clock). Figures depend on the machine's load: say what else ran. `--preload N` serves the
-source's first N frames from memory, as a camera hands them over (no PNG decode or simulator render a frame).
+source's first N frames from memory, as a camera hands them over (no PNG decode or simulator render a frame);
+`--camera` streams them live through a RealSense software camera and serves that device.
 """
 
 from __future__ import annotations
@@ -30,12 +31,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preload", type=int, default=0, metavar="N",
                    help="serve the first N frames from memory, decoded once, as a live camera's come (default: read "
                         "the source as serve does)")
+    p.add_argument("--camera", action="store_true",
+                   help="stream the frames (the first --preload N, default 300) live through a RealSense software "
+                        "camera at the source's fps, and serve that camera as a device (needs pyrealsense2)")
     p.add_argument("--no-clients-baseline", action="store_true", help="skip the case with no client")
     p.add_argument("--json", dest="json_out", help="write the figures here")
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.serve_bench import PreloadedSource, bench_serving
+    from app.serve_bench import CameraFeed, PreloadedSource, bench_serving
     from hpt4m.sources import open_source
 
     cfg = config_from_args(args)
@@ -45,9 +49,13 @@ def run(args: argparse.Namespace) -> int:
     out = []
     for n, kind in cases:
         src = open_source(uri, **source_options(args))
-        if args.preload > 0:
+        feed = None
+        if args.camera:
+            src = PreloadedSource(src, args.preload or 300)
+            feed = CameraFeed(src.frames, src.fps)
+        elif args.preload > 0:
             src = PreloadedSource(src, args.preload)
-        fig = bench_serving(cfg, src, clients=n, kind=kind, seconds=args.seconds, warmup=args.warmup)
+        fig = bench_serving(cfg, src, clients=n, kind=kind, seconds=args.seconds, warmup=args.warmup, feed=feed)
         print(f"{uri}: {fig.line()}", flush=True)
         out.append(fig.to_dict())
         if args.json_out:  # after every case: a long run that fails later keeps what it measured

@@ -37,3 +37,21 @@ def test_a_preloaded_source_serves_its_frames_from_memory_and_loops(tmp_path):
     fig = bench_serving(make_config(tmp_path), src, clients=0, kind="headless", seconds=1.0, warmup=1.0)
     # the source loops every 12 frames, so the read-ahead thread ends in the window and is left out
     assert fig.frames > 0 and "read-ahead" not in fig.cpu_ms and fig.cpu_ms["engine"] > 0
+
+
+def test_a_camera_feed_is_served_as_a_live_device_and_its_drops_are_frames_pushed_not_stepped(tmp_path):
+    """--camera: the frames go through a real RealSense software_device at 30 fps; the workbench reads it as a
+    device (read ahead, the head tracked on the worker) and the drops are counted against what was pushed."""
+    import threading
+
+    from app.serve_bench import CameraFeed, PreloadedSource
+
+    src = PreloadedSource(open_source("synthetic:two-balls", width=160, height=120), 20)
+    feed = CameraFeed(src.frames, src.fps, serial="HPT4M-TEST-FEED")
+    fig = bench_serving(make_config(tmp_path), src, clients=0, kind="headless", seconds=2.0, warmup=1.0, feed=feed)
+    assert feed.pushed > fig.due > 0  # pushed from the start; due counts the window only
+    assert abs(fig.due - 30.0 * fig.seconds) <= 3  # the feed keeps the camera's rate
+    # at most the frames waiting when the window opened more: the SDK syncer's 10 and the 2 read ahead
+    assert 0 < fig.frames <= fig.due + 12 and fig.dropped == max(0, fig.due - fig.frames)
+    assert "live camera" in fig.line() and "read-ahead" in fig.cpu_ms  # a device is read ahead too
+    assert not any(t.name == "hpt4m-camera-feed" for t in threading.enumerate())  # stopped with the bench
