@@ -107,6 +107,7 @@ class Workbench:
         self._alert_notes: dict[int, Any] = {}  # client id -> its open subject-left notification
         self._alert_text: Optional[str] = None  # the open alert, shown to clients that connect later
         self._role_md: dict[int, Any] = {}  # client id -> its Role folder's text
+        self._gated: list[Any] = []  # GUI handles only the controlling client may use (greyed out for viewers)
         self.replaying = False
         self.yaw = YawHistory(cfg.server.yaw_window)
         self.engine_fps = 0.0
@@ -173,6 +174,10 @@ class Workbench:
             self._threads.append(t)
         return self
 
+    @property
+    def stopped(self) -> bool:
+        return self._stop.is_set()
+
     def stop(self) -> None:
         """Stop both threads, finish a recording, close the source, free the port. Safe to call twice."""
         self._stop.set()
@@ -204,7 +209,7 @@ class Workbench:
         src = source if isinstance(source, FrameSource) else open_source(str(source))
         self._skips_shown: set[int] = set()
         src.on_skip = self._frame_skipped
-        src.read_ahead = READ_AHEAD  # a file's decoding overlaps the engine's work (live sources ignore it)
+        src.read_ahead = READ_AHEAD  # decoding a file, or waiting on a device, overlaps the engine's work
         for index, reason in src.skipped:  # dropped while it opened (a truncated .oni's lost tail)
             self._frame_skipped(index, reason)
         old = self.source
@@ -269,6 +274,7 @@ class Workbench:
         controls = self.roles.connect(client.client_id)
         self.events.add(self._now(), "system", f"{Roles.name(client.client_id)} connected"
                         + (" (controls)" if controls else " (read-only)"))
+        self._grey_out(client)
         with client.gui.add_folder("Role", order=-1000.0):
             self._role_md[client.client_id] = client.gui.add_markdown(self._role_text(client.client_id))
             token = client.gui.add_text("Control token", initial_value="")
@@ -296,12 +302,40 @@ class Workbench:
     def _role_text(self, client_id: int) -> str:
         if self.roles.may_control(client_id):
             return f"**You control this trial** ({Roles.name(client_id)})."
-        return (f"**Read-only viewer** ({Roles.name(client_id)}): your changes are refused; "
+        return (f"**Read-only viewer** ({Roles.name(client_id)}): the controls are greyed out; "
                 f"{Roles.name(self.roles.controller)} controls. Enter the control token to take over.")
 
     def _show_roles(self) -> None:
         for cid, md in list(self._role_md.items()):
             md.content = self._role_text(cid)
+        for client in self._clients().values():
+            self._grey_out(client)
+
+    def gate(self, *handles: Any) -> None:
+        """Controls that change the trial: greyed out on viewers' pages (their changes are refused as well)."""
+        self._gated.extend(handles)
+
+    def _grey_out(self, client: Any) -> None:
+        """Grey the gated controls out on a viewer's page, or back in on the controller's.
+
+        viser's GUI is one for every client, so a handle's own `disabled` would grey everyone's out: the prop is
+        sent to this one client's connection instead. Nothing else sets `disabled` on these handles, so no
+        broadcast undoes it."""
+        from viser._messages import GuiUpdateMessage
+
+        disabled = not self.roles.may_control(client.client_id)
+        for handle in self._gated:
+            client._websock_connection.queue_message(GuiUpdateMessage(handle._impl.uuid, {"disabled": disabled}))
+
+    def allowed(self, event: Any, what: str) -> bool:
+        """A GUI event a client made, and that client controls; a viewer's is refused with a notice (False).
+        An event with no client (a value set from Python, echoed) is False too: nothing to apply."""
+        if event.client is None:
+            return False
+        if self.roles.may_control(event.client.client_id):
+            return True
+        self.refuse(event.client, what)
+        return False
 
     def refuse(self, client: Any, what: str) -> None:
         """A read-only viewer tried to change something: tell that client, and nobody else."""
@@ -342,7 +376,10 @@ class Workbench:
     def _clients(self) -> dict[int, Any]:
         return dict(self.server.get_clients()) if self.server is not None else {}
 
-    def set_layer(self, name: str, on: bool) -> None:
+    def set_layer(self, name: str, on: bool, *, client_id: Optional[int] = None) -> None:
+        """Show or hide a 3D layer, for every client (they share one scene); a client's change is logged."""
+        if self.scene.layers.get(name) != bool(on) and client_id is not None:
+            self.events.add(self._now(), "system", f"{Roles.name(client_id)}: layer {name} {'on' if on else 'off'}")
         self.scene.layers[name] = bool(on)
 
     def source_choices(self) -> list[str]:

@@ -20,10 +20,10 @@ def build(wb: "Workbench") -> None:
         cls_name = gui.add_text("Class name", initial_value="red_ball")
         capture = gui.add_button("Capture ROI crop")
         wb.message = gui.add_markdown("")
+    wb.gate(reset, snapshot, record, save_cfg, cls_name, capture)
 
     def run(what: str, fn, event=None) -> None:
-        if event is not None and event.client is not None and not wb.roles.may_control(event.client.client_id):
-            wb.refuse(event.client, what)
+        if event is not None and event.client is not None and not wb.allowed(event, what):  # Python calls pass
             return
         try:
             out = fn()

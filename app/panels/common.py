@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from typing import TYPE_CHECKING, Any, Optional
 
 from app.state.settle import Settle
@@ -20,15 +21,14 @@ class BoundControl:
         self.error = wb.server.gui.add_markdown("", visible=False)
         self.settle = Settle(self._apply) if settle else None
         handle.on_update(self._on_update)
+        wb.gate(handle)
 
     def _on_update(self, event) -> None:
-        if event.client is None:  # set from Python (another client's change echoed): do not loop back
+        if not self.wb.allowed(event, self.label):
+            if event.client is not None:  # a viewer's: set back (none: set from Python, do not loop back)
+                self.handle.value = self.wb.live.get(self.path)
             return
         cid = event.client.client_id
-        if not self.wb.roles.may_control(cid):
-            self.wb.refuse(event.client, self.label)
-            self.handle.value = self.wb.live.get(self.path)
-            return
         if self.settle is not None:
             self.settle.push(self.handle.value, cid)
         else:
@@ -44,11 +44,19 @@ class BoundControl:
             self.error.visible = False
 
     def show(self, value: Any) -> None:
-        """An accepted change (from anyone) shown here, unless the user is typing in this very box."""
+        """An accepted change (from anyone) shown here; while the user is typing in this very box, once they stop
+        (a change that came meanwhile, from Python or the token's new controller, must not stay hidden)."""
         if self.settle is not None and self.settle.editing:
+            later = threading.Timer(self.settle.delay_s, self._show_live)
+            later.daemon = True
+            later.start()
             return
         if self.handle.value != value:
             self.handle.value = value
+
+    def _show_live(self) -> None:
+        if not self.wb.stopped:  # a stopped server's handles cannot send
+            self.show(self.wb.live.get(self.path))
 
 
 def bind_all(wb: "Workbench", controls: dict[str, BoundControl]) -> None:

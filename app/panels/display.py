@@ -55,7 +55,12 @@ def build(wb: "Workbench") -> None:
             layers = {name: gui.add_checkbox(name, initial_value=name not in LAYERS_OFF) for name in LAYERS}
     bind_all(wb, controls)
 
+    wb.gate(*layers.values())  # one scene for every client: a layer toggled is toggled on every page
     for name, handle in layers.items():
         @handle.on_update
-        def _(event, name=name, handle=handle) -> None:  # a viewer's own view: layers are not the trial's state
-            wb.set_layer(name, handle.value)
+        def _(event, name=name, handle=handle) -> None:
+            if not wb.allowed(event, f"Layer {name}"):
+                if event.client is not None:
+                    handle.value = wb.scene.layers[name]
+                return
+            wb.set_layer(name, handle.value, client_id=event.client.client_id)

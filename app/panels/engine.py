@@ -54,13 +54,11 @@ def build(wb: "Workbench") -> dict[str, BoundControl]:
         controls["thermal.motion_weighting"] = BoundControl(wb, "thermal.motion_weighting", h, "Head-motion weighting",
                                                             settle=False)
     bind_all(wb, controls)
+    wb.gate(model)
 
     @model.on_update
     def _(event) -> None:
-        if event.client is None:
-            return
-        if not wb.roles.may_control(event.client.client_id):
-            wb.refuse(event.client, "Model")
+        if not wb.allowed(event, "Model"):
             return
         try:
             wb.use_model(model.value)

@@ -26,40 +26,33 @@ class PlaybackPanel:
             self.speed = gui.add_slider("Speed (x)", min=0.25, max=4.0, step=0.25, initial_value=1.0)
             self.frame = gui.add_slider("Frame", min=0, max=1, step=1, initial_value=0)
             self.loop = gui.add_checkbox("Loop", initial_value=True)
+        wb.gate(self.source, self.play, self.step, self.speed, self.frame, self.loop)
         self._seek = Settle(lambda value, cid: wb.seek(int(value), client_id=cid), delay_s=0.35)
         self._speed = Settle(lambda value, cid: wb.playback.set_speed(value))
         self._configure()
 
-        def allowed(event, what: str) -> bool:
-            if event.client is None:
-                return False
-            if wb.roles.may_control(event.client.client_id):
-                return True
-            wb.refuse(event.client, what)
-            return False
-
         @self.source.on_update
         def _(event) -> None:
-            if self.source.value == wb.source_uri or not allowed(event, "Source"):
+            if self.source.value == wb.source_uri or not wb.allowed(event, "Source"):
                 self.source.value = wb.source_uri
                 return
             wb.switch_source(self.source.value, client_id=event.client.client_id)
 
         @self.play.on_click
         def _(event) -> None:
-            if allowed(event, "Play/Pause"):
+            if wb.allowed(event, "Play/Pause"):
                 pb = wb.playback
                 pb.pause() if pb.playing else pb.play()
                 self.play.label = "Pause" if pb.playing else "Play"
 
         @self.step.on_click
         def _(event) -> None:
-            if allowed(event, "Step"):
+            if wb.allowed(event, "Step"):
                 wb.playback.step()
 
         @self.speed.on_update
         def _(event) -> None:
-            if allowed(event, "Speed"):
+            if wb.allowed(event, "Speed"):
                 self._speed.push(self.speed.value, event.client.client_id)
             elif event.client is not None:
                 self.speed.value = wb.playback.speed
@@ -68,12 +61,12 @@ class PlaybackPanel:
         def _(event) -> None:
             if event.client is None:  # the slider following playback must not seek
                 return
-            if allowed(event, "Frame"):
+            if wb.allowed(event, "Frame"):
                 self._seek.push(self.frame.value, event.client.client_id)
 
         @self.loop.on_update
         def _(event) -> None:
-            if allowed(event, "Loop"):
+            if wb.allowed(event, "Loop"):
                 wb.playback.loop = bool(self.loop.value)
             elif event.client is not None:
                 self.loop.value = wb.playback.loop

@@ -1,6 +1,6 @@
 """The workbench's operator-facing behaviour in a real headless Chromium: the subject-left alert stays until it is
 acknowledged, seeks replay the map, the classifier switch and the slice slider take effect at once, number boxes
-apply when typing stops (Enter), a read-only viewer cannot change the trial, and the printed token hands control to
+apply when typing stops (Enter), a read-only viewer's controls are greyed out and cannot change the trial, and the printed token hands control to
 a viewer."""
 
 from __future__ import annotations
@@ -102,24 +102,32 @@ def test_classifier_switch_takes_effect_at_once(page, workbench):
         workbench.set_param("ooi.classifier", "classic")
 
 
+def _greyed(page, label: str) -> bool:
+    """Whether the slider labelled `label` is greyed out (disabled) on this page."""
+    return slider(page, label).get_attribute("aria-disabled") == "true"
+
+
 @pytest.mark.slow  # 50 s; the token handover below keeps a viewer page in the default run
 def test_read_only_viewer_cannot_change_a_parameter(browser, page, workbench, paused):
     viewer = open_page(browser, workbench, width=800, height=600)
     viewer.set_default_timeout(180_000)
+    path = "thermal.heat_rate"
+    before = workbench.live.get(path)
     try:
         wait_for(lambda: viewer.get_by_text("Read-only viewer").count() > 0, 20, "the viewer's role")
-        path = "thermal.heat_rate"
-        before = workbench.live.get(path)
-        thumb = slider(viewer, slider_label(path))
+        label = slider_label(path)
+        wait_for(lambda: _greyed(viewer, label), 10, "the viewer's controls to be greyed out")
+        assert viewer.locator("button:disabled", has_text="Reset map").count() == 1
+        assert viewer.get_by_role("button", name="Take control").is_enabled()  # its own Role folder stays usable
+        thumb = slider(viewer, label)
         thumb.focus()
         for _ in range(3):
             thumb.press("ArrowRight")
-        wait_for(lambda: viewer.get_by_text("only client").count() > 0, 10, "the refusal notice")
-        wait_for(lambda: abs(float(thumb.get_attribute("aria-valuenow")) - before) < 1e-9, 10,
-                 "the viewer's slider to go back")
+        assert abs(float(thumb.get_attribute("aria-valuenow")) - before) < 1e-9
         assert workbench.live.get(path) == before
-        # the controller's change goes through, and is logged with its client
-        thumb = slider(page, slider_label(path))
+        # the controller's page is not greyed, and its change goes through, logged with its client
+        assert not _greyed(page, label)
+        thumb = slider(page, label)
         thumb.focus()
         thumb.press("ArrowRight")
         wait_for(lambda: abs(workbench.live.get(path) - (before + 0.01)) < 1e-9, 10, "the controller's change")
@@ -141,11 +149,15 @@ def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
     try:
         wait_for(lambda: viewer.get_by_text("Read-only viewer").count() > 0, 20, "the viewer's role")
         viewer_id = next(c for c in workbench._clients() if not workbench.roles.may_control(c))
+        label = slider_label(path)
+        wait_for(lambda: _greyed(viewer, label), 10, "the viewer's controls to be greyed out")
+        assert not _greyed(page, label)
         _input_by_label(viewer, "Control token").fill(workbench.roles.token)
         viewer.get_by_role("button", name="Take control").click()
         wait_for(lambda: viewer.get_by_text("You control this trial").count() > 0, 20, "control to pass on")
         wait_for(lambda: page.get_by_text("Read-only viewer").count() > 0, 20, "the first client to become a viewer")
         assert workbench.roles.controller == viewer_id
+        wait_for(lambda: _greyed(page, label) and not _greyed(viewer, label), 10, "the greyed controls to swap")
         system = lambda: [e.text for e in workbench.events.newest_first(system=True)]  # noqa: E731
         assert f"{Roles.name(viewer_id)} took control with the token" in system()
         # the new controller's change goes through, logged with its name
@@ -159,6 +171,7 @@ def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
         workbench.set_param(path, before)
         viewer.close()
         wait_for(lambda: page.get_by_text("You control this trial").count() > 0, 20, "control to come back")
+        wait_for(lambda: not _greyed(page, slider_label(path)), 10, "the controls to come back")
 
 
 def test_seek_replays_the_map_up_to_the_frame(page, workbench, paused):
