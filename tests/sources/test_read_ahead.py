@@ -131,8 +131,12 @@ def test_a_live_source_is_read_ahead_by_at_most_two_frames():
     prepared = []
     src.prepare = lambda f: prepared.append((f.index, threading.current_thread() is threading.main_thread()))
     assert src.read().index == 0
-    time.sleep(0.3)  # the worker fills the queue and waits with one more frame in hand
-    assert src._next == 1 + LIVE_READ_AHEAD + 1  # a file source would have read all 5 by now (read_ahead 4)
+    full = 1 + LIVE_READ_AHEAD + 1  # the frame taken, the queue, and one more in the worker's hand
+    deadline = time.monotonic() + 10.0
+    while src._next < full and time.monotonic() < deadline:  # however loaded the machine, let it fill up
+        time.sleep(0.01)
+    time.sleep(0.3)  # then give it time to read further, were it not bounded
+    assert src._next == full  # a file source would have read all 5 by now (read_ahead 4)
     assert [f.index for f in _frames(src)] == [1, 2, 3, 4]
     assert prepared == [(i, False) for i in range(5)]  # every frame, in order, on the worker
     src.close()
