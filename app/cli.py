@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.commands import add_verb_parsers
+from hpt4m_app.commands import add_verb_parsers
 
-# verb -> module under app.commands
+# verb -> module under hpt4m_app.commands
 VERBS = {
     "info": "info",
     "record": "record",

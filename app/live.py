@@ -43,7 +43,7 @@ def run_live(source: Any, config: Any, *, frames: Optional[int] = None,
     frame on the engine thread; search_log (a list) collects every slice search the stage applies; opened(workbench)
     is called when its engine is built, before the first frame. Stops after
     `frames` frames when given; raises HPT4MError after `timeout` s."""
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
     wb = Workbench(config, source, host="127.0.0.1", port=0, loop=False)
     run = LiveRun(stage=None)

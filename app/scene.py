@@ -14,10 +14,10 @@ import time
 import numpy as np
 import viser
 
-from app.state.colouring import blend_colors, heat_palette
-from app.state.decimation import CloudSampler, T_to_wxyz_position, auto_decimation, gaze_cylinder_pose
-from app.state.views import View
-from hpt4m.ooi.ooi_map import STATE_COLORS
+from hpt4m_app.state.colouring import blend_colors, heat_palette
+from hpt4m_app.state.decimation import CloudSampler, T_to_wxyz_position, auto_decimation, gaze_cylinder_pose
+from hpt4m_app.state.views import View
+from hpt4m.ooi.instance_map import STATE_COLORS
 
 N_INSTANCES = 24  # fixed pools of nodes, shown or hidden
 N_ROIS = 8

@@ -42,7 +42,7 @@ class ClientStats:
 class HeadlessClient:
     """A websocket client that speaks viser's protocol and only receives: it decodes every message and draws nothing.
 
-    It runs in a process of its own (`python -m app.serve_bench URL CLOUD_NODE`), as a viewer's browser would, so
+    It runs in a process of its own (`python -m hpt4m_app.serve_bench URL CLOUD_NODE`), as a viewer's browser would, so
     its decoding takes no GIL from the server's threads. Commands on its stdin: `count` (count what arrives from
     now: the replay on connecting is not counted), `stop` (print the counts as one JSON line, and exit); it prints
     `receiving` at its first message (viser lists only clients that send).
@@ -54,7 +54,7 @@ class HeadlessClient:
         self._proc: Optional[subprocess.Popen] = None
 
     def start(self) -> None:
-        self._proc = subprocess.Popen([sys.executable, "-m", "app.serve_bench", self.url, self.cloud_node],
+        self._proc = subprocess.Popen([sys.executable, "-m", "hpt4m_app.serve_bench", self.url, self.cloud_node],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
 
     def wait_receiving(self, timeout: float) -> bool:
@@ -293,7 +293,7 @@ def _attach(wb: Any, clients: int, kind: str, stack: list) -> list:
         return out
     from playwright.sync_api import sync_playwright
 
-    from app.browser import CHROMIUM, CHROMIUM_ARGS
+    from hpt4m_app.browser import CHROMIUM, CHROMIUM_ARGS
 
     pw = sync_playwright().start()
     stack.append(pw.stop)
@@ -319,7 +319,7 @@ def bench_serving(config: Any, source: Any, *, clients: int = 1, kind: str = "he
                   warmup: float = 3.0, feed: Optional[CameraFeed] = None) -> ServingFigures:
     """Serve `source` (URI or FrameSource) with `clients` clients of `kind` and measure for `seconds`; with a
     `feed`, serve its camera instead (source is then ignored) and count drops against the frames it pushed."""
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
     if kind not in ("headless", "browser"):
         raise HPT4MError(f"client kind must be headless or browser, got {kind!r}")

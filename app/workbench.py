@@ -17,16 +17,16 @@ from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
-from app.state.colouring import blend_colors, draw_overlays
-from app.state.decimation import cloud_points
-from app.state.events import EventLog, event_line
-from app.state.files import model_choices, safe_class_name, source_choices, timestamped_name
-from app.state.history import YawHistory, head_yaw_deg
-from app.state.pacing import Pacer, RateMeter
-from app.state.params import LiveParams
-from app.state.roles import Roles
-from app.state.playback import Playback
-from app.state.views import DEFAULT_T_WORLD_CAMERA, View, default_viewpoint, view_from_result
+from hpt4m_app.state.colouring import blend_colors, draw_overlays
+from hpt4m_app.state.decimation import cloud_points
+from hpt4m_app.state.events import EventLog, event_line
+from hpt4m_app.state.files import model_choices, safe_class_name, source_choices, timestamped_name
+from hpt4m_app.state.history import YawHistory, head_yaw_deg
+from hpt4m_app.state.pacing import Pacer, RateMeter
+from hpt4m_app.state.params import LiveParams
+from hpt4m_app.state.roles import Roles
+from hpt4m_app.state.playback import Playback
+from hpt4m_app.state.views import DEFAULT_T_WORLD_CAMERA, View, default_viewpoint, view_from_result
 from hpt4m.config import SCENES_DIR, STATIC_DIR, save_config
 from hpt4m.errors import HPT4MError, SourceError
 from hpt4m.export.images import write_png
@@ -145,8 +145,8 @@ class Workbench:
     def start(self) -> "Workbench":
         import viser
 
-        from app.panels import actions, camera, display, engine, playback, status
-        from app.scene import SceneView
+        from hpt4m_app.panels import actions, camera, display, engine, playback, status
+        from hpt4m_app.scene import SceneView
 
         self._open(self._source_arg)
         check_port_free(self.host, self.port)

@@ -132,7 +132,7 @@ thermal:  # Temporal thermal map on a world-frame voxel grid.
 
 ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   classifier: classic  # Classifier that names the attended object. [classic | onnx]
-  model: static/models/ooi.onnx  # ONNX classifier model (relative to the repository root, or absolute); its card (classes, input size, normalisation) is the same name with .yaml.
+  model: static/models/ooi.onnx  # ONNX classifier model: static/... names a shipped one, else absolute or relative to the working folder; its card (classes, input size, normalisation) is the same name with .yaml.
   onnx_threads: 2  # onnxruntime intra-op threads of the ONNX classifier. [1..64]
   classic_min_fraction: 0.03  # Classic classifier: smallest red/green blob, as a fraction of the crop area, that counts as an object. [0.0..1.0]
   classic_bottle_aspect: 1.8  # Classic classifier: long/short side ratio of a green blob's box at and above which it fully scores as a bottle (the green cup is about 1.2). [1.0..10.0]

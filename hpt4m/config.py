@@ -18,11 +18,7 @@ import yaml
 
 from .errors import ConfigError
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-CONFIG_DIR = REPO_ROOT / "configs"
-DEFAULT_CONFIG = CONFIG_DIR / "default.yaml"
-SCENES_DIR = CONFIG_DIR / "scenes"
-STATIC_DIR = REPO_ROOT / "static"
+from .resources import CONFIG_DIR, DEFAULT_CONFIG, SCENES_DIR, STATIC_DIR  # noqa: F401  (package data)
 
 
 def param(default: Any, doc: str, *, min: Any = None, max: Any = None, choices: Any = None, unit: str = "") -> Any:
@@ -348,7 +344,8 @@ class OOIConfig:
     """Objects of interest: classifiers, slice search and the OOI map."""
 
     classifier: str = param("classic", "Classifier that names the attended object.", choices=("classic", "onnx"))
-    model: str = param("static/models/ooi.onnx", "ONNX classifier model (relative to the repository root, or absolute); "
+    model: str = param("static/models/ooi.onnx", "ONNX classifier model: static/... names a shipped one, else absolute or relative to "
+                       "the working folder; "
                        "its card (classes, input size, normalisation) is the same name with .yaml.")
     onnx_threads: int = param(2, "onnxruntime intra-op threads of the ONNX classifier.", min=1, max=64)
     classic_min_fraction: float = param(0.03, "Classic classifier: smallest red/green blob, as a fraction of the crop "

@@ -41,7 +41,7 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=120)
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
-    base = [sys.executable, "-m", "app.cli", "batch", *a.trials, "--frames", str(a.frames), "--force"]
+    base = [sys.executable, "-m", "hpt4m_app.cli", "batch", *a.trials, "--frames", str(a.frames), "--force"]
     res = {"sequential": measure(base + ["--out", f"{a.out}/seq", "--sequential"]),
            "ray": measure(base + ["--out", f"{a.out}/ray", "--workers", str(a.workers)])}
     res["ratio_sequential_over_ray"] = round(res["sequential"]["wall_s"] / res["ray"]["wall_s"], 3)

@@ -33,7 +33,7 @@ def run_one(source: str, mask: str, out: Path, args) -> dict:
         lines.append(f"tracker:\n  kind: {args.tracker}\n")
     cfg.write_text("".join(lines))
     js = out / f"{Path(source.replace(':', '_')).stem}-{mask}-{args.pose}-{args.tracker or 'default'}.json"
-    cmd = [sys.executable, "-m", "app.cli", "--config", str(cfg), "eval", "thermal", source, "--json", str(js),
+    cmd = [sys.executable, "-m", "hpt4m_app.cli", "--config", str(cfg), "eval", "thermal", source, "--json", str(js),
            "--pose", args.pose, "--occlusion", args.occlusion, "--frames", str(args.frames), "--stride", str(args.stride)]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return json.loads(js.read_text())

@@ -14,22 +14,21 @@ def test_engine_imports_nothing_from_app_nor_training():
     """The engine and its runtime stages (OOI stage included) load no viser, nothing from the workbench (app/),
     and not the OOI training package."""
     code = ("import sys, hpt4m, hpt4m.sources, hpt4m.engine, hpt4m.ooi.stage, hpt4m.evaluation.search\n"
-            "bad = [m for m in sys.modules if m == 'viser' or m.startswith(('viser.', 'app.', 'hpt4m.ooi.training'))"
-            " or m == 'app']\n"
+            "bad = [m for m in sys.modules if m == 'viser' or m.startswith(('viser.', 'hpt4m_app', 'hpt4m.ooi.training'))]\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_workbench_state_needs_no_browser():
-    """app.state (live parameters, playback, views, ...) imports no viser, so its tests run without a browser."""
-    code = ("import sys, pkgutil, importlib, app.state\n"
-            "for m in pkgutil.iter_modules(app.state.__path__): importlib.import_module('app.state.' + m.name)\n"
-            "assert 'viser' not in sys.modules, 'app.state imported viser'\n")
+    """hpt4m_app.state (live parameters, playback, views, ...) imports no viser, so its tests run without a browser."""
+    code = ("import sys, pkgutil, importlib, hpt4m_app.state\n"
+            "for m in pkgutil.iter_modules(hpt4m_app.state.__path__): importlib.import_module('hpt4m_app.state.' + m.name)\n"
+            "assert 'viser' not in sys.modules, 'hpt4m_app.state imported viser'\n")
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_cli_errors_are_one_line(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "app.cli", "info", str(tmp_path / "missing")], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "info", str(tmp_path / "missing")], capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0
     assert "no such file or folder" in r.stderr
@@ -37,22 +36,22 @@ def test_cli_errors_are_one_line(tmp_path):
 
 
 def test_cli_unknown_scheme():
-    r = subprocess.run([sys.executable, "-m", "app.cli", "info", "warp:drive"], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "info", "warp:drive"], capture_output=True, text=True)
     assert r.returncode == 2 and "unknown source scheme" in r.stderr
 
 
 def test_tests_do_not_shadow_the_project_packages():
-    # tests/app, tests/sources and tests/tracking are packages under tests/, so during a test run `app`,
-    # `hpt4m` and their subpackages must still resolve to the project, not to the test folders
-    import app
-    import app.commands
+    # tests/app, tests/sources and tests/tracking are packages under tests/, so during a test run `hpt4m_app`
+    # (the app/ folder), `hpt4m` and their subpackages must still resolve to the project, not to the test folders
+    import hpt4m_app
+    import hpt4m_app.commands
     import hpt4m.sources
     import hpt4m.tracking
 
     from tests.paths import REPO
 
-    assert Path(app.__file__).resolve().parent == REPO / "app"
-    assert Path(app.commands.__file__).resolve().parent == REPO / "app" / "commands"
+    assert Path(hpt4m_app.__file__).resolve().parent == REPO / "app"
+    assert Path(hpt4m_app.commands.__file__).resolve().parent == REPO / "app" / "commands"
     assert Path(hpt4m.sources.__file__).resolve().parent == REPO / "hpt4m" / "sources"
     assert Path(hpt4m.tracking.__file__).resolve().parent == REPO / "hpt4m" / "tracking"
 

@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.config import param
 from hpt4m.export import Exporter, register_exporter
 from hpt4m.thermal.occlusion import OcclusionStrategy, register_occlusion, unregister_occlusion

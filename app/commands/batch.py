@@ -77,7 +77,7 @@ def run_trial(source: str, name: str, payload: Optional[bytes], argv: list[str],
     Never raises: a failure comes back as {"status": "failed", "error": ...}."""
     import resource
 
-    from app.cli import build_parser
+    from hpt4m_app.cli import build_parser
     from hpt4m.errors import HPT4MError
 
     t0 = time.perf_counter()
@@ -190,7 +190,7 @@ def run(args) -> int:
     from hpt4m.metrics import trial_rows, write_trials_csv
     from hpt4m.report.index import write_index
 
-    from app.commands.common import config_from_args
+    from hpt4m_app.commands.common import config_from_args
 
     config_from_args(args)  # a bad --config fails before any trial starts
     if args.sequential and args.address:

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from app.commands.common import add_source_arguments, config_from_args, source_options
+from hpt4m_app.commands.common import add_source_arguments, config_from_args, source_options
 from hpt4m.thermal.occlusion import occlusion_names
 
 HELP = "per-stage timings (median, p95) and pipeline fps over a run"

@@ -79,7 +79,7 @@ def add_ooi_eval_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_live_argument(p: argparse.ArgumentParser) -> None:
-    """--live: judge the pipeline as `serve` runs it (app.live: the workbench's threads, pacing and real time)."""
+    """--live: judge the pipeline as `serve` runs it (hpt4m_app.live: the workbench's threads, pacing and real time)."""
     p.add_argument("--live", action="store_true",
                    help="run the OOI stage as serve does (the workbench's engine and UI threads, async slice search, "
                         "real-time pacing; every frame, in real time or slower) instead of synchronously")

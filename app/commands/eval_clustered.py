@@ -31,7 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.live import live_clustered
+    from hpt4m_app.live import live_clustered
     from hpt4m.errors import HPT4MError
     from hpt4m.evaluation.clustered import LIVE_METHODS, METHODS, run_clustered
     from hpt4m.sources import open_source

@@ -28,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.live import live_search
+    from hpt4m_app.live import live_search
     from hpt4m.config import save_config
     from hpt4m.evaluation.search import run_search, search_metrics
     from hpt4m.export.events_jsonl import write_events_jsonl

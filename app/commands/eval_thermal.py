@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from app.commands.common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
+from hpt4m_app.commands.common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
 from hpt4m.thermal.occlusion import occlusion_names
 
 HELP = "thermal map: landing error, switch time, x-ray heat fraction for each occlusion option"

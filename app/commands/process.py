@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from app.commands.common import add_source_arguments, config_from_args, source_options
+from hpt4m_app.commands.common import add_source_arguments, config_from_args, source_options
 from hpt4m.export import DEFAULT_EXPORTERS
 
 HELP = "run the engine headless: pose/timing CSV, thermal cloud PLY, ROI crops, OOI tables, summary JSON (+ --export NAME)"

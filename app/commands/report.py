@@ -20,7 +20,7 @@ def run(args) -> int:
     import json
     from pathlib import Path
 
-    from app.commands.common import config_from_args
+    from hpt4m_app.commands.common import config_from_args
     from hpt4m.report import write_report
 
     config_from_args(args)  # a bad --config fails here, as with every verb (the report reads the run's own config)

@@ -22,7 +22,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from app.workbench import NO_LOGIN_WARNING, Workbench
+    from hpt4m_app.workbench import NO_LOGIN_WARNING, Workbench
 
     cfg = config_from_args(args)
     wb = Workbench(cfg, args.source, host=args.host, port=args.port, verbose=args.verbose)

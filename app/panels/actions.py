@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 from hpt4m.errors import HPT4MError
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
 
 def build(wb: "Workbench") -> None:

@@ -7,11 +7,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from app.state.colouring import draw_overlays
-from app.state.views import View
+from hpt4m_app.state.colouring import draw_overlays
+from hpt4m_app.state.views import View
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
 
 class CameraPanel:

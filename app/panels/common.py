@@ -5,10 +5,10 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING, Any, Optional
 
-from app.state.settle import Settle
+from hpt4m_app.state.settle import Settle
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
 
 class BoundControl:

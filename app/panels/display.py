@@ -6,14 +6,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from app.panels.common import BoundControl, bind_all
-from app.scene import ALERT_COLOR, LAYERS, LAYERS_OFF, SLICE_COLOR
-from app.state.colouring import COLOR_MODES, heat_palette
-from app.state.params import param_spec
-from hpt4m.ooi.ooi_map import STATE_COLORS
+from hpt4m_app.panels.common import BoundControl, bind_all
+from hpt4m_app.scene import ALERT_COLOR, LAYERS, LAYERS_OFF, SLICE_COLOR
+from hpt4m_app.state.colouring import COLOR_MODES, heat_palette
+from hpt4m_app.state.params import param_spec
+from hpt4m.ooi.instance_map import STATE_COLORS
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
 
 def _hex(rgb) -> str:

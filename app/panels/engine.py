@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from app.panels.common import BoundControl, bind_all
-from app.state.params import param_spec
+from hpt4m_app.panels.common import BoundControl, bind_all
+from hpt4m_app.state.params import param_spec
 from hpt4m.errors import HPT4MError
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
 SLIDERS = {  # config path -> (label, step)
     "thermal.heat_rate": ("Heat rate", 0.01),

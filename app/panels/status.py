@@ -10,11 +10,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 import viser.uplot as uplot
 
-from app.state.events import scroll_box
-from app.state.views import View
+from hpt4m_app.state.events import scroll_box
+from hpt4m_app.state.views import View
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
 STATUS_HEIGHT = 96  # px: five lines of status text
 LINE_PX = 17  # one event line

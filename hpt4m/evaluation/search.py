@@ -139,7 +139,7 @@ class SearchRun:
     frames: int = 0
     seconds: float = 0.0
     searches: list = field(default_factory=list)  # every slice search the stage applied (SliceSearchResult), in order
-    live: dict = field(default_factory=dict)  # a live run's own figures (app.live.LiveRun.summary); {} synchronous
+    live: dict = field(default_factory=dict)  # a live run's own figures (hpt4m_app.live.LiveRun.summary); {} synchronous
 
     @property
     def summary(self) -> dict:

@@ -90,11 +90,16 @@ def apply_mask(crop: NDArray[np.uint8], mask: Optional[NDArray[np.bool_]], *, wh
 
 
 def resolve_model_path(path: str) -> Path:
-    """A model path from the config: absolute, or relative to the repository root."""
-    from ..config import REPO_ROOT
+    """A model path from the config: absolute; `static/...`, a shipped model (package data, wherever hpt4m is
+    installed); else relative to the working folder."""
+    from ..resources import STATIC_DIR
 
     p = Path(path).expanduser()
-    return p if p.is_absolute() else REPO_ROOT / p
+    if p.is_absolute():
+        return p
+    if p.parts and p.parts[0] == "static":
+        return STATIC_DIR.joinpath(*p.parts[1:])
+    return Path.cwd() / p
 
 
 def make_classifier(cfg) -> Classifier:

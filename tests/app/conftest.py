@@ -11,7 +11,7 @@ import pytest
 
 from hpt4m.config import SCENES_DIR, load_config
 
-from app.browser import CHROMIUM, CHROMIUM_ARGS  # noqa: F401 (the browser tests import them from here)
+from hpt4m_app.browser import CHROMIUM, CHROMIUM_ARGS  # noqa: F401 (the browser tests import them from here)
 
 
 def demo_scene() -> str:
@@ -38,7 +38,7 @@ def running_workbench(tmp: Path, *, width: int = 320, height: int = 240, scene: 
                       overrides: dict | None = None, first_update_s: float = 30.0, **server):
     """A started Workbench on `scene` (default demo_scene()) with make_config(tmp, overrides, **server), once it
     has sent its first browser update; stopped afterwards."""
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
     from hpt4m.sources import open_source
 
     src = open_source(scene or demo_scene(), width=width, height=height)

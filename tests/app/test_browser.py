@@ -8,8 +8,8 @@ import time
 import numpy as np
 import pytest
 
-from app.panels.engine import SLIDERS, slider_label
-from app.state.colouring import heat_palette
+from hpt4m_app.panels.engine import SLIDERS, slider_label
+from hpt4m_app.state.colouring import heat_palette
 
 from .conftest import decode_png, dismiss_notifications, open_page, slider, wait_for
 

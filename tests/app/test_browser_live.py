@@ -19,7 +19,7 @@ SIZE = {"width": 320, "height": 240}
 
 @pytest.mark.timeout(3600)
 def test_discoveries_on_the_page_at_the_end_of_search_room_are_evals(tmp_path, browser):
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
     cfg = make_config(tmp_path, decimation=2)
     with open_source("synthetic:search-room", **SIZE) as src:

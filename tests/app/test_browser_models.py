@@ -10,7 +10,7 @@ import shutil
 
 import pytest
 
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.config import STATIC_DIR
 
 from .conftest import open_page, running_workbench, wait_for

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.panels.engine import slider_label
+from hpt4m_app.panels.engine import slider_label
 
 from .conftest import dismiss_notifications, open_page, slider, wait_for
 
@@ -140,7 +140,7 @@ def test_read_only_viewer_cannot_change_a_parameter(browser, page, workbench, pa
 
 
 def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
-    from app.state.roles import Roles
+    from hpt4m_app.state.roles import Roles
 
     viewer = open_page(browser, workbench, width=800, height=600)
     viewer.set_default_timeout(60_000)
@@ -190,7 +190,7 @@ def test_seek_replays_the_map_up_to_the_frame(page, workbench, paused):
 
 @pytest.mark.slow  # 50 s: two pages and an 8 s wait
 def test_alert_notification_stays_until_acknowledged(browser, page, workbench):
-    from app.state.events import event_line
+    from hpt4m_app.state.events import event_line
     from hpt4m.ooi.events import Alert, InstanceInfo
 
     # the engine's alert (tests/ooi test when it is raised) goes the same way: event_line, then raise_alert

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.config import STATIC_DIR
 
 from ..paths import REAL

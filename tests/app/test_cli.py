@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import yaml
 
-from app.cli import VERBS, build_parser, main
+from hpt4m_app.cli import VERBS, build_parser, main
 
 from .conftest import running_workbench, wait_for
 

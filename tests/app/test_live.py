@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from app.cli import main
-from app.live import live_clustered, live_search
+from hpt4m_app.cli import main
+from hpt4m_app.live import live_clustered, live_search
 from hpt4m.errors import HPT4MError
 from hpt4m.evaluation.clustered import LIVE_METHODS, clustered_metrics
 from hpt4m.evaluation.search import search_metrics

@@ -21,7 +21,7 @@ CHILD = r"""
 import json, os, sys, time
 from pathlib import Path
 from playwright.sync_api import sync_playwright
-from app.workbench import Workbench
+from hpt4m_app.workbench import Workbench
 from tests.app.conftest import CHROMIUM, CHROMIUM_ARGS, make_config, wait_for
 
 tmp = Path(sys.argv[1])

@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("pyrealsense2")
 
-from app.workbench import Workbench  # noqa: E402
+from hpt4m_app.workbench import Workbench  # noqa: E402
 from hpt4m.sources import open_source  # noqa: E402
 from hpt4m.sources.realsense import SoftwareCamera  # noqa: E402
 from hpt4m.types import Intrinsics  # noqa: E402

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from app.workbench import Workbench
+from hpt4m_app.workbench import Workbench
 from tests.sources.conftest import write_tum
 
 from .conftest import make_config, wait_for

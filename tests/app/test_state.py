@@ -1,19 +1,19 @@
-"""app.state: the workbench's pure decisions (no viser), each checked against an answer known beforehand."""
+"""hpt4m_app.state: the workbench's pure decisions (no viser), each checked against an answer known beforehand."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from app.state.colouring import blend_colors, heat_image
-from app.state.decimation import CloudSampler, auto_decimation, cloud_points, gaze_cylinder_pose
-from app.state.events import EventLog, event_line
-from app.state.files import safe_class_name, source_choices
-from app.state.history import YawHistory
-from app.state.pacing import Pacer
-from app.state.params import LiveParams, param_spec
-from app.state.playback import Playback
-from app.state.views import DEFAULT_T_WORLD_CAMERA, project_box, view_from_result
+from hpt4m_app.state.colouring import blend_colors, heat_image
+from hpt4m_app.state.decimation import CloudSampler, auto_decimation, cloud_points, gaze_cylinder_pose
+from hpt4m_app.state.events import EventLog, event_line
+from hpt4m_app.state.files import safe_class_name, source_choices
+from hpt4m_app.state.history import YawHistory
+from hpt4m_app.state.pacing import Pacer
+from hpt4m_app.state.params import LiveParams, param_spec
+from hpt4m_app.state.playback import Playback
+from hpt4m_app.state.views import DEFAULT_T_WORLD_CAMERA, project_box, view_from_result
 from hpt4m.config import Config
 from hpt4m.errors import ConfigError
 from hpt4m.ooi.events import Alert, Discovery, InstanceInfo, TypeFound
@@ -277,7 +277,7 @@ def test_playback_catches_up_after_a_slow_frame_and_restarts_its_clock_only_when
 
 
 def test_model_choices_lists_onnx_files_once_in_folder_order(tmp_path):
-    from app.state.files import model_choices
+    from hpt4m_app.state.files import model_choices
 
     a, b = tmp_path / "a", tmp_path / "b"
     (a / "run-1").mkdir(parents=True)
@@ -305,7 +305,7 @@ def _in_viewer(eye, target, points, vfov_deg: float = 75.0, aspect: float = 1.6)
 def test_the_default_view_frames_the_scenes_objects_readably(scene, nearest_m):
     import yaml
 
-    from app.state.views import default_viewpoint
+    from hpt4m_app.state.views import default_viewpoint
     from hpt4m.config import SCENES_DIR
     from hpt4m.sources import open_source
 

@@ -7,12 +7,12 @@ import threading
 
 import numpy as np
 
-from app.state.decimation import gaze_length
-from app.state.events import EventLog
-from app.state.history import unwrap_deg
-from app.state.roles import Roles
-from app.state.settle import Settle
-from app.workbench import over_background
+from hpt4m_app.state.decimation import gaze_length
+from hpt4m_app.state.events import EventLog
+from hpt4m_app.state.history import unwrap_deg
+from hpt4m_app.state.roles import Roles
+from hpt4m_app.state.settle import Settle
+from hpt4m_app.workbench import over_background
 
 
 def test_roles_first_controls_token_takes_over_and_control_passes_on():

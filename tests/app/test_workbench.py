@@ -9,7 +9,7 @@ from .conftest import make_config, wait_for
 
 
 def test_a_classifier_switch_keeps_the_ooi_map_and_other_ooi_changes_rebuild_it(tmp_path):
-    from app.workbench import Workbench
+    from hpt4m_app.workbench import Workbench
 
     src = open_source("synthetic:search-room", width=320, height=240)  # 160 px: no candidates
     with Workbench(make_config(tmp_path), src, port=0) as wb:

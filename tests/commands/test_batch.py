@@ -17,7 +17,7 @@ def _rows(path):
 
 
 def test_batch_on_local_ray_with_one_bad_recording(tmp_path, capsys):
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     bad = tmp_path / "broken.oni"
     bad.write_bytes(b"not an oni file" * 100)
@@ -62,7 +62,7 @@ def test_batch_on_an_existing_cluster(tmp_path, capsys):
     import subprocess
     import sys
 
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     head = subprocess.Popen(
         [sys.executable, "-c", "import ray, sys, time; ray.init(num_cpus=1, include_dashboard=False, "

@@ -7,8 +7,8 @@ import csv
 import io
 import json
 
-from app.cli import main
-from hpt4m.ooi.ooi_map import TABLE_COLUMNS
+from hpt4m_app.cli import main
+from hpt4m.ooi.instance_map import TABLE_COLUMNS
 
 
 def test_eval_search_tables_read_back_as_its_json(tmp_path, capsys):

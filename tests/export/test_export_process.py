@@ -11,12 +11,12 @@ import re
 import cv2
 import numpy as np
 
-from app.cli import build_parser, main
+from hpt4m_app.cli import build_parser, main
 from hpt4m.config import load_config
 from hpt4m.export import Exporter, register_exporter
 from hpt4m.export.frames_csv import COLUMNS
 from hpt4m.export.ply import read_ply
-from hpt4m.ooi.ooi_map import TABLE_COLUMNS
+from hpt4m.ooi.instance_map import TABLE_COLUMNS
 
 FRAMES, EVERY = 40, 15
 DEFAULT_FILES = ["frames.csv", "thermal.ply", "rois/", "overlay_last.png", "config.yaml", "instances.csv", "events.jsonl",

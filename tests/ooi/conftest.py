@@ -14,7 +14,7 @@ SHIPPED_MODEL = STATIC_DIR / "models" / "ooi.onnx"
 @pytest.fixture(scope="session")
 def tiny_model(tmp_path_factory) -> Path:
     """A model from a few training steps (2 object + 1 scene crop per class, last block tuned 2 epochs): real training and export."""
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     out = tmp_path_factory.mktemp("ooi_model") / "tiny.onnx"
     rc = main(["train-ooi", "--synthetic", "2", "--scene-per-class", "1", "--tune-epochs", "2", "--seed", "1", "--input-size", "160",

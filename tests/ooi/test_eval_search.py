@@ -91,7 +91,7 @@ def test_search_run_finds_the_type_and_the_first_bottle():
 def test_eval_clustered_reports_the_masking_it_used(tmp_path, masked_cfg, flags, expected):
     import json
 
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     cfg = tmp_path / "c.yaml"
     cfg.write_text(f"ooi:\n  search_masked: {str(masked_cfg).lower()}\n")

@@ -42,7 +42,7 @@ def test_no_data_is_a_config_error(tmp_path):
 
 
 def test_cli_reports_a_bad_folder_in_one_line(tmp_path, capsys):
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     (tmp_path / "photos" / "empty_class").mkdir(parents=True)
     assert main(["train-ooi", "--data", str(tmp_path / "photos"), "--out", str(tmp_path / "m.onnx")]) == 2
@@ -80,7 +80,7 @@ def test_scene_crops_and_fine_tuned_blocks(tmp_path):
     (["--tune-blocks", "9"], "tune_blocks"),
 ])
 def test_cli_rejects_bad_scene_and_tuning_options(tmp_path, capsys, args, match):
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     assert main(["train-ooi", "--synthetic", "1", "--out", str(tmp_path / "m.onnx"), "--debug-dir", "", *args]) == 2
     err = capsys.readouterr().err

@@ -7,7 +7,7 @@ import pytest
 
 @pytest.fixture(scope="session")
 def search_run(tmp_path_factory):
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     out = tmp_path_factory.mktemp("search-room") / "run"
     assert main(["process", "synthetic:search-room", "--out", str(out), "--frames", "240", "--pose", "truth",

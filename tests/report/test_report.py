@@ -80,7 +80,7 @@ def test_first_bottle_against_truth(search_run):
 
 
 def test_missing_and_older_files_are_named(search_run, tmp_path):
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     run = tmp_path / "run"
     shutil.copytree(search_run, run)
@@ -98,7 +98,7 @@ def test_missing_and_older_files_are_named(search_run, tmp_path):
 
 
 def test_report_verb_writes_where_asked(search_run, tmp_path):
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     out = tmp_path / "r" / "page.html"
     assert main(["report", str(search_run), "--out", str(out), "--attention", "current", "--json", str(tmp_path / "m.json")]) == 0
@@ -107,7 +107,7 @@ def test_report_verb_writes_where_asked(search_run, tmp_path):
 
 def test_a_trial_without_any_pose_still_gets_a_report(tmp_path):
     """An image folder has no ground truth, so with --pose truth no frame has a head pose."""
-    from app.cli import main
+    from hpt4m_app.cli import main
 
     src = tmp_path / "frames"
     (src / "color").mkdir(parents=True)

@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.errors import SourceError
 from hpt4m.sources import open_source
 

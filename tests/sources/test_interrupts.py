@@ -21,7 +21,7 @@ REPO = Path(__file__).resolve().parents[2]
 def test_ctrl_c_closes_the_recording_cleanly(tmp_path):
     big = write_tum(tmp_path / "big", n=300)
     out = tmp_path / "rec"
-    p = subprocess.Popen([sys.executable, "-m", "app.cli", "record", str(big), "--out", str(out)],
+    p = subprocess.Popen([sys.executable, "-m", "hpt4m_app.cli", "record", str(big), "--out", str(out)],
                          cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
@@ -46,7 +46,7 @@ def test_missing_openni2_library_names_the_package(tmp_path):
         "from pathlib import Path\n"
         "import hpt4m.sources.openni2 as o\n"
         f"o._candidate_dirs = lambda: [Path({str(tmp_path)!r})]\n"
-        "from app.cli import main\n"
+        "from hpt4m_app.cli import main\n"
         "sys.exit(main(['info', 'openni2:Dummy']))\n"
     )
     env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path / "cache"))

@@ -44,14 +44,14 @@ os._exit(0)
 
 
 def test_info_cli_on_dummy_device():
-    r = subprocess.run([sys.executable, "-m", "app.cli", "info", "openni2:Dummy", "--json"], cwd=REPO,
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "info", "openni2:Dummy", "--json"], cwd=REPO,
                        capture_output=True, text=True, timeout=60)
     info = json.loads(r.stdout)
     assert info["kind"] == "openni2" and info["resolution"] == "320x240" and info["frames"] == "live"
 
 
 def test_unknown_device_is_named():
-    r = subprocess.run([sys.executable, "-m", "app.cli", "info", "openni2:NoSuchDevice"], cwd=REPO,
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "info", "openni2:NoSuchDevice"], cwd=REPO,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "cannot open the OpenNI2 device" in r.stderr
 
@@ -67,7 +67,7 @@ os._exit(0)
 """)
     assert r.returncode == 0, r.stderr
     assert oni.read_bytes()[:4] == b"NI10"
-    r = subprocess.run([sys.executable, "-m", "app.cli", "info", str(oni), "--json"], cwd=REPO,
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "info", str(oni), "--json"], cwd=REPO,
                        capture_output=True, text=True, timeout=60)
     info = json.loads(r.stdout)
     assert info["kind"] == "oni" and info["seekable"] is True and info["resolution"] == "320x240"
@@ -77,7 +77,7 @@ os._exit(0)
 def test_corrupt_oni_refused(tmp_path):
     bad = tmp_path / "bad.oni"
     bad.write_bytes(b"garbage" * 10)
-    r = subprocess.run([sys.executable, "-m", "app.cli", "info", str(bad)], cwd=REPO, capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "info", str(bad)], cwd=REPO, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "not an OpenNI2 recording" in r.stderr
 
 
@@ -199,7 +199,7 @@ def test_truncated_oni_plays_frames_before_the_cut(recorded, tmp_path):
 
 def test_info_cli_on_recorded_oni(recorded):
     oni, _ = recorded
-    r = subprocess.run([sys.executable, "-m", "app.cli", "info", str(oni), "--json"], cwd=REPO,
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "info", str(oni), "--json"], cwd=REPO,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     info = json.loads(r.stdout)
@@ -211,7 +211,7 @@ def test_record_keeps_every_frame_before_the_device_stops(tmp_path):
     out = tmp_path / "rec"
     r = py(f"""
 import os, sys
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.sources import register_scheme
 from hpt4m.sources.openni2 import OpenNI2Source
 

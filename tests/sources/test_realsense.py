@@ -14,7 +14,7 @@ import pytest
 
 rs = pytest.importorskip("pyrealsense2")
 
-from app.cli import main  # noqa: E402
+from hpt4m_app.cli import main  # noqa: E402
 from hpt4m.errors import SourceError  # noqa: E402
 from hpt4m.sources import open_source  # noqa: E402
 from hpt4m.sources.realsense import SoftwareCamera  # noqa: E402

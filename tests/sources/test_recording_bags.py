@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.errors import SourceError
 from hpt4m.sources import open_source
 from hpt4m.sources.recording import RecordingWriter
@@ -58,7 +58,7 @@ def test_record_subprocess_killed_mid_way_still_opens(tmp_path, tum_dir):
 
     big = write_tum(tmp_path / "big", n=300)
     out = tmp_path / "cut"
-    p = subprocess.Popen([sys.executable, "-m", "app.cli", "record", str(big), "--out", str(out)],
+    p = subprocess.Popen([sys.executable, "-m", "hpt4m_app.cli", "record", str(big), "--out", str(out)],
                          cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:

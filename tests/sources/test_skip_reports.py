@@ -7,7 +7,7 @@ import json
 import cv2
 import numpy as np
 
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.sources import open_source
 from hpt4m.sources.recording import RecordingWriter
 from hpt4m.types import Frame, Intrinsics

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.errors import SourceError
 from hpt4m.geometry import euler_to_R, invert_T, make_T, quat_to_R, R_to_quat, rotation_angle
 from hpt4m.sources import open_source

@@ -5,7 +5,7 @@ import json
 import cv2
 import numpy as np
 
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.evaluation.thermal import object_heat, top_slice_centroid
 
 

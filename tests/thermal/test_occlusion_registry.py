@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from app.cli import build_parser, main
+from hpt4m_app.cli import build_parser, main
 from hpt4m.config import Config, ThermalConfig, check_field
 from hpt4m.engine import Engine
 from hpt4m.errors import ConfigError

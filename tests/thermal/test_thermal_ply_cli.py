@@ -11,7 +11,7 @@ def test_process_and_bench_verbs(tmp_path):
     src = "synthetic:two-balls"
     opts = ["--config", str(tmp_path / "c.yaml")]
     (tmp_path / "c.yaml").write_text("thermal:\n  pose: truth\n")
-    r = subprocess.run([sys.executable, "-m", "app.cli", *opts, "process", src, "--out", str(tmp_path / "o"), "--frames", "8"],
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", *opts, "process", src, "--out", str(tmp_path / "o"), "--frames", "8"],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     out = tmp_path / "o"
@@ -21,7 +21,7 @@ def test_process_and_bench_verbs(tmp_path):
     assert len(lines) == 9 and lines[0].startswith("index,timestamp,tracked")
     pts, col, heat = read_ply(out / "thermal.ply")
     assert len(pts) == summary["voxels"] > 0 and heat.max() > 0
-    r = subprocess.run([sys.executable, "-m", "app.cli", *opts, "bench", src, "--frames", "4", "--warmup", "1",
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", *opts, "bench", src, "--frames", "4", "--warmup", "1",
                         "--json", str(tmp_path / "b.json")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     b = json.loads((tmp_path / "b.json").read_text())

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 
-from app.cli import main
+from hpt4m_app.cli import main
 from hpt4m.evaluation.tracking import TrackingRecord, frame_errors, summarize, world_yaw
 from hpt4m.geometry import euler_to_R, make_T
 

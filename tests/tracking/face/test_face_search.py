@@ -9,16 +9,16 @@ import sys
 
 import pytest
 
-from hpt4m.config import REPO_ROOT
+from tests.paths import REPO
 
 
 @pytest.mark.slow  # 900 frames at 640x480: 2-3 min under load
 def test_face_tracker_passes_the_facing_search(tmp_path):
     (tmp_path / "c.yaml").write_text("tracker:\n  kind: face\n")
     out = tmp_path / "search.json"
-    r = subprocess.run([sys.executable, "-m", "app.cli", "--config", str(tmp_path / "c.yaml"), "eval", "search",
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "--config", str(tmp_path / "c.yaml"), "eval", "search",
                         "synthetic:face-search-room-facing", "--classifier", "classic", "--json", str(out)],
-                       capture_output=True, text=True, cwd=REPO_ROOT)
+                       capture_output=True, text=True, cwd=REPO)
     assert r.returncode == 0, r.stderr
     m = json.loads(out.read_text())
     assert m["pose"] == "tracked" and m["type_right"] and m["ooi_type"] == "green_bottle"
