@@ -1,21 +1,39 @@
 """HPT4M: head pose trajectory tracking and temporal thermal maps of human attention from RGB-D frames.
 
-The engine: numpy, OpenCV, Open3D and onnxruntime only; it never imports a UI library.
+The engine: numpy, OpenCV, Open3D and onnxruntime only; it never imports a UI library. Importing the package does
+nothing: the names below load their modules on first use (so `hpt4m.config.load_config()` loads no Open3D), and no
+environment variable or thread limit is set here. Programs set thread limits in their entry point (the CLI:
+hpt4m_app.cli; one BLAS thread suits the pipeline, which runs its own threads).
 """
 
-import os as _os
+from __future__ import annotations
 
-# One BLAS thread: the pipeline runs its own threads (engine, UI, slice search, read-ahead) on 2 cores, and
-# OpenBLAS's pool fighting them made one 640x480 ray rotation (N x 3 @ 3 x 3) take 121 ms instead of 5 on this
-# loaded machine. Set before numpy loads OpenBLAS (app/__init__.py does the same for the CLI); a process that
-# imported numpy first keeps its own setting, and OPENBLAS_NUM_THREADS set outside wins.
-_os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from .config import Config, load_config
-from .engine import Engine, FrameResult
-from .errors import ConfigError, HPT4MError, ModelError, SourceError
-from .types import Frame, GroundTruth, Intrinsics, ObjectTruth
+if TYPE_CHECKING:
+    from .config import Config, load_config
+    from .engine import Engine, ParamEffects
+    from .errors import ConfigError, HPT4MError, ModelError, SourceError
+    from .types import ROI, Frame, FrameResult, GroundTruth, Intrinsics, ObjectTruth, OOIResult
 
-__all__ = ["Config", "load_config", "Engine", "FrameResult", "ConfigError", "HPT4MError", "ModelError", "SourceError",
+_WHERE = {"Config": "config", "load_config": "config", "Engine": "engine", "ParamEffects": "engine",
+          "ConfigError": "errors", "HPT4MError": "errors", "ModelError": "errors", "SourceError": "errors",
+          "ROI": "types", "Frame": "types", "FrameResult": "types", "GroundTruth": "types", "Intrinsics": "types",
+          "ObjectTruth": "types", "OOIResult": "types"}
+
+__all__ = ["Config", "load_config", "Engine", "ParamEffects", "FrameResult", "OOIResult", "ROI", "ConfigError", "HPT4MError", "ModelError", "SourceError",
            "Frame", "GroundTruth", "Intrinsics", "ObjectTruth"]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -10,52 +10,29 @@ import threading
 from collections import OrderedDict
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Mapping, Optional, Protocol
+from typing import TYPE_CHECKING, Any, Mapping, Optional
 
 import numpy as np
-from numpy.typing import NDArray
 
-from .config import Config, ThermalConfig, get_path, set_path
-from .thermal import ROI, ThermalMap
-from .types import Frame, HeadPose, TrackResult
+from .config import Config, get_path, set_path
+from .thermal import ThermalMap
+from .types import Frame, FrameResult, HeadPose, OOIStageProtocol, TrackResult
 
 CLASSIFIER_PARAMS = ("ooi.classifier", "ooi.model")
-"""Parameters the engine applies by swapping the OOI stage's classifier (set_classifier), map and evidence kept."""
+"""Parameters the engine applies by swapping the OOI stage's classifier (set_classifier), map and evidence kept;
+every other ooi.* parameter rebuilds the stage (it reads its section once)."""
 
 if TYPE_CHECKING:
-    from .ooi.stage import OOIResult
     from .tracking.base import Tracker
 
 
-class OOIStage(Protocol):
-    """The optional object-of-interest stage: sees every frame result after the ROIs are cut."""
-
-    def update(self, frame: Frame, result: "FrameResult") -> "OOIResult": ...
-
-
 @dataclass
-class FrameResult:
-    """Everything the engine made of one frame."""
+class ParamEffects:
+    """What a batch of parameter changes did beyond setting values, for the caller to act on and to tell the user."""
 
-    frame: Frame
-    track: TrackResult  # what the tracker said (with pose: truth, a synthetic TrackResult)
-    pose: Optional[HeadPose]  # the head pose the map used, camera frame; None = the map only cooled
-    T_world_camera: NDArray[np.float64]  # (4, 4) camera pose the frame was mapped with
-    voxel_centres: NDArray[np.float32]  # (N, 3) warm voxels (heat > 0): each one's mean observed point, world frame, metres
-    voxel_heat: NDArray[np.float32]  # (N,) their heat 0..1
-    voxel_colors: NDArray[np.uint8]  # (N, 3) their display colours (thermal palette)
-    points: NDArray[np.float32]  # (M, 3) current frame's subsampled cloud, world frame (subject removed)
-    point_heat: NDArray[np.float32]  # (M,) heat of each current point's voxel
-    point_colors: NDArray[np.uint8]  # (M, 3) display colours: palette where warm, camera colour where cold
-    point_uv: NDArray[np.intp]  # (M, 2) pixel (u, v) of each current point
-    rois: list[ROI]  # ROIs at the configured slice level, hottest first
-    # per stage, ms: track, thermal, rois, ooi, and total: the step's own (a frame tracked ahead, Engine.track_ahead,
-    # spent its track time on the read-ahead worker, outside total)
-    timings_ms: dict[str, float] = field(default_factory=dict)
-    motion_factor: float = 1.0  # heating scale from head angular speed
-    envelope_diameter: float = ThermalConfig.envelope_diameter  # m, the gaze envelope this frame was mapped with
-    envelope_range: float = ThermalConfig.max_range  # m, its length from the head (thermal.max_range)
-    ooi: Optional["OOIResult"] = None  # what the OOI stage returned, when there is one
+    retrack: bool = False  # a tracker.* or thermal.pose change: re-read and re-track the frames read ahead
+    ooi_rebuilt: bool = False  # the OOI stage was built again (type, instances and events start afresh)
+    notes: list[str] = field(default_factory=list)  # human-readable, one line per effect worth logging
 
 
 TRACKED_AHEAD_KEPT = 16  # results of track_ahead waiting for their step (the read-ahead is 4 frames deep)
@@ -66,7 +43,7 @@ class Engine:
     another the tracker, so that track_ahead can run on the read-ahead worker while step maps the frame before."""
 
     def __init__(self, config: Optional[Config] = None, *, tracker: Optional[Tracker] = None,
-                 ooi: Optional[OOIStage] = None, tracker_process: bool = False) -> None:
+                 ooi: Optional[OOIStageProtocol] = None, tracker_process: bool = False) -> None:
         """tracker_process: run a built-in tracker in a process of its own (tracking.process.TrackerProcess), as
         the workbench does, so that its Python work takes no GIL from the threads beside the engine."""
         self.config = copy.deepcopy(config) if config is not None else Config()
@@ -77,8 +54,9 @@ class Engine:
         # under its own lock, so that step need not wait while the worker tracks the frame after
         self._tracked_ahead: OrderedDict[int, tuple[Frame, Any, float]] = OrderedDict()
         self._ahead_lock = threading.Lock()
+        self._last_effects = ParamEffects()
         self._tracker: Optional[Tracker] = tracker  # None: built from config.tracker on first use
-        self.ooi = ooi  # the OOI engineer's stage: an object with update(frame, result)
+        self.ooi: Optional[OOIStageProtocol] = ooi  # None: no OOI stage (ooi.stage: false)
         self.thermal = ThermalMap(self.config.thermal, self.config.camera)
         if self.ooi is None and self.config.ooi.stage:  # the default OOI stage (ooi.stage: false to skip)
             from .ooi.stage import make_ooi_stage
@@ -87,27 +65,58 @@ class Engine:
 
     # ------------------------------------------------------------ parameters
     def set_param(self, name: str, value: Any) -> Any:
-        """Set one parameter by dotted name ("thermal.heat_rate"), validated like the config files; returns it coerced."""
+        """Set one parameter by dotted name ("thermal.heat_rate"), validated like the config files; returns it
+        coerced. What it did besides (a tracker retuned, the OOI stage rebuilt) is in `last_param_effects`."""
         with self._lock, self._track_lock:
             value = set_path(self.config, name, value)
-            self._changed(name)
+            old = self._changed({name: value})
+        self._close_stage(old)
         return value
 
-    def apply_params(self, changes: Mapping[str, Any]) -> None:
+    def apply_params(self, changes: Mapping[str, Any]) -> ParamEffects:
         """Apply parameters that config.set_path has already validated and coerced (the workbench's LiveParams),
-        all before the next frame; they are not validated a second time."""
+        all before the next frame; they are not validated a second time. Returns what they did besides (also
+        kept as `last_param_effects`): the caller re-reads its read-ahead frames when `retrack` is set."""
         with self._lock, self._track_lock:
             for name, value in changes.items():
                 set_path(self.config, name, value, check=False)
-                self._changed(name)
+            old = self._changed(dict(changes))
+        self._close_stage(old)
+        return self._last_effects
 
-    def _changed(self, name: str) -> None:
-        if name.startswith("tracker."):
+    @property
+    def last_param_effects(self) -> ParamEffects:
+        """The effects of the latest set_param or apply_params call (ParamEffects() before any)."""
+        return self._last_effects
+
+    def _changed(self, changes: dict[str, Any]) -> Optional[OOIStageProtocol]:
+        """The one policy for what a parameter change rebuilds, for values already set in self.config (both locks
+        held): tracker.* retunes the tracker; ooi.classifier / ooi.model swap the classifier, keeping the map; any
+        other ooi.* builds the OOI stage again. Records the ParamEffects; returns the replaced stage, to close."""
+        fx = ParamEffects(retrack=any(n.startswith("tracker.") or n == "thermal.pose" for n in changes))
+        old: Optional[OOIStageProtocol] = None
+        if any(n.startswith("tracker.") for n in changes):
             self._retune_tracker()
-        elif name in CLASSIFIER_PARAMS and hasattr(self.ooi, "set_classifier"):
+        if any(n.startswith("ooi.") and n not in CLASSIFIER_PARAMS for n in changes):
+            from .ooi.stage import make_ooi_stage
+
+            # the stage reads its section once; a new classifier in the same batch comes with the new stage
+            old, self.ooi = self.ooi, make_ooi_stage(self.config, self.thermal)
+            what = ", ".join(f"{n} = {v}" for n, v in changes.items() if n.startswith("ooi."))
+            fx.ooi_rebuilt = True
+            fx.notes.append(f"OOI stage rebuilt ({what}): type and instances start afresh")
+        elif any(n in CLASSIFIER_PARAMS for n in changes) and self.ooi is not None:
             from .ooi.classify import make_classifier
 
             self.ooi.set_classifier(make_classifier(self.config.ooi))  # at once: the next search uses it
+        self._last_effects = fx
+        return old
+
+    @staticmethod
+    def _close_stage(stage: Optional[OOIStageProtocol]) -> None:
+        """Close a replaced OOI stage outside the engine's locks: its worker may still finish a search."""
+        if stage is not None:
+            stage.close()
 
     def get_param(self, name: str) -> Any:
         with self._lock:
@@ -121,7 +130,7 @@ class Engine:
     def close(self) -> None:
         """Stop the OOI stage's worker threads and a tracker process. Call before the process exits: a thread still
         inside onnxruntime/Open3D at interpreter shutdown aborts the process ("terminate called ...")."""
-        if hasattr(self.ooi, "close"):
+        if self.ooi is not None:
             self.ooi.close()
         with self._track_lock:
             self._close_tracker()
@@ -160,7 +169,7 @@ class Engine:
         with self._lock:
             self.thermal.reset()
             self.reset_tracker()
-            if hasattr(self.ooi, "reset"):
+            if self.ooi is not None:
                 self.ooi.reset()
 
     def reset_tracker(self) -> None:
@@ -171,6 +180,12 @@ class Engine:
                 self._tracked_ahead.clear()
             if self._tracker is not None:
                 self._tracker.reset()
+
+    @property
+    def tracked_ahead_count(self) -> int:
+        """Frames tracked ahead (track_ahead) whose step has not taken them yet."""
+        with self._ahead_lock:
+            return len(self._tracked_ahead)
 
     @property
     def tracker(self) -> Tracker:

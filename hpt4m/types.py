@@ -3,17 +3,27 @@
 Conventions (see README "Conventions"): metres and seconds; the camera frame is OpenCV's
 (x right, y down, z forward); the head frame is x forward (gaze), y left, z up; quaternions
 are (w, x, y, z); pixels are (u, v) = (column, row); depth 0 marks "no return".
-Later stages add their own result dataclasses (tracking, thermal, OOI) in their modules
-and the engine's FrameResult collects them.
+The contracts between the stages live here: the frame, the tracker's result, the thermal map's ROI, the OOI
+stage's result and protocol, and the engine's FrameResult that collects them. Stages keep their own internal
+dataclasses (slice-search levels, OOI instances) in their modules.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional, Protocol
+from typing import TYPE_CHECKING, Optional, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .config import ThermalConfig
+
+if TYPE_CHECKING:
+    from .ooi.classify import Classifier
+    from .ooi.events import OOIEvent
+    from .ooi.frontiers import FrontierResult
+    from .ooi.instance_map import Instance, TypeEvidence
+    from .ooi.slice_search import SliceSearchResult
 
 
 @dataclass(frozen=True)
@@ -238,3 +248,91 @@ class TrackResult:
     def draw(self, image_rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """The detail drawn on the image (unchanged without one)."""
         return image_rgb if self.detail is None else self.detail.draw(image_rgb)
+
+
+@dataclass
+class ROI:
+    """One hot 3D cluster of a gradient slice, projected into the colour image."""
+
+    box: tuple[int, int, int, int]  # (u0, v0, u1, v1) pixels, u1/v1 exclusive, padded and clipped to the image
+    mask: NDArray[np.bool_]  # (v1 - v0, u1 - u0) box-local: pixels whose current point lies in the cluster
+    centroid_world: NDArray[np.float64]  # (3,) heat-weighted centre of the cluster, world frame, metres
+    total_heat: float  # sum of the cluster's voxel heat (ranking key)
+    n_voxels: int
+    slice_percent: float  # the slice level it was cut at, %
+    rank: int = 0  # 0 = hottest cluster of the slice
+    attention: float = 0.0  # the cluster's share of this frame's heating: envelope weights of its voxels heated now
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) of the box, pixels."""
+        return self.box[2] - self.box[0], self.box[3] - self.box[1]
+
+
+@dataclass
+class OOIResult:
+    """What the OOI stage made of one frame."""
+
+    frame_index: int
+    search: Optional[SliceSearchResult]  # the newest finished slice search (its own frame_index may be older)
+    ooi_type: Optional[str]  # the subject's inferred object type; None until there is evidence
+    evidence: dict[str, TypeEvidence]  # per class
+    instances: list[Instance]  # instances of the type, with states
+    n_discovered: int
+    events: list[OOIEvent] = field(default_factory=list)  # events raised at this frame
+    frontiers: Optional[FrontierResult] = None  # the latest frontier update
+    subject_lost_s: float = 0.0  # seconds without a head pose
+    alert: bool = False  # the subject left while instances are undiscovered
+    candidates_frame: int = -1  # frame of the candidate pass the instances come from (-1: none yet)
+    errors: list[str] = field(default_factory=list)  # worker failures (classifier errors), newest last
+
+    @property
+    def discovered_ratio(self) -> str:
+        """"2/3": discovered instances of the type / all of them."""
+        return f"{self.n_discovered}/{len(self.instances)}"
+
+
+class OOIStageProtocol(Protocol):
+    """What the engine asks of an object-of-interest stage (hpt4m.ooi.stage.OOIStage implements it; a test may
+    hand Engine(ooi=...) any object with these four methods)."""
+
+    def update(self, frame: Frame, result: FrameResult) -> OOIResult:
+        """One frame, after the ROIs are cut: the stage's view of the mission so far."""
+        ...
+
+    def reset(self) -> None:
+        """Forget the mission (a new source, a seek, a loop); keep any worker running."""
+        ...
+
+    def close(self) -> None:
+        """Stop any worker thread; the stage is not used again."""
+        ...
+
+    def set_classifier(self, classifier: Classifier) -> None:
+        """Classify with `classifier` from the next search on, keeping what the map has found."""
+        ...
+
+
+@dataclass
+class FrameResult:
+    """Everything the engine made of one frame."""
+
+    frame: Frame
+    track: TrackResult  # what the tracker said (with pose: truth, a synthetic TrackResult)
+    pose: Optional[HeadPose]  # the head pose the map used, camera frame; None = the map only cooled
+    T_world_camera: NDArray[np.float64]  # (4, 4) camera pose the frame was mapped with
+    voxel_centres: NDArray[np.float32]  # (N, 3) warm voxels (heat > 0): each one's mean observed point, world frame, metres
+    voxel_heat: NDArray[np.float32]  # (N,) their heat 0..1
+    voxel_colors: NDArray[np.uint8]  # (N, 3) their display colours (thermal palette)
+    points: NDArray[np.float32]  # (M, 3) current frame's subsampled cloud, world frame (subject removed)
+    point_heat: NDArray[np.float32]  # (M,) heat of each current point's voxel
+    point_colors: NDArray[np.uint8]  # (M, 3) display colours: palette where warm, camera colour where cold
+    point_uv: NDArray[np.intp]  # (M, 2) pixel (u, v) of each current point
+    rois: list[ROI]  # ROIs at the configured slice level, hottest first
+    # per stage, ms: track, thermal, rois, ooi, and total: the step's own (a frame tracked ahead, Engine.track_ahead,
+    # spent its track time on the read-ahead worker, outside total)
+    timings_ms: dict[str, float] = field(default_factory=dict)
+    motion_factor: float = 1.0  # heating scale from head angular speed
+    envelope_diameter: float = ThermalConfig.envelope_diameter  # m, the gaze envelope this frame was mapped with
+    envelope_range: float = ThermalConfig.max_range  # m, its length from the head (thermal.max_range)
+    ooi: Optional[OOIResult] = None  # what the OOI stage returned, when there is one

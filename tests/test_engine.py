@@ -181,7 +181,7 @@ def test_tracking_ahead_on_the_read_ahead_worker_gives_the_poses_of_tracking_inl
         got = [eng.step(src.read()) for _ in range(10)]
         src.seek(0)  # as the workbench loops: the seek stops the worker, then the engine forgets the old time
         eng.reset()
-        assert not eng._tracked_ahead
+        assert eng.tracked_ahead_count == 0
         got = [eng.step(f) for f in iter(src.read, None)]
     assert workers == {"hpt4m-read-ahead"}
     assert len(got) == len(want) == 24 and sum(r.pose is not None for r in got) >= 20
@@ -219,3 +219,21 @@ def test_a_tracker_error_raised_ahead_is_raised_by_the_step_of_its_frame():
             eng.step(src.read())  # raised here, on the engine's thread, not lost on the worker
         assert eng.step(src.read()).frame.index == 4
     assert tracker.seen[:6] == [0, 1, 2, 3, 4, 5]  # each frame tracked once, in order
+
+
+def test_parameter_changes_report_what_they_rebuilt():
+    """One policy in the engine: ooi.* rebuilds the OOI stage (closing the old one), the classifier is swapped
+    in place, tracker.* and thermal.pose ask the caller to re-track what it read ahead."""
+    with Engine(Config()) as eng:
+        stage = eng.ooi
+        fx = eng.apply_params({"ooi.search_every": 4})
+        assert fx.ooi_rebuilt and not fx.retrack and eng.ooi is not stage
+        assert fx.notes == ["OOI stage rebuilt (ooi.search_every = 4): type and instances start afresh"]
+        assert stage.searcher.closed  # the old stage's worker is stopped
+        stage = eng.ooi
+        fx = eng.apply_params({"ooi.classifier": eng.get_param("ooi.classifier")})
+        assert not fx.ooi_rebuilt and fx.notes == [] and eng.ooi is stage
+        assert eng.apply_params({"thermal.pose": "truth"}).retrack
+        assert not eng.apply_params({"thermal.heat_rate": 0.5}).retrack
+        eng.set_param("tracker.filter.enabled", False)
+        assert eng.last_param_effects.retrack and not eng.last_param_effects.ooi_rebuilt

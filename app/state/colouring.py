@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hpt4m.errors import ConfigError
-from hpt4m.ooi.ooi_map import STATE_COLORS
+from hpt4m.ooi.instance_map import STATE_COLORS
 from hpt4m.thermal.palette import colorize, heat_to_rgb
 
 COLOR_MODES = ("thermal", "rgb", "heat")

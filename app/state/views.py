@@ -22,10 +22,7 @@ from .decimation import gaze_length
 from .events import event_line
 
 if TYPE_CHECKING:
-    from hpt4m.engine import FrameResult
-    from hpt4m.ooi.stage import OOIResult
-    from hpt4m.thermal.slicing import ROI
-    from hpt4m.types import Frame
+    from hpt4m.types import ROI, Frame, FrameResult, OOIResult
 
 # Camera pose used for display when neither the source nor the config gives one: camera 1.2 m above the
 # floor, looking along world +y, so the OpenCV frame (x right, y down, z forward) shows upright in a z-up view.

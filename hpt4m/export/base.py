@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 if TYPE_CHECKING:
     from ..config import Config
-    from ..engine import Engine, FrameResult
+    from ..engine import Engine
+    from ..types import FrameResult
 
 
 @dataclass

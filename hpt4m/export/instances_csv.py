@@ -10,7 +10,7 @@ from .base import Exporter
 
 
 def write_instances_csv(path: Union[str, Path], ooi_map: Any) -> Path:
-    """The instance table of an OOIMap as CSV (the columns of hpt4m.ooi.ooi_map.TABLE_COLUMNS)."""
+    """The instance table of an OOIMap as CSV (the columns of hpt4m.ooi.instance_map.TABLE_COLUMNS)."""
     ooi_map.to_csv(path)
     return Path(path)
 

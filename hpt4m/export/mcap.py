@@ -127,7 +127,7 @@ class McapExporter(Exporter):
                                                             color=m.Color(r=1.0, g=0.6, b=0.1, a=0.25))])
 
     def _ooi_update(self, omap, ts):
-        from ..ooi.ooi_map import STATE_COLORS
+        from ..ooi.instance_map import STATE_COLORS
 
         m = self.m
         size = 2.0 * float(self.ctx.config.ooi.current_radius)  # the region whose hot voxels count as the instance's

@@ -140,7 +140,7 @@ class VideoExporter(Exporter):
         """(H, W, 3) uint8 RGB: the frame with every overlay."""
         import cv2
 
-        from ..ooi.ooi_map import STATE_COLORS
+        from ..ooi.instance_map import STATE_COLORS
         from ..thermal import thermal_overlay
 
         f, cfg = result.frame, self.ctx.config

@@ -9,7 +9,7 @@ hottest core is what the subject attends, a looser slice also holds its confiden
 back to the best score at any level; or "best", the highest non-background score at any level.
 
 `slice_search(view, color, classifier)` is the pure step. `SliceSearcher` runs it off the frame loop: a
-worker thread takes the latest request (older unserved ones are dropped), so a slow classifier never
+worker thread (hpt4m.ooi.worker.LatestWorker) takes the latest request (older unserved ones are dropped), so a slow classifier never
 stalls tracking; results come back tagged with the frame index they belong to. `mode="sync"` runs each
 request at once, for tests and evaluations.
 """
@@ -25,8 +25,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
-from ..thermal.slicing import ROI, attended
+from ..thermal.slicing import attended
+from ..types import ROI
 from .classify import BACKGROUND, MIN_CROP_PX, Classifier
+from .worker import LatestWorker
 
 DEFAULT_LEVELS = (100.0, 80.0, 60.0, 40.0, 20.0)
 SELECT = ("tightest", "best")
@@ -284,7 +286,8 @@ class _Request:
 
 
 class SliceSearcher:
-    """Runs slice searches for a stream of frames, off the caller's thread (`mode="async"`) or inline ("sync").
+    """Runs slice searches for a stream of frames, off the caller's thread (`mode="async"`) or inline ("sync"),
+    on a LatestWorker (hpt4m.ooi.worker).
 
     submit(view, color, frame_index, timestamp) hands over the newest ROI; in async mode a pending request
     not yet started is replaced (only the latest matters). latest() returns the newest finished result
@@ -302,111 +305,68 @@ class SliceSearcher:
         if select not in SELECT:
             raise ConfigError(f"slice search select must be one of {', '.join(SELECT)}, got {select!r}")
         self.select, self.confident, self.context = select, float(confident), float(context)
-        self.errors: list[str] = []  # classifier failures in the worker (it keeps running)
-        self.dropped = 0  # requests replaced before they started
-        self._cv = threading.Condition()
-        self._pending: Optional[_Request] = None
-        self._done: list[SliceSearchResult] = []
+        self._latest_lock = threading.Lock()
         self._latest: Optional[SliceSearchResult] = None
-        self._busy = False
-        self._closed = False
-        self._thread: Optional[threading.Thread] = None
-        if mode == "async":
-            self._thread = threading.Thread(target=self._work, name="hpt4m-slice-search", daemon=True)
-            self._thread.start()
+        self._worker: LatestWorker[_Request, SliceSearchResult] = LatestWorker(
+            self._run, name="hpt4m-slice-search", mode=mode, daemon=True,
+            describe=lambda req: f"frame {req.frame_index}", on_result=self._keep_latest)
+
+    @property
+    def errors(self) -> list[str]:
+        """Classifier failures in the worker, newest last (it keeps running)."""
+        return self._worker.errors
+
+    @property
+    def dropped(self) -> int:
+        """Requests replaced before they started."""
+        return self._worker.dropped
+
+    @property
+    def closed(self) -> bool:
+        return self._worker.closed
 
     def _run(self, req: _Request) -> SliceSearchResult:
         return slice_search(req.view, req.color, self.classifier, levels=self.levels, masked=self.masked,
                             frame_index=req.frame_index, timestamp=req.timestamp, support=req.support,
                             select=self.select, confident=self.confident, context=self.context, objects=req.objects)
 
-    def _finish(self, res: SliceSearchResult) -> None:
-        self._done.append(res)
-        del self._done[:-64]  # an uncollected backlog is bounded
-        if self._latest is None or res.frame_index >= self._latest.frame_index:
-            self._latest = res
-
-    def _work(self) -> None:
-        while True:
-            with self._cv:
-                while self._pending is None and not self._closed:
-                    self._cv.wait()
-                if self._closed:
-                    return
-                req, self._pending, self._busy = self._pending, None, True
-            try:
-                res = self._run(req)
-            except Exception as e:  # a failing classifier must not kill the worker; the stage reports it
-                res = None
-                self.errors.append(f"frame {req.frame_index}: {type(e).__name__}: {e}")
-                del self.errors[:-16]
-            with self._cv:
-                self._busy = False
-                if res is not None:
-                    self._finish(res)
-                self._cv.notify_all()
+    def _keep_latest(self, res: SliceSearchResult) -> None:
+        with self._latest_lock:
+            if self._latest is None or res.frame_index >= self._latest.frame_index:
+                self._latest = res
 
     def submit(self, view: Optional[Cutter], color: NDArray[np.uint8], frame_index: int, timestamp: float,
                support: Optional[NDArray[np.bool_]] = None, objects: Optional[Sequence] = None) -> Optional[SliceSearchResult]:
         """Queue (async: returns None) or run (sync: returns the result) a search of this frame's ROIs."""
-        req = _Request(view, color, int(frame_index), float(timestamp), support, objects)
-        if self.mode == "sync":
-            res = self._run(req)
-            with self._cv:
-                self._finish(res)
-            return res
-        with self._cv:
-            if self._closed:
-                raise RuntimeError("SliceSearcher is closed")
-            if self._pending is not None:
-                self.dropped += 1
-            self._pending = req
-            self._cv.notify_all()
-        return None
+        return self._worker.submit(_Request(view, color, int(frame_index), float(timestamp), support, objects))
 
     @property
     def busy(self) -> bool:
         """A request is running or waiting."""
-        with self._cv:
-            return self._busy or self._pending is not None
+        return self._worker.busy
 
     def latest(self) -> Optional[SliceSearchResult]:
-        with self._cv:
+        with self._latest_lock:
             return self._latest
 
     def forget(self) -> None:
         """Drop the finished results: a new run (loop, seek, source) numbers its frames from 0 again, and latest()
         keeps the highest frame index, so the old run's last search would stand for the whole new run."""
-        with self._cv:
+        self._worker.poll()
+        with self._latest_lock:
             self._latest = None
-            self._done.clear()
 
     def poll(self) -> list[SliceSearchResult]:
         """Finished results not collected yet, oldest first."""
-        with self._cv:
-            out, self._done = self._done, []
-            return out
+        return self._worker.poll()
 
     def wait(self, timeout: float = 10.0) -> bool:
         """Block until no request is running or waiting (True) or the timeout passes (False)."""
-        end = time.monotonic() + timeout
-        with self._cv:
-            while self._busy or self._pending is not None:
-                left = end - time.monotonic()
-                if left <= 0:
-                    return False
-                self._cv.wait(left)
-            return True
+        return self._worker.wait(timeout)
 
     def close(self) -> None:
         """Stop the worker (a running search finishes first)."""
-        with self._cv:
-            self._closed = True
-            self._pending = None
-            self._cv.notify_all()
-        if self._thread is not None:
-            self._thread.join(timeout=10.0)
-            self._thread = None
+        self._worker.close(timeout=10.0)
 
     def __enter__(self) -> "SliceSearcher":
         return self

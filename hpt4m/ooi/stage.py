@@ -2,8 +2,8 @@
 
 `OOIStage(config, thermal=engine.thermal).update(frame, result) -> OOIResult` once per frame. The slice
 search runs on a worker thread (ooi.search_mode: async) so a slow classifier never stalls the frame loop,
-and the candidate pass over the agent's whole view, which costs about a second, runs on its own thread
-every `candidate_every` frames, or sooner once the camera has moved `candidate_move` or turned
+and the candidate pass over the agent's whole view, which costs about a second, runs on a second one
+(both hpt4m.ooi.worker.LatestWorker) every `candidate_every` frames, or sooner once the camera has moved `candidate_move` or turned
 `candidate_turn_deg` since the last pass; their results are applied when ready, tagged with their frame. In
 sync mode both run inline, for tests and evaluations.
 
@@ -18,49 +18,21 @@ slow machine plays slower (a live camera drops frames instead) but loses no dwel
 
 from __future__ import annotations
 
-import threading
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Optional
+from typing import Any, Optional
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..config import Config
-from ..thermal.slicing import ROI, slice_threshold
-from ..types import Frame
+from ..thermal.slicing import slice_threshold
+from ..types import ROI, Frame, FrameResult, OOIResult
 from ..geometry import rotation_angle
 from .candidates import Candidate, CandidateParams, classify_candidates, find_candidates, reproject_candidates
 from .classify import Classifier, make_classifier
-from .events import OOIEvent
 from .frontiers import FrontierMap, FrontierResult
-from .ooi_map import Instance, MapParams, OOIMap, TypeEvidence
+from .instance_map import MapParams, OOIMap
 from .slice_search import SliceSearcher, SliceSearchResult
-
-if TYPE_CHECKING:
-    from ..engine import FrameResult
-
-
-@dataclass
-class OOIResult:
-    """What the OOI stage made of one frame."""
-
-    frame_index: int
-    search: Optional[SliceSearchResult]  # the newest finished slice search (its own frame_index may be older)
-    ooi_type: Optional[str]  # the subject's inferred object type; None until there is evidence
-    evidence: dict[str, TypeEvidence]  # per class
-    instances: list[Instance]  # instances of the type, with states
-    n_discovered: int
-    events: list[OOIEvent] = field(default_factory=list)  # events raised at this frame
-    frontiers: Optional[FrontierResult] = None  # the latest frontier update
-    subject_lost_s: float = 0.0  # seconds without a head pose
-    alert: bool = False  # the subject left while instances are undiscovered
-    candidates_frame: int = -1  # frame of the candidate pass the instances come from (-1: none yet)
-    errors: list[str] = field(default_factory=list)  # worker failures (classifier errors), newest last
-
-    @property
-    def discovered_ratio(self) -> str:
-        """"2/3": discovered instances of the type / all of them."""
-        return f"{self.n_discovered}/{len(self.instances)}"
+from .worker import LatestWorker
 
 
 class _FixedROIs:
@@ -93,7 +65,7 @@ def candidate_params(cfg, body_radius: float = 0.35) -> CandidateParams:
 
 
 class OOIStage:
-    """Composes slice search, OOI map, object candidates and frontiers; implements the engine's OOIStage hook."""
+    """Composes slice search, OOI map, object candidates and frontiers; implements types.OOIStageProtocol."""
 
     def __init__(self, config: Optional[Config] = None, *, classifier: Optional[Classifier] = None,
                  thermal: Any = None, mode: Optional[str] = None) -> None:
@@ -109,14 +81,15 @@ class OOIStage:
         self._frontiers: Optional[FrontierResult] = None
         self._last_search = self._last_cand = self._last_frontier = None
         self._last_t: Optional[float] = None
-        self._cand_thread: Optional[threading.Thread] = None
-        self._cand_ready: Optional[tuple[int, float, list[Candidate], NDArray]] = None  # (frame, t, pass, its pose)
+        # one candidate pass at a time; not a daemon (see hpt4m.ooi.worker): a pass is short, and the interpreter
+        # waits for it at exit instead of killing it inside OpenCV / Open3D. Each result: (frame, t, pass, its pose)
+        self._cand_worker: LatestWorker[tuple, tuple[int, float, list[Candidate], NDArray]] = LatestWorker(
+            lambda args: self._candidates(*args), name="hpt4m-candidates", mode=self.mode, daemon=False)
         self._cand_frame = -1
         self._objects: list[Candidate] = []  # the latest candidate pass: slice-search crops snap to these
         self._objects_pose: Optional[NDArray] = None  # T_world_camera of the frame the objects' boxes are in
         self._objects_view: Optional[tuple[NDArray, list[Candidate]]] = None  # (pose, objects re-projected there)
         self._cand_pose: Optional[NDArray] = None  # T_world_camera of the latest candidate pass
-        self._cand_lock = threading.Lock()
         self.errors: list[str] = []
         self.search_log: Optional[list[SliceSearchResult]] = None  # evaluations set a list: every applied search
         self._search_t = self._cand_t = 0.0  # source time of the latest search request / candidate pass
@@ -147,7 +120,9 @@ class OOIStage:
         self.searcher.classifier = classifier
 
     # ------------------------------------------------------------ pieces
-    def _candidates(self, frame: Frame, T_wc: NDArray, T_ch: Optional[NDArray], up: NDArray) -> None:
+    def _candidates(self, frame: Frame, T_wc: NDArray, T_ch: Optional[NDArray],
+                    up: NDArray) -> Optional[tuple[int, float, list[Candidate], NDArray]]:
+        """One candidate pass: (frame index, its time, the classified candidates, T_world_camera); None on failure."""
         try:
             body = max(self.config.thermal.body_radius, 0.3)
             cands = find_candidates(frame, T_wc, T_camera_head=T_ch, up_world=up,
@@ -155,9 +130,8 @@ class OOIStage:
             classify_candidates(cands, frame.color, self.classifier, masked=True)  # the cluster alone, not the table
         except Exception as e:  # keep the stage alive; report it
             self.errors.append(f"candidates frame {frame.index}: {type(e).__name__}: {e}")
-            return
-        with self._cand_lock:
-            self._cand_ready = (frame.index, frame.timestamp, cands, T_wc)
+            return None
+        return frame.index, frame.timestamp, cands, T_wc
 
     def _camera_moved(self, T_wc: NDArray) -> bool:
         """The camera has moved candidate_move or turned candidate_turn_deg since the latest candidate pass."""
@@ -182,7 +156,7 @@ class OOIStage:
             return np.asarray(self.config.thermal.up_camera, dtype=np.float64)
         return np.array([0.0, 0.0, 1.0])
 
-    def hot_slice(self, result: "FrameResult") -> tuple[NDArray, NDArray]:
+    def hot_slice(self, result: FrameResult) -> tuple[NDArray, NDArray]:
         """((N, 3) world centres, (N,) heat) of the subject's hot slice: heat >= the current_slice threshold and
         current_min_heat."""
         heat = np.asarray(result.voxel_heat)
@@ -193,7 +167,7 @@ class OOIStage:
         return np.asarray(result.voxel_centres)[hot], heat[hot]
 
     # ------------------------------------------------------------ the hook
-    def update(self, frame: Frame, result: "FrameResult") -> OOIResult:
+    def update(self, frame: Frame, result: FrameResult) -> OOIResult:
         """One frame: submit a slice search, apply finished work, update states, events and frontiers."""
         cfg = self.config.ooi
         t, idx = float(frame.timestamp), int(frame.index)
@@ -220,26 +194,17 @@ class OOIStage:
         # subject's body and helmet cannot be told from the objects
         if self._last_cand is not None and idx < self._last_cand:
             self._last_cand = None  # the source looped or seeked back
-        if self._cand_thread is not None and self._cand_thread.is_alive() and t - self._cand_t > cfg.candidate_max_lag:
-            self._cand_thread.join()  # the pass is too far behind the frames: wait rather than lose attention
+        if self._cand_worker.busy and t - self._cand_t > cfg.candidate_max_lag:
+            self._cand_worker.wait(timeout=None)  # the pass is too far behind the frames: wait rather than lose attention
             self.lag_waits["candidates"] += 1
-        if pose is not None and (self._cand_thread is None or not self._cand_thread.is_alive()):
+        if pose is not None and not self._cand_worker.busy:
             if self._last_cand is None or idx - self._last_cand >= cfg.candidate_every or self._camera_moved(T_wc):
                 self._last_cand, self._cand_t = idx, t
                 self._cand_pose = T_wc.copy()
                 T_ch = None if pose is None else np.asarray(pose.T_camera_head)
-                args = (frame, T_wc, T_ch, self._up_world(T_wc))
-                if self.mode == "sync":
-                    self._candidates(*args)
-                else:
-                    # not a daemon: a pass is short, and the interpreter waits for it at exit instead of killing
-                    # it inside OpenCV / Open3D (which aborts the process: "terminate called without an active
-                    # exception", seen when a verb ends without closing the stage)
-                    self._cand_thread = threading.Thread(target=self._candidates, args=args, daemon=False,
-                                                         name="hpt4m-candidates")
-                    self._cand_thread.start()
-        with self._cand_lock:
-            ready, self._cand_ready = self._cand_ready, None
+                self._cand_worker.submit((frame, T_wc, T_ch, self._up_world(T_wc)))  # sync: runs it now
+        passes = self._cand_worker.poll()
+        ready = passes[-1] if passes else None  # one pass at a time: at most the newest is left to apply
         if ready is not None:
             self._cand_frame = ready[0]
             self._objects, self._objects_pose, self._objects_view = ready[2], ready[3], None
@@ -277,8 +242,7 @@ class OOIStage:
         self._frontiers = None
         self._last_search = self._last_cand = self._last_frontier = self._last_t = None
         self._search_t = self._cand_t = 0.0
-        with self._cand_lock:
-            self._cand_ready = None
+        self._cand_worker.poll()  # a pass of the old run is not applied to the new one
         self._cand_frame = -1
         self._objects, self._objects_pose, self._objects_view, self._cand_pose = [], None, None, None
 
@@ -287,13 +251,12 @@ class OOIStage:
         self.searcher.wait(timeout)
         for res in self.searcher.poll():
             self._apply_search(res)
-        if self._cand_thread is not None:
-            self._cand_thread.join(timeout)
+        self._cand_worker.wait(timeout)
 
     def close(self) -> None:
+        """Stop the slice search and candidate workers (a running search or pass finishes first)."""
         self.searcher.close()
-        if self._cand_thread is not None:
-            self._cand_thread.join(timeout=30.0)
+        self._cand_worker.close(timeout=30.0)
 
 
 def make_ooi_stage(config: Config, thermal: Any = None) -> Optional[OOIStage]:

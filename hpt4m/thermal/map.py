@@ -44,6 +44,19 @@ class ThermalUpdate:
     timings_ms: dict[str, float] = field(default_factory=dict)
 
 
+@dataclass
+class _FrameView:
+    """The last update's frame as slicing needs it: its camera, its points' pixels and voxels, what it heated."""
+
+    T_world_camera: NDArray[np.float64]  # (4, 4) the frame's camera pose
+    intr: Intrinsics  # of its colour image
+    uv: NDArray[np.intp]  # (M, 2) full-res pixel (u, v) of each sampled point
+    point_idx: NDArray[np.intp]  # (M,) each point's voxel slot (-1: none)
+    stride: int  # the sampling grid's stride, pixels
+    heated_idx: NDArray[np.intp]  # (K,) voxel slots heated this frame
+    heated_w: NDArray[np.float32]  # (K,) their envelope weights
+
+
 class ThermalMap:
     """Voxel heat map built from its config section; reads the config at every update (sliders apply live)."""
 
@@ -67,7 +80,7 @@ class ThermalMap:
         self._last_t: Optional[float] = None
         self._prev_gaze: Optional[NDArray] = None
         self._speed = 0.0
-        self._view: Optional[dict] = None
+        self._view: Optional[_FrameView] = None
         self._slice_view: Optional[SliceView] = None
         self.last_timings_ms: dict[str, float] = {}
 
@@ -138,8 +151,7 @@ class ThermalMap:
         tm["induce"] = (clock() - t3) * 1e3
         self.last_timings_ms = tm
         uv = np.stack([sample.grid.u[sample.idx], sample.grid.v[sample.idx]], axis=1)
-        self._view = {"T_wc": sample.T_world_camera, "intr": sample.intr, "uv": uv, "point_idx": slots,
-                      "stride": sample.grid.stride, "heated": (heat_idx, heat_w)}
+        self._view = _FrameView(sample.T_world_camera, sample.intr, uv, slots, sample.grid.stride, heat_idx, heat_w)
         self._slice_view = None
         pw = np.stack([sample.x, sample.y, sample.z], axis=1).astype(np.float32, copy=False)
         tm["total"] = (clock() - t0) * 1e3
@@ -381,23 +393,23 @@ class ThermalMap:
             warm = self._warm
             lut = np.full(st.capacity + 1, -1, dtype=np.intp)
             lut[warm] = np.arange(len(warm))
-            pw = lut[v["point_idx"]]  # point_idx -1 maps to lut[-1] = -1
+            pw = lut[v.point_idx]  # point_idx -1 maps to lut[-1] = -1
             has = pw >= 0
-            T_cw = invert_T(v["T_wc"])
+            T_cw = invert_T(v.T_world_camera)
             wp = st.points(warm)
             pcam = transform_points(T_cw, wp)
-            intr: Intrinsics = v["intr"]
+            intr = v.intr
             z = pcam[:, 2]
             with np.errstate(divide="ignore", invalid="ignore"):
                 uvp = np.stack([np.where(z > 0, pcam[:, 0] / z * intr.fx + intr.cx, np.nan),
                                 np.where(z > 0, pcam[:, 1] / z * intr.fy + intr.cy, np.nan)], axis=1)
             cur = np.zeros(len(warm), dtype=np.float32)  # this frame's heating weight per warm voxel
-            hi, hw = v["heated"]
+            hi, hw = v.heated_idx, v.heated_w
             if len(hi):
                 j = lut[hi]
                 cur[j[j >= 0]] = hw[j >= 0]
             self._slice_view = SliceView(st.keys[warm], st.heat[warm], wp, uvp, z,
-                                         v["uv"][has, 1], v["uv"][has, 0], pw[has], v["stride"], intr,
+                                         v.uv[has, 1], v.uv[has, 0], pw[has], v.stride, intr,
                                          self.cfg.roi_padding, self.cfg.roi_min_voxels, current_weight=cur)
         return self._slice_view
 

@@ -8,27 +8,8 @@ from typing import Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from ..types import Intrinsics
+from ..types import ROI, Intrinsics
 from .voxels import keys_to_coords, label_voxels
-
-
-@dataclass
-class ROI:
-    """One hot 3D cluster of a gradient slice, projected into the colour image."""
-
-    box: tuple[int, int, int, int]  # (u0, v0, u1, v1) pixels, u1/v1 exclusive, padded and clipped to the image
-    mask: NDArray[np.bool_]  # (v1 - v0, u1 - u0) box-local: pixels whose current point lies in the cluster
-    centroid_world: NDArray[np.float64]  # (3,) heat-weighted centre of the cluster, world frame, metres
-    total_heat: float  # sum of the cluster's voxel heat (ranking key)
-    n_voxels: int
-    slice_percent: float  # the slice level it was cut at, %
-    rank: int = 0  # 0 = hottest cluster of the slice
-    attention: float = 0.0  # the cluster's share of this frame's heating: envelope weights of its voxels heated now
-
-    @property
-    def size(self) -> tuple[int, int]:
-        """(width, height) of the box, pixels."""
-        return self.box[2] - self.box[0], self.box[3] - self.box[1]
 
 
 def roi_crop(color: NDArray, roi: ROI, *, masked: bool = False, fill: int = 0) -> NDArray[np.uint8]:

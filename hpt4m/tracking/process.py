@@ -36,6 +36,16 @@ class TrackerProcess:
         self._conn: Optional[multiprocessing.connection.Connection] = None
         self._proc: Optional[multiprocessing.process.BaseProcess] = None
 
+    @property
+    def pid(self) -> Optional[int]:
+        """The child's process id; None before the first frame and after close() (or a failure)."""
+        return None if self._proc is None else self._proc.pid
+
+    @property
+    def alive(self) -> bool:
+        """A child is running (False before the first frame, after close(), and once it has died)."""
+        return self._proc is not None and self._proc.is_alive()
+
     def _start(self) -> multiprocessing.connection.Connection:
         ctx = multiprocessing.get_context("spawn")  # not fork: the server has threads, and OpenMP pools
         self._conn, child = ctx.Pipe()

@@ -26,7 +26,7 @@ from hpt4m.export.instances_csv import write_instances_csv
 from hpt4m.export.ply import THERMAL_COMMENT, read_ply, write_ply
 from hpt4m.export.summary_json import write_json
 from hpt4m.ooi.candidates import Candidate
-from hpt4m.ooi.ooi_map import TABLE_COLUMNS, MapParams, OOIMap
+from hpt4m.ooi.instance_map import TABLE_COLUMNS, MapParams, OOIMap
 from hpt4m.ooi.slice_search import SliceSearchResult
 
 

@@ -16,7 +16,7 @@ from hpt4m.config import STATIC_DIR, OOIConfig
 from hpt4m.ooi.classify import make_classifier
 from hpt4m.ooi.slice_search import slice_search
 from hpt4m.sim.render import render_object_crop
-from hpt4m.thermal.slicing import ROI
+from hpt4m.types import ROI
 
 H, W = 480, 640
 LEVELS = (100.0, 80.0, 60.0, 40.0, 20.0)

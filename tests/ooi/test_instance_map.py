@@ -9,7 +9,7 @@ import numpy as np
 
 from hpt4m.ooi.candidates import Candidate
 from hpt4m.ooi.events import Alert, Discovery, InstanceInfo, TypeFound, events_jsonl
-from hpt4m.ooi.ooi_map import CURRENT, DISCOVERED, UNDISCOVERED, MapParams, OOIMap
+from hpt4m.ooi.instance_map import CURRENT, DISCOVERED, UNDISCOVERED, MapParams, OOIMap
 from hpt4m.ooi.slice_search import SliceSearchResult
 
 FPS = 30.0
@@ -184,7 +184,7 @@ def test_instances_are_numbered_one_to_n_per_class_and_a_new_map_starts_again():
 def dwell_at(m: OOIMap, start: int, n: int, cls: str, where, score: float = 0.8) -> int:
     """n confident searches of `cls` whose winning level's attended cluster is centred at `where` (world, m)."""
     from hpt4m.ooi.slice_search import LevelResult
-    from hpt4m.thermal.slicing import ROI
+    from hpt4m.types import ROI
 
     roi = ROI((0, 0, 10, 10), np.ones((10, 10), bool), np.asarray(where, dtype=float), 1.0, 20, 40.0)
     for i in range(start, start + n):

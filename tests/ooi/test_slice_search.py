@@ -11,7 +11,7 @@ from hpt4m.config import OOIConfig
 from hpt4m.errors import ConfigError
 from hpt4m.ooi.classify import Classifier, make_classifier
 from hpt4m.ooi.slice_search import SliceSearcher, crop_roi, slice_search
-from hpt4m.thermal.slicing import ROI
+from hpt4m.types import ROI
 
 from .classifiers import GatedClassifier
 
@@ -205,7 +205,7 @@ def test_tightest_confident_level_wins_over_a_confident_neighbour_in_a_loose_sli
 
 
 def test_crop_context_grows_the_box_and_pads_the_mask_and_stops_at_the_image_edge():
-    from hpt4m.thermal.slicing import ROI
+    from hpt4m.types import ROI
 
     color = np.zeros((100, 200, 3), np.uint8)
     color[40:60, 90:130] = 255
@@ -225,7 +225,7 @@ def test_a_tight_slice_snaps_to_the_objects_it_covers_and_keeps_its_own_box():
     from types import SimpleNamespace
 
     from hpt4m.ooi.slice_search import snap_to_objects
-    from hpt4m.thermal.slicing import ROI
+    from hpt4m.types import ROI
 
     # the hot pixels cover the lower part of a tall object (its base) and graze a neighbour's corner
     hot = np.zeros((20, 30), bool)

@@ -7,12 +7,11 @@ import numpy as np
 import pytest
 
 from hpt4m.config import STATIC_DIR, Config
-from hpt4m.engine import Engine, FrameResult
+from hpt4m.engine import Engine
 from hpt4m.ooi.classify import make_classifier
-from hpt4m.ooi.stage import OOIResult, OOIStage
+from hpt4m.ooi.stage import OOIStage
 from hpt4m.sources import open_source
-from hpt4m.thermal.slicing import ROI
-from hpt4m.types import Frame, HeadPose, Intrinsics, TrackResult
+from hpt4m.types import ROI, Frame, FrameResult, HeadPose, Intrinsics, OOIResult, TrackResult
 
 from .classifiers import GatedClassifier
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import os
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -49,21 +50,27 @@ def test_new_settings_reach_the_child_without_a_restart(sweep_frames):
     with Engine(Config(), tracker_process=True) as eng:
         eng.ooi = None
         assert eng.step(sweep_frames[0]).pose is not None
-        pid = eng.tracker._proc.pid
+        pid = eng.tracker.pid
         eng.set_param("tracker.kind", "aruco")  # the helmet scene has no marker
         r = eng.step(sweep_frames[1])
         assert r.pose is None and r.track.reason == "no ArUco marker in view"
-        assert isinstance(eng.tracker, TrackerProcess) and eng.tracker._proc.pid == pid
-        proc = eng.tracker._proc
-    assert not proc.is_alive()  # Engine.close ends the child
+        assert isinstance(eng.tracker, TrackerProcess) and eng.tracker.pid == pid
+        tracker = eng.tracker
+        assert tracker.alive
+    assert not tracker.alive and tracker.pid is None  # Engine.close ends the child
+    with pytest.raises(ProcessLookupError):  # and waits for it: nothing is left of it
+        os.kill(pid, 0)
 
 
 def test_a_dead_child_costs_one_frame_with_a_clear_error_then_tracking_goes_on(sweep_frames):
     child = TrackerProcess(Config().tracker)
     try:
         assert child.update(sweep_frames[0]).pose is not None
-        os.kill(child._proc.pid, signal.SIGKILL)
-        child._proc.join()
+        os.kill(child.pid, signal.SIGKILL)
+        deadline = time.monotonic() + 10.0
+        while child.alive and time.monotonic() < deadline:  # alive reaps the killed child
+            time.sleep(0.01)
+        assert not child.alive
         with pytest.raises(HPT4MError, match=r"tracker process \(helmet\) failed on frame 1.*starts it again"):
             child.update(sweep_frames[1])
         assert child.update(sweep_frames[2]).pose is not None  # a fresh child, from no history
