@@ -11,7 +11,7 @@ from hpt4m_app.cli import main
 from hpt4m.errors import SourceError
 from hpt4m.sources import open_source
 
-from .conftest import H, W, make_frame_arrays
+from tests.helpers import H, W, make_frame_arrays, write_image_folder
 
 
 def test_tum_folder_pairs_by_timestamp_and_scales_depth(tum_dir, capsys):
@@ -52,12 +52,7 @@ def test_mismatched_depth_size_is_named(tum_dir, caplog):
 
 
 def test_image_folder_with_default_intrinsics_note(tmp_path):
-    (tmp_path / "color").mkdir()
-    (tmp_path / "depth").mkdir()
-    for i in range(3):
-        c, d = make_frame_arrays(i)
-        cv2.imwrite(str(tmp_path / f"color/{i:04d}.jpg"), cv2.cvtColor(c, cv2.COLOR_RGB2BGR))
-        cv2.imwrite(str(tmp_path / f"depth/{i:04d}.png"), np.rint(d * 1000).astype(np.uint16))
+    write_image_folder(tmp_path, 3, color_ext="jpg")
     with open_source(tmp_path) as src:
         assert src.kind == "image_folder" and src.frame_count == 3
         assert "Kinect v1" in src.info()["note"]

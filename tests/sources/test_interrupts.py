@@ -6,16 +6,12 @@ import os
 import signal
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
 
 from hpt4m.sources import open_source
 
-from .conftest import make_frame_arrays, write_tum
-
-REPO = Path(__file__).resolve().parents[2]
+from tests.helpers import REPO, make_frame_arrays, wait_for_lines, write_tum
 
 
 def test_ctrl_c_closes_the_recording_cleanly(tmp_path):
@@ -23,11 +19,7 @@ def test_ctrl_c_closes_the_recording_cleanly(tmp_path):
     out = tmp_path / "rec"
     p = subprocess.Popen([sys.executable, "-m", "hpt4m_app.cli", "record", str(big), "--out", str(out)],
                          cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        if (out / "index.jsonl").exists() and (out / "index.jsonl").read_text().count("\n") >= 5:
-            break
-        time.sleep(0.05)
+    wait_for_lines(out / "index.jsonl", 5)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 0, err

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
+from tests.helpers import REPO
+
 pytestmark = pytest.mark.skipif(not Path("/usr/lib/x86_64-linux-gnu/libOpenNI2.so.0").exists()
                                 and not list(Path("/usr/lib").glob("*/libOpenNI2.so.0")),
                                 reason="libopenni2-0 is not installed")

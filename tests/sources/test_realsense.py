@@ -7,7 +7,6 @@ import importlib.util
 import re
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,9 +18,9 @@ from hpt4m.errors import SourceError  # noqa: E402
 from hpt4m.sources import open_source  # noqa: E402
 from hpt4m.sources.realsense import SoftwareCamera  # noqa: E402
 from hpt4m.types import Intrinsics  # noqa: E402
+from tests.helpers import REPO  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
-BAG = ROOT / "tests" / "data" / "realsense_sdk2.55.bag"
+BAG = REPO / "tests" / "data" / "realsense_sdk2.55.bag"
 K = Intrinsics(64, 48, 55.0, 56.0, 31.3, 23.8)
 FPS = 30
 
@@ -118,7 +117,7 @@ def test_db3_recording_plays_back_every_frame(camera, tmp_path):
 
 
 def test_bag_from_older_sdk_plays_with_its_depth_scale():
-    spec = importlib.util.spec_from_file_location("make_realsense_bag", ROOT / "scripts" / "make_realsense_bag.py")
+    spec = importlib.util.spec_from_file_location("make_realsense_bag", REPO / "scripts" / "make_realsense_bag.py")
     bag = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bag)
     with open_source(str(BAG)) as rec:

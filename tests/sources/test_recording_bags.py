@@ -5,8 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,9 +16,8 @@ from hpt4m.sources.recording import RecordingWriter
 from hpt4m.sources.rosbag import Rosbag2Writer
 from hpt4m.types import Frame, Intrinsics
 
-from .conftest import H, W, make_frame_arrays
+from tests.helpers import REPO, H, W, make_frame_arrays, wait_for_lines, write_tum
 
-REPO = Path(__file__).resolve().parents[2]
 INTR = Intrinsics(W, H, 50.0, 51.0, 31.5, 23.5)
 
 
@@ -54,17 +51,11 @@ def test_recording_round_trip_and_truncated_index(tmp_path, capsys):
 
 def test_record_subprocess_killed_mid_way_still_opens(tmp_path, tum_dir):
     # a long TUM folder so the recorder is still writing when it is killed
-    from .conftest import write_tum
-
     big = write_tum(tmp_path / "big", n=300)
     out = tmp_path / "cut"
     p = subprocess.Popen([sys.executable, "-m", "hpt4m_app.cli", "record", str(big), "--out", str(out)],
                          cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        if (out / "index.jsonl").exists() and (out / "index.jsonl").read_text().count("\n") >= 5:
-            break
-        time.sleep(0.05)
+    wait_for_lines(out / "index.jsonl", 5)
     os.kill(p.pid, signal.SIGKILL)
     p.wait()
     n_lines = (out / "index.jsonl").read_text().count("\n")

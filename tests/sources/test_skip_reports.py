@@ -4,15 +4,12 @@ from __future__ import annotations
 
 import json
 
-import cv2
-import numpy as np
-
 from hpt4m_app.cli import main
 from hpt4m.sources import open_source
 from hpt4m.sources.recording import RecordingWriter
 from hpt4m.types import Frame, Intrinsics
 
-from .conftest import make_frame_arrays, write_tum
+from tests.helpers import make_frame_arrays, write_image_folder, write_tum
 
 
 def _truncate(path) -> None:
@@ -53,15 +50,11 @@ def test_missing_depth_file_is_a_skipped_frame(tmp_path):
 
 
 def test_image_folder_and_recording_report_through_on_skip(tmp_path):
-    folder = tmp_path / "images"
-    (folder / "color").mkdir(parents=True)
-    (folder / "depth").mkdir()
+    folder = write_image_folder(tmp_path / "images", 4)
     intr = Intrinsics(64, 48, 50.0, 50.0, 31.5, 23.5)
     with RecordingWriter(tmp_path / "rec", intr) as w:
         for i in range(4):
             c, d = make_frame_arrays(i)
-            cv2.imwrite(str(folder / f"color/{i:04d}.png"), cv2.cvtColor(c, cv2.COLOR_RGB2BGR))
-            cv2.imwrite(str(folder / f"depth/{i:04d}.png"), np.rint(d * 1000).astype(np.uint16))
             w.write(Frame(color=c, depth=d, intrinsics=intr, timestamp=i / 30, index=i))
     _truncate(folder / "color/0001.png")
     _truncate(sorted((tmp_path / "rec" / "depth").iterdir())[3])
