@@ -7,25 +7,30 @@ from hpt4m.errors import SceneError
 from hpt4m.sim import scene_names
 from hpt4m.sources import open_source
 
-SCENES = ["yaw-sweep", "turn-360", "two-balls", "bench", "search-room", "clustered", "clustered-moving",
-          "search-room-moving"]
+# every shipped scene, read from the package's scenes folder: a new scene file is covered without editing this test
+SCENES = scene_names()
 
 
-def test_all_scenes_shipped():
-    assert set(SCENES) <= set(scene_names())
+def test_the_shipped_scenes_include_the_helmet_and_face_subjects():
+    assert len(SCENES) >= 13 and SCENES == sorted(set(SCENES))
+    assert {"two-balls", "yaw-sweep", "search-room", "clustered", "face-sweep", "face-poster"} <= set(SCENES)
 
 
 @pytest.mark.parametrize("name", SCENES)
 def test_scene_renders(name):
+    """A few frames from the middle of the scene at 160 x 120: colour, finite depth mostly returned, ground truth."""
     with open_source(f"synthetic:{name}", width=160, height=120) as src:
         assert src.has_truth and src.seekable
         assert 20 * 30 <= src.frame_count <= 60 * 30
         src.seek(src.frame_count // 2)
-        f = src.read()
-    assert f.color.shape == (120, 160, 3) and f.depth.dtype == np.float32
-    assert np.isfinite(f.depth).all() and (f.depth > 0).mean() > 0.3
-    assert f.truth is not None and f.truth.helmet_visible
-    assert len(f.truth.objects) == len(src.scene.objects)
+        frames = [src.read() for _ in range(3)]
+    assert [f.index for f in frames] == [src.frame_count // 2 + k for k in range(3)]
+    assert frames[1].timestamp - frames[0].timestamp == pytest.approx(1 / src.fps)
+    for f in frames:
+        assert f.color.shape == (120, 160, 3) and f.color.dtype == np.uint8 and f.depth.dtype == np.float32
+        assert np.isfinite(f.depth).all() and (f.depth > 0).mean() > 0.3
+        assert f.truth is not None and f.truth.helmet_visible
+        assert len(f.truth.objects) == len(src.scene.objects)
 
 
 def test_scene_file_path_and_seek_determinism(tmp_path):
