@@ -133,12 +133,12 @@ def add_imagenet_prior(model_path: Union[str, Path], card, *, out_path: Optional
     import onnx
     from onnx import compose
 
-    from .training.train import _import_torch, pretrained_backbone
+    from .training.backbone import import_torch, pretrained_backbone
 
     m = map_matrix(card.classes, mapping)
     if not m.any():
         return {}
-    torch = _import_torch()[0]
+    torch = import_torch()[0]
     model_path = Path(model_path)
     out_path = Path(out_path) if out_path is not None else model_path
     base = onnx.load(str(model_path))

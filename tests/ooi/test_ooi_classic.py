@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hpt4m.ooi import BACKGROUND, ClassicClassifier
-from hpt4m.ooi.training.dataset import synthetic_crops
+from hpt4m.ooi.training.synthetic import synthetic_crops
 from hpt4m.sim.render import render_object_crop
 
 

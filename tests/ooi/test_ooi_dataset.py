@@ -10,7 +10,10 @@ import pytest
 
 from hpt4m.errors import ConfigError
 from hpt4m.ooi import BACKGROUND
-from hpt4m.ooi.training.dataset import contact_sheet, load_folder, merge, object_classes, stratified_split, synthetic_crops
+from hpt4m.ooi.training.contact_sheet import contact_sheet
+from hpt4m.ooi.training.crops import merge, object_classes, stratified_split
+from hpt4m.ooi.training.photos import load_folder
+from hpt4m.ooi.training.synthetic import synthetic_crops
 
 
 def write_photo(path: Path, colour, size=(40, 30)) -> None:

@@ -12,7 +12,7 @@ import yaml
 
 from hpt4m.errors import ModelError
 from hpt4m.ooi import BACKGROUND, CropError, OnnxClassifier, load_card
-from hpt4m.ooi.training.dataset import object_classes
+from hpt4m.ooi.training.crops import object_classes
 from hpt4m.ooi.onnx_model import letterbox
 from hpt4m.sim.render import render_object_crop
 

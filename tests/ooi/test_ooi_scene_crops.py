@@ -8,8 +8,9 @@ import pytest
 from hpt4m.errors import ConfigError
 from hpt4m.ooi import BACKGROUND
 from hpt4m.ooi.classify import MASK_GREY, MIN_CROP_PX
-from hpt4m.ooi.training.dataset import (SCENE_MIN_KEPT, background_crop, grey_outside_object, object_classes, object_crops,
-                               place_on_table, random_table, random_table_scene, render_scene_image, scene_crops)
+from hpt4m.ooi.training.clutter import place_on_table, random_table, random_table_scene, render_scene_image
+from hpt4m.ooi.training.crops import object_classes
+from hpt4m.ooi.training.scene_crops import SCENE_MIN_KEPT, background_crop, grey_outside_object, object_crops, scene_crops
 
 
 def test_scene_crops_cover_every_class_and_repeat_with_the_seed():
