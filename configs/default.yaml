@@ -1,5 +1,5 @@
 # HPT4M defaults: every tunable of the engine and the workbench.
-# Generated from hpt4m/config.py by `python -m hpt4m.config`; a user file (--config) overrides only the keys it names.
+# Generated from hpt4m/config.py and app/settings.py by `python -m hpt4m_app.settings`; a user file (--config) overrides only the keys it names.
 
 camera:  # The observing agent's RGB-D camera.
   depth_min: 0.4  # Nearest valid depth; closer returns are dropped. (m) [0.0..10.0]

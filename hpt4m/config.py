@@ -1,49 +1,36 @@
-"""Configuration schema (typed dataclasses) and loading from YAML.
+"""Configuration of the engine: its sections (typed dataclasses) and loading from YAML.
 
-YAML holds values; the dataclasses below hold the schema. Every field is declared with
-`param(...)`, which records its doc, unit and allowed range, so that a bad file fails with
-the file, the key and what is allowed. A user file overrides only the keys it names.
+YAML holds values; the dataclasses below hold the schema, built with hpt4m/schema.py (`param`, the checks, dotted
+paths, the YAML generator). A user file overrides only the keys it names. The trackers' own sections live beside
+them (tracking/helmet_config.py, aruco_config.py, face/config.py) and are found through the tracker registry, which
+imports no tracker to name them: loading a config loads no OpenCV, Open3D or tracker module. The workbench's
+settings (`server`) are the application's: hpt4m_app/settings.py.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import types as _pytypes
-import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional, Union
-
-import yaml
+from typing import Any, ClassVar, Optional, Union
 
 from .errors import ConfigError
-
 from .resources import CONFIG_DIR, DEFAULT_CONFIG, SCENES_DIR, STATIC_DIR  # noqa: F401  (package data)
+from .schema import (_build, _read_yaml, build_section, check_field, field_choices, get_path, param,  # noqa: F401
+                     read_yaml, resolve_path, save_config, set_path, to_dict, yaml_text)
+
+# Moved beside their trackers; still importable from here (resolved on first use, so importing this module loads
+# neither tracker package module).
+_MOVED_NAMES = {"HelmetBall": "helmet_config", "DEFAULT_HELMET_BALLS": "helmet_config", "HelmetTrackerConfig": "helmet_config",
+                "ArucoTrackerConfig": "aruco_config"}
 
 
-def param(default: Any, doc: str, *, min: Any = None, max: Any = None, choices: Any = None, unit: str = "") -> Any:
-    """A config field with its documentation and allowed values.
+def __getattr__(name: str) -> Any:
+    if name in _MOVED_NAMES:
+        import importlib
 
-    choices: the allowed values, or a function giving them (read when checked: a registry's names).
-    """
-    if choices and not callable(choices):
-        choices = tuple(choices)
-    meta = {"doc": doc, "min": min, "max": max, "choices": choices or None, "unit": unit}
-    if isinstance(default, (list, dict)):
-        return field(default_factory=lambda d=default: _deepcopy(d), metadata=meta)
-    return field(default=default, metadata=meta)
-
-
-def field_choices(f: "dataclasses.Field") -> Optional[tuple]:
-    """The allowed values of a config field (None: any), calling a choices function of param(...)."""
-    choices = f.metadata.get("choices") if f.metadata else None
-    return tuple(choices()) if callable(choices) else choices
-
-
-def _deepcopy(v: Any) -> Any:
-    import copy
-
-    return copy.deepcopy(v)
+        return getattr(importlib.import_module(f"{__package__}.tracking.{_MOVED_NAMES[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # ---------------------------------------------------------------- sections
@@ -59,27 +46,6 @@ class CameraConfig:
         None, "Camera pose in the map's world frame as 16 numbers (row-major 4x4); null = identity "
         "unless the source gives a pose per frame."
     )
-
-
-@dataclass
-class HelmetBall:
-    """One marker ball of the helmet model, in the head frame (x forward, y left, z up)."""
-
-    name: str = param("front", "Ball name (front, left, back, right, crown, face, ...).")
-    color: str = param("yellow", "Ball colour.", choices=("yellow", "blue"))
-    position: list = param([0.0, 0.0, 0.0], "Ball centre [x, y, z] in the head frame.", unit="m")
-
-
-# The thesis helmet: four yellow balls round the brim at 90 degrees starting at the forehead, one yellow on
-# the crown, one blue on the face side (above the forehead ball). The head frame's origin is the head centre.
-DEFAULT_HELMET_BALLS = [
-    {"name": "front", "color": "yellow", "position": [0.165, 0.0, 0.04]},
-    {"name": "left", "color": "yellow", "position": [0.0, 0.165, 0.04]},
-    {"name": "back", "color": "yellow", "position": [-0.165, 0.0, 0.04]},
-    {"name": "right", "color": "yellow", "position": [0.0, -0.165, 0.04]},
-    {"name": "crown", "color": "yellow", "position": [0.0, 0.0, 0.215]},
-    {"name": "face", "color": "blue", "position": [0.125, 0.0, 0.16]},
-]
 
 
 @dataclass
@@ -103,54 +69,8 @@ class PoseLimitsConfig:
                               "fit (and the filter starts afresh).", min=0.0, max=10.0, unit="s")
 
 
-@dataclass
-class HelmetTrackerConfig:
-    """The orange six-ball helmet tracker (kind: helmet)."""
-
-    ball_radius: float = param(0.0335, "Marker ball radius (a tennis ball).", min=0.005, max=0.2, unit="m")
-    balls: list[HelmetBall] = field(
-        default_factory=lambda: [HelmetBall(**b) for b in DEFAULT_HELMET_BALLS],
-        metadata={"doc": "Helmet model: the marker balls in the head frame.", "min": None, "max": None, "choices": None, "unit": ""},
-    )
-    # colour search (OpenCV HSV: hue 0..180, saturation and value 0..255)
-    search_downscale: int = param(4, "Downscale factor of the image for the orange helmet search.", min=1, max=16)
-    orange_hsv_min: list = param([4, 110, 50], "Helmet orange: lowest [hue, saturation, value] (OpenCV HSV).")
-    orange_hsv_max: list = param([21, 255, 255], "Helmet orange: highest [hue, saturation, value] (OpenCV HSV).")
-    yellow_hsv_min: list = param([23, 90, 50], "Yellow balls: lowest [hue, saturation, value] (OpenCV HSV).")
-    yellow_hsv_max: list = param([42, 255, 255], "Yellow balls: highest [hue, saturation, value] (OpenCV HSV).")
-    blue_hsv_min: list = param([96, 110, 30], "Blue ball: lowest [hue, saturation, value] (OpenCV HSV).")
-    blue_hsv_max: list = param([132, 255, 255], "Blue ball: highest [hue, saturation, value] (OpenCV HSV).")
-    helmet_size_min: float = param(0.12, "Smallest plausible extent of the orange helmet blob.", min=0.01, max=2.0, unit="m")
-    helmet_size_max: float = param(0.55, "Largest plausible extent of the orange helmet blob.", min=0.05, max=5.0, unit="m")
-    roi_pad: float = param(0.12, "Margin round the helmet blob so the ROI holds the balls.", min=0.0, max=1.0, unit="m")
-    iris: bool = param(True, "Adaptive 'iris' colour thresholds that follow auto-exposure, learned from recent balls.")
-    iris_rate: float = param(0.25, "Weight of the newest frame in the iris colour statistics (EMA).", min=0.0, max=1.0)
-    periscope_radius: float = param(0.24, "Periscope filter: blue is only searched this close to a found yellow ball.", min=0.02, max=1.0, unit="m")
-    # constellation fit
-    spacing_tolerance: float = param(0.03, "Largest mismatch of a ball-to-ball distance against the model.", min=0.001, max=0.2, unit="m")
-    max_fit_residual: float = param(0.014, "Largest RMS residual of the rigid fit to the helmet model.", min=0.001, max=0.2, unit="m")
-    negative_evidence: bool = param(True, "Score pose hypotheses by the balls they put plainly in view that the frame shows absent "
-                                    "(the blue face ball tells front from back when it is not seen).")
-    shell_radius: float = param(0.14, "Negative evidence: radius of the sphere standing in for the helmet shell, which hides the "
-                                "balls behind it.", min=0.01, max=0.5, unit="m")
-    shell_centre: list = param([0.0, 0.0, 0.04], "Negative evidence: centre [x, y, z] of that sphere in the head frame.")
-
-
-@dataclass
-class ArucoTrackerConfig:
-    """ArUco markers on the helmet or on head-worn glasses (kind: aruco)."""
-
-    dictionary: str = param("DICT_4X4_50", "cv2.aruco predefined dictionary of the markers.")
-    marker_length: float = param(0.06, "Side of one ArUco marker's black square.", min=0.005, max=1.0, unit="m")
-    markers: list = param(
-        [{"id": 0, "position": [0.17, 0.0, 0.06], "yaw_deg": 0.0}],
-        "ArUco markers on the helmet/glasses: id, centre [x, y, z] in the head frame, and the heading "
-        "(about head z, 0 = facing forward) of the marker's outward normal.",
-    )
-
-
 def _occlusion_names() -> tuple[str, ...]:
-    from .thermal.occlusion import occlusion_names  # lazy: hpt4m.thermal imports this module
+    from .thermal.occlusion.registry import occlusion_names  # late: the registry reads ThermalConfig
 
     return occlusion_names()
 
@@ -180,13 +100,18 @@ class TrackerConfig:
     kind: str = param("helmet", "Which tracker runs (a name registered in hpt4m.tracking).", choices=_tracker_names)
     filter: PoseFilterConfig = field(default_factory=PoseFilterConfig)
     limits: PoseLimitsConfig = field(default_factory=PoseLimitsConfig)
-    helmet: HelmetTrackerConfig = field(default_factory=HelmetTrackerConfig)
-    aruco: ArucoTrackerConfig = field(default_factory=ArucoTrackerConfig)
 
     def __post_init__(self) -> None:
-        # sections of trackers registered at run time (register_tracker(name, factory, config_cls)); not
-        # dataclass fields, so they stay out of default.yaml, and equality compares the built-ins only
+        # The trackers' own sections (helmet, aruco, face and any registered at run time: register_tracker(name,
+        # factory, config_cls)): not dataclass fields, since their classes live beside the trackers; built from
+        # their defaults when first read.
         self._extra: dict[str, Any] = {}
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        own = all(getattr(self, f.name) == getattr(other, f.name) for f in dataclasses.fields(self))
+        return own and self.extra_sections() == other.extra_sections()
 
     def section(self, name: str) -> Any:
         """The settings of tracker `name`: a built-in's field, or a registered tracker's config (its defaults
@@ -194,7 +119,7 @@ class TrackerConfig:
         if name in {f.name for f in dataclasses.fields(self)} - {"kind"}:
             return getattr(self, name)
         if name not in self._extra:
-            from .tracking import tracker_config_class
+            from .tracking import tracker_config_class  # the registry only: the config class's module is light
 
             cls = tracker_config_class(name)
             if cls is None:
@@ -213,18 +138,18 @@ class TrackerConfig:
 
     def section_names(self) -> tuple[str, ...]:
         """Every tracker.NAME section: the shared ones, the built-ins', and those of registered trackers."""
-        from .tracking import tracker_config_class
+        from .tracking import has_tracker_config
 
         own = tuple(f.name for f in dataclasses.fields(self) if f.name != "kind")
-        return own + tuple(n for n in _tracker_names() if n not in own and tracker_config_class(n) is not None)
+        return own + tuple(n for n in _tracker_names() if n not in own and has_tracker_config(n))
 
     def __getattr__(self, name: str) -> Any:
         # a registered tracker's section reads like a built-in's: cfg.tracker.NAME.key (so dotted paths work)
         if name.startswith("_"):
             raise AttributeError(name)
-        from .tracking import tracker_config_class
+        from .tracking import has_tracker_config
 
-        if tracker_config_class(name) is None:
+        if not has_tracker_config(name):
             raise AttributeError(f"TrackerConfig has no section {name!r}")
         return self.section(name)
 
@@ -425,291 +350,68 @@ class OOIConfig:
     frontier_every: int = param(30, "Frames between frontier updates.", min=1, max=100000, unit="frames")
 
 
-@dataclass
-class ServerConfig:
-    """The viser workbench."""
-
-    host: str = param("127.0.0.1", "Address to bind; 0.0.0.0 shares the page on the network (no login!).")
-    port: int = param(8080, "TCP port of the workbench page.", min=1, max=65535)
-    source: str = param("synthetic:search-room", "Source played when `hpt4m serve` gets none (in a loop).")
-    scenes: list = param(["search-room", "yaw-sweep", "turn-360", "two-balls", "bench", "clustered"],
-                         "Simulator scenes the browser's source picker offers (names in configs/scenes/).")
-    recordings_dir: str = param("recordings", "Folder whose recordings the source picker offers, and where record writes.")
-    output_dir: str = param("output", "Folder for snapshots (PLY + PNG + parameters) and saved configs.")
-    training_dir: str = param("training", "Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.")
-    models_dir: str = param("models", "Folder of trained .onnx classifiers (train-ooi --out) the Model dropdown offers, "
-                            "with static/models/ and output_dir.")
-    tracker_process: bool = param(True, "Run a built-in head tracker in a process of its own while serving and in "
-                                  "process: its Python work then takes no GIL from the engine, UI and server threads "
-                                  "(on 2 cores the workbench kept 30 fps with it, 25 without).")
-    reconnect_interval: float = param(1.0, "Seconds between attempts to reopen a live camera that stopped or was unplugged "
-                                      "(the map and OOIs are kept meanwhile).", min=0.1, max=60.0, unit="s")
-    color_mode: str = param("thermal", "Cloud colouring: heat over the camera colours, camera colours, or heat only.",
-                            choices=("thermal", "rgb", "heat"))
-    point_size: float = param(0.012, "Size of one displayed point.", min=0.001, max=0.1, unit="m")
-    decimation: int = param(0, "Display pixel stride; 0 = automatic, keeping at most max_points points.", min=0, max=16, unit="px")
-    max_points: int = param(100_000, "Automatic decimation keeps the displayed cloud at or under this many points.", min=1000, max=2_000_000)
-    max_update_hz: float = param(30.0, "Most browser updates per second; the engine runs at the source's rate regardless.", min=1.0, max=120.0, unit="Hz")
-    geometry_hz: float = param(5.0, "Most point-geometry resends per second when the depth changes (colours update every time).", min=0.1, max=60.0, unit="Hz")
-    events_shown: int = param(12, "Events the log panel shows, newest first.", min=1, max=200)
-    yaw_window: float = param(10.0, "Seconds of tracked/true yaw the plot shows.", min=1.0, max=120.0, unit="s")
-
 
 @dataclass
 class Config:
-    """Every tunable of the engine and the workbench."""
+    """Every tunable of the engine."""
 
     camera: CameraConfig = field(default_factory=CameraConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     thermal: ThermalConfig = field(default_factory=ThermalConfig)
     ooi: OOIConfig = field(default_factory=OOIConfig)
-    server: ServerConfig = field(default_factory=ServerConfig)
 
+    # Sections of the shipped configs/default.yaml (and of saved configs) that an application's subclass of Config
+    # defines: the workbench's server (hpt4m_app.settings.AppConfig). The engine's loader skips them.
+    app_sections: ClassVar[tuple[str, ...]] = ("server",)
 
-# ---------------------------------------------------------------- validation
-
-
-def _check_value(value: Any, tp: Any, where: str) -> Any:
-    """Coerce/validate one YAML value against a type annotation; raise ConfigError naming `where`."""
-    origin = typing.get_origin(tp)
-    if origin in (Union, _pytypes.UnionType):
-        args = typing.get_args(tp)
-        if value is None and type(None) in args:
-            return None
-        errors = []
-        for a in args:
-            if a is type(None):
-                continue
-            try:
-                return _check_value(value, a, where)
-            except ConfigError as e:
-                errors.append(str(e))
-        raise ConfigError(errors[0] if errors else f"{where}: bad value {value!r}")
-    if tp is Any:
-        return value
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where}: expected true/false, got {value!r}")
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where}: expected an integer, got {value!r}")
-        return value
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{where}: expected a number, got {value!r}")
-        return float(value)
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{where}: expected a string, got {value!r}")
-        return value
-    if origin is list or tp is list:
-        if not isinstance(value, list):
-            raise ConfigError(f"{where}: expected a list, got {value!r}")
-        (item_tp,) = typing.get_args(tp) or (Any,)
-        return [_check_value(v, item_tp, f"{where}[{i}]") for i, v in enumerate(value)]
-    if origin is dict or tp is dict:
-        if not isinstance(value, dict):
-            raise ConfigError(f"{where}: expected a mapping, got {value!r}")
-        return value
-    if dataclasses.is_dataclass(tp):
-        return _build(tp, value, where)
-    return value
-
-
-def check_field(cls: type, name: str, value: Any, where: str = "") -> Any:
-    """Validate `value` for field `name` of dataclass `cls` (type, range, choices); return it coerced.
-
-    Used by the loader and by set_path (a parameter set at run time).
-    """
-    where = where or f"{cls.__name__}.{name}"
-    moved = getattr(cls, "moved_place", None)  # an old key of a reorganised section: say where it went
-    if moved is not None and moved(name, value):
-        raise ConfigError(f"{where}: this key moved to {moved(name, value)}")
-    hints = typing.get_type_hints(cls)
-    f = {f.name: f for f in dataclasses.fields(cls)}.get(name)
-    if f is None:
-        allowed = ", ".join(x.name for x in dataclasses.fields(cls))
+    def _unknown_key(self, key: str, value: Any, where: str) -> None:
+        """_build's hook for a top-level key that is not a field: an application's section is skipped, anything
+        else is an error naming the key."""
+        if key in self.app_sections:
+            return
+        allowed = ", ".join(sorted(f.name for f in dataclasses.fields(self)))
         raise ConfigError(f"{where}: unknown key; allowed keys are: {allowed}")
-    value = _check_value(value, hints[name], where)
-    m = f.metadata
-    if value is not None and m:
-        unit = f" {m['unit']}" if m.get("unit") else ""
-        choices = field_choices(f)
-        if choices is not None and value not in choices:
-            raise ConfigError(f"{where}: {value!r} is not one of {', '.join(map(str, choices))}")
-        if m.get("min") is not None and value < m["min"]:
-            raise ConfigError(f"{where}: {value}{unit} is below the minimum {m['min']}{unit} (allowed {m['min']}..{m.get('max')})")
-        if m.get("max") is not None and value > m["max"]:
-            raise ConfigError(f"{where}: {value}{unit} is above the maximum {m['max']}{unit} (allowed {m.get('min')}..{m['max']})")
-    return value
 
 
-def resolve_path(cfg: Any, path: str, value: Any = None) -> tuple[Any, str]:
-    """The dataclass that holds the last name of dotted `path` ("thermal.heat_rate", "tracker.helmet.iris"),
-    and that name; any depth. ConfigError names what exists where the path goes wrong (and where an old key
-    moved, which may depend on the `value` being set)."""
-    *parents, name = path.split(".")
-    if not parents or not all(parents) or not name:
-        raise ConfigError(f"{path}: expected SECTION.KEY, e.g. thermal.heat_rate")
-    obj, where = cfg, ""
-    for p in parents:
-        if hasattr(obj, "section_names"):  # a section whose sub-sections are registered at run time (tracker)
-            sections = list(obj.section_names())
-        else:
-            sections = [f.name for f in dataclasses.fields(obj) if dataclasses.is_dataclass(getattr(obj, f.name))]
-        if p not in sections:
-            raise ConfigError(f"{path}: unknown section '{p}'; {where or 'the top level'} has sections: "
-                              f"{', '.join(sections) or '(none)'}")
-        obj, where = obj.section(p) if hasattr(obj, "section_names") else getattr(obj, p), f"{where}.{p}" if where else p
-    keys = [f.name for f in dataclasses.fields(obj)]
-    moved = getattr(type(obj), "moved_place", None)  # an old key of a reorganised section: say where it went
-    if moved is not None and moved(name, value):
-        raise ConfigError(f"{path}: this key moved to {moved(name, value)}")
-    if name not in keys:
-        raise ConfigError(f"{path}: unknown key; {where} has keys: {', '.join(keys)}")
-    if dataclasses.is_dataclass(getattr(obj, name)):
-        raise ConfigError(f"{path}: a section, not a parameter; name one of its keys ({path}.KEY)")
-    return obj, name
+def load_config(path: Optional[Union[str, Path]] = None, *, overrides: Optional[dict] = None,
+                schema: type = Config) -> Any:
+    """Load configs/default.yaml, then the user file `path` (only the keys it names), then `overrides`.
 
-
-def get_path(cfg: Any, path: str) -> Any:
-    """The value of parameter `path` ("thermal.heat_rate") in config `cfg`."""
-    obj, name = resolve_path(cfg, path)
-    return getattr(obj, name)
-
-
-def set_path(cfg: Any, path: str, value: Any, *, check: bool = True) -> Any:
-    """Set parameter `path` in `cfg`, validated like the config files (check_field); returns the value coerced.
-
-    check=False only for a value a set_path call has already validated and coerced (the workbench validates
-    a slider change once, in its LiveParams, and hands the result to the engine).
+    schema: the root dataclass (Config, or an application's subclass that adds sections: hpt4m_app.settings.AppConfig).
     """
-    obj, name = resolve_path(cfg, path, value)
-    if check:
-        value = check_field(type(obj), name, value, path)
-    setattr(obj, name, value)
-    return value
-
-
-def _build(cls: type, data: Any, where: str, base: Any = None) -> Any:
-    """Build dataclass `cls` from a mapping, starting from `base` (or defaults), rejecting unknown keys."""
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise ConfigError(f"{where or 'top level'}: expected a mapping of keys, got {type(data).__name__} {data!r}")
-    obj = base if base is not None else cls()
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}
-    for key, value in data.items():
-        key_where = f"{where}.{key}" if where else str(key)
-        moved = getattr(cls, "moved_place", None)  # an old key of a reorganised section: say where it went
-        if moved is not None and moved(key, value):
-            raise ConfigError(f"{key_where}: this key moved to {moved(key, value)}")
-        if key not in names and hasattr(obj, "_unknown_key"):
-            # a section with keys beyond its fields (tracker: the sections of registered trackers)
-            obj._unknown_key(key, value, key_where)
-            continue
-        if key not in names:
-            raise ConfigError(f"{key_where}: unknown key; allowed keys are: {', '.join(sorted(names))}")
-        tp = hints[key]
-        if dataclasses.is_dataclass(tp) and isinstance(value, dict):
-            setattr(obj, key, _build(tp, value, key_where, base=getattr(obj, key)))
-        else:
-            setattr(obj, key, check_field(cls, key, value, key_where))
-    return obj
-
-
-def _read_yaml(path: Path) -> Any:
-    try:
-        text = Path(path).read_text()
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: config file not found") from None
-    except OSError as e:
-        raise ConfigError(f"{path}: cannot read config file: {e.strerror}") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(e, "problem", None) or str(e)
-        raise ConfigError(f"{path}: malformed YAML{at}: {problem}") from None
-
-
-def load_config(path: Optional[Union[str, Path]] = None, *, overrides: Optional[dict] = None) -> Config:
-    """Load configs/default.yaml, then the user file `path` (only the keys it names), then `overrides`."""
-    cfg = Config()
+    cfg = schema()
     for p in [DEFAULT_CONFIG] + ([Path(path)] if path else []):
         data = _read_yaml(p)
         try:
-            cfg = _build(Config, data, "", base=cfg)
+            cfg = _build(schema, data, "", base=cfg)
         except ConfigError as e:
             raise ConfigError(f"{p}: {e}") from None
     if overrides:
-        cfg = _build(Config, overrides, "", base=cfg)
+        cfg = _build(schema, overrides, "", base=cfg)
     return cfg
 
 
-def build_section(cls: type, data: Any, where: str = "") -> Any:
-    """Build any schema dataclass (e.g. a simulator scene) from parsed YAML data, with the same checks."""
-    return _build(cls, data, where)
+DEFAULT_YAML_HEADER = [
+    "# HPT4M defaults: every tunable of the engine and the workbench.",
+    "# Generated from hpt4m/config.py and app/settings.py by `python -m hpt4m_app.settings`; a user file (--config) "
+    "overrides only the keys it names.",
+]
 
 
-def read_yaml(path: Union[str, Path]) -> Any:
-    """yaml.safe_load of a file, with ConfigError naming the file on any problem."""
-    return _read_yaml(Path(path))
+def default_yaml_text(schema: Optional[type] = None) -> str:
+    """configs/default.yaml as generated from the schema: every key, its doc, unit and range as comments.
 
+    schema: the root dataclass; by default the application's (hpt4m_app.settings.AppConfig, which adds the
+    workbench's server section: the shipped file holds both), else the engine's Config where the app is absent.
+    """
+    if schema is None:
+        try:  # the shipped file is the product's: the app is looked up by name, never imported by the engine itself
+            import importlib
 
-def to_dict(obj: Any) -> Any:
-    """Plain-data (YAML-safe) view of a config dataclass."""
-    if dataclasses.is_dataclass(obj):
-        out = {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-        if isinstance(obj, TrackerConfig):  # and the sections of registered trackers: a saved config is whole
-            out.update({name: to_dict(sec) for name, sec in obj.extra_sections().items()})
-        return out
-    if isinstance(obj, (list, tuple)):
-        return [to_dict(v) for v in obj]
-    if isinstance(obj, dict):
-        return {k: to_dict(v) for k, v in obj.items()}
-    return obj
-
-
-def save_config(cfg: Config, path: Union[str, Path]) -> None:
-    """Write the resolved config as plain YAML (no Python tags); load_config(path) reads it back."""
-    Path(path).write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
-
-
-def default_yaml_text() -> str:
-    """configs/default.yaml as generated from the schema: every key, its doc, unit and range as comments."""
-    lines = ["# HPT4M defaults: every tunable of the engine and the workbench.",
-             "# Generated from hpt4m/config.py by `python -m hpt4m.config`; a user file (--config) overrides only the keys it names.", ""]
-
-    def emit(obj: Any, indent: int) -> None:
-        pad = "  " * indent
-        for f in dataclasses.fields(obj):
-            v = getattr(obj, f.name)
-            if dataclasses.is_dataclass(v):
-                lines.append(f"{pad}{f.name}:  # {type(v).__doc__.strip().splitlines()[0]}")
-                emit(v, indent + 1)
-                if indent == 0:
-                    lines.append("")
-                continue
-            m = f.metadata
-            rng = ""
-            if field_choices(f):
-                rng = f" [{' | '.join(map(str, field_choices(f)))}]"
-            elif m.get("min") is not None or m.get("max") is not None:
-                rng = f" [{m.get('min')}..{m.get('max')}]"
-            unit = f" ({m['unit']})" if m.get("unit") else ""
-            dumped = yaml.safe_dump({f.name: to_dict(v)}, default_flow_style=True, width=10_000).strip()[1:-1]
-            lines.append(f"{pad}{dumped}  # {m.get('doc', '')}{unit}{rng}")
-        if isinstance(obj, TrackerConfig):  # built-in trackers whose config class lives in their own module
-            for name, sec in obj.extra_sections(builtin_only=True).items():
-                lines.append(f"{pad}{name}:  # {type(sec).__doc__.strip().splitlines()[0]}")
-                emit(sec, indent + 1)
-
-    emit(Config(), 0)
-    return "\n".join(lines).rstrip() + "\n"
+            schema = importlib.import_module("hpt4m_app.settings").AppConfig
+        except ModuleNotFoundError:
+            schema = Config
+    return yaml_text(schema(), DEFAULT_YAML_HEADER)
 
 
 if __name__ == "__main__":

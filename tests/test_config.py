@@ -11,7 +11,7 @@ from hpt4m.errors import ConfigError
 
 def test_default_yaml_matches_schema():
     # configs/default.yaml is generated from the dataclasses; a stale copy would hide a tunable.
-    assert DEFAULT_CONFIG.read_text() == default_yaml_text(), "run `python -m hpt4m.config` to regenerate configs/default.yaml"
+    assert DEFAULT_CONFIG.read_text() == default_yaml_text(), "run `python -m hpt4m_app.settings` to regenerate configs/default.yaml"
     assert load_config() == Config()
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from hpt4m.config import Config, load_config
+from hpt4m_app.settings import AppConfig, load_app_config
 
 
 def add_source_arguments(p: argparse.ArgumentParser, *, required: bool = True) -> None:
@@ -63,8 +63,9 @@ def sensor_overrides(args: argparse.Namespace) -> dict:
     return sensor
 
 
-def config_from_args(args: argparse.Namespace) -> Config:
-    return load_config(getattr(args, "config", None))
+def config_from_args(args: argparse.Namespace) -> AppConfig:
+    """The engine's and the workbench's settings: configs/default.yaml, then --config."""
+    return load_app_config(getattr(args, "config", None))
 
 
 def add_ooi_eval_arguments(p: argparse.ArgumentParser) -> None:

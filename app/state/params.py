@@ -8,7 +8,9 @@ import threading
 from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
-from hpt4m.config import Config, field_choices, get_path, resolve_path, set_path
+from hpt4m.config import field_choices, get_path, resolve_path, set_path
+
+from hpt4m_app.settings import AppConfig
 
 
 @dataclass(frozen=True)
@@ -26,7 +28,7 @@ class ParamSpec:
 
 def param_spec(path: str, config: Any = None) -> ParamSpec:
     """Metadata of config field `path` ("section.name", any depth), read from the dataclass field's param(...)."""
-    obj, name = resolve_path(config if config is not None else Config(), path)
+    obj, name = resolve_path(config if config is not None else AppConfig(), path)
     f = next(f for f in dataclasses.fields(obj) if f.name == name)
     m = f.metadata
     return ParamSpec(path, m.get("doc", ""), m.get("unit", ""), m.get("min"), m.get("max"), field_choices(f),

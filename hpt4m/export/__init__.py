@@ -16,7 +16,7 @@ Shipped, on request (--export NAME[=PATH]):
   video         trial.mp4         the camera view with the heat, pose axes, gaze, ROI boxes and OOI labels
   report        report.html       the trial report (closed after summary.json, which it reads)
 A new writer is one module with an Exporter subclass (see base.py) decorated with @register_exporter: a shipped
-one is listed in _BUILTIN_MODULES below, any other registers when its module is imported (e.g. from a test).
+one is also listed by reference in _BUILTIN below, any other registers when its module is imported (e.g. from a test).
 `process --export NAME[=PATH]` runs it.
 """
 
@@ -26,58 +26,54 @@ import dataclasses
 from typing import Any, Callable, Iterable, Mapping, Optional, Union
 
 from ..errors import ConfigError
+from ..registry import Registry
 from .base import ExportContext, Exporter
 
 __all__ = ["ExportContext", "Exporter", "DEFAULT_EXPORTERS", "register_exporter", "exporter_names", "get_exporter",
-           "make_exporters", "close_exporters", "parse_export_spec"]
+           "make_exporters", "close_exporters", "parse_export_spec", "unregister_exporter", "EXPORTERS"]
 
 DEFAULT_EXPORTERS = ("frames", "thermal-ply", "rois", "overlay", "config", "instances", "events", "attention",
                      "summary")
 
-_EXPORTERS: dict[str, type[Exporter]] = {}
-# The modules of the shipped writers, imported on first use; a new shipped writer adds its module here. (A writer
-# with an optional dependency imports it in __init__ and raises DependencyError, so the others still load.)
-_BUILTIN_MODULES = ("frames_csv", "ply", "roi_crops", "overlay_png", "config_yaml", "instances_csv", "events_jsonl",
-                    "summary_json", "trace", "mcap", "video", "report_html")
-_LOADED = False
+# The shipped writers, by reference: imported on first use (they pull in OpenCV and the thermal map), so naming them
+# imports nothing. A new shipped writer adds its line here. (A writer with an optional dependency imports it in
+# __init__ and raises DependencyError, so the others still load.)
+_BUILTIN = {
+    "frames": "frames_csv:FramesCsvExporter", "thermal-ply": "ply:ThermalPlyExporter", "rois": "roi_crops:RoiCropsExporter",
+    "overlay": "overlay_png:OverlayLastExporter", "config": "config_yaml:ConfigYamlExporter",
+    "instances": "instances_csv:InstancesCsvExporter", "events": "events_jsonl:EventsJsonlExporter",
+    "attention": "trace:TraceExporter", "summary": "summary_json:SummaryJsonExporter", "mcap": "mcap:McapExporter",
+    "video": "video:VideoExporter", "report": "report_html:ReportExporter",
+}
+EXPORTERS: Registry[type[Exporter]] = Registry("exporter")
+for _name, _ref in _BUILTIN.items():
+    EXPORTERS.register(_name, f"{__name__}.{_ref}")
 
 
-def register_exporter(cls: type[Exporter]) -> type[Exporter]:
-    """Offer `cls` under cls.name (usable as a class decorator). Another class under a taken name is a ConfigError."""
+def register_exporter(cls: type[Exporter], *, replace: bool = False) -> type[Exporter]:
+    """Offer `cls` under cls.name (usable as a class decorator). hpt4m.registry's rule: the same class again (its
+    module imported, or re-imported) is a no-op; another class under a taken name is a ConfigError unless replace=True."""
     if not (isinstance(cls, type) and issubclass(cls, Exporter)) or not cls.name:
         raise ConfigError(f"{cls!r}: an exporter is an Exporter subclass with a non-empty `name`")
-    old = _EXPORTERS.get(cls.name)
-    same = old is not None and (old.__module__, old.__qualname__) == (cls.__module__, cls.__qualname__)
-    if old is not None and not same:  # the same class again (a re-imported module) replaces itself
-        raise ConfigError(f"exporter name {cls.name!r} is taken by {old.__module__}.{old.__qualname__}")
-    _EXPORTERS[cls.name] = cls
+    EXPORTERS.register(cls.name, cls, replace=replace)
     return cls
 
 
-def _load_builtin() -> None:
-    # Imported on first use, not with the package: the writers pull in OpenCV and the thermal map. (A flag, not
-    # "registry empty": importing one writer module directly registers only that writer.)
-    import importlib
-
-    global _LOADED
-    _LOADED = True
-    for mod in _BUILTIN_MODULES:
-        importlib.import_module(f"{__name__}.{mod}")  # each module registers its writer on import
+def unregister_exporter(name: str) -> None:
+    """Withdraw exporter `name` (a test's toy); unknown names are ignored."""
+    EXPORTERS.unregister(name, missing_ok=True)
 
 
 def exporter_names() -> list[str]:
-    """Every registered exporter: the built-ins in their default order, then the others by name."""
-    if not _LOADED:
-        _load_builtin()
-    return [n for n in DEFAULT_EXPORTERS if n in _EXPORTERS] + sorted(set(_EXPORTERS) - set(DEFAULT_EXPORTERS))
+    """Every registered exporter: the built-ins in their default order, then the others by name; imports nothing."""
+    names = EXPORTERS.names()
+    return [n for n in DEFAULT_EXPORTERS if n in names] + sorted(set(names) - set(DEFAULT_EXPORTERS))
 
 
 def get_exporter(name: str) -> type[Exporter]:
-    if not _LOADED:
-        _load_builtin()
-    if name not in _EXPORTERS:
+    if name not in EXPORTERS:
         raise ConfigError(f"unknown exporter {name!r}; known: {', '.join(exporter_names())}")
-    return _EXPORTERS[name]
+    return EXPORTERS.get(name)
 
 
 def parse_export_spec(spec: str) -> tuple[str, dict[str, Any]]:

@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, Union
 
-from ..config import DEFAULT_HELMET_BALLS, SCENES_DIR, HelmetBall, build_section, param, read_yaml
+from ..config import SCENES_DIR, build_section, param, read_yaml
+from ..tracking.helmet_config import DEFAULT_HELMET_BALLS, HelmetBall
 from ..errors import ConfigError, SceneError
 from .face_head import check_face_texture
 

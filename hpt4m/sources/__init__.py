@@ -18,40 +18,41 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..errors import SourceError
+from ..registry import Registry
 from .base import READ_AHEAD, FrameSource
 
-__all__ = ["READ_AHEAD", "FrameSource", "open_source", "register_scheme", "register_path_kind"]
+__all__ = ["READ_AHEAD", "FrameSource", "open_source", "register_scheme", "register_path_kind", "SCHEMES", "PATH_KINDS"]
 
-# scheme -> opener(rest_of_uri, **options); path kinds are tried in order: (probe(path) -> bool, opener(path, **options))
-_SCHEMES: dict[str, Callable[..., FrameSource]] = {}
-_PATH_KINDS: list[tuple[str, Callable[[Path], bool], Callable[..., FrameSource]]] = []
+# Every built-in reader, by reference: a reader module is imported when a URI or path first needs it (listing the
+# schemes imports nothing). scheme -> opener(rest_of_uri, **options); path kinds are tried in this order:
+# probe(path) -> bool, then opener(path, **options). A second registration of a name follows hpt4m.registry's rule:
+# the same opener (and probe) is a no-op, another raises ConfigError unless replace=True.
+SCHEMES: Registry[Callable[..., FrameSource]] = Registry("source scheme")
+SCHEMES.register("synthetic", "hpt4m.sources.synthetic:open_synthetic")
+SCHEMES.register("openni2", "hpt4m.sources.openni2:open_device")
+SCHEMES.register("realsense", "hpt4m.sources.realsense:open_device")
+
+PATH_KINDS: Registry[Callable[..., FrameSource]] = Registry("source path kind")
+for _name, _module, _probe, _opener in (
+        ("scene", "synthetic", "_is_scene_file", "open_scene_file"),
+        ("oni", "openni2", "is_oni", "open_oni"),
+        ("realsense", "realsense", "_is_realsense_recording", "open_recording"),  # before rosbag: both read .bag
+        ("rosbag", "rosbag", "_is_bag", "open_rosbag"),
+        ("tum", "tum", "probe_tum", "open_tum"),
+        ("recording", "recording", "probe_recording", "open_recording"),
+        ("image_folder", "image_folder", "probe_image_folder", "open_image_folder")):
+    PATH_KINDS.register(_name, f"{__name__}.{_module}:{_opener}", probe=f"{__name__}.{_module}:{_probe}")
 
 
-def register_scheme(scheme: str, opener: Callable[..., FrameSource]) -> None:
-    _SCHEMES[scheme] = opener
+def register_scheme(scheme: str, opener: Callable[..., FrameSource], *, replace: bool = False) -> None:
+    """Open URIs `scheme:REST` with opener(REST, **options)."""
+    SCHEMES.register(scheme, opener, replace=replace)
 
 
-def register_path_kind(name: str, probe: Callable[[Path], bool], opener: Callable[..., FrameSource]) -> None:
-    _PATH_KINDS.append((name, probe, opener))
-
-
-_LOADED = False
-
-
-def _load_builtin() -> None:
-    # Each reader module registers itself on import; a reader whose module is absent is simply not offered.
-    # (A flag, not "registry empty": importing one reader module directly registers only that reader.)
-    import importlib
-
-    global _LOADED
-    _LOADED = True
-
-    for mod in ("synthetic", "openni2", "realsense", "rosbag", "tum", "recording", "image_folder"):
-        try:
-            importlib.import_module(f"{__name__}.{mod}")
-        except ModuleNotFoundError as e:
-            if e.name != f"{__name__}.{mod}":
-                raise
+def register_path_kind(name: str, probe: Callable[[Path], bool], opener: Callable[..., FrameSource], *,
+                       replace: bool = False) -> None:
+    """Open a path for which probe(path) is true with opener(path, **options); kinds are tried in registration order."""
+    PATH_KINDS.register(name, opener, replace=replace, probe=probe)
 
 
 def open_source(uri: str, **options: Any) -> FrameSource:
@@ -65,19 +66,23 @@ def open_source(uri: str, **options: Any) -> FrameSource:
 
 
 def _open(uri: str, options: dict) -> FrameSource:
-    if not _LOADED:
-        _load_builtin()
     scheme, sep, rest = uri.partition(":")
-    if sep and scheme in _SCHEMES and not (len(scheme) == 1 and Path(uri).exists()):
-        return _SCHEMES[scheme](rest, **options)
+    if sep and scheme in SCHEMES and not (len(scheme) == 1 and Path(uri).exists()):
+        return SCHEMES.get(scheme)(rest, **options)
     if sep and len(scheme) > 1 and not Path(uri).exists() and "/" not in scheme:
-        known = ", ".join(sorted(s + ":" for s in _SCHEMES)) or "none"
+        known = ", ".join(sorted(s + ":" for s in SCHEMES.names())) or "none"
         raise SourceError(f"{uri}: unknown source scheme '{scheme}:'; known schemes: {known}, or a file/folder path")
     path = Path(uri).expanduser()
     if not path.exists():
         raise SourceError(f"{uri}: no such file or folder")
-    for _name, probe, opener in _PATH_KINDS:
+    for name in PATH_KINDS.names():
+        try:
+            probe = PATH_KINDS.extra(name, "probe")
+        except ModuleNotFoundError as e:  # the reader's own module is absent (a trimmed install): not offered
+            if not (e.name or "").startswith(f"{__name__}."):
+                raise
+            continue
         if probe(path):
-            return opener(path, **options)
-    kinds = ", ".join(n for n, _, _ in _PATH_KINDS)
+            return PATH_KINDS.get(name)(path, **options)
+    kinds = ", ".join(PATH_KINDS.names())
     raise SourceError(f"{uri}: not a recognised RGB-D source (tried: {kinds})")

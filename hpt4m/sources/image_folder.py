@@ -23,7 +23,6 @@ import yaml
 
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
-from . import register_path_kind
 from .base import IndexedFrameSource
 
 log = logging.getLogger(__name__)
@@ -209,6 +208,3 @@ def open_image_folder(path: Path, **options: Any) -> PairedFileSource:
                            fps=fps, realtime=realtime, note=note)
     src.kind = "image_folder"
     return src
-
-
-register_path_kind("image_folder", probe_image_folder, open_image_folder)

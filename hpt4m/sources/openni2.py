@@ -20,7 +20,6 @@ import numpy as np
 
 from ..errors import DependencyError, FrameError, SourceError
 from ..types import Frame, Intrinsics
-from . import register_path_kind, register_scheme
 from .base import FrameSource
 
 log = logging.getLogger(__name__)
@@ -247,5 +246,6 @@ def open_oni(path: Path, **options: Any):
     return OniFileSource(Path(path), realtime=realtime)
 
 
-register_scheme("openni2", open_device)
-register_path_kind("oni", lambda p: p.is_file() and p.suffix.lower() == ".oni", open_oni)
+def is_oni(path: Path) -> bool:
+    """An OpenNI2 recording: a .oni file."""
+    return path.is_file() and path.suffix.lower() == ".oni"

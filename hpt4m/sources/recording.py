@@ -29,7 +29,6 @@ import yaml
 from ..config import Config, save_config
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, truth_from_dict, truth_to_dict
-from . import register_path_kind
 from .image_folder import PairedFileSource, decode_depth
 
 log = logging.getLogger(__name__)
@@ -168,6 +167,3 @@ def open_recording(path: Path, **options: Any) -> RecordingSource:
     if options:
         raise SourceError(f"{path}: unknown option(s) for an HPT4M recording: {', '.join(options)}")
     return RecordingSource(path, realtime=realtime)
-
-
-register_path_kind("recording", probe_recording, open_recording)

@@ -22,7 +22,6 @@ import numpy as np
 from ..config import Config, save_config
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
-from . import register_path_kind
 from .base import IndexedFrameSource
 from .tf import POSE_TYPES, TF_TYPES, TransformTree, add_tf_message, clean_frame, is_optical, optical_pose, pose_edge, \
     stamp_seconds
@@ -269,7 +268,6 @@ def open_rosbag(path: Path, **options: Any) -> RosbagSource:
     return RosbagSource(path, **kw)
 
 
-register_path_kind("rosbag", _is_bag, open_rosbag)
 
 
 # ---------------------------------------------------------------- writer

@@ -12,7 +12,6 @@ from typing import Any, Optional
 
 from ..errors import SourceError
 from ..types import Frame
-from . import register_path_kind, register_scheme
 from .base import FrameSource
 
 _OPTIONS = ("width", "height", "sensor", "scene", "realtime")
@@ -88,7 +87,3 @@ def _is_scene_file(path: Path) -> bool:
     except OSError:
         return False
     return any(line.startswith(("trajectory:", "subject:", "objects:", "furniture:")) for line in head.splitlines())
-
-
-register_scheme("synthetic", open_synthetic)
-register_path_kind("scene", _is_scene_file, open_scene_file)

@@ -8,7 +8,6 @@ from typing import Any
 import numpy as np
 
 from ..errors import SourceError
-from . import register_path_kind
 from .image_folder import PairedFileSource, decode_depth, image_size, resolve_intrinsics
 
 # TUM freiburg1 (the benchmark's published calibration of its first Kinect)
@@ -67,6 +66,3 @@ def open_tum(path: Path, **options: Any) -> PairedFileSource:
                            realtime=realtime, note=note)
     src.kind = "tum"
     return src
-
-
-register_path_kind("tum", probe_tum, open_tum)

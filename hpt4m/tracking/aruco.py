@@ -17,11 +17,11 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import ArucoTrackerConfig, TrackerConfig
+from ..config import TrackerConfig
 from ..errors import ConfigError
+from .aruco_config import ArucoTrackerConfig
 from ..geometry import rot_z, transform_points, unproject_pixels
 from ..types import Frame, HeadPose, TrackResult
-from . import register_tracker
 from .base import Tracker
 from .filter import PoseFilter
 
@@ -190,6 +190,3 @@ def _plane_normal(frame: Frame, quad: NDArray) -> Optional[NDArray[np.float64]]:
     if sv[1] < 1e-6:
         return None
     return Vt[2]
-
-
-register_tracker("aruco", ArucoTracker, ArucoTrackerConfig)

@@ -18,15 +18,15 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import HelmetTrackerConfig, TrackerConfig
+from ..config import TrackerConfig
 from ..geometry import rotation_angle
 from ..types import Frame, HeadPose, TrackResult
 from .balls import find_circles
-from . import register_tracker
 from .base import Tracker
 from .constellation import FitResult, HelmetModel, fit_constellation
 from .evidence import SearchedArea, find_torso
 from .filter import PoseFilter
+from .helmet_config import HelmetTrackerConfig
 from .iris import ColorRanges, Iris
 from .lift import lift_ball
 from .masks import HelmetBlob, clean_mask, find_helmet_blobs, hsv_mask, pad_box
@@ -353,6 +353,3 @@ class HelmetTracker(Tracker):
             b = b[(b[:, 0] >= 90) & (b[:, 0] <= 140)]
             out["blue"] = np.median(b, axis=0).astype(np.float64) if len(b) >= 5 else None
         return out
-
-
-register_tracker("helmet", HelmetTracker, HelmetTrackerConfig)

@@ -106,12 +106,15 @@ def test_builtin_names_and_unknown_name():
     assert parse_export_spec("frames=f.csv") == ("frames", {"path": "f.csv"})
 
 
-def test_a_taken_name_is_refused():
+def test_a_taken_name_is_refused_unless_it_is_the_same_class():
     class Clash(Exporter):
         name = "frames"
 
-    with pytest.raises(ConfigError, match="'frames' is taken"):
+    with pytest.raises(ConfigError, match="exporter 'frames' is already registered as "
+                                          "hpt4m.export.frames_csv:FramesCsvExporter .pass replace=True"):
         register_exporter(Clash)
+    frames = get_exporter("frames")
+    assert register_exporter(frames) is frames and get_exporter("frames") is frames  # the same class: a no-op
     with pytest.raises(ConfigError, match="non-empty `name`"):
         register_exporter(type("Nameless", (Exporter,), {}))
 
@@ -130,13 +133,20 @@ class _LastRecorder(_Recorder):
     closes_last = True
 
 
-def test_closes_last_sees_every_other_writers_files(tmp_path, monkeypatch):
-    import hpt4m.export as export
+@pytest.fixture
+def recorders():
+    """This test's writers, registered for it only."""
+    from hpt4m.export import unregister_exporter
 
-    monkeypatch.setattr(export, "_EXPORTERS", dict(export._EXPORTERS))  # this test's registrations stay here
     register_exporter(type("R1", (_Recorder,), {"name": "rec-1"}))
     register_exporter(type("R2", (_LastRecorder,), {"name": "rec-last"}))
     register_exporter(type("R3", (_Recorder,), {"name": "rec-3"}))
+    yield
+    for name in ("rec-1", "rec-last", "rec-3"):
+        unregister_exporter(name)
+
+
+def test_closes_last_sees_every_other_writers_files(tmp_path, recorders):
     _Recorder.closed = []
     ctx = ExportContext(out_dir=tmp_path, config=None, source="s", fps=30.0, engine=None)
     built = make_exporters(["rec-last", "rec-1", "rec-3", "rec-1"], lambda name: ctx,

@@ -106,8 +106,13 @@ def test_an_unknown_name_is_a_clear_error_listing_the_options():
 
 def test_registering_twice_or_a_bad_name_or_factory_is_refused(register):
     register("blind", Blind)
+    register_occlusion("blind", Blind)  # the same factory again: a no-op
+    assert occlusion_names() == BUILTINS + ("blind",)
     with pytest.raises(ConfigError, match="'blind' is already registered"):
         register_occlusion("blind", SeeAll)
+    register_occlusion("visibility", VisibilityOcclusion)  # a built-in's own class: the same target as its reference
+    with pytest.raises(ConfigError, match="'visibility' is already registered"):
+        register_occlusion("visibility", SeeAll)
     register_occlusion("blind", SeeAll, replace=True)
     cfg = Config()
     assert isinstance(make_occlusion("blind", cfg.thermal, cfg.camera), SeeAll)

@@ -99,6 +99,23 @@ def test_a_reserved_or_odd_name_is_refused():
             register_tracker(bad, ToyTracker)
 
 
+def test_registering_a_name_again_is_a_no_op_for_the_same_tracker_and_an_error_for_another(toy):
+    from hpt4m.tracking.helmet import HelmetTracker
+    from hpt4m.tracking.helmet_config import HelmetTrackerConfig
+
+    register_tracker("toy", ToyTracker, ToyConfig)  # the same factory and section: a no-op
+    assert tracker_names().count("toy") == 1
+    with pytest.raises(ConfigError, match="tracker 'toy' is already registered .*pass replace=True"):
+        register_tracker("toy", HelmetTracker, ToyConfig)
+    with pytest.raises(ConfigError, match="tracker 'toy' is already registered"):
+        register_tracker("toy", ToyTracker, HelmetTrackerConfig)  # another section is another registration
+    register_tracker("helmet", HelmetTracker, HelmetTrackerConfig)  # a built-in's own classes: its references
+    with pytest.raises(ConfigError, match="tracker 'helmet' is already registered"):
+        register_tracker("helmet", ToyTracker, ToyConfig)
+    register_tracker("toy", ToyTracker, HelmetTrackerConfig, replace=True)
+    assert load_config().tracker.section("toy") == HelmetTrackerConfig()
+
+
 # ---------------------------------------------------------------- config sections
 
 

@@ -21,8 +21,8 @@ keeps one per option name and calls, every frame:
     reset()                when the map forgets everything.
 
 Add an option: write a module with an `OcclusionStrategy` subclass and call
-`register_occlusion("my-name", MyStrategy)` (here for a built-in, or anywhere at run time); the config schema,
-`eval thermal --occlusion` and `bench --occlusion` accept it from then on.
+`register_occlusion("my-name", MyStrategy)` (a built-in: a "module:attr" reference in registry.py; anything else
+at run time); the config schema, `eval thermal --occlusion` and `bench --occlusion` accept it from then on.
 """
 
 from .base import EnvelopeHits, OcclusionStrategy, Sight
@@ -31,11 +31,6 @@ from .none import NoOcclusion
 from .registry import make_occlusion, occlusion_names, register_occlusion, unregister_occlusion
 from .sightlines import first_surface, visible_from
 from .visibility import VisibilityOcclusion, occlusion_depth
-
-# the built-ins, the default first: occlusion_names() lists them in this order
-register_occlusion("visibility", VisibilityOcclusion)
-register_occlusion("nearest-blob", NearestBlobOcclusion)
-register_occlusion("none", NoOcclusion)
 
 __all__ = ["OcclusionStrategy", "Sight", "EnvelopeHits", "register_occlusion", "unregister_occlusion", "occlusion_names",
            "make_occlusion", "VisibilityOcclusion", "NearestBlobOcclusion", "NoOcclusion", "visible_from", "first_surface",

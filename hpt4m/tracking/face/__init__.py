@@ -9,14 +9,25 @@
     detail     FaceDetail: landmarks, box and state (face / depth-only / lost) for the overlay and status panel
     tracker    FaceTracker, the pipeline
 
-Registered as tracker "face" with its settings under tracker.face.* (FaceTrackerConfig); the shared pose filter
-(tracker.filter) smooths it and tracker.limits bound it.
+Registered (in hpt4m.tracking, by reference) as tracker "face" with its settings under tracker.face.*
+(FaceTrackerConfig, config.py); the shared pose filter (tracker.filter) smooths it and tracker.limits bound it.
+The package loads its modules on first use: reading the face section (config.py) loads no model runtime.
 """
 
-from .. import register_tracker
-from .config import FaceTrackerConfig
-from .tracker import FaceTracker, make_face_tracker
+from __future__ import annotations
+
+from typing import Any
 
 __all__ = ["FaceTracker", "FaceTrackerConfig", "make_face_tracker"]
 
-register_tracker("face", make_face_tracker, FaceTrackerConfig)
+
+def __getattr__(name: str) -> Any:
+    if name == "FaceTrackerConfig":
+        from .config import FaceTrackerConfig
+
+        return FaceTrackerConfig
+    if name in ("FaceTracker", "make_face_tracker"):
+        from . import tracker
+
+        return getattr(tracker, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

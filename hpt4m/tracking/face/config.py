@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...config import param
+from ...schema import param
 
 
 @dataclass

@@ -1,0 +1,75 @@
+"""The workbench's settings: the `server` section of configs/default.yaml, and the application's config (the
+engine's sections plus that one). The CLI verbs read AppConfig; the engine takes its Config part, which AppConfig is.
+
+    cfg = load_app_config(path)     # configs/default.yaml, then the user file `path`, every key checked
+    cfg.server.port, cfg.thermal.heat_rate
+
+`python -m hpt4m_app.settings` regenerates configs/default.yaml from this schema (the engine's sections and this
+one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Union
+
+from hpt4m.config import DEFAULT_CONFIG, DEFAULT_YAML_HEADER, Config, load_config, param
+from hpt4m.schema import yaml_text
+
+__all__ = ["ServerConfig", "AppConfig", "load_app_config", "default_yaml_text"]
+
+
+@dataclass
+class ServerConfig:
+    """The viser workbench."""
+
+    host: str = param("127.0.0.1", "Address to bind; 0.0.0.0 shares the page on the network (no login!).")
+    port: int = param(8080, "TCP port of the workbench page.", min=1, max=65535)
+    source: str = param("synthetic:search-room", "Source played when `hpt4m serve` gets none (in a loop).")
+    scenes: list = param(["search-room", "yaw-sweep", "turn-360", "two-balls", "bench", "clustered"],
+                         "Simulator scenes the browser's source picker offers (names in configs/scenes/).")
+    recordings_dir: str = param("recordings", "Folder whose recordings the source picker offers, and where record writes.")
+    output_dir: str = param("output", "Folder for snapshots (PLY + PNG + parameters) and saved configs.")
+    training_dir: str = param("training", "Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.")
+    models_dir: str = param("models", "Folder of trained .onnx classifiers (train-ooi --out) the Model dropdown offers, "
+                            "with static/models/ and output_dir.")
+    tracker_process: bool = param(True, "Run a built-in head tracker in a process of its own while serving and in "
+                                  "process: its Python work then takes no GIL from the engine, UI and server threads "
+                                  "(on 2 cores the workbench kept 30 fps with it, 25 without).")
+    reconnect_interval: float = param(1.0, "Seconds between attempts to reopen a live camera that stopped or was unplugged "
+                                      "(the map and OOIs are kept meanwhile).", min=0.1, max=60.0, unit="s")
+    color_mode: str = param("thermal", "Cloud colouring: heat over the camera colours, camera colours, or heat only.",
+                            choices=("thermal", "rgb", "heat"))
+    point_size: float = param(0.012, "Size of one displayed point.", min=0.001, max=0.1, unit="m")
+    decimation: int = param(0, "Display pixel stride; 0 = automatic, keeping at most max_points points.", min=0, max=16, unit="px")
+    max_points: int = param(100_000, "Automatic decimation keeps the displayed cloud at or under this many points.", min=1000, max=2_000_000)
+    max_update_hz: float = param(30.0, "Most browser updates per second; the engine runs at the source's rate regardless.", min=1.0, max=120.0, unit="Hz")
+    geometry_hz: float = param(5.0, "Most point-geometry resends per second when the depth changes (colours update every time).", min=0.1, max=60.0, unit="Hz")
+    events_shown: int = param(12, "Events the log panel shows, newest first.", min=1, max=200)
+    yaw_window: float = param(10.0, "Seconds of tracked/true yaw the plot shows.", min=1.0, max=120.0, unit="s")
+
+
+@dataclass
+class AppConfig(Config):
+    """Every tunable of the engine and the workbench."""
+
+    server: ServerConfig = field(default_factory=ServerConfig)
+
+    app_sections = ()  # the server section is a field here: nothing left to skip
+
+
+def load_app_config(path: Optional[Union[str, Path]] = None, *, overrides: Optional[dict] = None) -> AppConfig:
+    """configs/default.yaml, then the user file `path` (only the keys it names), then `overrides`: the engine's
+    sections and the workbench's, each key checked (an unknown key is an error naming it)."""
+    return load_config(path, overrides=overrides, schema=AppConfig)
+
+
+def default_yaml_text() -> str:
+    """configs/default.yaml as generated from the schema: every key, its doc, unit and range as comments."""
+    return yaml_text(AppConfig(), DEFAULT_YAML_HEADER)
+
+
+if __name__ == "__main__":
+    DEFAULT_CONFIG.write_text(default_yaml_text())
+    print(f"wrote {DEFAULT_CONFIG}")
