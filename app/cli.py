@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from hpt4m_app.commands import add_verb_parsers
+from hpt4m_app.threads import limit_blas_threads
 
 # verb -> module under hpt4m_app.commands
 VERBS = {
@@ -34,14 +35,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    limit_blas_threads()  # here, not on import: before the verbs' modules load numpy (from the console script)
     from hpt4m.errors import HPT4MError
 
     args = build_parser().parse_args(argv)
     try:
         if args.config:  # every verb fails on a bad file, whether or not it reads the settings it names
-            from hpt4m.config import load_config
+            from hpt4m_app.settings import load_app_config
 
-            load_config(args.config)
+            load_app_config(args.config)
         return int(args._run(args) or 0)
     except HPT4MError as e:
         red = "\033[31m" if sys.stderr.isatty() else ""

@@ -78,7 +78,10 @@ def run_trial(source: str, name: str, payload: Optional[bytes], argv: list[str],
     import resource
 
     from hpt4m_app.cli import build_parser
+    from hpt4m_app.threads import limit_blas_threads
     from hpt4m.errors import HPT4MError
+
+    limit_blas_threads()  # a Ray worker is an interpreter of its own (its environment already asks for one thread)
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="hpt4m-batch-") as tmp:
@@ -154,7 +157,8 @@ def _ray_results(jobs: list[tuple[str, str]], args, argv: list[str], config_text
         ray.init(address=args.address, log_to_driver=False)
     else:
         root = str(Path(__file__).resolve().parents[2])  # this checkout, for the local workers' imports
-        env = {"PYTHONPATH": os.pathsep.join([root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
+        env = {"PYTHONPATH": os.pathsep.join([root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
+               "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", "1")}  # before the workers load numpy
         ray.init(num_cpus=args.workers or os.cpu_count(), include_dashboard=False, log_to_driver=False,
                  object_store_memory=512 * 1024 * 1024, runtime_env={"env_vars": env},
                  _node_ip_address="127.0.0.1")  # a local Ray listens on loopback only

@@ -108,7 +108,14 @@ class TrackerProcess:
 
 def _serve(conn: multiprocessing.connection.Connection, config: TrackerConfig) -> None:
     """The child: build the tracker, then answer updates in order until told to close (or the pipe ends)."""
+    import os
+
+    from threadpoolctl import threadpool_limits
+
     from . import make_tracker
+
+    # this interpreter's entry point: one BLAS thread (or the parent's OPENBLAS_NUM_THREADS), as the CLI sets its own
+    threadpool_limits(int(os.environ.get("OPENBLAS_NUM_THREADS") or 1), user_api="blas")
 
     tracker: Any = None
     while True:
