@@ -17,7 +17,7 @@ from hpt4m.thermal import ThermalMap
 
 
 @pytest.fixture(scope="module")
-def dwell_frames():
+def bench_dwell_frames():
     """Twelve frames 2 s into the first dwell on the left ball (the envelope is on the ball and the bench)."""
     sim = Simulator(load_scene("two-balls"))
     return [sim.frame(i) for i in range(60, 72)]
@@ -30,10 +30,10 @@ def _warm_map(frames, cfg):
     return m
 
 
-def test_bench_thermal_update(benchmark, dwell_frames):
+def test_bench_thermal_update(benchmark, bench_dwell_frames):
     cfg = Config()
-    m = _warm_map(dwell_frames, cfg)
-    frames, times = itertools.cycle(dwell_frames), itertools.count(dwell_frames[-1].timestamp + 1 / 30, 1 / 30)
+    m = _warm_map(bench_dwell_frames, cfg)
+    frames, times = itertools.cycle(bench_dwell_frames), itertools.count(bench_dwell_frames[-1].timestamp + 1 / 30, 1 / 30)
 
     def step():
         f = next(frames)
@@ -43,12 +43,12 @@ def test_bench_thermal_update(benchmark, dwell_frames):
     assert u.n_heated > 0 and len(u.points_world) > 5000
 
 
-def test_bench_engine_step(benchmark, dwell_frames):
+def test_bench_engine_step(benchmark, bench_dwell_frames):
     cfg = Config()
     cfg.thermal.pose = "truth"
     eng = Engine(cfg)
-    for f in dwell_frames:
+    for f in bench_dwell_frames:
         eng.step(f)
-    frames = itertools.cycle(dwell_frames)
+    frames = itertools.cycle(bench_dwell_frames)
     r = benchmark(lambda: eng.step(next(frames)))
     assert r.pose is not None and len(r.voxel_heat) > 0

@@ -3,17 +3,13 @@ resuming, and --force."""
 
 from __future__ import annotations
 
-import csv
 import json
 
 import pytest
 
 pytest.importorskip("ray")
 
-
-def _rows(path):
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+from tests.helpers import csv_rows  # noqa: E402
 
 
 def test_batch_on_local_ray_with_one_bad_recording(tmp_path, capsys):
@@ -34,7 +30,7 @@ def test_batch_on_local_ray_with_one_bad_recording(tmp_path, capsys):
     bad_st = json.loads((out / "broken" / "batch.json").read_text())
     assert bad_st["status"] == "failed" and "not an OpenNI2 recording" in bad_st["error"]
 
-    rows = _rows(out / "trials.csv")
+    rows = csv_rows(out / "trials.csv")
     by_trial = {r["trial"]: r for r in rows}
     assert set(by_trial) == {"two-balls", "yaw-sweep", "broken"}
     assert by_trial["broken"]["status"] == "failed" and by_trial["two-balls"]["frames"] == "8"
@@ -53,7 +49,7 @@ def test_batch_on_local_ray_with_one_bad_recording(tmp_path, capsys):
     # --force runs them again (here one after another, without Ray)
     assert main(["batch", trials[0], "--out", str(out), "--force", "--sequential", "--frames", "4", "--pose", "truth"]) == 0
     assert (out / "two-balls" / "report.html").stat().st_mtime_ns != before
-    assert _rows(out / "trials.csv")[0]["frames"] == "4"
+    assert csv_rows(out / "trials.csv")[0]["frames"] == "4"
 
 
 @pytest.mark.slow

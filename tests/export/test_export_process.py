@@ -3,8 +3,6 @@ registered here (no file in hpt4m/ or app/ knows it) run through the CLI."""
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import re
 
@@ -17,14 +15,11 @@ from hpt4m.export import Exporter, register_exporter
 from hpt4m.export.frames_csv import COLUMNS
 from hpt4m.export.ply import read_ply
 from hpt4m.ooi.instance_map import TABLE_COLUMNS
+from tests.helpers import csv_rows
 
 FRAMES, EVERY = 40, 15
 DEFAULT_FILES = ["frames.csv", "thermal.ply", "rois/", "overlay_last.png", "config.yaml", "instances.csv", "events.jsonl",
                  "attention.csv", "trial.json", "camera_last.png", "thermal_peak.ply"]
-
-
-def _rows(path):
-    return list(csv.DictReader(io.StringIO(path.read_text())))
 
 
 def test_process_tracked_pose_writes_every_default_file(tmp_path, capsys):
@@ -39,7 +34,7 @@ def test_process_tracked_pose_writes_every_default_file(tmp_path, capsys):
     assert summary["source"] == "synthetic:clustered" and summary["frames"] == FRAMES
     assert load_config(out / "config.yaml").thermal.pose == "tracked"
 
-    rows = _rows(out / "frames.csv")
+    rows = csv_rows(out / "frames.csv")
     assert list(rows[0]) == COLUMNS and [int(r["index"]) for r in rows] == list(range(FRAMES))
     tracked = [r for r in rows if r["tracked"] == "1"]
     assert len(tracked) / FRAMES == summary["pose_rate"] > 0.5
@@ -63,7 +58,7 @@ def test_process_tracked_pose_writes_every_default_file(tmp_path, capsys):
     overlay = cv2.imread(str(out / "overlay_last.png"))
     assert overlay is not None and overlay.shape[2] == 3 and overlay.std() > 0
 
-    inst = _rows(out / "instances.csv")
+    inst = csv_rows(out / "instances.csv")
     assert inst and all(r["state"] in ("current", "discovered", "undiscovered") for r in inst)  # frame 0's candidates
     assert all(np.isfinite([float(r[k]) for k in ("x", "y", "z")]).all() for r in inst)
     assert (out / "instances.csv").read_text().splitlines()[0].split(",") == list(TABLE_COLUMNS)
@@ -101,7 +96,7 @@ def test_a_toy_exporter_registered_in_a_test_runs_through_process(tmp_path, caps
     assert rc == 0, capsys.readouterr().err
     lines = (out / "yaw.txt").read_text().splitlines()
     assert lines[0] == "frame tracked" and [ln.split()[0] for ln in lines[1:]] == [str(i) for i in range(6)]
-    tracked = [int(r["tracked"]) for r in _rows(out / "frames.csv")]
+    tracked = [int(r["tracked"]) for r in csv_rows(out / "frames.csv")]
     assert [int(ln.split()[1]) for ln in lines[1:]] == tracked
     summary = json.loads((out / "summary.json").read_text())
     assert summary["files"] == DEFAULT_FILES + ["yaw.txt"] and summary["toy"] == {"lines": 6, "fps": 30.0}

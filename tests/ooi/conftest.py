@@ -6,9 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from hpt4m.config import STATIC_DIR
-
-SHIPPED_MODEL = STATIC_DIR / "models" / "ooi.onnx"
+from tests.helpers import SHIPPED_MODEL
 
 
 @pytest.fixture(scope="session")
@@ -24,6 +22,6 @@ def tiny_model(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def any_model(tiny_model) -> Path:
-    """The shipped model when there is one (same network as the tiny one), else the tiny one."""
-    return SHIPPED_MODEL if SHIPPED_MODEL.is_file() else tiny_model
+def any_model() -> Path:
+    """The shipped model (it always ships; the same network as the tiny one): no training run needed."""
+    return SHIPPED_MODEL

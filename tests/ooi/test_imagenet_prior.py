@@ -9,10 +9,7 @@ import yaml
 from hpt4m.ooi import OnnxClassifier
 from hpt4m.ooi.imagenet_prior import IMAGENET_MAP, blend, imagenet_names, map_matrix
 from hpt4m.sim.render import render_object_crop
-
-from hpt4m.config import STATIC_DIR
-
-SHIPPED_MODEL = STATIC_DIR / "models" / "ooi.onnx"
+from tests.helpers import SHIPPED_MODEL
 
 CLASSES = ["green_cup", "orange_white_cup", "drill", "background"]
 
@@ -45,7 +42,6 @@ def test_names_and_map_agree():
             assert names[k] == name, (cls, k)
 
 
-@pytest.mark.skipif(not SHIPPED_MODEL.is_file(), reason="no shipped model")
 def test_shipped_graph_blends_as_the_card_says():
     clf = OnnxClassifier(SHIPPED_MODEL)
     assert clf.has_imagenet_prior

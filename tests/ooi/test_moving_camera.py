@@ -9,8 +9,8 @@ from hpt4m.engine import Engine
 from hpt4m.ooi.candidates import find_candidates, reproject_candidates
 from hpt4m.ooi.stage import candidate_params
 from hpt4m.sources import open_source
+from tests.helpers import FAST_PATH
 
-FAST_PATH = {"camera": {"path": [{"t": 0.0, "position": [0.5, 1.9, 1.35]}, {"t": 4.0, "position": [0.5, 3.1, 1.35]}]}}
 
 
 def _iou(a, b):

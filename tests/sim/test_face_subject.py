@@ -13,16 +13,16 @@ import pytest
 from hpt4m.config import STATIC_DIR
 from hpt4m.errors import SceneError
 from hpt4m.geometry import project_points, transform_points
-from hpt4m.sim import Simulator, face_landmarks_head, load_scene
+from hpt4m.sim import Simulator, face_landmarks_head, load_scene, scene_names
 from hpt4m.sim.face_bake import bake_texture, fade_sides
 from hpt4m.sim.face_head import canonical_face_mesh, face_texture
 from hpt4m.sim.render import mip_pyramid, sample_bilinear
 from hpt4m.sources import open_source
 
-from tests.paths import REAL
+from tests.helpers import NO_NOISE, REAL
 
-FACE_SCENES = ["face-sweep", "face-turn-360", "face-search-room", "face-search-room-facing", "face-poster"]
-NO_NOISE = {"depth_noise": {"enabled": False}, "quantisation": {"enabled": False}, "color_noise": {"enabled": False}}
+# every shipped scene whose subject has the bare face head (a new face scene is covered without editing this test)
+FACE_SCENES = [n for n in scene_names() if load_scene(n).subject.head == "face"]
 
 
 def frontal(overrides=None):
@@ -40,6 +40,10 @@ def front_facing_landmarks(min_nz=0.6):
     np.add.at(vn, m.triangles.ravel(), np.repeat(n, 3, axis=0))
     vn /= np.linalg.norm(vn, axis=1, keepdims=True)
     return np.flatnonzero(vn[:, 2] > min_nz)
+
+
+def test_the_five_face_scenes_ship():
+    assert {"face-sweep", "face-turn-360", "face-search-room", "face-search-room-facing", "face-poster"} <= set(FACE_SCENES)
 
 
 @pytest.mark.parametrize("name", FACE_SCENES)
@@ -186,17 +190,16 @@ def test_bad_face_subject_names_the_key(tmp_path, subject, words):
         assert w in str(e.value)
 
 
-def _models_dir():
-    for d in (os.environ.get("HPT4M_FACE_MODELS"), STATIC_DIR / "models" / "face"):
-        if d and (Path(d) / "face_landmark.tflite").is_file() and (Path(d) / "face_detection_full_range_sparse.tflite").is_file():
-            return Path(d)
-    return None
+def _models_dir() -> Path:
+    """HPT4M_FACE_MODELS when it holds the MediaPipe models, else the shipped ones (static/models/face, package data)."""
+    d = os.environ.get("HPT4M_FACE_MODELS")
+    if d and (Path(d) / "face_landmark.tflite").is_file() and (Path(d) / "face_detection_full_range_sparse.tflite").is_file():
+        return Path(d)
+    return STATIC_DIR / "models" / "face"
 
 
-@pytest.mark.skipif(_models_dir() is None, reason="MediaPipe face models not installed (static/models/face/ or HPT4M_FACE_MODELS)")
 @pytest.mark.parametrize("frame", [0, 16, 44])  # yaw 0, about -45 and -70 deg from frontal
 def test_landmark_model_finds_the_rendered_face(frame):
-    pytest.importorskip("ai_edge_litert")
     from hpt4m.sim.face_bake import FaceLandmarker, find_face
 
     s = Simulator(load_scene("face-sweep"))
@@ -238,10 +241,9 @@ def test_bad_poster_names_the_key(tmp_path):
 PHOTO = REAL / "faces" / "obama.jpg"
 
 
-@pytest.mark.skipif(_models_dir() is None or not PHOTO.is_file(), reason="needs the MediaPipe face models and ../shared/data/real/faces")
+@pytest.mark.skipif(not PHOTO.is_file(), reason="needs ../shared/data/real/faces")
 def test_bake_rebuilds_the_shipped_texture(tmp_path):
     """The one-time build step, run again on the source photo, gives the committed texture and card."""
-    pytest.importorskip("ai_edge_litert")
     from hpt4m.sim.face_bake import main
 
     out = tmp_path / "obama.png"

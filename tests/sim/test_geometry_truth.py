@@ -7,8 +7,8 @@ from hpt4m.config import DEFAULT_HELMET_BALLS
 from hpt4m.geometry import project_points, transform_points, unproject_pixels
 from hpt4m.sim import Simulator, load_scene, render_object_crop
 from hpt4m.sim.scene import OBJECT_CLASSES
+from tests.helpers import NO_NOISE
 
-NO_NOISE = {"depth_noise": {"enabled": False}, "quantisation": {"enabled": False}, "color_noise": {"enabled": False}}
 
 
 def sim(name, sensor=None, w=320, h=240):

@@ -11,21 +11,15 @@ from hpt4m.sources.rosbag import Rosbag2Writer
 from hpt4m.thermal import ThermalMap
 from hpt4m.thermal.occlusion.visibility import reproject_depth
 from hpt4m.thermal.sampling import sample_grid
+from tests.helpers import FAST_PATH, synthetic_frames
 
-# the clustered scene's robot, driving 1.2 m past the table in 4 s (ten times the shipped twin's speed)
-FAST_PATH = {"camera": {"path": [{"t": 0.0, "position": [0.5, 1.9, 1.35]}, {"t": 4.0, "position": [0.5, 3.1, 1.35]}]}}
 W, H = 160, 120
 
 
 def _frames(moving: bool, idx, **opts):
     if moving:
         opts["scene"] = FAST_PATH
-    with open_source("synthetic:clustered", width=W, height=H, **opts) as src:
-        out = []
-        for i in idx:
-            src.seek(i)
-            out.append(src.read())
-    return out
+    return synthetic_frames("clustered", idx, width=W, height=H, **opts)
 
 
 def test_background_depth_reprojected_into_the_moved_view():

@@ -6,18 +6,7 @@ import numpy as np
 import pytest
 
 from hpt4m.config import load_config
-
-
-def _frames(name: str, indices, **options):
-    from hpt4m.sources import open_source
-
-    src = open_source(f"synthetic:{name}", **options)
-    out = []
-    for i in indices:
-        src.seek(i)
-        out.append(src.read())
-    src.close()
-    return out
+from tests.helpers import synthetic_frames
 
 
 @pytest.fixture(scope="session")
@@ -28,7 +17,7 @@ def tracker_cfg():
 @pytest.fixture(scope="session")
 def sweep_frames():
     """24 consecutive frames of the yaw sweep (head turning, four balls and the blue one in view)."""
-    return _frames("yaw-sweep", range(60, 84))
+    return synthetic_frames("yaw-sweep", range(60, 84))
 
 
 @pytest.fixture(scope="session")
@@ -36,13 +25,13 @@ def turn_frames():
     """Every other frame of turn-360 from side-on (blue ball in view) round to the back of the head."""
     # 12 s a turn at 30 fps starting face-on (world yaw 180°, camera looking along +x): the back of
     # the head faces the camera round frame 180
-    return _frames("turn-360", range(130, 200, 2))
+    return synthetic_frames("turn-360", range(130, 200, 2))
 
 
 @pytest.fixture(scope="session")
 def away_frames():
     """Cold-start frames of subjects facing away from the camera, head bent to a bench (no blue ball in view)."""
-    return _frames("two-balls", [100, 300]) + _frames("bench", [0])
+    return synthetic_frames("two-balls", [100, 300]) + synthetic_frames("bench", [0])
 
 
 def ball_pixels(frame, cfg):

@@ -10,8 +10,7 @@ from hpt4m.geometry import euler_to_R, make_T, rotation_angle, transform_points
 from hpt4m.tracking import make_tracker
 from hpt4m.tracking.aruco import marker_corners_head
 from hpt4m.types import Frame, Intrinsics
-
-R_CAM_WORLD = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
+from tests.helpers import R_CAM_WORLD
 
 
 def render_marker_frame(T_camera_head, cfg, intr: Intrinsics, ts: float = 0.0) -> Frame:

@@ -11,10 +11,10 @@ from hpt4m.geometry import euler_to_R, kabsch, make_T, rotation_angle, transform
 from hpt4m.tracking.constellation import HelmetModel, batched_kabsch, fit_constellation
 from hpt4m.tracking.evidence import SearchedArea, Torso, ray_clearance
 from hpt4m.types import Intrinsics
+from tests.helpers import R_CAM_WORLD
 
 MODEL = HelmetModel.from_config(DEFAULT_HELMET_BALLS)
-# camera frame (x right, y down, z forward) from a z-up world whose x axis is the optical axis
-R_CAM_WORLD = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
+# R_CAM_WORLD: camera frame (x right, y down, z forward) from a z-up world whose x axis is the optical axis
 
 
 def head_pose(yaw_deg: float, pitch_deg: float = 0.0, roll_deg: float = 0.0, dist: float = 2.0):

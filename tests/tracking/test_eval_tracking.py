@@ -9,8 +9,8 @@ import numpy as np
 from hpt4m_app.cli import main
 from hpt4m.evaluation.tracking import TrackingRecord, frame_errors, summarize, world_yaw
 from hpt4m.geometry import euler_to_R, make_T
+from tests.helpers import R_CAM_WORLD
 
-R_CAM_WORLD = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
 T_WORLD_CAMERA = make_T(R_CAM_WORLD.T, [0.6, 2.5, 1.35])
 
 

@@ -15,22 +15,22 @@ import pytest
 from hpt4m import Engine
 from hpt4m.config import Config
 from hpt4m.errors import HPT4MError
-from hpt4m.sources import open_source
 from hpt4m.tracking import make_tracker
 from hpt4m.tracking.process import TrackerProcess
+from tests.helpers import synthetic_frames
 
 
 @pytest.fixture(scope="module")
-def sweep_frames():
-    with open_source("synthetic:yaw-sweep") as src:
-        return [src.read() for _ in range(16)]
+def yaw_sweep_start():
+    """The first 16 frames of the yaw sweep (not conftest's sweep_frames, which start at frame 60)."""
+    return synthetic_frames("yaw-sweep", n=16)
 
 
-def test_the_child_gives_the_poses_and_details_of_the_tracker_in_process(sweep_frames):
+def test_the_child_gives_the_poses_and_details_of_the_tracker_in_process(yaw_sweep_start):
     cfg = Config().tracker
     here, child = make_tracker(cfg), TrackerProcess(copy.deepcopy(cfg))
     try:
-        for f in sweep_frames:
+        for f in yaw_sweep_start:
             a, b = here.update(f), child.update(f)
             assert (a.pose is None) == (b.pose is None) and a.reason == b.reason
             if a.pose is not None:
@@ -40,19 +40,19 @@ def test_the_child_gives_the_poses_and_details_of_the_tracker_in_process(sweep_f
             np.testing.assert_array_equal(a.detail.balls_px, b.detail.balls_px)
         here.reset()
         child.reset()
-        a, b = here.update(sweep_frames[0]), child.update(sweep_frames[0])  # both start again from no history
+        a, b = here.update(yaw_sweep_start[0]), child.update(yaw_sweep_start[0])  # both start again from no history
         np.testing.assert_array_equal(a.pose.T_camera_head, b.pose.T_camera_head)
     finally:
         child.close()
 
 
-def test_new_settings_reach_the_child_without_a_restart(sweep_frames):
+def test_new_settings_reach_the_child_without_a_restart(yaw_sweep_start):
     with Engine(Config(), tracker_process=True) as eng:
         eng.ooi = None
-        assert eng.step(sweep_frames[0]).pose is not None
+        assert eng.step(yaw_sweep_start[0]).pose is not None
         pid = eng.tracker.pid
         eng.set_param("tracker.kind", "aruco")  # the helmet scene has no marker
-        r = eng.step(sweep_frames[1])
+        r = eng.step(yaw_sweep_start[1])
         assert r.pose is None and r.track.reason == "no ArUco marker in view"
         assert isinstance(eng.tracker, TrackerProcess) and eng.tracker.pid == pid
         tracker = eng.tracker
@@ -62,18 +62,18 @@ def test_new_settings_reach_the_child_without_a_restart(sweep_frames):
         os.kill(pid, 0)
 
 
-def test_a_dead_child_costs_one_frame_with_a_clear_error_then_tracking_goes_on(sweep_frames):
+def test_a_dead_child_costs_one_frame_with_a_clear_error_then_tracking_goes_on(yaw_sweep_start):
     child = TrackerProcess(Config().tracker)
     try:
-        assert child.update(sweep_frames[0]).pose is not None
+        assert child.update(yaw_sweep_start[0]).pose is not None
         os.kill(child.pid, signal.SIGKILL)
         deadline = time.monotonic() + 10.0
         while child.alive and time.monotonic() < deadline:  # alive reaps the killed child
             time.sleep(0.01)
         assert not child.alive
         with pytest.raises(HPT4MError, match=r"tracker process \(helmet\) failed on frame 1.*starts it again"):
-            child.update(sweep_frames[1])
-        assert child.update(sweep_frames[2]).pose is not None  # a fresh child, from no history
+            child.update(yaw_sweep_start[1])
+        assert child.update(yaw_sweep_start[2]).pose is not None  # a fresh child, from no history
     finally:
         child.close()
 

@@ -7,27 +7,20 @@ import itertools
 
 import pytest
 
-from hpt4m.config import SCENES_DIR
+from tests.helpers import synthetic_frames
 
 from .conftest import make_face_tracker
 
 
 @pytest.fixture(scope="module")
-def sweep_frames():
-    from hpt4m.sources import open_source
-
-    if not (SCENES_DIR / "face-sweep.yaml").is_file():
-        pytest.skip("the face-sweep scene is not in this checkout")
-    src = open_source("synthetic:face-sweep")
-    frames = [src.read() for _ in range(30)]  # the subject faces the camera and starts to turn
-    src.close()
-    return frames
+def face_sweep_frames():
+    return synthetic_frames("face-sweep", n=30)  # the subject faces the camera and starts to turn
 
 
-def test_bench_face_tracker(benchmark, sweep_frames):
+def test_bench_face_tracker(benchmark, face_sweep_frames):
     tracker = make_face_tracker()
-    for f in sweep_frames[:5]:
+    for f in face_sweep_frames[:5]:
         tracker.update(f)
-    frames = itertools.cycle(sweep_frames[5:] + sweep_frames[:5])
+    frames = itertools.cycle(face_sweep_frames[5:] + face_sweep_frames[:5])
     res = benchmark.pedantic(lambda: tracker.update(next(frames)), rounds=25, iterations=1)
     assert res.pose is not None

@@ -8,15 +8,11 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
 
-from hpt4m.config import SCENES_DIR
 from tests.paths import REPO
 
 
 def test_face_scene_through_process(tmp_path):
-    if not (SCENES_DIR / "face-turn-360.yaml").is_file():
-        pytest.skip("the face-turn-360 scene is not in this checkout")
     (tmp_path / "c.yaml").write_text("tracker:\n  kind: face\nthermal:\n  pose: tracked\n")
     r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "--config", str(tmp_path / "c.yaml"), "process",
                         "synthetic:face-turn-360", "--out", str(tmp_path / "o"), "--frames", "12"],

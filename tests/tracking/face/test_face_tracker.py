@@ -146,11 +146,8 @@ def test_bad_face_settings_are_refused(tmp_path):
 
 def test_face_poster_scene_takes_the_real_head():
     """Simulator: the subject 1.2 m away and a face poster on the wall behind: the nearer, real head is tracked."""
-    from hpt4m.config import SCENES_DIR
     from hpt4m.sources import open_source
 
-    if not (SCENES_DIR / "face-poster.yaml").is_file():
-        pytest.skip("the face-poster scene is not in this checkout")
     src = open_source("synthetic:face-poster")
     frame = src.read()
     src.close()
