@@ -12,11 +12,12 @@ import cv2
 import numpy as np
 import pytest
 
-from hpt4m.config import STATIC_DIR, OOIConfig
+from hpt4m.config import OOIConfig
 from hpt4m.ooi.classify import make_classifier
 from hpt4m.ooi.slice_search import slice_search
 from hpt4m.sim.render import render_object_crop
 from hpt4m.types import ROI
+from tests.helpers import SHIPPED_MODEL
 
 H, W = 480, 640
 LEVELS = (100.0, 80.0, 60.0, 40.0, 20.0)
@@ -42,12 +43,8 @@ def check_scores(scores: dict, classes: list[str]) -> None:
 
 
 @pytest.fixture(scope="module")
-def onnx_clf(request):
-    model = STATIC_DIR / "models" / "ooi.onnx"
-    # the shipped model when there is one (no training run); else conftest's tiny one, the same network
-    if not model.is_file():
-        model = request.getfixturevalue("tiny_model")
-    return make_classifier(OOIConfig(classifier="onnx", model=str(model)))
+def onnx_clf():
+    return make_classifier(OOIConfig(classifier="onnx", model=str(SHIPPED_MODEL)))  # it always ships: no training run
 
 
 @pytest.fixture(scope="module")

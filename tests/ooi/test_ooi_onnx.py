@@ -16,10 +16,7 @@ from hpt4m.ooi.training.crops import object_classes
 from hpt4m.ooi.onnx_model import letterbox
 from hpt4m.sim.render import render_object_crop
 
-from hpt4m.config import STATIC_DIR
-from tests.paths import REAL
-
-SHIPPED_MODEL = STATIC_DIR / "models" / "ooi.onnx"
+from tests.helpers import REAL, SHIPPED_MODEL
 
 REAL_COLOR = REAL / "slambook2_kinect_rgbd" / "ch5_rgbd" / "color" / "1.png"
 
@@ -134,7 +131,6 @@ def test_real_camera_crops_do_not_crash(any_model):
             assert sum(s.values()) == pytest.approx(1.0, abs=1e-5)
 
 
-@pytest.mark.skipif(not SHIPPED_MODEL.is_file(), reason="no shipped model yet")
 def test_shipped_model_names_clean_renders():
     """Every class, seen from four sides at a typical ROI size, is named correctly by the shipped model."""
     clf = OnnxClassifier(SHIPPED_MODEL)

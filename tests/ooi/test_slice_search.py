@@ -12,6 +12,7 @@ from hpt4m.errors import ConfigError
 from hpt4m.ooi.classify import Classifier, make_classifier
 from hpt4m.ooi.slice_search import SliceSearcher, crop_roi, slice_search
 from hpt4m.types import ROI
+from tests.helpers import make_roi
 
 from .classifiers import GatedClassifier
 
@@ -27,8 +28,7 @@ def scene() -> np.ndarray:
 
 
 def roi(box, level=100.0) -> ROI:
-    u0, v0, u1, v1 = box
-    return ROI(box, np.ones((max(v1 - v0, 0), max(u1 - u0, 0)), dtype=bool), np.zeros(3), 1.0, 10, level)
+    return make_roi(box, level=level, n_voxels=10)
 
 
 class Levels:

@@ -6,12 +6,14 @@ import cv2
 import numpy as np
 import pytest
 
-from hpt4m.config import STATIC_DIR, Config
+from hpt4m.config import Config
 from hpt4m.engine import Engine
 from hpt4m.ooi.classify import make_classifier
 from hpt4m.ooi.stage import OOIStage
 from hpt4m.sources import open_source
 from hpt4m.types import ROI, Frame, FrameResult, HeadPose, Intrinsics, OOIResult, TrackResult
+
+from tests.helpers import make_roi
 
 from .classifiers import GatedClassifier
 
@@ -34,8 +36,7 @@ def result(f: Frame, *, pose: bool, rois: list[ROI]) -> FrameResult:
 
 
 def roi(box) -> ROI:
-    u0, v0, u1, v1 = box
-    return ROI(box, np.ones((max(v1 - v0, 0), max(u1 - u0, 0)), bool), np.zeros(3), 1.0, 5, 75.0)
+    return make_roi(box, level=75.0, n_voxels=5)
 
 
 @pytest.fixture
@@ -182,8 +183,6 @@ def test_clustered_table_the_looked_at_object_is_current_not_its_neighbours():
 
 
 @pytest.mark.slow  # a 10 s engine run at 640x480: about a minute on a quiet machine
-@pytest.mark.skipif(not (STATIC_DIR / "models" / "ooi.onnx").is_file(),
-                    reason="needs the shipped ONNX model (it names the screwdriver; the classic classifier does not)")
 def test_the_flat_screwdriver_behind_the_drill_becomes_an_instance_from_its_dwell():
     """On the clustered table the screwdriver lies flat behind the drill: the candidate finder's table plane takes it,
     so only the subject's confident dwell can make it an instance; it must sit on the screwdriver, and the paddle

@@ -12,7 +12,7 @@ from hpt4m_app.cli import build_parser, main
 from hpt4m.config import Config, ThermalConfig, check_field
 from hpt4m.engine import Engine
 from hpt4m.errors import ConfigError
-from hpt4m.sources import open_source
+from tests.helpers import synthetic_frames
 from hpt4m.thermal.occlusion import (NearestBlobOcclusion, NoOcclusion, OcclusionStrategy, VisibilityOcclusion,
                                      make_occlusion, occlusion_names, register_occlusion, unregister_occlusion)
 
@@ -70,11 +70,9 @@ def register():
 
 
 @pytest.fixture(scope="module")
-def dwell_frames():
-    """Frames of two-balls 2 s into the first dwell on the left ball (the envelope holds the ball and the bench)."""
-    with open_source("synthetic:two-balls", width=320, height=240) as src:
-        src.seek(60)
-        return [src.read() for _ in range(12)]
+def dwell_frames_320():
+    """Frames of two-balls 2 s into the first dwell on the left ball (the envelope holds the ball and the bench), 320x240."""
+    return synthetic_frames("two-balls", start=60, n=12, width=320, height=240)
 
 
 def _engine(occlusion: str) -> Engine:
@@ -140,27 +138,27 @@ def test_a_strategy_registered_at_run_time_is_accepted_by_the_schema_and_the_cli
     assert args.occlusion == ["blind"]
 
 
-def test_a_blind_strategy_from_a_test_leaves_the_engine_map_cold(register, dwell_frames):
+def test_a_blind_strategy_from_a_test_leaves_the_engine_map_cold(register, dwell_frames_320):
     made: list[Blind] = []
     register("blind", lambda cfg, camera: made.append(Blind(cfg, camera)) or made[-1])
     eng = _engine("blind")
-    for f in dwell_frames:
+    for f in dwell_frames_320:
         res = eng.step(f)
     assert len(made) == 1, "one strategy per map and option"
     blind = made[0]
-    assert blind.observed == len(dwell_frames) and len(blind.asked) == len(dwell_frames)
+    assert blind.observed == len(dwell_frames_320) and len(blind.asked) == len(dwell_frames_320)
     assert min(blind.asked) > 0  # the envelope held voxels every frame: the strategy, not the geometry, refused them
     assert res.pose is not None and len(res.voxel_heat) == 0 and not res.rois
     eng.reset_map()
     assert blind.resets == 1
 
 
-def test_a_see_all_strategy_from_a_test_heats_exactly_as_none(register, dwell_frames):
+def test_a_see_all_strategy_from_a_test_heats_exactly_as_none(register, dwell_frames_320):
     register("see-all", SeeAll)
     heat = {}
     for name in ("see-all", "none", "visibility"):
         eng = _engine(name)
-        for f in dwell_frames:
+        for f in dwell_frames_320:
             res = eng.step(f)
         heat[name] = res.voxel_heat
     assert len(heat["none"]) > 50
