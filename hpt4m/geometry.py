@@ -156,14 +156,29 @@ def unproject_pixels(uv: NDArray, z: NDArray, intr: Intrinsics, dtype: type = np
     return np.stack([x, y, z], axis=1)
 
 
-def project_points(points: NDArray, intr: Intrinsics) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(N, 3) camera-frame points -> ((N, 2) pixels (u, v), (N,) depth z). Points with z <= 0 get NaN pixels."""
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+def project(points: NDArray, intr: Intrinsics, *, min_depth: Optional[float] = None) -> NDArray:
+    """(N, 3) camera-frame points -> (N, 2) pixels (u, v) = (x / z * fx + cx, y / z * fy + cy), in the points' dtype.
+
+    The one pinhole projection of the package. Points with z <= 0 get NaN pixels; with `min_depth` (metres), z is
+    clamped to at least min_depth instead, so that points behind or at the camera get finite (far off-image)
+    pixels, for callers that round them to indices or draw them.
+    """
+    p = np.asarray(points).reshape(-1, 3)
     z = p[:, 2]
+    if min_depth is not None:
+        zs = np.maximum(z, min_depth)
+        return np.stack([p[:, 0] / zs * intr.fx + intr.cx, p[:, 1] / zs * intr.fy + intr.cy], axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         u = np.where(z > 0, p[:, 0] / z * intr.fx + intr.cx, np.nan)
         v = np.where(z > 0, p[:, 1] / z * intr.fy + intr.cy, np.nan)
-    return np.stack([u, v], axis=1), z
+    return np.stack([u, v], axis=1)
+
+
+def project_points(points: NDArray, intr: Intrinsics) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(N, 3) camera-frame points -> ((N, 2) pixels (u, v), (N,) depth z), in float64. Points with z <= 0 get NaN
+    pixels (see `project`)."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    return project(p, intr), p[:, 2]
 
 
 def world_camera_pose(frame: Frame, config_T: Optional[list], default: Optional[NDArray] = None) -> NDArray[np.float64]:

@@ -16,7 +16,7 @@ from typing import Any, Optional
 import numpy as np
 
 from ..errors import HPT4MError
-from ..geometry import invert_T, transform_points
+from ..geometry import invert_T, project, transform_points
 from . import register_exporter
 from .base import Exporter
 
@@ -97,9 +97,7 @@ def open_video_writer(path, fps: float, w: int, h: int, *, codec: str = "h264") 
 def _project(T_cw: np.ndarray, intr, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(N, 2) pixels and (N,) depth of (N, 3) world points."""
     p = transform_points(T_cw, pts)
-    z = p[:, 2]
-    zs = np.where(z > 1e-6, z, 1e-6)
-    return np.stack([p[:, 0] / zs * intr.fx + intr.cx, p[:, 1] / zs * intr.fy + intr.cy], axis=1), z
+    return project(p, intr, min_depth=1e-6), p[:, 2]
 
 
 def _segment(img, a, b, za, zb, color, thickness=2) -> None:

@@ -17,7 +17,7 @@ from typing import Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from ..geometry import transform_points, unproject_pixels
+from ..geometry import project, transform_points, unproject_pixels
 from ..thermal.voxels import point_keys
 from ..types import Frame
 from .classify import MIN_CROP_PX, Classifier
@@ -158,8 +158,7 @@ def reproject_candidates(candidates: list[Candidate], T_world_camera: NDArray, i
         p = p[p[:, 2] > 0.05]
         if not len(p):
             continue
-        u = p[:, 0] / p[:, 2] * intr.fx + intr.cx
-        v = p[:, 1] / p[:, 2] * intr.fy + intr.cy
+        u, v = project(p, intr).T  # all in front (z > 0.05)
         r = int(np.clip(np.ceil(0.5 * voxel * intr.fx / float(np.median(p[:, 2]))), 1, 20))  # a voxel's half width, px
         u0, v0 = max(int(np.floor(u.min())) - r - padding, 0), max(int(np.floor(v.min())) - r - padding, 0)
         u1, v1 = min(int(np.ceil(u.max())) + r + padding + 1, intr.width), min(int(np.ceil(v.max())) + r + padding + 1, intr.height)

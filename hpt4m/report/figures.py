@@ -132,6 +132,7 @@ def camera_view(trial: Trial, centres: np.ndarray, heat: np.ndarray) -> Optional
     as a PNG data URI (None without camera_last.png)."""
     import cv2
 
+    from ..geometry import project
     from ..metrics.trial import optional_file
     from ..thermal import thermal_overlay
     from ..types import Intrinsics
@@ -150,7 +151,7 @@ def camera_view(trial: Trial, centres: np.ndarray, heat: np.ndarray) -> Optional
         p = T_cw[:3, :3] @ np.array([inst["x"], inst["y"], inst["z"]]) + T_cw[:3, 3]
         if p[2] <= 0.05:
             continue
-        u, v = int(p[0] / p[2] * intr.fx + intr.cx), int(p[1] / p[2] * intr.fy + intr.cy)
+        u, v = (int(x) for x in project(p, intr)[0])
         col = tuple(int(STATE_HEX[inst["state"]][i:i + 2], 16) for i in (1, 3, 5))
         cv2.circle(img, (u, v), 4, col, -1, cv2.LINE_AA)
         cv2.putText(img, f"#{inst['id']}", (u + 5, v - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.45, col, 1, cv2.LINE_AA)

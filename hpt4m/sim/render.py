@@ -20,7 +20,7 @@ import numpy as np
 import open3d as o3d
 from numpy.typing import NDArray
 
-from ..geometry import euler_to_R, invert_T, look_at_R, make_T, rotation_T, transform_points
+from ..geometry import euler_to_R, invert_T, look_at_R, make_T, project, rotation_T, transform_points
 from ..types import OWNER_BODY, OWNER_HEAD, OWNER_NONE, Intrinsics
 from .face_head import face_head_parts, poster_part
 from .meshes import Part, body_parts, box, furniture_parts, helmet_parts, object_parts, room_parts, transform_parts
@@ -293,8 +293,7 @@ class RenderCamera:
             if (pc[:, 2] < 0.05).all():
                 return np.zeros(0, np.int64)
             return np.arange(W * H)
-        u = pc[:, 0] / pc[:, 2] * self.intr.fx + self.intr.cx
-        v = pc[:, 1] / pc[:, 2] * self.intr.fy + self.intr.cy
+        u, v = project(pc, self.intr).T  # every corner is in front (z >= 0.05)
         u0, u1 = int(max(np.floor(u.min()) - 1, 0)), int(min(np.ceil(u.max()) + 2, W))
         v0, v1 = int(max(np.floor(v.min()) - 1, 0)), int(min(np.ceil(v.max()) + 2, H))
         if u0 >= u1 or v0 >= v1:

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import CameraConfig, ThermalConfig
-from ..geometry import invert_T, transform_points, world_camera_pose
+from ..geometry import invert_T, project, project_points, transform_points, world_camera_pose
 from ..types import Frame, Intrinsics
 from .envelope import envelope_weights
 from .occlusion import EnvelopeHits, OcclusionStrategy, Sight, make_occlusion
@@ -346,8 +346,8 @@ class ThermalMap:
         p = transform_points(T_cw, centres)
         z = p[:, 2]
         zs = np.maximum(z, 1e-3)
-        u = np.rint(p[:, 0] / zs * intr.fx + intr.cx).astype(np.intp)
-        v = np.rint(p[:, 1] / zs * intr.fy + intr.cy).astype(np.intp)
+        uv = np.rint(project(p, intr, min_depth=1e-3)).astype(np.intp)
+        u, v = uv[:, 0], uv[:, 1]
         r = int(np.clip(np.ceil(0.5 * self.cfg.voxel_size * intr.fx / max(float(np.median(zs)), 0.3)), 1, 6))
         H, W = depth.shape
         ok = (z > 1e-3) & (u >= r) & (u < W - r) & (v >= r) & (v < H - r)
@@ -399,10 +399,7 @@ class ThermalMap:
             wp = st.points(warm)
             pcam = transform_points(T_cw, wp)
             intr = v.intr
-            z = pcam[:, 2]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                uvp = np.stack([np.where(z > 0, pcam[:, 0] / z * intr.fx + intr.cx, np.nan),
-                                np.where(z > 0, pcam[:, 1] / z * intr.fy + intr.cy, np.nan)], axis=1)
+            uvp, z = project_points(pcam, intr)
             cur = np.zeros(len(warm), dtype=np.float32)  # this frame's heating weight per warm voxel
             hi, hw = v.heated_idx, v.heated_w
             if len(hi):

@@ -7,7 +7,7 @@ from typing import Optional, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..geometry import invert_T, transform_points
+from ..geometry import invert_T, project, transform_points
 from ..types import Intrinsics
 from .palette import heat_to_rgb
 from .slicing import ROI
@@ -29,8 +29,7 @@ def thermal_overlay(
         p, h = p[front], np.asarray(heat)[front]
         order = np.argsort(-p[:, 2])
         p, h = p[order], h[order]
-        u = p[:, 0] / p[:, 2] * intr.fx + intr.cx
-        v = p[:, 1] / p[:, 2] * intr.fy + intr.cy
+        u, v = project(p, intr).T  # all in front (z > 0.05)
         r = np.maximum(1, np.round(0.5 * voxel_size * intr.fx / p[:, 2])).astype(int)
         layer = out.copy()
         rgb = heat_to_rgb(h)
