@@ -120,39 +120,39 @@ class OOIStage:
         self.searcher.classifier = classifier
 
     # ------------------------------------------------------------ pieces
-    def _candidates(self, frame: Frame, T_wc: NDArray, T_ch: Optional[NDArray],
+    def _candidates(self, frame: Frame, T_world_camera: NDArray, T_camera_head: Optional[NDArray],
                     up: NDArray) -> Optional[tuple[int, float, list[Candidate], NDArray]]:
         """One candidate pass: (frame index, its time, the classified candidates, T_world_camera); None on failure."""
         try:
             body = max(self.config.thermal.body_radius, 0.3)
-            cands = find_candidates(frame, T_wc, T_camera_head=T_ch, up_world=up,
+            cands = find_candidates(frame, T_world_camera, T_camera_head=T_camera_head, up_world=up,
                                     params=candidate_params(self.config.ooi, body))
             classify_candidates(cands, frame.color, self.classifier, masked=True)  # the cluster alone, not the table
         except Exception as e:  # keep the stage alive; report it
             self.errors.append(f"candidates frame {frame.index}: {type(e).__name__}: {e}")
             return None
-        return frame.index, frame.timestamp, cands, T_wc
+        return frame.index, frame.timestamp, cands, T_world_camera
 
-    def _camera_moved(self, T_wc: NDArray) -> bool:
+    def _camera_moved(self, T_world_camera: NDArray) -> bool:
         """The camera has moved candidate_move or turned candidate_turn_deg since the latest candidate pass."""
         if self._cand_pose is None:
             return False
         cfg = self.config.ooi
-        moved = float(np.linalg.norm(T_wc[:3, 3] - self._cand_pose[:3, 3]))
-        turned = float(np.degrees(rotation_angle(T_wc[:3, :3], self._cand_pose[:3, :3])))
+        moved = float(np.linalg.norm(T_world_camera[:3, 3] - self._cand_pose[:3, 3]))
+        turned = float(np.degrees(rotation_angle(T_world_camera[:3, :3], self._cand_pose[:3, :3])))
         return moved >= cfg.candidate_move or turned >= cfg.candidate_turn_deg
 
-    def snap_objects(self, T_wc: NDArray, intr) -> list[Candidate]:
-        """The latest pass's objects as the camera at T_wc sees them (re-projected when it has moved since)."""
-        if not self._objects or self._objects_pose is None or np.allclose(T_wc, self._objects_pose, atol=1e-9):
+    def snap_objects(self, T_world_camera: NDArray, intr) -> list[Candidate]:
+        """The latest pass's objects as the camera at T_world_camera sees them (re-projected when it has moved since)."""
+        if not self._objects or self._objects_pose is None or np.allclose(T_world_camera, self._objects_pose, atol=1e-9):
             return self._objects
-        if self._objects_view is None or not np.array_equal(self._objects_view[0], T_wc):
-            objs = reproject_candidates(self._objects, T_wc, intr, voxel=self.config.ooi.candidate_voxel)
-            self._objects_view = (T_wc.copy(), objs)
+        if self._objects_view is None or not np.array_equal(self._objects_view[0], T_world_camera):
+            objs = reproject_candidates(self._objects, T_world_camera, intr, voxel=self.config.ooi.candidate_voxel)
+            self._objects_view = (T_world_camera.copy(), objs)
         return self._objects_view[1]
 
-    def _up_world(self, T_wc: NDArray) -> NDArray:
-        if np.allclose(T_wc, np.eye(4)):  # no camera pose: the configured up direction, camera frame
+    def _up_world(self, T_world_camera: NDArray) -> NDArray:
+        if np.allclose(T_world_camera, np.eye(4)):  # no camera pose: the configured up direction, camera frame
             return np.asarray(self.config.thermal.up_camera, dtype=np.float64)
         return np.array([0.0, 0.0, 1.0])
 
@@ -175,7 +175,7 @@ class OOIStage:
         self._last_t = t
         n_events = len(self.map.events)
         pose = result.pose
-        T_wc = np.asarray(result.T_world_camera, dtype=np.float64)
+        T_world_camera = np.asarray(result.T_world_camera, dtype=np.float64)
 
         # slice search of the attention ROI
         rois = list(result.rois)
@@ -185,7 +185,8 @@ class OOIStage:
                 and self._search_slot(t):
             view = self.thermal.slice_view() if self.thermal is not None else None
             self.searcher.submit(view if view is not None else _FixedROIs(rois), frame.color, idx, t,
-                                 objects=self.snap_objects(T_wc, frame.intrinsics) if cfg.snap_to_objects else None)
+                                 objects=self.snap_objects(T_world_camera, frame.intrinsics)
+                                 if cfg.snap_to_objects else None)
             self._last_search, self._search_t = idx, t
         for res in self.searcher.poll():
             self._apply_search(res)
@@ -198,11 +199,13 @@ class OOIStage:
             self._cand_worker.wait(timeout=None)  # the pass is too far behind the frames: wait rather than lose attention
             self.lag_waits["candidates"] += 1
         if pose is not None and not self._cand_worker.busy:
-            if self._last_cand is None or idx - self._last_cand >= cfg.candidate_every or self._camera_moved(T_wc):
+            if self._last_cand is None or idx - self._last_cand >= cfg.candidate_every \
+                    or self._camera_moved(T_world_camera):
                 self._last_cand, self._cand_t = idx, t
-                self._cand_pose = T_wc.copy()
-                T_ch = None if pose is None else np.asarray(pose.T_camera_head)
-                self._cand_worker.submit((frame, T_wc, T_ch, self._up_world(T_wc)))  # sync: runs it now
+                self._cand_pose = T_world_camera.copy()
+                T_camera_head = None if pose is None else np.asarray(pose.T_camera_head)
+                # sync: runs it now
+                self._cand_worker.submit((frame, T_world_camera, T_camera_head, self._up_world(T_world_camera)))
         passes = self._cand_worker.poll()
         ready = passes[-1] if passes else None  # one pass at a time: at most the newest is left to apply
         if ready is not None:
