@@ -1,8 +1,8 @@
-"""Play a source once through the live workbench, exactly as `hpt4m serve` runs it, and collect what the engine
-made of every frame: `eval search --live` and `eval clustered --live` judge the live pipeline with this.
+"""Play a source once through a session, exactly as `hpt4m serve` plays it, and collect what the engine made of
+every frame: `eval search --live` and `eval clustered --live` judge the live pipeline with this.
 
-The workbench itself runs (viser server on 127.0.0.1, port 0, engine thread, UI thread, the async OOI stage,
-the playback pacing at the source's rate); only looping is off, so the run ends at the source's end.
+The session runs as under the workbench (its engine thread, read-ahead and track-ahead, the async OOI stage, the
+playback clock at the source's rate); no web server starts, and looping is off, so the run ends at the source's end.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
 from hpt4m.errors import HPT4MError
+from hpt4m_app.session import Session, SessionListener
 
 
 @dataclass
@@ -36,66 +37,73 @@ class LiveRun:
                 "lag_waits": self.lag_waits}
 
 
+class _Collect(SessionListener):
+    """Counts the frames played (stopping after `frames`) and hands each to `observe`; calls `opened`."""
+
+    def __init__(self, run: "LiveRun", frames: Optional[int], observe, opened, search_log) -> None:
+        self.run, self.frames, self.observe, self.on_open, self.search_log = run, frames, observe, opened, search_log
+        self.enough = frames is not None and frames <= 0
+        self.first_t: Optional[float] = None
+
+    def opened(self, session: Session) -> None:
+        if self.search_log is not None and session.engine.ooi is not None:  # on the new stage, before its first frame
+            session.engine.ooi.search_log = self.search_log
+        if self.on_open is not None:
+            self.on_open(session)
+
+    def stepped(self, frame, result) -> None:
+        if self.enough:
+            return
+        self.run.frames += 1
+        self.first_t = float(frame.timestamp) if self.first_t is None else self.first_t
+        self.run.source_seconds = float(frame.timestamp) - self.first_t
+        if self.observe is not None:
+            self.observe(frame, result)
+        if self.frames is not None and self.run.frames >= self.frames:
+            self.enough = True
+            self.session.playback.pause()  # the engine thread asks the playback before its next frame: none follows
+
+
 def run_live(source: Any, config: Any, *, frames: Optional[int] = None,
              observe: Optional[Callable[[Any, Any], None]] = None, timeout: Optional[float] = None,
-             search_log: Optional[list] = None, opened: Optional[Callable[[Any], None]] = None) -> LiveRun:
-    """Play `source` (a URI or an open FrameSource) once through a Workbench; observe(frame, result) sees every
-    frame on the engine thread; search_log (a list) collects every slice search the stage applies; opened(workbench)
-    is called when its engine is built, before the first frame. Stops after
-    `frames` frames when given; raises HPT4MError after `timeout` s."""
-    from hpt4m_app.workbench import Workbench
-
-    wb = Workbench(config, source, host="127.0.0.1", port=0, loop=False)
+             search_log: Optional[list] = None, opened: Optional[Callable[[Session], None]] = None) -> LiveRun:
+    """Play `source` (a URI or an open FrameSource) once through a Session on its engine thread; observe(frame,
+    result) sees every frame there; search_log (a list) collects every slice search the stage applies;
+    opened(session) is called when its engine is built, before the first frame. Stops after `frames` frames when
+    given; raises HPT4MError after `timeout` s."""
+    session = Session(config, source, loop=False)
     run = LiveRun(stage=None)
-    first_t: list[float] = []
-    enough = frames is not None and frames <= 0
-
-    def record(frame, result) -> None:
-        nonlocal enough
-        if enough:
-            return
-        run.frames += 1
-        first_t.append(float(frame.timestamp)) if not first_t else None
-        run.source_seconds = float(frame.timestamp) - first_t[0]
-        if observe is not None:
-            observe(frame, result)
-        if frames is not None and run.frames >= frames:
-            enough = True
-            wb.playback.pause()  # the engine thread asks the playback before its next frame: none follows
-
-    wb.frame_observers.append(record)
-    if search_log is not None:  # on the new engine's stage, before its first frame
-        wb.open_observers.append(lambda w: setattr(w.engine.ooi, "search_log", search_log) if w.engine.ooi else None)
-    if opened is not None:
-        wb.open_observers.append(opened)
+    collect = _Collect(run, frames, observe, opened, search_log)
+    collect.session = session
+    session.listeners.append(collect)
     t0 = time.perf_counter()
-    wb.start()
+    session.start()
     try:
         end = None if timeout is None else t0 + timeout
-        while not (wb.finished.is_set() or enough):
-            if wb.error is not None:
-                raise HPT4MError(f"the live engine failed: {wb.error.strip().splitlines()[-1]}")
+        while not (session.finished.is_set() or collect.enough):
+            if session.error is not None:
+                raise HPT4MError(f"the live engine failed: {session.error.strip().splitlines()[-1]}")
             if end is not None and time.perf_counter() > end:
                 raise HPT4MError(f"the live run did not finish in {timeout:g} s ({run.frames} frames played)")
             time.sleep(0.05)
         run.seconds = time.perf_counter() - t0
-        stage = wb.engine.ooi if wb.engine is not None else None
+        stage = session.engine.ooi
         if stage is None:
             raise HPT4MError("the live engine has no OOI stage (ooi.stage is off)")
-        wb.playback.pause()
+        session.playback.pause()
         time.sleep(0.1)  # the engine thread finishes the frame it is on
         stage.finish()  # the last search and candidate pass, as the evaluation's synchronous run has them
         run.stage = stage
         run.searches_dropped = stage.searcher.dropped
         run.lag_waits = dict(stage.lag_waits)
     finally:
-        wb.stop()
+        session.stop()
     return run
 
 
 def live_search(source: Any, config: Any, *, frames: Optional[int] = None, step: int = 1,
                 timeout: Optional[float] = None) -> Any:
-    """hpt4m.evaluation.search.run_search's SearchRun, from a live run: the truth of every frame the workbench
+    """hpt4m.evaluation.search.run_search's SearchRun, from a live run: the truth of every frame the session
     played, and its OOI stage. `step` other than 1 is refused: the live pipeline plays every frame."""
     import copy
 
@@ -138,5 +146,5 @@ def live_clustered(source: Any, config: Any, *, frames: Optional[int] = None, mi
         frames_seen.append(LiveFrame(float(frame.timestamp), tr.looking_at, cur))
 
     run = run_live(source, copy.deepcopy(config), frames=frames, timeout=timeout, observe=observe, search_log=searches,
-                   opened=lambda wb: stages.append(wb.engine.ooi))
+                   opened=lambda session: stages.append(session.engine.ooi))
     return live_episodes(frames_seen, cls_of, searches, min_dwell=min_dwell, settle=settle), run

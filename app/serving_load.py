@@ -42,7 +42,7 @@ class ClientStats:
 class HeadlessClient:
     """A websocket client that speaks viser's protocol and only receives: it decodes every message and draws nothing.
 
-    It runs in a process of its own (`python -m hpt4m_app.serve_bench URL CLOUD_NODE`), as a viewer's browser would, so
+    It runs in a process of its own (`python -m hpt4m_app.serving_load URL CLOUD_NODE`), as a viewer's browser would, so
     its decoding takes no GIL from the server's threads. Commands on its stdin: `count` (count what arrives from
     now: the replay on connecting is not counted), `stop` (print the counts as one JSON line, and exit); it prints
     `receiving` at its first message (viser lists only clients that send).
@@ -54,7 +54,7 @@ class HeadlessClient:
         self._proc: Optional[subprocess.Popen] = None
 
     def start(self) -> None:
-        self._proc = subprocess.Popen([sys.executable, "-m", "hpt4m_app.serve_bench", self.url, self.cloud_node],
+        self._proc = subprocess.Popen([sys.executable, "-m", "hpt4m_app.serving_load", self.url, self.cloud_node],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
 
     def wait_receiving(self, timeout: float) -> bool:
@@ -107,15 +107,16 @@ class HeadlessClient:
 
 def _client_main(url: str, cloud_node: str) -> None:
     """The headless client's process: receive and decode until `stop` comes on stdin (see HeadlessClient)."""
+    from importlib.metadata import version
+
     import msgspec
-    import viser
     import zstandard
     from websockets.sync.client import connect
 
     stats, counting, told = ClientStats(), False, False
     dctx = zstandard.ZstdDecompressor()
     try:
-        with connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=30) as ws:
+        with connect(url, subprotocols=[f"viser-v{version('viser')}"], max_size=None, open_timeout=30) as ws:
             while True:
                 if select.select([sys.stdin], [], [], 0)[0]:
                     command = sys.stdin.readline().strip()
@@ -272,10 +273,11 @@ class CpuClocks:
 
 
 def _cpu_threads(wb: Any) -> dict[str, threading.Thread]:
-    threads = {t.name.removeprefix("hpt4m-"): t for t in wb._threads if t.name in ("hpt4m-engine", "hpt4m-ui")}
-    ahead = getattr(wb.source, "_ahead", None)
+    """The engine and UI threads, and the read-ahead worker when there is one."""
+    threads = {t.name.removeprefix("hpt4m-"): t for t in wb.threads}
+    ahead = wb.session.source.read_ahead_thread
     if ahead is not None:
-        threads["read-ahead"] = ahead._thread
+        threads["read-ahead"] = ahead
     return threads
 
 
@@ -336,10 +338,11 @@ def bench_serving(config: Any, source: Any, *, clients: int = 1, kind: str = "he
             c.start_counting()
         clocks = CpuClocks(_cpu_threads(wb))
         pushed = (lambda: feed.pushed) if feed is not None else (lambda: 0)
-        f0, u0, c0, p0, t0 = wb.frames_processed, wb.updates_sent, clocks.read(), pushed(), time.monotonic()
+        session = wb.session
+        f0, u0, c0, p0, t0 = session.frames_processed, wb.updates_sent, clocks.read(), pushed(), time.monotonic()
         time.sleep(seconds)
-        f1, u1, c1, p1, t1 = wb.frames_processed, wb.updates_sent, clocks.read(), pushed(), time.monotonic()
-        pb = wb.playback
+        f1, u1, c1, p1, t1 = session.frames_processed, wb.updates_sent, clocks.read(), pushed(), time.monotonic()
+        pb = session.playback
         fps = float(pb.fps)
         due = p1 - p0 if feed is not None else int(round(fps * pb.speed * (t1 - t0)))
         fig = ServingFigures(clients, kind if feed is None else f"{kind}, live camera", t1 - t0, f1 - f0, due,

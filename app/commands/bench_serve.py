@@ -39,7 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hpt4m_app.serve_bench import CameraFeed, PreloadedSource, bench_serving
+    from hpt4m_app.serving_load import CameraFeed, PreloadedSource, bench_serving
     from hpt4m.sources import open_source
 
     cfg = config_from_args(args)

@@ -10,8 +10,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from hpt4m_app.commands.common import add_source_arguments, config_from_args, source_options
 from hpt4m.export import DEFAULT_EXPORTERS
+from hpt4m_app.commands.common import add_source_arguments, config_from_args, source_options
 
 HELP = "run the engine headless: pose/timing CSV, thermal cloud PLY, ROI crops, OOI tables, summary JSON (+ --export NAME)"
 
@@ -60,10 +60,16 @@ def export_selection(args) -> tuple[list[str], dict[str, dict]]:
 
 
 def run(args) -> int:
-    from hpt4m.engine import Engine
     from hpt4m.export import ExportContext, close_exporters, make_exporters
-    from hpt4m.sources import READ_AHEAD, open_source
-    from hpt4m.sources.depth_range import fit_depth_range
+    from hpt4m_app.session import Session, SessionListener
+
+    class _SkipLines(SessionListener):
+        """Each unreadable frame, as a line above the progress bar."""
+
+        def skipped(self, index: int, reason: str) -> None:
+            from tqdm import tqdm
+
+            tqdm.write(f"skipped frame {index}: {reason}", file=sys.stderr)
 
     cfg = config_from_args(args)
     if args.pose:
@@ -71,54 +77,47 @@ def run(args) -> int:
     names, options = export_selection(args)  # bad names fail before anything is written
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    engine = None
+    session = Session(cfg, args.source, loop=False, source_options=source_options(args))
+    session.listeners.append(_SkipLines())
     try:
-        with open_source(args.source, **source_options(args)) as src:
-            src.read_ahead = READ_AHEAD  # decoding the next frames overlaps the engine's work
-            if fit_depth_range(cfg, src) is not None:  # the engine keeps what the camera returns, as serve and eval do
-                print(f"process: depth range {cfg.camera.depth_max:g} m, the sensor's", file=sys.stderr)
-            engine = Engine(cfg, tracker_process=cfg.server.tracker_process)
-            src.prepare = engine.track_ahead  # the head is tracked on the read-ahead worker, beside the map's work
-            ctx = ExportContext(out_dir=out, config=cfg, source=args.source, fps=float(src.fps or 0.0), engine=engine,
-                                frames_skipped=src.skipped)
-            exporters = make_exporters(names, ctx, options)
-            try:
-                n = _run_frames(args, src, engine, exporters)
-            except BaseException:
-                for e in exporters:
-                    e.abort()
-                raise
+        session.open()  # the sensor's depth range, the engine, read-ahead and track-ahead, as serve and eval have them
+        src = session.source
+        if session.depth_fitted is not None:
+            print(f"process: depth range {session.depth_fitted:g} m, the sensor's", file=sys.stderr)
+        ctx = ExportContext(out_dir=out, config=session.live.config(), source=args.source, fps=float(src.fps or 0.0),
+                            engine=session.engine, frames_skipped=src.skipped)
+        exporters = make_exporters(names, ctx, options)
+        try:
+            n = _run_frames(args, session, exporters)
+        except BaseException:
+            for e in exporters:
+                e.abort()
+            raise
+        skipped = list(src.skipped)
         summary = close_exporters(exporters)
-        print(f"processed {n} frames -> {out} ({summary.get('warm_voxels', 0)} warm voxels, "
-              f"pose {100 * summary.get('pose_rate', 0.0):.0f}% of frames)")
-        if summary.get("video", {}).get("note"):
-            print(f"process: video: {summary['video']['note']}", file=sys.stderr)
-        if src.skipped:
-            print(f"skipped {len(src.skipped)} unreadable frame{'s' if len(src.skipped) != 1 else ''} "
-                  f"({', '.join(str(i) for i, _ in src.skipped[:10])}{', ...' if len(src.skipped) > 10 else ''}); "
-                  "see frames_skipped in summary.json", file=sys.stderr)
     finally:
-        if engine is not None:
-            engine.close()  # join the OOI threads before exit
+        session.stop()  # the source, and the OOI threads joined before exit
+    print(f"processed {n} frames -> {out} ({summary.get('warm_voxels', 0)} warm voxels, "
+          f"pose {100 * summary.get('pose_rate', 0.0):.0f}% of frames)")
+    if summary.get("video", {}).get("note"):
+        print(f"process: video: {summary['video']['note']}", file=sys.stderr)
+    if skipped:
+        print(f"skipped {len(skipped)} unreadable frame{'s' if len(skipped) != 1 else ''} "
+              f"({', '.join(str(i) for i, _ in skipped[:10])}{', ...' if len(skipped) > 10 else ''}); "
+              "see frames_skipped in summary.json", file=sys.stderr)
     return 0
 
 
-def _run_frames(args, src, engine, exporters) -> int:
+def _run_frames(args, session, exporters) -> int:
     from tqdm import tqdm
 
-    def skip_line(index: int, reason: str) -> None:
-        tqdm.write(f"skipped frame {index}: {reason}", file=sys.stderr)
-
-    for index, reason in src.skipped:  # dropped while the source opened (e.g. a truncated .oni's lost tail)
-        skip_line(index, reason)
-    src.on_skip = skip_line
-    n = 0
+    src = session.source
     total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
-    for f in tqdm(src, total=total, file=sys.stderr, unit="frame", desc="process"):
-        if args.frames and n >= args.frames:
-            break
-        r = engine.step(f)
-        n += 1
-        for e in exporters:
-            e.write(r)
+    n = 0
+    with tqdm(total=total, file=sys.stderr, unit="frame", desc="process") as bar:
+        for latest in session.play(args.frames or None):
+            n += 1
+            for e in exporters:
+                e.write(latest.result)
+            bar.update()
     return n

@@ -11,13 +11,12 @@ from hpt4m_app.state.colouring import draw_overlays
 from hpt4m_app.state.views import View
 
 if TYPE_CHECKING:
-    from hpt4m_app.workbench import Workbench
+    from hpt4m_app.panels import PanelHost
 
 
 class CameraPanel:
-    def __init__(self, wb: "Workbench") -> None:
-        self.wb = wb
-        gui = wb.server.gui
+    def __init__(self, host: "PanelHost", gui) -> None:
+        self.live = host.session.live
         with gui.add_folder("Camera"):
             self.color = gui.add_image(np.zeros((60, 80, 3), np.uint8), label="colour frame", format="jpeg",
                                        jpeg_quality=80)
@@ -33,8 +32,8 @@ class CameraPanel:
         roi = view.rois[0] if view.rois else None
         if roi is not None:
             self.crop.image = roi.crop
-        classifier = self.wb.live.get("ooi.classifier")
-        model = Path(self.wb.live.get("ooi.model")).name if classifier == "onnx" else None
+        classifier = self.live.get("ooi.classifier")
+        model = Path(self.live.get("ooi.model")).name if classifier == "onnx" else None
         self.scores.content = slice_table(view, classifier, model)
 
 
@@ -72,5 +71,5 @@ def slice_table(view: View, classifier: str, model: str | None = None) -> str:
     return "\n".join(lines)
 
 
-def build(wb: "Workbench") -> CameraPanel:
-    return CameraPanel(wb)
+def build(host: "PanelHost", gui) -> CameraPanel:
+    return CameraPanel(host, gui)

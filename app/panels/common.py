@@ -3,30 +3,33 @@
 from __future__ import annotations
 
 import threading
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any, Callable, Optional
 
 from hpt4m_app.state.settle import Settle
 
 if TYPE_CHECKING:
-    from hpt4m_app.workbench import Workbench
+    from hpt4m_app.panels import PanelHost
 
 
 class BoundControl:
-    """handle <-> wb.live[path]. settle: apply once the value stops changing (number boxes, sliders); else at once
-    (dropdowns, checkboxes). A read-only viewer's change is refused and the control set back; a rejected value
-    shows in a line right under its control."""
+    """handle <-> session.live[path], on one client's page. settle: apply once the value stops changing (number
+    boxes, sliders); else at once (dropdowns, checkboxes). A read-only viewer's change is refused and the
+    control set back; a rejected value shows in a line right under its control."""
 
-    def __init__(self, wb: "Workbench", path: str, handle: Any, label: str, *, settle: bool) -> None:
-        self.wb, self.path, self.handle, self.label = wb, path, handle, label
-        self.error = wb.server.gui.add_markdown("", visible=False)
+    def __init__(self, host: "PanelHost", gui: Any, path: str, handle: Any, label: str, *, settle: bool,
+                 gated: list) -> None:
+        self.host, self.path, self.handle, self.label = host, path, handle, label
+        self.live = host.session.live
+        self.error = gui.add_markdown("", visible=False)
         self.settle = Settle(self._apply) if settle else None
+        self.closed = False  # its page has gone: nothing may be sent to it any more
         handle.on_update(self._on_update)
-        wb.gate(handle)
+        gated.append(handle)
 
     def _on_update(self, event) -> None:
-        if not self.wb.allowed(event, self.label):
+        if not self.host.allowed(event, self.label):
             if event.client is not None:  # a viewer's: set back (none: set from Python, do not loop back)
-                self.handle.value = self.wb.live.get(self.path)
+                self.handle.value = self.live.get(self.path)
             return
         cid = event.client.client_id
         if self.settle is not None:
@@ -35,11 +38,11 @@ class BoundControl:
             self._apply(self.handle.value, cid)
 
     def _apply(self, value: Any, client_id: Optional[int]) -> None:
-        err = self.wb.set_param(self.path, value, client_id=client_id, label=self.label)
+        err = self.host.session.set_param(self.path, value, who=self.host.who(client_id), label=self.label)
         if err:
             self.error.content = f"<span style='color:#c92a2a'>**{self.label}: rejected:** {err}</span>"
             self.error.visible = True
-            self.handle.value = self.wb.live.get(self.path)
+            self.handle.value = self.live.get(self.path)
         elif self.error.visible:
             self.error.visible = False
 
@@ -55,14 +58,21 @@ class BoundControl:
             self.handle.value = value
 
     def _show_live(self) -> None:
-        if not self.wb.stopped:  # a stopped server's handles cannot send
-            self.show(self.wb.live.get(self.path))
+        if not (self.host.stopped or self.closed):  # a stopped server's, or a gone page's, handles cannot send
+            self.show(self.live.get(self.path))
 
 
-def bind_all(wb: "Workbench", controls: dict[str, BoundControl]) -> None:
-    """Every accepted change, whoever made it, shows in every client's control."""
+def bind_all(host: "PanelHost", controls: dict[str, BoundControl]) -> Callable[[], None]:
+    """Every accepted change, whoever made it, shows in these controls; returns the function that unbinds them
+    (their page has gone)."""
     def show(path: str, value: Any) -> None:
         if path in controls:
             controls[path].show(value)
 
-    wb.live.on_change(show)
+    remove = host.session.live.on_change(show)
+
+    def unbind() -> None:
+        remove()
+        for control in controls.values():
+            control.closed = True
+    return unbind

@@ -13,7 +13,7 @@ from hpt4m_app.state.params import param_spec
 from hpt4m.ooi.instance_map import STATE_COLORS
 
 if TYPE_CHECKING:
-    from hpt4m_app.workbench import Workbench
+    from hpt4m_app.panels import PanelHost
 
 
 def _hex(rgb) -> str:
@@ -36,31 +36,37 @@ def legend_html() -> str:
             f"<div style='line-height:1.7'>{' &nbsp;'.join(items)}</div></div>")
 
 
-def build(wb: "Workbench") -> None:
-    gui = wb.server.gui
+def build(host: "PanelHost", gui, gated: list, unbind: list) -> dict:
+    """The folders on one client's page; returns its layer checkboxes (name -> handle)."""
+    live = host.session.live
     with gui.add_folder("Legend"):
         gui.add_html(legend_html())
     controls: dict[str, BoundControl] = {}
     with gui.add_folder("Display", expand_by_default=False):
-        h = gui.add_dropdown("Colouring", options=COLOR_MODES, initial_value=wb.live.get("server.color_mode"))
-        controls["server.color_mode"] = BoundControl(wb, "server.color_mode", h, "Colouring", settle=False)
+        h = gui.add_dropdown("Colouring", options=COLOR_MODES, initial_value=live.get("server.color_mode"))
+        controls["server.color_mode"] = BoundControl(host, gui, "server.color_mode", h, "Colouring", settle=False,
+                                                     gated=gated)
         ps = param_spec("server.point_size")
-        h = gui.add_slider("Point size (m)", min=ps.min, max=0.05, step=0.001, initial_value=wb.live.get("server.point_size"))
-        controls["server.point_size"] = BoundControl(wb, "server.point_size", h, "Point size", settle=True)
+        h = gui.add_slider("Point size (m)", min=ps.min, max=0.05, step=0.001, initial_value=live.get("server.point_size"))
+        controls["server.point_size"] = BoundControl(host, gui, "server.point_size", h, "Point size", settle=True,
+                                                     gated=gated)
         dec = param_spec("server.decimation")
         h = gui.add_slider("Decimation (px, 0 = auto)", min=dec.min, max=dec.max, step=1,
-                           initial_value=wb.live.get("server.decimation"))
-        controls["server.decimation"] = BoundControl(wb, "server.decimation", h, "Decimation", settle=True)
+                           initial_value=live.get("server.decimation"))
+        controls["server.decimation"] = BoundControl(host, gui, "server.decimation", h, "Decimation", settle=True,
+                                                     gated=gated)
         with gui.add_folder("Layers"):
-            layers = {name: gui.add_checkbox(name, initial_value=name not in LAYERS_OFF) for name in LAYERS}
-    bind_all(wb, controls)
+            layers = {name: gui.add_checkbox(name, initial_value=host.scene.layers.get(name, name not in LAYERS_OFF))
+                      for name in LAYERS}
+    unbind.append(bind_all(host, controls))
 
-    wb.gate(*layers.values())  # one scene for every client: a layer toggled is toggled on every page
+    gated.extend(layers.values())  # one scene for every client: a layer toggled is toggled on every page
     for name, handle in layers.items():
         @handle.on_update
         def _(event, name=name, handle=handle) -> None:
-            if not wb.allowed(event, f"Layer {name}"):
+            if not host.allowed(event, f"Layer {name}"):
                 if event.client is not None:
-                    handle.value = wb.scene.layers[name]
+                    handle.value = host.scene.layers[name]
                 return
-            wb.set_layer(name, handle.value, client_id=event.client.client_id)
+            host.set_layer(name, handle.value, client_id=event.client.client_id)
+    return layers

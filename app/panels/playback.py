@@ -10,83 +10,82 @@ from typing import TYPE_CHECKING
 from hpt4m_app.state.settle import Settle
 
 if TYPE_CHECKING:
-    from hpt4m_app.workbench import Workbench
+    from hpt4m_app.panels import PanelHost
 
 
 class PlaybackPanel:
-    def __init__(self, wb: "Workbench") -> None:
-        self.wb = wb
-        gui = wb.server.gui
+    def __init__(self, host: "PanelHost", gui, gated: list) -> None:
+        self.session = session = host.session
         with gui.add_folder("Playback"):
-            choices = wb.source_choices()
-            self.source = gui.add_dropdown("Source", options=choices, initial_value=wb.source_uri)
+            choices = session.source_choices()
+            self.source = gui.add_dropdown("Source", options=choices, initial_value=session.source_uri)
             self.position = gui.add_html("")
             self.play = gui.add_button("Pause", icon=None)
             self.step = gui.add_button("Step")
             self.speed = gui.add_slider("Speed (x)", min=0.25, max=4.0, step=0.25, initial_value=1.0)
             self.frame = gui.add_slider("Frame", min=0, max=1, step=1, initial_value=0)
-            self.loop = gui.add_checkbox("Loop", initial_value=True)
-        wb.gate(self.source, self.play, self.step, self.speed, self.frame, self.loop)
-        self._seek = Settle(lambda value, cid: wb.seek(int(value), client_id=cid), delay_s=0.35)
-        self._speed = Settle(lambda value, cid: wb.playback.set_speed(value))
+            self.loop = gui.add_checkbox("Loop", initial_value=session.playback.loop)
+        gated.extend((self.source, self.play, self.step, self.speed, self.frame, self.loop))
+        self._seek = Settle(lambda value, cid: session.seek(int(value), who=host.who(cid)), delay_s=0.35)
+        self._speed = Settle(lambda value, cid: session.playback.set_speed(value))
         self._configure()
 
         @self.source.on_update
         def _(event) -> None:
-            if self.source.value == wb.source_uri or not wb.allowed(event, "Source"):
-                self.source.value = wb.source_uri
+            if self.source.value == session.source_uri or not host.allowed(event, "Source"):
+                self.source.value = session.source_uri
                 return
-            wb.switch_source(self.source.value, client_id=event.client.client_id)
+            session.switch_source(self.source.value, who=host.who(event.client.client_id))
 
         @self.play.on_click
         def _(event) -> None:
-            if wb.allowed(event, "Play/Pause"):
-                pb = wb.playback
+            if host.allowed(event, "Play/Pause"):
+                pb = session.playback
                 pb.pause() if pb.playing else pb.play()
                 self.play.label = "Pause" if pb.playing else "Play"
 
         @self.step.on_click
         def _(event) -> None:
-            if wb.allowed(event, "Step"):
-                wb.playback.step()
+            if host.allowed(event, "Step"):
+                session.playback.step()
 
         @self.speed.on_update
         def _(event) -> None:
-            if wb.allowed(event, "Speed"):
+            if host.allowed(event, "Speed"):
                 self._speed.push(self.speed.value, event.client.client_id)
             elif event.client is not None:
-                self.speed.value = wb.playback.speed
+                self.speed.value = session.playback.speed
 
         @self.frame.on_update
         def _(event) -> None:
             if event.client is None:  # the slider following playback must not seek
                 return
-            if wb.allowed(event, "Frame"):
+            if host.allowed(event, "Frame"):
                 self._seek.push(self.frame.value, event.client.client_id)
 
         @self.loop.on_update
         def _(event) -> None:
-            if wb.allowed(event, "Loop"):
-                wb.playback.loop = bool(self.loop.value)
+            if host.allowed(event, "Loop"):
+                session.playback.loop = bool(self.loop.value)
             elif event.client is not None:
-                self.loop.value = wb.playback.loop
+                self.loop.value = session.playback.loop
 
     def _configure(self) -> None:
         """Fit the controls to the current source (after a switch)."""
-        pb = self.wb.playback
+        pb = self.session.playback
         finite = not pb.is_live
         for h in (self.play, self.step, self.speed, self.loop):
             h.visible = finite
         self.frame.visible = finite and pb.seekable
         if finite:
             self.frame.max = max(1, (pb.frame_count or 1) - 1)
-        self._shown_source = self.wb.source_uri
-        if self.source.value != self.wb.source_uri:
-            self.source.value = self.wb.source_uri
+        self._shown_source = self.session.source_uri
+        if self.source.value != self.session.source_uri:
+            self.source.value = self.session.source_uri
 
     def update(self, frame_index: int) -> None:
-        pb = self.wb.playback
-        if self._shown_source != self.wb.source_uri:
+        pb = self.session.playback
+        if self._shown_source != self.session.source_uri:
             self._configure()
         if pb.is_live:
             self.position.content = f"<b>LIVE</b> · frame {frame_index}"
@@ -100,5 +99,5 @@ class PlaybackPanel:
             self.frame.value = frame_index
 
 
-def build(wb: "Workbench") -> PlaybackPanel:
-    return PlaybackPanel(wb)
+def build(host: "PanelHost", gui, gated: list) -> PlaybackPanel:
+    return PlaybackPanel(host, gui, gated)

@@ -14,7 +14,7 @@ from hpt4m_app.state.events import scroll_box
 from hpt4m_app.state.views import View
 
 if TYPE_CHECKING:
-    from hpt4m_app.workbench import Workbench
+    from hpt4m_app.panels import PanelHost
 
 STATUS_HEIGHT = 96  # px: five lines of status text
 LINE_PX = 17  # one event line
@@ -28,10 +28,10 @@ def md_to_html(line: str) -> str:
 
 
 class StatusPanel:
-    def __init__(self, wb: "Workbench") -> None:
-        self.wb = wb
-        gui = wb.server.gui
-        lines = wb.live.config().server.events_shown
+    def __init__(self, host: "PanelHost", gui) -> None:
+        self.host = host
+        self.session = session = host.session
+        lines = session.live.config().server.events_shown
         with gui.add_folder("Status"):
             self.text = gui.add_html(self._box("starting…"))
             self.plot = gui.add_uplot(
@@ -44,9 +44,9 @@ class StatusPanel:
                 title="head yaw", aspect=2.0,
             )
         with gui.add_folder("Events"):
-            self.trial = gui.add_html(scroll_box(wb.events.as_html(), lines * LINE_PX, "events-trial"))
+            self.trial = gui.add_html(scroll_box(session.events.as_html(), lines * LINE_PX, "events-trial"))
             gui.add_markdown("system messages")
-            self.system = gui.add_html(scroll_box(wb.events.as_html(system=True), 5 * LINE_PX, "events-system"))
+            self.system = gui.add_html(scroll_box(session.events.as_html(system=True), 5 * LINE_PX, "events-system"))
         self._events_version = -1
 
     @staticmethod
@@ -56,7 +56,7 @@ class StatusPanel:
 
     def update(self, view: View, *, plot: bool = True) -> None:
         """plot: also the yaw plot (False while paused: its data have not changed)."""
-        wb = self.wb
+        host, session = self.host, self.session
         track = ("<br>".join(md_to_html(line) for line in view.track.status_lines()) if view.track is not None
                  else "no pose: no engine result yet")
         stages = " · ".join(f"{k} {v:.1f}" for k, v in view.timings_ms.items()) or "—"
@@ -69,27 +69,27 @@ class StatusPanel:
             ooi += f" · gaze coverage {view.coverage_percent:.0f}%"
         if view.alert:
             ooi += "<br><b style='color:#c92a2a'>subject left with objects undiscovered</b>"
-        engine = "" if wb.engine is not None else " · <i>engine not loaded: raw cloud</i>"
-        if wb.disconnected is not None:
-            engine += (f"<br><b style='color:#c92a2a'>camera disconnected:</b> {wb.disconnected}<br>reconnecting every "
-                       f"{wb.live.config().server.reconnect_interval:g} s; the map and OOIs are kept")
+        engine = ""
+        if session.disconnected is not None:
+            engine += (f"<br><b style='color:#c92a2a'>camera disconnected:</b> {session.disconnected}<br>reconnecting "
+                       f"every {session.live.config().server.reconnect_interval:g} s; the map and OOIs are kept")
         self.text.content = self._box(
-            f"engine <b>{wb.engine_fps:.1f}</b> fps · browser <b>{wb.update_rate:.1f}</b> updates/s · "
-            f"{wb.scene.points_shown:,} points{engine}<br>stages (ms): {stages}<br>{track}<br>{ooi}")
-        t, tracked, truth = wb.yaw.arrays()
+            f"engine <b>{session.engine_fps:.1f}</b> fps · browser <b>{host.update_rate:.1f}</b> updates/s · "
+            f"{host.scene.points_shown:,} points{engine}<br>stages (ms): {stages}<br>{track}<br>{ooi}")
+        t, tracked, truth = host.yaw.arrays()
         if plot and len(t) >= 2:
             self.plot.data = (t, tracked, truth)
         self.update_events()
 
     def update_events(self) -> None:
-        ev = self.wb.events
+        ev = self.session.events
         if ev.version == self._events_version:
             return
         self._events_version = ev.version
-        lines = self.wb.live.config().server.events_shown
+        lines = self.session.live.config().server.events_shown
         self.trial.content = scroll_box(ev.as_html(), lines * LINE_PX, "events-trial")
         self.system.content = scroll_box(ev.as_html(system=True), 5 * LINE_PX, "events-system")
 
 
-def build(wb: "Workbench") -> StatusPanel:
-    return StatusPanel(wb)
+def build(host: "PanelHost", gui) -> StatusPanel:
+    return StatusPanel(host, gui)

@@ -11,6 +11,12 @@ from typing import Optional
 from hpt4m.errors import ConfigError
 
 
+def working_path(path: str | Path) -> Path:
+    """A configured folder or file: absolute, or relative to the working folder (~ expanded)."""
+    p = Path(path).expanduser()
+    return p if p.is_absolute() else Path.cwd() / p
+
+
 def timestamped_name(prefix: str, now: Optional[float] = None) -> str:
     """prefix-YYYYmmdd-HHMMSS-mmm, a folder name that sorts by time."""
     now = time.time() if now is None else now

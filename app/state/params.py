@@ -75,9 +75,16 @@ class LiveParams:
             out, self._pending = self._pending, {}
             return out
 
-    def on_change(self, cb: Callable[[str, Any], None]) -> None:
+    def on_change(self, cb: Callable[[str, Any], None]) -> Callable[[], None]:
+        """Call cb(path, value) after every accepted change; returns the function that stops it (a page gone)."""
         with self._lock:
             self._listeners.append(cb)
+
+        def remove() -> None:
+            with self._lock:
+                if cb in self._listeners:
+                    self._listeners.remove(cb)
+        return remove
 
     def config(self) -> Any:
         """A copy of the whole current configuration."""

@@ -137,6 +137,13 @@ class FrameSource:
             self._ahead.stop()
             self._ahead = None
 
+    @property
+    def read_ahead_thread(self) -> Optional[threading.Thread]:
+        """The worker reading ahead now (None when frames are read on the consumer's thread), for benchmarks that
+        clock its CPU time."""
+        ahead = self._ahead
+        return ahead.thread if ahead is not None else None
+
     def close(self) -> None:
         """Release files and devices. Safe to call twice."""
         self._stop_read_ahead()  # before the files go: the worker may be inside _read()
@@ -209,6 +216,10 @@ class ReadAhead:
 
     def start(self) -> None:
         self._thread.start()
+
+    @property
+    def thread(self) -> threading.Thread:
+        return self._thread
 
     def on_worker(self) -> bool:
         return threading.current_thread() is self._thread

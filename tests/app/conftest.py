@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hpt4m.config import SCENES_DIR, load_config
+from hpt4m.config import SCENES_DIR
+from hpt4m_app.settings import load_app_config
 
 from hpt4m_app.browser import CHROMIUM, CHROMIUM_ARGS  # noqa: F401 (the browser tests import them from here)
 
@@ -30,7 +31,7 @@ def make_config(tmp: Path, overrides: dict | None = None, **server):
                            "training_dir": str(tmp / "train")}}
     for name, values in {**(overrides or {}), "server": {**(overrides or {}).get("server", {}), **server}}.items():
         sections[name] = {**sections.get(name, {}), **values}
-    return load_config(overrides=sections)
+    return load_app_config(overrides=sections)
 
 
 @contextlib.contextmanager
@@ -50,14 +51,16 @@ def running_workbench(tmp: Path, *, width: int = 320, height: int = 240, scene: 
         wb.stop()
 
 
-def wait_for(cond, timeout: float, what: str, period: float = 0.05):
+def wait_for(cond, timeout: float, what, period: float = 0.05):
+    """cond()'s first true value within `timeout` s; else an AssertionError naming `what` (a text, or a function
+    giving one, read at the time-out)."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         v = cond()
         if v:
             return v
         time.sleep(period)
-    raise AssertionError(f"timed out after {timeout}s waiting for {what}")
+    raise AssertionError(f"timed out after {timeout}s waiting for {what() if callable(what) else what}")
 
 
 @pytest.fixture(scope="module")

@@ -49,15 +49,15 @@ def test_colour_updates_delivered_at_100k_points(tmp_path):
     with running_workbench(tmp_path, width=480, height=320, decimation=1) as wb:
         wait_for(lambda: wb.scene.points_shown >= N_POINTS, 30, "a ~100k-point cloud")
         time.sleep(1.0)
-        fps_before = wb.engine_fps
+        fps_before = wb.session.engine_fps
         stats = {"updates": 0, "bytes": 0, "seconds": 0.0}
         t = threading.Thread(target=_count_colour_updates, args=(wb.url, wb.scene.cloud.name, 5.0, stats))
         t.start()
         t.join(60)
         rate = stats["updates"] / max(stats["seconds"], 1e-6)
         print(f"\nworkbench bench: {wb.scene.points_shown} points, {rate:.1f} colour updates/s delivered "
-              f"({stats['bytes'] / max(stats['seconds'], 1e-6) / 1e6:.1f} MB/s), engine {wb.engine_fps:.1f} fps "
-              f"while serving ({fps_before:.1f} before the client), source {wb.source.fps:.0f} fps")
+              f"({stats['bytes'] / max(stats['seconds'], 1e-6) / 1e6:.1f} MB/s), engine {wb.session.engine_fps:.1f} fps "
+              f"while serving ({fps_before:.1f} before the client), source {wb.session.source.fps:.0f} fps")
         # The figure (target >= 20/s) is reported, not asserted: a timed assertion would test the machine's load.
         # What must hold is that colour updates keep streaming to a live client at 100k points.
         assert stats["seconds"] > 0 and stats["updates"] >= 5, f"only {stats['updates']} colour updates arrived"

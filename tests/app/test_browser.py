@@ -53,21 +53,21 @@ def test_page_connects_and_draws_the_cloud(page, workbench):
     wait_for(lambda: page.locator("text=Connected").count() > 0, 30, "the page to connect")
     dismiss_notifications(page)
     assert page.locator("text=Share").count() == 0  # the share-link button is hidden
-    saved = {p: workbench.live.get(p) for p in ("thermal.heat_rate", "server.point_size")}
+    saved = {p: workbench.session.live.get(p) for p in ("thermal.heat_rate", "server.point_size")}
     for layer in HIDDEN:
         workbench.set_layer(layer, False)
     try:
         # the camera colours first: the room alone shows (almost) no warm palette colours
-        workbench.set_param("server.color_mode", "rgb")
-        workbench.set_param("server.point_size", 0.03)
+        workbench.session.set_param("server.color_mode", "rgb")
+        workbench.session.set_param("server.point_size", 0.03)
         sent = workbench.updates_sent
         wait_for(lambda: workbench.updates_sent > sent + 10 and workbench.scene.points_shown > 10_000, 30,
                  "the cloud in camera colours")
         cold = _palette_pixels(_canvas(page), 0.65, 1.0)
         # then the subject's look at bottle_1 at the highest heat rate: yellows and reds must appear on screen
-        workbench.set_param("thermal.heat_rate", 10.0)
-        workbench.set_param("server.color_mode", "thermal")
-        workbench.playback.seek(BOTTLE_1_DWELL)
+        workbench.session.set_param("thermal.heat_rate", 10.0)
+        workbench.session.set_param("server.color_mode", "thermal")
+        workbench.session.playback.seek(BOTTLE_1_DWELL)
         wait_for(lambda: (v := workbench.latest_view()) is not None and (v.pixel_heat >= 0.65).sum() > 100, 60,
                  "warm pixels in the engine's map")
         warm = wait_for(lambda: (n := _palette_pixels(_canvas(page), 0.65, 1.0)) > cold + 300 and n, 60,
@@ -75,7 +75,7 @@ def test_page_connects_and_draws_the_cloud(page, workbench):
         assert warm > cold + 300, (warm, cold)
     finally:
         for p, value in saved.items():
-            workbench.set_param(p, value)
+            workbench.session.set_param(p, value)
         for layer in HIDDEN:
             workbench.set_layer(layer, True)
 
@@ -95,11 +95,11 @@ def test_roi_panel_and_ooi_labels(page, workbench):
 
 
 def test_gaze_cylinder_follows_the_envelope_the_engine_used(page, workbench):
-    saved = {p: workbench.live.get(p) for p in ("thermal.max_range", "thermal.envelope_diameter")}
+    saved = {p: workbench.session.live.get(p) for p in ("thermal.max_range", "thermal.envelope_diameter")}
     gaze = workbench.scene.gaze
     try:
-        workbench.set_param("thermal.max_range", 2.5)
-        workbench.set_param("thermal.envelope_diameter", 0.8)
+        workbench.session.set_param("thermal.max_range", 2.5)
+        workbench.session.set_param("thermal.envelope_diameter", 0.8)
         wait_for(lambda: gaze.visible and abs(gaze.radius - 0.4) < 1e-9, 30,
                  "the gaze cylinder to take the new envelope (0.8 m wide)")
         v = workbench.latest_view()
@@ -107,41 +107,41 @@ def test_gaze_cylinder_follows_the_envelope_the_engine_used(page, workbench):
         assert 0.0 < v.gaze_length <= 2.5  # it ends at the first surface, or at the envelope's end
     finally:
         for p, value in saved.items():
-            workbench.set_param(p, value)
+            workbench.session.set_param(p, value)
 
 
 @pytest.fixture
 def paused(workbench):
     """Playback paused: no new frames, so the browsers are not kept busy drawing (parameters still apply)."""
-    workbench.playback.pause()
+    workbench.session.playback.pause()
     yield
-    workbench.playback.play()
+    workbench.session.playback.play()
 
 
 @pytest.mark.parametrize("path", list(SLIDERS))
 def test_slider_reaches_engine_and_second_client(page, second, workbench, paused, path):
-    before = workbench.live.get(path)
+    before = workbench.session.live.get(path)
     thumb = slider(page, slider_label(path))
     thumb.focus()
     for _ in range(3):
         thumb.press("ArrowRight")
     expected = before + 3 * SLIDERS[path][1]
-    wait_for(lambda: abs(workbench.live.get(path) - expected) < 1e-6, 10, f"{path} to become {expected}")
-    wait_for(lambda: abs(workbench.applied.get(path, -1) - expected) < 1e-6, 10, f"the engine to apply {path}")
-    assert abs(workbench.engine.get_param(path) - expected) < 1e-6
+    wait_for(lambda: abs(workbench.session.live.get(path) - expected) < 1e-6, 10, f"{path} to become {expected}")
+    wait_for(lambda: abs(workbench.session.applied.get(path, -1) - expected) < 1e-6, 10, f"the engine to apply {path}")
+    assert abs(workbench.session.engine.get_param(path) - expected) < 1e-6
     other = slider(second, slider_label(path))
     wait_for(lambda: abs(float(other.get_attribute("aria-valuenow")) - expected) < 1e-6, 10,
              f"the second client's {path} slider to show {expected}")
 
 
 def _frame_index(wb) -> int:
-    return wb._latest[1].index
+    return wb.session.latest.frame.index
 
 
 @pytest.mark.slow  # 100 s under load; the seek replay has a quick test in test_browser_ui.py
 def test_play_pause_step_and_seek(page, workbench):
     page.get_by_role("button", name="Pause").click()
-    wait_for(lambda: not workbench.playback.playing, 5, "pause")
+    wait_for(lambda: not workbench.session.playback.playing, 5, "pause")
     time.sleep(0.3)
     paused_at = _frame_index(workbench)
     time.sleep(0.6)
@@ -156,18 +156,18 @@ def test_play_pause_step_and_seek(page, workbench):
         thumb.press("ArrowRight")
     wait_for(lambda: _frame_index(workbench) == 5, 60, "seek to frame 5 (replayed from frame 0)")
     page.get_by_role("button", name="Play").click()
-    wait_for(lambda: workbench.playback.playing, 5, "play")
+    wait_for(lambda: workbench.session.playback.playing, 5, "play")
 
 
 def test_save_snapshot_files_load_back(page, workbench, paused):
     import cv2
     import open3d as o3d
 
-    from hpt4m.config import load_config
+    from hpt4m_app.settings import load_app_config as load_config
 
     page.get_by_role("button", name="Save snapshot").click()
     wait_for(lambda: page.locator("text=snapshot saved").count() > 0, 30, "the snapshot path to show")
-    out_root = workbench.live.get("server.output_dir")
+    out_root = workbench.session.live.get("server.output_dir")
     from pathlib import Path
 
     snaps = sorted(Path(out_root).glob("snapshot-*"))
@@ -179,4 +179,4 @@ def test_save_snapshot_files_load_back(page, workbench, paused):
     assert cv2.imread(str(snap / "color.png")) is not None
     assert cv2.imread(str(snap / "view.png")).shape[:2] == (720, 1280)
     cfg = load_config(snap / "params.yaml")
-    assert cfg.thermal.heat_rate == workbench.live.get("thermal.heat_rate")
+    assert cfg.thermal.heat_rate == workbench.session.live.get("thermal.heat_rate")

@@ -32,14 +32,14 @@ def test_face_tracker_runs_in_the_workbench(browser, face_workbench):
         v = wait_for(lambda: (v := wb.latest_view()) is not None and v.track is not None and v.track.detail is not None
                      and v.track.detail.state == "face" and v, 90, "a frame tracked from the face")
         assert v.pose is not None and len(v.track.detail.landmarks_px) == 468
-        wait_for(lambda: "face tracker: " in wb.status_panel.text.content, 30, "the face tracker's state in the status panel")
+        wait_for(lambda: "face tracker: " in next(iter(wb.pages.values())).status.text.content, 30, "the face tracker's state in the status panel")
         wait_for(lambda: page.get_by_text("face tracker:").count() > 0, 60, "the face tracker's state on the page")
         assert page.locator("label", has_text="Tracker").count() > 0  # the tracker picker in the Engine folder
         # the camera image sent to the browser carries the landmarks in the state's colour. The image is the panel's
         # latest (5 Hz), not the frame above: the subject turns on, and past 60° from the camera the tracker runs no
         # landmark model, so wait for an image of a frame with landmarks
         def landmark_pixels() -> int:
-            shown = np.asarray(wb.camera_panel.color.image).astype(int)
+            shown = np.asarray(next(iter(wb.pages.values())).camera.color.image).astype(int)
             near = lambda rgb: int(np.all(np.abs(shown - rgb) < 60, axis=2).sum())  # noqa: E731
             return near((60, 220, 60)) + near((240, 180, 40))  # face (green) or depth-only (amber) landmarks
 

@@ -32,7 +32,7 @@ def test_discoveries_on_the_page_at_the_end_of_search_room_are_evals(tmp_path, b
     page = None
     try:
         page = open_page(browser, wb)
-        wait_for(wb.finished.is_set, 3000, "the end of search-room", period=0.5)
+        wait_for(wb.session.finished.is_set, 3000, "the end of search-room", period=0.5)
         # the UI thread refreshes the panels of a stalled source: wait for the last frame's figures
         status = page.locator("text=/discovered \\d+\\/\\d+/").first
         wait_for(lambda: want["discovered_ratio"] in status.inner_text(), 60, "the final discovered count on the page")

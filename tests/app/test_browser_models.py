@@ -38,18 +38,18 @@ def _capture(page, wb, folder, n: int) -> None:
             return
         except AssertionError:
             continue
-    raise AssertionError(f"no crop {n} in {folder} after five presses; Actions says: {wb.message.content}")
+    raise AssertionError(f"no crop {n} in {folder} after five presses; events: {wb.session.events.as_html(system=True)[-400:]}")
 
 
 def _choose_model(page, wb, path) -> None:
     """Refresh the Model dropdown and pick `path` in it (paused, so the panels above stop moving it)."""
-    wb.playback.pause()
+    wb.session.playback.pause()
     page.get_by_role("button", name="Refresh models").click(timeout=90_000)
     _field(page, "Model").click(timeout=90_000)
     option = page.get_by_role("option", name=str(path.resolve()))
     wait_for(lambda: option.count() > 0, 30, "the new model in the Model dropdown")
     option.first.click(timeout=90_000)
-    wait_for(lambda: wb.applied.get("ooi.model") == str(path.resolve()), 30, "the engine to take the model")
+    wait_for(lambda: wb.session.applied.get("ooi.model") == str(path.resolve()), 30, "the engine to take the model")
 
 
 def test_a_model_put_in_the_models_folder_is_offered_after_refresh(browser, tmp_path):
@@ -57,15 +57,15 @@ def test_a_model_put_in_the_models_folder_is_offered_after_refresh(browser, tmp_
     with running_workbench(tmp_path, decimation=4, models_dir=str(models)) as wb:
         page = open_page(browser, wb)
         try:
-            assert len(wb.model_choices()) == 1  # the shipped model alone
+            assert len(wb.session.model_choices()) == 1  # the shipped model alone
             models.mkdir()
             copy = models / "copy.onnx"
             for suffix in (".onnx", ".yaml"):  # the model and its card
                 shutil.copy(STATIC_DIR / "models" / f"ooi{suffix}", copy.with_suffix(suffix))
             _choose_model(page, wb, copy)
-            assert wb.applied.get("ooi.classifier") == "onnx"
-            assert type(wb.engine.ooi.classifier).__name__ == "OnnxClassifier"
-            wb.playback.play()
+            assert wb.session.applied.get("ooi.classifier") == "onnx"
+            assert type(wb.session.engine.ooi.classifier).__name__ == "OnnxClassifier"
+            wb.session.playback.play()
             page.get_by_text("classifier onnx (copy.onnx)").first.wait_for(timeout=60_000)  # the slice table
         finally:
             page.close()
@@ -97,17 +97,17 @@ def test_capture_train_and_choose_the_new_model(browser, tmp_path):
                          "--out", str(out), "--debug-dir", ""]) == 0
 
             _choose_model(page, wb, out)
-            assert wb.engine.ooi.classifier.classes[:2] == ["alpha", "beta"]
+            assert wb.session.engine.ooi.classifier.classes[:2] == ["alpha", "beta"]
             # from the start: the subject's first dwell comes within seconds (where the training left the source,
             # the subject may be walking out, with no search until the loop, minutes away on a loaded machine)
-            wb.seek(0)
-            wb.playback.play()
+            wb.session.seek(0)
+            wb.session.playback.play()
             page.get_by_text("classifier: mine.onnx").first.wait_for(timeout=120_000)  # the events log
             # the slice table on the page names the model, and its rows score the new model's classes
             page.get_by_text("classifier onnx (mine.onnx)").first.wait_for(timeout=60_000)
 
             def new_scores() -> bool:
-                latest = wb.engine.ooi.searcher.latest()
+                latest = wb.session.engine.ooi.searcher.latest()
                 return latest is not None and any({"alpha", "beta"} & set(s) for s in latest.table().values())
             wait_for(new_scores, 180, "a slice search scored by the new model", period=0.5)
             row = page.get_by_role("cell", name=re.compile(r"\b(alpha|beta) \d\.\d\d"))

@@ -19,12 +19,12 @@ def tracked_workbench(tmp_path_factory):
     with running_workbench(tmp_path_factory.mktemp("wb-tracked"), scene="synthetic:yaw-sweep", width=640, height=480,
                            overrides={"thermal": {"pose": "tracked"}, "ooi": {"stage": False}},
                            first_update_s=120, decimation=2) as wb:
-        assert wb.live.config().thermal.pose == "tracked"
+        assert wb.session.live.config().thermal.pose == "tracked"
         yield wb
 
 
 def _status(wb) -> str:
-    return wb.status_panel.text.content
+    return next(iter(wb.pages.values())).status.text.content
 
 
 def test_status_shows_the_helmet_detail_and_the_dropdown_switches_tracker(browser, tracked_workbench):
@@ -37,20 +37,20 @@ def test_status_shows_the_helmet_detail_and_the_dropdown_switches_tracker(browse
         assert "tracked · support" in _status(wb)
         # the Tracker dropdown offers the registry's names; a choice reaches the engine and rebuilds its tracker
         # (paused, so that the status text above the dropdown stops moving it; parameters still apply)
-        wb.playback.pause()
+        wb.session.playback.pause()
         for_id = page.locator("label", has_text="Tracker").first.get_attribute("for")
         page.locator(f"[id='{for_id}']").click(timeout=90_000)
         option = page.get_by_role("option", name="aruco")
         wait_for(lambda: option.count() > 0, 20, "the aruco option in the Tracker dropdown")
         assert page.get_by_role("option").count() == len(tracker_names())
         option.first.click(timeout=90_000)
-        wait_for(lambda: wb.applied.get("tracker.kind") == "aruco", 30, "the engine to apply tracker.kind")
+        wait_for(lambda: wb.session.applied.get("tracker.kind") == "aruco", 30, "the engine to apply tracker.kind")
         # serve runs the tracker in a process of its own (server.tracker_process): the new kind goes to it
-        wait_for(lambda: wb.engine.tracker.config.kind == "aruco", 10, "the ArUco tracker in the engine")
-        wb.playback.step(1)
+        wait_for(lambda: wb.session.engine.tracker.config.kind == "aruco", 10, "the ArUco tracker in the engine")
+        wb.session.playback.step(1)
         wait_for(lambda: "ArUco: no configured marker found" in _status(wb), 60, "the ArUco detail line")
         wait_for(lambda: page.get_by_text("no pose: no ArUco marker in view").count() > 0, 30, "the no-pose reason")
     finally:
-        wb.set_param("tracker.kind", "helmet")
-        wb.playback.play()
+        wb.session.set_param("tracker.kind", "helmet")
+        wb.session.playback.play()
         page.close()

@@ -27,9 +27,9 @@ def page(browser, workbench):
 
 @pytest.fixture
 def paused(workbench):
-    workbench.playback.pause()
+    workbench.session.playback.pause()
     yield
-    workbench.playback.play()
+    workbench.session.playback.play()
 
 
 def _input_by_label(page, label: str):
@@ -46,15 +46,15 @@ def _input_by_label(page, label: str):
 def test_number_box_applies_on_enter_not_at_each_keystroke(page, workbench, paused):
     path = "thermal.envelope_diameter"  # min 0.05: the "0" of a half-typed "0.5" would be rejected
     seen: list = []
-    workbench.live.on_change(lambda p, v: seen.append(v) if p == path else None)
+    workbench.session.live.on_change(lambda p, v: seen.append(v) if p == path else None)
     box = _input_by_label(page, slider_label(path))
     box.select_text()
     box.press_sequentially("0.7", delay=150)
     box.press("Enter")
-    wait_for(lambda: workbench.live.get(path) == 0.7, 60, "the envelope diameter to become 0.7")
+    wait_for(lambda: workbench.session.live.get(path) == 0.7, 60, "the envelope diameter to become 0.7")
     assert seen == [0.7]  # one change, the typed value: no 0, no 0.0 on the way
     assert page.get_by_text("rejected").count() == 0
-    workbench.set_param(path, 0.5)
+    workbench.session.set_param(path, 0.5)
 
 
 def test_slice_slider_shows_its_level(page, workbench):
@@ -63,32 +63,32 @@ def test_slice_slider_shows_its_level(page, workbench):
     path = "thermal.slice_percent"
     try:
         for level in (10, 100, 40):
-            workbench.set_param(path, float(level))
+            workbench.session.set_param(path, float(level))
             wait_for(lambda: page.get_by_text(f"slider slice {level}%").count() > 0, 20,
                      f"the slice table to show the {level}% level")
             wait_for(lambda: (v := workbench.latest_view()) is not None and v.slice_percent == level, 10,
                      "the view to cut at the slider's level")
         v = workbench.latest_view()
         n_40 = len(v.slice_points)
-        workbench.set_param(path, 100.0)
+        workbench.session.set_param(path, 100.0)
         wait_for(lambda: (v := workbench.latest_view()) is not None and v.slice_percent == 100.0, 10, "100%")
         v = workbench.latest_view()
         assert len(v.slice_points) >= n_40 or len(v.map_heat) != len(workbench.latest_view().map_heat)
         assert workbench.scene.slice.visible
     finally:
-        workbench.set_param(path, 75.0)
+        workbench.session.set_param(path, 75.0)
 
 
 def test_classifier_switch_takes_effect_at_once(page, workbench):
     from hpt4m.ooi.onnx_model import OnnxClassifier
 
-    onnx_classes = set(OnnxClassifier.from_config(workbench.live.config().ooi).classes)
+    onnx_classes = set(OnnxClassifier.from_config(workbench.session.live.config().ooi).classes)
     dropdown = page.locator("label", has_text="Classifier").first.get_attribute("for")
     try:
         page.locator(f"[id='{dropdown}']").click()
         page.get_by_role("option", name="onnx").click()
-        wait_for(lambda: workbench.applied.get("ooi.classifier") == "onnx", 10, "the engine to take onnx")
-        wait_for(lambda: type(workbench.engine.ooi.classifier).__name__ == "OnnxClassifier", 10,
+        wait_for(lambda: workbench.session.applied.get("ooi.classifier") == "onnx", 10, "the engine to take onnx")
+        wait_for(lambda: type(workbench.session.engine.ooi.classifier).__name__ == "OnnxClassifier", 10,
                  "the OOI stage to run the ONNX classifier")
         wait_for(lambda: page.get_by_text("classifier onnx").count() > 0, 20, "the slice table to name onnx")
 
@@ -99,7 +99,7 @@ def test_classifier_switch_takes_effect_at_once(page, workbench):
         names = sorted(onnx_classes - {"background"})
         wait_for(lambda: any(page.get_by_text(n).count() > 0 for n in names), 20, "an ONNX class in the slice table")
     finally:
-        workbench.set_param("ooi.classifier", "classic")
+        workbench.session.set_param("ooi.classifier", "classic")
 
 
 def _greyed(page, label: str) -> bool:
@@ -112,7 +112,7 @@ def test_read_only_viewer_cannot_change_a_parameter(browser, page, workbench, pa
     viewer = open_page(browser, workbench, width=800, height=600)
     viewer.set_default_timeout(180_000)
     path = "thermal.heat_rate"
-    before = workbench.live.get(path)
+    before = workbench.session.live.get(path)
     try:
         wait_for(lambda: viewer.get_by_text("Read-only viewer").count() > 0, 20, "the viewer's role")
         label = slider_label(path)
@@ -124,17 +124,17 @@ def test_read_only_viewer_cannot_change_a_parameter(browser, page, workbench, pa
         for _ in range(3):
             thumb.press("ArrowRight")
         assert abs(float(thumb.get_attribute("aria-valuenow")) - before) < 1e-9
-        assert workbench.live.get(path) == before
+        assert workbench.session.live.get(path) == before
         # the controller's page is not greyed, and its change goes through, logged with its client
         assert not _greyed(page, label)
         thumb = slider(page, label)
         thumb.focus()
         thumb.press("ArrowRight")
-        wait_for(lambda: abs(workbench.live.get(path) - (before + 0.01)) < 1e-9, 10, "the controller's change")
+        wait_for(lambda: abs(workbench.session.live.get(path) - (before + 0.01)) < 1e-9, 10, "the controller's change")
         assert any("Heat rate" in e.text and e.text.startswith("client ")
-                   for e in workbench.events.newest_first(system=True))
+                   for e in workbench.session.events.newest_first(system=True))
     finally:
-        workbench.set_param("thermal.heat_rate", before)
+        workbench.session.set_param("thermal.heat_rate", before)
         viewer.close()
         wait_for(lambda: page.get_by_text("You control this trial").count() > 0, 20, "control to come back")
 
@@ -145,10 +145,10 @@ def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
     viewer = open_page(browser, workbench, width=800, height=600)
     viewer.set_default_timeout(60_000)
     path = "thermal.heat_rate"
-    before = workbench.live.get(path)
+    before = workbench.session.live.get(path)
     try:
         wait_for(lambda: viewer.get_by_text("Read-only viewer").count() > 0, 20, "the viewer's role")
-        viewer_id = next(c for c in workbench._clients() if not workbench.roles.may_control(c))
+        viewer_id = next(c for c in workbench.server.get_clients() if not workbench.roles.may_control(c))
         label = slider_label(path)
         wait_for(lambda: _greyed(viewer, label), 10, "the viewer's controls to be greyed out")
         assert not _greyed(page, label)
@@ -158,17 +158,17 @@ def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
         wait_for(lambda: page.get_by_text("Read-only viewer").count() > 0, 20, "the first client to become a viewer")
         assert workbench.roles.controller == viewer_id
         wait_for(lambda: _greyed(page, label) and not _greyed(viewer, label), 10, "the greyed controls to swap")
-        system = lambda: [e.text for e in workbench.events.newest_first(system=True)]  # noqa: E731
+        system = lambda: [e.text for e in workbench.session.events.newest_first(system=True)]  # noqa: E731
         assert f"{Roles.name(viewer_id)} took control with the token" in system()
         # the new controller's change goes through, logged with its name
         thumb = slider(viewer, slider_label(path))
         thumb.focus()
         thumb.press("ArrowRight")
-        wait_for(lambda: abs(workbench.live.get(path) - (before + 0.01)) < 1e-9, 20, "the new controller's change")
+        wait_for(lambda: abs(workbench.session.live.get(path) - (before + 0.01)) < 1e-9, 20, "the new controller's change")
         wait_for(lambda: any(t.startswith(f"{Roles.name(viewer_id)}: Heat rate") for t in system()), 10,
                  "the change in the events, naming the client")
     finally:
-        workbench.set_param(path, before)
+        workbench.session.set_param(path, before)
         viewer.close()
         wait_for(lambda: page.get_by_text("You control this trial").count() > 0, 20, "control to come back")
         wait_for(lambda: not _greyed(page, slider_label(path)), 10, "the controls to come back")
@@ -176,16 +176,16 @@ def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
 
 def test_seek_replays_the_map_up_to_the_frame(page, workbench, paused):
     target = 260  # after the first discovery of search-room (about frame 180 at this size)
-    workbench.seek(0)
-    wait_for(lambda: workbench._latest[1].index == 0, 60, "the seek to frame 0")
-    workbench.seek(target)
+    workbench.session.seek(0)
+    wait_for(lambda: workbench.session.latest.frame.index == 0, 60, "the seek to frame 0")
+    workbench.session.seek(target)
     wait_for(lambda: page.get_by_text("Seeking").count() > 0, 20, "the replay's progress notice")
-    wait_for(lambda: workbench._latest[1].index == target, 300, f"the replay to reach frame {target}")
+    wait_for(lambda: workbench.session.latest.frame.index == target, 300, f"the replay to reach frame {target}")
     v = workbench.latest_view()
     assert v.ooi_type and v.n_discovered >= 1, "the replay did not rebuild the OOI state"
     assert len(v.map_heat) > 0, "the replay did not rebuild the map"
     wait_for(lambda: page.get_by_text("Seeking").count() == 0, 20, "the progress notice to go")
-    assert any(e.text.startswith("discovered") for e in workbench.events.newest_first())
+    assert any(e.text.startswith("discovered") for e in workbench.session.events.newest_first())
 
 
 @pytest.mark.slow  # 50 s: two pages and an 8 s wait
@@ -196,7 +196,7 @@ def test_alert_notification_stays_until_acknowledged(browser, page, workbench):
     # the engine's alert (tests/ooi test when it is raised) goes the same way: event_line, then raise_alert
     t, _, text = event_line(Alert(21.0, 630, lost_s=3.0, cls="green_bottle",
                                   undiscovered=(InstanceInfo(3, "green_bottle", [0.0, 1.0, 0.5], "0/2"),)))
-    workbench.raise_alert(text)
+    workbench.notices.alert(text)
     note = page.get_by_text(ALERT_TITLE)
     wait_for(lambda: note.count() > 0, 20, "the alert notification")
     later = open_page(browser, workbench, width=800, height=600)  # a client that connects afterwards sees it too

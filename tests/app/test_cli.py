@@ -52,12 +52,12 @@ def test_help_renders_for_every_verb(capsys):
 
 def test_workbench_recording_names_its_source(tmp_path):
     with running_workbench(tmp_path) as wb:
-        out = wb.start_recording()
+        out = wb.session.start_recording()
         wait_for(lambda: any(out.glob("color/*.png")) if (out / "color").exists() else False, 30, "a recorded frame")
-        wb.stop_recording()
+        wb.session.stop_recording()
         meta = yaml.safe_load((out / "meta.yaml").read_text())
-        assert meta["source"] == wb.source_uri and meta["source"].startswith("synthetic:")
-        assert meta["fps"] == pytest.approx(wb.source.fps)
+        assert meta["source"] == wb.session.source_uri and meta["source"].startswith("synthetic:")
+        assert meta["fps"] == pytest.approx(wb.session.source.fps)
 
 
 def _usage_block() -> str:

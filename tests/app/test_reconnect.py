@@ -32,33 +32,33 @@ try:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         page = browser.new_page(viewport={"width": 1280, "height": 800})
         page.goto(wb.url)
-        wait_for(lambda: wb.updates_sent > 2 and wb.frames_processed > 10, 60, "frames from the Dummy device")
+        wait_for(lambda: wb.updates_sent > 2 and wb.session.frames_processed > 10, 60, "frames from the Dummy device")
         wait_for(lambda: wb.server.get_clients(), 60, "the page to connect")
-        engine, thermal = wb.engine, wb.engine.thermal
-        out["before"] = wb.frames_processed
-        last = wb._latest[1]
+        engine, thermal = wb.session.engine, wb.session.engine.thermal
+        out["before"] = wb.session.frames_processed
+        last = wb.session.latest.frame
         out["t_before"], out["i_before"] = float(last.timestamp), int(last.index)
         # unplugged: the stream stops, and the device cannot be opened again until it is back
-        wb.source.open_args = ("openni2:Unplugged", {})
-        wb.source.stop()
+        wb.session.source.open_args = ("openni2:Unplugged", {})
+        wb.session.source.stop()
         page.get_by_text("camera disconnected:").first.wait_for(timeout=60000)
-        wait_for(lambda: "cannot open the OpenNI2 device" in (wb.disconnected or ""), 20, "a failed reopen")
+        wait_for(lambda: "cannot open the OpenNI2 device" in (wb.session.disconnected or ""), 20, "a failed reopen")
         page.get_by_text("cannot open the OpenNI2 device").first.wait_for(timeout=60000)
         page.screenshot(path=str(tmp / "disconnected.png"))
         page.get_by_text("Camera disconnected", exact=True).first.wait_for(timeout=60000)
-        out["during"] = wb.frames_processed
-        wb.source.open_args = ("openni2:Dummy", {})  # plugged back
-        wait_for(lambda: wb.disconnected is None, 30, "the reconnect")
-        n = wb.frames_processed
-        wait_for(lambda: wb.frames_processed > n + 10, 30, "frames after the reconnect")
+        out["during"] = wb.session.frames_processed
+        wb.session.source.open_args = ("openni2:Dummy", {})  # plugged back
+        wait_for(lambda: wb.session.disconnected is None, 30, "the reconnect")
+        n = wb.session.frames_processed
+        wait_for(lambda: wb.session.frames_processed > n + 10, 30, "frames after the reconnect")
         page.get_by_text("stream resumed").first.wait_for(timeout=60000)
-        out["after"] = wb.frames_processed
-        out["same_engine"] = wb.engine is engine and wb.engine.thermal is thermal
-        first = next(e for e in wb.events.newest_first() if "stream resumed" in e.text)
+        out["after"] = wb.session.frames_processed
+        out["same_engine"] = wb.session.engine is engine and wb.session.engine.thermal is thermal
+        first = next(e for e in wb.session.events.newest_first() if "stream resumed" in e.text)
         out["resumed_text"] = first.text
-        last = wb._latest[1]
+        last = wb.session.latest.frame
         out["t_after"], out["i_after"] = float(last.timestamp), int(last.index)
-        out["status"] = wb.disconnected
+        out["status"] = wb.session.disconnected
         browser.close()
 finally:
     wb.stop()

@@ -44,22 +44,22 @@ def test_unplugged_realsense_reconnects(tmp_path):
     th = stream(cam, stop)
     wb = Workbench(make_config(tmp_path, reconnect_interval=0.3), src, port=0).start()
     try:
-        wait_for(lambda: wb.frames_processed > 10, 60, "frames from the software camera")
-        engine, before = wb.engine, wb.frames_processed
+        wait_for(lambda: wb.session.frames_processed > 10, 60, "frames from the software camera")
+        engine, before = wb.session.engine, wb.session.frames_processed
         stop.set()
         th.join()
         cam.close()  # unplugged: the device leaves the SDK's list
-        wait_for(lambda: "no frame in 1 s" in (wb.disconnected or ""), 30, "the disconnect")
-        wait_for(lambda: "no RealSense device" in (wb.disconnected or ""), 30, "a failed reopen")
+        wait_for(lambda: "no frame in 1 s" in (wb.session.disconnected or ""), 30, "the disconnect")
+        wait_for(lambda: "no RealSense device" in (wb.session.disconnected or ""), 30, "a failed reopen")
         # reported, and nothing the engine did is undone (frames still queued at the stop may or may not arrive)
-        assert "camera disconnected" in wb.events.as_markdown() and wb.frames_processed >= before
+        assert "camera disconnected" in wb.session.events.as_markdown() and wb.session.frames_processed >= before
         cam, stop = SoftwareCamera(K, serial=SERIAL), threading.Event()  # plugged back
         th = stream(cam, stop)
-        wait_for(lambda: wb.disconnected is None, 60, "the reconnect")
-        n = wb.frames_processed
-        wait_for(lambda: wb.frames_processed > n + 10, 60, "frames after the reconnect")
-        assert wb.engine is engine and wb.source is not src and wb.source.kind == "realsense"
-        assert any(e.text.startswith("camera back after ") for e in wb.events.newest_first())
+        wait_for(lambda: wb.session.disconnected is None, 60, "the reconnect")
+        n = wb.session.frames_processed
+        wait_for(lambda: wb.session.frames_processed > n + 10, 60, "frames after the reconnect")
+        assert wb.session.engine is engine and wb.session.source is not src and wb.session.source.kind == "realsense"
+        assert any(e.text.startswith("camera back after ") for e in wb.session.events.newest_first())
     finally:
         wb.stop()
         stop.set()

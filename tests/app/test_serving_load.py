@@ -3,7 +3,7 @@ themselves are the measurement, `hpt4m bench-serve`; nothing here asserts a spee
 
 from __future__ import annotations
 
-from hpt4m_app.serve_bench import bench_serving
+from hpt4m_app.serving_load import bench_serving
 from hpt4m.sources import open_source
 
 from .conftest import make_config
@@ -25,7 +25,7 @@ def test_headless_clients_receive_the_cloud_and_the_figures_add_up(tmp_path):
 
 
 def test_a_preloaded_source_serves_its_frames_from_memory_and_loops(tmp_path):
-    from hpt4m_app.serve_bench import PreloadedSource
+    from hpt4m_app.serving_load import PreloadedSource
 
     src = PreloadedSource(open_source("synthetic:two-balls", width=160, height=120), 12)
     assert src.frame_count == 12 and "first 12 frames, in memory" in src.uri
@@ -44,7 +44,7 @@ def test_a_camera_feed_is_served_as_a_live_device_and_its_drops_are_frames_pushe
     device (read ahead, the head tracked on the worker) and the drops are counted against what was pushed."""
     import threading
 
-    from hpt4m_app.serve_bench import CameraFeed, PreloadedSource
+    from hpt4m_app.serving_load import CameraFeed, PreloadedSource
 
     src = PreloadedSource(open_source("synthetic:two-balls", width=160, height=120), 20)
     feed = CameraFeed(src.frames, src.fps, serial="HPT4M-TEST-FEED")

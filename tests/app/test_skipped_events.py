@@ -14,12 +14,12 @@ def test_a_truncated_frame_shows_in_the_events(tmp_path):
     victim.write_bytes(victim.read_bytes()[:100])
     wb = Workbench(make_config(tmp_path), str(tum), port=0).start()
     try:
-        line = wait_for(lambda: next((e for e in wb.events.newest_first() if "skipped" in e.text), None), 60,
+        line = wait_for(lambda: next((e for e in wb.session.events.newest_first() if "skipped" in e.text), None), 60,
                         "the skipped-frame event")
         assert line.kind == "alert" and line.text == f"frame 2 skipped: {victim}: colour image missing or corrupt"
-        assert "frame 2 skipped" in wb.events.as_markdown()
-        laps = wb.frames_processed
-        wait_for(lambda: wb.frames_processed > laps + 12, 60, "two more laps of the looping folder")
-        assert sum("skipped" in e.text for e in wb.events.newest_first()) == 1  # said once, not every lap
+        assert "frame 2 skipped" in wb.session.events.as_markdown()
+        laps = wb.session.frames_processed
+        wait_for(lambda: wb.session.frames_processed > laps + 12, 60, "two more laps of the looping folder")
+        assert sum("skipped" in e.text for e in wb.session.events.newest_first()) == 1  # said once, not every lap
     finally:
         wb.stop()

@@ -12,7 +12,7 @@ from hpt4m_app.state.events import EventLog
 from hpt4m_app.state.history import unwrap_deg
 from hpt4m_app.state.roles import Roles
 from hpt4m_app.state.settle import Settle
-from hpt4m_app.workbench import over_background
+from hpt4m_app.actions import over_background
 
 
 def test_roles_first_controls_token_takes_over_and_control_passes_on():
