@@ -61,12 +61,13 @@ port="$("$work/venv/bin/python" -c 'import socket; s = socket.socket(); s.bind((
 "$work/venv/bin/python" -c 'import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); os.execv(sys.argv[1], sys.argv[1:])' \
     "$hpt4m" serve --port "$port" >"$work/serve.log" 2>&1 &
 serve_pid=$!
-for _ in $(seq 1 120); do
-    curl -sf "http://127.0.0.1:$port/" >/dev/null && break
+for _ in $(seq 1 120); do  # the page answers, and serve says it is up (Ctrl-C before that interrupts its start)
+    curl -sf "http://127.0.0.1:$port/" >/dev/null && grep -q "(Ctrl-C to stop)" "$work/serve.log" && break
     kill -0 "$serve_pid" 2>/dev/null || { cat "$work/serve.log" >&2; fail "the server exited"; }
     sleep 0.5
 done
 curl -sf "http://127.0.0.1:$port/" >/dev/null || { cat "$work/serve.log" >&2; fail "no answer on port $port in 60 s"; }
+grep -q "(Ctrl-C to stop)" "$work/serve.log" || { cat "$work/serve.log" >&2; fail "not up in 60 s"; }
 kill -INT "$serve_pid"
 for _ in $(seq 1 40); do kill -0 "$serve_pid" 2>/dev/null || break; sleep 0.5; done
 if kill -0 "$serve_pid" 2>/dev/null; then cat "$work/serve.log" >&2; fail "still running 20 s after Ctrl-C"; fi

@@ -28,7 +28,7 @@ def run(args) -> int:
     wb = Workbench(cfg, args.source, host=args.host, port=args.port, verbose=args.verbose)
     wb.start()
     try:
-        print(f"hpt4m serve: {wb.source_uri} at {wb.url}  (Ctrl-C to stop)", flush=True)
+        print(f"hpt4m serve: {wb.session.source_uri} at {wb.url}  (Ctrl-C to stop)", flush=True)
         print(f"hpt4m serve: control token {wb.roles.token} (the first browser controls; another takes over by "
               "entering it under Role)", flush=True)
         if wb.host not in ("127.0.0.1", "localhost", "::1"):
