@@ -30,6 +30,7 @@ from hpt4m_app.state.events import EventLog, event_line
 from hpt4m_app.state.files import model_choices, source_choices, timestamped_name, working_path as _resolve
 from hpt4m_app.state.pacing import RateMeter
 from hpt4m_app.state.params import LiveParams
+from hpt4m_app.settings import as_app_config
 from hpt4m_app.state.playback import Playback
 
 
@@ -78,7 +79,7 @@ class Session:
 
     def __init__(self, config: Any, source: Union[str, FrameSource, None] = None, *, loop: bool = True,
                  source_options: Optional[dict] = None) -> None:
-        self.live = LiveParams(config)
+        self.live = LiveParams(as_app_config(config))  # the engine's Config will do: the server settings default
         self.loop = loop  # False: pause at the source's end and set `finished`
         self.source_options = dict(source_options or {})
         self.listeners: list[SessionListener] = []

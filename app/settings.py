@@ -10,6 +10,7 @@ one).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, Union
@@ -17,7 +18,7 @@ from typing import Optional, Union
 from hpt4m.config import DEFAULT_CONFIG, DEFAULT_YAML_HEADER, Config, load_config, param
 from hpt4m.schema import yaml_text
 
-__all__ = ["ServerConfig", "AppConfig", "load_app_config", "default_yaml_text"]
+__all__ = ["ServerConfig", "AppConfig", "as_app_config", "load_app_config", "default_yaml_text"]
 
 
 @dataclass
@@ -57,6 +58,14 @@ class AppConfig(Config):
     server: ServerConfig = field(default_factory=ServerConfig)
 
     app_sections = ()  # the server section is a field here: nothing left to skip
+
+
+def as_app_config(config: Config) -> AppConfig:
+    """An engine Config as the application's (the same sections, the workbench's settings at their defaults): a
+    program that embeds a Session may hand it the engine's config; an AppConfig comes back as it is."""
+    if isinstance(config, AppConfig):
+        return config
+    return AppConfig(**{f.name: getattr(config, f.name) for f in dataclasses.fields(Config)})
 
 
 def load_app_config(path: Optional[Union[str, Path]] = None, *, overrides: Optional[dict] = None) -> AppConfig:

@@ -115,7 +115,7 @@ def test_a_parameter_change_is_applied_between_frames_logged_and_rebuilds_what_i
 def test_the_session_and_eval_live_start_no_web_server():
     """eval --live runs on a Session: viser is never imported."""
     code = ("import sys\n"
-            "from hpt4m_app.settings import load_app_config as load_config\n"
+            "from hpt4m.config import load_config  # the engine's config: the server settings default\n"
             "from hpt4m.sources import open_source\n"
             "from hpt4m_app.live import live_search\n"
             "cfg = load_config(overrides={'thermal': {'pose': 'truth'}})\n"
