@@ -8,8 +8,9 @@ hpt4m_app.cli; one BLAS thread suits the pipeline, which runs its own threads).
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from .lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from .config import Config, load_config
@@ -27,13 +28,4 @@ __all__ = ["Config", "load_config", "Engine", "ParamEffects", "FrameResult", "OO
 __version__ = "0.1.0"
 
 
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        value = getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE, globals())

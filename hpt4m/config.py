@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, ClassVar, Optional, Union
 
 from .errors import ConfigError
+from .lazy import lazy_attributes
 from .resources import CONFIG_DIR, DEFAULT_CONFIG, SCENES_DIR, STATIC_DIR  # noqa: F401  (package data)
 from .schema import (_build, _read_yaml, build_section, check_field, field_choices, get_path, param,  # noqa: F401
                      read_yaml, resolve_path, save_config, set_path, to_dict, yaml_text)
@@ -25,12 +26,7 @@ _MOVED_NAMES = {"HelmetBall": "helmet_config", "DEFAULT_HELMET_BALLS": "helmet_c
                 "ArucoTrackerConfig": "aruco_config"}
 
 
-def __getattr__(name: str) -> Any:
-    if name in _MOVED_NAMES:
-        import importlib
-
-        return getattr(importlib.import_module(f"{__package__}.tracking.{_MOVED_NAMES[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__, __dir__ = lazy_attributes(__package__, {n: f"tracking.{m}" for n, m in _MOVED_NAMES.items()}, globals())
 
 
 # ---------------------------------------------------------------- sections

@@ -11,8 +11,9 @@ registry without loading the map (and OpenCV, which the subject silhouette uses)
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from ..lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from .envelope import envelope_weights
@@ -34,13 +35,4 @@ __all__ = ["ThermalMap", "ThermalUpdate", "ROI", "SliceView", "roi_crop", "slice
            "visible_from", "nearest_blob", "OcclusionStrategy", "register_occlusion", "occlusion_names", "make_occlusion", "thermal_overlay", "colorize", "heat_to_rgb", "VoxelStore", "label_voxels", "point_keys"]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        value = getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE, globals())

@@ -16,18 +16,10 @@ The package loads its modules on first use: reading the face section (config.py)
 
 from __future__ import annotations
 
-from typing import Any
+from ...lazy import lazy_attributes
 
 __all__ = ["FaceTracker", "FaceTrackerConfig", "make_face_tracker"]
 
 
-def __getattr__(name: str) -> Any:
-    if name == "FaceTrackerConfig":
-        from .config import FaceTrackerConfig
-
-        return FaceTrackerConfig
-    if name in ("FaceTracker", "make_face_tracker"):
-        from . import tracker
-
-        return getattr(tracker, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__, __dir__ = lazy_attributes(__name__, {"FaceTrackerConfig": "config", "FaceTracker": "tracker",
+                                                  "make_face_tracker": "tracker"}, globals())
