@@ -16,7 +16,7 @@ from hpt4m.export.images import write_png
 from hpt4m.export.ply import write_ply
 from hpt4m.geometry import transform_points
 from hpt4m_app.session import Session
-from hpt4m_app.state.colouring import blend_colors, draw_overlays
+from hpt4m_app.state.coloring import blend_colors, draw_overlays
 from hpt4m_app.state.decimation import cloud_points
 from hpt4m_app.state.files import safe_class_name, timestamped_name, working_path as _resolve
 from hpt4m_app.state.views import View, view_from_result

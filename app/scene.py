@@ -14,7 +14,7 @@ import time
 import numpy as np
 import viser
 
-from hpt4m_app.state.colouring import blend_colors, heat_palette
+from hpt4m_app.state.coloring import blend_colors, heat_palette
 from hpt4m_app.state.decimation import CloudSampler, T_to_wxyz_position, auto_decimation, gaze_cylinder_pose
 from hpt4m_app.state.views import View
 from hpt4m.ooi.instance_map import STATE_COLORS

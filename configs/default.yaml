@@ -68,8 +68,8 @@ tracker:  # Head pose tracking: which tracker runs, the settings every tracker s
     default_scale: 1.0  # Subject scale used before it is measured (and for colour-only poses). [0.5..2.0]
     head_centre: [0.0, 0.02, -0.03]  # Head centre (the head frame's origin) in canonical face coordinates [x left, y up, z out of the face] at scale 1. (m)
     flat_ratio: 0.35  # A face whose lifted landmarks lie closer to a plane than this share of the relief the same landmarks have on the canonical face is a photo or a screen, not a head: no pose. [0.0..1.0]
-    colour_only: true  # With no depth on the face (or depth not registered to colour), give the colour-only pose at colour_only_confidence instead of no pose.
-    colour_only_confidence: 0.3  # Confidence of a colour-only pose. [0.0..1.0]
+    color_only: true  # With no depth on the face (or depth not registered to colour), give the colour-only pose at color_only_confidence instead of no pose.
+    color_only_confidence: 0.3  # Confidence of a colour-only pose. [0.0..1.0]
     depth_only: true  # Keep tracking from depth (ICP against the head model) when the face turns away.
     depth_only_max_time: 30.0  # Longest run of depth-only frames before the tracker gives up. (s) [0.0..3600.0]
     head_radius: 0.12  # Depth points within this distance of the head centre belong to the head. 0.15 took in the neck, which stays with the body while the head pitches, and depth-only stretches drifted in pitch: face-sweep 2.6° mean, p95 7.2° instead of 1.4° / 2.7°. (m) [0.05..0.5]

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hpt4m_app.state.colouring import draw_overlays
+from hpt4m_app.state.coloring import draw_overlays
 from hpt4m_app.state.views import View
 
 if TYPE_CHECKING:

@@ -17,7 +17,7 @@ from hpt4m.types import Intrinsics
 
 from hpt4m.thermal.slicing import slice_threshold
 
-from .colouring import heat_image
+from .coloring import heat_image
 from .decimation import gaze_length
 from .events import event_line
 

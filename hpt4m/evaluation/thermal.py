@@ -299,7 +299,7 @@ def plot_landing(res: dict, path: str, *, target_m: Optional[float] = None, titl
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(10, 4.5))
-    colours = {"visibility": "tab:red", "nearest-blob": "tab:green", "none": "tab:gray"}
+    colors = {"visibility": "tab:red", "nearest-blob": "tab:green", "none": "tab:gray"}
     series = {occ: r.get("landing_series") or {} for occ, r in res["occlusion"].items()}
     # the axis fits the first option (the default occlusion) and the floor; the others' far misses are clipped
     first = next(iter(series.values()), {})
@@ -309,7 +309,7 @@ def plot_landing(res: dict, path: str, *, target_m: Optional[float] = None, titl
         if s.get("t"):
             e = np.asarray(s["error_m"]) * 100
             n_out = int(np.count_nonzero(e > top))
-            ax.plot(s["t"], np.minimum(e, top), ".", ms=2.5, color=colours.get(occ),
+            ax.plot(s["t"], np.minimum(e, top), ".", ms=2.5, color=colors.get(occ),
                     label=f"landing error, {occ}" + (f" ({n_out} above the top, drawn on it)" if n_out else ""))
         if s.get("floor_t") and not floor_drawn:  # the same voxels under every option
             ax.plot(s["floor_t"], np.asarray(s["floor_visible_m"]) * 100, "s", ms=4, mfc="none", color="tab:blue",

@@ -35,7 +35,7 @@ class BlobShape:
     hough_round: bool  # a Hough circle of about the blob's size sits on it
 
 
-def colour_masks(crop_rgb: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
+def color_masks(crop_rgb: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
     """(red, green) uint8 masks (0/255) of a (H, W, 3) uint8 RGB crop."""
     hsv = cv2.cvtColor(crop_rgb, cv2.COLOR_RGB2HSV)
     red = cv2.inRange(hsv, RED_LO1, RED_HI1) | cv2.inRange(hsv, RED_LO2, RED_HI2)
@@ -109,7 +109,7 @@ class ClassicClassifier(Classifier):
         s = WORK_PX / max(h, w)
         if s < 1.0:
             crop = cv2.resize(crop, (max(1, round(w * s)), max(1, round(h * s))), interpolation=cv2.INTER_AREA)
-        red, green = colour_masks(crop)
+        red, green = color_masks(crop)
         ball = bottle = 0.0
         rb = largest_blob(red, hough=True)
         if rb is not None:

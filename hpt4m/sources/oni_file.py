@@ -361,7 +361,7 @@ class OniFileSource(IndexedFrameSource):
             j -= 1
         return max(j, 0)
 
-    def colour_index(self, i: int) -> int:
+    def color_index(self, i: int) -> int:
         """Index (in the colour stream) of the colour frame of frame i."""
         return self._nearest(int(self._d_ts[i]))
 
@@ -373,7 +373,7 @@ class OniFileSource(IndexedFrameSource):
         raw = self.depth_mm(i)
         scale = np.float32(10000.0 if self._d.frames[int(self._d_idx[i])][4][3] == DEPTH_100_UM else 1000.0)
         depth = raw.astype(np.float32) / scale
-        color = self._oni.decode(self._c, self.colour_index(i))
+        color = self._oni.decode(self._c, self.color_index(i))
         if depth.shape != color.shape[:2]:
             depth = cv2.resize(depth, (color.shape[1], color.shape[0]), interpolation=cv2.INTER_NEAREST)
         return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=float(self._d_ts[i]) * 1e-6,

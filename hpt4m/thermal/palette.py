@@ -7,8 +7,8 @@ from numpy.typing import NDArray
 
 # Stops of the gradient; the bottom quarter (blue to cyan) is the "blue ring" of the thesis's figures.
 _STOPS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
-_COLOURS = np.array([[0, 0, 255], [0, 255, 255], [0, 255, 0], [255, 255, 0], [255, 0, 0]], dtype=np.float64)
-_LUT = np.stack([np.interp(np.linspace(0, 1, 256), _STOPS, _COLOURS[:, c]) for c in range(3)], axis=1).round().astype(np.uint8)
+_COLORS = np.array([[0, 0, 255], [0, 255, 255], [0, 255, 0], [255, 255, 0], [255, 0, 0]], dtype=np.float64)
+_LUT = np.stack([np.interp(np.linspace(0, 1, 256), _STOPS, _COLORS[:, c]) for c in range(3)], axis=1).round().astype(np.uint8)
 
 
 def heat_to_rgb(heat: NDArray) -> NDArray[np.uint8]:

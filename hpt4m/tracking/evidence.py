@@ -102,7 +102,7 @@ class SearchedArea:
     depth: NDArray[np.float32]  # (h, w) metres, 0 = no return
     ball_radius: float  # metres
     occluder_margin: float = 0.05  # metres: a surface this much nearer than the ball's front hides it
-    max_colour_fraction: float = 0.1  # more loose-colour pixels than this round the ball: not absent
+    max_color_fraction: float = 0.1  # more loose-colour pixels than this round the ball: not absent
 
     @staticmethod
     def build(
@@ -154,7 +154,7 @@ class SearchedArea:
         I = self.loose_integral[color]
         n = (I[b1, a1] - I[b0, a1] - I[b1, a0] + I[b0, a0]).astype(np.float64)
         area = np.maximum((a1 - a0) * (b1 - b0), 1)
-        return inside & looked & ~occluded & (n / area <= self.max_colour_fraction)
+        return inside & looked & ~occluded & (n / area <= self.max_color_fraction)
 
 
 @dataclass(frozen=True)

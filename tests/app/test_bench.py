@@ -15,7 +15,7 @@ from .conftest import running_workbench, wait_for
 N_POINTS = 100_000
 
 
-def _count_colour_updates(url: str, node: str, seconds: float, stats: dict) -> None:
+def _count_color_updates(url: str, node: str, seconds: float, stats: dict) -> None:
     """Connect as viser's browser client does and count colour updates of the cloud node received."""
     import viser
     from websockets.sync.client import connect
@@ -44,14 +44,14 @@ def _count_colour_updates(url: str, node: str, seconds: float, stats: dict) -> N
 
 
 @pytest.mark.slow
-def test_colour_updates_delivered_at_100k_points(tmp_path):
+def test_color_updates_delivered_at_100k_points(tmp_path):
     # 480 x 320 pixels, every one shown (decimation 1): two thirds have depth, about 100k points
     with running_workbench(tmp_path, width=480, height=320, decimation=1) as wb:
         wait_for(lambda: wb.scene.points_shown >= N_POINTS, 30, "a ~100k-point cloud")
         time.sleep(1.0)
         fps_before = wb.session.engine_fps
         stats = {"updates": 0, "bytes": 0, "seconds": 0.0}
-        t = threading.Thread(target=_count_colour_updates, args=(wb.url, wb.scene.cloud.name, 5.0, stats))
+        t = threading.Thread(target=_count_color_updates, args=(wb.url, wb.scene.cloud.name, 5.0, stats))
         t.start()
         t.join(60)
         rate = stats["updates"] / max(stats["seconds"], 1e-6)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hpt4m_app.panels.engine import SLIDERS, slider_label
-from hpt4m_app.state.colouring import heat_palette
+from hpt4m_app.state.coloring import heat_palette
 
 from .conftest import decode_png, dismiss_notifications, open_page, slider, wait_for
 

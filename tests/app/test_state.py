@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hpt4m_app.state.colouring import blend_colors, heat_image
+from hpt4m_app.state.coloring import blend_colors, heat_image
 from hpt4m_app.state.decimation import CloudSampler, auto_decimation, cloud_points, gaze_cylinder_pose
 from hpt4m_app.state.events import EventLog, event_line
 from hpt4m_app.state.files import safe_class_name, source_choices

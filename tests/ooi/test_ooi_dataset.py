@@ -16,9 +16,9 @@ from hpt4m.ooi.training.photos import load_folder
 from hpt4m.ooi.training.synthetic import synthetic_crops
 
 
-def write_photo(path: Path, colour, size=(40, 30)) -> None:
+def write_photo(path: Path, color, size=(40, 30)) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    img = np.full((size[1], size[0], 3), colour, np.uint8)
+    img = np.full((size[1], size[0], 3), color, np.uint8)
     cv2.imwrite(str(path), img)
 
 

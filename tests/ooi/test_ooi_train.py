@@ -16,10 +16,10 @@ from hpt4m.ooi.training.train import train_ooi
 
 def test_folder_mixed_with_synthetic(tmp_path):
     rng = np.random.default_rng(0)
-    for cls, colour in (("blue_box", (200, 40, 30)), ("yellow_duck", (20, 220, 230))):  # BGR on disk
+    for cls, color in (("blue_box", (200, 40, 30)), ("yellow_duck", (20, 220, 230))):  # BGR on disk
         for i in range(3):
             img = np.full((60, 50, 3), 90, np.uint8)
-            cv2.rectangle(img, (10, 10), (40, 50), tuple(int(c) for c in colour + rng.integers(-20, 20, 3)), -1)
+            cv2.rectangle(img, (10, 10), (40, 50), tuple(int(c) for c in color + rng.integers(-20, 20, 3)), -1)
             (tmp_path / "photos" / cls).mkdir(parents=True, exist_ok=True)
             cv2.imwrite(str(tmp_path / "photos" / cls / f"{i}.png"), img)
     out = tmp_path / "m.onnx"

@@ -95,11 +95,11 @@ def test_real_redwood_folder_reads_primesense_json(real):
 
 def test_real_tum_nyu_sun3d_depth_formats_agree_on_metres(real, tmp_path):
     other = real / "open3d_redwood_rgbd" / "other_formats"
-    for name, fmt, colour in (("TUM", "tum", "TUM_color.png"), ("NYU", "nyu", "NYU_color.ppm"), ("SUN", "sun3d", "SUN_color.jpg")):
+    for name, fmt, color in (("TUM", "tum", "TUM_color.png"), ("NYU", "nyu", "NYU_color.ppm"), ("SUN", "sun3d", "SUN_color.jpg")):
         d = tmp_path / name
         (d / "color").mkdir(parents=True)
         (d / "depth").mkdir()
-        (d / "color" / ("0" + other.joinpath(colour).suffix)).write_bytes(other.joinpath(colour).read_bytes())
+        (d / "color" / ("0" + other.joinpath(color).suffix)).write_bytes(other.joinpath(color).read_bytes())
         dep = other / f"{name}_depth.{'pgm' if name == 'NYU' else 'png'}"
         (d / "depth" / ("0" + dep.suffix)).write_bytes(dep.read_bytes())
         src = open_source(d, depth_format=fmt)

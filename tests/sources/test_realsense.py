@@ -134,7 +134,7 @@ def test_bag_from_older_sdk_plays_with_its_depth_scale():
         assert np.array_equal(rec.read().color, bag.frame_pair(4)[0])
 
 
-def test_depth_of_another_camera_is_aligned_to_colour():
+def test_depth_of_another_camera_is_aligned_to_color():
     """Depth at half the colour resolution: the SDK's align brings it onto the colour pixels."""
     half = Intrinsics(32, 24, K.fx / 2, K.fy / 2, K.cx / 2, K.cy / 2)
     cam = SoftwareCamera(K, depth_intrinsics=half, serial="SW-ALIGN")

@@ -17,7 +17,7 @@ def _truncate(path) -> None:
     path.write_bytes(data[: len(data) // 2])
 
 
-def test_process_reports_a_truncated_colour_png(tmp_path, capsys):
+def test_process_reports_a_truncated_color_png(tmp_path, capsys):
     tum = write_tum(tmp_path / "tum", n=150)
     victim = sorted((tum / "rgb").iterdir())[37]
     _truncate(victim)

@@ -117,12 +117,12 @@ def test_label_voxels_matches_a_breadth_first_search(cells):
 
 # the store --------------------------------------------------------------------------------------------------
 
-def test_store_integrates_finds_and_keeps_the_last_colour():
+def test_store_integrates_finds_and_keeps_the_last_color():
     s = VoxelStore(0.1, capacity=16)
     pts = np.array([[0.02, 0.03, 0.04], [0.04, 0.05, 0.06], [1.01, 0.0, 0.0]])
     keys = point_keys(pts, 0.1)
-    colours = np.array([[10, 20, 30], [40, 50, 60], [7, 8, 9]], np.uint8)
-    slots, grown = s.integrate(keys, colours, 2.5, xyz=(pts[:, 0], pts[:, 1], pts[:, 2]))
+    colors = np.array([[10, 20, 30], [40, 50, 60], [7, 8, 9]], np.uint8)
+    slots, grown = s.integrate(keys, colors, 2.5, xyz=(pts[:, 0], pts[:, 1], pts[:, 2]))
     assert not grown and len(s) == 2 and slots[0] == slots[1] != slots[2]
     assert np.array_equal(s.find(keys), slots) and s.find(point_keys([[5.0, 5.0, 5.0]], 0.1)).tolist() == [-1]
     assert s.color[slots[0]].tolist() == [40, 50, 60]  # the last point of a voxel wins

@@ -58,9 +58,9 @@ class FaceTrackerConfig:
     flat_ratio: float = param(0.35, "A face whose lifted landmarks lie closer to a plane than this share of the relief the "
                               "same landmarks have on the canonical face is a photo or a screen, not a head: no pose.",
                               min=0.0, max=1.0)
-    colour_only: bool = param(True, "With no depth on the face (or depth not registered to colour), give the colour-only "
-                              "pose at colour_only_confidence instead of no pose.")
-    colour_only_confidence: float = param(0.3, "Confidence of a colour-only pose.", min=0.0, max=1.0)
+    color_only: bool = param(True, "With no depth on the face (or depth not registered to colour), give the colour-only "
+                             "pose at color_only_confidence instead of no pose.")
+    color_only_confidence: float = param(0.3, "Confidence of a colour-only pose.", min=0.0, max=1.0)
     depth_only: bool = param(True, "Keep tracking from depth (ICP against the head model) when the face turns away.")
     depth_only_max_time: float = param(30.0, "Longest run of depth-only frames before the tracker gives up.", min=0.0, max=3600.0, unit="s")
     head_radius: float = param(0.12, "Depth points within this distance of the head centre belong to the head. 0.15 took "

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 STATE_FACE, STATE_DEPTH, STATE_LOST = "face", "depth-only", "lost"
-_COLOURS = {STATE_FACE: (60, 220, 60), STATE_DEPTH: (240, 180, 40), STATE_LOST: (230, 60, 60)}  # RGB
+_COLORS = {STATE_FACE: (60, 220, 60), STATE_DEPTH: (240, 180, 40), STATE_LOST: (230, 60, 60)}  # RGB
 
 
 @dataclass
@@ -39,7 +39,7 @@ class FaceDetail:
     def draw(self, image_rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """The landmarks and ROI box drawn on a copy of the image, coloured by state."""
         out = np.ascontiguousarray(image_rgb).copy()
-        col = _COLOURS.get(self.state, (255, 255, 255))
+        col = _COLORS.get(self.state, (255, 255, 255))
         r = max(1, round(out.shape[1] / 640))
         for u, v in np.rint(self.landmarks_px).astype(np.int64):
             cv2.circle(out, (int(u), int(v)), r, col, -1, lineType=cv2.LINE_AA)

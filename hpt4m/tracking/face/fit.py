@@ -42,14 +42,14 @@ def umeyama(src: NDArray, dst: NDArray, w: Optional[NDArray] = None) -> tuple[fl
     return s, R, md - s * R @ ms
 
 
-def colour_points(uv: NDArray, z_px: NDArray, intr: Intrinsics, distance: float) -> NDArray[np.float64]:
+def color_points(uv: NDArray, z_px: NDArray, intr: Intrinsics, distance: float) -> NDArray[np.float64]:
     """Landmarks placed at `distance` (metres): the image rays, with relative depth scaled like x (weak perspective)."""
     x = (uv[:, 0] - intr.cx) / intr.fx * distance
     y = (uv[:, 1] - intr.cy) / intr.fy * distance
     return np.stack([x, y, distance + z_px / intr.fx * distance], axis=1)
 
 
-def colour_fit(uv: NDArray, z_px: NDArray, intr: Intrinsics, face: CanonicalFace, subject_scale: float,
+def color_fit(uv: NDArray, z_px: NDArray, intr: Intrinsics, face: CanonicalFace, subject_scale: float,
                distance: Optional[float] = None) -> tuple[NDArray, NDArray, float]:
     """Similarity fit of the canonical basis to the colour landmarks: (R, t, distance used).
 
@@ -57,10 +57,10 @@ def colour_fit(uv: NDArray, z_px: NDArray, intr: Intrinsics, face: CanonicalFace
     ids, w = face.basis_ids, face.basis_weights
     d = 1.0 if distance is None else distance
     for _ in range(1 if distance is not None else 2):
-        s, R, t = umeyama(face.vertices[ids], colour_points(uv[ids], z_px[ids], intr, d), w)
+        s, R, t = umeyama(face.vertices[ids], color_points(uv[ids], z_px[ids], intr, d), w)
         if distance is None:
             d *= subject_scale / s
-    s, R, t = umeyama(face.vertices[ids], colour_points(uv[ids], z_px[ids], intr, d), w)
+    s, R, t = umeyama(face.vertices[ids], color_points(uv[ids], z_px[ids], intr, d), w)
     # rescale the translation to the subject's size at that distance
     return R, t * (subject_scale / s) if distance is None else t, d
 

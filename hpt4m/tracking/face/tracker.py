@@ -19,7 +19,7 @@ from ..filter import PoseFilter
 from .config import FaceTrackerConfig
 from .detail import STATE_DEPTH, STATE_FACE, STATE_LOST, FaceDetail
 from .detector import FaceBox, FaceDetector
-from .fit import colour_fit, depth_fit, facing_camera, flatness, head_pose, vertical_turn
+from .fit import color_fit, depth_fit, facing_camera, flatness, head_pose, vertical_turn
 from .headmodel import HeadModel, head_points
 from .landmarks import LandmarkModel, Landmarks, roi_from_detection, roi_from_landmarks
 from .lift import lift_landmarks
@@ -231,7 +231,7 @@ class FaceTracker(Tracker):
                                     depth_max=self.depth_range[1], min_valid=cfg.lift_min_valid,
                                     max_spread=cfg.lift_max_spread)
         distance = float(np.median(lifted.points[lifted.ok, 2])) if lifted is not None and lifted.ok.sum() >= 3 else None
-        R_c, t_c, _ = colour_fit(lm.uv, lm.z, intr, face, self.scale, distance)
+        R_c, t_c, _ = color_fit(lm.uv, lm.z, intr, face, self.scale, distance)
         yaw_off = _face_turn_deg(R_c, t_c)
         if yaw_off > cfg.max_face_yaw_deg:
             return _past_landmark_range(yaw_off)
@@ -240,10 +240,10 @@ class FaceTracker(Tracker):
             usable &= lifted.ok
         if lifted is None or usable.sum() < cfg.min_depth_landmarks:
             why = "depth not registered to colour" if lifted is None else "no depth on the face"
-            if not cfg.colour_only:
+            if not cfg.color_only:
                 return _FacePose(reason=why)
             T = head_pose(R_c, t_c, self.scale, self.head_centre)
-            return _FacePose(T=T, confidence=cfg.colour_only_confidence, used=len(face.basis_ids), note=f"{why}: colour-only pose")
+            return _FacePose(T=T, confidence=cfg.color_only_confidence, used=len(face.basis_ids), note=f"{why}: colour-only pose")
         pts = lifted.points
         # a photo or screen is flat; compare with the relief the same landmarks have on a real face (a profile's
         # cheek is flat-ish too)

@@ -8,7 +8,7 @@ import pytest
 
 from hpt4m.geometry import euler_to_R, make_T, rotation_angle, transform_points
 from hpt4m.tracking.face.detector import FaceDetector, decode_boxes, make_anchors, weighted_nms
-from hpt4m.tracking.face.fit import colour_fit, depth_fit, flatness, head_pose, umeyama, vertical_turn
+from hpt4m.tracking.face.fit import color_fit, depth_fit, flatness, head_pose, umeyama, vertical_turn
 from hpt4m.tracking.face.headmodel import HeadModel, head_points
 from hpt4m.tracking.face.landmarks import LandmarkModel, roi_from_detection, roi_from_landmarks
 from hpt4m.tracking.face.lift import lift_landmarks
@@ -122,13 +122,13 @@ def test_rigid_fit_drops_outliers():
     assert not fit.inliers[bad].any() or fit.inliers[bad].mean() < 0.1
 
 
-def test_colour_fit_on_exact_projection_is_near_the_truth():
+def test_color_fit_on_exact_projection_is_near_the_truth():
     intr = Intrinsics.from_fov(640, 480, 60.0)
     T = pose(yaw_deg=20.0, pitch_deg=10.0, distance=0.8)
     face, pts, centre = _exact_view(T, scale=1.0)
     uv = np.stack([pts[:, 0] / pts[:, 2] * intr.fx + intr.cx, pts[:, 1] / pts[:, 2] * intr.fy + intr.cy], 1)
     z_px = (pts[:, 2] - pts[:, 2].mean()) * intr.fx / pts[:, 2].mean()
-    R, t, d = colour_fit(uv, z_px, intr, face, 1.0)  # no depth: distance from the face's size
+    R, t, d = color_fit(uv, z_px, intr, face, 1.0)  # no depth: distance from the face's size
     assert d == pytest.approx(0.8, abs=0.08)
     assert np.degrees(rotation_angle(head_pose(R, t, 1.0, centre)[:3, :3], T[:3, :3])) < 3.0
 

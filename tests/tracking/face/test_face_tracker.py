@@ -113,7 +113,7 @@ def test_no_depth_on_the_face(face_scene):
     res = make_face_tracker().update(holes)
     assert res.pose is not None and res.pose.confidence == pytest.approx(0.3) and "no depth on the face" in res.detail.note
     assert _err(res, pose(20, 0, 0.9)) < 10.0
-    res = make_face_tracker(colour_only=False).update(holes)
+    res = make_face_tracker(color_only=False).update(holes)
     assert res.pose is None and res.reason == "no depth on the face"
 
 
@@ -122,7 +122,7 @@ def test_unregistered_depth_is_not_used(face_scene):
     frame.registered = False
     res = make_face_tracker().update(frame)
     assert "depth not registered to colour" in res.detail.note and res.pose.confidence == pytest.approx(0.3)
-    res = make_face_tracker(colour_only=False).update(frame)
+    res = make_face_tracker(color_only=False).update(frame)
     assert res.pose is None and res.reason == "depth not registered to colour"
 
 
