@@ -102,8 +102,8 @@ class SceneView:
         if self._T_world_camera is None or not np.allclose(self._T_world_camera, view.T_world_camera):
             self._T_world_camera = view.T_world_camera.copy()
             self.camera.wxyz, self.camera.position = T_to_wxyz_position(view.T_world_camera)
-            T_dc = view.T_display_world @ view.T_world_camera
-            ahead = T_dc[:3, 3] + 2.5 * T_dc[:3, 2]
+            T_display_camera = view.T_display_world @ view.T_world_camera
+            ahead = T_display_camera[:3, 3] + 2.5 * T_display_camera[:3, 2]
             self.grid.position = (float(ahead[0]), float(ahead[1]), 0.0)  # the floor round what the camera sees
         if self._intrinsics != intr:
             self._intrinsics = intr

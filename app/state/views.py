@@ -205,8 +205,8 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
     engine mapped without a camera pose (T_world_camera = identity: its world is the camera frame).
     """
     T_display_camera = display_T_world_camera(frame, config)
-    T_wc = T_display_camera if result is None else np.asarray(result.T_world_camera, np.float64)
-    v = View(frame=frame, T_world_camera=T_wc, T_display_world=T_display_camera @ invert_T(T_wc))
+    T_world_camera = T_display_camera if result is None else np.asarray(result.T_world_camera, np.float64)
+    v = View(frame=frame, T_world_camera=T_world_camera, T_display_world=T_display_camera @ invert_T(T_world_camera))
     if frame.truth is not None:
         v.true_T_camera_head = np.asarray(frame.truth.T_camera_head, np.float64)
     if result is None:
@@ -214,7 +214,7 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
     v.pose, v.reason, v.track = result.pose, result.track.reason, result.track
     v.envelope_diameter, v.envelope_range = result.envelope_diameter, result.envelope_range
     if v.pose is not None:
-        v.gaze_length = gaze_length(T_wc @ np.asarray(v.pose.T_camera_head, np.float64), result.points,
+        v.gaze_length = gaze_length(T_world_camera @ np.asarray(v.pose.T_camera_head, np.float64), result.points,
                                     result.envelope_range, radius=max(0.06, result.envelope_diameter / 4))
     if stride is None:
         stride = config.thermal.stride if config is not None else 1
@@ -224,8 +224,8 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
         v.slice_percent = float(config.thermal.slice_percent)
         v.slice_points = v.map_points[v.map_heat >= slice_threshold(v.map_heat, v.slice_percent)]
     v.timings_ms = dict(result.timings_ms)
-    T_cw = invert_T(T_wc)
-    v.rois = [_roi_view(r, frame, T_cw) for r in result.rois]
+    T_camera_world = invert_T(T_world_camera)
+    v.rois = [_roi_view(r, frame, T_camera_world) for r in result.rois]
     if result.ooi is not None:
-        _add_ooi(v, result.ooi, T_cw)
+        _add_ooi(v, result.ooi, T_camera_world)
     return v

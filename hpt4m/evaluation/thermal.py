@@ -199,9 +199,10 @@ def evaluate_thermal(
         if look != current:
             _gaze_moves(tracks.values(), current, look, f.timestamp)
             since, current = f.timestamp, look
-        T_wc = np.asarray(f.T_world_camera if f.T_world_camera is not None else truth.T_world_camera, dtype=np.float64)
+        T_world_camera = np.asarray(f.T_world_camera if f.T_world_camera is not None else truth.T_world_camera,
+                                    dtype=np.float64)
         objs = {o.name: o for o in truth.objects}
-        eye_w = transform_points(T_wc, truth.T_camera_head[:3, 3][None])[0]
+        eye_w = transform_points(T_world_camera, truth.T_camera_head[:3, 3][None])[0]
         dwelling = current is not None and current in objs and f.timestamp - since >= settle_s
         for occ, m in maps.items():
             u = m.update(f, T)
@@ -211,8 +212,9 @@ def evaluate_thermal(
                 tr.subject.add(u, truth.pixel_owner)
             centres, heat, _ = m.voxels()
             if dwelling:
-                _measure_landing(tr, m, centres, heat, objs[current], T_wc, eye_w, float(f.timestamp), cast=cast, vs=vs)
-            _measure_switch(tr, centres, heat, objs, T_wc, f.timestamp, vs=vs)
+                _measure_landing(tr, m, centres, heat, objs[current], T_world_camera, eye_w, float(f.timestamp),
+                                 cast=cast, vs=vs)
+            _measure_switch(tr, centres, heat, objs, T_world_camera, f.timestamp, vs=vs)
             if cast is not None and len(heat):
                 hid = hidden_from(eye_w, centres, cast, tolerance=XRAY_MARGIN, voxel_size=vs)
                 tr.hidden_heat += float(heat[hid].sum())
@@ -236,13 +238,13 @@ def _gaze_moves(tracks: Iterable[_Track], current: Optional[str], look: Optional
             tr.pending = (tr.pending[0], look, tr.pending[2])
 
 
-def _measure_landing(tr: _Track, m: ThermalMap, centres: NDArray, heat: NDArray, obj, T_wc: NDArray, eye_w: NDArray,
+def _measure_landing(tr: _Track, m: ThermalMap, centres: NDArray, heat: NDArray, obj, T_world_camera: NDArray, eye_w: NDArray,
                      t: float, *, cast, vs: float) -> None:
     """One dwell frame on `obj`: the landing error, and every 10th landing frame its floors."""
     c = top_slice_centroid(centres, heat, 25.0)
     if c is None:
         return
-    centre_w = transform_points(T_wc, obj.position_camera[None])[0]
+    centre_w = transform_points(T_world_camera, obj.position_camera[None])[0]
     tr.errors.append(float(np.linalg.norm(c - centre_w)))
     tr.error_times.append(t)
     if len(tr.errors) % 10 != 1:
@@ -262,15 +264,15 @@ def _measure_landing(tr: _Track, m: ThermalMap, centres: NDArray, heat: NDArray,
             tr.visible_offsets.append(float(np.linalg.norm(c - seen_c)))
 
 
-def _measure_switch(tr: _Track, centres: NDArray, heat: NDArray, objs: dict, T_wc: NDArray, t: float, *,
+def _measure_switch(tr: _Track, centres: NDArray, heat: NDArray, objs: dict, T_world_camera: NDArray, t: float, *,
                     vs: float) -> None:
     """A pending switch ends when the new object is hotter than the old one."""
     if tr.pending is None or not tr.pending[1] or tr.pending[0] not in objs or tr.pending[1] not in objs:
         return
     old, new, t_left = tr.pending
     rad = lambda o: 0.5 * float(np.max(objs[o].size)) + vs
-    h_new = object_heat(centres, heat, transform_points(T_wc, objs[new].position_camera[None])[0], rad(new))
-    h_old = object_heat(centres, heat, transform_points(T_wc, objs[old].position_camera[None])[0], rad(old))
+    h_new = object_heat(centres, heat, transform_points(T_world_camera, objs[new].position_camera[None])[0], rad(new))
+    h_old = object_heat(centres, heat, transform_points(T_world_camera, objs[old].position_camera[None])[0], rad(old))
     if h_new > h_old:
         tr.switches.append(t - t_left)
         tr.pending = None

@@ -76,13 +76,13 @@ class TraceExporter(Exporter):
         yaw = pitch = speed = None
         head = ("", "", "")
         if result.pose is not None:
-            T_wh = np.asarray(result.T_world_camera) @ np.asarray(result.pose.T_camera_head)
-            y, p, _ = R_to_euler(T_wh[:3, :3])
+            T_world_head = np.asarray(result.T_world_camera) @ np.asarray(result.pose.T_camera_head)
+            y, p, _ = R_to_euler(T_world_head[:3, :3])
             yaw, pitch = float(np.degrees(y)), float(np.degrees(p))
-            g = T_wh[:3, 0] / max(float(np.linalg.norm(T_wh[:3, 0])), 1e-9)
+            g = T_world_head[:3, 0] / max(float(np.linalg.norm(T_world_head[:3, 0])), 1e-9)
             if self._prev_gaze is not None and self._prev_t is not None and t > self._prev_t:
                 speed = float(np.degrees(np.arccos(np.clip(g @ self._prev_gaze, -1.0, 1.0)))) / (t - self._prev_t)
-            self._prev_gaze, head = g, tuple(f"{v:.3f}" for v in T_wh[:3, 3])
+            self._prev_gaze, head = g, tuple(f"{v:.3f}" for v in T_world_head[:3, 3])
         else:
             self._prev_gaze = None  # the turn across a gap is unknown
         self._prev_t = t

@@ -94,9 +94,9 @@ def open_video_writer(path, fps: float, w: int, h: int, *, codec: str = "h264") 
     return _Mp4vWriter(path, fps, w, h), MP4V_NOTE.format(why=why)
 
 
-def _project(T_cw: np.ndarray, intr, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _project(T_camera_world: np.ndarray, intr, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(N, 2) pixels and (N,) depth of (N, 3) world points."""
-    p = transform_points(T_cw, pts)
+    p = transform_points(T_camera_world, pts)
     return project(p, intr, min_depth=1e-6), p[:, 2]
 
 
@@ -144,21 +144,22 @@ class VideoExporter(Exporter):
         f, cfg = result.frame, self.ctx.config
         img = thermal_overlay(f.color, f.intrinsics, result.T_world_camera, result.voxel_centres, result.voxel_heat,
                               voxel_size=cfg.thermal.voxel_size, rois=result.rois)
-        T_wc = np.asarray(result.T_world_camera, dtype=np.float64)
-        T_cw = invert_T(T_wc)
+        T_world_camera = np.asarray(result.T_world_camera, dtype=np.float64)
+        T_camera_world = invert_T(T_world_camera)
         if result.pose is not None:
-            T_wh = T_wc @ np.asarray(result.pose.T_camera_head, dtype=np.float64)
-            o = T_wh[:3, 3]
-            pts = np.stack([o, o + AXIS_M * T_wh[:3, 0], o + AXIS_M * T_wh[:3, 1], o + AXIS_M * T_wh[:3, 2],
-                            o + float(result.envelope_range) * T_wh[:3, 0]])
-            uv, z = _project(T_cw, f.intrinsics, pts)
+            T_world_head = T_world_camera @ np.asarray(result.pose.T_camera_head, dtype=np.float64)
+            o = T_world_head[:3, 3]
+            pts = np.stack([o, o + AXIS_M * T_world_head[:3, 0], o + AXIS_M * T_world_head[:3, 1],
+                            o + AXIS_M * T_world_head[:3, 2],
+                            o + float(result.envelope_range) * T_world_head[:3, 0]])
+            uv, z = _project(T_camera_world, f.intrinsics, pts)
             _segment(img, uv[0], uv[4], z[0], z[4], (255, 170, 40), 1)  # gaze direction, thin, orange
             for k, col in ((1, (255, 40, 40)), (2, (40, 220, 40)), (3, (60, 120, 255))):
                 _segment(img, uv[0], uv[k], z[0], z[k], col, 2)
         stage = getattr(self.ctx.engine, "ooi", None)
         insts = list(getattr(getattr(stage, "map", None), "instances_all", []))
         if insts:
-            uv, z = _project(T_cw, f.intrinsics, np.stack([i.position_world for i in insts]))
+            uv, z = _project(T_camera_world, f.intrinsics, np.stack([i.position_world for i in insts]))
             for inst, (u, v), zi in zip(insts, uv, z):
                 if zi <= 0.05:
                     continue

@@ -149,12 +149,12 @@ def reproject_candidates(candidates: list[Candidate], T_world_camera: NDArray, i
 
     from dataclasses import replace
 
-    T_cw = np.linalg.inv(np.asarray(T_world_camera, dtype=np.float64))
+    T_camera_world = np.linalg.inv(np.asarray(T_world_camera, dtype=np.float64))
     out = []
     for c in candidates:
         if c.points_world is None or not len(c.points_world):
             continue
-        p = transform_points(T_cw, c.points_world)
+        p = transform_points(T_camera_world, c.points_world)
         p = p[p[:, 2] > 0.05]
         if not len(p):
             continue

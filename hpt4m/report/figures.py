@@ -142,13 +142,13 @@ def camera_view(trial: Trial, centres: np.ndarray, heat: np.ndarray) -> Optional
         return None
     rgb = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
     intr = Intrinsics(**cam["intrinsics"])
-    T_wc = np.asarray(cam["T_world_camera"], dtype=np.float64)
+    T_world_camera = np.asarray(cam["T_world_camera"], dtype=np.float64)
     warm = heat > 0
-    img = thermal_overlay(rgb, intr, T_wc, centres[warm], heat[warm],
+    img = thermal_overlay(rgb, intr, T_world_camera, centres[warm], heat[warm],
                           voxel_size=float(trial.meta.get("params", {}).get("voxel_size", 0.03)))
-    T_cw = np.linalg.inv(T_wc)
+    T_camera_world = np.linalg.inv(T_world_camera)
     for inst in trial.meta.get("instances", []):
-        p = T_cw[:3, :3] @ np.array([inst["x"], inst["y"], inst["z"]]) + T_cw[:3, 3]
+        p = T_camera_world[:3, :3] @ np.array([inst["x"], inst["y"], inst["z"]]) + T_camera_world[:3, 3]
         if p[2] <= 0.05:
             continue
         u, v = (int(x) for x in project(p, intr)[0])

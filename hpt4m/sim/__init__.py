@@ -68,11 +68,11 @@ class Simulator:
         """Frame i (0-based) as the sensor would give it, with .truth."""
         t = i / self.fps
         state = self.trajectory.state(t)
-        T_wc, view = self.camera_at(t)
+        T_world_camera, view = self.camera_at(t)
         out = view.render(state, self.world.lamp_states(t))
         s = self.scene.sensor
         color = sense_color(out, s, i, self.iris.gain(i))
         depth = sense_depth(out, s, i)
-        truth = ground_truth(self.world, T_wc, state, out)
+        truth = ground_truth(self.world, T_world_camera, state, out)
         return Frame(color=color, depth=depth, intrinsics=self.intrinsics, timestamp=t, index=i,
-                     registered=True, T_world_camera=T_wc.copy(), truth=truth)
+                     registered=True, T_world_camera=T_world_camera.copy(), truth=truth)

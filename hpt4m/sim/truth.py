@@ -44,12 +44,12 @@ def visible_all(world: World, eye: NDArray) -> list[bool]:
 
 def ground_truth(world: World, T_world_camera: NDArray, state: HeadState, out: RenderOut) -> GroundTruth:
     """GroundTruth of one frame rendered from `out`."""
-    T_cw = invert_T(T_world_camera)
+    T_camera_world = invert_T(T_world_camera)
     counts = np.bincount(out.owner[out.owner >= 0].ravel(), minlength=len(world.object_names))
     seen = visible_all(world, state.position)
     objs = []
     for i, o in enumerate(world.scene.objects):
-        c = transform_points(T_cw, world.object_centres[o.name][None])[0]
+        c = transform_points(T_camera_world, world.object_centres[o.name][None])[0]
         objs.append(ObjectTruth(
             name=o.name, cls=o.cls, position_camera=c, size=world.object_sizes[o.name].copy(),
             visible_from_head=seen[i],
@@ -57,6 +57,6 @@ def ground_truth(world: World, T_world_camera: NDArray, state: HeadState, out: R
         ))
     helmet_visible = bool((out.owner == OWNER_HEAD).sum() >= MIN_PIXELS)
     return GroundTruth(
-        T_camera_head=T_cw @ state.T_world_head, T_world_camera=np.array(T_world_camera, dtype=np.float64),
+        T_camera_head=T_camera_world @ state.T_world_head, T_world_camera=np.array(T_world_camera, dtype=np.float64),
         objects=objs, looking_at=state.looking_at, helmet_visible=helmet_visible, pixel_owner=out.owner,
     )

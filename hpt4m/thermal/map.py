@@ -192,26 +192,26 @@ class ThermalMap:
         sel = np.flatnonzero(valid)
         dv = d[sel]
         x, y, z = grid.ray_x[sel] * dv, grid.ray_y[sel] * dv, dv
-        T_wc = self.camera_pose(frame)
-        identity = bool(np.array_equal(T_wc, np.eye(4)))
+        T_world_camera = self.camera_pose(frame)
+        identity = bool(np.array_equal(T_world_camera, np.eye(4)))
         head_c, gaze_c = head_in_camera(T_camera_head)
-        body = self._body(grid, d, sel, (x, y, z), head_c, T_wc, identity)
+        body = self._body(grid, d, sel, (x, y, z), head_c, T_world_camera, identity)
         idx = sel
         if body is not None and body.any():
             keep = ~body
             idx, x, y, z = sel[keep], x[keep], y[keep], z[keep]
-        xw, yw, zw = (x, y, z) if identity else to_world(x, y, z, T_wc)
-        return DepthSample(grid, frame.intrinsics, d, valid, sel, dv, body, idx, x, y, z, xw, yw, zw, T_wc, identity,
+        xw, yw, zw = (x, y, z) if identity else to_world(x, y, z, T_world_camera)
+        return DepthSample(grid, frame.intrinsics, d, valid, sel, dv, body, idx, x, y, z, xw, yw, zw, T_world_camera, identity,
                            head_c, gaze_c)
 
-    def _body(self, grid: SampleGrid, d: NDArray, sel: NDArray, xyz: tuple, head_c: Optional[NDArray], T_wc: NDArray,
+    def _body(self, grid: SampleGrid, d: NDArray, sel: NDArray, xyz: tuple, head_c: Optional[NDArray], T_world_camera: NDArray,
               identity: bool) -> Optional[NDArray[np.bool_]]:
         """(V,) the valid pixels sel on the subject's own head and body (cfg.subject_mask), or None (no head)."""
         cfg = self.cfg
         if head_c is None or not len(sel):
             return None
         up = np.asarray(cfg.up_camera, dtype=np.float32) if identity else \
-            T_wc[2, :3].astype(np.float32)  # world +z seen from the camera: row 2 of R_wc
+            T_world_camera[2, :3].astype(np.float32)  # world +z seen from the camera: row 2 of R_world_camera
         up = up / max(float(np.linalg.norm(up)), 1e-9)
         if cfg.subject_mask == "silhouette":
             dg = np.where(np.isfinite(d), d, np.float32(0)).reshape(grid.shape)
@@ -263,9 +263,9 @@ class ThermalMap:
 
     @staticmethod
     def _head_in_world(sample: DepthSample) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-        T_wc = sample.T_world_camera
-        head_w = (T_wc[:3, :3] @ sample.head_camera + T_wc[:3, 3]).astype(np.float32)
-        gaze_w = (T_wc[:3, :3] @ sample.gaze_camera).astype(np.float32)
+        T_world_camera = sample.T_world_camera
+        head_w = (T_world_camera[:3, :3] @ sample.head_camera + T_world_camera[:3, 3]).astype(np.float32)
+        gaze_w = (T_world_camera[:3, :3] @ sample.gaze_camera).astype(np.float32)
         return head_w, gaze_w
 
     def _envelope_candidates(self, sample: DepthSample, slots: NDArray, unseen: NDArray, head_w: NDArray,
@@ -339,11 +339,11 @@ class ThermalMap:
             warm = np.unique(heat_idx)
         self._warm = warm
 
-    def _seen_through(self, centres: NDArray, T_cw: NDArray, depth: NDArray, intr: Intrinsics) -> NDArray[np.bool_]:
+    def _seen_through(self, centres: NDArray, T_camera_world: NDArray, depth: NDArray, intr: Intrinsics) -> NDArray[np.bool_]:
         """(K,) True where the camera now measures a surface at least free_margin behind the voxel centre (K, 3)
         world, at every full-resolution pixel of the voxel's footprint (so a voxel at an object's edge is not
         carved by the background beside it). depth: the frame's (H, W) depth; no return never carves."""
-        p = transform_points(T_cw, centres)
+        p = transform_points(T_camera_world, centres)
         z = p[:, 2]
         zs = np.maximum(z, 1e-3)
         uv = np.rint(project(p, intr, min_depth=1e-3)).astype(np.intp)
@@ -395,9 +395,9 @@ class ThermalMap:
             lut[warm] = np.arange(len(warm))
             pw = lut[v.point_idx]  # point_idx -1 maps to lut[-1] = -1
             has = pw >= 0
-            T_cw = invert_T(v.T_world_camera)
+            T_camera_world = invert_T(v.T_world_camera)
             wp = st.points(warm)
-            pcam = transform_points(T_cw, wp)
+            pcam = transform_points(T_camera_world, wp)
             intr = v.intr
             uvp, z = project_points(pcam, intr)
             cur = np.zeros(len(warm), dtype=np.float32)  # this frame's heating weight per warm voxel

@@ -23,8 +23,8 @@ def thermal_overlay(
 
     out = np.array(color, dtype=np.uint8, copy=True)
     if len(centres):
-        T_cw = invert_T(np.asarray(T_world_camera, dtype=np.float64))
-        p = transform_points(T_cw, centres)
+        T_camera_world = invert_T(np.asarray(T_world_camera, dtype=np.float64))
+        p = transform_points(T_camera_world, centres)
         front = p[:, 2] > 0.05
         p, h = p[front], np.asarray(heat)[front]
         order = np.argsort(-p[:, 2])

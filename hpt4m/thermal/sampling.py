@@ -80,10 +80,10 @@ def head_in_camera(T_camera_head: Optional[NDArray]) -> tuple[Optional[NDArray],
     """(head centre (3,), gaze direction (3,)) float32 in the camera frame, or (None, None) without a usable pose."""
     if T_camera_head is None:
         return None, None
-    T_ch = np.asarray(T_camera_head, dtype=np.float64)
-    if T_ch.shape != (4, 4) or not np.all(np.isfinite(T_ch)):
+    T_camera_head = np.asarray(T_camera_head, dtype=np.float64)
+    if T_camera_head.shape != (4, 4) or not np.all(np.isfinite(T_camera_head)):
         return None, None
-    return T_ch[:3, 3].astype(np.float32), T_ch[:3, 0].astype(np.float32)
+    return T_camera_head[:3, 3].astype(np.float32), T_camera_head[:3, 0].astype(np.float32)
 
 
 def body_mask(x: NDArray, y: NDArray, z: NDArray, head: NDArray, up: NDArray, radius: float) -> NDArray[np.bool_]:
@@ -96,8 +96,8 @@ def body_mask(x: NDArray, y: NDArray, z: NDArray, head: NDArray, up: NDArray, ra
     return (r2 <= rb2) | ((h < 0) & (r2 - h * h <= rb2))
 
 
-def to_world(x: NDArray, y: NDArray, z: NDArray, T_wc: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-    """Camera-frame columns to world-frame columns by T_wc (4, 4), in float32."""
-    R, t = T_wc[:3, :3].astype(np.float32), T_wc[:3, 3].astype(np.float32)
+def to_world(x: NDArray, y: NDArray, z: NDArray, T_world_camera: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """Camera-frame columns to world-frame columns by T_world_camera (4, 4), in float32."""
+    R, t = T_world_camera[:3, :3].astype(np.float32), T_world_camera[:3, 3].astype(np.float32)
     return (R[0, 0] * x + R[0, 1] * y + R[0, 2] * z + t[0], R[1, 0] * x + R[1, 1] * y + R[1, 2] * z + t[1],
             R[2, 0] * x + R[2, 1] * y + R[2, 2] * z + t[2])

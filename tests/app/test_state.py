@@ -190,9 +190,9 @@ def test_event_lines_read_as_sentences():
 
 def test_project_box_centres_on_the_point():
     intr = Intrinsics(320, 240, 200.0, 200.0, 160.0, 120.0)
-    T_cw = make_T(np.eye(3), [0.0, 0.0, 0.0])
-    assert project_box(T_cw, intr, np.array([0.0, 0.0, 2.0]), 0.2) == (150, 110, 170, 130)
-    assert project_box(T_cw, intr, np.array([0.0, 0.0, -2.0]), 0.2) is None  # behind the camera
+    T_camera_world = make_T(np.eye(3), [0.0, 0.0, 0.0])
+    assert project_box(T_camera_world, intr, np.array([0.0, 0.0, 2.0]), 0.2) == (150, 110, 170, 130)
+    assert project_box(T_camera_world, intr, np.array([0.0, 0.0, -2.0]), 0.2) is None  # behind the camera
 
 
 def test_view_without_a_camera_pose_stands_the_camera_frame_upright():

@@ -176,8 +176,8 @@ def test_tree_lookup_static_dynamic_and_errors():
     tree.add("world", "c", 0.0, (0, 5, 0), (1, 0, 0, 0), static=True)
     T = tree.lookup("world", "b", 0.5)  # halfway: 1 m along, 45 degrees of yaw
     assert np.allclose(T[:3, 3], [2, 0, 0]) and np.isclose(np.degrees(rotation_angle(T[:3, :3], np.eye(3))), 45.0)
-    T_cb = tree.lookup("c", "b", 0.5)  # across branches through the common root
-    assert np.allclose(T_cb, invert_T(tree.lookup("world", "c", 0.5)) @ T)
+    T_c_b = tree.lookup("c", "b", 0.5)  # across branches through the common root
+    assert np.allclose(T_c_b, invert_T(tree.lookup("world", "c", 0.5)) @ T)
     assert tree.roots() == ["world"] and tree.is_static("c") and not tree.is_static("b")
     with pytest.raises(TransformError, match="no transform at t=1.500 s; its samples span 0.000..1.000 s"):
         tree.lookup("world", "b", 1.5)

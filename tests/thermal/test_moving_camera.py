@@ -47,8 +47,8 @@ def _run_map(frames, heads) -> ThermalMap:
     cfg = Config()
     cfg.thermal.stride = 1  # 160x120 at stride 1 samples like 640x480 at the default 4
     tm = ThermalMap(cfg.thermal, cfg.camera)
-    for f, T_ch in zip(frames, heads):
-        tm.update(f, T_ch)
+    for f, T_camera_head in zip(frames, heads):
+        tm.update(f, T_camera_head)
     return tm
 
 

@@ -188,9 +188,9 @@ def test_camera_pose_per_frame_keeps_one_world_map():
     stare(m, 1.0, 30, T)
     n0, h0 = len(m), heat_at(m, TARGET)
     # the camera moved back 0.5 m: the wall now reads 3.5 m; the head pose is given in the new camera frame
-    T_wc = make_T(np.eye(3), [0.0, 0.0, -0.5])
+    T_world_camera = make_T(np.eye(3), [0.0, 0.0, -0.5])
     f = wall_frame(wall_z=3.5)
-    f.T_world_camera = T_wc
+    f.T_world_camera = T_world_camera
     T_new = T.copy()
     T_new[2, 3] += 0.5
     for i in range(10):

@@ -53,17 +53,17 @@ class VisibilityOcclusion(OcclusionStrategy):
         """What the camera has seen off the subject: body pixels keep the depth measured there before he stepped in
         front; every other pixel takes this frame's depth (0 where no return). When the camera has moved since, the
         remembered depth is first re-projected into this view (`reproject_depth`)."""
-        T_wc = sample.T_world_camera
+        T_world_camera = sample.T_world_camera
         prev, T_prev = self._background.get(sample.grid.key, (None, None))
         if prev is None or len(prev) != len(measured):
             prev = np.zeros(len(measured), dtype=np.float32)
-        elif not np.array_equal(T_prev, T_wc):
-            prev = reproject_depth(prev, sample.grid, sample.intr, invert_T(T_wc) @ T_prev)
+        elif not np.array_equal(T_prev, T_world_camera):
+            prev = reproject_depth(prev, sample.grid, sample.intr, invert_T(T_world_camera) @ T_prev)
         new = measured.copy()
         if sample.body is not None and sample.body.any():
             bi = sample.valid_idx[sample.body]
             new[bi] = prev[bi]
-        self._background[sample.grid.key] = (new, T_wc.copy())
+        self._background[sample.grid.key] = (new, T_world_camera.copy())
         return new
 
     def visible(self, sample: DepthSample, sight: Sight) -> NDArray[np.bool_]:
@@ -112,8 +112,8 @@ class VisibilityOcclusion(OcclusionStrategy):
         pc = sight.points if every else sight.points[idx]
         n_obs = sight.n_observed if every else int(np.searchsorted(idx, sight.n_observed))
         rep = sight.rep if every else sight.rep[idx[:n_obs]]
-        T_cw = sample.T_camera_world
-        c_un = transform_points(T_cw, pc[n_obs:])
+        T_camera_world = sample.T_camera_world
+        c_un = transform_points(T_camera_world, pc[n_obs:])
         tc = np.concatenate([np.stack([sample.xc[rep], sample.yc[rep], sample.zc[rep]], axis=1), c_un.astype(np.float32)])
         occ_depth, behind = occlusion_depth(self._measured, sample.valid_idx, sample.body, sample.grid.shape,
                                             self.camera.depth_max if cfg.occlusion_no_return == "free" else 0.0,
