@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hpt4m.errors import FrameError
-from hpt4m.geometry import (R_to_euler, R_to_quat, euler_to_R, invert_T, kabsch, look_at_R, make_T, project_points,
+from hpt4m.geometry import (R_to_euler, R_to_quat, euler_to_R, invert_T, kabsch, look_at_R, make_T, project, project_points,
                             quat_to_R, rot_x, rot_y, rot_z, rotation_angle, transform_points, unproject_pixels,
                             world_camera_pose)
 from hpt4m.types import Frame, Intrinsics
@@ -78,6 +78,25 @@ def test_points_on_or_behind_the_camera_get_nan_pixels():
 def test_unproject_in_float32_for_display_clouds():
     p = unproject_pixels(np.array([[10, 20]]), np.array([1.5]), INTR, dtype=np.float32)
     assert p.dtype == np.float32 and np.allclose(p, [[(10 - 319.5) / 500 * 1.5, (20 - 239.5) / 510 * 1.5, 1.5]])
+
+
+def test_every_pixel_of_an_image_unprojects_and_projects_back():
+    """The vectorised round trip the lifting steps rely on: unproject_pixels then project, at random depths."""
+    v, u = np.mgrid[0:INTR.height:7, 0:INTR.width:7]
+    uv = np.stack([u.ravel(), v.ravel()], axis=1)
+    z = np.random.default_rng(3).uniform(0.2, 9.0, len(uv))
+    p = unproject_pixels(uv, z, INTR)
+    assert p.shape == (len(uv), 3) and np.array_equal(p[:, 2], z)
+    assert np.allclose(project(p, INTR), uv, atol=1e-9)
+
+
+def test_project_with_min_depth_clamps_and_keeps_float32():
+    """min_depth: points at or behind the camera get finite pixels as if at min_depth; float32 stays float32
+    (the sightline sampler rounds float32 samples to depth-image cells)."""
+    pts = np.array([[0.5, -0.25, 2.0], [0.001, 0.002, -1.0]], np.float32)
+    uv = project(pts, INTR, min_depth=np.float32(1e-3))
+    assert uv.dtype == np.float32 and np.isfinite(uv).all()
+    assert np.allclose(uv, [[444.5, 175.75], [0.001 / 1e-3 * 500 + 319.5, 0.002 / 1e-3 * 510 + 239.5]], rtol=1e-6)
 
 
 def test_look_at_points_x_forward_and_keeps_z_up():

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any, Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from hpt4m.geometry import invert_T, world_camera_pose
+from hpt4m.geometry import invert_T, project, world_camera_pose
 from hpt4m.types import Intrinsics
 
 from hpt4m.thermal.slicing import slice_threshold
@@ -154,7 +154,7 @@ def project_box(T_camera_world: NDArray, intrinsics: Intrinsics, center_world: N
     c = T_camera_world[:3, :3] @ np.asarray(center_world, np.float64) + T_camera_world[:3, 3]
     if c[2] <= 0.05:
         return None
-    u, v = intrinsics.fx * c[0] / c[2] + intrinsics.cx, intrinsics.fy * c[1] / c[2] + intrinsics.cy
+    u, v = (float(x) for x in project(c[None], intrinsics)[0])
     hu, hv = intrinsics.fx * size / 2 / c[2], intrinsics.fy * size / 2 / c[2]
     u0, v0 = max(0, int(u - hu)), max(0, int(v - hv))
     u1, v1 = min(intrinsics.width - 1, int(u + hu)), min(intrinsics.height - 1, int(v + hv))

@@ -31,6 +31,9 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from ..geometry import project, unproject_pixels
+from ..types import Intrinsics
+
 
 def _sphere_clearance(ray: NDArray, dist: NDArray, s: NDArray, r: float) -> tuple[NDArray, NDArray]:
     """Signed clearance (metres; > 0 seen) of ray-centre points `dist` along unit rays (K, M, 3)
@@ -92,10 +95,7 @@ class SearchedArea:
     All arrays are of the ROI (origin = its top-left pixel in the full image).
     """
 
-    fx: float
-    fy: float
-    cx: float
-    cy: float
+    intrinsics: Intrinsics  # of the full image
     origin: tuple[int, int]  # (u0, v0) full-image pixel of the ROI's top left
     searched: dict[str, NDArray[np.uint8]]  # colour -> (h, w) non-zero where the detector looked for it
     loose_integral: dict[str, NDArray[np.int32]]  # colour -> (h + 1, w + 1) integral of loose-colour pixels
@@ -120,7 +120,7 @@ class SearchedArea:
 
         loose = {c: cv2.integral(hsv_mask(hsv, lo, hi) // 255) for c, (lo, hi) in loose_ranges.items()}
         return SearchedArea(
-            fx=intrinsics.fx, fy=intrinsics.fy, cx=intrinsics.cx, cy=intrinsics.cy, origin=origin,
+            intrinsics=intrinsics, origin=origin,
             searched=searched, loose_integral=loose, depth=depth, ball_radius=ball_radius,
         )
 
@@ -135,9 +135,9 @@ class SearchedArea:
         z = centres[:, 2]
         front = z > 0.05
         zs = np.where(front, z, 1.0)
-        u = self.fx * centres[:, 0] / zs + self.cx - self.origin[0]
-        v = self.fy * centres[:, 1] / zs + self.cy - self.origin[1]
-        r = 0.8 * 0.5 * (self.fx + self.fy) * self.ball_radius / zs
+        uv = project(np.column_stack([centres[:, :2], zs]), self.intrinsics)
+        u, v = uv[:, 0] - self.origin[0], uv[:, 1] - self.origin[1]
+        r = 0.8 * 0.5 * (self.intrinsics.fx + self.intrinsics.fy) * self.ball_radius / zs
         h, w = self.depth.shape
         inside = front & (u - r >= 0) & (v - r >= 0) & (u + r < w) & (v + r < h)
         if not inside.any():
@@ -189,12 +189,12 @@ def find_torso(
     if z <= 0.1:
         return None
     H, W = depth.shape
-    u = int(round(intr.fx * x / z + intr.cx))
+    u = int(round(float(project(np.array([[x, y, z]]), intr)[0, 0])))
     if not 0 <= u < W:
         return None
     widths, pts = [], []
     for dy in np.linspace(below[0], below[1], rows):
-        v = int(round(intr.fy * (y + dy) / z + intr.cy))
+        v = int(round(float(project(np.array([[x, y + dy, z]]), intr)[0, 1])))
         if not 0 <= v < H:
             continue
         d = depth[v].astype(np.float64)
@@ -214,7 +214,7 @@ def find_torso(
         cols = np.arange(a, b)
         dd = d[a:b]
         ok = np.abs(dd - z) < depth_window
-        pts.append(np.stack([(cols[ok] - intr.cx) * dd[ok] / intr.fx, dd[ok]], axis=1))
+        pts.append(unproject_pixels(np.stack([cols[ok], np.full(int(ok.sum()), v)], axis=1), dd[ok], intr)[:, [0, 2]])
     if not widths:
         return None
     P = np.concatenate(pts)

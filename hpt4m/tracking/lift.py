@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from ..geometry import unproject_pixels
 from ..types import Intrinsics
 
 _K3 = np.ones((3, 3), np.uint8)
@@ -70,11 +71,8 @@ def lift_ball(
     if n_sel == 0 or len(vi) < max(3, min_valid * n_sel):
         return None, "depth hole on the ball"
     z = patch[vi, ui].astype(np.float64)
-    p = np.empty((len(z), 3))
-    p[:, 0] = (gu[ui] - intr.cx) / intr.fx * z
-    p[:, 1] = (gv[vi] - intr.cy) / intr.fy * z
-    p[:, 2] = z
-    d = np.array([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, 1.0])
+    p = unproject_pixels(np.stack([gu[ui], gv[vi]], axis=1), z, intr)
+    d = unproject_pixels([[u, v]], [1.0], intr)[0]  # the ray through the circle's centre, at unit depth
     d /= np.linalg.norm(d)
     along = p @ d
     perp2 = np.einsum("ij,ij->i", p, p) - along**2

@@ -13,6 +13,7 @@ from typing import Callable, Optional
 import numpy as np
 from numpy.typing import NDArray
 
+from ...geometry import project
 from ...types import Intrinsics
 
 
@@ -71,9 +72,9 @@ def visible_from(
     P = o[None, :] + unit[seg] * s[:, None]  # (total, 3)
     z = P[:, 2]
     hs, ws = depth.shape
-    zs = np.maximum(z, np.float32(1e-3))
-    u = np.rint((P[:, 0] / zs * intr.fx + intr.cx - offset[0]) / stride)
-    v = np.rint((P[:, 1] / zs * intr.fy + intr.cy - offset[1]) / stride)
+    uv = project(P, intr, min_depth=np.float32(1e-3))
+    u = np.rint((uv[:, 0] - offset[0]) / stride)
+    v = np.rint((uv[:, 1] - offset[1]) / stride)
     inimg = (z > 1e-3) & (u >= 0) & (u < ws) & (v >= 0) & (v < hs)
     ui = np.where(inimg, u, 0).astype(np.intp)
     vi = np.where(inimg, v, 0).astype(np.intp)

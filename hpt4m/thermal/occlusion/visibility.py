@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from ...geometry import invert_T, rotation_T, transform_points
+from ...geometry import invert_T, project, rotation_T, transform_points
 from ..envelope import gaze_offsets
 from ..normals import facing, grid_normals
 from ..sampling import DepthSample
@@ -143,8 +143,9 @@ def reproject_depth(depth: NDArray, grid: "SampleGrid", intr: "Intrinsics", T_ne
     zn = p[:, 2]
     front = zn > 1e-3
     p, zn = p[front], zn[front]
-    col = np.rint((p[:, 0] / zn * intr.fx + intr.cx - grid.offset[0]) / grid.stride).astype(np.intp)
-    row = np.rint((p[:, 1] / zn * intr.fy + intr.cy - grid.offset[1]) / grid.stride).astype(np.intp)
+    uv = project(p, intr)
+    col = np.rint((uv[:, 0] - grid.offset[0]) / grid.stride).astype(np.intp)
+    row = np.rint((uv[:, 1] - grid.offset[1]) / grid.stride).astype(np.intp)
     rows, cols = grid.shape
     ok = (col >= 0) & (col < cols) & (row >= 0) & (row < rows)
     cell, zn = row[ok] * cols + col[ok], zn[ok].astype(np.float32)

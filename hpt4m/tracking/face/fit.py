@@ -17,7 +17,7 @@ from typing import Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from ...geometry import kabsch, make_T, rot_z
+from ...geometry import kabsch, make_T, rot_z, unproject_pixels
 from ...types import Intrinsics
 from .models import CanonicalFace
 
@@ -44,9 +44,9 @@ def umeyama(src: NDArray, dst: NDArray, w: Optional[NDArray] = None) -> tuple[fl
 
 def color_points(uv: NDArray, z_px: NDArray, intr: Intrinsics, distance: float) -> NDArray[np.float64]:
     """Landmarks placed at `distance` (metres): the image rays, with relative depth scaled like x (weak perspective)."""
-    x = (uv[:, 0] - intr.cx) / intr.fx * distance
-    y = (uv[:, 1] - intr.cy) / intr.fy * distance
-    return np.stack([x, y, distance + z_px / intr.fx * distance], axis=1)
+    p = unproject_pixels(uv, np.full(len(uv), distance), intr)
+    p[:, 2] += z_px / intr.fx * distance
+    return p
 
 
 def color_fit(uv: NDArray, z_px: NDArray, intr: Intrinsics, face: CanonicalFace, subject_scale: float,

@@ -14,7 +14,7 @@ import numpy as np
 import open3d as o3d
 from numpy.typing import NDArray
 
-from ...geometry import invert_T, project_points, transform_points
+from ...geometry import invert_T, project_points, transform_points, unproject_pixels
 from ...types import Frame
 
 
@@ -41,7 +41,7 @@ def head_points(frame: Frame, T_camera_head: NDArray, radius: float, body: Optio
     z = frame.depth[v0:v1:stride, u0:u1:stride].astype(np.float64).ravel()
     ok = (z > 0) & np.isfinite(z)
     z, uu, vv = z[ok], uu.ravel()[ok], vv.ravel()[ok]
-    p = np.stack([(uu - intr.cx) / intr.fx * z, (vv - intr.cy) / intr.fy * z, z], axis=1)
+    p = unproject_pixels(np.stack([uu, vv], axis=1), z, intr)
     q = (p - c) @ T_camera_head[:3, :3]  # head frame
     keep = (q**2).sum(1) <= radius**2
     if body is not None:

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ...geometry import unproject_pixels
 from ...types import Intrinsics
 
 
@@ -47,8 +48,6 @@ def lift_landmarks(uv: NDArray, depth: NDArray, intr: Intrinsics, *, window: int
     z = np.where(enough, pick(0.5), np.nan)
     spread = np.where(enough, pick(0.8) - pick(0.2), np.inf)
     ok = enough & (spread <= max_spread)
-    x = (uv[:, 0] - intr.cx) / intr.fx * z
-    y = (uv[:, 1] - intr.cy) / intr.fy * z
-    pts = np.stack([x, y, z], axis=1)
+    pts = unproject_pixels(uv, z, intr)
     pts[~ok] = np.nan
     return Lifted(points=pts, ok=ok, spread=spread)
