@@ -105,6 +105,12 @@ class HeadlessClient:
         return line.strip() or None
 
 
+# The first message a browser's viser page sends: its camera (viser's wire format, msgpack of the message's fields)
+VIEWER_CAMERA = {"type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0], "position": [0.0, -4.0, 2.0],
+                 "fov": 1.3, "near": 0.01, "far": 100.0, "image_height": 640, "image_width": 960,
+                 "look_at": [0.0, 0.0, 0.0], "up_direction": [0.0, 0.0, 1.0]}
+
+
 def _client_main(url: str, cloud_node: str) -> None:
     """The headless client's process: receive and decode until `stop` comes on stdin (see HeadlessClient)."""
     from importlib.metadata import version
@@ -117,6 +123,9 @@ def _client_main(url: str, cloud_node: str) -> None:
     dctx = zstandard.ZstdDecompressor()
     try:
         with connect(url, subprotocols=[f"viser-v{version('viser')}"], max_size=None, open_timeout=30) as ws:
+            # viser counts a page as connected (on_client_connect: its Role folder and panels are built, as for a
+            # browser) once its first camera pose arrives: send the one a browser sends on load
+            ws.send(msgspec.msgpack.encode(VIEWER_CAMERA))
             while True:
                 if select.select([sys.stdin], [], [], 0)[0]:
                     command = sys.stdin.readline().strip()
