@@ -11,6 +11,52 @@ from hpt4m.sources import open_source
 from .common import add_source_arguments, config_from_args, source_options
 
 HELP = "record a source to a folder (hpt4m format) or a ROS2 bag"
+LINE_EVERY_S = 2.0  # seconds between plain progress lines when stderr is not a terminal
+
+
+class _Progress:
+    """record's progress on stderr: on a terminal the tqdm bar the other verbs draw; in a log, a pipe or CI a plain
+    line every LINE_EVERY_S seconds, since a carriage-return bar there joins hundreds of updates into one line."""
+
+    def __init__(self, total, stream=None) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.total = total or None
+        self.n, self._t0, self._last, self._shown = 0, time.monotonic(), None, 0
+        self.bar = None
+        if self.stream.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.total, file=self.stream, unit="frame", desc="record")
+
+    def update(self) -> None:
+        self.n += 1
+        if self.bar is not None:
+            self.bar.update()
+            return
+        now = time.monotonic()
+        if self._last is None or now - self._last >= LINE_EVERY_S or self.n == self.total:
+            self._line(now)
+
+    def _line(self, now: float) -> None:
+        self._last, self._shown = now, self.n
+        dt = now - self._t0
+        print(f"recorded {self.n}{'/' + str(self.total) if self.total else ''} frames  "
+              f"{self.n / dt if dt > 0 else 0:.1f} fps", file=self.stream, flush=True)
+
+    def write(self, text: str) -> None:
+        """A message on its own line, without breaking the bar."""
+        if self.bar is not None:
+            self.bar.write(text, file=self.stream)
+        else:
+            print(text, file=self.stream, flush=True)
+
+    def close(self) -> None:
+        """End the bar; in plain mode, a last line with the final count when the latest one is older."""
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+        elif self.n != self._shown:
+            self._line(time.monotonic())
 
 
 def add_arguments(p) -> None:
@@ -27,27 +73,29 @@ def run(args) -> int:
 
     cfg = config_from_args(args)
     with open_source(args.source, **source_options(args)) as src:
-        src.on_skip = lambda index, reason: print(f"\nskipped frame {index}: {reason}", file=sys.stderr)
+        total = args.frames if args.frames is not None else src.frame_count
+        progress = _Progress(total)
+        src.on_skip = lambda index, reason: progress.write(f"skipped frame {index}: {reason}")
         cls = RecordingWriter if args.format == "hpt4m" else Rosbag2Writer
         writer = cls(args.out, src.intrinsics, cfg, fps=src.fps, source=args.source, registered=src.registered)
-        t0, n = time.monotonic(), 0
-        total = args.frames if args.frames is not None else src.frame_count
         try:
             with writer:
-                while args.frames is None or n < args.frames:
+                while args.frames is None or progress.n < args.frames:
                     frame = src.read()
                     if frame is None:
                         break
                     writer.write(frame)
-                    n += 1
-                    dt = time.monotonic() - t0
-                    print(f"\rrecorded {n}{'/' + str(total) if total else ''} frames  {n / dt if dt > 0 else 0:.1f} fps",
-                          end="", file=sys.stderr, flush=True)
+                    progress.update()
         except KeyboardInterrupt:
-            print(f"\ninterrupted: the recording is closed with {n} frames", file=sys.stderr)
+            progress.close()
+            print(f"interrupted: the recording is closed with {progress.n} frames", file=sys.stderr)
         except HPT4MError:
-            print(f"\nthe source failed: the recording is closed with the {n} frames before the fault", file=sys.stderr)
+            progress.close()
+            print(f"the source failed: the recording is closed with the {progress.n} frames before the fault",
+                  file=sys.stderr)
             raise
-    print(f"\nwrote {n} frames to {args.out}" + (f" ({len(src.skipped)} corrupt frames skipped)" if src.skipped else ""),
-          file=sys.stderr)
+        finally:
+            progress.close()
+    print(f"wrote {progress.n} frames to {args.out}"
+          + (f" ({len(src.skipped)} corrupt frames skipped)" if src.skipped else ""), file=sys.stderr)
     return 0

@@ -67,6 +67,20 @@ def test_record_subprocess_killed_mid_way_still_opens(tmp_path, tum_dir):
     assert np.array_equal(got[-1].color, make_frame_arrays(got[-1].index)[0])
 
 
+def test_record_progress_through_a_pipe_is_plain_lines(tmp_path):
+    # a log or CI reads stderr through a pipe: a carriage-return progress bar there joined every frame's update
+    # into one line (600 frames, 30 kB); each line must stand alone, and the last one gives the final count
+    src = write_tum(tmp_path / "tum", n=200)
+    r = subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "record", str(src), "--out", str(tmp_path / "rec")],
+                       cwd=REPO, capture_output=True, timeout=120)
+    err = r.stderr.decode()  # bytes: text mode would turn each carriage return into a newline
+    assert r.returncode == 0, err
+    assert "\r" not in err
+    lines = err.split("\n")
+    assert all(len(line) < 300 for line in lines), max(lines, key=len)[:300]
+    assert "recorded 200/200 frames" in err and lines[-2].startswith("wrote 200 frames to")
+
+
 def _write_bag(path, version, storage=None, depth_enc="16UC1", n=3, color_enc="bgr8", info=True):
     from rosbags.typesys import Stores, get_typestore
 
