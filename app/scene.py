@@ -14,7 +14,7 @@ import time
 import numpy as np
 import viser
 
-from hpt4m_app.state.coloring import blend_colors, heat_palette
+from hpt4m_app.state.coloring import ALERT_COLOR, SLICE_COLOR, blend_colors, heat_palette
 from hpt4m_app.state.decimation import CloudSampler, T_to_wxyz_position, auto_decimation, gaze_cylinder_pose
 from hpt4m_app.state.views import View
 from hpt4m.ooi.instance_map import STATE_COLORS
@@ -27,9 +27,9 @@ LAYERS_OFF = ("frustum", "frontiers", "truth")  # clutter over the objects: off 
 HEAT_MIN = 0.05  # warm voxels drawn as heat points from this heat up (fainter ones are the cloud's colours only)
 HEAT_FULL = 0.3  # heat points take the top of the palette from this heat (or the map's hottest voxel) up
 HEAT_POINT = 2.5  # heat points are this many times the cloud's point size: attention shows at the default zoom
-SLICE_POINT = 1.4  # voxels of the gradient slice at the slider's level: drawn larger still, in SLICE_COLOR
-SLICE_COLOR = (230, 60, 230)  # magenta: on no stop of the thermal palette
-ALERT_COLOR = (230, 20, 20)
+SLICE_POINT = 0.45  # voxels of the gradient slice at the slider's level: small dark dots over the heat points, so
+# the heat round them stays readable (at the default 75% nearly every warm voxel is in the slice)
+ALERT_MIN_SIZE = 0.35  # m: a flagged object's pulsing box is at least this big, so a small one is not missed
 LABEL_STEP = 0.25  # m, extra height of a label per label below it in the image (keeps neighbours readable)
 
 
@@ -70,10 +70,14 @@ class SceneView:
                                              dimensions=(0.1, 0.1, 0.1), wireframe=True, visible=False))
             self.inst_labels.append(s.add_label(f"/world/ooi/{k}/label", text="", position=(0.0, 0.0, 0.0),
                                                 anchor="bottom-center", font_screen_scale=0.9, visible=False))
-        # the subject left with these undiscovered: solid, pulsing boxes that cannot be overlooked
-        self.alert_boxes = [s.add_box(f"/world/alert/{k}", color=ALERT_COLOR, dimensions=(0.1, 0.1, 0.1), opacity=0.45,
+        # the subject left with these undiscovered: solid, pulsing boxes in the alert's own colour, with a label,
+        # until the alert is acknowledged (whatever playback does meanwhile)
+        self.alert_boxes = [s.add_box(f"/world/alert/{k}", color=ALERT_COLOR, dimensions=(0.1, 0.1, 0.1), opacity=0.5,
                                       cast_shadow=False, receive_shadow=False, visible=False)
                             for k in range(N_INSTANCES)]
+        self.alert_labels = [s.add_label(f"/world/alert/{k}/label", text="", position=(0.0, 0.0, 0.0),
+                                         anchor="bottom-center", font_screen_scale=1.1, visible=False)
+                             for k in range(N_INSTANCES)]
         self.rois = [s.add_box(f"/world/roi/{k}", color=(255, 255, 255), dimensions=(0.1, 0.1, 0.1),
                                wireframe=True, visible=False) for k in range(N_ROIS)]
         # frontiers can span the whole room: wireframes, so they never veil the cloud or the gaze
@@ -86,13 +90,15 @@ class SceneView:
         self._T_world_camera = None
         self._T_display_world = None
         self.points_shown = 0
+        self._up = np.array([0.0, 0.0, 1.0])  # the world's up, for the alert labels between map updates
 
     # ------------------------------------------------------------ per update
 
     def update(self, view: View, *, color_mode: str, point_size: float, decimation: int, max_points: int,
                depth_range: tuple[float, float], geometry_hz: float,
-               map_too: bool = True) -> None:
-        """One View into the nodes. map_too: also the slower things (voxels, ROIs, OOIs, frontiers)."""
+               map_too: bool = True, flagged: tuple = ()) -> None:
+        """One View into the nodes. map_too: also the slower things (voxels, ROIs, OOIs, frontiers); flagged: the
+        open alert's (label, world position) pairs (Session.alert)."""
         frame = view.frame
         intr = frame.intrinsics
         L = self.layers
@@ -150,10 +156,12 @@ class SceneView:
         else:
             self.truth_head.visible = False
         if map_too:
-            self.update_map(view)
+            self.update_map(view, flagged)
+        else:
+            self._pulse(flagged)
 
-    def update_map(self, view: View) -> None:
-        """Voxels, OOI instances, ROIs, frontiers: world frame, under /world, from fixed pools."""
+    def update_map(self, view: View, flagged: tuple = ()) -> None:
+        """Voxels, OOI instances, ROIs, frontiers and the open alert: world frame, under /world, from fixed pools."""
         L = self.layers
         warm = None if view.map_heat is None else np.flatnonzero(view.map_heat >= HEAT_MIN)
         show_vox = L["heat"] and warm is not None and len(warm) > 0
@@ -167,18 +175,12 @@ class SceneView:
         if show_slice:
             self.slice.points = np.asarray(view.slice_points, np.float32)
             self.slice.colors = np.tile(np.array(SLICE_COLOR, np.uint8), (len(view.slice_points), 1))
-        pulse = 1.0 + 0.25 * np.sin(time.monotonic() * 6.0)
+        self._pulse(flagged, view.up_world)
         up = view.up_world
         intr = view.frame.intrinsics
         placed: list[tuple[float, float]] = []  # image (u, v) of the labels placed so far
         for k, (box, label) in enumerate(zip(self.inst_boxes, self.inst_labels)):
             inst = view.instances[k] if k < len(view.instances) and L["ooi"] else None
-            alarm = self.alert_boxes[k]
-            flagged = inst is not None and view.alert and inst.state == "undiscovered"
-            alarm.visible = flagged
-            if flagged:
-                alarm.position = inst.center_world
-                alarm.dimensions = tuple(float(x) * 1.6 * pulse for x in inst.size)
             if inst is None:
                 box.visible = label.visible = False
                 continue
@@ -193,7 +195,7 @@ class SceneView:
                 below = sum(abs(u - pu) < 0.3 * intr.width and abs(v - pv) < 0.15 * intr.height for pu, pv in placed)
                 placed.append((u, v))
             label.position = tuple(up * (float(inst.size.max()) / 2 + 0.04 + LABEL_STEP * below))
-            label.text = f"LEFT UNDISCOVERED: {inst.cls} #{inst.id}" if flagged else inst.label
+            label.text = inst.label
             box.visible = label.visible = True
         for k, node in enumerate(self.rois):
             roi = view.rois[k] if k < len(view.rois) and L["rois"] else None
@@ -205,6 +207,22 @@ class SceneView:
             node.visible = fr is not None
             if fr is not None:
                 node.position, node.dimensions = fr[0], tuple(float(x) for x in fr[1])
+
+    def _pulse(self, flagged: tuple, up=None) -> None:
+        """The open alert's objects: boxes that pulse (at every update, so they move while paused too), labelled."""
+        pulse = 1.0 + 0.25 * np.sin(time.monotonic() * 6.0)
+        up = self._up if up is None else up
+        self._up = up
+        for k, (box, label) in enumerate(zip(self.alert_boxes, self.alert_labels)):
+            shown = k < len(flagged)
+            box.visible = label.visible = shown
+            if shown:
+                text, position = flagged[k]
+                box.position = position
+                box.dimensions = (ALERT_MIN_SIZE * pulse,) * 3
+                label.position = tuple(float(x) for x in up * (ALERT_MIN_SIZE * 0.75 + 0.05))
+                if label.text != f"LEFT UNDISCOVERED: {text}":
+                    label.text = f"LEFT UNDISCOVERED: {text}"
 
     def invalidate(self) -> None:
         """Resend the cloud geometry next update (new source, seek)."""

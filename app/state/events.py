@@ -104,11 +104,11 @@ def event_line(event: OOIEvent) -> tuple[float, str, str]:
     t = float(event.t)
     if isinstance(event, Discovery):
         i = event.instance
-        return t, "discovery", f"discovered {i.cls} {i.label} ({i.discovered})"
+        return t, "discovery", f"discovered {i.name} ({i.discovered})"
     if isinstance(event, TypeFound):
         return t, "info", f"object type: {event.cls}" + (f" (was {event.previous})" if event.previous else "")
     if isinstance(event, Alert):
-        left = ", ".join(u.label for u in event.undiscovered)
-        return t, "alert", f"subject lost for {event.lost_s:.1f} s; {event.cls} {left} undiscovered"
+        left = ", ".join(u.name for u in event.undiscovered)
+        return t, "alert", f"subject lost for {event.lost_s:.1f} s; {left} undiscovered"
     rest = ", ".join(f"{k} {v}" for k, v in event.to_dict().items() if k not in ("event", "t", "frame"))
     return t, "info", f"{event.event.replace('_', ' ')}{': ' + rest if rest else ''}"

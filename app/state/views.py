@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hpt4m.geometry import invert_T, project, world_camera_pose
+from hpt4m.ooi.events import instance_name
 from hpt4m.types import Intrinsics
 
 from hpt4m.thermal.slicing import slice_threshold
@@ -49,8 +50,13 @@ class InstanceView:
     number: int = 0  # 1..n among its class (Instance.number); 0 = none, the id is shown
 
     @property
+    def name(self) -> str:
+        """"green_bottle #2": how every output names it (hpt4m.ooi.events.instance_name)."""
+        return instance_name(self.cls, self.number or self.id)
+
+    @property
     def label(self) -> str:
-        return f"{self.cls} #{self.number or self.id} · {self.state}"  # the colour says the state too; the score is in the panel
+        return f"{self.name} · {self.state}"  # the colour says the state too; the score is in the panel
 
 
 @dataclass

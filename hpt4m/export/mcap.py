@@ -136,7 +136,7 @@ class McapExporter(Exporter):
             T = np.eye(4)
             T[:3, 3] = inst.position_world
             r, g, b = (c / 255.0 for c in STATE_COLORS[inst.state])
-            label = f"#{inst.id} {inst.cls} ({inst.state})"
+            label = f"{inst.name} ({inst.state})"
             ents.append(m.SceneEntity(
                 timestamp=ts, frame_id="world", id=f"ooi-{inst.id}",
                 cubes=[m.CubePrimitive(pose=self._pose(T), size=m.Vector3(x=size, y=size, z=size),

@@ -166,7 +166,7 @@ class VideoExporter(Exporter):
                 col = STATE_COLORS[inst.state]
                 p = (int(round(u)), int(round(v)))
                 cv2.circle(img, p, 4, col, -1, cv2.LINE_AA)
-                cv2.putText(img, f"#{inst.id} {inst.cls}", (p[0] + 6, p[1] - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.4, col, 1,
+                cv2.putText(img, inst.name, (p[0] + 6, p[1] - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.4, col, 1,
                             cv2.LINE_AA)
         return img
 

@@ -21,6 +21,7 @@ from typing import Optional, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from ..ooi.events import instance_name
 from .trial import Trial
 
 
@@ -81,7 +82,9 @@ def instance_metrics(trial: Trial, params: Optional[MetricParams] = None) -> lis
     for inst in trial.meta.get("instances", []):
         vis = visits(trial.t, ids == int(inst["id"]), trial.period, gap=p.gap, min_visit=p.min_visit)
         disc = inst.get("discovered_s")
-        rows.append({"id": int(inst["id"]), "cls": inst["cls"], "of_type": bool(inst.get("of_type")),
+        number = int(inst.get("number") or 0)  # older traces have no number: the id stands in
+        rows.append({"id": int(inst["id"]), "number": number, "name": instance_name(inst["cls"], number or int(inst["id"])),
+                     "cls": inst["cls"], "of_type": bool(inst.get("of_type")),
                      "origin": inst.get("origin", "view"),  # older traces: every instance came from a candidate pass
                      "x": inst["x"], "y": inst["y"], "z": inst["z"],
                      "first_seen_s": round(float(inst["first_seen_s"]) - trial.t0, 3), **aoi_figures(vis, trial.t0),

@@ -11,7 +11,7 @@ from .trial import load_trial
 
 TRIAL_COLUMNS = ("trial", "source", "status", "error", "frames", "duration_s", "pose_rate", "ooi_type", "type_settled_s",
                  "discovered", "instances", "coverage_percent", "head_still", "head_fast", "alerts")
-INSTANCE_COLUMNS = ("instance_id", "cls", "of_type", "first_seen_s", "first_attention_s", "dwell_s", "visits",
+INSTANCE_COLUMNS = ("instance_id", "instance_number", "cls", "of_type", "first_seen_s", "first_attention_s", "dwell_s", "visits",
                     "mean_visit_s", "revisits", "discovery_s", "state_end")
 
 
@@ -31,7 +31,7 @@ def trial_rows(name: str, run_dir: Optional[Union[str, Path]], *, source: str = 
     insts = instance_metrics(trial, p)
     if not insts:
         return [base]
-    return [{**base, "instance_id": r["id"], **{k: r[k] for k in INSTANCE_COLUMNS[1:]}} for r in insts]
+    return [{**base, "instance_id": r["id"], "instance_number": r["number"], **{k: r[k] for k in INSTANCE_COLUMNS[2:]}} for r in insts]
 
 
 def write_trials_csv(path: Union[str, Path], rows: list[dict]) -> None:

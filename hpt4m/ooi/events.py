@@ -1,7 +1,7 @@
 """The events an OOI map raises during a search mission, as dataclasses.
 
-`to_dict()` gives one events.jsonl line's object: {"event": NAME, "t", "frame", ...} with the keys in the
-order they have always had, so the files written from these stay byte-identical. Readers (the workbench,
+`to_dict()` gives one events.jsonl line's object: {"event": NAME, "t", "frame", ...}; an instance is named by its
+`id` (the data's key) and its `number` (what a person sees as "CLASS #N", instance_name). Readers (the workbench,
 the evaluations) use the attributes.
 """
 
@@ -10,6 +10,12 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Iterable, Optional
+
+
+def instance_name(cls: str, number: int) -> str:
+    """"green_bottle #2": how every output names an instance for a person (its class, then its number in the class:
+    Instance.number, given once and never changed)."""
+    return f"{cls} #{number}"
 
 
 @dataclass(frozen=True)
@@ -27,8 +33,14 @@ class InstanceInfo:
         """"#2": its number for the operator (the map-wide id where it has none)."""
         return f"#{self.number or self.id}"
 
+    @property
+    def name(self) -> str:
+        """"green_bottle #2", as every output names it (instance_name)."""
+        return instance_name(self.cls, self.number or self.id)
+
     def to_dict(self) -> dict[str, Any]:
-        return {"id": self.id, "cls": self.cls, "position": self.position, "discovered": self.discovered}
+        return {"id": self.id, "number": self.number, "cls": self.cls, "position": self.position,
+                "discovered": self.discovered}
 
 
 @dataclass(frozen=True)

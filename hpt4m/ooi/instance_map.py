@@ -28,13 +28,13 @@ from numpy.typing import NDArray
 
 from .candidates import Candidate
 from .classify import BACKGROUND
-from .events import Alert, Discovery, InstanceInfo, OOIEvent, TypeFound
+from .events import Alert, Discovery, InstanceInfo, OOIEvent, TypeFound, instance_name
 from .slice_search import SliceSearchResult
 
 UNDISCOVERED, CURRENT, DISCOVERED = "undiscovered", "current", "discovered"
 STATE_COLORS = {CURRENT: (230, 40, 40), DISCOVERED: (40, 190, 70), UNDISCOVERED: (50, 100, 235)}
 """OOI instance state -> RGB, the one state palette (the thesis: red current, green discovered, blue undiscovered)."""
-TABLE_COLUMNS = ("id", "cls", "x", "y", "z", "state", "first_seen_s", "discovered_s", "dwell_s", "score")
+TABLE_COLUMNS = ("id", "number", "cls", "x", "y", "z", "state", "first_seen_s", "discovered_s", "dwell_s", "score")
 
 
 @dataclass
@@ -68,7 +68,17 @@ class TypeEvidence:
 
 @dataclass
 class Instance:
-    """One object of the agent's view, with its discovery state."""
+    """One object of the agent's view, with its discovery state.
+
+    Two names: `id`, unique in the map over every class in order of first sighting (the data's key: attention.csv's
+    current_id, the metrics), and `number`, what every human-facing output shows as `name` "CLASS #N" (the
+    workbench, alerts and events, instances.csv, MCAP, video, report). The number rule: N is 1-based within the
+    class, given once, in order of first sighting, the first time the map numbers the instance as that class (the
+    candidate pass or the dwell that made it), and never changed. An instance whose votes later move it to another
+    class gets that class's next number the first time it is numbered as it, and keeps its old one for the old
+    class, so a "CLASS #N" once shown always names the same instance and no two instances share one (a class's
+    numbers may then have a gap).
+    """
 
     id: int  # unique in the map, in order of first sighting, over every class (the data's key)
     position_world: NDArray[np.float64]  # (3,) metres, running mean of its candidates' centroids
@@ -80,14 +90,24 @@ class Instance:
     is_current: bool = False
     run: float = 0.0  # s, length of the current run
     last_current: Optional[float] = None  # s
-    number: int = 0  # what the operator sees: 1..n among the map's instances of its class, by first sighting
+    numbers: dict[str, int] = field(default_factory=dict)  # class -> its number as that class, given once (OOIMap._number)
     origin: str = "view"  # "view": a candidate pass found it; "dwell": the subject's confident dwell made it
 
     @property
+    def number(self) -> int:
+        """What the operator sees: 1..n among the map's instances of its class (0 until the map numbers it)."""
+        return self.numbers.get(self.cls, 0)
+
+    @property
     def label(self) -> str:
-        """"#2": its number for the operator (the ids are shared by every class, so a four-bottle scene shows
+        """"#2": its number for the operator (the ids are shared by every class, so a four-bottle scene would show
         bottles #9, #10, #12 beside the cups and boxes the candidate passes also found)."""
         return f"#{self.number or self.id}"
+
+    @property
+    def name(self) -> str:
+        """"green_bottle #2": the one way every output names it for a person (instance_name)."""
+        return instance_name(self.cls, self.number or self.id)
 
     @property
     def cls(self) -> str:
@@ -108,7 +128,7 @@ class Instance:
 
     def row(self) -> dict:
         x, y, z = (round(float(a), 3) for a in self.position_world)
-        return {"id": self.id, "cls": self.cls, "x": x, "y": y, "z": z, "state": self.state,
+        return {"id": self.id, "number": self.number, "cls": self.cls, "x": x, "y": y, "z": z, "state": self.state,
                 "first_seen_s": round(self.first_seen, 3),
                 "discovered_s": None if self.discovered_at is None else round(self.discovered_at, 3),
                 "dwell_s": round(self.dwell_total, 3), "score": round(self.score, 4)}
@@ -133,6 +153,7 @@ class OOIMap:
         self._lost_since: Optional[float] = None
         self._alerted = False
         self._next_id = 0
+        self._next_number: dict[str, int] = {}  # class -> the last number given to an instance of it
 
     # ------------------------------------------------------------ type
     def add_search(self, res: SliceSearchResult) -> None:
@@ -191,7 +212,7 @@ class OOIMap:
         if self._match(where, cls) is not None:
             return
         self._new_instance(where, t, votes={cls: score}, n_seen=1, origin="dwell")
-        self._renumber()
+        self._number()
 
     def _new_instance(self, position: NDArray, t: float, **fields) -> Instance:
         """A new instance at `position` (3,) world, first seen at t, with the next id."""
@@ -216,18 +237,19 @@ class OOIMap:
             inst.n_seen += 1
             for cc, ss in cand.scores.items():
                 inst.votes[cc] = inst.votes.get(cc, 0.0) + float(ss)
-        self._renumber()
+        self._number()
         self._passes += 1
         pending, self._pending = self._pending, []
         for args in pending:
             self._dwell_instance(*args)
 
-    def _renumber(self) -> None:
-        """Number the instances 1..n per class in order of first sighting; a number changes only when an older
-        instance's votes move it to another class."""
-        seen: dict[str, int] = {}
+    def _number(self) -> None:
+        """Give every instance with no number as its current class that class's next number, in order of first
+        sighting; numbers already given never change (the rule in Instance's docstring)."""
         for inst in self.instances_all:
-            seen[inst.cls] = inst.number = seen.get(inst.cls, 0) + 1
+            c = inst.cls
+            if c != BACKGROUND and c not in inst.numbers:
+                inst.numbers[c] = self._next_number[c] = self._next_number.get(c, 0) + 1
 
     def _match(self, pos: NDArray, cls: str) -> Optional[Instance]:
         """The instance a candidate of class `cls` at `pos` belongs to: the nearest within instance_overlap (the same
@@ -320,7 +342,7 @@ class OOIMap:
         return sum(i.discovered_at is not None for i in self.instances)
 
     def table(self) -> list[dict]:
-        """One row per instance of the type: id, cls, x, y, z (world, m), state, first_seen_s, discovered_s, dwell_s."""
+        """One row per instance of the type: id, number, cls, x, y, z (world, m), state, first_seen_s, discovered_s, dwell_s."""
         return [i.row() for i in self.instances]
 
     def to_csv(self, path: Union[str, Path, None] = None) -> str:

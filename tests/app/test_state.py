@@ -182,7 +182,7 @@ def test_event_lines_read_as_sentences():
         "object type: red_ball (was green_bottle)")
     left = tuple(InstanceInfo(i, "green_bottle", [0, 0, 0], "0/2") for i in (1, 3))
     t, kind, text = event_line(Alert(20.0, 1, lost_s=3.0, cls="green_bottle", undiscovered=left))
-    assert kind == "alert" and text == "subject lost for 3.0 s; green_bottle #1, #3 undiscovered"
+    assert kind == "alert" and text == "subject lost for 3.0 s; green_bottle #1, green_bottle #3 undiscovered"
     log = EventLog()
     log.add(12.34, "discovery", "discovered green_bottle #2 (2/3)")
     assert log.as_markdown() == "`  12.3 s` discovered green_bottle #2 (2/3)"

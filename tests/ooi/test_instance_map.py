@@ -113,7 +113,8 @@ def test_table_and_csv():
     assert rows[0]["cls"] == "green_bottle" and rows[0]["state"] == UNDISCOVERED and rows[0]["discovered_s"] is None
     parsed = list(csv.DictReader(io.StringIO(m.to_csv())))
     assert parsed[0]["x"] == "1.0" and parsed[0]["y"] == "2.0" and parsed[0]["discovered_s"] == ""
-    assert list(parsed[0]) == ["id", "cls", "x", "y", "z", "state", "first_seen_s", "discovered_s", "dwell_s", "score"]
+    assert list(parsed[0]) == ["id", "number", "cls", "x", "y", "z", "state", "first_seen_s", "discovered_s", "dwell_s",
+                               "score"]
 
 
 def test_alert_when_the_subject_leaves_with_instances_undiscovered():
@@ -146,17 +147,17 @@ def test_no_alert_when_all_are_discovered():
 
 def test_events_write_the_jsonl_lines_they_always_had():
     """events.jsonl keeps its keys, their order and their values: one line per event, known beforehand."""
-    a = InstanceInfo(2, "green_bottle", [1.0, 2.5, 0.75], "2/3")
+    a = InstanceInfo(2, "green_bottle", [1.0, 2.5, 0.75], "2/3", number=1)
     events = [TypeFound(5.0, 150, cls="green_bottle", previous=None, evidence={"green_bottle": {"dwells": 1}}),
               Discovery(12.34, 370, instance=a),
               Alert(20.0, 600, lost_s=3.0, cls="green_bottle", undiscovered=(a,))]
     assert events_jsonl(events).splitlines() == [
         '{"event": "ooi_type", "t": 5.0, "frame": 150, "cls": "green_bottle", "previous": null, '
         '"evidence": {"green_bottle": {"dwells": 1}}}',
-        '{"event": "instance_discovered", "t": 12.34, "frame": 370, "id": 2, "cls": "green_bottle", '
+        '{"event": "instance_discovered", "t": 12.34, "frame": 370, "id": 2, "number": 1, "cls": "green_bottle", '
         '"position": [1.0, 2.5, 0.75], "discovered": "2/3"}',
         '{"event": "subject_lost", "t": 20.0, "frame": 600, "alert": true, "lost_s": 3.0, "cls": "green_bottle", '
-        '"undiscovered": [{"id": 2, "cls": "green_bottle", "position": [1.0, 2.5, 0.75], "discovered": "2/3"}]}']
+        '"undiscovered": [{"id": 2, "number": 1, "cls": "green_bottle", "position": [1.0, 2.5, 0.75], "discovered": "2/3"}]}']
 
 
 def test_instances_are_numbered_one_to_n_per_class_and_a_new_map_starts_again():
@@ -176,9 +177,31 @@ def test_instances_are_numbered_one_to_n_per_class_and_a_new_map_starts_again():
         m.update_subject(False, 2.0 + k * 1.5)
     alert = next(e for e in m.events if isinstance(e, Alert))
     assert [u.label for u in alert.undiscovered] == ["#1", "#3"]  # bottle #2 was discovered
+    assert [u.name for u in alert.undiscovered] == ["green_bottle #1", "green_bottle #3"]
     fresh = OOIMap(MapParams())
     fresh.add_candidates([cand([9, 0, 0])], 0.0)
     assert fresh.instances_all[0].label == "#1"
+
+
+def test_a_number_once_given_stays_when_an_older_instance_changes_class():
+    """The search-room defect: bottle #1 turning into a cup renumbered the later bottles (#3 became #2), so the
+    alert's "green_bottle #3" and the box's "#2" named one bottle. Numbers are given once per class and kept."""
+    m = OOIMap(MapParams())
+    m.add_candidates([cand([1, 0, 0]), cand([2, 0, 0]), cand([3, 0, 0])], 0.0)
+    a, b, c = m.instances_all
+    assert [i.name for i in (a, b, c)] == ["green_bottle #1", "green_bottle #2", "green_bottle #3"]
+    for k in range(3):  # three passes see the first one as a cup: its votes move it to that class
+        m.add_candidates([cand([1.01, 0, 0], "cup"), cand([1.01, 0, 0], "cup")], 1.0 + k)
+    assert a.cls == "cup" and len(m.instances_all) == 3
+    assert [i.name for i in (a, b, c)] == ["cup #1", "green_bottle #2", "green_bottle #3"]  # b and c keep theirs
+    m.add_candidates([cand([4, 0, 0])], 5.0)  # a new bottle takes the next number, never a freed one
+    assert m.instances_all[3].name == "green_bottle #4"
+    for k in range(8):  # the votes move the cup back: it is bottle #1 again, no other bottle took that name
+        m.add_candidates([cand([1.01, 0, 0]), cand([1.01, 0, 0])], 6.0 + k)
+    assert a.name == "green_bottle #1" and a.numbers == {"green_bottle": 1, "cup": 1}
+    names = [i.name for i in m.instances_all]
+    assert len(set(names)) == len(names)
+    assert [r["number"] for r in m.table()] == [i.number for i in m.instances]
 
 
 def dwell_at(m: OOIMap, start: int, n: int, cls: str, where, score: float = 0.8) -> int:
