@@ -88,6 +88,16 @@ def match_instances(pred: list[NDArray], truth: list[NDArray], radius: float) ->
     return out
 
 
+def discovery_precision_recall(pred_disc: set[int], true_disc: set[int], match: dict[int, int]) -> tuple[int, float, float]:
+    """(true positives, precision, recall) of the discovered instances (indices) against the truly discovered
+    targets (indices), through `match` {instance index: target index}: a discovery is right when its instance is
+    matched to a truly discovered target. Nothing discovered where nothing was: precision and recall 1."""
+    tp = sum(1 for k in pred_disc if k in match and match[k] in true_disc)
+    precision = tp / len(pred_disc) if pred_disc else (1.0 if not true_disc else 0.0)
+    recall = tp / len(true_disc) if true_disc else 1.0
+    return tp, precision, recall
+
+
 def search_metrics(stage, records: list[TruthRecord], objects: list[TruthObject], *, dwell: float = 1.0,
                    radius: float = 0.3) -> dict:
     """Metrics of a finished OOIStage run against the truth records and objects."""
@@ -101,9 +111,7 @@ def search_metrics(stage, records: list[TruthRecord], objects: list[TruthObject]
     m = match_instances([i.position_world for i in insts], [o.position_world for o in targets], radius)
     pred_disc = {k for k, i in enumerate(insts) if i.discovered_at is not None}
     true_disc = {j for j, o in enumerate(targets) if o.name in disc}
-    tp = sum(1 for k in pred_disc if k in m and m[k] in true_disc)
-    precision = tp / len(pred_disc) if pred_disc else (1.0 if not true_disc else 0.0)
-    recall = tp / len(true_disc) if true_disc else 1.0
+    tp, precision, recall = discovery_precision_recall(pred_disc, true_disc, m)
     alerts = [e for e in omap.events if isinstance(e, Alert)]
     alerted_ids = {u.id for e in alerts for u in e.undiscovered}
     inst_of = {j: insts[k] for k, j in m.items()}

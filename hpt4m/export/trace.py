@@ -2,7 +2,8 @@
 
 attention.csv, one row per processed frame (columns in TRACE_COLUMNS): time, whether a pose was used, head
 yaw / pitch in the map's world frame, the gaze direction's angular speed, the OOI stage's current instance,
-inferred type, discovered count and coverage, the alert, and (simulated sources) the truth's looked-at object.
+inferred type, discovered count and coverage, the alert, and (simulated sources) the truth's looked-at object, then
+(TRACE_TRUTH_COLUMNS) the true head yaw / pitch.
 trial.json: the format version, source, fps, the parameters the metrics use, every instance the OOI map
 made (of any class), on simulated sources the truth objects in the world frame, and the last frame's camera
 (intrinsics, T_world_camera). camera_last.png: that frame's colour image. thermal_peak.ply: every voxel that
@@ -26,6 +27,7 @@ TRACE_FILE, TRIAL_FILE, CAMERA_FILE, PEAK_FILE = "attention.csv", "trial.json", 
 TRACE_COLUMNS = ("frame", "t", "tracked", "yaw_deg", "pitch_deg", "gaze_speed_deg_s", "motion_factor", "hx", "hy",
                  "hz", "current_id", "ooi_type", "discovered", "instances", "coverage_percent", "alert",
                  "truth_looking_at")
+TRACE_TRUTH_COLUMNS = ("truth_yaw_deg", "truth_pitch_deg")  # after TRACE_COLUMNS; older traces lack them
 
 
 def _fmt(x: Optional[float], nd: int = 3) -> str:
@@ -42,7 +44,7 @@ class TraceExporter(Exporter):
         super().__init__(ctx)
         self._fh = open(ctx.out_dir / TRACE_FILE, "w", newline="")
         self._w = csv.writer(self._fh)
-        self._w.writerow(TRACE_COLUMNS)
+        self._w.writerow(TRACE_COLUMNS + TRACE_TRUTH_COLUMNS)
         self._prev_gaze: Optional[np.ndarray] = None
         self._prev_t: Optional[float] = None
         self._truth_objects: list[dict] = []
@@ -98,6 +100,11 @@ class TraceExporter(Exporter):
             cov = _fmt(ooi.frontiers.coverage_percent, 2) if ooi.frontiers is not None else ""
             alert = str(int(bool(ooi.alert)))
         truth = ""
+        true_angles = ("", "")
+        if f.truth is not None and getattr(f.truth, "T_camera_head", None) is not None:
+            T_true = np.asarray(result.T_world_camera) @ np.asarray(f.truth.T_camera_head, dtype=np.float64)
+            ty, tp, _ = R_to_euler(T_true[:3, :3])
+            true_angles = (_fmt(float(np.degrees(ty)), 2), _fmt(float(np.degrees(tp)), 2))
         if f.truth is not None:
             self._has_truth = True
             la = f.truth.looking_at
@@ -109,7 +116,7 @@ class TraceExporter(Exporter):
                                    for o in f.truth.objects]
         self._w.writerow([f.index, f"{t:.6f}", int(result.pose is not None), _fmt(yaw, 2), _fmt(pitch, 2),
                           _fmt(speed, 2), f"{result.motion_factor:.3f}", *head, cur, ooi_type, disc, n_inst, cov,
-                          alert, truth])
+                          alert, truth, *true_angles])
 
     def abort(self) -> None:
         self._fh.close()

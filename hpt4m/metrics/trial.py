@@ -43,6 +43,8 @@ class Trial:
     alert: NDArray[np.bool_]  # (F,)
     truth_looking_at: list[str]  # (F,) simulated: object looked at and visible from the head ("" none)
     events: list[dict] = field(default_factory=list)
+    truth_yaw_deg: Optional[NDArray[np.float64]] = None  # (F,) simulated: the true head yaw; None: not in the trace
+    truth_pitch_deg: Optional[NDArray[np.float64]] = None  # (F,) ... the true pitch
 
     @property
     def period(self) -> float:
@@ -111,6 +113,8 @@ def load_trial(run_dir: Union[str, Path]) -> Trial:
         ooi_type=[r["ooi_type"] for r in rows], discovered=_col(rows, "discovered"), instances=_col(rows, "instances"),
         coverage=_col(rows, "coverage_percent"), alert=np.array([r["alert"] == "1" for r in rows], dtype=bool),
         truth_looking_at=[r["truth_looking_at"] for r in rows], events=events,
+        **({"truth_yaw_deg": _col(rows, "truth_yaw_deg"), "truth_pitch_deg": _col(rows, "truth_pitch_deg")}
+           if rows and "truth_yaw_deg" in rows[0] and any(r["truth_yaw_deg"] for r in rows) else {}),
     )
 
 

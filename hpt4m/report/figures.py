@@ -13,6 +13,14 @@ from ..metrics.attention import head_speed
 
 STATE_HEX = {"undiscovered": "#2858ff", "current": "#ff2828", "discovered": "#28c83c"}
 ATTEND, TRUTH, DISCOVERY, ALERT, TYPE = "#e8590c", "#868e96", "#2f9e44", "#e03131", "#7048e8"
+OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0}  # a legend right of the plot
+
+
+def inst_name(inst: dict) -> str:
+    """"green_bottle #2" of a trial.json instance (its number; older traces have none, the id stands in)."""
+    from ..ooi.events import instance_name
+
+    return instance_name(inst["cls"], int(inst.get("number") or inst["id"]))
 
 
 def _plt():
@@ -64,7 +72,7 @@ def timeline_svg(trial: Trial, rows: list[dict], truth: Optional[dict] = None, a
         elif e.get("alert"):
             ax.axvline(t, color=ALERT, lw=2)
             ax.text(t, -0.9, " subject left: alert", color=ALERT, fontsize=8)
-    ax.set_yticks(range(len(lanes)), [f"#{r['id']} {r['cls']}" for r in reversed(lanes)])
+    ax.set_yticks(range(len(lanes)), [r["name"] for r in reversed(lanes)])
     ax.set_ylim(-1.0, max(len(lanes), 1))
     ax.set_xlim(0, max(float(trial.t[-1] - trial.t0) if len(trial.t) else 1.0, 1.0))
     ax.set_xlabel("time (s)")
@@ -84,8 +92,19 @@ def head_svg(trial: Trial, params: Optional[MetricParams] = None) -> str:
     yaw[ok] = np.degrees(np.unwrap(np.radians(yaw[ok])))  # no jump at +-180 deg on a turn past the back
     a.plot(t, yaw, color="#e8590c", lw=1.2, label="yaw (unwrapped)")
     a.plot(t, trial.pitch_deg, color="#1c7ed6", lw=1.2, label="pitch (+ looks down)")
+    if trial.truth_yaw_deg is not None:  # simulated: the true head, dashed beneath
+        ty = trial.truth_yaw_deg.copy()
+        tok = np.isfinite(ty)
+        ty[tok] = np.degrees(np.unwrap(np.radians(ty[tok])))
+        if ok.any() and tok.any():  # the same turn count as the measured yaw, where both are known
+            both = ok & tok
+            if both.any():
+                k = int(np.argmax(both))
+                ty += 360.0 * np.round((yaw[k] - ty[k]) / 360.0)
+        a.plot(t, ty, color="#e8590c", lw=2.4, alpha=0.35, ls="--", label="true yaw (simulator)")
+        a.plot(t, trial.truth_pitch_deg, color="#1c7ed6", lw=2.4, alpha=0.35, ls="--", label="true pitch (simulator)")
     a.set_ylabel("degrees")
-    a.legend(loc="upper right", fontsize=8, frameon=False)
+    a.legend(fontsize=8, frameon=False, **OUTSIDE)
     b.plot(t, trial.gaze_speed, color="#495057", lw=0.8, label="per frame")
     if params is not None and params.attention == "gaze" and params.speed_window_s > 0:
         b.plot(t, head_speed(trial, params.speed_window_s), color=TYPE, lw=1.0, label=f"over {params.speed_window_s:g} s")
@@ -94,12 +113,13 @@ def head_svg(trial: Trial, params: Optional[MetricParams] = None) -> str:
     p = trial.meta.get("params", {})
     thr = float(p.get("motion_threshold_deg", 60.0))
     b.axhline(thr, color="#2f9e44", ls="--", lw=1, label=f"still below {thr:g} deg/s")
-    b.axhline(thr + float(p.get("motion_falloff_deg", 60.0)), color=ALERT, ls="--", lw=1, label="fast turn above")
+    fast = thr + float(p.get("motion_falloff_deg", 60.0))
+    b.axhline(fast, color=ALERT, ls="--", lw=1, label=f"fast turn above {fast:g} deg/s")
     b.set_ylabel("gaze deg/s")
     b.set_ylim(0, max(3 * thr, 1.0))
     b.set_xlabel("time (s)")
     b.set_xlim(0, max(float(t[-1]), 1.0) if len(t) else 1.0)  # the whole trial, also after the subject has left
-    b.legend(loc="upper right", fontsize=8, frameon=False)
+    b.legend(fontsize=8, frameon=False, **OUTSIDE)
     return _svg(fig)
 
 
@@ -116,7 +136,7 @@ def progress_svg(trial: Trial) -> str:
     ax.set_xlim(0, max(float(t[-1]), 1.0) if len(t) else 1.0)
     ax.set_ylabel("%")
     ax.set_xlabel("time (s)")
-    ax.legend(loc="upper left", fontsize=8, frameon=False)
+    ax.legend(fontsize=8, frameon=False, **OUTSIDE)
     return _svg(fig)
 
 
@@ -154,7 +174,12 @@ def camera_view(trial: Trial, centres: np.ndarray, heat: np.ndarray) -> Optional
         u, v = (int(x) for x in project(p, intr)[0])
         col = tuple(int(STATE_HEX[inst["state"]][i:i + 2], 16) for i in (1, 3, 5))
         cv2.circle(img, (u, v), 4, col, -1, cv2.LINE_AA)
-        cv2.putText(img, f"#{inst['id']}", (u + 5, v - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.45, col, 1, cv2.LINE_AA)
+        text = inst_name(inst)
+        (w, h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 0.45, 1)
+        x0 = min(u + 5, img.shape[1] - w - 2)  # kept inside the image
+        y0 = max(v - 5, h + 2)
+        cv2.rectangle(img, (x0 - 2, y0 - h - 2), (x0 + w + 2, y0 + base), (255, 255, 255), -1)  # readable on heat
+        cv2.putText(img, text, (x0, y0), cv2.FONT_HERSHEY_SIMPLEX, 0.45, col, 1, cv2.LINE_AA)
     return png_data_uri(img)
 
 
@@ -189,16 +214,19 @@ def top_view(trial: Trial, scene: tuple[np.ndarray, np.ndarray], heat: tuple[np.
         ax.plot(head[:, i], head[:, j], color="#343a40", lw=1, label="head path")
     for o in trial.meta.get("truth_objects") or []:
         if o.get("is_ooi"):
-            ax.plot(o["position_world"][i], o["position_world"][j], "x", color=TRUTH, ms=7)
+            ax.plot(o["position_world"][i], o["position_world"][j], "x", color=TRUTH, ms=7, zorder=3)
     for inst in trial.meta.get("instances", []):
         p = (inst["x"], inst["y"], inst["z"])
-        ax.plot(p[i], p[j], "o", ms=8, mfc="none", mec=STATE_HEX[inst["state"]], mew=2)
-        ax.annotate(f"#{inst['id']} {inst['cls']}\n{inst['state']}", (p[i], p[j]), xytext=(6, 4),
-                    textcoords="offset points", fontsize=7, color=STATE_HEX[inst["state"]])
+        ax.plot(p[i], p[j], "o", ms=8, mfc="none", mec=STATE_HEX[inst["state"]], mew=2, zorder=4)
+        # over the heat, on a white box: green or blue text on the blue heat cannot be read
+        ax.annotate(f"{inst_name(inst)}\n{inst['state']}", (p[i], p[j]), xytext=(6, 4), textcoords="offset points",
+                    fontsize=7, color=STATE_HEX[inst["state"]], zorder=5,
+                    bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": STATE_HEX[inst["state"]], "lw": 0.6,
+                          "alpha": 0.85})
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(xl)
     ax.set_ylabel(yl)
     ax.set_title(title, fontsize=9)
     if has_head:
-        ax.legend(loc="lower right", fontsize=7, frameon=False)
+        ax.legend(fontsize=7, frameon=False, **OUTSIDE)
     return _png_fig(fig)

@@ -27,7 +27,7 @@ figcaption{font-size:12px;color:#495057} img{max-width:100%} pre{background:#f8f
 svg{max-width:100%;height:auto}
 """
 CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'"
-INSTANCE_COLUMNS = (("id", "#"), ("cls", "class"), ("of_type", "of the type"), ("origin", "found by"),
+INSTANCE_COLUMNS = (("name", "instance"), ("of_type", "of the type"), ("origin", "found by"),
                     ("first_seen_s", "first seen s"),
                     ("first_attention_s", "first attention s"), ("dwell_s", "dwell s"), ("visits", "visits"),
                     ("mean_visit_s", "mean visit s"), ("revisits", "revisits"), ("discovery_s", "discovery s"),
@@ -61,8 +61,24 @@ def _facts(tm: dict, trial: Trial) -> str:
              ("discovered", "–" if tm["instances"] is None else f"{tm['discovered']}/{tm['instances']}"),
              ("coverage at end", "–" if tm["coverage_percent"] is None else f"{tm['coverage_percent']:.1f}%"),
              ("head still / transition / fast", f"{pct(hm['still'])} / {pct(hm['transition'])} / {pct(hm['fast'])}"),
-             ("alerts", tm["alerts"])]
+             ("alerts", _alerts(tm, trial))]
     return '<div class="facts">' + "".join(f"<div>{_e(k)}<b>{_e(v)}</b></div>" for k, v in items) + "</div>"
+
+
+def _alerts(tm: dict, trial: Trial) -> str:
+    """The alert count, and why there is none when the subject never left (the alert needs the subject out of
+    view for lost_alert_after seconds while instances are undiscovered)."""
+    n = tm["alerts"]
+    if n or not len(trial.tracked):
+        return str(n)
+    if bool(trial.tracked[-1]):
+        return "0: the run ended with the subject still in view (it never left)"
+    lost = trial.t[-1] - trial.t[np.nonzero(trial.tracked)[0][-1]] if trial.tracked.any() else None
+    if not tm["ooi_type"]:
+        return "0: the subject left, but no object type was inferred"
+    if tm["instances"] and tm["discovered"] == tm["instances"]:
+        return "0: the subject left with every instance discovered"
+    return "0: the subject left" + ("" if lost is None else f" {lost:.1f} s before the end") + ", too late for the alert"
 
 
 def _events(trial: Trial) -> str:
@@ -77,23 +93,42 @@ def _events(trial: Trial) -> str:
     return "<table><tr><th>t s</th><th>frame</th><th>event</th><th>details</th></tr>" + "".join(rows) + "</table>"
 
 
+def _search(sr: dict) -> str:
+    """The discoveries' precision and recall against the truth, in one paragraph."""
+    if not sr:
+        return ""
+    if sr["true_type"] is None:
+        return ("<p>Discoveries against truth: the subject truly discovered nothing (no look lasted "
+                f"{sr['dwell_time_s']:g} s), so precision and recall say nothing; "
+                f"{sr['predicted_discovered']} instances were marked discovered.</p>")
+    typ = "right" if sr["type_right"] else "wrong"
+    return (f'<p class="pr">Discoveries against truth (true type <b>{_e(sr["true_type"])}</b>, inferred type {typ}): '
+            f"precision <b>{100 * sr['precision']:.0f}%</b>, recall <b>{100 * sr['recall']:.0f}%</b>: "
+            f"{sr['true_positives']} of the {sr['predicted_discovered']} discovered instances match one of the "
+            f"{sr['truth_discovered']} truly discovered objects (of {sr['targets']} of the type; a true discovery is "
+            f"a look of {sr['dwell_time_s']:g} s at it).</p>")
+
+
 def _truth(check: dict) -> str:
     if not check.get("objects"):
         return ""
     rows = []
     for o in check["objects"]:
         inst, tr = o.get("instance"), o["truth"]
-        rows.append({"name": o["name"], "inst": "–" if inst is None else f"#{inst['id']}",
+        rows.append({"name": o["name"], "cls": o["cls"], "ooi": o.get("is_ooi"),
+                     "inst": "–" if inst is None else f"{inst['name']} ({inst['state_end']})",
                      "t_fa": tr["first_attention_s"], "fa": None if inst is None else inst["first_attention_s"],
                      "t_dw": tr["dwell_s"], "dw": None if inst is None else inst["dwell_s"],
                      "t_v": tr["visits"], "v": None if inst is None else inst["visits"]})
-    cols = (("name", "truth object"), ("inst", "instance"), ("t_fa", "true first attention s"),
+    cols = (("name", "truth object"), ("cls", "class"), ("ooi", "an OOI"), ("inst", "instance"), ("t_fa", "true first attention s"),
             ("fa", "first attention s"), ("t_dw", "true dwell s"), ("dw", "dwell s"), ("t_v", "true visits"),
             ("v", "visits"))
     verdict = "met" if check["targets_met"] else "not met"
     return (f"<h2>Against the simulator's truth</h2><p>Targets (dwell and first attention within 0.5 s, visits "
             f"exact): <b>{verdict}</b>; largest dwell error {_num(check['max_dwell_error_s'])} s, largest first "
-            f"attention error {_num(check['max_first_attention_error_s'])} s.</p>" + _table(rows, cols))
+            f"attention error {_num(check['max_first_attention_error_s'])} s, over the objects the subject looked at "
+            f"(every object has a row; one never looked at has 0 true visits).</p>" + _search(check.get("search", {}))
+            + _table(rows, cols))
 
 
 def _with_heat(cloud):

@@ -131,3 +131,54 @@ def test_process_lists_what_its_exporters_wrote(search_run):
         assert f in summary["files"] and (search_run / f).is_file()
     assert (search_run / "report.html").is_file()  # written after summary.json, which it reads
     assert summary["video"]["frames"] == 240 and summary["mcap"]["messages"]["/camera/image"] == 240
+
+
+def test_one_numbering_in_every_output(search_run):
+    """instances.csv, events.jsonl, trial.json, the metrics rows, the report, the MCAP labels and events name each
+    instance by the same "CLASS #N" (N its 1-based number in its class, not the map-wide id)."""
+    import csv
+    import json
+
+    from mcap.reader import make_reader
+
+    with open(search_run / "instances.csv", newline="") as fh:
+        csv_names = {int(r["id"]): f"{r['cls']} #{r['number']}" for r in csv.DictReader(fh)}
+    assert len(csv_names) >= 2 and sorted(int(n.rsplit("#", 1)[1]) for n in csv_names.values()) == list(
+        range(1, len(csv_names) + 1))
+    trial = json.loads((search_run / "trial.json").read_text())
+    json_names = {i["id"]: f"{i['cls']} #{i['number']}" for i in trial["instances"] if i["of_type"]}
+    assert json_names == csv_names
+    rows = {r["id"]: r["name"] for r in instance_metrics(load_trial(search_run)) if r["of_type"]}
+    assert rows == csv_names
+    events = [json.loads(ln) for ln in (search_run / "events.jsonl").read_text().splitlines()]
+    named = [e for e in events if e["event"] == "instance_discovered"] + [
+        u for e in events if e.get("alert") for u in e["undiscovered"]]
+    assert named and all(csv_names[e["id"]] == f"{e['cls']} #{e['number']}" for e in named)
+    page = (search_run / "report.html").read_text()
+    assert all(n in page for n in csv_names.values())
+    labels = set()
+    with open(search_run / "trial.mcap", "rb") as fh:
+        for schema, channel, message in make_reader(fh).iter_messages(topics=["/ooi"]):
+            from tests.export.test_mcap_video import _decoder
+
+            for ent in _decoder(schema).FromString(message.data).entities:
+                labels |= {t.text.rsplit(" (", 1)[0] for t in ent.texts}
+    assert set(csv_names.values()) <= labels and not any(f"#{i} " in " ".join(labels) for i in (0,))
+
+
+def test_truth_rows_precision_recall_and_why_no_alert(search_run):
+    """Every truth object has a row (the bottles the subject has not looked at yet too), the discoveries' precision
+    and recall against truth are stated, and "alerts 0" says that the run ended with the subject still in view."""
+    from hpt4m.report import render_report
+
+    trial = load_trial(search_run)
+    check = truth_check(trial)
+    assert [o["name"] for o in check["objects"]] == [o["name"] for o in trial.meta["truth_objects"]]
+    assert any(not o["attended"] for o in check["objects"])  # 8 s: the later bottles are not looked at yet
+    sr = check["search"]
+    assert sr["true_type"] == "green_bottle" and 0.0 <= sr["precision"] <= 1.0 and 0.0 <= sr["recall"] <= 1.0
+    page = render_report(search_run)
+    assert all(f"<td>{o['name']}</td>" in page for o in trial.meta["truth_objects"])
+    assert "precision <b>" in page and "recall <b>" in page
+    assert "0: the run ended with the subject still in view" in page
+    assert trial.truth_yaw_deg is not None and np.isfinite(trial.truth_yaw_deg).all()  # the head plot's truth line
