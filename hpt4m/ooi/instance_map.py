@@ -161,7 +161,13 @@ class OOIMap:
         t, c, s = res.timestamp, res.best_class, res.best_score
         confident = c is not None and s >= self.p.confident_score
         if self._run_cls is not None:
-            if t - self._run_last > self.p.dwell_gap or (confident and c != self._run_cls):
+            # a dwell is on one place: a confident search centred more than instance_radius off the run's median
+            # ends the run as a class change does, or a glance from one bottle to the next would add up to one
+            # dwell, and the dwell instance at its median would sit in the empty space between them
+            moved = (confident and res.where is not None and bool(self._run_where)
+                     and float(np.linalg.norm(res.where - np.median(np.stack(self._run_where), axis=0)))
+                     > self.p.instance_radius)
+            if t - self._run_last > self.p.dwell_gap or (confident and c != self._run_cls) or moved:
                 self._run_cls = None  # the run ended
             elif not confident:
                 return  # a short unconfident gap does not end the run

@@ -204,16 +204,17 @@ def test_a_number_once_given_stays_when_an_older_instance_changes_class():
     assert [r["number"] for r in m.table()] == [i.number for i in m.instances]
 
 
-def dwell_at(m: OOIMap, start: int, n: int, cls: str, where, score: float = 0.8) -> int:
-    """n confident searches of `cls` whose winning level's attended cluster is centred at `where` (world, m)."""
+def dwell_at(m: OOIMap, start: int, n: int, cls: str, where, score: float = 0.8, step: int = 1) -> int:
+    """n confident searches of `cls`, one every `step` frames, whose winning level's attended cluster is centred at
+    `where` (world, m); returns the frame after the last."""
     from hpt4m.ooi.slice_search import LevelResult
     from hpt4m.types import ROI
 
     roi = ROI((0, 0, 10, 10), np.ones((10, 10), bool), np.asarray(where, dtype=float), 1.0, 20, 40.0)
-    for i in range(start, start + n):
+    for i in range(start, start + n * step, step):
         lv = LevelResult(40.0, roi, {cls: score, "background": 1.0 - score})
         m.add_search(SliceSearchResult(i, i / FPS, [lv], best_level=40.0, best_class=cls, best_score=score))
-    return start + n
+    return start + n * step
 
 
 def test_a_confident_dwell_where_the_view_has_no_instance_makes_one():
@@ -232,6 +233,21 @@ def test_a_confident_dwell_where_the_view_has_no_instance_makes_one():
     dwell_at(m, i + 30, 40, "screwdriver", [1.72, 2.31, 0.75])
     m.add_candidates([cand([1.5, 2.3, 0.9], "drill"), cand([1.7, 2.30, 0.76], "screwdriver")], 5.0)
     assert [(x.cls, x.n_seen) for x in m.instances_all] == [("drill", 2), ("screwdriver", 2)]
+
+
+def test_a_glance_from_one_object_to_the_next_is_no_dwell_and_makes_no_instance_between_them():
+    # face-search-room-facing's phantom: in the first second the subject looked at one bottle, then at another
+    # 1.6 m away; the two half-second looks made one confident run of the class, and its dwell instance sat at the
+    # median of their centres, in the empty space between the bottles
+    a, b = [3.02, 3.07, 1.58], [3.30, 1.61, 1.00]
+    m = OOIMap(MapParams(dwell_time=1.0, instance_radius=0.3, instance_overlap=0.1))
+    m.add_candidates([cand(a), cand(b)], 0.0)
+    i = dwell_at(m, 0, 8, "green_bottle", a, step=2)
+    i = dwell_at(m, i, 8, "green_bottle", b, step=2)  # a search every 2nd frame: the run spans 1 s, each look 0.5 s
+    assert [x.origin for x in m.instances_all] == ["view", "view"] and "green_bottle" not in m.evidence
+    # a real dwell on the second bottle counts, and is that bottle
+    dwell_at(m, i, 12, "green_bottle", b, step=2)
+    assert m.evidence["green_bottle"].dwells == 1 and [x.origin for x in m.instances_all] == ["view", "view"]
 
 
 def test_dwells_before_the_first_pass_wait_for_it_and_can_be_switched_off():
