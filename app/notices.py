@@ -1,22 +1,28 @@
-"""What the session tells the operator, as viser notifications on every page: the subject-left alert (it stays
-until closed on that page, and greets pages that connect later), discoveries, the camera lost and back, and a
-seek's replay progress."""
+"""What the session tells the operator on every page: the subject-left alert as a modal across the view (it stays,
+whatever playback does, until someone who controls the trial acknowledges it, and greets pages that connect
+later), and as notifications: discoveries, the camera lost and back, a seek's replay progress."""
 
 from __future__ import annotations
 
+import html
 from typing import Any, Callable, Optional
 
 from hpt4m_app.session import Session, SessionListener
+from hpt4m_app.state.coloring import ALERT_COLOR
+
+ALERT_HEX = "#%02x%02x%02x" % ALERT_COLOR
 
 
 class PageNotices(SessionListener):
     """Notifications on the pages of `clients()` (client id -> viser client)."""
 
-    def __init__(self, session: Session, clients: Callable[[], dict[int, Any]]) -> None:
+    def __init__(self, session: Session, clients: Callable[[], dict[int, Any]],
+                 acknowledge: Callable[[Any], None]) -> None:
+        """acknowledge(client): that client pressed the alert's Acknowledge button."""
         self.session = session
         self._clients = clients
-        self._alert_text: Optional[str] = None  # the open alert, shown to clients that connect later
-        self._alert_notes: dict[int, Any] = {}  # client id -> its open alert notification
+        self._acknowledge = acknowledge
+        self._alert_notes: dict[int, Any] = {}  # client id -> its open alert modal
         self._replay_notes: dict[int, Any] = {}
 
     def greet(self, client: Any) -> None:
@@ -24,11 +30,17 @@ class PageNotices(SessionListener):
         if self.session.disconnected is not None:
             client.add_notification("Camera disconnected", f"{self.session.disconnected}. The map and OOIs are kept; "
                                     "the stream resumes when the camera is back.", color="red")
-        if self._alert_text is not None:
-            self._alert_notes[client.client_id] = self._alert_note(client, self._alert_text)
+        if self.session.alert is not None:
+            self._alert_notes[client.client_id] = self._alert_modal(client)
 
     def forget(self, client_id: int) -> None:
         self._alert_notes.pop(client_id, None)
+
+    def close_alert(self, client_id: int) -> None:
+        """Close one page's alert modal (a viewer who has seen it; the alert stays open for the others)."""
+        modal = self._alert_notes.pop(client_id, None)
+        if modal is not None and not modal.closed:
+            modal.close()
 
     def notify(self, title: str, body: str, *, color: str = "blue", auto_close_seconds: Optional[float] = None) -> None:
         """A viser notification on every connected page."""
@@ -38,28 +50,37 @@ class PageNotices(SessionListener):
             except Exception:  # a page closing meanwhile
                 pass
 
-    @staticmethod
-    def _alert_note(client: Any, text: str) -> Any:
-        return client.add_notification("Subject left: objects undiscovered", text + " (close to acknowledge)",
-                                       color="red", with_close_button=True, auto_close_seconds=None)
+    def _alert_modal(self, client: Any) -> Any:
+        """The open alert across this page's view, with the objects nobody discovered, until acknowledged."""
+        alert = self.session.alert
+        flagged = "".join(f"<li><b>{html.escape(label)}</b></li>" for label, _ in alert.flagged)
+        with client.gui.add_modal("Subject left: objects undiscovered") as modal:
+            client.gui.add_html(
+                f"<div id='alert-banner' style='border-left:6px solid {ALERT_HEX};padding:4px 10px;"
+                f"background:#fff0f6'><div style='color:{ALERT_HEX};font-weight:700;font-size:1.15em'>"
+                "The subject left the view with objects undiscovered</div>"
+                f"<div>{html.escape(alert.text)}</div>"
+                + (f"<div style='margin-top:4px'>Left undiscovered (pulsing in 3D):<ul>{flagged}</ul></div>"
+                   if flagged else "") + "</div>")
+            ack = client.gui.add_button("Acknowledge", color="pink")
+
+        @ack.on_click
+        def _(event) -> None:
+            self._acknowledge(event.client if event.client is not None else client)
+        return modal
 
     def alert(self, text: str) -> None:
-        """The subject-left alert: a notification on every client that stays until it is closed there."""
-        self._alert_text = text
+        """The subject-left alert: a modal on every page that stays until acknowledged."""
         for cid, client in self._clients().items():
-            old = self._alert_notes.pop(cid, None)
-            if old is not None:
-                old.remove()
-            self._alert_notes[cid] = self._alert_note(client, text)
+            self.close_alert(cid)
+            self._alert_notes[cid] = self._alert_modal(client)
 
     def alert_cleared(self) -> None:
-        self._alert_text = None
-        for note in self._alert_notes.values():
+        for cid in list(self._alert_notes):
             try:
-                note.remove()
-            except Exception:  # a client that has gone: nothing to remove
-                pass
-        self._alert_notes.clear()
+                self.close_alert(cid)
+            except Exception:  # a page that has gone: nothing to close
+                self._alert_notes.pop(cid, None)
 
     def discovered(self, text: str) -> None:
         self.notify("Discovered", text, color="green", auto_close_seconds=4.0)

@@ -22,6 +22,7 @@ from typing import Any, Iterator, Optional, Union
 
 from hpt4m.engine import Engine
 from hpt4m.errors import HPT4MError, SourceError
+from hpt4m.ooi.events import instance_name
 from hpt4m.resources import SCENES_DIR, STATIC_DIR
 from hpt4m.sources import READ_AHEAD, FrameSource, open_source
 from hpt4m.sources.depth_range import sensor_depth_max
@@ -32,6 +33,15 @@ from hpt4m_app.state.pacing import RateMeter
 from hpt4m_app.state.params import LiveParams
 from hpt4m_app.settings import as_app_config
 from hpt4m_app.state.playback import Playback
+
+
+@dataclass(frozen=True)
+class OpenAlert:
+    """The subject-left alert, open until someone who controls the trial acknowledges it, whatever playback does
+    (a loop, a seek, another source): what it said, and where the objects left undiscovered were then."""
+
+    text: str
+    flagged: tuple[tuple[str, tuple[float, float, float]], ...]  # ("green_bottle #3", map world position (m))
 
 
 @dataclass(frozen=True)
@@ -54,10 +64,10 @@ class SessionListener:
         """The engine stepped `frame` (every frame, replayed ones too)."""
 
     def alert(self, text: str) -> None:
-        """The subject left with objects undiscovered: stays until acknowledged."""
+        """The subject left with objects undiscovered (session.alert holds it): it stays until acknowledged."""
 
     def alert_cleared(self) -> None:
-        """A new run began (loop, seek, new source): the old run's alert is over."""
+        """The alert was acknowledged."""
 
     def discovered(self, text: str) -> None:
         """An object instance was discovered."""
@@ -96,6 +106,7 @@ class Session:
         self.recording_dir: Optional[Path] = None
         self.finished = threading.Event()  # a finite source played to its end with loop off
         self.error: Optional[str] = None  # the engine thread's last error
+        self.alert: Optional[OpenAlert] = None  # the subject-left alert, until acknowledged
         self.disconnected: Optional[str] = None  # why the live source stopped, while it is away
         self._source_arg = source if source is not None else self.live.config().server.source
         self._rate = RateMeter()
@@ -178,12 +189,14 @@ class Session:
             self.engine.close()  # the old engine's OOI threads
         depth_max = sensor_depth_max(src)
         self.depth_fitted = None
-        if depth_max is not None and depth_max > self.live.get("camera.depth_max"):
+        before = self.live.get("camera.depth_max")
+        if depth_max is not None and depth_max > before:
             # the engine keeps what the camera returns (hpt4m.sources.depth_range)
             self.live.set("camera.depth_max", depth_max)
             self.live.take_pending()  # the engine below is built with it
             self.depth_fitted = depth_max
-            self.events.add(0.0, "info", f"depth range {depth_max:g} m, the sensor's")
+            self.events.add(0.0, "info", f"depth range raised to {depth_max:g} m, the sensor's range "
+                            f"(camera.depth_max was {before:g} m)")
         cfg = self.live.config()
         self.engine = Engine(cfg, tracker_process=cfg.server.tracker_process)
         src.prepare = self.engine.track_ahead  # the head is tracked on the read-ahead worker, beside the map's work
@@ -279,6 +292,27 @@ class Session:
         if who is not None:
             self.events.add(self.now(), "system", f"{who}: seek to frame {index}")
         self.playback.seek(index)
+
+    def acknowledge_alert(self, *, who: Optional[str] = None) -> None:
+        """The operator has seen the alert: it closes on every page (logged with who acknowledged it)."""
+        if self.alert is None:
+            return
+        self.alert = None
+        self.events.add(self.now(), "system", f"{who or 'python'} acknowledged the alert")
+        for listener in self.listeners:
+            listener.alert_cleared()
+
+    def raise_alert(self, text: str, flagged: tuple = ()) -> None:
+        """Open the subject-left alert (the engine's alert event does; flagged: (label, world position) of each
+        object left undiscovered); it replaces an open one, and stays until acknowledged."""
+        self.alert = OpenAlert(text, tuple(flagged))
+        for listener in self.listeners:
+            listener.alert(text)
+
+    def _raise_alert(self, text: str, result: FrameResult) -> None:
+        self.raise_alert(text, tuple((instance_name(i.cls, i.number or i.id), tuple(float(x) for x in i.position_world))
+                                     for i in (result.ooi.instances if result.ooi is not None else [])
+                                     if i.state == "undiscovered"))
 
     def reset_map(self) -> str:
         with self._lock:
@@ -400,8 +434,7 @@ class Session:
                 t, kind, text = event_line(e)
                 self.events.add(t, kind, text)
                 if notify and kind == "alert":
-                    for listener in self.listeners:
-                        listener.alert(f"{text} (source time {t:.1f} s)")
+                    self._raise_alert(f"{text} (source time {t:.1f} s)", result)
                 elif notify and kind == "discovery":
                     for listener in self.listeners:
                         listener.discovered(text)
@@ -420,9 +453,7 @@ class Session:
         return latest
 
     def _new_run(self, why: str, t: float) -> None:
-        for listener in self.listeners:
-            listener.alert_cleared()
-        self.events.new_run(why, t)
+        self.events.new_run(why, t)  # an open alert stays open: it is closed by acknowledging it
 
     def _track_again(self) -> None:
         """New tracker settings: the frames read ahead were tracked with the old ones (Engine.track_ahead). Read
@@ -470,10 +501,8 @@ class Session:
             self._publish(frame, result, record=False)
         if result is not None and result.ooi is not None and result.ooi.alert:
             alerts = [e for e in self.events.newest_first() if e.kind == "alert" and e.run == self.events.run]
-            text = (f"{alerts[0].text} (source time {alerts[0].t:.1f} s)" if alerts
-                    else "the subject left with objects undiscovered")
-            for listener in self.listeners:
-                listener.alert(text)
+            self._raise_alert(f"{alerts[0].text} (source time {alerts[0].t:.1f} s)" if alerts
+                              else "the subject left with objects undiscovered", result)
         self.events.add(target / (src.fps or 30.0), "system", f"seek to frame {target}: map rebuilt from frame {start}")
 
     # ------------------------------------------------------------ faults

@@ -66,7 +66,8 @@ class Workbench(SessionListener):
         self.server: Any = None
         self.scene: Any = None
         self.pages: dict[int, ClientPanels] = {}  # client id -> its page's panels
-        self.notices = PageNotices(self.session, lambda: dict(self.server.get_clients()) if self.server else {})
+        self.notices = PageNotices(self.session, lambda: dict(self.server.get_clients()) if self.server else {},
+                                   self._acknowledge)
         self.session.listeners.append(self.notices)
         self._ui_rate = RateMeter()
         self._ui_thread: Optional[threading.Thread] = None
@@ -180,6 +181,13 @@ class Workbench(SessionListener):
         self._show_roles()
         return True
 
+    def _acknowledge(self, client: Any) -> None:
+        """The alert's Acknowledge button: the controller closes the alert for everyone; a viewer only on its page."""
+        if self.roles.may_control(client.client_id):
+            self.session.acknowledge_alert(who=self.who(client.client_id))
+        else:
+            self.notices.close_alert(client.client_id)
+
     def allowed(self, event: Any, what: str) -> bool:
         """A GUI event a client made, and that client controls; a viewer's is refused with a notice to that client
         (False). An event with no client (a value set from Python, echoed) is False too: nothing to apply."""
@@ -247,6 +255,11 @@ class Workbench(SessionListener):
                 print(self.error)
                 self.session.wait(0.5)
 
+    def _flagged(self) -> tuple:
+        """What the open alert left undiscovered (drawn pulsing until it is acknowledged)."""
+        alert = self.session.alert
+        return alert.flagged if alert is not None else ()
+
     def _adapt_update_rate(self, pacer: Pacer, late_before: int) -> int:
         """The engine comes first: each second the engine fell behind the source's clock, halve the browser update
         rate (down to 2 Hz); each second it kept up, raise it back towards server.max_update_hz. Sending the cloud
@@ -259,7 +272,7 @@ class Workbench(SessionListener):
     def _refresh_panels(self, latest: Any) -> None:
         view = view_from_result(latest.frame, latest.result, self.session.live.config())
         with self.server.atomic():
-            self.scene.update_map(view)  # paused: the layer toggles and the slice level still show
+            self.scene.update_map(view, self._flagged())  # paused: the layer toggles and the slice level still show
             for page in list(self.pages.values()):
                 page.update(view, latest.frame.index, panels_too=True, plot=False)
 
@@ -274,7 +287,7 @@ class Workbench(SessionListener):
         with self.server.atomic():
             self.scene.update(view, color_mode=s.color_mode, point_size=s.point_size, decimation=s.decimation,
                               max_points=s.max_points, depth_range=(cfg.camera.depth_min, cfg.camera.depth_max),
-                              geometry_hz=s.geometry_hz, map_too=panels_too)
+                              geometry_hz=s.geometry_hz, map_too=panels_too, flagged=self._flagged())
             for page in list(self.pages.values()):
                 page.update(view, frame.index, panels_too=panels_too)
         self.updates_sent += 1

@@ -27,7 +27,12 @@ run() {  # run STEP-NAME CMD...: the command's output goes to a log, shown when 
     fi
 }
 
-run "build the wheel" "$python" -m pip wheel -q --no-deps -w "$work/dist" "$repo"
+# from a copy of the checkout's files (tracked, and untracked but not ignored): setuptools builds in the source
+# folder, and a stale build/ left there by an earlier build would put modules since deleted into the wheel
+mkdir "$work/src"
+(cd "$repo" && git ls-files -z --cached --others --exclude-standard | xargs -0 tar -cf - --ignore-failed-read) \
+    | tar -xf - -C "$work/src"
+run "build the wheel" "$python" -m pip wheel -q --no-deps -w "$work/dist" "$work/src"
 wheel="$(ls "$work"/dist/hpt4m-*.whl)"
 run "create a fresh venv" "$python" -m venv "$work/venv"
 run "install $(basename "$wheel") with its dependencies" "$work/venv/bin/python" -m pip install -q "$wheel"

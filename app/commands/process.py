@@ -82,8 +82,9 @@ def run(args) -> int:
     try:
         session.open()  # the sensor's depth range, the engine, read-ahead and track-ahead, as serve and eval have them
         src = session.source
-        if session.depth_fitted is not None:
-            print(f"process: depth range {session.depth_fitted:g} m, the sensor's", file=sys.stderr)
+        fitted = next((e.text for e in session.events.newest_first() if e.text.startswith("depth range")), None)
+        if fitted is not None:
+            print(f"process: {fitted}", file=sys.stderr)
         ctx = ExportContext(out_dir=out, config=session.live.config(), source=args.source, fps=float(src.fps or 0.0),
                             engine=session.engine, frames_skipped=src.skipped)
         exporters = make_exporters(names, ctx, options)

@@ -23,8 +23,9 @@ def build(host: "PanelHost", gui, gated: list) -> None:
         message = gui.add_markdown("")
     gated.extend((reset, snapshot, record, save_cfg, cls_name, capture))
 
-    def run(what: str, fn, event) -> None:
-        """An action a client asked for: refused for a viewer; its outcome shown on that client's page."""
+    def run(what: str, fn, event, *, log: bool = False) -> None:
+        """An action a client asked for: refused for a viewer; its outcome shown on that client's page (and, with
+        log, in the system messages, naming the client: the actions that write files the session does not log)."""
         if not host.allowed(event, what):
             return
         try:
@@ -33,6 +34,9 @@ def build(host: "PanelHost", gui, gated: list) -> None:
             message.content = f"**{what} failed:** {e}"
             return
         message.content = f"{what}: `{out}`" if out else what
+        if log:
+            session.events.add(session.now(), "system", f"{host.who(event.client.client_id)}: {what}"
+                               + (f": {out}" if out else ""))
 
     @reset.on_click
     def _(_e) -> None:
@@ -40,7 +44,7 @@ def build(host: "PanelHost", gui, gated: list) -> None:
 
     @snapshot.on_click
     def _(_e) -> None:
-        run("snapshot saved", lambda: actions.save_snapshot(session, host.render), _e)
+        run("snapshot saved", lambda: actions.save_snapshot(session, host.render), _e, log=True)
 
     @record.on_click
     def _(_e) -> None:
@@ -52,8 +56,8 @@ def build(host: "PanelHost", gui, gated: list) -> None:
 
     @save_cfg.on_click
     def _(_e) -> None:
-        run("config saved (load with --config)", lambda: actions.save_config(session), _e)
+        run("config saved (load with --config)", lambda: actions.save_config(session), _e, log=True)
 
     @capture.on_click
     def _(_e) -> None:
-        run("crop saved", lambda: actions.capture_roi(session, cls_name.value), _e)
+        run("crop saved", lambda: actions.capture_roi(session, cls_name.value), _e, log=True)

@@ -7,8 +7,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hpt4m_app.panels.common import BoundControl, bind_all
-from hpt4m_app.scene import ALERT_COLOR, LAYERS, LAYERS_OFF, SLICE_COLOR
-from hpt4m_app.state.coloring import COLOR_MODES, heat_palette
+from hpt4m_app.scene import LAYERS, LAYERS_OFF
+from hpt4m_app.state.coloring import ALERT_COLOR, COLOR_MODES, SLICE_COLOR, heat_palette
 from hpt4m_app.state.params import param_spec
 from hpt4m.ooi.instance_map import STATE_COLORS
 

@@ -1,7 +1,8 @@
 """The "Playback" folder: source picker, play/pause, step, speed, frame slider, loop; LIVE for live sources.
 
 The frame slider seeks once it settles (a drag or typed number applies when it stops, not at every step),
-and playback does not move it while someone is using it."""
+and playback does not move it while someone is using it. Frames are numbered from 1 in the slider and the
+position line alike (frame 755 of 1200 is the one the slider shows as 755)."""
 
 from __future__ import annotations
 
@@ -23,10 +24,10 @@ class PlaybackPanel:
             self.play = gui.add_button("Pause", icon=None)
             self.step = gui.add_button("Step")
             self.speed = gui.add_slider("Speed (x)", min=0.25, max=4.0, step=0.25, initial_value=1.0)
-            self.frame = gui.add_slider("Frame", min=0, max=1, step=1, initial_value=0)
+            self.frame = gui.add_slider("Frame", min=1, max=2, step=1, initial_value=1)
             self.loop = gui.add_checkbox("Loop", initial_value=session.playback.loop)
         gated.extend((self.source, self.play, self.step, self.speed, self.frame, self.loop))
-        self._seek = Settle(lambda value, cid: session.seek(int(value), who=host.who(cid)), delay_s=0.35)
+        self._seek = Settle(lambda value, cid: session.seek(int(value) - 1, who=host.who(cid)), delay_s=0.35)
         self._speed = Settle(lambda value, cid: session.playback.set_speed(value))
         self._configure()
 
@@ -78,7 +79,7 @@ class PlaybackPanel:
             h.visible = finite
         self.frame.visible = finite and pb.seekable
         if finite:
-            self.frame.max = max(1, (pb.frame_count or 1) - 1)
+            self.frame.max = max(2, pb.frame_count or 1)
         self._shown_source = self.session.source_uri
         if self.source.value != self.session.source_uri:
             self.source.value = self.session.source_uri
@@ -95,8 +96,8 @@ class PlaybackPanel:
         label = "Pause" if pb.playing else "Play"
         if self.play.label != label:
             self.play.label = label
-        if self.frame.visible and self.frame.value != frame_index and not self._seek.editing:
-            self.frame.value = frame_index
+        if self.frame.visible and self.frame.value != frame_index + 1 and not self._seek.editing:
+            self.frame.value = frame_index + 1
 
 
 def build(host: "PanelHost", gui, gated: list) -> PlaybackPanel:

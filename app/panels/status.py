@@ -67,7 +67,7 @@ class StatusPanel:
             ooi = "OOI: <i>type not known yet</i>"
         if view.coverage_percent is not None:
             ooi += f" · gaze coverage {view.coverage_percent:.0f}%"
-        if view.alert:
+        if session.alert is not None:  # open until acknowledged, whatever playback did since
             ooi += "<br><b style='color:#c92a2a'>subject left with objects undiscovered</b>"
         engine = ""
         if session.disconnected is not None:

@@ -16,6 +16,10 @@ COLOR_MODES = ("thermal", "rgb", "heat")
 """Cloud colouring: heat blended over the camera colours, camera colours only, heat palette only."""
 
 
+ALERT_COLOR = (240, 0, 200)  # the subject-left alert's own colour: no instance state, heat level or slice uses it
+SLICE_COLOR = (25, 25, 25)  # the gradient slice's voxels: near-black dots, on no stop of the thermal palette
+
+
 def heat_palette(heat: NDArray) -> NDArray[np.uint8]:
     """(N,) heat in [0, 1] -> (N, 3) uint8 colours on the engine's thermal palette (blue, cyan, green, yellow, red)."""
     return heat_to_rgb(np.asarray(heat, np.float32).reshape(-1))
@@ -54,23 +58,51 @@ def heat_image(shape: tuple[int, int], uv: NDArray, heat: NDArray, stride: int) 
     return np.repeat(np.repeat(small, s, axis=0), s, axis=1)[:h, :w]
 
 
+def drawable_text(text: str) -> str:
+    """`text` in the characters OpenCV's Hershey fonts draw (ASCII): '·' would come out as '??'."""
+    for a, b in (("·", "-"), ("…", "..."), ("°", " deg"), ("×", "x"), ("–", "-"), ("—", "-")):
+        text = text.replace(a, b)
+    return text.encode("ascii", "replace").decode("ascii")
+
+
 def draw_overlays(color: NDArray[np.uint8], boxes: list[tuple[tuple[int, int, int, int], str, str]],
                   text: str = "") -> NDArray[np.uint8]:
-    """A copy of the (H, W, 3) RGB frame with boxes ((u0, v0, u1, v1), state, label) by state colour and a caption."""
+    """A copy of the (H, W, 3) RGB frame with boxes ((u0, v0, u1, v1), state, label) by state colour and a caption.
+
+    Labels stay inside the frame and never print over each other: one that would overlap a label placed before
+    moves up a line (or below its box when there is no room above)."""
     import cv2
 
     img = np.ascontiguousarray(color).copy()
+    H, W = img.shape[:2]
     k = img.shape[1] / 320.0  # text and lines scale with the frame: it is shown at the panel's width, not its own
     font, thick = 0.5 * k, max(1, int(round(1.2 * k)))
+    placed: list[tuple[int, int, int, int]] = []  # (x0, y0, x1, y1) of the label boxes drawn so far
+
+    def free(r: tuple[int, int, int, int]) -> bool:
+        return all(r[2] <= q[0] or r[0] >= q[2] or r[3] <= q[1] or r[1] >= q[3] for q in placed)
+
     for (u0, v0, u1, v1), state, label in boxes:
         c = STATE_COLORS.get(state, (255, 255, 255))
         cv2.rectangle(img, (int(u0), int(v0)), (int(u1), int(v1)), c, max(2, int(round(2 * k))))
-        if label:
-            (tw, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, font, thick)
-            y = max(th + 4, int(v0) - 4)
-            cv2.rectangle(img, (int(u0), y - th - 3), (int(u0) + tw + 2, y + 3), (0, 0, 0), -1)
-            cv2.putText(img, label, (int(u0) + 1, y), cv2.FONT_HERSHEY_SIMPLEX, font, c, thick, cv2.LINE_AA)
+        if not label:
+            continue
+        label = drawable_text(label)
+        (tw, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, font, thick)
+        x = int(np.clip(u0, 0, max(0, W - tw - 3)))  # never clipped at the right edge
+        line = th + 7
+        y = max(th + 4, int(v0) - 4)
+        while not free((x, y - th - 3, x + tw + 2, y + 3)) and y - line >= th + 4:
+            y -= line
+        if not free((x, y - th - 3, x + tw + 2, y + 3)):  # no room above: below the box
+            y = min(H - 4, int(v1) + th + 6)
+            while not free((x, y - th - 3, x + tw + 2, y + 3)) and y + line <= H - 4:
+                y += line
+        placed.append((x, y - th - 3, x + tw + 2, y + 3))
+        cv2.rectangle(img, (x, y - th - 3), (x + tw + 2, y + 3), (0, 0, 0), -1)
+        cv2.putText(img, label, (x + 1, y), cv2.FONT_HERSHEY_SIMPLEX, font, c, thick, cv2.LINE_AA)
     if text:
+        text = drawable_text(text)
         (tw, th), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, font * 1.1, thick)
         cv2.rectangle(img, (0, 0), (tw + 10, th + 12), (0, 0, 0), -1)
         cv2.putText(img, text, (5, th + 5), cv2.FONT_HERSHEY_SIMPLEX, font * 1.1, (255, 255, 255), thick, cv2.LINE_AA)

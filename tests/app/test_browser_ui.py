@@ -188,23 +188,29 @@ def test_seek_replays_the_map_up_to_the_frame(page, workbench, paused):
     assert any(e.text.startswith("discovered") for e in workbench.session.events.newest_first())
 
 
-@pytest.mark.slow  # 50 s: two pages and an 8 s wait
-def test_alert_notification_stays_until_acknowledged(browser, page, workbench):
+@pytest.mark.slow  # 50 s: two pages, a seek and an 8 s wait
+def test_alert_modal_stays_through_a_seek_until_acknowledged(browser, page, workbench):
     from hpt4m_app.state.events import event_line
     from hpt4m.ooi.events import Alert, InstanceInfo
 
     # the engine's alert (tests/ooi test when it is raised) goes the same way: event_line, then raise_alert
     t, _, text = event_line(Alert(21.0, 630, lost_s=3.0, cls="green_bottle",
                                   undiscovered=(InstanceInfo(3, "green_bottle", [0.0, 1.0, 0.5], "0/2"),)))
-    workbench.notices.alert(text)
+    workbench.session.raise_alert(text, (("green_bottle #3", (0.0, 1.0, 0.5)),))
     note = page.get_by_text(ALERT_TITLE)
-    wait_for(lambda: note.count() > 0, 20, "the alert notification")
+    wait_for(lambda: note.count() > 0, 20, "the alert modal")
+    assert page.locator("#alert-banner").get_by_text("green_bottle #3").count() > 0
+    wait_for(lambda: workbench.scene.alert_boxes[0].visible, 10, "the pulsing box in 3D")
     later = open_page(browser, workbench, width=800, height=600)  # a client that connects afterwards sees it too
     try:
         wait_for(lambda: later.get_by_text(ALERT_TITLE).count() > 0, 20, "the alert on a later client")
     finally:
         later.close()
+    workbench.session.seek(3)  # a new run (as a loop is): the alert is not over until acknowledged
     page.wait_for_timeout(8000)  # discovery notices close after 4 s; the alert must still be there
-    assert note.count() > 0
-    page.locator(".mantine-Notification-root", has_text=ALERT_TITLE).locator("button").first.click()
+    assert note.count() > 0 and workbench.session.alert is not None and workbench.scene.alert_boxes[0].visible
+    page.get_by_role("button", name="Acknowledge").click()
     wait_for(lambda: page.get_by_text(ALERT_TITLE).count() == 0, 10, "the alert to close when acknowledged")
+    assert workbench.session.alert is None
+    wait_for(lambda: not workbench.scene.alert_boxes[0].visible, 10, "the pulsing box to go")
+    assert any(e.text.endswith("acknowledged the alert") for e in workbench.session.events.newest_first(system=True))

@@ -124,3 +124,32 @@ def test_the_session_and_eval_live_start_no_web_server():
             "assert run.frames == 20, run.frames\n"
             "assert 'viser' not in sys.modules, 'viser was imported'\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=300)
+
+
+class Alerts(SessionListener):
+    def __init__(self) -> None:
+        self.raised, self.cleared = [], 0
+
+    def alert(self, text) -> None:
+        self.raised.append(text)
+
+    def alert_cleared(self) -> None:
+        self.cleared += 1
+
+
+def test_the_alert_stays_open_through_loops_until_acknowledged(tmp_path):
+    heard = Alerts()
+    session = Session(make_config(tmp_path), open_source(SCENE, width=160, height=120))
+    session.listeners.append(heard)
+    session.start()
+    try:
+        session.raise_alert("subject lost for 3.0 s; green_bottle #1 undiscovered", (("green_bottle #1", (0.0, 1.0, 0.5)),))
+        session.playback.set_speed(16.0)
+        run = session.events.run
+        wait_for(lambda: session.events.run >= run + 1, 120, "a loop to the start")  # a new run
+        assert session.alert is not None and session.alert.flagged[0][0] == "green_bottle #1" and heard.cleared == 0
+        session.acknowledge_alert(who="tester")
+        assert session.alert is None and heard.cleared == 1 and len(heard.raised) == 1
+        assert any(e.text == "tester acknowledged the alert" for e in session.events.newest_first(system=True))
+    finally:
+        session.stop()
