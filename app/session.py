@@ -117,6 +117,7 @@ class Session:
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self._skips_shown: set[int] = set()
+        self._tracker_switched = False  # _fit_tracker chose the face tracker for a bare-headed simulated subject
         self._retry_at = 0.0  # monotonic time of the next reopen attempt
         self._lost_at = 0.0
         self._clock: Optional[tuple[float, int]] = None  # (timestamp, index) a reopened device continues from
@@ -197,6 +198,7 @@ class Session:
             self.depth_fitted = depth_max
             self.events.add(0.0, "info", f"depth range raised to {depth_max:g} m, the sensor's range "
                             f"(camera.depth_max was {before:g} m)")
+        self._fit_tracker(src)
         cfg = self.live.config()
         self.engine = Engine(cfg, tracker_process=cfg.server.tracker_process)
         src.prepare = self.engine.track_ahead  # the head is tracked on the read-ahead worker, beside the map's work
@@ -210,6 +212,24 @@ class Session:
             listener.opened(self)
         if old is not None and old is not src:
             old.close()
+
+    def _fit_tracker(self, src: FrameSource) -> None:
+        """A simulated subject with a bare head tracked by the helmet tracker would give no pose at all: the face
+        tracker follows it instead (said in the events), so that every scene of the source picker plays; the next
+        helmet scene gets the helmet tracker back."""
+        head = getattr(getattr(getattr(src, "scene", None), "subject", None), "head", None)
+        kind = self.live.get("tracker.kind")
+        if head == "face" and kind == "helmet" and self.live.get("thermal.pose") == "tracked":
+            self.live.set("tracker.kind", "face")
+            self._tracker_switched = True
+            self.events.add(0.0, "info", "tracker face: the scene's subject wears no helmet")
+        elif head == "helmet" and kind == "face" and self._tracker_switched:
+            self.live.set("tracker.kind", "helmet")
+            self._tracker_switched = False
+            self.events.add(0.0, "info", "tracker helmet: the scene's subject wears the helmet")
+        else:
+            return
+        self.live.take_pending()  # the engine about to be built has it
 
     def first_frame(self) -> Optional[Frame]:
         """The source's first frame, read and the source put back at its start (None: not seekable or no frame),

@@ -28,8 +28,8 @@ class ServerConfig:
     host: str = param("127.0.0.1", "Address to bind; 0.0.0.0 shares the page on the network (no login!).")
     port: int = param(8080, "TCP port of the workbench page.", min=1, max=65535)
     source: str = param("synthetic:search-room", "Source played when `hpt4m serve` gets none (in a loop).")
-    scenes: list = param(["search-room", "yaw-sweep", "turn-360", "two-balls", "bench", "clustered"],
-                         "Simulator scenes the browser's source picker offers (names in configs/scenes/).")
+    scenes: list = param([], "Simulator scenes the browser's source picker offers (names in configs/scenes/); "
+                         "empty: every shipped scene.")
     recordings_dir: str = param("recordings", "Folder whose recordings the source picker offers, and where record writes.")
     output_dir: str = param("output", "Folder for snapshots (PLY + PNG + parameters) and saved configs.")
     training_dir: str = param("training", "Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.")

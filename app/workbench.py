@@ -175,11 +175,21 @@ class Workbench(SessionListener):
             page.set_control(self.roles.may_control(cid), self.role_text(cid))
 
     def claim(self, client: Any, token: str) -> bool:
+        before = self.roles.controller
         if not self.roles.claim(client.client_id, token):
+            self.session.events.add(self.session.now(), "system", f"{self.who(client.client_id)}: wrong control token")
             return False
         self.session.events.add(self.session.now(), "system", f"{self.who(client.client_id)} took control with the token")
         self._show_roles()
+        demoted = self.server.get_clients().get(before) if before not in (None, client.client_id) else None
+        if demoted is not None:
+            demoted.add_notification("Control handed over", f"{self.who(client.client_id)} took control with the token; "
+                                     "your page is read-only now.", color="yellow", auto_close_seconds=10.0)
         return True
+
+    def reset_view(self, client: Any) -> None:
+        init = self.server.initial_camera
+        client.camera.position, client.camera.look_at, client.camera.up_direction = init.position, init.look_at, init.up
 
     def _acknowledge(self, client: Any) -> None:
         """The alert's Acknowledge button: the controller closes the alert for everyone; a viewer only on its page."""

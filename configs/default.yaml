@@ -180,7 +180,7 @@ server:  # The viser workbench.
   host: 127.0.0.1  # Address to bind; 0.0.0.0 shares the page on the network (no login!).
   port: 8080  # TCP port of the workbench page. [1..65535]
   source: 'synthetic:search-room'  # Source played when `hpt4m serve` gets none (in a loop).
-  scenes: [search-room, yaw-sweep, turn-360, two-balls, bench, clustered]  # Simulator scenes the browser's source picker offers (names in configs/scenes/).
+  scenes: []  # Simulator scenes the browser's source picker offers (names in configs/scenes/); empty: every shipped scene.
   recordings_dir: recordings  # Folder whose recordings the source picker offers, and where record writes.
   output_dir: output  # Folder for snapshots (PLY + PNG + parameters) and saved configs.
   training_dir: training  # Folder for captured ROI crops, DIR/CLASS/*.png, as train-ooi reads them.

@@ -45,6 +45,9 @@ class PanelHost(Protocol):
     def role_text(self, client_id: int) -> str:
         """The Role folder's line for this client."""
 
+    def reset_view(self, client: Any) -> None:
+        """Put this client's 3D view back where the workbench first aimed it."""
+
 
 class ClientPanels:
     """Every folder of one client's page, and its controls that only the controller may use."""

@@ -92,12 +92,23 @@ class PlaybackPanel:
             self.position.content = f"<b>LIVE</b> · frame {frame_index}"
             return
         self.position.content = (f"frame <b>{frame_index + 1}</b> / {pb.frame_count}"
-                                 + ("" if pb.playing else " · paused"))
+                                 + (self._rate_text() if pb.playing else " · paused"))
         label = "Pause" if pb.playing else "Play"
         if self.play.label != label:
             self.play.label = label
         if self.frame.visible and self.frame.value != frame_index + 1 and not self._seek.editing:
             self.frame.value = frame_index + 1
+
+
+    def _rate_text(self) -> str:
+        """' · 0.4x real time (12 of 30 fps)' when the engine plays slower than the Speed asks (a slow simulator
+        render, say): Speed 1x is then not real time, and the page says so."""
+        pb, fps = self.session.playback, self.session.engine_fps
+        wanted = pb.fps * pb.speed
+        if fps <= 0 or fps >= 0.9 * wanted:
+            return ""
+        return (f" · <b style='color:#e8590c'>{fps / pb.fps:.2g}x real time</b> ({fps:.0f} of {wanted:.0f} fps"
+                f"{'' if pb.speed == 1 else f' at {pb.speed:g}x'})")
 
 
 def build(host: "PanelHost", gui, gated: list) -> PlaybackPanel:

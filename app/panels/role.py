@@ -1,4 +1,5 @@
-"""The "Role" folder of one client's page: who controls the trial, and the control token box to take over."""
+"""The "Role" folder of one client's page: who controls the trial, the control token box to take over, and a
+button that puts the 3D view back where the workbench first aimed it."""
 
 from __future__ import annotations
 
@@ -20,10 +21,22 @@ def build(host: "PanelHost", client: Any) -> RolePanel:
         text = gui.add_markdown(host.role_text(client.client_id))
         token = gui.add_text("Control token", initial_value="")
         take = gui.add_button("Take control")
+        feedback = gui.add_markdown("", visible=False)
+        reset_view = gui.add_button("Reset view", hint="the 3D view as the workbench first aimed it")
 
     @take.on_click
     def _(_) -> None:
-        if not host.claim(client, token.value):
-            client.add_notification("Wrong token", "The control token is printed where the workbench started.",
-                                    color="red", auto_close_seconds=5.0)
+        typed, token.value = token.value, ""  # never left on the page in plain text
+        if host.claim(client, typed):
+            feedback.visible = False
+            return
+        feedback.content = ("<span style='color:#c92a2a'>**Wrong token.** It is printed where the workbench "
+                            "started (`hpt4m serve`).</span>")
+        feedback.visible = True
+        client.add_notification("Wrong token", "The control token is printed where the workbench started.",
+                                color="red", auto_close_seconds=5.0)
+
+    @reset_view.on_click
+    def _(_) -> None:
+        host.reset_view(client)
     return RolePanel(text)

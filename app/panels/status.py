@@ -16,7 +16,7 @@ from hpt4m_app.state.views import View
 if TYPE_CHECKING:
     from hpt4m_app.panels import PanelHost
 
-STATUS_HEIGHT = 96  # px: five lines of status text
+STATUS_HEIGHT = 150  # px: eight lines of status text (the tracker's detail takes two or three)
 LINE_PX = 17  # one event line
 
 
@@ -40,7 +40,7 @@ class StatusPanel:
                         uplot.Series(label="tracked", stroke="#e8590c", width=2),
                         uplot.Series(label="true", stroke="#1c7ed6", width=1, dash=[4, 4])),
                 scales={"x": uplot.Scale(time=False)},  # y: uPlot's own range, the unwrapped yaw may pass +-180
-                axes=(uplot.Axis(label="time to now (s)"), uplot.Axis(label="head yaw (deg, unwrapped)")),
+                axes=(uplot.Axis(label="time to now (s)"), uplot.Axis(label="yaw (deg)")),  # unwrapped: may pass 180
                 title="head yaw", aspect=2.0,
             )
         with gui.add_folder("Events"):

@@ -45,9 +45,11 @@ def model_choices(*folders: str | Path) -> list[str]:
 
 
 def source_choices(scenes: list[str], scenes_dir: str | Path, recordings_dir: str | Path) -> list[str]:
-    """What the browser's source picker may open: configured scenes that exist, and recordings (folders with
-    meta.yaml) directly inside the configured recordings folder. Nothing else is ever opened from the browser."""
-    out = [f"synthetic:{s}" for s in scenes if (Path(scenes_dir) / f"{s}.yaml").is_file()]
+    """What the browser's source picker may open: configured scenes that exist (none configured: every scene in
+    scenes_dir), and recordings (folders with meta.yaml) directly inside the configured recordings folder.
+    Nothing else is ever opened from the browser."""
+    names = scenes or sorted(p.stem for p in Path(scenes_dir).glob("*.yaml"))
+    out = [f"synthetic:{s}" for s in names if (Path(scenes_dir) / f"{s}.yaml").is_file()]
     rec = Path(recordings_dir)
     if rec.is_dir():
         out += [str(p) for p in sorted(rec.iterdir()) if (p / "meta.yaml").is_file()]

@@ -152,10 +152,17 @@ def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
         label = slider_label(path)
         wait_for(lambda: _greyed(viewer, label), 10, "the viewer's controls to be greyed out")
         assert not _greyed(page, label)
+        _input_by_label(viewer, "Control token").fill("not-the-token")
+        viewer.get_by_role("button", name="Take control").click()
+        wait_for(lambda: viewer.get_by_text("Wrong token.").count() > 0, 20, "the wrong token's feedback")
+        assert workbench.roles.controller != viewer_id
         _input_by_label(viewer, "Control token").fill(workbench.roles.token)
         viewer.get_by_role("button", name="Take control").click()
         wait_for(lambda: viewer.get_by_text("You control this trial").count() > 0, 20, "control to pass on")
         wait_for(lambda: page.get_by_text("Read-only viewer").count() > 0, 20, "the first client to become a viewer")
+        wait_for(lambda: page.get_by_text("Control handed over").count() > 0, 20, "the demoted controller's notice")
+        wait_for(lambda: _input_by_label(viewer, "Control token").input_value() == "", 10,
+                 "the token box to be emptied (no token left on the page)")
         assert workbench.roles.controller == viewer_id
         wait_for(lambda: _greyed(page, label) and not _greyed(viewer, label), 10, "the greyed controls to swap")
         system = lambda: [e.text for e in workbench.session.events.newest_first(system=True)]  # noqa: E731

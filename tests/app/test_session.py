@@ -153,3 +153,18 @@ def test_the_alert_stays_open_through_loops_until_acknowledged(tmp_path):
         assert any(e.text == "tester acknowledged the alert" for e in session.events.newest_first(system=True))
     finally:
         session.stop()
+
+
+def test_a_bare_headed_scene_gets_the_face_tracker_and_a_helmet_scene_the_helmet_back(tmp_path):
+    """Every scene of the source picker plays with a tracked pose: the helmet tracker finds nothing on a bare head."""
+    cfg = make_config(tmp_path, {"thermal": {"pose": "tracked"}})
+    session = Session(cfg, open_source("synthetic:face-sweep", width=160, height=120)).open()
+    try:
+        assert session.engine.config.tracker.kind == "face"
+        session._open(open_source(SCENE, width=160, height=120))  # as a source switch does, on the engine thread
+        assert session.engine.config.tracker.kind == "helmet"
+        texts = [e.text for e in session.events.newest_first()]
+        assert "tracker face: the scene's subject wears no helmet" in texts
+        assert "tracker helmet: the scene's subject wears the helmet" in texts
+    finally:
+        session.stop()

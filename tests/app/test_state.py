@@ -166,6 +166,19 @@ def test_source_choices_only_configured(tmp_path):
     (tmp_path / "rec" / "junk").mkdir()
     assert source_choices(["a", "missing"], tmp_path / "scenes", tmp_path / "rec") == [
         "synthetic:a", str(tmp_path / "rec" / "r1")]
+    (tmp_path / "scenes" / "b.yaml").write_text("x: 1")
+    assert source_choices(["a"], tmp_path / "scenes", tmp_path / "rec")[0] == "synthetic:a"  # only those named
+
+
+def test_the_source_picker_offers_every_shipped_scene_by_default():
+    from hpt4m.config import SCENES_DIR
+    from hpt4m.sim.scene import scene_names
+    from hpt4m_app.settings import load_app_config
+
+    cfg = load_app_config()
+    assert cfg.server.scenes == []
+    offered = source_choices(cfg.server.scenes, SCENES_DIR, "/nonexistent")
+    assert offered == [f"synthetic:{n}" for n in scene_names()] and len(offered) == len(list(SCENES_DIR.glob("*.yaml")))
 
 
 def test_safe_class_name():
