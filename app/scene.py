@@ -123,8 +123,10 @@ class SceneView:
         self.sampler.geometry_hz = geometry_hz
         self.sampler.set_step(decimation or auto_decimation(intr.width, intr.height, max_points))
         self.cloud.visible = L["cloud"]
+        stale = False  # the cloud on screen is an older frame's geometry: the head stays with it
         if L["cloud"]:
             sample = self.sampler.sample(frame.depth, intr)
+            stale = sample.stale
             rgb = frame.color.reshape(-1, 3)[sample.flat_idx]
             heat = None if view.pixel_heat is None else view.pixel_heat.reshape(-1)[sample.flat_idx]
             colors = blend_colors(rgb, heat, color_mode)
@@ -139,7 +141,7 @@ class SceneView:
 
         # helmet and gaze envelope (camera frame, under /world/camera)
         pose = view.pose
-        if pose is not None:  # a pose comes with an engine result, and so with the envelope the engine used
+        if pose is not None and not stale:  # a pose comes with an engine result, and the envelope it used
             self.head.wxyz, self.head.position = T_to_wxyz_position(pose.T_camera_head)
             if self.gaze.radius != view.envelope_diameter / 2.0:
                 self.gaze.radius = view.envelope_diameter / 2.0
@@ -148,13 +150,13 @@ class SceneView:
             self.gaze.wxyz, self.gaze.position = wxyz, pos
             if self.gaze.height != length:
                 self.gaze.height = length
-        self.head.visible = pose is not None and L["helmet"]
-        self.gaze.visible = pose is not None and L["gaze"]
-        if view.true_T_camera_head is not None and L["truth"]:
-            self.truth_head.wxyz, self.truth_head.position = T_to_wxyz_position(view.true_T_camera_head)
-            self.truth_head.visible = True
-        else:
-            self.truth_head.visible = False
+        if not stale:  # else head, gaze and true head stay with the geometry on screen until it is resent
+            self.head.visible = pose is not None and L["helmet"]
+            self.gaze.visible = pose is not None and L["gaze"]
+            truth = view.true_T_camera_head
+            if truth is not None and L["truth"]:
+                self.truth_head.wxyz, self.truth_head.position = T_to_wxyz_position(truth)
+            self.truth_head.visible = truth is not None and L["truth"]
         if map_too:
             self.update_map(view, flagged)
         else:

@@ -33,6 +33,9 @@ class CloudSample:
 
     flat_idx: NDArray[np.int64]  # (K,) pixel indices (v * W + u) the cloud's points come from
     points: Optional[NDArray[np.float32]]  # (K, 3) camera frame, metres; None = geometry unchanged, send colours only
+    # the depth moved but the geometry was held back (geometry_hz): what is on screen is an older frame's shape, and
+    # whatever is drawn on it (the head, the gaze) must stay with that frame, or it drifts off the body
+    stale: bool = False
 
 
 class CloudSampler:
@@ -79,8 +82,10 @@ class CloudSampler:
         if self._idx is not None and self._shape == (h, w):
             d = depth.reshape(-1)[self._idx]
             moved = np.abs(d - self._ref) > self.tol
-            if moved.mean() <= self.refresh_fraction or now - self._last_geometry < 1.0 / self.geometry_hz:
+            if moved.mean() <= self.refresh_fraction:
                 return CloudSample(self._idx, None)
+            if now - self._last_geometry < 1.0 / self.geometry_hz:
+                return CloudSample(self._idx, None, stale=True)
         vv, uu = np.mgrid[0:h:self.step, 0:w:self.step]
         grid = (vv * w + uu).reshape(-1)
         d = depth.reshape(-1)[grid]
@@ -111,13 +116,27 @@ def gaze_cylinder_pose(T_camera_head: NDArray, length: float) -> tuple[NDArray[n
 def gaze_length(T_world_head: NDArray, points_world: Optional[NDArray], max_range: float, *,
                 radius: float = 0.06, min_range: float = 0.2) -> float:
     """How far the gaze (head +x) runs before it meets the first surface: the nearest of the (M, 3) world
-    points within `radius` of the gaze ray, beyond `min_range` (the head's own surroundings), else max_range."""
+    points within `radius` of the gaze ray, beyond `min_range` (the head's own surroundings); when it meets none,
+    where it leaves the box of what the camera sees (it would run on through the walls), at most max_range."""
     if points_world is None or len(points_world) == 0:
         return float(max_range)
     T = np.asarray(T_world_head, np.float64)
     o, d = T[:3, 3], T[:3, 0] / max(np.linalg.norm(T[:3, 0]), 1e-12)
-    rel = np.asarray(points_world, np.float64) - o
+    pts = np.asarray(points_world, np.float64)
+    rel = pts - o
     along = rel @ d
     perp2 = np.einsum("ij,ij->i", rel, rel) - along ** 2
     hit = (along > min_range) & (along < max_range) & (perp2 < radius ** 2)
-    return float(along[hit].min()) if hit.any() else float(max_range)
+    if hit.any():
+        return float(along[hit].min())
+    return min(float(max_range), box_exit(o, d, pts.min(axis=0), pts.max(axis=0)))
+
+
+def box_exit(origin: NDArray, direction: NDArray, lo: NDArray, hi: NDArray) -> float:
+    """Distance along the unit `direction` from `origin` to where the ray leaves the axis-aligned box [lo, hi]
+    (inf when the origin is outside it: no bound to give)."""
+    if np.any(origin < lo) or np.any(origin > hi):
+        return float("inf")
+    with np.errstate(divide="ignore"):
+        far = np.where(direction > 0, (hi - origin) / direction, np.where(direction < 0, (lo - origin) / direction, np.inf))
+    return float(far.min())

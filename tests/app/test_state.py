@@ -47,6 +47,23 @@ def test_cloud_sampler_sends_geometry_once_for_a_static_camera():
     assert len(cs.sample(moved, intr, now=3.0).flat_idx) == 10 * 8
 
 
+def test_a_geometry_held_back_by_the_rate_limit_is_stale_and_the_head_stays_with_it():
+    """The head and gaze must come from the frame whose shape is on screen: a moved depth not resent (geometry_hz)
+    is marked stale, and the scene then leaves the head where it was (it drifted up to 0.5 m off the body)."""
+    intr = Intrinsics.from_fov(40, 30, 60)
+    depth = np.full((30, 40), 2.0, np.float32)
+    cs = CloudSampler(step=2, geometry_hz=5.0)
+    assert not cs.sample(depth, intr, now=0.0).stale
+    still = cs.sample(depth, intr, now=0.05)
+    assert still.points is None and not still.stale  # nothing moved: what is on screen is this frame's shape
+    moved = depth.copy()
+    moved[:, :20] = 1.0
+    held = cs.sample(moved, intr, now=0.1)  # within 1/5 s of the last send
+    assert held.points is None and held.stale
+    sent = cs.sample(moved, intr, now=0.3)
+    assert sent.points is not None and not sent.stale
+
+
 def test_cloud_sampler_invalidate_from_another_thread_never_breaks_a_sample():
     # the scene update's TypeError: the engine thread's invalidate() (a seek, a new source) landed between
     # sample()'s check of the pixel indices and its use of them, and the UI thread got flat_idx None
@@ -332,3 +349,15 @@ def test_the_default_view_frames_the_scenes_objects_readably(scene, nearest_m):
     # clustered's six objects stand 20 cm apart on one table: framing the whole room (its back wall 4 m
     # behind the table) put the table 3.9 m from the eye, each object a few pixels wide
     assert np.linalg.norm(objects - eye, axis=1).mean() < nearest_m
+
+
+def test_a_gaze_that_meets_nothing_stops_where_it_leaves_what_the_camera_sees():
+    from hpt4m_app.state.decimation import box_exit, gaze_length
+
+    T = np.eye(4)  # head at the origin, gaze along +x
+    room = np.array([[-1.0, -2.0, -1.0], [3.0, 2.0, 2.0], [0.5, 1.5, 0.0]])  # nothing on the gaze ray
+    assert gaze_length(T, room, 8.0) == pytest.approx(3.0)  # the box of the cloud ends at x = 3
+    assert gaze_length(T, room, 2.0) == pytest.approx(2.0)  # never past the envelope's range
+    wall = np.vstack([room, [[1.5, 0.0, 0.0]]])
+    assert gaze_length(T, wall, 8.0) == pytest.approx(1.5)  # the first surface it meets
+    assert box_exit(np.array([5.0, 0, 0]), np.array([1.0, 0, 0]), np.zeros(3) - 1, np.ones(3)) == float("inf")

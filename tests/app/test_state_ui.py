@@ -58,7 +58,8 @@ def test_gaze_ends_at_the_first_surface_on_its_ray():
     T = np.eye(4)  # head at the origin, gaze along +x
     wall = np.array([[2.0, 0.0, 0.0], [3.0, 0.01, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
     assert abs(gaze_length(T, wall, 4.0) - 2.0) < 1e-9
-    assert gaze_length(T, wall[2:], 4.0) == 4.0  # nothing ahead on the ray: the envelope's length
+    # nothing ahead on the ray: it stops where it leaves the box of what the camera sees (x = 1), not in the void
+    assert gaze_length(T, wall[2:], 4.0) == 1.0
     assert gaze_length(T, None, 3.0) == 3.0
 
 
