@@ -137,6 +137,6 @@ def box_exit(origin: NDArray, direction: NDArray, lo: NDArray, hi: NDArray) -> f
     (inf when the origin is outside it: no bound to give)."""
     if np.any(origin < lo) or np.any(origin > hi):
         return float("inf")
-    with np.errstate(divide="ignore"):
-        far = np.where(direction > 0, (hi - origin) / direction, np.where(direction < 0, (lo - origin) / direction, np.inf))
+    safe = np.where(direction == 0, 1.0, direction)  # an axis the ray runs along never bounds it
+    far = np.where(direction > 0, (hi - origin) / safe, np.where(direction < 0, (lo - origin) / safe, np.inf))
     return float(far.min())
