@@ -3,6 +3,7 @@ seek with replay, parameter changes and what they rebuild, the listeners."""
 
 from __future__ import annotations
 
+import contextlib
 import subprocess
 import sys
 import time
@@ -16,6 +17,18 @@ from hpt4m_app.session import Latest, Session, SessionListener
 from .conftest import make_config, wait_for
 
 SCENE = "synthetic:two-balls"
+
+
+@contextlib.contextmanager
+def running(tmp_path, *listeners, loop: bool = True):
+    """A started Session on SCENE at 160x120 with `listeners`, stopped afterwards."""
+    session = Session(make_config(tmp_path), open_source(SCENE, width=160, height=120), loop=loop)
+    session.listeners.extend(listeners)
+    session.start()
+    try:
+        yield session
+    finally:
+        session.stop()
 
 
 class Heard(SessionListener):
@@ -74,10 +87,7 @@ def test_the_engine_thread_plays_to_the_end_once_with_loop_off(tmp_path):
 
 def test_seek_replays_the_map_up_to_the_frame(tmp_path):
     heard = Heard()
-    session = Session(make_config(tmp_path), open_source(SCENE, width=160, height=120))
-    session.listeners.append(heard)
-    session.start()
-    try:
+    with running(tmp_path, heard) as session:
         wait_for(lambda: session.latest is not None, 60, "the first frame")
         session.playback.pause()
         seq = wait_for(lambda: (s := session.latest.seq) == session.latest.seq and time.sleep(0.3) is None
@@ -89,14 +99,10 @@ def test_seek_replays_the_map_up_to_the_frame(tmp_path):
         assert any("tester: seek to frame 40" in e.text for e in session.events.newest_first(system=True))
         assert any("seek to frame 40: map rebuilt" in e.text for e in session.events.newest_first(system=True))
         assert len(session.latest.result.voxel_heat) > 0  # the heat of the frames before it was rebuilt
-    finally:
-        session.stop()
 
 
 def test_a_parameter_change_is_applied_between_frames_logged_and_rebuilds_what_it_must(tmp_path):
-    session = Session(make_config(tmp_path), open_source(SCENE, width=160, height=120))
-    session.start()
-    try:
+    with running(tmp_path) as session:
         assert session.set_param("thermal.heat_rate", 2.5, who="tester", label="Heat rate") is None
         wait_for(lambda: session.applied.get("thermal.heat_rate") == 2.5, 30, "the engine thread to apply it")
         assert session.engine.get_param("thermal.heat_rate") == 2.5
@@ -108,8 +114,6 @@ def test_a_parameter_change_is_applied_between_frames_logged_and_rebuilds_what_i
         wait_for(lambda: any("OOI stage rebuilt" in e.text for e in session.events.newest_first(system=True)), 30,
                  "the OOI stage to be rebuilt")
         assert session.engine.ooi is not stage
-    finally:
-        session.stop()
 
 
 def test_the_session_and_eval_live_start_no_web_server():
@@ -139,10 +143,7 @@ class Alerts(SessionListener):
 
 def test_the_alert_stays_open_through_loops_until_acknowledged(tmp_path):
     heard = Alerts()
-    session = Session(make_config(tmp_path), open_source(SCENE, width=160, height=120))
-    session.listeners.append(heard)
-    session.start()
-    try:
+    with running(tmp_path, heard) as session:
         session.raise_alert("subject lost for 3.0 s; green_bottle #1 undiscovered", (("green_bottle #1", (0.0, 1.0, 0.5)),))
         session.playback.set_speed(16.0)
         run = session.events.run
@@ -151,8 +152,6 @@ def test_the_alert_stays_open_through_loops_until_acknowledged(tmp_path):
         session.acknowledge_alert(who="tester")
         assert session.alert is None and heard.cleared == 1 and len(heard.raised) == 1
         assert any(e.text == "tester acknowledged the alert" for e in session.events.newest_first(system=True))
-    finally:
-        session.stop()
 
 
 def test_a_bare_headed_scene_gets_the_face_tracker_and_a_helmet_scene_the_helmet_back(tmp_path):
