@@ -42,8 +42,11 @@ class HelmetDetail:
 
     def status_lines(self) -> list[str]:
         named = sorted(lab for lab in self.labels if lab)
-        line = f"helmet: {len(self.balls_px)} ball{'' if len(self.balls_px) == 1 else 's'} found"
-        return [line + (f" ({', '.join(named)})" if named else "") + ("" if self.helmet_box else " · no helmet ROI")]
+        n = len(self.balls_px)
+        line = f"helmet: {n} ball{'' if n == 1 else 's'} found"
+        if named:  # the balls the fit matched to the model are named; any others it left out
+            line += f", {len(named)} matched ({', '.join(named)})" + (f", {n - len(named)} not" if n > len(named) else "")
+        return [line + ("" if self.helmet_box else " · no helmet ROI")]
 
     def draw(self, image_rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """The helmet ROI (white) and the balls (green circles with their labels) drawn in place."""

@@ -32,8 +32,8 @@ def test_status_shows_the_helmet_detail_and_the_dropdown_switches_tracker(browse
     page = open_page(browser, wb)
     try:
         # the helmet tracker's detail line, in the panel and on the page
-        wait_for(lambda: "helmet: " in _status(wb) and "balls found (" in _status(wb), 60, "the helmet's detail line")
-        wait_for(lambda: page.get_by_text("balls found (").count() > 0, 20, "the helmet line on the page")
+        wait_for(lambda: "helmet: " in _status(wb) and "matched (" in _status(wb), 60, "the helmet's detail line")
+        wait_for(lambda: page.get_by_text("matched (").count() > 0, 20, "the helmet line on the page")
         assert "tracked · support" in _status(wb)
         # the Tracker dropdown offers the registry's names; a choice reaches the engine and rebuilds its tracker
         # (paused, so that the status text above the dropdown stops moving it; parameters still apply)

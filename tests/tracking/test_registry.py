@@ -236,7 +236,10 @@ def test_helmet_detail_describes_and_draws_the_balls(sweep_frames, tracker_cfg):
     assert r.pose is not None and isinstance(r.detail, HelmetDetail)
     assert r.confidence == r.pose.confidence and r.pose.support >= 3
     (line,) = r.detail.status_lines()
-    assert line.startswith(f"helmet: {len(r.detail.balls_px)} balls found (") and "face" in line
+    named = sorted(lab for lab in r.detail.labels if lab)
+    assert line.startswith(f"helmet: {len(r.detail.balls_px)} balls found, {len(named)} matched ({', '.join(named)})")
+    assert "face" in line and (line.endswith(f"{len(r.detail.balls_px) - len(named)} not")
+                               or len(named) == len(r.detail.balls_px))
     img = r.draw(f.color.copy())
     assert img.shape == f.color.shape and img.dtype == np.uint8
     # the green circle of each labelled ball lies on its true image position
