@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from hpt4m.config import SCENES_DIR
+from hpt4m_app.session import SessionListener
 from hpt4m_app.settings import load_app_config
 
 from hpt4m_app.browser import CHROMIUM, CHROMIUM_ARGS  # noqa: F401 (the browser tests import them from here)
@@ -34,6 +35,19 @@ def make_config(tmp: Path, overrides: dict | None = None, **server):
     return load_app_config(overrides=sections)
 
 
+class TestOperator(SessionListener):
+    """The operator of a test workbench: acknowledges the subject-left alert as soon as it opens, so that its modal
+    (which stays until acknowledged, over every page) never blocks a test of something else; a test of the alert
+    itself sets `enabled` False."""
+
+    def __init__(self, session) -> None:
+        self.session, self.enabled = session, True
+
+    def alert(self, text: str) -> None:
+        if self.enabled:
+            self.session.acknowledge_alert(who="test operator")
+
+
 @contextlib.contextmanager
 def running_workbench(tmp: Path, *, width: int = 320, height: int = 240, scene: str | None = None,
                       overrides: dict | None = None, first_update_s: float = 30.0, **server):
@@ -43,7 +57,10 @@ def running_workbench(tmp: Path, *, width: int = 320, height: int = 240, scene: 
     from hpt4m.sources import open_source
 
     src = open_source(scene or demo_scene(), width=width, height=height)
-    wb = Workbench(make_config(tmp, overrides, **server), src, port=0).start()
+    wb = Workbench(make_config(tmp, overrides, **server), src, port=0)
+    wb.test_operator = TestOperator(wb.session)
+    wb.session.listeners.append(wb.test_operator)  # after the page notices: the modal opens, then it is closed
+    wb.start()
     try:
         wait_for(lambda: wb.updates_sent > 0, first_update_s, "the first browser update")
         yield wb

@@ -196,13 +196,15 @@ def test_seek_replays_the_map_up_to_the_frame(page, workbench, paused):
 
 
 @pytest.mark.slow  # 50 s: two pages, a seek and an 8 s wait
-def test_alert_modal_stays_through_a_seek_until_acknowledged(browser, page, workbench):
+def test_alert_modal_stays_through_a_seek_until_acknowledged(browser, page, workbench, request):
     from hpt4m_app.state.events import event_line
     from hpt4m.ooi.events import Alert, InstanceInfo
 
     # the engine's alert (tests/ooi test when it is raised) goes the same way: event_line, then raise_alert
     t, _, text = event_line(Alert(21.0, 630, lost_s=3.0, cls="green_bottle",
                                   undiscovered=(InstanceInfo(3, "green_bottle", [0.0, 1.0, 0.5], "0/2"),)))
+    workbench.test_operator.enabled = False  # this test is the operator
+    request.addfinalizer(lambda: setattr(workbench.test_operator, "enabled", True))
     workbench.session.raise_alert(text, (("green_bottle #3", (0.0, 1.0, 0.5)),))
     note = page.get_by_text(ALERT_TITLE)
     wait_for(lambda: note.count() > 0, 20, "the alert modal")
