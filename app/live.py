@@ -40,7 +40,8 @@ class LiveRun:
 class _Collect(SessionListener):
     """Counts the frames played (stopping after `frames`) and hands each to `observe`; calls `opened`."""
 
-    def __init__(self, run: "LiveRun", frames: Optional[int], observe, opened, search_log) -> None:
+    def __init__(self, session: Session, run: "LiveRun", frames: Optional[int], observe, opened, search_log) -> None:
+        self.session = session  # paused after `frames` frames
         self.run, self.frames, self.observe, self.on_open, self.search_log = run, frames, observe, opened, search_log
         self.enough = frames is not None and frames <= 0
         self.first_t: Optional[float] = None
@@ -73,8 +74,7 @@ def run_live(source: Any, config: Any, *, frames: Optional[int] = None,
     given; raises HPT4MError after `timeout` s."""
     session = Session(config, source, loop=False)
     run = LiveRun(stage=None)
-    collect = _Collect(run, frames, observe, opened, search_log)
-    collect.session = session
+    collect = _Collect(session, run, frames, observe, opened, search_log)
     session.listeners.append(collect)
     t0 = time.perf_counter()
     session.start()

@@ -98,7 +98,6 @@ class Session:
         self.source_uri = ""
         self.engine: Optional[Engine] = None
         self.playback: Optional[Playback] = None
-        self.depth_fitted: Optional[float] = None  # the sensor's depth range the last open raised depth_max to
         self.applied: dict[str, Any] = {}  # engine parameters applied by the engine thread (last value each)
         self.replaying = False
         self.frames_processed = 0
@@ -189,13 +188,11 @@ class Session:
         if self.engine is not None:
             self.engine.close()  # the old engine's OOI threads
         depth_max = sensor_depth_max(src)
-        self.depth_fitted = None
         before = self.live.get("camera.depth_max")
         if depth_max is not None and depth_max > before:
             # the engine keeps what the camera returns (hpt4m.sources.depth_range)
             self.live.set("camera.depth_max", depth_max)
             self.live.take_pending()  # the engine below is built with it
-            self.depth_fitted = depth_max
             self.events.add(0.0, "info", f"depth range raised to {depth_max:g} m, the sensor's range "
                             f"(camera.depth_max was {before:g} m)")
         self._fit_tracker(src)
