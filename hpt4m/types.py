@@ -98,6 +98,11 @@ class GroundTruth:
     # nothing), OWNER_HEAD (the subject's head and helmet), OWNER_BODY. The simulator's own; not recorded (None
     # from recordings)
     pixel_owner: Optional[NDArray[np.int32]] = None
+    # (3,) camera frame, metres: where the true gaze ray (head centre along head +x) first meets the static world
+    # (objects, furniture, room; the subject's own head and body are not in it): the truly fixated surface point.
+    # None: older recordings, or a ray that leaves the room unhit
+    gaze_point: Optional[NDArray[np.float64]] = None
+    gaze_object: Optional[str] = None  # the object that point lies on; None for room, furniture or no hit
 
     @property
     def gaze_origin(self) -> NDArray[np.float64]:
@@ -153,6 +158,8 @@ def truth_to_dict(truth: GroundTruth) -> dict:
         "T_world_camera": np.asarray(truth.T_world_camera).tolist(),
         "looking_at": truth.looking_at,
         "helmet_visible": bool(truth.helmet_visible),
+        "gaze_point": None if truth.gaze_point is None else np.asarray(truth.gaze_point).tolist(),
+        "gaze_object": truth.gaze_object,
         "objects": [
             {
                 "name": o.name,
@@ -175,6 +182,8 @@ def truth_from_dict(d: dict) -> GroundTruth:
         T_world_camera=np.asarray(d["T_world_camera"], dtype=np.float64),
         looking_at=d.get("looking_at"),
         helmet_visible=bool(d.get("helmet_visible", True)),
+        gaze_point=None if d.get("gaze_point") is None else np.asarray(d["gaze_point"], dtype=np.float64),
+        gaze_object=d.get("gaze_object"),
         objects=[
             ObjectTruth(
                 name=o["name"],

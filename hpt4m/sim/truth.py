@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -42,6 +44,19 @@ def visible_all(world: World, eye: NDArray) -> list[bool]:
     return [bool(clear[who == i].any()) for i in range(len(names))]
 
 
+def gaze_hit(world: World, state: HeadState) -> tuple[Optional[NDArray], Optional[str]]:
+    """((3,) world point, object name or None) where the true gaze ray (head centre along head +x) first meets the
+    static world; (None, None) when it hits nothing. The subject's own head and body are not in the static world,
+    so the ray starting inside the head sees out of it."""
+    g = state.T_world_head[:3, 0]
+    o = np.asarray(state.position, dtype=np.float64)
+    t, row, _ = world.static.cast(o[None].astype(np.float32), (g / np.linalg.norm(g))[None].astype(np.float32))
+    if not np.isfinite(t[0]):
+        return None, None
+    owner = int(world.static.owner[row[0]])
+    return o + float(t[0]) * g, (world.object_names[owner] if owner >= 0 else None)
+
+
 def ground_truth(world: World, T_world_camera: NDArray, state: HeadState, out: RenderOut) -> GroundTruth:
     """GroundTruth of one frame rendered from `out`."""
     T_camera_world = invert_T(T_world_camera)
@@ -56,7 +71,9 @@ def ground_truth(world: World, T_world_camera: NDArray, state: HeadState, out: R
             visible_from_camera=bool(counts[i] >= MIN_PIXELS), is_ooi=o.is_ooi,
         ))
     helmet_visible = bool((out.owner == OWNER_HEAD).sum() >= MIN_PIXELS)
+    hit_w, hit_obj = gaze_hit(world, state)
     return GroundTruth(
         T_camera_head=T_camera_world @ state.T_world_head, T_world_camera=np.array(T_world_camera, dtype=np.float64),
         objects=objs, looking_at=state.looking_at, helmet_visible=helmet_visible, pixel_owner=out.owner,
+        gaze_point=None if hit_w is None else transform_points(T_camera_world, hit_w[None])[0], gaze_object=hit_obj,
     )
