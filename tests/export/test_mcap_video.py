@@ -74,18 +74,19 @@ def test_mcap_schemas_topics_counts_and_times(run):
             schemas[channel.topic] = schema.name
             msgs.setdefault(channel.topic, []).append((schema, message))
     expected = {"/camera/image": "foxglove.CompressedImage", "/camera/calibration": "foxglove.CameraCalibration",
-                "/tf": "foxglove.FrameTransform", "/gaze": "foxglove.SceneUpdate", "/ooi": "foxglove.SceneUpdate",
-                "/thermal": "foxglove.PointCloud"}
+                "/tf": "foxglove.FrameTransforms", "/gaze": "foxglove.SceneUpdate", "/ooi": "foxglove.SceneUpdate",
+                "/cloud": "foxglove.PointCloud", "/thermal": "foxglove.VoxelGrid"}
     if n_events:
         expected["/events"] = "foxglove.Log"
     assert schemas == expected
     t_ns = np.round(times * 1e9).astype(np.int64)
     assert [m.log_time for _, m in msgs["/camera/image"]] == list(t_ns)
     assert len(msgs["/camera/calibration"]) == N
-    assert len(msgs["/tf"]) == N + int(tracked.sum())  # world -> camera each frame, camera -> head with a pose
+    assert len(msgs["/tf"]) == N  # one FrameTransforms a frame: world -> camera, and camera -> head with a pose
     assert len(msgs["/gaze"]) == int(tracked.sum())
     duration = times[-1] - times[0]
     assert len(msgs["/thermal"]) == math.floor(duration / 0.5 + 1e-9) + 1  # 2 Hz from the first frame
+    assert len(msgs["/cloud"]) == len(msgs["/thermal"])
     assert len(msgs["/ooi"]) == math.floor(duration / 0.2 + 1e-9) + 1  # 5 Hz
     assert len(msgs.get("/events", [])) == n_events
     for topic in msgs:
@@ -100,13 +101,57 @@ def test_mcap_schemas_topics_counts_and_times(run):
     schema, m = msgs["/camera/calibration"][0]
     cal = _decoder(schema).FromString(m.data)
     assert (cal.width, cal.height) == (W, H) and len(cal.K) == 9 and cal.K[8] == 1.0
-    schema, m = msgs["/thermal"][-1]
+    schema, m = msgs["/cloud"][-1]
     pc = _decoder(schema).FromString(m.data)
     assert pc.point_stride == 20 and [f.name for f in pc.fields] == ["x", "y", "z", "red", "green", "blue", "alpha", "heat"]
     pts = np.frombuffer(pc.data, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("rgba", "u1", 4), ("heat", "<f4")])
-    assert tracked.all() and len(pts) > 0 and (pts["heat"] > 0).all() and (pts["heat"] <= 1).all()
-    tfs = [_decoder(s).FromString(m.data) for s, m in msgs["/tf"]]
+    assert len(pts) > 0 and (pts["heat"] >= 0).all() and (pts["heat"] <= 1).all() and (pts["heat"] > 0).any()
+    assert tracked.all()
+    tfs = [t for s, m in msgs["/tf"] for t in _decoder(s).FromString(m.data).transforms]
     assert {(t.parent_frame_id, t.child_frame_id) for t in tfs} == {("world", "camera"), ("camera", "head")}
+
+
+def test_mcap_thermal_voxel_grid_is_the_maps_warm_voxels(run):
+    """/thermal's VoxelGrid holds, cell for cell, the warm voxels of the map at that frame: read its Z-Y-X cells
+    back with the strides it states and compare them with a fresh engine run's voxels at the same frame."""
+    from mcap.reader import make_reader
+
+    out, *_ = run
+    with open(out / "t.mcap", "rb") as fh:
+        schema, _, m = list(make_reader(fh).iter_messages(topics=["/thermal"]))[-1]
+    g = _decoder(schema).FromString(m.data)
+    vs = g.cell_size.x
+    assert [f.name for f in g.fields] == ["red", "green", "blue", "alpha", "heat"] and g.cell_stride == 8
+    nx, ny = g.column_count, g.row_count
+    assert g.row_stride == nx * 8 and g.slice_stride == nx * ny * 8 and len(g.data) % g.slice_stride == 0
+    cells = np.frombuffer(g.data, dtype=[("rgba", "u1", 4), ("heat", "<f4")]).reshape(-1, ny, nx)
+    k, j, i = np.nonzero(cells["rgba"][..., 3])
+    origin = np.array([g.pose.position.x, g.pose.position.y, g.pose.position.z])
+    warm_corners = origin + np.stack([i, j, k], axis=1) * vs
+    assert (cells["heat"][k, j, i] > 0).all() and (cells["heat"][cells["rgba"][..., 3] == 0] == 0).all()
+    # the same frame of the same scene, again: its warm voxels' cells are the grid's warm cells
+    t_ns = m.log_time
+    cfg = load_config(overrides={"thermal": {"pose": "truth"}, "ooi": {"search_mode": "sync"}})
+    engine = Engine(cfg)
+    try:
+        with open_source("synthetic:two-balls", width=W, height=H) as src:
+            for f in src:
+                r = engine.step(f)
+                if round(f.timestamp * 1e9) >= t_ns:
+                    break
+    finally:
+        engine.close()
+    expect = np.floor(np.asarray(r.voxel_centres, np.float64) / vs) * vs
+    got = {tuple(np.round(c / vs).astype(int)) for c in warm_corners}
+    assert got == {tuple(np.round(c / vs).astype(int)) for c in expect} and len(got) == len(r.voxel_heat)
+    assert np.allclose(np.sort(cells["heat"][k, j, i]), np.sort(r.voxel_heat), atol=1e-6)
+
+
+def test_alert_colour_is_the_workbenchs():
+    from hpt4m.export.foxglove_messages import ALERT_RGB
+    from hpt4m_app.state.coloring import ALERT_COLOR
+
+    assert tuple(ALERT_RGB) == tuple(ALERT_COLOR)
 
 
 def test_video_frame_count_size_and_overlays(run):
