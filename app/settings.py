@@ -18,7 +18,25 @@ from typing import Optional, Union
 from hpt4m.config import DEFAULT_CONFIG, DEFAULT_YAML_HEADER, Config, load_config, param
 from hpt4m.schema import yaml_text
 
-__all__ = ["ServerConfig", "AppConfig", "as_app_config", "load_app_config", "default_yaml_text"]
+__all__ = ["Ros2Config", "ServerConfig", "AppConfig", "as_app_config", "load_app_config", "default_yaml_text"]
+
+
+@dataclass
+class Ros2Config:
+    """The ROS 2 bridge (`serve --ros2`): results as ROS 2 topics over DDS, for nodes on rmw_cyclonedds_cpp."""
+
+    enabled: bool = param(False, "Publish /tf, /tf_static, /hpt4m/head_pose, /hpt4m/thermal, /hpt4m/ooi and /hpt4m/events "
+                          "(`serve --ros2` sets it).")
+    domain_id: int = param(-1, "DDS domain (ROS 2's ROS_DOMAIN_ID); -1: the ROS_DOMAIN_ID environment variable, 0 when "
+                           "unset.", min=-1, max=232)
+    dds_config: str = param("", "Cyclone DDS XML configuration (a file, file:// URI or XML text); empty: CYCLONEDDS_URI "
+                            "or Cyclone's defaults.")
+    interface: str = param("", "Network interface the DDS participant keeps to (e.g. lo, eth0); empty: dds_config's "
+                           "or Cyclone's choice.")
+    world_frame: str = param("world", "tf frame of the map (the world); set it to your map frame when the camera "
+                             "pose comes from your tf tree.")
+    camera_frame: str = param("hpt4m_camera", "tf frame of the camera (optical axes: x right, y down, z forward).")
+    head_frame: str = param("hpt4m_head", "tf frame of the tracked head (x along the gaze).")
 
 
 @dataclass
@@ -49,6 +67,7 @@ class ServerConfig:
     geometry_hz: float = param(5.0, "Most point-geometry resends per second when the depth changes (colours update every time).", min=0.1, max=60.0, unit="Hz")
     events_shown: int = param(12, "Events the log panel shows, newest first.", min=1, max=200)
     yaw_window: float = param(10.0, "Seconds of tracked/true yaw the plot shows.", min=1.0, max=120.0, unit="s")
+    ros2: Ros2Config = field(default_factory=Ros2Config)
 
 
 @dataclass

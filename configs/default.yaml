@@ -195,3 +195,11 @@ server:  # The viser workbench.
   geometry_hz: 5.0  # Most point-geometry resends per second when the depth changes (colours update every time). (Hz) [0.1..60.0]
   events_shown: 12  # Events the log panel shows, newest first. [1..200]
   yaw_window: 10.0  # Seconds of tracked/true yaw the plot shows. (s) [1.0..120.0]
+  ros2:  # The ROS 2 bridge (`serve --ros2`): results as ROS 2 topics over DDS, for nodes on rmw_cyclonedds_cpp.
+    enabled: false  # Publish /tf, /tf_static, /hpt4m/head_pose, /hpt4m/thermal, /hpt4m/ooi and /hpt4m/events (`serve --ros2` sets it).
+    domain_id: -1  # DDS domain (ROS 2's ROS_DOMAIN_ID); -1: the ROS_DOMAIN_ID environment variable, 0 when unset. [-1..232]
+    dds_config: ''  # Cyclone DDS XML configuration (a file, file:// URI or XML text); empty: CYCLONEDDS_URI or Cyclone's defaults.
+    interface: ''  # Network interface the DDS participant keeps to (e.g. lo, eth0); empty: dds_config's or Cyclone's choice.
+    world_frame: world  # tf frame of the map (the world); set it to your map frame when the camera pose comes from your tf tree.
+    camera_frame: hpt4m_camera  # tf frame of the camera (optical axes: x right, y down, z forward).
+    head_frame: hpt4m_head  # tf frame of the tracked head (x along the gaze).
