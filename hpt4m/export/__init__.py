@@ -10,6 +10,8 @@ Built-in exporters (the files `process` writes by default, in this order):
   events        events.jsonl      the OOI events (when the OOI stage runs)
   attention     attention.csv     the attention trace the metrics and the report read (+ trial.json, camera_last.png,
                                   thermal_peak.ply)
+  aoi-metrics   aoi_metrics.csv   per instance fixation metrics with Pupil Cloud's AOI metrics columns (pymovements I-VT)
+  scanpath      (trial.json)      the ordered visits, transitions, entropies and revisits, added to trial.json
   summary       summary.json      the run in one object, with every writer's files; closed last
 Shipped, on request (--export NAME[=PATH]):
   mcap          trial.mcap        the trial with Foxglove's well-known schemas (foxglove-sdk)
@@ -33,7 +35,7 @@ __all__ = ["ExportContext", "Exporter", "DEFAULT_EXPORTERS", "register_exporter"
            "make_exporters", "close_exporters", "parse_export_spec", "unregister_exporter", "EXPORTERS"]
 
 DEFAULT_EXPORTERS = ("frames", "thermal-ply", "rois", "overlay", "config", "instances", "events", "attention",
-                     "summary")
+                     "aoi-metrics", "scanpath", "summary")
 
 # The shipped writers, by reference: imported on first use (they pull in OpenCV and the thermal map), so naming them
 # imports nothing. A new shipped writer adds its line here. (A writer with an optional dependency imports it in
@@ -44,6 +46,7 @@ _BUILTIN = {
     "instances": "instances_csv:InstancesCsvExporter", "events": "events_jsonl:EventsJsonlExporter",
     "attention": "trace:TraceExporter", "summary": "summary_json:SummaryJsonExporter", "mcap": "mcap:McapExporter",
     "video": "video:VideoExporter", "report": "report_html:ReportExporter",
+    "aoi-metrics": "aoi_metrics_csv:AoiMetricsCsvExporter", "scanpath": "scanpath_json:ScanpathJsonExporter",
 }
 EXPORTERS: Registry[type[Exporter]] = Registry("exporter")
 for _name, _ref in _BUILTIN.items():

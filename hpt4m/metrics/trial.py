@@ -78,19 +78,21 @@ def _ids(rows: list[dict], key: str) -> NDArray[np.int64]:
     return np.array([int(r[key]) if r[key] != "" else -1 for r in rows], dtype=np.int64)
 
 
-def load_trial(run_dir: Union[str, Path]) -> Trial:
-    """Read a run folder; RunFolderError names every missing file (or an older format) and how to remake it."""
+def load_trial(run_dir: Union[str, Path], *, without_summary: bool = False) -> Trial:
+    """Read a run folder; RunFolderError names every missing file (or an older format) and how to remake it.
+    without_summary: summary.json may be missing (an exporter that runs before it, e.g. aoi_metrics.csv's)."""
     run = Path(run_dir)
     if not run.is_dir():
         raise RunFolderError(f"{run}: not a folder (give the --out folder of `hpt4m process`)")
-    missing = [f"{n} ({what})" for n, what in REQUIRED_FILES.items() if not (run / n).is_file()]
+    missing = [f"{n} ({what})" for n, what in REQUIRED_FILES.items() if not (run / n).is_file()
+               and not (without_summary and n == "summary.json")]
     if missing:
         older = (run / "frames.csv").is_file() and not (run / TRACE_FILE).is_file()
         hint = ("it was written by an older hpt4m; " if older else "") + "run `hpt4m process SOURCE --out DIR` again"
         raise RunFolderError(f"{run}: missing {', '.join(missing)}; {hint}")
     try:
         meta = json.loads((run / TRIAL_FILE).read_text())
-        summary = json.loads((run / "summary.json").read_text())
+        summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() else {}
     except json.JSONDecodeError as e:
         raise RunFolderError(f"{run}: a JSON file is corrupt: {e}") from None
     if meta.get("format") != TRACE_FORMAT:

@@ -183,6 +183,10 @@ def render_report(run_dir: Union[str, Path], *, attention: str = "gaze", **overr
     parts += ["<h2>Instances (areas of interest)</h2>",
               _table(rows, INSTANCE_COLUMNS) if rows else "<p>The OOI map made no instance.</p>", _truth(check)]
     if tm["frames"]:
+        from .scanpath_section import section as scanpath_section  # hpt4m.metrics.scanpath's figures
+
+        parts.append(scanpath_section(trial, params, rows, check))
+    if tm["frames"]:
         parts += ["<h2>Head yaw and pitch</h2>", figures.head_svg(trial, params),
                   "<h2>Discovered ratio and coverage</h2>", figures.progress_svg(trial)]
     parts += ["<h2>Camera view and top view</h2>", _views(trial), "<h2>Events</h2>", _events(trial),
