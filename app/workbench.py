@@ -71,6 +71,7 @@ class Workbench(SessionListener):
         self.session.listeners.append(self.notices)
         self._ui_rate = RateMeter()
         self._ui_thread: Optional[threading.Thread] = None
+        self.bridges: list = []  # hpt4m_app.bridges.Bridge: started after the session, closed before it
 
     # ------------------------------------------------------------ life cycle
 
@@ -106,6 +107,12 @@ class Workbench(SessionListener):
         self._set_initial_camera()
         self.server.on_client_connect(self._client_connected)
         self.server.on_client_disconnect(self._client_left)
+        try:  # before the engine thread: a bridge hears every frame
+            for bridge in self.bridges:
+                bridge.start(self.session)
+        except BaseException:
+            self.stop()  # a bridge that cannot start (a port in use) stops the workbench: nothing left running
+            raise
         self.session.start()
         self._ui_thread = threading.Thread(target=self._ui_loop, name="hpt4m-ui", daemon=True)
         self._ui_thread.start()
@@ -113,6 +120,8 @@ class Workbench(SessionListener):
 
     def stop(self) -> None:
         """Stop the session (engine thread, recording, source) and the UI thread, free the port. Safe twice."""
+        for bridge in self.bridges:
+            bridge.close()
         self.session.stop()
         if self._ui_thread is not None:
             self._ui_thread.join(timeout=5.0)

@@ -19,6 +19,8 @@ def add_arguments(p) -> None:
     p.add_argument("--host", help="address to bind (default 127.0.0.1; 0.0.0.0 shares it on the network, no login)")
     p.add_argument("--port", type=int, help="TCP port (default 8080); fails if it is taken")
     p.add_argument("--verbose", action="store_true", help="print viser's connection log")
+    p.add_argument("--ros2", action="store_true", help="publish ROS 2 topics over DDS (/tf, /hpt4m/head_pose, "
+                   "/hpt4m/thermal, /hpt4m/ooi, /hpt4m/events) on ROS_DOMAIN_ID; see server.ros2 and docs/bridges.md")
 
 
 def run(args) -> int:
@@ -26,9 +28,15 @@ def run(args) -> int:
 
     cfg = config_from_args(args)
     wb = Workbench(cfg, args.source, host=args.host, port=args.port, verbose=args.verbose)
+    if getattr(args, "ros2", False) or cfg.server.ros2.enabled:
+        from hpt4m_app.bridges.ros2 import Ros2Bridge
+
+        wb.bridges.append(Ros2Bridge(cfg.server.ros2))
     wb.start()
     try:
         print(f"hpt4m serve: {wb.session.source_uri} at {wb.url}  (Ctrl-C to stop)", flush=True)
+        for bridge in wb.bridges:
+            print(f"hpt4m serve: {bridge.status()}", flush=True)
         print(f"hpt4m serve: control token {wb.roles.token} (the first browser controls; another takes over by "
               "entering it under Role)", flush=True)
         if wb.host not in ("127.0.0.1", "localhost", "::1"):

@@ -4,8 +4,9 @@ Each class is the IDL struct that ROS 2's rosidl generates for a .msg file (ROS 
 fields in the same order with the same types, named `pkg::msg::dds_::Type_` (the ROS 2 DDS naming convention).
 tests/bridges/test_ros2_cdr.py checks byte for byte that each serialises as rosbags' CDR serialiser writes it.
 
-A uint8[] field (Image.data, PointCloud2.data) is `bytes`: cyclonedds writes bytes as sequence<octet>, the same
-wire layout (uint32 length, then the bytes) without a Python int per byte. A bool is `bool` (CDR: one octet).
+A uint8[] field (Image.data, PointCloud2.data) is sequence[uint8]: give it bytes; a received one is a list of ints
+(`bytes(msg.data)` turns it back). cyclonedds's `bytes` field type writes the same wire layout faster but has no
+XTypes type object, which a DDS topic needs, so it cannot be used. A bool is `bool` (CDR: one octet).
 Constants of a .msg (Marker.CUBE, PointField.FLOAT32) are class attributes of the type's module-level holder
 (IDL constants are not part of a struct).
 
@@ -140,7 +141,7 @@ class Image(IdlStruct, typename=dds_type_name("sensor_msgs/msg/Image")):
     encoding: str = ""
     is_bigendian: uint8 = 0
     step: uint32 = 0
-    data: bytes = b""  # uint8[]
+    data: sequence[uint8] = b""  # uint8[]: give bytes (read back as a list of ints)
 
 
 @dataclass
@@ -180,7 +181,7 @@ class PointCloud2(IdlStruct, typename=dds_type_name("sensor_msgs/msg/PointCloud2
     is_bigendian: bool = False
     point_step: uint32 = 0
     row_step: uint32 = 0
-    data: bytes = b""  # uint8[]
+    data: sequence[uint8] = b""  # uint8[]: give bytes (read back as a list of ints)
     is_dense: bool = False
 
 
@@ -188,7 +189,7 @@ class PointCloud2(IdlStruct, typename=dds_type_name("sensor_msgs/msg/PointCloud2
 class CompressedImage(IdlStruct, typename=dds_type_name("sensor_msgs/msg/CompressedImage")):
     header: Header = field(default_factory=Header)
     format: str = ""
-    data: bytes = b""  # uint8[]
+    data: sequence[uint8] = b""  # uint8[]: give bytes (read back as a list of ints)
 
 
 # ---------------------------------------------------------------- visualization_msgs
@@ -203,7 +204,7 @@ class UVCoordinate(IdlStruct, typename=dds_type_name("visualization_msgs/msg/UVC
 @dataclass
 class MeshFile(IdlStruct, typename=dds_type_name("visualization_msgs/msg/MeshFile")):
     filename: str = ""
-    data: bytes = b""  # uint8[]
+    data: sequence[uint8] = b""  # uint8[]: give bytes (read back as a list of ints)
 
 
 class MarkerConst:

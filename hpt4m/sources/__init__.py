@@ -3,6 +3,8 @@
 URIs:
   openni2:            first OpenNI2 device;  openni2:URI  a given device (e.g. openni2:Dummy)
   realsense:          first RealSense device;  realsense:SERIAL  a given one (pyrealsense2)
+  ros2:               live ROS 2 Image/CameraInfo//tf topics over DDS on ROS_DOMAIN_ID;  ros2:DOMAIN  a given
+                      domain   [options: color_topic, depth_topic, world_frame, camera_frame, timeout]
   PATH.db3 / PATH.bag RealSense SDK recording (before ROS bags: the file holds /file_version)
   PATH.oni            OpenNI2 recording (read by HPT4M's own ONI reader; see sources/oni_file.py)
   PATH.bag / DIR      ROS1 bag / ROS2 bag folder (sqlite3 or MCAP)   [options: color_topic, depth_topic,
@@ -31,6 +33,7 @@ SCHEMES: Registry[Callable[..., FrameSource]] = Registry("source scheme")
 SCHEMES.register("synthetic", "hpt4m.sources.synthetic:open_synthetic")
 SCHEMES.register("openni2", "hpt4m.sources.openni2:open_device")
 SCHEMES.register("realsense", "hpt4m.sources.realsense:open_device")
+SCHEMES.register("ros2", "hpt4m.sources.ros2_live:open_ros2")
 
 PATH_KINDS: Registry[Callable[..., FrameSource]] = Registry("source path kind")
 for _name, _module, _probe, _opener in (
