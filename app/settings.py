@@ -18,7 +18,21 @@ from typing import Optional, Union
 from hpt4m.config import DEFAULT_CONFIG, DEFAULT_YAML_HEADER, Config, load_config, param
 from hpt4m.schema import yaml_text
 
-__all__ = ["Ros2Config", "ServerConfig", "AppConfig", "as_app_config", "load_app_config", "default_yaml_text"]
+__all__ = ["FoxgloveConfig", "Ros2Config", "ServerConfig", "AppConfig", "as_app_config", "load_app_config", "default_yaml_text"]
+
+
+@dataclass
+class FoxgloveConfig:
+    """The live Foxglove bridge (`serve --foxglove`): foxglove-sdk's WebSocket server beside the workbench."""
+
+    enabled: bool = param(False, "Start the Foxglove WebSocket server with `hpt4m serve` (also: serve --foxglove).")
+    host: str = param("127.0.0.1", "Address to bind; another than loopback shares it on the network (no login!).")
+    port: int = param(8765, "TCP port of the Foxglove WebSocket server (Foxglove's default).", min=1, max=65535)
+    cloud_hz: float = param(5.0, "Most /cloud (current point cloud) messages per second.", min=0.1, max=60.0, unit="Hz")
+    thermal_hz: float = param(2.0, "Most /thermal (the thermal map as a VoxelGrid) messages per second.", min=0.1, max=60.0, unit="Hz")
+    scene_hz: float = param(5.0, "Most /ooi (OOI boxes) updates per second.", min=0.1, max=60.0, unit="Hz")
+    backlog: int = param(1024, "Messages queued per client; a slower client loses the oldest (and the engine never "
+                         "waits for it).", min=8, max=100_000)
 
 
 @dataclass
@@ -68,6 +82,7 @@ class ServerConfig:
     events_shown: int = param(12, "Events the log panel shows, newest first.", min=1, max=200)
     yaw_window: float = param(10.0, "Seconds of tracked/true yaw the plot shows.", min=1.0, max=120.0, unit="s")
     ros2: Ros2Config = field(default_factory=Ros2Config)
+    foxglove: FoxgloveConfig = field(default_factory=FoxgloveConfig)
 
 
 @dataclass

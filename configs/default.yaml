@@ -176,6 +176,10 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
   frontier_cell: 0.2  # Cell of the frontier grid (reached vs seen). (m) [0.02..2.0]
   frontier_every: 30  # Frames between frontier updates. (frames) [1..100000]
 
+source:  # Readers' allocation limits: a header claiming a larger image or record is refused before memory is allocated.
+  max_image_pixels: 50000000  # Largest image (width x height) a reader decodes; a header claiming more is refused. 50 Mpx holds every RGB-D sensor's frame many times over. (px) [1000..2000000000]
+  max_record_bytes: 268435456  # Largest single record or message a reader loads (one ONI frame, one bag message); a header claiming more is refused. (bytes) [1024..17179869184]
+
 server:  # The viser workbench.
   host: 127.0.0.1  # Address to bind; 0.0.0.0 shares the page on the network (no login!).
   port: 8080  # TCP port of the workbench page. [1..65535]
@@ -203,3 +207,11 @@ server:  # The viser workbench.
     world_frame: world  # tf frame of the map (the world); set it to your map frame when the camera pose comes from your tf tree.
     camera_frame: hpt4m_camera  # tf frame of the camera (optical axes: x right, y down, z forward).
     head_frame: hpt4m_head  # tf frame of the tracked head (x along the gaze).
+  foxglove:  # The live Foxglove bridge (`serve --foxglove`): foxglove-sdk's WebSocket server beside the workbench.
+    enabled: false  # Start the Foxglove WebSocket server with `hpt4m serve` (also: serve --foxglove).
+    host: 127.0.0.1  # Address to bind; another than loopback shares it on the network (no login!).
+    port: 8765  # TCP port of the Foxglove WebSocket server (Foxglove's default). [1..65535]
+    cloud_hz: 5.0  # Most /cloud (current point cloud) messages per second. (Hz) [0.1..60.0]
+    thermal_hz: 2.0  # Most /thermal (the thermal map as a VoxelGrid) messages per second. (Hz) [0.1..60.0]
+    scene_hz: 5.0  # Most /ooi (OOI boxes) updates per second. (Hz) [0.1..60.0]
+    backlog: 1024  # Messages queued per client; a slower client loses the oldest (and the engine never waits for it). [8..100000]
