@@ -21,6 +21,9 @@ def add_arguments(p) -> None:
     p.add_argument("--verbose", action="store_true", help="print viser's connection log")
     p.add_argument("--ros2", action="store_true", help="publish ROS 2 topics over DDS (/tf, /hpt4m/head_pose, "
                    "/hpt4m/thermal, /hpt4m/ooi, /hpt4m/events) on ROS_DOMAIN_ID; see server.ros2 and docs/bridges.md")
+    p.add_argument("--foxglove", nargs="?", const="", metavar="[HOST:]PORT",
+                   help="also serve Foxglove's WebSocket protocol (default 127.0.0.1:8765, server.foxglove): the "
+                   "topics of process --mcap, the sliders as parameters; see docs/bridges.md")
 
 
 def run(args) -> int:
@@ -32,6 +35,13 @@ def run(args) -> int:
         from hpt4m_app.bridges.ros2 import Ros2Bridge
 
         wb.bridges.append(Ros2Bridge(cfg.server.ros2))
+    fox = cfg.server.foxglove
+    if getattr(args, "foxglove", None) is not None or fox.enabled:
+        from hpt4m_app.bridges.foxglove import FoxgloveBridge, parse_address
+
+        host, port = parse_address(args.foxglove or "", fox.host, fox.port)
+        wb.bridges.append(FoxgloveBridge(host, port, roles=wb.roles, cloud_hz=fox.cloud_hz, thermal_hz=fox.thermal_hz,
+                                         scene_hz=fox.scene_hz, backlog=fox.backlog))
     wb.start()
     try:
         print(f"hpt4m serve: {wb.session.source_uri} at {wb.url}  (Ctrl-C to stop)", flush=True)
@@ -41,6 +51,9 @@ def run(args) -> int:
               "entering it under Role)", flush=True)
         if wb.host not in ("127.0.0.1", "localhost", "::1"):
             print(NO_LOGIN_WARNING.format(url=f"http://{wb.host}:{wb.server.get_port()}"), file=sys.stderr, flush=True)
+        for bridge in wb.bridges:
+            if getattr(bridge, "name", "") == "foxglove" and bridge.host not in ("127.0.0.1", "localhost", "::1"):
+                print(NO_LOGIN_WARNING.format(url=bridge.url), file=sys.stderr, flush=True)
         while True:
             time.sleep(0.5)
     except KeyboardInterrupt:
