@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 from hpt4m_app.commands.common import add_source_arguments, config_from_args, source_options
+from hpt4m_app.commands.progress import Progress
 from hpt4m.thermal.occlusion import occlusion_names
 
 HELP = "per-stage timings (median, p95) and pipeline fps over a run"
@@ -23,8 +23,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from tqdm import tqdm
-
     from hpt4m.bench import bench_engine
     from hpt4m.engine import Engine
     from hpt4m.sources import open_source
@@ -37,15 +35,16 @@ def run(args) -> int:
     n = args.frames + args.warmup
     with open_source(args.source, **source_options(args)) as src:
         frames = []  # read first so that rendering / decoding is not timed
-        for f in tqdm(src, total=min(n, src.frame_count or n), file=sys.stderr, unit="frame", desc="reading"):
-            frames.append(f)
-            if len(frames) >= n:
-                break
+        with Progress(min(n, src.frame_count or n), desc="reading", verb="read") as bar:
+            for f in src:
+                frames.append(f)
+                bar.update()
+                if len(frames) >= n:
+                    break
     engine = Engine(cfg)
     try:
-        bar = tqdm(total=len(frames), file=sys.stderr, unit="frame", desc="bench")
-        res = bench_engine(engine, frames, warmup=args.warmup, progress=lambda: bar.update(1))
-        bar.close()
+        with Progress(len(frames), desc="bench", verb="timed") as bar:
+            res = bench_engine(engine, frames, warmup=args.warmup, progress=bar.update)
         res["source"] = args.source
         res["resolution"] = f"{frames[0].intrinsics.width}x{frames[0].intrinsics.height}" if frames else None
         text = json.dumps(res, indent=2)

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 from hpt4m_app.commands.common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
+from hpt4m_app.commands.progress import Progress
 from hpt4m.thermal.occlusion import occlusion_names
 
 HELP = "thermal map: landing error, switch time, x-ray heat fraction for each occlusion option"
@@ -28,8 +28,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from tqdm import tqdm
-
     from hpt4m.errors import SourceError
     from hpt4m.evaluation.thermal import evaluate_thermal, plot_landing, sim_caster
     from hpt4m.sources import open_source
@@ -58,10 +56,9 @@ def run(args) -> int:
                 if i % stride == 0:
                     yield f
 
-        bar = tqdm(total=total, file=sys.stderr, unit="frame", desc="eval thermal")
-        res = evaluate_thermal(frames(), cfg, pose=args.pose, occlusions=args.occlusion,
-                               cast=sim_caster(src), settle_s=args.settle, progress=lambda: bar.update(1))
-        bar.close()
+        with Progress(total, desc="eval thermal", verb="evaluated") as bar:
+            res = evaluate_thermal(frames(), cfg, pose=args.pose, occlusions=args.occlusion,
+                                   cast=sim_caster(src), settle_s=args.settle, progress=bar.update)
     res["source"] = args.source
     res["stride"] = stride
     res["source_frames"] = n_src

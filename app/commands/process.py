@@ -66,10 +66,14 @@ def run(args) -> int:
     class _SkipLines(SessionListener):
         """Each unreadable frame, as a line above the progress bar."""
 
-        def skipped(self, index: int, reason: str) -> None:
-            from tqdm import tqdm
+        progress = None
 
-            tqdm.write(f"skipped frame {index}: {reason}", file=sys.stderr)
+        def skipped(self, index: int, reason: str) -> None:
+            text = f"skipped frame {index}: {reason}"
+            if self.progress is not None:
+                self.progress.write(text)
+            else:
+                print(text, file=sys.stderr, flush=True)
 
     cfg = config_from_args(args)
     if args.pose:
@@ -78,7 +82,8 @@ def run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     session = Session(cfg, args.source, loop=False, source_options=source_options(args))
-    session.listeners.append(_SkipLines())
+    skip_lines = _SkipLines()
+    session.listeners.append(skip_lines)
     try:
         session.open()  # the sensor's depth range, the engine, read-ahead and track-ahead, as serve and eval have them
         src = session.source
@@ -89,7 +94,7 @@ def run(args) -> int:
                             engine=session.engine, frames_skipped=src.skipped)
         exporters = make_exporters(names, ctx, options)
         try:
-            n = _run_frames(args, session, exporters)
+            n = _run_frames(args, session, exporters, skip_lines)
         except BaseException:
             for e in exporters:
                 e.abort()
@@ -109,16 +114,20 @@ def run(args) -> int:
     return 0
 
 
-def _run_frames(args, session, exporters) -> int:
-    from tqdm import tqdm
+def _run_frames(args, session, exporters, skip_lines) -> int:
+    from .progress import Progress
 
     src = session.source
     total = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
     n = 0
-    with tqdm(total=total, file=sys.stderr, unit="frame", desc="process") as bar:
-        for latest in session.play(args.frames or None):
-            n += 1
-            for e in exporters:
-                e.write(latest.result)
-            bar.update()
+    with Progress(total, desc="process", verb="processed") as bar:
+        skip_lines.progress = bar
+        try:
+            for latest in session.play(args.frames or None):
+                n += 1
+                for e in exporters:
+                    e.write(latest.result)
+                bar.update()
+        finally:
+            skip_lines.progress = None
     return n
