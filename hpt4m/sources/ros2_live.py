@@ -83,6 +83,7 @@ class Ros2LiveSource(FrameSource):
         self._index = 0
         self._closing = False
         self.stamp_origin: Optional[float] = None  # the first frame's stamp (s): Frame.timestamp counts from it
+        self._last_t = -np.inf  # the stamp of the newest frame handed on
         self.world_frame: Optional[str] = None
         self.camera_frame: Optional[str] = None
         self.note = ""
@@ -137,6 +138,9 @@ class Ros2LiveSource(FrameSource):
         """The oldest colour image with a depth image within max_dt (older unmatched colour images are dropped)."""
         while self._colors and self._depths:
             t, c = self._colors[0]
+            if self.stamp_origin is not None and t <= self._last_t:  # a repeat or an out-of-order image
+                self._colors.popleft()
+                continue
             dts = np.array([abs(td - t) for td, _ in self._depths])
             j = int(np.argmin(dts))
             if dts[j] <= self.max_dt:
@@ -231,6 +235,7 @@ class Ros2LiveSource(FrameSource):
                     return None
                 raise SourceError(self._silence(self.timeout))
             t, c, d = pair
+            self._last_t = t
             index = self._index
             self._index += 1
             try:
