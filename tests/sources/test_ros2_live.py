@@ -1,0 +1,105 @@
+"""The ros2: source against a real DDS camera publisher (a participant of its own, on the loopback interface):
+frames with intrinsics from CameraInfo, an unreadable encoding named and passed over while the source waits on,
+and silence reported as "no frames from TOPIC for N s"."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from hpt4m.errors import SourceError
+from hpt4m.ros2 import msgs as M
+from hpt4m.ros2.dds import Participant, to_stamp
+from hpt4m.sources import open_source
+
+COLOR, DEPTH, INFO = "/camera/color/image_raw", "/camera/aligned_depth_to_color/image_raw", "/camera/color/camera_info"
+W, H = 8, 6
+
+
+@pytest.fixture(autouse=True)
+def loopback_dds(monkeypatch):
+    from pathlib import Path
+
+    monkeypatch.setenv("CYCLONEDDS_URI", (Path(__file__).parents[1] / "data" / "cyclonedds-lo.xml").resolve().as_uri())
+
+
+def images(t: float, color_encoding: str = "rgb8"):
+    hdr = M.Header(stamp=to_stamp(t), frame_id="camera_color_optical_frame")
+    rgb = np.full((H, W, 3), (10, 20, 30), np.uint8)
+    mm = np.full((H, W), 1500, "<u2")  # 1.5 m
+    c = M.Image(header=hdr, height=H, width=W, encoding=color_encoding, is_bigendian=0, step=3 * W, data=rgb.tobytes())
+    d = M.Image(header=hdr, height=H, width=W, encoding="16UC1", is_bigendian=0, step=2 * W, data=mm.tobytes())
+    info = M.CameraInfo(header=hdr, height=H, width=W, distortion_model="plumb_bob", d=[0.0] * 5,
+                        k=[5.0, 0, 3.5, 0, 6.0, 2.5, 0, 0, 1], r=[1.0, 0, 0, 0, 1, 0, 0, 0, 1], p=[0.0] * 12)
+    return c, d, info
+
+
+class Camera:
+    """Publishes the given image pairs over and over (best-effort readers only get what comes after they match)
+    until stopped."""
+
+    def __init__(self, domain: int, pairs: list) -> None:
+        self.node = Participant(domain)
+        self.w = {t: self.node.writer(t, ty) for t, ty in ((COLOR, M.Image), (DEPTH, M.Image), (INFO, M.CameraInfo))}
+        self.pairs, self.stop = pairs, threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        while not self.stop.is_set():
+            for c, d, info in self.pairs:
+                self.w[INFO].write(info)
+                self.w[DEPTH].write(d)
+                self.w[COLOR].write(c)
+            self.stop.wait(0.05)
+
+    def __enter__(self) -> "Camera":
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop.set()
+        self.thread.join()
+        self.node.close()
+
+
+def test_frames_with_camera_info_then_silence_is_reported():
+    with Camera(91, [images(100.0)]) as cam:
+        src = open_source("ros2:91", timeout=5.0)
+        cam.stop.set()
+        frame = src.read()
+    try:
+        assert src.kind == "ros2" and src.is_live and src.stamp_origin == pytest.approx(100.0)
+        assert (src.intrinsics.fx, src.intrinsics.fy, src.intrinsics.cx, src.intrinsics.cy) == (5.0, 6.0, 3.5, 2.5)
+        assert frame.color.shape == (H, W, 3) and tuple(frame.color[0, 0]) == (10, 20, 30)
+        assert np.allclose(frame.depth, 1.5) and frame.timestamp == 0.0 and frame.T_world_camera is None
+        src.timeout = 0.3
+        with pytest.raises(SourceError, match=r"no frames from /camera/color/image_raw .*for 0.3 s"):
+            src.read()
+    finally:
+        src.close()
+
+
+def test_no_publisher_is_a_clear_error():
+    with pytest.raises(SourceError, match=r"no frames from /camera/color/image_raw and "
+                                          r"/camera/aligned_depth_to_color/image_raw for 0.5 s \(DDS domain 92\)"):
+        open_source("ros2:92", timeout=0.5)
+
+
+def test_an_unreadable_encoding_is_named_and_the_source_keeps_waiting():
+    with Camera(93, [images(1.0, "yuv422")]) as cam:
+        src = open_source("ros2:93", timeout=5.0)  # holds the first pair: the unreadable one
+        cam.pairs = [images(2.0)]
+        try:
+            frame = src.read()
+        finally:
+            src.close()
+    assert frame is not None and frame.timestamp == pytest.approx(1.0)  # the good pair, a second after the bad one
+    assert len(src.skipped) == 1 and "'yuv422' is not supported" in src.skipped[0][1]
+    assert COLOR in src.skipped[0][1] and "waiting" in src.skipped[0][1]
+
+
+def test_a_bad_domain_is_a_clear_error():
+    with pytest.raises(SourceError, match="DDS domain id"):
+        open_source("ros2:camera")
