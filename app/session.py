@@ -175,7 +175,8 @@ class Session:
 
     def _open(self, source: Union[str, FrameSource]) -> None:
         """Open a source and a fresh engine for it (engine thread, or before it starts)."""
-        src = source if isinstance(source, FrameSource) else open_source(str(source), **self.source_options)
+        src = source if isinstance(source, FrameSource) else open_source(
+            str(source), limits=self.live.config().source, **self.source_options)  # limits: the readers' size caps
         self._skips_shown = set()
         src.on_skip = self._frame_skipped
         src.read_ahead = READ_AHEAD  # decoding a file, or waiting on a device, overlaps the engine's work

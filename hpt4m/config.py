@@ -348,6 +348,21 @@ class OOIConfig:
 
 
 @dataclass
+class SourceConfig:
+    """Readers' allocation limits: a header claiming a larger image or record is refused before memory is allocated.
+
+    A damaged .oni was once read into 21 GB; hpt4m/sources/limits.py checks every reader's headers against these.
+    """
+
+    max_image_pixels: int = param(50_000_000, "Largest image (width x height) a reader decodes; a header claiming more "
+                                  "is refused. 50 Mpx holds every RGB-D sensor's frame many times over.",
+                                  min=1_000, max=2_000_000_000, unit="px")
+    max_record_bytes: int = param(256 * 1024 * 1024, "Largest single record or message a reader loads (one ONI frame, "
+                                  "one bag message); a header claiming more is refused.",
+                                  min=1_024, max=16 * 1024 ** 3, unit="bytes")
+
+
+@dataclass
 class Config:
     """Every tunable of the engine."""
 
@@ -355,6 +370,7 @@ class Config:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     thermal: ThermalConfig = field(default_factory=ThermalConfig)
     ooi: OOIConfig = field(default_factory=OOIConfig)
+    source: SourceConfig = field(default_factory=SourceConfig)
 
     # Sections of the shipped configs/default.yaml (and of saved configs) that an application's subclass of Config
     # defines: the workbench's server (hpt4m_app.settings.AppConfig). The engine's loader skips them.

@@ -203,6 +203,9 @@ def _read_yaml(path: Path) -> Any:
         raise ConfigError(f"{path}: config file not found") from None
     except OSError as e:
         raise ConfigError(f"{path}: cannot read config file: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not a UTF-8 text file (byte {e.start} is {e.object[e.start:e.start + 1]!r}); "
+                          "a config is YAML text") from None
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as e:

@@ -58,13 +58,18 @@ def register_path_kind(name: str, probe: Callable[[Path], bool], opener: Callabl
     PATH_KINDS.register(name, opener, replace=replace, probe=probe)
 
 
-def open_source(uri: str, **options: Any) -> FrameSource:
+def open_source(uri: str, *, limits: Any = None, **options: Any) -> FrameSource:
     """Open any frame source by URI or path (see the module docstring). Raises SourceError with the reason.
 
+    limits: the config's `source` section (hpt4m.config.SourceConfig): the largest image and record the reader
+    decodes (hpt4m.sources.limits); None = its defaults.
     The source remembers (uri, options) in `open_args`, so FrameSource.reopen() can open it again.
     """
-    src = _open(str(uri), dict(options))
-    src.open_args = (str(uri), dict(options))
+    from .limits import using
+
+    with using(limits):
+        src = _open(str(uri), dict(options))
+    src.open_args = (str(uri), dict(options, **({"limits": limits} if limits is not None else {})))
     return src
 
 

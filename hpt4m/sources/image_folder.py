@@ -24,6 +24,7 @@ import yaml
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
 from .base import IndexedFrameSource
+from .limits import check_image_file, current
 
 log = logging.getLogger(__name__)
 
@@ -54,15 +55,18 @@ def decode_depth(raw: np.ndarray, depth_format: str = "mm", depth_scale: Optiona
     return (raw.astype(np.float32) / np.float32(scale)).astype(np.float32)
 
 
-def read_color(path: Path) -> np.ndarray:
-    """(H, W, 3) uint8 RGB from an image file; FrameError when it does not decode."""
+def read_color(path: Path, limits=None) -> np.ndarray:
+    """(H, W, 3) uint8 RGB from an image file; FrameError when it does not decode, or its header claims more
+    than source.max_image_pixels (limits: a SourceConfig, default the current limits)."""
+    check_image_file(path, limits if limits is not None else current())
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
         raise FrameError(f"{path}: colour image missing or corrupt")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
-def read_depth_raw(path: Path) -> np.ndarray:
+def read_depth_raw(path: Path, limits=None) -> np.ndarray:
+    check_image_file(path, limits if limits is not None else current())
     raw = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if raw is None:
         raise FrameError(f"{path}: depth image missing or corrupt")
@@ -70,11 +74,38 @@ def read_depth_raw(path: Path) -> np.ndarray:
 
 
 def image_size(path: Path) -> tuple[int, int]:
-    """(width, height) of an image file (decodes it once)."""
+    """(width, height) of an image file (decodes it once); SourceError when it does not decode or is too large."""
+    try:
+        check_image_file(path, current())
+    except FrameError as e:
+        raise SourceError(str(e)) from None
     img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if img is None:
         raise SourceError(f"{path}: cannot decode the first image; is the file corrupt?")
     return img.shape[1], img.shape[0]
+
+
+def checked_intrinsics(d: Any, where: str, width: Optional[int] = None, height: Optional[int] = None) -> Intrinsics:
+    """Intrinsics from a mapping with fx, fy, cx, cy (pixels) and width, height (or the given ones); SourceError
+    naming `where` unless the sizes are positive integers and the focal lengths positive finite numbers."""
+    if not isinstance(d, dict):
+        raise SourceError(f"{where}: expected a mapping with fx, fy, cx, cy, got {type(d).__name__}")
+    missing = [k for k in ("fx", "fy", "cx", "cy") if k not in d]
+    if missing:
+        raise SourceError(f"{where}: missing {', '.join(missing)}; give fx, fy, cx, cy in pixels")
+    w, h = d.get("width", width), d.get("height", height)
+    for k, v in (("width", w), ("height", h)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 < v <= 1_000_000:
+            raise SourceError(f"{where}: {k} must be a positive whole number of pixels, got {v!r}")
+    vals = {}
+    for k in ("fx", "fy", "cx", "cy"):
+        v = d[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            raise SourceError(f"{where}: {k} must be a finite number of pixels, got {v!r}")
+        vals[k] = float(v)
+    if vals["fx"] <= 0 or vals["fy"] <= 0:
+        raise SourceError(f"{where}: fx and fy must be positive, got {vals['fx']!r}, {vals['fy']!r}")
+    return Intrinsics(int(w), int(h), vals["fx"], vals["fy"], vals["cx"], vals["cy"])
 
 
 def load_intrinsics_file(folder: Path, width: int, height: int) -> Optional[tuple[Intrinsics, str]]:
@@ -85,20 +116,18 @@ def load_intrinsics_file(folder: Path, width: int, height: int) -> Optional[tupl
             continue
         try:
             d = yaml.safe_load(p.read_text()) if p.suffix in (".yaml", ".yml") else json.loads(p.read_text())
-        except (yaml.YAMLError, json.JSONDecodeError) as e:
+        except (yaml.YAMLError, json.JSONDecodeError, UnicodeDecodeError) as e:
             raise SourceError(f"{p}: malformed intrinsics file: {e}") from None
         if not isinstance(d, dict):
             raise SourceError(f"{p}: expected a mapping with fx, fy, cx, cy (or Open3D intrinsic_matrix)")
-        w, h = int(d.get("width", width)), int(d.get("height", height))
         if "intrinsic_matrix" in d:
-            m = np.asarray(d["intrinsic_matrix"], dtype=np.float64).reshape(3, 3).T  # Open3D stores column-major
-            K = dict(fx=m[0, 0], fy=m[1, 1], cx=m[0, 2], cy=m[1, 2])
-        else:
-            missing = [k for k in ("fx", "fy", "cx", "cy") if k not in d]
-            if missing:
-                raise SourceError(f"{p}: missing {', '.join(missing)}; give fx, fy, cx, cy in pixels")
-            K = {k: float(d[k]) for k in ("fx", "fy", "cx", "cy")}
-        intr = Intrinsics(w, h, float(K["fx"]), float(K["fy"]), float(K["cx"]), float(K["cy"]))
+            try:
+                m = np.asarray(d["intrinsic_matrix"], dtype=np.float64).reshape(3, 3).T  # Open3D stores column-major
+            except (ValueError, TypeError):
+                raise SourceError(f"{p}: intrinsic_matrix must be 9 numbers (Open3D's column-major 3x3)") from None
+            d = dict(d, fx=m[0, 0], fy=m[1, 1], cx=m[0, 2], cy=m[1, 2])
+        intr = checked_intrinsics(d, str(p), width, height)
+        w, h = intr.width, intr.height
         if (w, h) != (width, height):
             intr = intr.scaled(width, height)
         return intr, p.name
@@ -111,7 +140,7 @@ def resolve_intrinsics(folder: Path, width: int, height: int, options: dict, def
     if given:
         if len(given) != 4:
             raise SourceError(f"give all of fx, fy, cx, cy or none; got only {', '.join(given)}")
-        return Intrinsics(width, height, *(float(given[k]) for k in ("fx", "fy", "cx", "cy"))), "intrinsics from options"
+        return checked_intrinsics(given, "fx/fy/cx/cy options", width, height), "intrinsics from options"
     found = load_intrinsics_file(folder, width, height)
     if found:
         return found[0], f"intrinsics from {found[1]}"
@@ -134,6 +163,7 @@ class PairedFileSource(IndexedFrameSource):
         self.uri = uri
         self._items = list(items)
         self._decode = depth_decoder
+        self.limits = current()  # kept: frames load later, on the read-ahead worker
         self.intrinsics = intrinsics
         self.frame_count = len(self._items)
         self.realtime = realtime
@@ -147,8 +177,8 @@ class PairedFileSource(IndexedFrameSource):
     def load(self, i: int) -> Frame:
         """Frame `i` (FrameError if its files are missing, corrupt or of different sizes)."""
         t, cp, dp = self._items[i]
-        color = read_color(cp)
-        depth = self._decode(read_depth_raw(dp))
+        color = read_color(cp, self.limits)
+        depth = self._decode(read_depth_raw(dp, self.limits))
         check_frame_arrays(color, depth)
         if color.shape[:2] != (self.intrinsics.height, self.intrinsics.width):
             raise FrameError(f"{cp}: frame is {color.shape[1]}x{color.shape[0]}, the source is "

@@ -33,6 +33,7 @@ import numpy as np
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics
 from .base import IndexedFrameSource
+from .limits import check_image_bytes, check_pixels, check_record_bytes, current
 
 log = logging.getLogger(__name__)
 
@@ -50,7 +51,7 @@ _XN_PIXEL = {1: RGB888, 2: YUV422, 3: GRAY8, 4: GRAY16, 5: JPEG}
 
 
 # --------------------------------------------------------------------------- codecs
-def decode_16z(data: bytes | np.ndarray, embedded_table: bool = False) -> np.ndarray:
+def decode_16z(data: bytes | np.ndarray, embedded_table: bool = False, expected: Optional[int] = None) -> np.ndarray:
     """Decode XnStreamUncompressDepth16Z / ...WithEmbTable (codecs "16zP" / "16zT") into uint16 values.
 
     The stream is a first value, then tokens: a byte < 0xE0 holds two 4-bit deltas (value -= nibble - 6);
@@ -58,6 +59,8 @@ def decode_16z(data: bytes | np.ndarray, embedded_table: bool = False) -> np.nda
     big-endian 15-bit absolute value in two bytes); 0xFF is the same escape alone; 0xE1..0xEF repeat the
     value 2*(b - 0xE0) times. 16zT first stores a table (count u16, values u16) and codes indices into it.
     Only the walk over escape bytes is a Python loop; everything else is vectorised.
+    expected: the pixel count the frame must hold; a stream decoding to another count is refused before the
+    values are expanded (a run token alone expands one byte into 30 values).
     """
     b = np.frombuffer(data, dtype=np.uint8) if not isinstance(data, np.ndarray) else data
     table, pos = _embedded_table(b) if embedded_table else (None, 0)
@@ -80,6 +83,8 @@ def decode_16z(data: bytes | np.ndarray, embedded_table: bool = False) -> np.nda
     counts = np.where(kind_pair | kind_esc, 2, np.where(kind_one | kind_ff, 1, 0))
     counts = np.where(kind_run, 2 * (c - 0xE0), counts)
     total = int(counts.sum())
+    if expected is not None and total + 1 != expected:
+        raise FrameError(f"16z frame decodes to {total + 1} pixels, expected {expected}")
     tok = np.repeat(np.arange(starts.size), counts)
     first_op = np.cumsum(counts) - counts
     within = np.arange(total) - first_op[tok]
@@ -170,6 +175,7 @@ class OniFile:
         self.path = Path(path)
         self.truncated: Optional[str] = None
         self.nodes: dict[int, _Node] = {}
+        self.limits = current()
         self._f = open(self.path, "rb")
         try:
             self._scan()
@@ -200,6 +206,10 @@ class OniFile:
             magic, rtype, node_id, fields_size, payload_size = struct.unpack_from("<4sIIII", h)
             if magic != REC_MAGIC or fields_size < hsize:
                 self.truncated = f"no valid record at byte {pos} (corrupt or truncated file)"
+                return
+            if fields_size + payload_size > self.limits.max_record_bytes:
+                self.truncated = (f"the record at byte {pos} claims {fields_size + payload_size:,} bytes, more than "
+                                  f"source.max_record_bytes = {self.limits.max_record_bytes:,} (damaged file?)")
                 return
             end = pos + fields_size + payload_size
             if end > size:
@@ -267,13 +277,15 @@ class OniFile:
     def decode(self, node: _Node, i: int) -> np.ndarray:
         """Frame i of a node: uint16 (H, W) for depth, uint8 (H, W, 3) RGB for colour."""
         pos, size, _, _, (w, h, _, fmt, _) = node.frames[i]
+        check_pixels(w, h, self.limits, f"{self.path}: {node.name} frame {i}")
+        check_record_bytes(size, self.limits, f"{self.path}: {node.name} frame {i}")
         data = self.payload(pos, size)
         codec = node.codec
         if node.type == NODE_DEPTH or fmt in (DEPTH_1_MM, DEPTH_100_UM, GRAY16):
             if codec == "16zT":
-                px = decode_16z(data, embedded_table=True)
+                px = decode_16z(data, embedded_table=True, expected=w * h)
             elif codec == "16zP":
-                px = decode_16z(data)
+                px = decode_16z(data, expected=w * h)
             elif codec in ("NONE", ""):
                 px = np.frombuffer(data, dtype="<u2")
             else:
@@ -282,6 +294,7 @@ class OniFile:
                 raise FrameError(f"depth frame has {px.size} pixels, expected {w}x{h}")
             return px.reshape(h, w)
         if codec == "JPEG" or fmt == JPEG:
+            check_image_bytes(data, self.limits, f"{self.path}: {node.name} frame {i}")
             bgr = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
             if bgr is None:
                 raise FrameError("JPEG colour frame does not decode")

@@ -29,7 +29,7 @@ import yaml
 from ..config import Config, save_config
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, truth_from_dict, truth_to_dict
-from .image_folder import PairedFileSource, decode_depth
+from .image_folder import PairedFileSource, checked_intrinsics, decode_depth
 
 log = logging.getLogger(__name__)
 FORMAT_VERSION = 1
@@ -109,11 +109,16 @@ class RecordingSource(PairedFileSource):
 
     def __init__(self, path: Path, realtime: bool = False) -> None:
         try:
-            meta = yaml.safe_load((path / "meta.yaml").read_text())
-            intr = Intrinsics(**{k: meta["intrinsics"][k] for k in ("width", "height", "fx", "fy", "cx", "cy")})
-        except (yaml.YAMLError, KeyError, TypeError) as e:
+            meta = yaml.safe_load((path / "meta.yaml").read_text(encoding="utf-8"))
+            if not isinstance(meta, dict):
+                raise TypeError(f"a {type(meta).__name__}, not a mapping")
+            intr = checked_intrinsics(meta.get("intrinsics"), f"{path / 'meta.yaml'}: intrinsics")
+            fps = meta.get("fps", 30.0)
+            if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not 0 < fps < 10_000:
+                raise TypeError(f"fps {fps!r} is not a positive number")
+        except (yaml.YAMLError, UnicodeDecodeError, TypeError) as e:
             raise SourceError(f"{path / 'meta.yaml'}: corrupt recording metadata ({e}); "
-                              "it should hold intrinsics width/height/fx/fy/cx/cy") from None
+                              "it should hold intrinsics width/height/fx/fy/cx/cy and fps") from None
         self.meta = meta
         entries, self._extra = [], []
         lines = (path / "index.jsonl").read_text(encoding="utf-8", errors="replace").split("\n") \
@@ -142,7 +147,7 @@ class RecordingSource(PairedFileSource):
                     continue
         self._truth = truth
         super().__init__(str(path), entries, intr, depth_decoder=lambda raw: decode_depth(raw, "mm"),
-                         fps=float(meta.get("fps", 30.0)), realtime=realtime,
+                         fps=float(fps), realtime=realtime,
                          note=f"recorded from {meta.get('source', '?')}" + (f"; {cut} cut index line(s) ignored" if cut else ""))
         self.registered = bool(meta.get("registered", True))
         self.has_truth = bool(truth)

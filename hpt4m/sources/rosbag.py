@@ -23,6 +23,7 @@ from ..config import Config, save_config
 from ..errors import FrameError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
 from .base import IndexedFrameSource
+from .limits import check_pixels, check_record_bytes, current
 from .tf import POSE_TYPES, TF_TYPES, TransformTree, add_tf_message, clean_frame, is_optical, optical_pose, pose_edge, \
     stamp_seconds
 
@@ -34,9 +35,14 @@ IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/Image")
 INFO_TYPES = ("sensor_msgs/msg/CameraInfo", "sensor_msgs/CameraInfo")
 
 
-def image_to_array(msg: Any) -> tuple[np.ndarray, str]:
-    """sensor_msgs/Image -> (array, 'color'|'depth'): (H, W, 3) uint8 RGB, or (H, W) float32 metres (0 = none)."""
+def image_to_array(msg: Any, limits: Any = None) -> tuple[np.ndarray, str]:
+    """sensor_msgs/Image -> (array, 'color'|'depth'): (H, W, 3) uint8 RGB, or (H, W) float32 metres (0 = none).
+
+    32FC1 depth that is NaN, infinite or negative is a hole (0). limits: a SourceConfig (default the current limits);
+    an image claiming more than source.max_image_pixels is refused before it is copied.
+    """
     enc, h, w, step = msg.encoding, int(msg.height), int(msg.width), int(msg.step)
+    check_pixels(w, h, limits if limits is not None else current(), f"{enc} image")
     data = np.asarray(msg.data, dtype=np.uint8)
     big = bool(msg.is_bigendian)
     chans = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono8": 1, "16UC1": 2, "mono16": 2, "32FC1": 4}
@@ -79,6 +85,8 @@ class RosbagSource(IndexedFrameSource):
                  camera_frame: Optional[str] = None) -> None:
         super().__init__()
         from rosbags.highlevel import AnyReader
+
+        self.limits = current()
         from rosbags.typesys import Stores, get_typestore
 
         self.uri = str(path)
@@ -164,11 +172,15 @@ class RosbagSource(IndexedFrameSource):
 
     def _decode(self, handle: Any, want: str) -> tuple[np.ndarray, Any]:
         conn, raw = handle
+        check_record_bytes(len(raw), self.limits, f"{conn.topic} message")
         try:
             msg = self._reader.deserialize(raw, conn.msgtype)
         except Exception as e:
             raise FrameError(f"{conn.topic}: corrupt message ({type(e).__name__}: {e})") from None
-        arr, kind = image_to_array(msg)
+        try:
+            arr, kind = image_to_array(msg, self.limits)
+        except FrameError as e:
+            raise FrameError(f"{conn.topic}: {e}") from None
         if kind != want:
             raise FrameError(f"{conn.topic}: expected a {want} image, got encoding {msg.encoding}")
         return arr, msg

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -17,15 +18,23 @@ TUM_FR1 = dict(fx=517.3, fy=516.5, cx=318.6, cy=255.3)
 def read_list(path: Path) -> list[tuple[float, Path]]:
     """Parse a TUM list file ('timestamp filename' per line, '#' comments) into (seconds, absolute path)."""
     out = []
-    for n, line in enumerate(path.read_text().splitlines(), 1):
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise SourceError(f"{path}: not a UTF-8 text list (byte {e.start}); expected 'timestamp filename' lines") from None
+    for n, line in enumerate(text.splitlines(), 1):
         line = line.strip()
         if not line or line.startswith("#"):
             continue
         parts = line.split()
         try:
-            out.append((float(parts[0]), path.parent / parts[1]))
+            t = float(parts[0])
+            if not math.isfinite(t):
+                raise ValueError
+            out.append((t, path.parent / parts[1]))
         except (ValueError, IndexError):
-            raise SourceError(f"{path}:{n}: expected 'timestamp filename', got {line!r}") from None
+            raise SourceError(f"{path}:{n}: expected 'timestamp filename' with a finite timestamp in seconds, "
+                              f"got {line!r}") from None
     return out
 
 
