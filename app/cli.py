@@ -16,6 +16,7 @@ VERBS = {
     "process": "process",
     "report": "report",
     "batch": "batch",
+    "study": "study",
     "eval": "evaluate",
     "bench": "bench",
     "bench-serve": "bench_serve",

@@ -6,6 +6,10 @@ returns the run folder as a tar, which the driver unpacks into OUT/NAME. Synthet
 URI. The code must be installed on every node (a local Ray gets this checkout on its PYTHONPATH).
 A trial whose OUT/NAME/batch.json says "ok" is skipped unless --force; a failing trial is recorded there
 and in trials.csv, and the others go on.
+--manifest FILE (CSV or YAML: a `trial` column, then participant, condition and any others) names the trials and
+carries its columns into trials.csv and trials.parquet; a row naming a missing recording is reported and recorded
+as failed, the others run. Beside trials.csv: scanpaths.csv (every visit of every trial, in order) and
+aoi_metrics.csv (every trial's Pupil Cloud-style AOI metrics). `hpt4m study OUT --by condition` compares them.
 """
 
 from __future__ import annotations
@@ -25,7 +29,9 @@ STATUS_FILE = "batch.json"
 
 
 def add_arguments(p) -> None:
-    p.add_argument("trials", nargs="+", metavar="TRIAL", help="recordings (files or folders) or synthetic:NAME")
+    p.add_argument("trials", nargs="*", metavar="TRIAL", help="recordings (files or folders) or synthetic:NAME")
+    p.add_argument("--manifest", metavar="FILE", help="CSV or YAML of the trials: a `trial` column (path or URI, "
+                   "relative to the file), then participant, condition and any others, carried into trials.csv")
     p.add_argument("--out", required=True, help="output folder: one sub-folder per trial, trials.csv, index.html")
     p.add_argument("--workers", type=int, default=0,
                    help="trials at once on a local Ray (default 0: one per CPU)")
@@ -191,7 +197,7 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from hpt4m.errors import ConfigError
-    from hpt4m.metrics import trial_rows, write_trials_csv
+    from hpt4m.metrics import trial_rows
     from hpt4m.report.index import write_index
 
     from hpt4m_app.commands.common import config_from_args
@@ -199,13 +205,20 @@ def run(args) -> int:
     config_from_args(args)  # a bad --config fails before any trial starts
     if args.sequential and args.address:
         raise ConfigError("--sequential runs without Ray; drop --address")
+    manifest, columns = _manifest(args)
+    if not args.trials:
+        raise ConfigError("no trials: give recordings or synthetic:NAME, or --manifest FILE")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     names = trial_names(args.trials)
     config_text = Path(args.config).read_text() if getattr(args, "config", None) else ""
     argv = (["--frames", str(args.frames)] if args.frames else []) + (["--pose", args.pose] if args.pose else [])
-    todo = [(s, n) for s, n in zip(args.trials, names) if args.force or not _finished(out / n)]
+    missing = {n: m for n, m in zip(names, manifest) if m.get("missing")}
+    for n, m in missing.items():
+        print(f"batch: manifest row {m['row']}: {m['missing']}; the other trials go on", file=sys.stderr)
+    todo = [(s, n) for s, n in zip(args.trials, names) if n not in missing and (args.force or not _finished(out / n))]
     status = {n: {"name": n, "status": "skipped"} for s, n in zip(args.trials, names) if (s, n) not in todo}
+    status.update({n: {"name": n, "status": "failed", "error": m["missing"]} for n, m in missing.items()})
     t0 = time.perf_counter()
     with tqdm(total=len(names), initial=len(names) - len(todo), unit="trial", desc="batch", file=sys.stderr) as bar:
         results = (_sequential_results if args.sequential else _ray_results)(todo, args, argv, config_text)
@@ -217,16 +230,19 @@ def run(args) -> int:
             bar.update(1)
     wall = time.perf_counter() - t0
     rows, index = [], []
-    for source, name in zip(args.trials, names):
+    for (source, name), carried in zip(zip(args.trials, names), manifest):
         st = status[name]
         err = st.get("error", "") if st["status"] == "failed" else ""
         try:
             trows = trial_rows(name, None if err else out / name, source=source, error=err)
         except Exception as e:  # a run folder that does not load is that trial's failure alone
             trows = trial_rows(name, None, source=source, error=str(e))
-        rows += trows
+        extra = {c: carried.get(c, "") for c in columns}
+        sp = _scanpath_figures(out / name) if trows[0]["status"] == "ok" else {}
+        rows += [{**r, **extra, **sp} for r in trows]
         index.append({**trows[0], "name": name, "status": "failed" if trows[0]["status"] == "failed" else st["status"]})
-    write_trials_csv(out / "trials.csv", rows)
+    write_trials_csv(out / "trials.csv", rows, columns)
+    write_study_tables(out, rows, columns, [(n, carried) for n, carried in zip(names, manifest)])
     write_index(out / "index.html", index)
     failed = [t["name"] for t in index if t["status"] == "failed"]
     mode = "sequential" if args.sequential else ("Ray " + (args.address or "local"))
@@ -236,3 +252,106 @@ def run(args) -> int:
         {"trials": len(names), "run": len(todo), "failed": failed, "wall_s": round(wall, 3), "mode": mode,
          "per_trial": {n: status[n] for n in names}}, indent=2))
     return 1 if failed else 0
+
+
+SCANPATH_COLUMNS = ("scanpath_visits", "scanpath_revisits", "scanpath_mean_visit_s", "stationary_entropy_bits",
+                    "transition_entropy_bits")
+
+
+def _manifest(args) -> tuple[list[dict], list[str]]:
+    """(per trial: its manifest row, with "missing" saying why a row's recording is not there; the carried
+    columns); the trials of --manifest are appended to args.trials (one `{}` row for each trial given directly)."""
+    from hpt4m.metrics.study import manifest_columns, read_manifest
+
+    rows = [{} for _ in args.trials]
+    if not args.manifest:
+        return rows, []
+    listed = read_manifest(args.manifest)
+    columns = manifest_columns(listed)  # before "missing" is added to a row
+    for r in listed:
+        t = r["trial"]
+        if not t:
+            r["missing"], r["trial"] = "no trial named", f"row{r['row']}"
+        elif ":" not in t.split("/")[0] and not Path(t).exists():  # a path (a URI such as synthetic:NAME is opened by its source)
+            r["missing"] = f"trial {t} does not exist"
+    args.trials = list(args.trials) + [r["trial"] for r in listed]
+    return rows + listed, columns
+
+
+def _scanpath_figures(folder: Path) -> dict:
+    """The trial's scanpath figures (trial.json's "scanpath", person 1) as trials.csv columns; {} without one."""
+    try:
+        sp = json.loads((folder / "trial.json").read_text()).get("scanpath") or {}
+    except (OSError, json.JSONDecodeError):
+        return {}
+    p = next(iter(sp.get("people", {}).values()), None)
+    if p is None:
+        return {}
+    return {"scanpath_visits": len(p["visits"]) if p["visits"] else None, "scanpath_revisits": p["total_revisits"],
+            "scanpath_mean_visit_s": p["mean_visit_s"], "stationary_entropy_bits": p["stationary_entropy_bits"],
+            "transition_entropy_bits": p["transition_entropy_bits"]}
+
+
+def write_trials_csv(path: Path, rows: list[dict], columns: Optional[list[str]] = None) -> None:
+    """trials.csv, long format: one row per trial and instance; the manifest's columns after `trial`, the trial's
+    scanpath figures after its own."""
+    import csv
+
+    from hpt4m.metrics.table import INSTANCE_COLUMNS, TRIAL_COLUMNS
+
+    columns = columns if columns is not None else list(dict.fromkeys(
+        k for r in rows for k in r if k not in TRIAL_COLUMNS + INSTANCE_COLUMNS + SCANPATH_COLUMNS))
+    fields = TRIAL_COLUMNS[:1] + tuple(columns) + TRIAL_COLUMNS[1:] + SCANPATH_COLUMNS + INSTANCE_COLUMNS
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=fields, lineterminator="\n", extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if r.get(k) is None else r.get(k, "")) for k in fields})
+
+
+def write_study_tables(out: Path, rows: list[dict], columns: list[str], trials: list[tuple[str, dict]]) -> list[str]:
+    """Beside trials.csv: trials.parquet (pyarrow reads trials.csv back, so types and empty cells (null) are as
+    an analyst's CSV reader sees them), scanpaths.csv (one row per visit, in order) and aoi_metrics.csv (each
+    trial's, merged). Returns the files written."""
+    import csv
+
+    from hpt4m.export.aoi_metrics_csv import AOI_METRICS_FILE
+
+    written = []
+    try:
+        import pyarrow.csv as pa_csv
+        import pyarrow.parquet as pq
+    except ModuleNotFoundError:  # Parquet is a convenience: without pyarrow, the CSV alone
+        pass
+    else:
+        pq.write_table(pa_csv.read_csv(out / "trials.csv"), out / "trials.parquet")
+        written.append("trials.parquet")
+    with open(out / "scanpaths.csv", "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["trial", *columns, "person", "order", "aoi", "instance_id", "start_s", "end_s", "duration_s",
+                    "yaw_deg", "pitch_deg"])
+        for name, carried in trials:
+            try:
+                sp = json.loads((out / name / "trial.json").read_text()).get("scanpath") or {}
+            except (OSError, json.JSONDecodeError):
+                continue
+            for person, p in sp.get("people", {}).items():
+                for k, v in enumerate(p["visits"], 1):
+                    w.writerow([name, *(carried.get(c, "") for c in columns), person, k, v["aoi"], v.get("id", ""),
+                                v["start_s"], v["end_s"], v["duration_s"], v.get("yaw_deg", ""), v.get("pitch_deg", "")])
+    written.append("scanpaths.csv")
+    merged, header = [], None
+    for name, _ in trials:
+        f = out / name / AOI_METRICS_FILE
+        if f.is_file():
+            with open(f, newline="") as fh:
+                r = csv.reader(fh)
+                header = next(r, header)
+                merged += list(r)
+    if header is not None:
+        with open(out / AOI_METRICS_FILE, "w", newline="") as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(header)
+            w.writerows(merged)
+        written.append(AOI_METRICS_FILE)
+    return written

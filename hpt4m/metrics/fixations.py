@@ -59,7 +59,8 @@ def head_velocity(trial: Trial, params: FixationParams = FixationParams()) -> ND
     n = max(n, 5)
     if len(pos) < n or fps <= 0:
         return np.full_like(pos, np.nan)
-    return pm_numpy.pos2vel(pos, sampling_rate=fps, method="savitzky_golay", window_length=n, polyorder=2)
+    return pm_numpy.pos2vel(pos, sampling_rate=fps, method="savitzky_golay", window_length=n, polyorder=2,
+                            mode="nearest")  # "interp" (the default) fits the ends by least squares, which refuses NaN
 
 
 def detect_fixations(trial: Trial, params: FixationParams = FixationParams()) -> list[tuple[int, int]]:
