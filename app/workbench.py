@@ -51,8 +51,9 @@ class Workbench(SessionListener):
     """One workbench: `start()`, then `url`; `stop()` finishes any recording and frees the port."""
 
     def __init__(self, config: Any, source: Union[str, FrameSource, None] = None, *, host: Optional[str] = None,
-                 port: Optional[int] = None, verbose: bool = False, loop: bool = True) -> None:
-        self.session = Session(config, source, loop=loop)
+                 port: Optional[int] = None, verbose: bool = False, loop: bool = True,
+                 source_options: Optional[dict] = None) -> None:
+        self.session = Session(config, source, loop=loop, source_options=source_options)
         self.session.listeners.append(self)
         cfg = self.session.live.config()
         self.host = host if host is not None else cfg.server.host

@@ -19,6 +19,10 @@ def add_arguments(p) -> None:
     p.add_argument("--host", help="address to bind (default 127.0.0.1; 0.0.0.0 shares it on the network, no login)")
     p.add_argument("--port", type=int, help="TCP port (default 8080); fails if it is taken")
     p.add_argument("--verbose", action="store_true", help="print viser's connection log")
+    for flag, what in (("--color-topic", "colour image topic"), ("--depth-topic", "depth image topic"),
+                       ("--world-frame", "world frame of the camera pose from tf"),
+                       ("--camera-frame", "camera frame of the camera pose from tf")):
+        p.add_argument(flag, help=f"ROS bags and ros2: sources: the {what} (see `hpt4m process --help`)")
     p.add_argument("--ros2", action="store_true", help="publish ROS 2 topics over DDS (/tf, /hpt4m/head_pose, "
                    "/hpt4m/thermal, /hpt4m/ooi, /hpt4m/events) on ROS_DOMAIN_ID; see server.ros2 and docs/bridges.md")
     p.add_argument("--foxglove", nargs="?", const="", metavar="[HOST:]PORT",
@@ -30,7 +34,10 @@ def run(args) -> int:
     from hpt4m_app.workbench import NO_LOGIN_WARNING, Workbench
 
     cfg = config_from_args(args)
-    wb = Workbench(cfg, args.source, host=args.host, port=args.port, verbose=args.verbose)
+    from .common import source_options
+
+    wb = Workbench(cfg, args.source, host=args.host, port=args.port, verbose=args.verbose,
+                   source_options=source_options(args))
     if getattr(args, "ros2", False) or cfg.server.ros2.enabled:
         from hpt4m_app.bridges.ros2 import Ros2Bridge
 
