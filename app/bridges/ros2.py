@@ -56,6 +56,7 @@ class Ros2Bridge(Bridge):
         self.superseded = 0  # frames replaced by a newer one before the publisher took them
         self.published_frames = 0
         self.publish_cpu_s = 0.0  # CPU time of the publisher thread's work (thread_time), for bridge_latency
+        self.stepped_cpu_s = 0.0  # CPU time stepped() took on the engine thread
         self._pending: Optional[tuple[int, Frame, FrameResult]] = None
         self._events: deque = deque(maxlen=1000)
         self._lock = threading.Lock()
@@ -117,7 +118,7 @@ class Ros2Bridge(Bridge):
         self._stamp_offset = None  # a new source: its own clock
 
     def stepped(self, frame: Frame, result: FrameResult) -> None:
-        now = time.time_ns()
+        t0, now = time.thread_time(), time.time_ns()
         replaying = self.session is not None and self.session.replaying
         with self._lock:
             if self._pending is not None:
@@ -128,6 +129,7 @@ class Ros2Bridge(Bridge):
                     if e.event in EVENT_TYPES:
                         self._events.append((now, frame, e))
         self._wake.set()
+        self.stepped_cpu_s += time.thread_time() - t0
 
     def alert_cleared(self) -> None:
         self._alerted = set()
