@@ -59,7 +59,7 @@ def test_report_renders_offline_with_every_section(search_run, tmp_path):
     assert facts["h2"][:3] == ["Attention timeline", "Instances (areas of interest)", "Against the simulator's truth"]
     assert {"Head yaw and pitch", "Discovered ratio and coverage", "Camera view and top view", "Events",
             "Parameters"} <= set(facts["h2"])
-    assert facts["svgs"] == 3  # timeline, head angles, progress
+    assert facts["svgs"] == 3 + 3  # timeline, head angles, progress; the scanpath strip and its two matrices (person, truth)
     assert len(facts["imgs"]) == 3 and all(w > 100 and ok for w, ok, _ in facts["imgs"])  # final, peak, top view
     trial = load_trial(search_run)
     assert facts["rows"] == 1 + len(instance_metrics(trial))
