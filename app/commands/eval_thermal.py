@@ -24,6 +24,11 @@ def add_arguments(p) -> None:
     p.add_argument("--settle", type=float, default=1.5, help="seconds into a dwell before landing error counts")
     p.add_argument("--plot", metavar="OUT.png", help="plot the landing error per dwell frame, with its floor")
     p.add_argument("--target", type=float, help="draw this landing target (m) on the plot")
+    p.add_argument("--saliency-every", type=int, default=10, metavar="N",
+                   help="score the maps' camera views with the saliency metrics on every Nth used frame (0 = off)")
+    p.add_argument("--mode", action="append", choices=("thermal", "accumulated", "instant"),
+                   help="map mode(s) the saliency metrics score (default: every mode; landing and switch use "
+                   "thermal.mode)")
     add_sensor_arguments(p)
 
 
@@ -58,7 +63,9 @@ def run(args) -> int:
 
         with Progress(total, desc="eval thermal", verb="evaluated") as bar:
             res = evaluate_thermal(frames(), cfg, pose=args.pose, occlusions=args.occlusion,
-                                   cast=sim_caster(src), settle_s=args.settle, progress=bar.update)
+                                   cast=sim_caster(src), settle_s=args.settle, progress=bar.update,
+                                   saliency_every=max(0, args.saliency_every),
+                                   modes=args.mode or ("thermal", "accumulated", "instant"))
     res["source"] = args.source
     res["stride"] = stride
     res["source_frames"] = n_src
@@ -80,4 +87,8 @@ def run(args) -> int:
                   f"missed {fmt(r['subject_missed_fraction'], 100, 2)} %, objects masked "
                   f"{fmt(r['object_masked_fraction'], 100, 2)} %, room/furniture masked "
                   f"{fmt(r['other_masked_fraction'], 100, 2)} %")
+    if "saliency" in res:
+        from hpt4m.evaluation.saliency import format_saliency
+
+        print(format_saliency(res["saliency"]))
     return 0

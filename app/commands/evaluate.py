@@ -7,9 +7,9 @@ from __future__ import annotations
 
 from . import add_verb_parsers
 
-HELP = "evaluate tracking / thermal / search / clustered against ground truth"
+HELP = "evaluate tracking / thermal / search / clustered / target against ground truth"
 
-KINDS = ("tracking", "thermal", "search", "clustered")
+KINDS = ("tracking", "thermal", "search", "clustered", "target")
 
 
 def add_arguments(p) -> None:

@@ -163,9 +163,17 @@ def evaluate_thermal(
     settle_s: float = 1.5,
     tracker=None,
     progress: Optional[Callable[[], None]] = None,
+    saliency_every: int = 0,
+    modes: Optional[Sequence[str]] = None,
+    saliency_window_s: Optional[float] = None,
 ) -> dict:
     """Run the map once per occlusion option (default: every registered one) over `frames` (with .truth) and
     measure it.
+
+    saliency_every > 0: every that many frames, score each map's view against the true attention density with the
+    saliency metrics (hpt4m.evaluation.saliency; "saliency" in the result), for each occlusion option and each of
+    `modes` (default: the configured thermal.mode; the other modes run as extra maps, scored only); the window of
+    true fixations is saliency_window_s (default 1 / thermal.cool_rate, the map's memory).
 
     landing_error_m: during each dwell (looking_at unchanged for settle_s), distance from the heat-weighted
     centroid of the top 25 % slice to the looked-at object's centre. switch_time_s: after the gaze leaves an
@@ -182,6 +190,7 @@ def evaluate_thermal(
         from ..tracking import make_tracker
 
         tracker = make_tracker(cfg.tracker)
+    sal, mode_maps = _saliency_setup(cfg, maps, saliency_every, modes, saliency_window_s)
     vs = cfg.thermal.voxel_size
     since, current, n, n_pose = 0.0, None, 0, 0
     for f in frames:
@@ -203,9 +212,13 @@ def evaluate_thermal(
                                     dtype=np.float64)
         objs = {o.name: o for o in truth.objects}
         eye_w = transform_points(T_world_camera, truth.T_camera_head[:3, 3][None])[0]
+        if sal is not None:
+            sal.frame(f, T_world_camera)
         dwelling = current is not None and current in objs and f.timestamp - since >= settle_s
         for occ, m in maps.items():
             u = m.update(f, T)
+            if sal is not None and sal.sampling:
+                sal.sample((occ, cfg.thermal.mode), u)
             tr = tracks[occ]
             if truth.pixel_owner is not None:
                 tr.subject = tr.subject or _SubjectTally()
@@ -219,11 +232,38 @@ def evaluate_thermal(
                 hid = hidden_from(eye_w, centres, cast, tolerance=XRAY_MARGIN, voxel_size=vs)
                 tr.hidden_heat += float(heat[hid].sum())
                 tr.total_heat += float(heat.sum())
+        for key, m in mode_maps.items():
+            u = m.update(f, T)
+            if sal.sampling:
+                sal.sample(key, u)
         if progress is not None:
             progress()
     out = {"frames": n, "pose": pose, "pose_rate": n_pose / max(n, 1), "settle_s": settle_s, "definitions": DEFINITIONS,
            "occlusion": {occ: _summary(tr, cast is not None) for occ, tr in tracks.items()}}
+    if sal is not None:
+        out["saliency"] = sal.summary()
     return out
+
+
+def _saliency_setup(cfg: Config, maps: dict, every: int, modes: Optional[Sequence[str]], window_s: Optional[float]):
+    """(the SaliencyRecorder, {(occlusion, mode): extra ThermalMap} for the modes other than the configured one), or
+    (None, {}) when saliency is off (every <= 0)."""
+    if every <= 0:
+        return None, {}
+    from .saliency import SaliencyRecorder
+
+    window = window_s if window_s else 1.0 / max(cfg.thermal.cool_rate, 1e-6)
+    sal = SaliencyRecorder(every=every, envelope_radius=cfg.thermal.envelope_diameter / 2, window_s=window)
+    extra = {}
+    for occ in maps:
+        for mode in dict.fromkeys(modes or (cfg.thermal.mode,)):
+            if mode == cfg.thermal.mode:
+                continue
+            c = copy.deepcopy(cfg)
+            c.thermal.occlusion = occ
+            c.thermal.mode = check_field(ThermalConfig, "mode", mode, "mode")
+            extra[(occ, mode)] = ThermalMap(c.thermal, c.camera)
+    return sal, extra
 
 
 def _gaze_moves(tracks: Iterable[_Track], current: Optional[str], look: Optional[str], t: float) -> None:
