@@ -57,6 +57,7 @@ def test_robot_listener_prints_the_undiscovered_at_the_alert(monkeypatch):
             listener.kill()
     assert alert is not None and alert.undiscovered, "search-room raised no alert with objects left undiscovered"
     assert listener.returncode == 0, out
+    print(out)  # what a lab's operator reads (docs/bridges.md shows it)
     assert f"ALERT: subject lost for {alert.lost_s:.1f} s" in out
     lines = [ln for ln in out.splitlines() if ln.strip().startswith("undiscovered ")]
     assert len(lines) == len(alert.undiscovered)
