@@ -24,6 +24,7 @@ DEFAULT_DEPTH = 10  # ROS 2's default QoS history depth
 # or slow): then the write fails and the message is counted as dropped. Never long: a writer waits on the
 # publishing thread, and the next frame is due 33 ms later.
 MAX_BLOCKING_MS = 5.0
+_DOMAINS: dict[int, tuple[str, Any]] = {}  # domain id -> (its XML config, the cyclonedds Domain made with it)
 
 
 def ros_topic(name: str) -> str:
@@ -76,8 +77,15 @@ class Participant:
                 raise ConfigError(f"server.ros2.config: {xml}: no such Cyclone DDS XML file")
             xml = "file://" + os.path.abspath(xml)
         try:
-            # a Domain made with a config before the participant gives the participant that config
-            self._domain = Domain(self.domain_id, xml) if xml else None
+            # a Domain made with a config before the participant gives the participant that config; a process
+            # makes one per domain id (a second is refused), which every later participant on it shares
+            if xml:
+                made = _DOMAINS.get(self.domain_id)
+                if made is None:
+                    _DOMAINS[self.domain_id] = (xml, Domain(self.domain_id, xml))
+                elif made[0] != xml:
+                    raise ConfigError(f"DDS domain {self.domain_id} is already set up in this process with another "
+                                      "Cyclone DDS config; give every participant on it the same one")
             self.dp = DomainParticipant(self.domain_id)
         except DDSException as e:
             raise ConfigError(f"cannot join DDS domain {self.domain_id} ({e}); check the Cyclone DDS config "
@@ -114,7 +122,6 @@ class Participant:
             # writers) in Entity.__del__; dropping our reference would not reach it
             dp.__del__()
         self._topics.clear()
-        self._domain = None
 
 
 def ros_qos(*, transient_local: bool = False, depth: int = DEFAULT_DEPTH, writer: bool = False,
@@ -136,8 +143,10 @@ def ros_qos(*, transient_local: bool = False, depth: int = DEFAULT_DEPTH, writer
 
 def to_stamp(seconds: float) -> M.Time:
     """Seconds (a ROS time, e.g. since the epoch) -> builtin_interfaces/Time."""
-    ns = int(round(float(seconds) * 1e9))
-    return M.Time(sec=ns // 10**9, nanosec=ns % 10**9)
+    sec = int(np.floor(seconds))
+    ns = int(round((float(seconds) - sec) * 1e9))  # the fraction alone: seconds * 1e9 would round at epoch times
+    sec, ns = sec + ns // 10**9, ns % 10**9
+    return M.Time(sec=sec, nanosec=ns)
 
 
 def stamp_to_seconds(stamp: M.Time) -> float:

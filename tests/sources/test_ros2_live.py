@@ -103,3 +103,38 @@ def test_an_unreadable_encoding_is_named_and_the_source_keeps_waiting():
 def test_a_bad_domain_is_a_clear_error():
     with pytest.raises(SourceError, match="DDS domain id"):
         open_source("ros2:camera")
+
+
+def test_a_silent_camera_shows_in_the_session_as_disconnected_and_comes_back():
+    from hpt4m_app.session import Session
+    from hpt4m_app.settings import load_app_config
+
+    cfg = load_app_config()
+    cfg.server.tracker_process = False
+    cfg.server.reconnect_interval = 0.1
+    with Camera(97, [images(10.0)]) as cam:
+        session = Session(cfg, "ros2:97", loop=False, source_options={"timeout": 0.5})
+        session.start()
+        try:
+            cam.stop.set()  # the camera goes silent after its first frame
+            _wait(lambda: session.disconnected is not None and session.frames_processed >= 1)
+            assert "no frames from /camera/color/image_raw" in session.disconnected
+            assert "for 0.5 s" in session.disconnected
+            assert any("camera disconnected: no frames from" in e.text for e in session.events.newest_first())
+            cam.pairs = [images(11.0)]
+            cam.stop.clear()
+            cam.thread = threading.Thread(target=cam._run, daemon=True)
+            cam.thread.start()
+            _wait(lambda: session.disconnected is None and session.frames_processed >= 2)
+            assert any("camera back" in e.text for e in session.events.newest_first())
+        finally:
+            session.stop()
+
+
+def _wait(cond, seconds: float = 20.0) -> None:
+    import time
+
+    end = time.monotonic() + seconds
+    while not cond():
+        assert time.monotonic() < end, "timed out waiting"
+        time.sleep(0.02)
