@@ -67,6 +67,8 @@ class Ros2Bridge(Bridge):
         self._drops_told = 0
         self._drops_told_at = 0.0
         self._alerted: set[int] = set()  # instance ids left undiscovered by the latest alert
+        self.errors = 0  # frames whose messages could not be built or written (said once per kind in the events)
+        self._errors_told: set[str] = set()
 
     # ------------------------------------------------------------ life cycle
 
@@ -116,6 +118,7 @@ class Ros2Bridge(Bridge):
 
     def opened(self, session: Session) -> None:
         self._stamp_offset = None  # a new source: its own clock
+        self._alerted = set()
 
     def stepped(self, frame: Frame, result: FrameResult) -> None:
         t0, now = time.thread_time(), time.time_ns()
@@ -152,9 +155,12 @@ class Ros2Bridge(Bridge):
                     self._publish_frame(*pending)
                     self.published_frames += 1
                 self._tell_drops()
-            except Exception as e:  # keep publishing the next frames; say what failed
-                if self.session is not None:
-                    self.session.events.add(self.session.now(), "error", f"ROS 2 bridge: {type(e).__name__}: {e}")
+            except Exception as e:  # keep publishing the next frames; say what failed, once per kind of failure
+                why = f"ROS 2 bridge: {type(e).__name__}: {e}"
+                self.errors += 1
+                if self.session is not None and why not in self._errors_told:
+                    self._errors_told.add(why)
+                    self.session.events.add(self.session.now(), "error", why)
             self.publish_cpu_s += time.thread_time() - t0
 
     def _write(self, topic: str, msg: Any, source_ns: int) -> None:
