@@ -107,6 +107,8 @@ class Session:
         self.error: Optional[str] = None  # the engine thread's last error
         self.alert: Optional[OpenAlert] = None  # the subject-left alert, until acknowledged
         self.disconnected: Optional[str] = None  # why the live source stopped, while it is away
+        self.stalled: Optional[str] = None  # the status line while the source gives no frame (source.stall_after)
+        self._frame_at = time.monotonic()  # when the source last gave a frame (or opened)
         self._source_arg = source if source is not None else self.live.config().server.source
         self._rate = RateMeter()
         self._lock = threading.Lock()  # guards _latest, _requests, the recorder and source swaps
@@ -178,6 +180,7 @@ class Session:
         src = source if isinstance(source, FrameSource) else open_source(
             str(source), limits=self.live.config().source, **self.source_options)  # limits: the readers' size caps
         self._skips_shown = set()
+        self._frame_at = time.monotonic()
         src.on_skip = self._frame_skipped
         src.read_ahead = READ_AHEAD  # decoding a file, or waiting on a device, overlaps the engine's work
         for index, reason in src.skipped:  # dropped while it opened (a truncated .oni's lost tail)
@@ -409,9 +412,12 @@ class Session:
         seek = pb.take_seek()
         if seek is not None:
             self._replay_to(seek)
+            self._frame_at = time.monotonic()
         wait = pb.due()
         if wait > 0:
             self._stop.wait(min(wait, 0.02))
+            return
+        if not self._frame_ready(src):
             return
         frame = self._read_frame(src)
         if frame is None:
@@ -553,6 +559,26 @@ class Session:
                 self._shift = (self._clock[0] - frame.timestamp, self._clock[1] - frame.index)
             frame.timestamp, frame.index = frame.timestamp + self._shift[0], frame.index + self._shift[1]
         return frame
+
+    def _frame_ready(self, src: FrameSource) -> bool:
+        """Whether the source has its next frame ready (waiting up to 0.1 s). One that has given none for
+        source.stall_after seconds is reported once (`stalled`, an alert event, a notice), and its return too."""
+        now = time.monotonic()
+        if src.wait_frame(0.1):
+            if self.stalled is not None:
+                took = time.monotonic() - self._frame_at
+                self.stalled = None
+                self.events.add(self.now(), "info", f"source resumed after {took:.1f} s without a frame")
+                self._notice("Source resumed", f"{self.source_uri}: frames again after {took:.1f} s.", "green", 10.0)
+            self._frame_at = time.monotonic()
+            return True
+        gap, limit = now - self._frame_at, self.live.config().source.stall_after
+        if self.stalled is None and gap >= limit:
+            self.stalled = f"source stalled: no frame from {self.source_uri} for {gap:.1f} s; waiting for it"
+            self.events.add(self.now(), "alert", self.stalled)
+            self._notice("Source stalled", f"{self.source_uri} has given no frame for {gap:.1f} s. The map and OOIs "
+                         "are kept; playback resumes when frames return.", "orange")
+        return False
 
     def _source_lost(self, reason: str) -> None:
         """A live source failed: keep the engine (map, OOIs) and reopen the device every reconnect_interval."""

@@ -179,6 +179,7 @@ ooi:  # Objects of interest: classifiers, slice search and the OOI map.
 source:  # Readers' allocation limits: a header claiming a larger image or record is refused before memory is allocated.
   max_image_pixels: 50000000  # Largest image (width x height) a reader decodes; a header claiming more is refused. 50 Mpx holds every RGB-D sensor's frame many times over. (px) [1000..2000000000]
   max_record_bytes: 268435456  # Largest single record or message a reader loads (one ONI frame, one bag message); a header claiming more is refused. (bytes) [1024..17179869184]
+  stall_after: 5.0  # A source that gives no frame for this long is reported stalled (a status line and an event) until frames return. (s) [0.1..3600.0]
 
 server:  # The viser workbench.
   host: 127.0.0.1  # Address to bind; 0.0.0.0 shares the page on the network (no login!).

@@ -360,6 +360,8 @@ class SourceConfig:
     max_record_bytes: int = param(256 * 1024 * 1024, "Largest single record or message a reader loads (one ONI frame, "
                                   "one bag message); a header claiming more is refused.",
                                   min=1_024, max=16 * 1024 ** 3, unit="bytes")
+    stall_after: float = param(5.0, "A source that gives no frame for this long is reported stalled (a status line "
+                               "and an event) until frames return.", min=0.1, max=3600.0, unit="s")
 
 
 @dataclass

@@ -258,6 +258,10 @@ class Engine:
                 envelope_range=self.config.thermal.max_range,
             )
             res.timings_ms = {"track": track_ms, "thermal": (t2 - t1) * 1e3, "rois": (t3 - t2) * 1e3}
+            if frame.depth_invalid:
+                res.notes.append(f"{frame.depth_invalid} depth pixels were NaN, infinite or negative: treated as holes")
+            if upd.clock_note:
+                res.notes.append(upd.clock_note)
             if self.ooi is not None:
                 t4 = time.perf_counter()
                 res.ooi = self.ooi.update(frame, res)

@@ -127,13 +127,28 @@ class Frame:
     registered: bool = True  # depth is registered (pixel-aligned) to colour
     T_world_camera: Optional[NDArray[np.float64]] = None  # (4, 4) camera pose when the source knows it
     truth: Optional[GroundTruth] = None  # simulator ground truth
+    # depth pixels that came NaN, infinite or negative (32FC1 bags, bad drivers) and were made holes (0) here
+    depth_invalid: int = 0
 
     def __post_init__(self) -> None:
         check_frame_arrays(self.color, self.depth)
+        self.depth_invalid += sanitize_depth(self)
 
     @property
     def shape(self) -> tuple[int, int]:
         return self.depth.shape  # type: ignore[return-value]
+
+
+def sanitize_depth(frame: "Frame") -> int:
+    """Make NaN, infinite and negative depth holes (0) in frame.depth (copied first when read-only); the count."""
+    d = frame.depth
+    bad = ~((d >= 0) & (d < np.inf))  # NaN compares false both ways
+    n = int(np.count_nonzero(bad))
+    if n:
+        if not d.flags.writeable:
+            d = frame.depth = d.copy()
+        d[bad] = 0.0
+    return n
 
 
 def check_frame_arrays(color: np.ndarray, depth: np.ndarray) -> None:
@@ -345,3 +360,6 @@ class FrameResult:
     envelope_diameter: float = ThermalConfig.envelope_diameter  # m, the gaze envelope this frame was mapped with
     envelope_range: float = ThermalConfig.max_range  # m, its length from the head (thermal.max_range)
     ooi: Optional[OOIResult] = None  # what the OOI stage returned, when there is one
+    # what the engine had to say about this frame's input: invalid depth made holes, a timestamp that went back or
+    # jumped ahead (the map's clock held or moved by thermal.max_dt only)
+    notes: list[str] = field(default_factory=list)

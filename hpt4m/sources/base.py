@@ -106,15 +106,30 @@ class FrameSource:
         self._ahead_ended = False
         self._seek(index)
 
+    def wait_frame(self, timeout: float) -> bool:
+        """True once read() would return without blocking (a frame, the end or an error is ready), waiting up to
+        `timeout` s; False when the source has given nothing in that time (a stalled device or file system).
+        Only a source read ahead can tell: one read on the caller's thread answers True at once."""
+        if self.read_ahead <= 0 or not self.threaded_reads:
+            return True
+        if self._ahead is None:
+            if self._ahead_ended:
+                return True
+            self._start_read_ahead()
+        return self._ahead.poll(timeout)
+
+    def _start_read_ahead(self) -> None:
+        depth = min(self.read_ahead, LIVE_READ_AHEAD) if self.is_live else self.read_ahead
+        self._ahead = ReadAhead(self._read_prepared, depth)
+        self._ahead.start()  # once self._ahead is set: report_skip asks it whose thread is calling
+
     def _next_frame(self) -> Optional[Frame]:
         if self.read_ahead <= 0 or not self.threaded_reads:
             return self._read()
         if self._ahead is None:
             if self._ahead_ended:
                 return None
-            depth = min(self.read_ahead, LIVE_READ_AHEAD) if self.is_live else self.read_ahead
-            self._ahead = ReadAhead(self._read_prepared, depth)
-            self._ahead.start()  # once self._ahead is set: report_skip asks it whose thread is calling
+            self._start_read_ahead()
         frame, skips, error = self._ahead.get()
         for index, reason in skips:
             self.report_skip(index, reason)
@@ -212,6 +227,7 @@ class ReadAhead:
         self._queue: queue.Queue = queue.Queue(maxsize=max(1, depth))
         self._stopping = threading.Event()
         self._skips: list[tuple[int, str]] = []  # skipped while reading the next frame (worker thread only)
+        self._polled: Optional[tuple] = None  # the item poll() took off the queue, for the next get()
         self._thread = threading.Thread(target=self._work, args=(read,), name="hpt4m-read-ahead", daemon=True)
 
     def start(self) -> None:
@@ -243,8 +259,20 @@ class ReadAhead:
             if frame is None:  # the end, or an error: the worker's job is done
                 return
 
+    def poll(self, timeout: float) -> bool:
+        """True when the next get() will not block, waiting up to `timeout` s for the worker (consumer only)."""
+        if self._polled is None:
+            try:
+                self._polled = self._queue.get(timeout=timeout)
+            except queue.Empty:
+                return False
+        return True
+
     def get(self) -> tuple[Optional[Frame], list[tuple[int, str]], Optional[BaseException]]:
         """The next (frame or None, frames skipped before it, error or None)."""
+        if self._polled is not None:
+            item, self._polled = self._polled, None
+            return item
         return self._queue.get()
 
     def stop(self) -> None:

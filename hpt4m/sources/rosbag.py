@@ -38,7 +38,7 @@ INFO_TYPES = ("sensor_msgs/msg/CameraInfo", "sensor_msgs/CameraInfo")
 def image_to_array(msg: Any, limits: Any = None) -> tuple[np.ndarray, str]:
     """sensor_msgs/Image -> (array, 'color'|'depth'): (H, W, 3) uint8 RGB, or (H, W) float32 metres (0 = none).
 
-    32FC1 depth that is NaN, infinite or negative is a hole (0). limits: a SourceConfig (default the current limits);
+    32FC1 depth comes as stored (NaN, inf, negative): the Frame made of it turns those into holes. limits: a SourceConfig (default the current limits);
     an image claiming more than source.max_image_pixels is refused before it is copied.
     """
     enc, h, w, step = msg.encoding, int(msg.height), int(msg.width), int(msg.step)
@@ -56,9 +56,8 @@ def image_to_array(msg: Any, limits: Any = None) -> tuple[np.ndarray, str]:
         mm = rows.copy().view(">u2" if big else "<u2").reshape(h, w)
         return (mm.astype(np.float32) / np.float32(1000.0)), "depth"
     if enc == "32FC1":
-        m = rows.copy().view(">f4" if big else "<f4").reshape(h, w).astype(np.float32)
-        m[~np.isfinite(m) | (m < 0)] = 0.0
-        return m, "depth"
+        # NaN, inf and negative depth become holes when the Frame is made (counted in Frame.depth_invalid)
+        return rows.copy().view(">f4" if big else "<f4").reshape(h, w).astype(np.float32), "depth"
     img = rows.reshape(h, w, bpp if bpp > 1 else 1)
     if enc == "mono8":
         img = np.repeat(img, 3, axis=2)

@@ -42,6 +42,8 @@ class ThermalUpdate:
     n_body: int = 0  # points dropped as the subject's own body
     body_uv: Optional[NDArray[np.intp]] = None  # (B, 2) full-res pixel (u, v) of each of those points
     timings_ms: dict[str, float] = field(default_factory=dict)
+    # what the clock did when the source's timestamp went back or jumped past max_dt (None: an ordinary step)
+    clock_note: Optional[str] = None
 
 
 @dataclass
@@ -77,7 +79,8 @@ class ThermalMap:
         self._slot_memo: dict = {}  # per sampling grid: [store epoch, (G,) key, (G,) slot] of each grid pixel's last point
         for strategy in self._strategies.values():
             strategy.reset()
-        self._last_t: Optional[float] = None
+        self._last_t: Optional[float] = None  # the source's previous timestamp
+        self.clock = 0.0  # the map's own time (s): follows the source's, but never runs backwards
         self._prev_gaze: Optional[NDArray] = None
         self._speed = 0.0
         self._view: Optional[_FrameView] = None
@@ -116,7 +119,7 @@ class ThermalMap:
         t0 = clock()
         if self.cfg.voxel_size != self.store.voxel_size:  # a new voxel size means a new grid
             self.reset()
-        t, dt, raw_dt = self._advance_clock(frame, t)
+        t, dt, raw_dt, clock_note = self._advance_clock(frame, t)
         sample = self._sample(frame, T_camera_head)
         occlusion = self._occlusion()
         occlusion.observe(sample)
@@ -160,15 +163,34 @@ class ThermalMap:
             bi = sample.valid_idx[sample.body]
             body_uv = np.stack([sample.grid.u[bi], sample.grid.v[bi]], axis=1)
         return ThermalUpdate(pw, point_heat, colors, uv, dt, factor, self._speed, n_env, len(heat_idx), sample.n_body,
-                             body_uv, tm)
+                             body_uv, tm, clock_note)
 
-    def _advance_clock(self, frame: Frame, t: Optional[float]) -> tuple[float, float, float]:
-        """(t, dt clamped to [0, max_dt], raw dt) for this frame; remembers t."""
+    def _advance_clock(self, frame: Frame, t: Optional[float]) -> tuple[float, float, float, Optional[str]]:
+        """(map time, dt clamped to [0, max_dt], raw dt, note) for this frame; remembers the source's t.
+
+        The map keeps its own clock (last_seen, live_time and the occlusion memory read it): it starts at the first
+        frame's timestamp and advances as the source's does, except that a timestamp going back (a bag's clock reset,
+        a loop without a reset) holds it: it never runs backwards. A jump ahead moves it as far (what was seen
+        before is that old), but heats and cools by max_dt only. Either is said in the note.
+        """
         t = float(frame.timestamp if t is None else t)
-        raw_dt = 0.0 if self._last_t is None else t - self._last_t
+        note = None
+        if self._last_t is None or not np.isfinite(self._last_t):
+            raw_dt = 0.0
+            self.clock = t if np.isfinite(t) else 0.0
+        else:
+            raw_dt = t - self._last_t
         dt = float(min(max(raw_dt, 0.0), self.cfg.max_dt)) if np.isfinite(raw_dt) else 0.0
+        if not np.isfinite(raw_dt):
+            note = f"timestamp {t!r} is not a number of seconds: the map's clock held"
+        elif raw_dt < 0:
+            note = f"timestamp went back {-raw_dt:.3f} s: the map's clock held (no heating or cooling this frame)"
+        elif raw_dt > self.cfg.max_dt:
+            note = f"timestamp jumped {raw_dt:.3f} s ahead: the map heated and cooled {dt:.3f} s only (thermal.max_dt)"
+        if np.isfinite(raw_dt):
+            self.clock += max(raw_dt, 0.0)
         self._last_t = t
-        return t, dt, raw_dt
+        return self.clock, dt, raw_dt, note
 
     def _grid(self, intr: Intrinsics, stride: int, phase: int) -> SampleGrid:
         """The sampling grid per camera, stride and grid phase (0..stride**2-1), built once."""
