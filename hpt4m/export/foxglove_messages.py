@@ -110,17 +110,21 @@ class FoxgloveMessages:
         self._next[topic] = t + self.periods[topic]
         return True
 
-    def messages(self, result: Any, *, stamp: Optional[float] = None, instances: Optional[Sequence[OoiBox]] = None,
-                 voxel_size: float = 0.03, wanted: Callable[[str], bool] = lambda topic: True) -> list[tuple[str, Any]]:
-        """One frame's messages. stamp: the messages' header time, s (default: the frame's source time);
-        instances: the OOI map's instances (None: no OOI stage, no /ooi); voxel_size: the map's cell edge, m."""
+    def messages(self, result: Any, *, stamp_ns: Optional[int] = None, instances: Optional[Sequence[OoiBox]] = None,
+                 voxel_size: float = 0.03, wanted: Callable[[str], bool] = lambda topic: True,
+                 events: Optional[Sequence[Any]] = None) -> list[tuple[str, Any]]:
+        """One frame's messages. stamp_ns: the messages' header time, ns (default: the frame's source time);
+        instances: the OOI map's instances (None: no OOI stage, no /ooi); voxel_size: the map's cell edge, m;
+        events: the OOI events to log (default: the frame's; a live sender that skipped frames passes theirs too)."""
         f = result.frame
         t = float(f.timestamp)
         if t < self._last_t:  # a loop or a seek: the rates start again
             self._next = {k: -np.inf for k in self.periods}
         self._last_t = t
-        ts = self.timestamp(t if stamp is None else stamp)
-        events = [e.to_dict() if hasattr(e, "to_dict") else dict(e) for e in (getattr(result.ooi, "events", None) or [])]
+        ts = self.timestamp(int(round(t * 1e9)) if stamp_ns is None else int(stamp_ns))
+        if events is None:
+            events = getattr(result.ooi, "events", None) or []
+        events = [e.to_dict() if hasattr(e, "to_dict") else dict(e) for e in events]
         for d in events:
             if d.get("alert"):
                 self.flagged = {int(u["id"]) for u in d.get("undiscovered", [])}
@@ -145,9 +149,10 @@ class FoxgloveMessages:
 
     # ------------------------------------------------------------ one message each
 
-    def timestamp(self, t: float):
-        sec = int(np.floor(t))
-        return self.m.Timestamp(sec, int(round((t - sec) * 1e9)) % 1_000_000_000)
+    def timestamp(self, t_ns: int):
+        """A foxglove Timestamp of a time in ns (the log time's own integer: header stamp == log time)."""
+        sec, nanos = divmod(int(t_ns), 1_000_000_000)
+        return self.m.Timestamp(sec, nanos)
 
     def pose(self, T: np.ndarray, offset=(0.0, 0.0, 0.0)):
         m = self.m
