@@ -35,6 +35,9 @@ DEPTH_TOPIC = "/camera/aligned_depth_to_color/image_raw"  # realsense2_camera wi
 IMAGE_DEPTH = 4  # images a reader keeps: a consumer that falls behind gets the newest
 TF_WAIT_S = 0.25  # how long a frame waits for the tf that places it (tf often comes a little after the image)
 TF_KEEP = 600  # transforms per moving edge kept (20 s at 30 Hz); the tree is rebuilt from them
+# silence that ends the stream ("no frames from TOPIC for N s"): under source.stall_after (5 s), so that the session
+# shows this line, which names the topic, rather than its own stall line, which names only the URI
+TIMEOUT_S = 3.0
 
 
 class Ros2LiveSource(FrameSource):
@@ -46,7 +49,7 @@ class Ros2LiveSource(FrameSource):
 
     def __init__(self, domain: str = "", *, color_topic: Optional[str] = None, depth_topic: Optional[str] = None,
                  info_topic: Optional[str] = None, world_frame: Optional[str] = None,
-                 camera_frame: Optional[str] = None, max_dt: float = 0.02, timeout: float = 5.0,
+                 camera_frame: Optional[str] = None, max_dt: float = 0.02, timeout: float = TIMEOUT_S,
                  dds_config: str = "", interface: str = "") -> None:
         super().__init__()
         from ..ros2 import msgs as M
