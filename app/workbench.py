@@ -72,7 +72,8 @@ class Workbench(SessionListener):
         self.session.listeners.append(self.notices)
         self._ui_rate = RateMeter()
         self._ui_thread: Optional[threading.Thread] = None
-        self.bridges: list = []  # hpt4m_app.bridges.Bridge: started once the session is open, before its engine thread; closed first
+        # hpt4m_app.bridges.Bridge: started once the session is open, before its engine thread; closed first
+        self.bridges: list = []
 
     # ------------------------------------------------------------ life cycle
 
