@@ -54,6 +54,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"hpt4m {args.verb}: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:  # a full disk or quota while writing: one line naming the path, not a traceback
+        import errno
+
+        if e.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+            raise
+        where = e.filename or getattr(args, "out", None) or "the output folder"
+        print(f"hpt4m {args.verb}: error: {where}: {e.strerror}; what was written before it is kept "
+              "(free space and run again)", file=sys.stderr)
+        return 2
 
 
 def entrypoint() -> None:

@@ -45,7 +45,7 @@ def run(args) -> int:
             print(f"interrupted: the recording is closed with {progress.n} frames", file=sys.stderr)
         except HPT4MError:
             progress.close()
-            print(f"the source failed: the recording is closed with the {progress.n} frames before the fault",
+            print(f"stopped by an error: the recording is closed with the {progress.n} frames before the fault",
                   file=sys.stderr)
             raise
         finally:

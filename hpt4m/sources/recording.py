@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import shutil
 from pathlib import Path
 from typing import Any, Optional, Union
 
@@ -61,19 +62,39 @@ class RecordingWriter:
         (self.out_dir / "meta.yaml").write_text(yaml.safe_dump(meta, sort_keys=False))
         self._index = open(self.out_dir / "index.jsonl", "a", encoding="utf-8")
         self._truth = None
+        self._failed = False
 
     def write(self, frame: Frame) -> None:
-        """Append one frame (images first, then its index line, flushed)."""
+        """Append one frame (images first, then its index line, flushed). A failed write (a full disk) raises
+        SourceError naming the file; the frames before it stay readable (their index lines are complete)."""
         if self._index is None:
             raise SourceError(f"{self.out_dir}: recording is closed")
+        try:
+            self._write(frame)
+        except OSError as e:
+            self._failed = True
+            raise SourceError(self._failure(e.filename or self.out_dir / "index.jsonl", e.strerror)) from None
+
+    def _failure(self, path: Any, why: Optional[str]) -> str:
+        free = shutil.disk_usage(self.out_dir).free
+        return (f"{path}: cannot write ({why or 'write failed'}; {free:,} bytes free on its disk); the recording "
+                f"holds the {self.count} frames before it")
+
+    def _write(self, frame: Frame) -> None:
         i = self.intrinsics
         if frame.shape != (i.height, i.width):
             raise FrameError(f"frame is {frame.shape[1]}x{frame.shape[0]}, the recording is {i.width}x{i.height}")
         name = f"{self.count:06d}.png"
-        if not cv2.imwrite(str(self.out_dir / "color" / name), cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR)):
-            raise SourceError(f"{self.out_dir}: cannot write colour image {name}")
-        if not cv2.imwrite(str(self.out_dir / "depth" / name), depth_to_mm(frame.depth)):
-            raise SourceError(f"{self.out_dir}: cannot write depth image {name}")
+        for kind, img in (("color", cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR)), ("depth", depth_to_mm(frame.depth))):
+            # imwrite says only False (OpenCV does not raise on a full disk): encode here, write with Python's errno
+            ok, png = cv2.imencode(".png", img)
+            if not ok:
+                raise FrameError(f"cannot encode the {kind} image of frame {frame.index} as PNG")
+            path = self.out_dir / kind / name
+            try:
+                path.write_bytes(png.tobytes())
+            except OSError as e:
+                raise OSError(e.errno, e.strerror, str(path)) from None  # a failed write() names no file
         if frame.truth is not None:
             if self._truth is None:
                 self._truth = open(self.out_dir / "truth.jsonl", "a", encoding="utf-8")
@@ -88,12 +109,25 @@ class RecordingWriter:
         self.count += 1
 
     def close(self) -> None:
+        """Flush and close; after a failed write the files are closed quietly (the error was raised then)."""
+        error = None
         for f in (self._index, self._truth):
-            if f is not None:
+            if f is None:
+                continue
+            try:
                 f.flush()
                 os.fsync(f.fileno())
-                f.close()
+            except OSError as e:
+                error = error or e
+            finally:
+                try:
+                    f.close()
+                except OSError as e:  # the buffer's last write
+                    error = error or e
         self._index = self._truth = None
+        if error is not None and not self._failed:
+            self._failed = True
+            raise SourceError(self._failure(self.out_dir / "index.jsonl", error.strerror))
 
     def __enter__(self) -> "RecordingWriter":
         return self
