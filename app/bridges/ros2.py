@@ -81,10 +81,14 @@ class Ros2Bridge(Bridge):
         self.node = Participant(c.domain_id, config=c.dds_config, interface=c.interface)
         types = {"/tf": M.TFMessage, "/tf_static": M.TFMessage, "/hpt4m/head_pose": M.PoseStamped,
                  "/hpt4m/thermal": M.PointCloud2, "/hpt4m/ooi": M.MarkerArray, "/hpt4m/events": M.String}
-        for topic, msg_type in types.items():
-            static = topic == "/tf_static"
-            self.writers[topic] = self.node.writer(topic, msg_type, transient_local=static, depth=1 if static else 10)
-        self._write("/tf_static", self._static_tf(), time.time_ns())
+        try:
+            for topic, msg_type in types.items():
+                static = topic == "/tf_static"
+                self.writers[topic] = self.node.writer(topic, msg_type, transient_local=static, depth=1 if static else 10)
+            self._write("/tf_static", self._static_tf(), time.time_ns())
+        except BaseException:
+            self.close()
+            raise
         session.listeners.append(self)
         self._thread = threading.Thread(target=self._run, name="hpt4m-ros2", daemon=True)
         self._thread.start()

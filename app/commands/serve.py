@@ -65,6 +65,8 @@ def run(args) -> int:
             time.sleep(0.5)
     except KeyboardInterrupt:
         print("hpt4m serve: stopping", flush=True)
+        for bridge in wb.bridges:  # what each published and dropped, for the log
+            print(f"hpt4m serve: {bridge.status()}", flush=True)
     finally:
         wb.stop()
     return 0

@@ -4,6 +4,7 @@ loopback only), a subscriber here receives /tf and /hpt4m/thermal from it, and C
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -47,4 +48,6 @@ def test_serve_ros2_publishes_and_stops_cleanly(tmp_path, monkeypatch):
     assert len(got_tf) >= 10 and got_thermal, out
     assert got_tf[-1].transforms[0].child_frame_id == "hpt4m_camera"
     assert "ROS 2 (DDS domain 96): 6 topics" in out and "hpt4m serve: stopping" in out
+    final = out[out.index("hpt4m serve: stopping"):]
+    assert re.search(r"ROS 2 \(DDS domain 96\): 6 topics, \d subscriber\(s\), \d+ frames published", final), final
     assert proc.returncode == 0, out
