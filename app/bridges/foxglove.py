@@ -93,7 +93,8 @@ class FoxgloveBridge(Bridge):
         self.frames_sent = 0
         self.skipped = 0
         self.counts: dict[str, int] = {}
-        self.handoff_s = 0.0  # engine-thread time spent in stepped(), total
+        self.handoff_cpu_s = 0.0  # engine-thread CPU time spent in stepped(), total
+        self.handoff_wall_s = 0.0  # and its wall time (with waits for the GIL the sender holds)
         self.sender_cpu_s = 0.0  # the sender thread's CPU time on frames, total
         self.error: Optional[str] = None
         self._cond = threading.Condition()
@@ -165,7 +166,7 @@ class FoxgloveBridge(Bridge):
     # ------------------------------------------------------------ engine thread: hand over, never wait
 
     def stepped(self, frame: Any, result: Any) -> None:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         session = self.session
         if session is None or session.replaying:  # a seek's replay: only its last frame is published
             return
@@ -180,7 +181,8 @@ class FoxgloveBridge(Bridge):
             self._events += events
             self.frames_seen += 1
             self._cond.notify()
-        self.handoff_s += time.perf_counter() - t0
+        self.handoff_cpu_s += time.thread_time() - c0
+        self.handoff_wall_s += time.perf_counter() - t0
 
     def alert_cleared(self) -> None:
         self._clear_alert = True  # the sender's mapping stops highlighting the undiscovered
