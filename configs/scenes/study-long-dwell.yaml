@@ -1,7 +1,8 @@
-# A study's condition (docs/attention-science.md, "Studies"): a drill, a red ball and a green cup 40 cm apart
-# on a table, looked at in turn with long dwells (3.0 s each); study-short-dwell and study-long-dwell differ only in the
-# dwell, so a study of the two finds the dwell difference. Vary trajectory.seed (the wobble) and the dwell a
-# little per participant to make a study of many trials (tests/metrics/test_study.py does).
+# A study's condition (docs/attention-science.md, "Studies"): two red balls and a green bottle 40 cm apart on a
+# table (the classic classifier names both classes, so each object is an instance), looked at in turn with long
+# dwells (3.0 s each). study-short-dwell and study-long-dwell differ only in the dwell, so a study of the two
+# finds the dwell difference; tests/metrics/study_scenes.py varies trajectory.seed (the wobble) and the dwell a
+# little per participant to make a study of many trials.
 name: study-long-dwell
 description: "Study condition: three objects looked at in turn, 3.0 s dwells (batch + study demo)."
 camera:
@@ -12,16 +13,16 @@ room:
 furniture:
   - {name: table, kind: table, position: [1.6, 2.5, 0.0], size: [0.8, 1.2, 0.75]}
 objects:
-  - {name: drill, cls: drill, position: [1.5, 2.1, 0.75], yaw_deg: 90}
-  - {name: red_ball, cls: red_ball, position: [1.5, 2.5, 0.75]}
-  - {name: green_cup, cls: green_cup, position: [1.5, 2.9, 0.75]}
+  - {name: ball_left, cls: red_ball, position: [1.5, 2.1, 0.75]}
+  - {name: bottle, cls: green_bottle, position: [1.5, 2.5, 0.75]}
+  - {name: ball_right, cls: red_ball, position: [1.5, 2.9, 0.75]}
 subject:
   head_height: 1.3
 trajectory:
   kind: look_targets
   duration: 14.0
   position: [2.35, 2.5]
-  targets: [drill, red_ball, green_cup]
+  targets: [ball_left, bottle, ball_right]
   dwell: 3.0
   transition: 1.0
   wobble_deg: 0.6

@@ -19,7 +19,7 @@ from tests.helpers import csv_rows
 
 FRAMES, EVERY = 40, 15
 DEFAULT_FILES = ["frames.csv", "thermal.ply", "rois/", "overlay_last.png", "config.yaml", "instances.csv", "events.jsonl",
-                 "attention.csv", "trial.json", "camera_last.png", "thermal_peak.ply"]
+                 "attention.csv", "trial.json", "camera_last.png", "thermal_peak.ply", "aoi_metrics.csv"]
 
 
 def test_process_tracked_pose_writes_every_default_file(tmp_path, capsys):
