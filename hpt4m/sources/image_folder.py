@@ -85,6 +85,23 @@ def image_size(path: Path) -> tuple[int, int]:
     return img.shape[1], img.shape[0]
 
 
+def number_option(options: dict, key: str, default: Optional[float], where: str, *, low: float = 0.0,
+                  high: float = 1e9) -> Optional[float]:
+    """options.pop(key) as a float in (low, high]; SourceError naming the option otherwise (None stays None)."""
+    v = options.pop(key, default)
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+        raise SourceError(f"{where}: option {key} must be a number, got {v!r}")
+    try:
+        x = float(v)
+    except ValueError:
+        raise SourceError(f"{where}: option {key} must be a number, got {v!r}") from None
+    if not (low < x <= high):
+        raise SourceError(f"{where}: option {key} must be in ({low:g}, {high:g}], got {v!r}")
+    return x
+
+
 def checked_intrinsics(d: Any, where: str, width: Optional[int] = None, height: Optional[int] = None) -> Intrinsics:
     """Intrinsics from a mapping with fx, fy, cx, cy (pixels) and width, height (or the given ones); SourceError
     naming `where` unless the sizes are positive integers and the focal lengths positive finite numbers."""
@@ -213,8 +230,8 @@ def open_image_folder(path: Path, **options: Any) -> PairedFileSource:
     options = dict(options)
     realtime = bool(options.pop("realtime", False))
     fmt = options.pop("depth_format", "mm")
-    scale = options.pop("depth_scale", None)
-    fps = float(options.pop("fps", 30.0))
+    scale = number_option(options, "depth_scale", None, str(path))
+    fps = number_option(options, "fps", 30.0, str(path), high=10_000.0)
     colors, depths = _images(path / "color", COLOR_EXT), _images(path / "depth", DEPTH_EXT)
     if not colors or not depths:
         raise SourceError(f"{path}: color/ has {len(colors)} images and depth/ {len(depths)}; both need some "
@@ -231,7 +248,7 @@ def open_image_folder(path: Path, **options: Any) -> PairedFileSource:
     intr, note = resolve_intrinsics(path, w, h, options, KINECT_V1, "Kinect v1")
     if options:
         raise SourceError(f"{path}: unknown option(s) for an image folder: {', '.join(options)}")
-    if fmt not in DEPTH_FORMATS:
+    if not isinstance(fmt, str) or fmt not in DEPTH_FORMATS:
         raise SourceError(f"{path}: unknown depth_format {fmt!r}; use one of {', '.join(DEPTH_FORMATS)}")
     items = [(i / fps, c, d) for i, (c, d) in enumerate(pairs)]
     src = PairedFileSource(str(path), items, intr, depth_decoder=lambda raw: decode_depth(raw, fmt, scale),

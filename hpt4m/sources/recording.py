@@ -162,8 +162,8 @@ class RecordingSource(PairedFileSource):
             if not line.strip():
                 continue
             try:
-                e = json.loads(line)
-                entries.append((float(e["t"]), path / e["color"], path / e["depth"]))
+                e = _index_entry(json.loads(line))
+                entries.append((e["t"], path / e["color"], path / e["depth"]))
                 self._extra.append(e)
             except (json.JSONDecodeError, KeyError, TypeError, ValueError):
                 cut += 1
@@ -193,8 +193,33 @@ class RecordingSource(PairedFileSource):
         if "T_world_camera" in e:
             f.T_world_camera = np.asarray(e["T_world_camera"], dtype=np.float64)
         if f.index in self._truth:
-            f.truth = truth_from_dict(self._truth[f.index])
+            try:
+                f.truth = truth_from_dict(self._truth[f.index])
+            except (KeyError, TypeError, ValueError, AttributeError) as e:
+                raise FrameError(f"{self.uri}: truth.jsonl's entry of frame {f.index} is corrupt ({e!r})") from None
         return f
+
+
+def _index_entry(e: Any) -> dict:
+    """One index.jsonl line checked (ValueError/TypeError/KeyError when it is not a whole, sane entry): i a whole
+    number, t finite seconds, colour and depth files inside the recording, T_world_camera a finite 4x4."""
+    if not isinstance(e, dict):
+        raise TypeError("an index line is a JSON object")
+    t = e["t"]
+    if isinstance(t, bool) or not isinstance(t, (int, float)) or not np.isfinite(t):
+        raise ValueError(f"t {t!r}")
+    i = e.get("i", 0)
+    if isinstance(i, bool) or not isinstance(i, int) or i < 0:
+        raise ValueError(f"i {i!r}")
+    for k in ("color", "depth"):
+        rel = e[k]
+        if not isinstance(rel, str) or not rel or Path(rel).is_absolute() or ".." in Path(rel).parts or "\0" in rel:
+            raise ValueError(f"{k} {rel!r}")
+    if "T_world_camera" in e:
+        T = np.asarray(e["T_world_camera"], dtype=np.float64)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise ValueError("T_world_camera is not a finite 4x4")
+    return dict(e, t=float(t))
 
 
 def probe_recording(path: Path) -> bool:

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import SourceError
-from .image_folder import PairedFileSource, decode_depth, image_size, resolve_intrinsics
+from .image_folder import PairedFileSource, decode_depth, image_size, number_option, resolve_intrinsics
 
 # TUM freiburg1 (the benchmark's published calibration of its first Kinect)
 TUM_FR1 = dict(fx=517.3, fy=516.5, cx=318.6, cy=255.3)
@@ -60,8 +60,8 @@ def probe_tum(path: Path) -> bool:
 def open_tum(path: Path, **options: Any) -> PairedFileSource:
     options = dict(options)
     realtime = bool(options.pop("realtime", False))
-    max_dt = float(options.pop("max_dt", 0.02))
-    scale = options.pop("depth_scale", None)
+    max_dt = number_option(options, "max_dt", 0.02, str(path))
+    scale = number_option(options, "depth_scale", None, str(path))
     rgb, depth = read_list(path / "rgb.txt"), read_list(path / "depth.txt")
     pairs = associate(rgb, depth, max_dt)
     if not pairs:

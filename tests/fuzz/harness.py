@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import logging
 import math
 import tempfile
 from pathlib import Path
@@ -152,12 +151,6 @@ def drain(uri: Any, **options: Any) -> None:
 
 def check_message(text: str) -> None:
     assert text.strip(), "an HPT4MError (or a skipped frame's reason) without a message"
-
-
-def quiet_readers() -> None:
-    """Fuzzed frames are skipped with a warning log line each: keep them out of the captured log."""
-    for name in ("hpt4m.sources", "rosbags"):
-        logging.getLogger(name).setLevel(logging.ERROR)
 
 
 def write(path: Path, data: bytes) -> Path:

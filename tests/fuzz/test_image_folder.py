@@ -7,13 +7,12 @@ import shutil
 from hypothesis import strategies as st
 
 from tests.fuzz import bases
-from tests.fuzz.harness import VALUES, drain, fuzz_pair, mutated_bytes, quiet_readers, scratch
+from tests.fuzz.harness import VALUES, drain, fuzz_pair, mutated_bytes, scratch
 
 
 def _case(data) -> None:
     """A valid color/ + depth/ folder with one to three of its images' bytes damaged (or an image of the other
     kind in its place), and sometimes an odd reader option: only HPT4MError may come out."""
-    quiet_readers()
     with scratch() as d:
         folder = shutil.copytree(bases.image_folder(), d / "f")
         files = sorted(p for p in folder.rglob("*.png"))

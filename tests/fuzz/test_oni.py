@@ -5,13 +5,12 @@ from __future__ import annotations
 from hypothesis import strategies as st
 
 from tests.fuzz import bases
-from tests.fuzz.harness import drain, fuzz_pair, mutated_bytes, quiet_readers, scratch, write
+from tests.fuzz.harness import drain, fuzz_pair, mutated_bytes, scratch, write
 
 
 def _case(data) -> None:
     """A valid .oni with bytes changed, deleted, inserted or cut (the header and node records first): only
     HPT4MError may come out."""
-    quiet_readers()
     valid = bases.oni(data.draw(st.sampled_from(["16zT", "16zP", "NONE"])))
     with scratch() as d:
         drain(write(d / "f.oni", data.draw(mutated_bytes(valid, header=400))))

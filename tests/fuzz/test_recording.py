@@ -9,13 +9,12 @@ import yaml
 from hypothesis import strategies as st
 
 from tests.fuzz import bases
-from tests.fuzz.harness import drain, fuzz_pair, mutated_bytes, mutated_doc, quiet_readers, scratch
+from tests.fuzz.harness import drain, fuzz_pair, mutated_bytes, mutated_doc, scratch
 
 
 def _case(data) -> None:
     """A valid recording with its meta.yaml's values or index.jsonl's entries changed, or either's bytes damaged:
     only HPT4MError may come out."""
-    quiet_readers()
     with scratch() as d:
         folder = shutil.copytree(bases.recording(), d / "r")
         what = data.draw(st.sampled_from(["meta", "index", "meta-bytes", "index-bytes", "image-bytes"]))

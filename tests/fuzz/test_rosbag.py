@@ -9,7 +9,7 @@ import numpy as np
 from hypothesis import strategies as st
 
 from tests.fuzz import bases, builders
-from tests.fuzz.harness import drain, fuzz_pair, mutated_bytes, quiet_readers, scratch
+from tests.fuzz.harness import drain, fuzz_pair, mutated_bytes, scratch
 from tests.helpers import H, W
 
 ENCODINGS = ["rgb8", "bgr8", "rgba8", "bgra8", "mono8", "16UC1", "mono16", "32FC1", "yuv422", "8UC3", "", "RGB8"]
@@ -19,7 +19,6 @@ UINT32 = st.one_of(st.integers(0, 200), st.sampled_from([0, 1, W, H, 2**31 - 1, 
 def _message_case(data) -> None:
     """A valid bag whose colour or depth messages have one to three fields changed (encoding, width, height, step,
     data length, byte order), written by rosbags as ROS1 or ROS2: only HPT4MError may come out."""
-    quiet_readers()
     ts = builders.ros2_typestore()
     pairs = [list(builders.valid_image_pair(ts, i, depth_encoding=data.draw(st.sampled_from(["16UC1", "32FC1"]))))
              for i in range(3)]
@@ -45,7 +44,6 @@ def _message_case(data) -> None:
 
 def _bytes_case(data) -> None:
     """A valid ROS1 .bag or ROS2 .mcap with bytes changed, deleted, inserted or cut: only HPT4MError may come out."""
-    quiet_readers()
     ros1 = data.draw(st.booleans())
     with scratch() as d:
         if ros1:

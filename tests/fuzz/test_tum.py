@@ -8,7 +8,7 @@ import yaml
 from hypothesis import strategies as st
 
 from tests.fuzz import bases
-from tests.fuzz.harness import drain, fuzz_pair, mutated_bytes, mutated_doc, quiet_readers, scratch
+from tests.fuzz.harness import drain, fuzz_pair, mutated_bytes, mutated_doc, scratch
 
 ODD_TOKENS = ["nan", "inf", "-inf", "-1", "1e999", "0x10", "", "../../x", "/", "rgb", "depth.txt", "\0", "1e-320"]
 
@@ -16,7 +16,6 @@ ODD_TOKENS = ["nan", "inf", "-inf", "-1", "1e999", "0x10", "", "../../x", "/", "
 def _case(data) -> None:
     """A valid TUM folder whose list files have lines changed (odd timestamps or file names, bytes damaged) or
     whose intrinsics.yaml is changed: only HPT4MError may come out."""
-    quiet_readers()
     with scratch() as d:
         folder = shutil.copytree(bases.tum(), d / "t")
         what = data.draw(st.sampled_from(["rgb.txt", "depth.txt", "intrinsics.yaml", "bytes"]))
