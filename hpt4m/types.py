@@ -98,8 +98,9 @@ class GroundTruth:
     # nothing), OWNER_HEAD (the subject's head and helmet), OWNER_BODY. The simulator's own; not recorded (None
     # from recordings)
     pixel_owner: Optional[NDArray[np.int32]] = None
-    # (3,) camera frame, metres: where the true gaze ray (head centre along head +x) first meets the static world
-    # (objects, furniture, room; the subject's own head and body are not in it): the truly fixated surface point.
+    # (3,) camera frame, metres: the truly fixated surface point: where the true gaze ray (head centre along head +x)
+    # first meets the static world (objects, furniture, room; not the subject), or, when it passes by the object the
+    # subject dwells on, that object's visible surface point nearest the ray (the eyes fixate it; hpt4m.sim.truth).
     # None: older recordings, or a ray that leaves the room unhit
     gaze_point: Optional[NDArray[np.float64]] = None
     gaze_object: Optional[str] = None  # the object that point lies on; None for room, furniture or no hit

@@ -1,15 +1,15 @@
 """The thermal map as an attention map in the camera's view, scored against the true attention density with the
 saliency benchmark's metrics (hpt4m.metrics.saliency), beside a centre prior that needs no tracking.
 
-Every `every`th frame, each map's view: the heat of the voxel behind every sampled point of the frame (what the
-camera sees of the map, ThermalUpdate.point_heat at point_uv), the hottest per cell of a coarse grid (`grid_width`
-cells across). The truth for that frame: the true fixations of the last `window_s` seconds (the frames of a fixation
+Every `every`th frame, each map's view: its warm voxels projected into the frame's camera, each over its footprint,
+the hottest per cell of a coarse grid (`grid_width` cells across); not only what the camera sees now (the subject often stands in front of
+what he looks at, and the map remembers it). The truth for that frame: the true fixations of the last `window_s` seconds (the frames of a fixation
 of the true gaze, by the gaze-hit filter of hpt4m.metrics.attention; by default the map's memory, 1 / cool_rate: the
 time full heat takes to cool off), each at the true fixated point (GroundTruth.gaze_point) projected into the
 frame's camera; their density blurs each by the head-gaze envelope's angle: a Gaussian whose sigma is half the
 envelope's angular radius seen from the head, atan(radius / distance) / 2, at the point's distance. Heat per
-instance: each true object's hottest sampled point (simulator pixel truth says whose it is) against the share of
-the window's fixations whose true point lies on it.
+instance: each true object's hottest voxel (within its radius + one voxel of its centre) against the share of the
+window's fixations whose true point lies on it.
 """
 
 from __future__ import annotations
@@ -27,16 +27,17 @@ from ..metrics.target import fixation_mask
 from ..types import Frame, Intrinsics
 
 CENTRE_PRIOR = "centre_prior"
+MAX_SPLAT = 3  # cells: the largest half-width a voxel's footprint is splatted over (a voxel right at the camera)
 DEFINITIONS = {
-    "map": "each map's heat in the camera's view: the heat of the voxel behind each sampled point of the frame, the "
-           "hottest per cell of the grid",
+    "map": "each map's heat in the camera's view: its warm voxels projected into the frame's camera (through the "
+           "subject, who often stands in front of what he looks at), the hottest per cell of the grid",
     "fixations": "the true fixated points (where the true gaze ray meets the world) of the frames of a true-gaze "
                  "fixation within the last window_s seconds, projected into the frame's camera",
     "density": "those fixations, each blurred by a Gaussian of sigma = half the envelope's angular radius seen from "
                "the head (atan(envelope radius / distance) / 2), summed and normalised",
     "centre_prior": "pysaliency's GaussianSaliencyMapModel (sigma half the image's width and height): the baseline "
                     "that needs no tracking",
-    "per_instance": "each true object's hottest sampled point, over all objects', against the share of the window's "
+    "per_instance": "each true object's hottest voxel (within its radius + one voxel), over all objects', against the share of the window's "
                     "fixations on it (CC, KL, SIM); frames whose fixations are all off the objects are left out",
     "on_object": "the same scores over the frames whose window's true fixations all lie on objects (a head ray aimed "
                  "at a thin object's centre can pass it and meet the table behind it)",
@@ -56,7 +57,7 @@ class _Sample:
 class SaliencyRecorder:
     """Collects the truth of every frame and the maps' views of every `every`th; `summary()` scores them."""
 
-    def __init__(self, *, every: int, envelope_radius: float, window_s: float, grid_width: int = 80,
+    def __init__(self, *, every: int, envelope_radius: float, window_s: float, voxel_size: float, grid_width: int = 80,
                  params: Optional[MetricParams] = None):
         if every < 1:
             raise ValueError(f"every must be >= 1, got {every}")
@@ -69,7 +70,8 @@ class SaliencyRecorder:
         self.obj: list[Optional[str]] = []
         self.samples: list[_Sample] = []
         self.object_names: list[str] = []
-        self._owner: Optional[NDArray] = None
+        self.objects: list[tuple[NDArray, float]] = []  # (centre world (3,), radius + one voxel) per true object
+        self.voxel_size = voxel_size
         self._n = 0
 
     @property
@@ -87,29 +89,48 @@ class SaliencyRecorder:
         gp = getattr(tr, "gaze_point", None)
         self.point.append(np.full(3, np.nan) if gp is None else transform_points(T_world_camera, np.asarray(gp)[None])[0])
         self.obj.append(getattr(tr, "gaze_object", None))
-        if not self.object_names:
-            self.object_names = [o.name for o in tr.objects]
-        self._owner = tr.pixel_owner
+        self.object_names = [o.name for o in tr.objects]
+        self.objects = [(transform_points(T_world_camera, np.asarray(o.position_camera)[None])[0].astype(np.float32),
+                         0.5 * float(np.max(o.size)) + self.voxel_size) for o in tr.objects]
         if self._n % self.every == 0:
             self.samples.append(_Sample(self._n, np.asarray(T_world_camera, dtype=np.float64).copy(), f.intrinsics))
         self._n += 1
 
-    def sample(self, key: tuple[str, str], u) -> None:
-        """One map's view of the sampled frame, key (occlusion option, mode), from its update `u` (ThermalUpdate)."""
+    def sample(self, key: tuple[str, str], m) -> None:
+        """One map's view of the sampled frame, key (occlusion option, mode), from the map `m` (ThermalMap) just
+        updated with it: its warm voxels (their mean observed points) projected into the frame's camera, the
+        hottest per grid cell. The projection does not stop at what the camera sees now: the subject often stands
+        in front of what he looks at, and the map remembers it."""
         s = self.samples[-1]
         W, H = s.intr.width, s.intr.height
         scale = W / self.grid_width
         grid = np.zeros((int(np.ceil(H / scale)), self.grid_width), dtype=np.float64)
-        uv = np.asarray(u.point_uv, dtype=np.int64).reshape(-1, 2)
-        heat = np.asarray(u.point_heat, dtype=np.float64)
+        pts, heat, _ = m.voxels()
+        heat = np.asarray(heat, dtype=np.float64)
         if len(heat):
-            np.maximum.at(grid, ((uv[:, 1] / scale).astype(np.int64), (uv[:, 0] / scale).astype(np.int64)), heat)
+            pc = transform_points(invert_T(s.T_world_camera), np.asarray(pts, dtype=np.float64))
+            z = pc[:, 2]
+            ok = z > 0.05
+            u = s.intr.fx * pc[ok, 0] / z[ok] + s.intr.cx
+            v = s.intr.fy * pc[ok, 1] / z[ok] + s.intr.cy
+            gx, gy = np.floor(u / scale).astype(np.int64), np.floor(v / scale).astype(np.int64)
+            # each voxel covers its footprint (a voxel_size cube seen at depth z), not one cell: no gaps between voxels
+            half = np.clip(np.round(0.5 * self.voxel_size * s.intr.fx / (z[ok] * scale)), 0, MAX_SPLAT).astype(np.int64)
+            h_ok = heat[ok]
+            for h in np.unique(half):
+                sel = half == h
+                for dy in range(-h, h + 1):
+                    for dx in range(-h, h + 1):
+                        x, y = gx[sel] + dx, gy[sel] + dy
+                        inside = (x >= 0) & (y >= 0) & (x < grid.shape[1]) & (y < grid.shape[0])
+                        np.maximum.at(grid, (y[inside], x[inside]), h_ok[sel][inside])
         per_obj = None
-        if self._owner is not None and self.object_names:
-            own = self._owner[uv[:, 1], uv[:, 0]] if len(heat) else np.zeros(0, dtype=np.int64)
-            per_obj = np.zeros(len(self.object_names))
-            on = own >= 0
-            np.maximum.at(per_obj, own[on], heat[on])
+        if self.objects:
+            per_obj = np.zeros(len(self.objects))
+            for k, (c, r) in enumerate(self.objects):
+                if len(heat):
+                    near = np.einsum("ij,ij->i", pts - c, pts - c) <= r * r
+                    per_obj[k] = float(heat[near].max()) if near.any() else 0.0
         s.maps[key] = (grid, per_obj)
 
     def summary(self) -> dict:

@@ -218,7 +218,7 @@ def evaluate_thermal(
         for occ, m in maps.items():
             u = m.update(f, T)
             if sal is not None and sal.sampling:
-                sal.sample((occ, cfg.thermal.mode), u)
+                sal.sample((occ, cfg.thermal.mode), m)
             tr = tracks[occ]
             if truth.pixel_owner is not None:
                 tr.subject = tr.subject or _SubjectTally()
@@ -233,9 +233,9 @@ def evaluate_thermal(
                 tr.hidden_heat += float(heat[hid].sum())
                 tr.total_heat += float(heat.sum())
         for key, m in mode_maps.items():
-            u = m.update(f, T)
+            m.update(f, T)
             if sal.sampling:
-                sal.sample(key, u)
+                sal.sample(key, m)
         if progress is not None:
             progress()
     out = {"frames": n, "pose": pose, "pose_rate": n_pose / max(n, 1), "settle_s": settle_s, "definitions": DEFINITIONS,
@@ -253,7 +253,8 @@ def _saliency_setup(cfg: Config, maps: dict, every: int, modes: Optional[Sequenc
     from .saliency import SaliencyRecorder
 
     window = window_s if window_s else 1.0 / max(cfg.thermal.cool_rate, 1e-6)
-    sal = SaliencyRecorder(every=every, envelope_radius=cfg.thermal.envelope_diameter / 2, window_s=window)
+    sal = SaliencyRecorder(every=every, envelope_radius=cfg.thermal.envelope_diameter / 2, window_s=window,
+                           voxel_size=cfg.thermal.voxel_size)
     extra = {}
     for occ in maps:
         for mode in dict.fromkeys(modes or (cfg.thermal.mode,)):

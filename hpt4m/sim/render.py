@@ -200,6 +200,7 @@ class World:
         self.object_centres: dict[str, NDArray] = {}
         self.object_sizes: dict[str, NDArray] = {}
         self.object_samples: dict[str, NDArray] = {}
+        self.object_vertices: dict[str, NDArray] = {}
         for o in scene.objects:
             local = object_parts(o.cls)
             allv = np.concatenate([np.asarray(p.mesh.vertices) for p in local])
@@ -212,6 +213,7 @@ class World:
             corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64)
             samples = np.concatenate([c_local[None], c_local + 0.3 * corners * (hi - lo)])
             self.object_samples[o.name] = transform_points(T, samples)
+            self.object_vertices[o.name] = transform_points(T, allv)  # surface points: where eyes can fixate it
             static += transform_parts(local, T, owner=o.name)
         self.lamp_rows: list[int] = []
         for lamp in scene.lamps:

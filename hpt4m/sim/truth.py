@@ -44,17 +44,51 @@ def visible_all(world: World, eye: NDArray) -> list[bool]:
     return [bool(clear[who == i].any()) for i in range(len(names))]
 
 
+EYE_REACH_DEG = 15.0  # the eyes fixate a looked-at object this far off the head's line (eye-in-head range, 15-20 deg)
+
+
 def gaze_hit(world: World, state: HeadState) -> tuple[Optional[NDArray], Optional[str]]:
-    """((3,) world point, object name or None) where the true gaze ray (head centre along head +x) first meets the
-    static world; (None, None) when it hits nothing. The subject's own head and body are not in the static world,
-    so the ray starting inside the head sees out of it."""
+    """((3,) world point, object name or None): the truly fixated surface point. Where the true gaze ray (head
+    centre along head +x) first meets the static world -- unless the subject dwells on an object (looking_at) that the
+    ray passes by: the head aims at the object's centre, and a thin object's centre (a drill's bounding box) can lie
+    off its surface, so the ray meets the table behind; the eyes fixate the object, at its surface point visible from
+    the head nearest the ray in angle (within EYE_REACH_DEG). (None, None) when the ray hits nothing. The subject's
+    own head and body are not in the static world, so the ray starting inside the head sees out of it."""
     g = state.T_world_head[:3, 0]
+    g = g / np.linalg.norm(g)
     o = np.asarray(state.position, dtype=np.float64)
-    t, row, _ = world.static.cast(o[None].astype(np.float32), (g / np.linalg.norm(g))[None].astype(np.float32))
+    t, row, _ = world.static.cast(o[None].astype(np.float32), g[None].astype(np.float32))
+    owner = int(world.static.owner[row[0]]) if np.isfinite(t[0]) else -1
+    hit_name = world.object_names[owner] if owner >= 0 else None
+    look = state.looking_at
+    if look is not None and look != hit_name and look in world.object_vertices:
+        p = _fixated_on(world, o, g, look)
+        if p is not None:
+            return p, look
     if not np.isfinite(t[0]):
         return None, None
-    owner = int(world.static.owner[row[0]])
-    return o + float(t[0]) * g, (world.object_names[owner] if owner >= 0 else None)
+    return o + float(t[0]) * g, hit_name
+
+
+def _fixated_on(world: World, eye: NDArray, g: NDArray, name: str, *, candidates: int = 32) -> Optional[NDArray]:
+    """The surface point (3,) of object `name` visible from `eye` nearest in angle to the gaze `g`, within
+    EYE_REACH_DEG; None when none is."""
+    v = world.object_vertices[name]
+    d = v - eye
+    dist = np.linalg.norm(d, axis=1)
+    cos = (d @ g) / np.maximum(dist, 1e-9)
+    order = np.argsort(-cos)[:candidates]
+    order = order[cos[order] >= np.cos(np.radians(EYE_REACH_DEG))]
+    if not len(order):
+        return None
+    u = d[order] / dist[order, None]
+    t, row, _ = world.static.cast(np.broadcast_to(eye, u.shape).astype(np.float32), u.astype(np.float32))
+    own = world.static.owner[row] == world.object_names.index(name)
+    seen = own | (t >= dist[order] - 0.005)  # the first thing met is the object itself (or the vertex is reached)
+    if not seen.any():
+        return None
+    k = order[np.argmax(seen)]  # the nearest in angle of those seen
+    return np.asarray(v[k], dtype=np.float64)
 
 
 def ground_truth(world: World, T_world_camera: NDArray, state: HeadState, out: RenderOut) -> GroundTruth:

@@ -30,3 +30,16 @@ def test_gaze_point_survives_the_recording_round_trip():
     old = truth_to_dict(tr)
     del old["gaze_point"], old["gaze_object"]  # a recording made before the field existed
     assert truth_from_dict(old).gaze_point is None
+
+
+def test_eyes_fixate_a_thin_object_whose_centre_the_head_ray_passes():
+    # clustered: the head aims at the drill's bounding-box centre, which lies off its surface, so the ray meets the
+    # table behind it; the fixated point is the drill's surface point nearest the ray, seen from the head
+    s = Simulator(load_scene("clustered"), width=160, height=120)
+    tr = s.frame(30).truth
+    assert tr.looking_at == "drill" and tr.gaze_object == "drill"
+    drill = {o.name: o for o in tr.objects}["drill"]
+    assert np.linalg.norm(tr.gaze_point - drill.position_camera) <= np.linalg.norm(drill.size) / 2  # on the drill
+    d = tr.gaze_point - tr.gaze_origin
+    angle = np.degrees(np.arccos(d @ tr.gaze_dir / np.linalg.norm(d)))
+    assert 0.5 < angle < 15.0  # off the head's line, within the eyes' reach
