@@ -20,7 +20,7 @@ subject:
   head_height: 1.3
 trajectory:
   kind: look_targets
-  duration: 14.0
+  duration: 20.0
   position: [2.35, 2.5]
   targets: [ball_left, bottle, ball_right]
   dwell: 1.5
