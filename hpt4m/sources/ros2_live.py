@@ -90,6 +90,8 @@ class Ros2LiveSource(FrameSource):
         self.world_frame: Optional[str] = None
         self.camera_frame: Optional[str] = None
         self.note = ""
+        self._frame_note = False  # said that tf lacks the camera frame
+        self._camera_info: Optional[Any] = None  # the newest CameraInfo
         try:
             self._first = self._wait_pair(self.timeout)
             if self._first is None:
@@ -177,12 +179,12 @@ class Ros2LiveSource(FrameSource):
         self.stamp_origin = t
         self.image_frame = clean_frame(c.header.frame_id)
         w, h = int(c.width), int(c.height)
-        info = getattr(self, "_camera_info", None)
+        info = self._camera_info
         deadline = time.monotonic() + min(1.0, self.timeout)
         while info is None and time.monotonic() < deadline:  # CameraInfo comes beside the first images
             time.sleep(0.01)
             self._poll()
-            info = getattr(self, "_camera_info", None)
+            info = self._camera_info
         if info is not None:
             K = np.asarray(info.k, dtype=np.float64).reshape(3, 3)
             intr = Intrinsics(int(info.width), int(info.height), float(K[0, 0]), float(K[1, 1]), float(K[0, 2]), float(K[1, 2]))
@@ -203,22 +205,27 @@ class Ros2LiveSource(FrameSource):
         return self.world_frame, self.camera_frame
 
     def _pose(self, t: float) -> Optional[np.ndarray]:
-        """T_world_camera at stamp t from tf (None without tf); waits TF_WAIT_S for the transform to arrive."""
+        """T_world_camera at stamp t from tf (None while tf does not hold the camera frame); waits up to TF_WAIT_S
+        for a transform that has not come yet (tf often comes a little after the image), never for a frame that
+        tf lacks (each frame would wait)."""
         deadline = time.monotonic() + TF_WAIT_S
         while True:
             tree = self._tree()
             world, cam = self._frames(tree)
             if cam is None:
-                if not tree or time.monotonic() >= deadline:
-                    return None
-            else:
-                try:
-                    if world not in tree.frames:
-                        raise TransformError(f"tf has no frame {world!r} (--world-frame); frames: {', '.join(tree.frames)}")
-                    return optical_pose(tree.lookup(world, cam, t), cam)
-                except TransformError:
-                    if time.monotonic() >= deadline:
-                        raise
+                if tree and not self._frame_note:
+                    self._frame_note = True
+                    self.note += (f"; the camera frame {self._want_camera or self.image_frame!r} is not in tf "
+                                  f"(frames: {', '.join(tree.frames)}): no camera pose; give --camera-frame")
+                    log.warning("%s: %s", self.uri, self.note)
+                return None
+            if world not in tree.frames:
+                raise TransformError(f"tf has no frame {world!r} (--world-frame); frames: {', '.join(tree.frames)}")
+            try:
+                return optical_pose(tree.lookup(world, cam, t), cam)
+            except TransformError:
+                if time.monotonic() >= deadline:
+                    raise
             time.sleep(0.005)
             self._poll()
 

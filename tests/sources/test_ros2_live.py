@@ -44,10 +44,13 @@ class Camera:
         self.node = Participant(domain)
         self.w = {t: self.node.writer(t, ty) for t, ty in ((COLOR, M.Image), (DEPTH, M.Image), (INFO, M.CameraInfo))}
         self.pairs, self.stop = pairs, threading.Event()
+        self.extra: list = []  # (writer, message) written before the images each round
         self.thread = threading.Thread(target=self._run, daemon=True)
 
     def _run(self) -> None:
         while not self.stop.is_set():
+            for writer, msg in self.extra:
+                writer.write(msg)
             for c, d, info in self.pairs:
                 self.w[INFO].write(info)
                 self.w[DEPTH].write(d)
@@ -117,16 +120,17 @@ def test_a_silent_camera_shows_in_the_session_as_disconnected_and_comes_back():
         session.start()
         try:
             cam.stop.set()  # the camera goes silent after its first frame
-            _wait(lambda: session.disconnected is not None and session.frames_processed >= 1)
-            assert "no frames from /camera/color/image_raw" in session.disconnected
-            assert "for 0.5 s" in session.disconnected
-            assert any("camera disconnected: no frames from" in e.text for e in session.events.newest_first())
+            _wait(lambda: any("camera disconnected" in e.text for e in session.events.newest_first()))
+            assert session.frames_processed >= 1
+            why = session.disconnected  # the status line while it is away (each retry says it again)
+            assert why is not None and "no frames from /camera/color/image_raw" in why and "for 0.5 s" in why
             cam.pairs = [images(11.0)]
             cam.stop.clear()
             cam.thread = threading.Thread(target=cam._run, daemon=True)
             cam.thread.start()
-            _wait(lambda: session.disconnected is None and session.frames_processed >= 2)
-            assert any("camera back" in e.text for e in session.events.newest_first())
+            _wait(lambda: any("camera back" in e.text for e in session.events.newest_first()))
+            _wait(lambda: session.frames_processed >= 2)
+            assert session.disconnected is None
         finally:
             session.stop()
 
@@ -138,3 +142,26 @@ def _wait(cond, seconds: float = 20.0) -> None:
     while not cond():
         assert time.monotonic() < end, "timed out waiting"
         time.sleep(0.02)
+
+
+def test_the_camera_pose_comes_from_tf():
+    from hpt4m.geometry import euler_to_R, invert_T, make_T
+    from hpt4m.ros2.dds import transform_stamped
+    from hpt4m.sources.tf import T_BODY_OPTICAL
+
+    T_map_link = make_T(euler_to_R(0.3, -0.1, 0.05), np.array([1.0, 2.0, 1.5]))
+    cam = Camera(98, [images(50.0)])
+    tf = cam.node.writer("/tf", M.TFMessage)
+    static = cam.node.writer("/tf_static", M.TFMessage, transient_local=True, depth=1)
+    static.write(M.TFMessage(transforms=[transform_stamped(0.0, "camera_link", "camera_color_optical_frame",
+                                                           T_BODY_OPTICAL)]))
+    cam.extra = [(tf, M.TFMessage(transforms=[transform_stamped(50.0, "map", "camera_link", T_map_link)]))]
+    with cam:
+        src = open_source("ros2:98", timeout=5.0)
+        try:
+            frame = src.read()
+        finally:
+            src.close()
+    assert src.world_frame == "map" and src.camera_frame == "camera_color_optical_frame"
+    assert np.allclose(frame.T_world_camera, T_map_link @ T_BODY_OPTICAL, atol=1e-9)
+    assert np.allclose(invert_T(frame.T_world_camera) @ frame.T_world_camera, np.eye(4), atol=1e-9)
