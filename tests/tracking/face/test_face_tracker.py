@@ -37,10 +37,12 @@ def test_partial_face_gives_a_sane_pose_or_no_face(face_tracker):
     from .facerender import portrait
 
     res = face_tracker.update(_photo_frame(portrait("obama_partial_face")))
-    if res.pose is None:
-        assert res.reason
-    else:  # the same frontal portrait, cut at the face's middle: not a wild pose
-        assert np.degrees(rotation_angle(res.pose.T_camera_head[:3, :3], frontal_R())) < 20.0
+    # the same frontal portrait, cut at the face's middle: the landmarks still find it, a colour-only pose (no depth
+    # in a photo), frontal, not a wild pose
+    assert res.pose is not None, res.reason
+    assert res.detail.state == "face" and "colour-only" in res.detail.note
+    assert res.pose.confidence == pytest.approx(0.3)
+    assert np.degrees(rotation_angle(res.pose.T_camera_head[:3, :3], frontal_R())) < 10.0
 
 
 @pytest.mark.parametrize("yaw,pitch", [(0, 0), (30, 10), (-25, -10), (0, 25)])
@@ -51,6 +53,22 @@ def test_rendered_face_pose(face_scene, yaw, pitch):
     assert _err(res, T) < 6.0
     assert np.linalg.norm(res.pose.T_camera_head[:3, 3] - T[:3, 3]) < 0.02
     assert len(res.detail.landmarks_px) == 468 and res.detail.fit_rms_mm < 8
+
+
+@pytest.mark.parametrize("scale", [0.9, 1.15])
+def test_the_subject_scale_is_measured(obama, scale):
+    """A head 0.9 or 1.15 times the canonical face's size: the depth fits measure it (and so place the head centre,
+    which lies behind the face by the scaled offset); a tracker that kept the canonical size would read 1.0."""
+    from .facerender import FaceScene, portrait_landmarks
+
+    scene = FaceScene(obama, portrait_landmarks(obama), scale=scale)
+    tracker = make_face_tracker()
+    for i in range(12):
+        T = pose(5.0 * np.sin(i / 3), 0, 0.9)
+        res = tracker.update(scene.render(T, t=i / 30, index=i))
+        assert res.pose is not None and res.detail.state == "face", res.reason
+    assert tracker.scale == pytest.approx(scale, abs=0.02)
+    assert np.linalg.norm(res.pose.T_camera_head[:3, 3] - T[:3, 3]) < 0.01
 
 
 def test_a_cold_start_on_a_profile_gives_no_pose(face_scene):
@@ -95,7 +113,9 @@ def test_two_faces_take_the_nearest(face_tracker, obama):
     res = face_tracker.update(_photo_frame(np.ascontiguousarray(img), depth))
     assert res.detail.faces_found == 2 and "nearest the camera" in res.detail.note
     assert res.detail.landmarks_px[:, 0].min() > obama.shape[1]
-    assert h > 0
+    assert 0 <= res.detail.landmarks_px[:, 1].min() and res.detail.landmarks_px[:, 1].max() < h  # on the portrait
+    # both are photos on flat depth: the nearer face is taken, and refused as a flat face (no pose)
+    assert res.pose is None and "flat face" in res.reason
 
 
 def test_flat_photo_is_not_a_head(face_scene):
