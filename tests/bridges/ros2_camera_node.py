@@ -1,7 +1,7 @@
 """A ROS 2 camera node of its own, for the two-process round trip (test_ros2_roundtrip.py): its own DDS participant
 publishes a source's frames as sensor_msgs/Image (rgb8 colour, 32FC1 depth: lossless), CameraInfo, /tf
 (world -> camera_link) and /tf_static (camera_link -> optical frame), the realsense2_camera layout; and it
-subscribes to HPT4M's /tf and /hpt4m/head_pose. Frames go in lock step: frame i is sent (again every second
+subscribes to HPT4M's /tf (world -> camera, camera -> head) and /hpt4m/head_pose. Frames go in lock step: frame i is sent (again every second
 until) HPT4M's /tf for its stamp comes back, so no frame is lost on the best-effort image topics. Writes what it
 received to OUT (JSON).
 
@@ -51,19 +51,23 @@ def main(domain, uri, frames, out, width=None, height=None):
     pose_in = node.reader("/hpt4m/head_pose", M.PoseStamped, depth=100)
     opts = {"width": int(width), "height": int(height)} if width else {}
     src = open_source(uri, **opts)
-    got = {"poses": {}, "tf": {}, "latency_ms": [], "sent": [], "resent": 0}
+    got = {"poses": {}, "tf": {}, "head_tf": {}, "latency_ms": [], "sent": [], "resent": 0}
     hpt4m_tf = set()
 
     def take():
         for m in tf_in.take(100):
             if isinstance(m, M.TFMessage):
                 for ts in m.transforms:
-                    if ts.child_frame_id != "hpt4m_camera":
-                        continue  # our own /tf, or HPT4M's camera -> head
+                    if ts.child_frame_id not in ("hpt4m_camera", "hpt4m_head"):
+                        continue  # our own /tf
                     s = round(stamp_to_seconds(ts.header.stamp), 4)
-                    hpt4m_tf.add(s)
                     tr, q = ts.transform.translation, ts.transform.rotation
-                    got["tf"][str(s)] = [ts.child_frame_id, tr.x, tr.y, tr.z, q.x, q.y, q.z, q.w]
+                    row = [ts.child_frame_id, tr.x, tr.y, tr.z, q.x, q.y, q.z, q.w]
+                    if ts.child_frame_id == "hpt4m_camera":  # world -> camera: every frame
+                        hpt4m_tf.add(s)
+                        got["tf"][str(s)] = row
+                    else:  # camera -> head: the head pose in the camera frame, as frames.csv has it
+                        got["head_tf"][str(s)] = row
         for m in pose_in.take(100):
             if isinstance(m, M.PoseStamped):
                 got["latency_ms"].append((time.time_ns() - m.sample_info.source_timestamp) / 1e6)

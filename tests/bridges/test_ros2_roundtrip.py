@@ -1,11 +1,13 @@
 """The wire format, proof 2: a second process with its own DDS participant (ros2_camera_node.py) publishes a
 synthetic recording's frames as ROS 2 Image / CameraInfo / tf; HPT4M consumes them through the `ros2:` source and
-publishes through the ROS 2 bridge; that process subscribes to HPT4M's /tf and /hpt4m/head_pose, and its head
-poses equal those of the engine run on the same frames read directly (as `process` reads them). All traffic stays
-on the loopback interface (tests/data/cyclonedds-lo.xml)."""
+publishes through the ROS 2 bridge; that process subscribes to HPT4M's /tf and /hpt4m/head_pose: the head poses
+in the camera frame (/tf camera -> head) equal `hpt4m process`'s frames.csv on the same frames, and those in the
+world (/hpt4m/head_pose) the engine's run on them read directly. All traffic stays on the loopback interface
+(tests/data/cyclonedds-lo.xml)."""
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import subprocess
@@ -53,6 +55,20 @@ def reference_poses() -> dict:
     return out
 
 
+def process_poses(tmp_path: Path) -> dict:
+    """frames.csv of `hpt4m process` on the same frames: timestamp -> (x, y, z, qw, qx, qy, qz) in the camera
+    frame, for the tracked ones."""
+    cfg = tmp_path / "process.yaml"
+    cfg.write_text("server:\n  tracker_process: false\n")
+    out = tmp_path / "process"
+    subprocess.run([sys.executable, "-m", "hpt4m_app.cli", "--config", str(cfg), "process", SOURCE, "--frames",
+                    str(FRAMES), "--pose", "tracked", "--out", str(out)], check=True, cwd=tmp_path)
+    with open(out / "frames.csv", newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["tracked"] == "1"]
+    return {round(float(r["timestamp"]), 4): [float(r[k]) for k in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+            for r in rows}
+
+
 @pytest.mark.slow
 def test_two_process_round_trip(loopback_dds, tmp_path):
     domain = 87
@@ -82,6 +98,15 @@ def test_two_process_round_trip(loopback_dds, tmp_path):
     # every frame's world -> camera transform came back on /tf, with the frame's own stamp
     assert sorted(round(float(k) - base, 3) for k in got["tf"] if got["tf"][k][0] == "hpt4m_camera") == \
         sorted(round(s - base, 3) for s in got["sent"])
+    # the head in the camera frame, /tf camera -> head, against process's frames.csv (5 decimals)
+    heads = {round(float(k) - base, 4): v for k, v in got["head_tf"].items()}
+    want = process_poses(tmp_path)
+    assert len(want) >= FRAMES // 2 and sorted(heads) == sorted(want)
+    for t, (x, y, z, qw, qx, qy, qz) in want.items():
+        _child, hx, hy, hz, hqx, hqy, hqz, hqw = heads[t]
+        assert np.allclose([hx, hy, hz], [x, y, z], atol=2e-5), t
+        assert np.degrees(rotation_angle(quat_to_R(np.array([hqw, hqx, hqy, hqz])), quat_to_R(np.array([qw, qx, qy, qz])))) < 0.01, t
+    # the head in the world, /hpt4m/head_pose, against the engine on the frames read directly
     ref = reference_poses()
     assert len(ref) >= FRAMES // 2, "the reference run tracked too few frames to compare"
     poses = {round(float(k) - base, 4): v for k, v in got["poses"].items()}
