@@ -260,3 +260,18 @@ def test_dwells_before_the_first_pass_wait_for_it_and_can_be_switched_off():
     off.add_candidates([], 0.0)
     dwell_at(off, 0, 40, "screwdriver", [1.7, 2.32, 0.75])
     assert off.instances_all == [] and off.ooi_type == "screwdriver"
+
+
+def test_a_dwell_instance_sits_where_the_run_agrees_not_where_its_first_search_was():
+    # the run's first searches still caught the heat on the object looked at before (20 cm off, within
+    # instance_radius so the run goes on); the later ones agree on the attended object: the instance is there
+    m = OOIMap(MapParams(dwell_time=1.0, instance_radius=0.3, instance_overlap=0.1))
+    m.add_candidates([cand([1.5, 2.3, 0.9], "drill")], 0.0)
+    true = np.array([2.4, 2.32, 0.75])
+    i = dwell_at(m, 0, 2, "screwdriver", true + [0.2, 0.0, 0.0])
+    rng = np.random.default_rng(3)
+    for k in range(38):
+        i = dwell_at(m, i, 1, "screwdriver", true + rng.normal(0.0, 0.005, 3))
+    made = [x for x in m.instances_all if x.origin == "dwell"]
+    assert len(made) == 1 and made[0].cls == "screwdriver"
+    assert np.linalg.norm(made[0].position_world - true) < 0.02
