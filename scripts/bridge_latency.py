@@ -4,7 +4,7 @@ process on this machine, measured with stamps, and the bridge's CPU per frame.
 
     .venv/bin/python scripts/bridge_latency.py ros2 [--source synthetic:search-room] [--width 640 --height 480]
                                                [--frames 300] [--domain 97] [--loopback]
-    .venv/bin/python scripts/bridge_latency.py foxglove [--source ...] [--frames 300] [--port 8765]
+    .venv/bin/python scripts/bridge_latency.py foxglove [--source ...] [--frames 300] [--port 8765] [--baseline]
 
 ROS 2: the bridge sets each message's DDS source timestamp to the wall time the engine's result was ready
 (Ros2Bridge.stepped); a subscriber process (this script with --subscriber) wakes on a WaitSet and takes each
@@ -135,6 +135,23 @@ def foxglove_subscriber(url: str, out: str, seconds: float) -> None:
     Path(out).write_text(json.dumps(lat))
 
 
+def engine_fps_alone(cfg, args) -> float:
+    """The same session, paced the same way, with no bridge: the engine's fps to compare with."""
+    from hpt4m.sources import open_source
+    from hpt4m_app.session import Session
+
+    src = open_source(args.source, width=args.width, height=args.height) if args.source.startswith("synthetic:") \
+        else open_source(args.source)
+    session = Session(cfg, src, loop=False)
+    t0 = time.monotonic()
+    session.start()
+    while not session.finished.is_set() and session.frames_processed < args.frames:
+        time.sleep(0.05)
+    fps = session.frames_processed / (time.monotonic() - t0)
+    session.stop()
+    return round(fps, 1)
+
+
 def foxglove_part(args) -> dict:
     import socket
 
@@ -180,9 +197,10 @@ def foxglove_part(args) -> dict:
     session.stop()
     lat = json.loads(Path(out).read_text())
     n = max(bridge.frames_sent, 1)
+    alone = engine_fps_alone(cfg, args) if args.baseline else None
     return {
         "bridge": "foxglove", "source": args.source, "resolution": f"{args.width}x{args.height}", "frames": frames,
-        "engine_fps": round(frames / wall, 1), "frames_sent": bridge.frames_sent, "skipped": bridge.skipped,
+        "engine_fps": round(frames / wall, 1), "engine_fps_without_bridge": alone, "frames_sent": bridge.frames_sent, "skipped": bridge.skipped,
         "received_frames": len(lat.get("/hpt4m/bridge", [])),
         "latency_ms": {t: {"median": round(float(np.median(v)), 2), "p95": round(float(np.percentile(v, 95)), 2),
                            "n": len(v)} for t, v in sorted(lat.items()) if v},
@@ -204,6 +222,7 @@ def main(argv=None) -> int:
     ap.add_argument("--domain", type=int, default=97, help="ROS 2 / DDS domain of the measurement")
     ap.add_argument("--loopback", action="store_true", help="keep DDS on lo (tests/data/cyclonedds-lo.xml)")
     ap.add_argument("--port", type=int, default=0, help="Foxglove: the server's port (default: a free one)")
+    ap.add_argument("--baseline", action="store_true", help="Foxglove: also play the frames with no bridge (engine fps)")
     ap.add_argument("--url", help=argparse.SUPPRESS)
     ap.add_argument("--subscriber", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--out", help=argparse.SUPPRESS)

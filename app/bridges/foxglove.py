@@ -122,7 +122,11 @@ class FoxgloveBridge(Bridge):
         fg, _ = foxglove_modules()
         from foxglove.websocket import Capability
 
-        check_port_free(self.host, self.port)
+        try:
+            check_port_free(self.host, self.port)
+        except HPT4MError:
+            raise HPT4MError(f"Foxglove bridge: port {self.port} on {self.host} is already in use; stop the other "
+                             "program or pass --foxglove [HOST:]PORT (server.foxglove.port)") from None
         self.session = session
         cfg = session.live.config()
         self._mapping = FoxgloveMessages(box_size=2.0 * float(cfg.ooi.current_radius), **self.rates)

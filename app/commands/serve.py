@@ -60,7 +60,7 @@ def run(args) -> int:
             print(NO_LOGIN_WARNING.format(url=f"http://{wb.host}:{wb.server.get_port()}"), file=sys.stderr, flush=True)
         for bridge in wb.bridges:
             if getattr(bridge, "name", "") == "foxglove" and bridge.host not in ("127.0.0.1", "localhost", "::1"):
-                print(NO_LOGIN_WARNING.format(url=bridge.url), file=sys.stderr, flush=True)
+                print(NO_LOGIN_WARNING.format(url=f"ws://{bridge.host}:{bridge.server.port}"), file=sys.stderr, flush=True)
         while True:
             time.sleep(0.5)
     except KeyboardInterrupt:

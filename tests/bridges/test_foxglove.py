@@ -218,3 +218,46 @@ def test_parse_address():
     for bad in ("host:", "70000", "x:y"):
         with pytest.raises(HPT4MError, match=r"expected \[HOST:\]PORT"):
             parse_address(bad, "127.0.0.1", 8765)
+
+
+@pytest.mark.slow
+def test_serve_foxglove_end_to_end_with_the_printed_token(tmp_path):
+    """`hpt4m serve --foxglove PORT` as a user runs it: frames reach a Foxglove client, and the control token serve
+    prints (the workbench's) lets that client set a slider; Ctrl-C stops both servers."""
+    import re
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    web, fox = free_port(), free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "hpt4m_app.cli", "serve", SCENE, "--port", str(web),
+                             "--foxglove", f"127.0.0.1:{fox}"], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        lines = []
+        while not any("control token" in ln for ln in lines):
+            line = proc.stdout.readline()
+            assert line, "serve ended early:\n" + "".join(lines)
+            lines.append(line)
+        assert any(f"foxglove ws://127.0.0.1:{fox}" in ln for ln in lines)
+        token = re.search(r"control token (\S+)", "".join(lines)).group(1)
+        c = FoxgloveClient(f"ws://127.0.0.1:{fox}")
+        c.start_reading()
+        try:
+            assert c.wait_for(lambda: BRIDGE_TOPIC in c.channels)
+            c.subscribe([BRIDGE_TOPIC])
+            assert c.wait_for(lambda: len(c.messages(BRIDGE_TOPIC)) >= 5, timeout=60)
+            c.set_parameters({TOKEN_PARAM: token}, request_id="t")
+            c.set_parameters({"thermal.cool_rate": 0.5}, request_id="v")
+            assert c.wait_for(lambda: c.reply("v") is not None)
+            assert c.reply("v")["parameters"][0]["value"] == pytest.approx(0.5)
+        finally:
+            c.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out = proc.communicate(timeout=60)[0]
+    assert proc.returncode == 0 and "stopping" in out
+    time.sleep(0.2)
+    with socket.socket() as s:  # the Foxglove port is free again
+        s.bind(("127.0.0.1", fox))
