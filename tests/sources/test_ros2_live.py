@@ -77,6 +77,9 @@ def test_frames_with_camera_info_then_silence_is_reported():
         assert (src.intrinsics.fx, src.intrinsics.fy, src.intrinsics.cx, src.intrinsics.cy) == (5.0, 6.0, 3.5, 2.5)
         assert frame.color.shape == (H, W, 3) and tuple(frame.color[0, 0]) == (10, 20, 30)
         assert np.allclose(frame.depth, 1.5) and frame.timestamp == 0.0 and frame.T_world_camera is None
+        info = src.info()  # what `hpt4m info ros2:91` prints
+        assert info["frames"] == "live" and info["domain"] == 91 and info["note"] == f"intrinsics from {INFO}"
+        assert info["topics"] == f"color={COLOR} depth={DEPTH} info={INFO}"
         src.timeout = 0.3
         with pytest.raises(SourceError, match=r"no frames from /camera/color/image_raw .*for 0.3 s"):
             src.read()
