@@ -81,7 +81,8 @@ class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
     transforms: sequence[TransformStamped] = field(default_factory=list)
 
 
-# --- a small tf buffer: the newest transform of each child frame, composed up to a common root
+# --- a small tf buffer: the newest transform of each child frame, composed up to a common root. A ROS 2 node would
+# use tf2_ros.Buffer; without ROS, these few lines (no numpy either) are all a listener needs.
 
 
 def rotate(q, v):
