@@ -186,6 +186,11 @@ def render_report(run_dir: Union[str, Path], *, attention: str = "gaze", **overr
         from .scanpath_section import section as scanpath_section  # hpt4m.metrics.scanpath's figures
 
         parts.append(scanpath_section(trial, params, rows, check))
+    if trial.has_truth:
+        from .saliency_section import section as saliency_section  # eval thermal's saliency figures, when saved here
+        from .target_section import section as target_section  # eval target's figures, when saved here
+
+        parts += [target_section(trial), saliency_section(trial)]
     if tm["frames"]:
         parts += ["<h2>Head yaw and pitch</h2>", figures.head_svg(trial, params),
                   "<h2>Discovered ratio and coverage</h2>", figures.progress_svg(trial)]
