@@ -13,14 +13,14 @@ THERMAL_EVAL_FILE = "thermal_eval.json"
 
 
 def section(trial: Trial) -> str:
-    """<h2> and a table (one row per occlusion option and mode, then the centre prior), or how to make it."""
+    """<h2> and a table (one row per occlusion option and mode, then the centre prior), or how to make it (a
+    simulated trial's: the figures need the true gaze)."""
     h = "<h2>Saliency of the map</h2>"
     res = load(trial, THERMAL_EVAL_FILE)
     sal = (res or {}).get("saliency")
     if not sal:
         src = html.escape(str(trial.meta.get("source") or "SOURCE"))
-        how = (f"<code>hpt4m eval thermal {src} --json {html.escape(str(trial.run_dir / THERMAL_EVAL_FILE))}</code>"
-               if trial.has_truth else "a simulated source (it needs the true gaze)")
+        how = f"<code>hpt4m eval thermal {src} --json {html.escape(str(trial.run_dir / THERMAL_EVAL_FILE))}</code>"
         return h + f"<p>No saliency figures in this run folder: run {how} to add them.</p>"
     f = lambda v: "–" if v is None else f"{v:.3f}"
     head = "<tr><th>map</th>" + "".join(f"<th>{k}{'' if HIGHER_IS_BETTER[k] else ' (lower better)'}</th>"

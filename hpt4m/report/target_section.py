@@ -34,13 +34,13 @@ def load(trial: Trial, name: str) -> Optional[dict]:
 
 
 def section(trial: Trial) -> str:
-    """<h2> and its table (one row per pose and predicted point), or a line on how to make it."""
+    """<h2> and its table (one row per pose and predicted point), or a line on how to make it (a simulated trial's:
+    the figures need the truly fixated point)."""
     out = ["<h2>3D attention target</h2>"]
     res = load(trial, TARGET_FILE)
     if res is None or "pose" not in res:
         src = html.escape(str(trial.meta.get("source") or "SOURCE"))
-        how = (f"<code>hpt4m eval target {src} --json {html.escape(str(trial.run_dir / TARGET_FILE))}</code>"
-               if trial.has_truth else "a simulated source (it needs the truly fixated point)")
+        how = f"<code>hpt4m eval target {src} --json {html.escape(str(trial.run_dir / TARGET_FILE))}</code>"
         return out[0] + f"<p>No 3D target figures in this run folder: run {how} to add them.</p>"
     head = ("<tr><th>pose</th><th>point</th><th>fixation frames</th><th>with a point</th><th>median cm</th>"
             "<th>p90 cm</th><th>within 10 cm</th><th>median °</th><th>p90 °</th></tr>")
