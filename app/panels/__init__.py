@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Callable, Optional, Protocol
 
+from hpt4m_app.panels.common import ReadOnlyTwin
+
 if TYPE_CHECKING:
     import numpy as np
 
@@ -66,11 +68,14 @@ class ClientPanels:
         self.layers = display.build(host, gui, self.gated, self._unbind)
         actions.build(host, gui, self.gated)
         self.camera = camera.build(host, gui)
+        self.twins = [h for h in self.gated if isinstance(h, ReadOnlyTwin)]
 
     def set_control(self, controls: bool, text: str) -> None:
         """This client controls the trial now, or only watches: its controls live or greyed out."""
         for handle in self.gated:
-            if handle.disabled == controls:
+            if isinstance(handle, ReadOnlyTwin):  # a slider: a viewer sees its value as text instead
+                handle.set_control(controls)
+            elif handle.disabled == controls:
                 handle.disabled = not controls
         self.role.text.content = text
 
@@ -81,6 +86,8 @@ class ClientPanels:
 
     def update(self, view: "View", frame_index: int, *, panels_too: bool, plot: bool = True) -> None:
         self.playback.update(frame_index)
+        for twin in self.twins:
+            twin.refresh()
         if panels_too:
             self.camera.update(view)
             self.status.update(view, plot=plot)

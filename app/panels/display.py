@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hpt4m_app.panels.common import BoundControl, bind_all
+from hpt4m_app.panels.common import BoundControl, ParamForm, bind_all
 from hpt4m_app.scene import LAYERS, LAYERS_OFF
 from hpt4m_app.state.coloring import ALERT_COLOR, COLOR_MODES, SLICE_COLOR, heat_palette
 from hpt4m_app.state.params import param_spec
@@ -44,17 +44,16 @@ def build(host: "PanelHost", gui, gated: list, unbind: list) -> dict:
     controls: dict[str, BoundControl] = {}
     with gui.add_folder("Display", expand_by_default=False):
         h = gui.add_dropdown("Colouring", options=COLOR_MODES, initial_value=live.get("server.color_mode"))
-        controls["server.color_mode"] = BoundControl(host, gui, "server.color_mode", h, "Colouring", settle=False,
-                                                     gated=gated)
-        ps = param_spec("server.point_size")
-        h = gui.add_slider("Point size (m)", min=ps.min, max=0.05, step=0.001, initial_value=live.get("server.point_size"))
-        controls["server.point_size"] = BoundControl(host, gui, "server.point_size", h, "Point size", settle=True,
-                                                     gated=gated)
-        dec = param_spec("server.decimation")
-        h = gui.add_slider("Decimation (px, 0 = auto)", min=dec.min, max=dec.max, step=1,
-                           initial_value=live.get("server.decimation"))
-        controls["server.decimation"] = BoundControl(host, gui, "server.decimation", h, "Decimation", settle=True,
-                                                     gated=gated)
+        controls["server.color_mode"] = BoundControl(host, gui, "server.color_mode", h, "Colouring", gated=gated)
+        with ParamForm(host, gui, "Points", gated) as form:  # typed numbers: applied on Apply or Enter
+            ps = param_spec("server.point_size")
+            controls["server.point_size"] = form.slider(
+                "server.point_size", "Point size", unit="m", shown_label="Point size (m)", min=ps.min, max=0.05,
+                step=0.001, initial_value=live.get("server.point_size"))
+            dec = param_spec("server.decimation")
+            controls["server.decimation"] = form.slider(
+                "server.decimation", "Decimation", unit="px", shown_label="Decimation (px, 0 = auto)", min=dec.min,
+                max=dec.max, step=1, initial_value=live.get("server.decimation"))
         with gui.add_folder("Layers"):
             layers = {name: gui.add_checkbox(name, initial_value=host.scene.layers.get(name, name not in LAYERS_OFF))
                       for name in LAYERS}

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from hpt4m_app.panels.common import ReadOnlyTwin
 from hpt4m_app.state.settle import Settle
 
 if TYPE_CHECKING:
@@ -24,9 +25,12 @@ class PlaybackPanel:
             self.play = gui.add_button("Pause", icon=None)
             self.step = gui.add_button("Step")
             self.speed = gui.add_slider("Speed (x)", min=0.25, max=4.0, step=0.25, initial_value=1.0)
+            self.speed_twin = ReadOnlyTwin(gui, self.speed, "Speed", "x")
             self.frame = gui.add_slider("Frame", min=1, max=2, step=1, initial_value=1)
+            self.frame_twin = ReadOnlyTwin(gui, self.frame, "Frame")
             self.loop = gui.add_checkbox("Loop", initial_value=session.playback.loop)
-        gated.extend((self.source, self.play, self.step, self.speed, self.frame, self.loop))
+        gated.extend((self.source, self.play, self.step, self.speed, self.speed_twin, self.frame, self.frame_twin,
+                      self.loop))
         self._seek = Settle(lambda value, cid: session.seek(int(value) - 1, who=host.who(cid)), delay_s=0.35)
         self._speed = Settle(lambda value, cid: session.playback.set_speed(value))
         self._configure()
@@ -75,9 +79,10 @@ class PlaybackPanel:
         """Fit the controls to the current source (after a switch)."""
         pb = self.session.playback
         finite = not pb.is_live
-        for h in (self.play, self.step, self.speed, self.loop):
+        for h in (self.play, self.step, self.loop):
             h.visible = finite
-        self.frame.visible = finite and pb.seekable
+        self.speed_twin.set_applicable(finite)  # the slider, or a viewer's text in its place
+        self.frame_twin.set_applicable(finite and pb.seekable)
         if finite:
             self.frame.max = max(2, pb.frame_count or 1)
         self._shown_source = self.session.source_uri
@@ -96,7 +101,9 @@ class PlaybackPanel:
         label = "Pause" if pb.playing else "Play"
         if self.play.label != label:
             self.play.label = label
-        if self.frame.visible and self.frame.value != frame_index + 1 and not self._seek.editing:
+        if self.speed.value != pb.speed and not self._speed.editing:  # another page's change shows here too
+            self.speed.value = pb.speed
+        if self.frame_twin.applicable and self.frame.value != frame_index + 1 and not self._seek.editing:
             self.frame.value = frame_index + 1
 
 

@@ -22,7 +22,7 @@ def build(host: "PanelHost", client: Any) -> RolePanel:
         token = gui.add_text("Control token", initial_value="")
         take = gui.add_button("Take control")
         feedback = gui.add_markdown("", visible=False)
-        reset_view = gui.add_button("Reset view", hint="the 3D view as the workbench first aimed it")
+        reset_view = gui.add_button("Reset view")  # the view as first aimed (no tooltip: see engine.help_text)
 
     @take.on_click
     def _(_) -> None:

@@ -1,9 +1,10 @@
-"""Apply a typed number or a dragged slider once it settles, not at every keystroke or drag step.
+"""Apply a dragged slider once it settles, not at every drag step: Playback's Frame (a seek) and Speed.
 
-viser sends a number box's value at every keystroke (typing 0.5 sends 0, then 0.5) and a slider's at every
-drag step. A Settle holds the newest value and applies it when no new one came for `delay_s` (the user
-pressed Enter, left the box, or let go of the slider: all of them stop the stream); meanwhile `editing`
-tells the panels not to overwrite the box with live values.
+viser sends a slider's value at every drag step (and its typed box's at every keystroke). The parameters'
+numbers do not settle: they apply on submit only (hpt4m_app.panels.common.ParamForm), since keystrokes that
+reach a loaded server seconds apart look settled when they are not; a seek or a speed is always in range, so a
+value on the way is harmless there. A Settle holds the newest value and applies it when no new one came for
+`delay_s` (the user let go of the slider); meanwhile `editing` tells the panel not to move the slider.
 """
 
 from __future__ import annotations

@@ -100,7 +100,7 @@ def browser():
 def open_page(browser, wb, *, width: int = 960, height: int = 640):
     page = browser.new_page(viewport={"width": width, "height": height})
     page.goto(wb.url)
-    page.wait_for_selector("text=Heat rate", timeout=60_000)
+    page.wait_for_selector("text=Heat rate", timeout=180_000)  # a loaded machine builds a page slowly
     return page
 
 
@@ -120,6 +120,21 @@ def slider(page, label: str):
     """The Mantine slider thumb of the GUI slider labelled `label`."""
     for_id = page.locator("label", has_text=label).first.get_attribute("for")
     return page.locator(f"[id='{for_id}'] [role=slider]")
+
+
+def apply_form(page, form: str = "Thermal parameters") -> None:
+    """Click the Apply button of the parameter form `form` (its typed and dragged values apply only then)."""
+    page.locator("form", has_text=form).get_by_role("button", name="Apply").click()
+
+
+def read_only_line(page, label: str):
+    """A viewer's line in place of the slider labelled `label` ('Heat rate: 0.5 1/s (read-only)')."""
+    return page.locator(".read-only", has_text=f"{label}:")
+
+
+def tooltips(page) -> int:
+    """Mantine tooltips open on the page."""
+    return page.locator(".mantine-Tooltip-tooltip").count()
 
 
 def decode_png(png: bytes) -> np.ndarray:

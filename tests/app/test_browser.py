@@ -1,4 +1,4 @@
-"""The workbench in a real headless Chromium: it connects and draws, sliders reach the engine and every client,
+"""The workbench in a real headless Chromium: it connects and draws, sliders reach the engine (on Apply) and every client,
 playback controls the frame, the ROI panel and OOI labels show, snapshots write files that load back."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 from hpt4m_app.panels.engine import SLIDERS, slider_label
 from hpt4m_app.state.coloring import heat_palette
 
-from .conftest import decode_png, dismiss_notifications, open_page, slider, wait_for
+from .conftest import apply_form, decode_png, dismiss_notifications, open_page, read_only_line, slider, wait_for
 
 pytestmark = pytest.mark.browser
 
@@ -126,12 +126,15 @@ def test_slider_reaches_engine_and_second_client(page, second, workbench, paused
     for _ in range(3):
         thumb.press("ArrowRight")
     expected = before + 3 * SLIDERS[path][1]
+    page.wait_for_timeout(1000)
+    assert workbench.session.live.get(path) == before  # a dragged value is pending too, until Apply
+    apply_form(page)
     wait_for(lambda: abs(workbench.session.live.get(path) - expected) < 1e-6, 10, f"{path} to become {expected}")
     wait_for(lambda: abs(workbench.session.applied.get(path, -1) - expected) < 1e-6, 10, f"the engine to apply {path}")
     assert abs(workbench.session.engine.get_param(path) - expected) < 1e-6
-    other = slider(second, slider_label(path))
-    wait_for(lambda: abs(float(other.get_attribute("aria-valuenow")) - expected) < 1e-6, 10,
-             f"the second client's {path} slider to show {expected}")
+    other = read_only_line(second, SLIDERS[path][0])  # the second client only watches: a line, not a slider
+    wait_for(lambda: f"{SLIDERS[path][0]}: {expected:g} " in other.inner_text(), 10,
+             f"the second client's {path} line to show {expected:g}")
 
 
 def _frame_index(wb) -> int:

@@ -1,19 +1,22 @@
 """The workbench's operator-facing behaviour in a real headless Chromium: the subject-left alert stays until it is
-acknowledged, seeks replay the map, the classifier switch and the slice slider take effect at once, number boxes
-apply when typing stops (Enter), a read-only viewer's controls are greyed out and cannot change the trial, and the printed token hands control to
-a viewer."""
+acknowledged, seeks replay the map, the classifier switch and the slice slider take effect at once, typed numbers
+apply only on submit (Enter or Apply) however slowly the keystrokes come, no tooltip covers the controls, a read-only
+viewer sees values as text and cannot change the trial, and the printed token hands control to a viewer."""
 
 from __future__ import annotations
 
 import pytest
 
-from hpt4m_app.panels.engine import slider_label
+from hpt4m_app.panels.engine import SLIDERS, slider_label
 
-from .conftest import dismiss_notifications, open_page, slider, wait_for
+import random
+
+from .conftest import apply_form, dismiss_notifications, open_page, read_only_line, slider, tooltips, wait_for
 
 pytestmark = pytest.mark.browser
 
 ALERT_TITLE = "Subject left: objects undiscovered"
+SLIDERS_LABEL = {path: label for path, (label, _) in SLIDERS.items()}
 
 
 @pytest.fixture(scope="module")
@@ -43,18 +46,113 @@ def _input_by_label(page, label: str):
                                 "//input[not(@type='hidden')]").first
 
 
-def test_number_box_applies_on_enter_not_at_each_keystroke(page, workbench, paused):
-    path = "thermal.envelope_diameter"  # min 0.05: the "0" of a half-typed "0.5" would be rejected
+def _type_slowly(page, box, text: str, rng: random.Random) -> None:
+    """Keystrokes 150 ms +- 60 ms apart (the issue's were 150 ms, reaching a loaded server 2-4 s apart)."""
+    for ch in text:
+        box.press(ch)
+        page.wait_for_timeout(150 + rng.uniform(-60, 60))
+
+
+@pytest.mark.parametrize("path, submit", [("thermal.envelope_diameter", "Enter"), ("thermal.heat_rate", "Apply")])
+def test_typed_numbers_apply_only_on_submit(page, workbench, paused, path, submit):
+    """'0.5' typed slowly over '1.5': the live parameter takes no value on the way ('0' would be refused for the
+    envelope, min 0.05, and once rewrote the box to 1.5, ending at 1.55), the page says it is typed, not applied,
+    and Enter in the box (or Apply) applies exactly 0.5, once."""
+    session = workbench.session
+    session.set_param(path, 1.5)
+    box = _input_by_label(page, slider_label(path))
+    wait_for(lambda: box.input_value() == "1.5", 30, "the box to show 1.5")
     seen: list = []
-    workbench.session.live.on_change(lambda p, v: seen.append(v) if p == path else None)
+    remove = session.live.on_change(lambda p, v: seen.append(v) if p == path else None)
+    try:
+        box.select_text()
+        _type_slowly(page, box, "0.5", random.Random(path))
+        page.wait_for_timeout(3000)  # longer than any settle delay: still nothing may apply
+        assert seen == [] and session.live.get(path) == 1.5
+        assert box.input_value() == "0.5"  # never rewritten while typing
+        pending = page.locator("span", has_text="typed, not applied:")
+        wait_for(lambda: pending.count() > 0, 30, "the 'typed, not applied' line")
+        assert f"{SLIDERS_LABEL[path]} 0.5 (now 1.5)" in pending.first.inner_text()
+        box.press("Enter") if submit == "Enter" else apply_form(page)
+        wait_for(lambda: session.live.get(path) == 0.5, 60, f"{path} to become 0.5")
+        wait_for(lambda: session.applied.get(path) == 0.5, 30, "the engine to apply it")
+        assert seen == [0.5]  # one change, the typed value: no 0, 0.0 or 1.55 on the way
+        wait_for(lambda: pending.count() == 0, 30, "the pending line to go")
+        assert page.get_by_text("refused").count() == 0
+    finally:
+        remove()
+        session.set_param(path, 0.5)
+
+
+def test_a_refused_value_stays_in_the_box_with_its_error(page, workbench, paused):
+    path = "thermal.envelope_diameter"  # 0.05 .. 3 m
+    session = workbench.session
+    before = session.live.get(path)
     box = _input_by_label(page, slider_label(path))
     box.select_text()
-    box.press_sequentially("0.7", delay=150)
+    box.press_sequentially("0.01", delay=100)
+    box.press("Enter")  # submitted while the box still holds it (the browser clamps it only on leaving the box)
+    error = page.get_by_text("Envelope diameter: refused:")
+    wait_for(lambda: error.count() > 0, 60, "the refusal under its control")
+    assert box.input_value() == "0.01" and session.live.get(path) == before
+    box.select_text()
+    box.press_sequentially("0.6", delay=100)
     box.press("Enter")
-    wait_for(lambda: workbench.session.live.get(path) == 0.7, 60, "the envelope diameter to become 0.7")
-    assert seen == [0.7]  # one change, the typed value: no 0, no 0.0 on the way
-    assert page.get_by_text("rejected").count() == 0
-    workbench.session.set_param(path, 0.5)
+    wait_for(lambda: session.live.get(path) == 0.6, 60, "the corrected value to apply")
+    wait_for(lambda: error.count() == 0, 30, "the refusal to go")
+    session.set_param(path, before)
+
+
+def test_no_tooltip_covers_the_controls(page, workbench, paused):
+    """Hover each control of Role and Engine, then move away: no tooltip opens over its neighbours (the controls'
+    help is text in 'About these controls'); the form's own 'unsubmitted changes' tooltip closes on leaving."""
+    for label in ("Heat rate", "Cool rate", "Envelope diameter", "Gradient slice", "Map mode", "Occlusion",
+                  "Classifier", "Tracker", "Model", "Head-motion weighting"):
+        lab = page.locator("label", has_text=label).first
+        target = page.locator(f"[id='{lab.get_attribute('for')}']").first
+        target.hover()
+        page.wait_for_timeout(900)  # viser opens a hint's tooltip after 500 ms
+        assert tooltips(page) == 0, f"a tooltip over the controls while hovering {label}"
+        page.mouse.move(200, 200)
+    for name in ("Reset view", "Refresh models", "Apply"):
+        page.get_by_role("button", name=name).first.hover()
+        page.wait_for_timeout(900)
+        assert tooltips(page) == 0, f"a tooltip while hovering {name}"
+    page.get_by_text("About these controls", exact=True).click()
+    wait_for(lambda: page.get_by_text("Heat gained per second").count() > 0, 30, "the help text")
+    path = "thermal.cool_rate"
+    before = workbench.session.live.get(path)
+    box = _input_by_label(page, slider_label(path))
+    box.select_text()
+    box.press_sequentially("0.4", delay=100)
+    head = page.get_by_text("Thermal parameters").first
+    head.hover()
+    wait_for(lambda: tooltips(page) == 1, 30, "the form's 'unsubmitted changes' tooltip")
+    page.mouse.move(200, 200)
+    wait_for(lambda: tooltips(page) == 0, 30, "the tooltip to close once the pointer has left")
+    box.select_text()
+    box.press_sequentially(f"{before:g}", delay=100)
+    box.press("Enter")
+    assert workbench.session.live.get(path) == before
+
+
+def test_the_panel_covers_no_more_than_the_default_view_leaves_it(page):
+    """default_viewpoint frames what matters beside the control panel, taken to cover the page's right PANEL_PX
+    pixels (tests/app/test_state.py projects every shipped scene's objects with it): the panel is no wider."""
+    from hpt4m_app.state.views import PANEL_PX
+
+    # from the right edge leftwards (past the canvas in the panel's margin), the first point of each row where the
+    # 3D canvas shows again: the panel's left edge
+    left = page.evaluate("""(ys) => ys.map((y) => {
+        let panel = false;
+        for (let x = window.innerWidth - 1; x >= 0; x -= 2) {
+            const canvas = document.elementFromPoint(x, y)?.tagName === "CANVAS";
+            if (!canvas) panel = true;
+            else if (panel) return x + 2;
+        }
+        return 0;
+    })""", [120, 300, 500])
+    assert min(left) >= page.viewport_size["width"] - PANEL_PX, left
 
 
 def test_slice_slider_shows_its_level(page, workbench):
@@ -103,8 +201,10 @@ def test_classifier_switch_takes_effect_at_once(page, workbench):
 
 
 def _greyed(page, label: str) -> bool:
-    """Whether the slider labelled `label` is greyed out (disabled) on this page."""
-    return slider(page, label).get_attribute("aria-disabled") == "true"
+    """Whether the slider labelled `label` (its label: 'Heat rate (1/s)') is read-only on this page: the slider
+    gone (no label), a line with its value in its place."""
+    return (page.locator("label", has_text=label).count() == 0
+            and read_only_line(page, label.split(" (")[0]).count() == 1)
 
 
 @pytest.mark.slow  # 50 s; the token handover below keeps a viewer page in the default run
@@ -119,17 +219,17 @@ def test_read_only_viewer_cannot_change_a_parameter(browser, page, workbench, pa
         wait_for(lambda: _greyed(viewer, label), 10, "the viewer's controls to be greyed out")
         assert viewer.locator("button:disabled", has_text="Reset map").count() == 1
         assert viewer.get_by_role("button", name="Take control").is_enabled()  # its own Role folder stays usable
-        thumb = slider(viewer, label)
-        thumb.focus()
-        for _ in range(3):
-            thumb.press("ArrowRight")
-        assert abs(float(thumb.get_attribute("aria-valuenow")) - before) < 1e-9
+        assert f"Heat rate: {before:g} 1/s" in read_only_line(viewer, "Heat rate").inner_text()
+        assert viewer.locator("input.mantine-NumberInput-input:enabled").count() == 0  # no box looks editable
         assert workbench.session.live.get(path) == before
         # the controller's page is not greyed, and its change goes through, logged with its client
         assert not _greyed(page, label)
         thumb = slider(page, label)
         thumb.focus()
         thumb.press("ArrowRight")
+        apply_form(page)
+        wait_for(lambda: f"Heat rate: {before + 0.01:g} 1/s" in read_only_line(viewer, "Heat rate").inner_text(), 20,
+                 "the viewer's line to follow the change")
         wait_for(lambda: abs(workbench.session.live.get(path) - (before + 0.01)) < 1e-9, 10, "the controller's change")
         assert any("Heat rate" in e.text and e.text.startswith("client ")
                    for e in workbench.session.events.newest_first(system=True))
@@ -152,6 +252,8 @@ def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
         label = slider_label(path)
         wait_for(lambda: _greyed(viewer, label), 10, "the viewer's controls to be greyed out")
         assert not _greyed(page, label)
+        assert viewer.locator("input.mantine-NumberInput-input:enabled").count() == 0  # no box looks editable
+        assert page.locator("input.mantine-NumberInput-input:enabled").count() >= 4  # the controller's four
         _input_by_label(viewer, "Control token").fill("not-the-token")
         viewer.get_by_role("button", name="Take control").click()
         wait_for(lambda: viewer.get_by_text("Wrong token.").count() > 0, 20, "the wrong token's feedback")
@@ -171,6 +273,7 @@ def test_the_token_hands_control_to_a_viewer(browser, page, workbench, paused):
         thumb = slider(viewer, slider_label(path))
         thumb.focus()
         thumb.press("ArrowRight")
+        apply_form(viewer)
         wait_for(lambda: abs(workbench.session.live.get(path) - (before + 0.01)) < 1e-9, 20, "the new controller's change")
         wait_for(lambda: any(t.startswith(f"{Roles.name(viewer_id)}: Heat rate") for t in system()), 10,
                  "the change in the events, naming the client")
