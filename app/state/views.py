@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any, Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from hpt4m.geometry import invert_T, project, world_camera_pose
+from hpt4m.geometry import invert_T, project, unproject_pixels, world_camera_pose
 from hpt4m.ooi.events import instance_name
 from hpt4m.types import Intrinsics
 
@@ -125,31 +125,103 @@ def display_T_world_camera(frame: Any, config: Any = None) -> NDArray[np.float64
     return world_camera_pose(frame, None if config is None else config.camera.T_world_camera, DEFAULT_T_WORLD_CAMERA)
 
 
-def default_viewpoint(frame: Optional["Frame"], T_display_camera: NDArray) -> tuple[NDArray, NDArray]:
-    """(eye, target), (3,) each in the viewer frame (z up), of the 3D view's opening camera: it looks at what
-    the sensor's optical axis meets (the median depth of the image's central patch, else of the whole image),
-    from the sensor's side, raised about 30 degrees, about as far from it as the sensor is (2.2-4.5 m).
-    Framing the whole cloud instead (the back wall included) put clustered's table 3.9 m from the eye, its
-    objects a few pixels wide."""
+VIEW_FOV_Y = np.deg2rad(75.0)  # viser's (three.js's) default vertical field of view
+PAGE_PX = (1366, 768)  # the page the opening view is framed for (a laptop's screen)
+PANEL_PX = 350  # the control panel floats over the right of the 3D view this wide (viser's, margins included)
+MARGIN = 0.12  # of the free part of the view kept clear round what matters (labels stand above the objects)
+
+
+def points_of_interest(frame: Optional["Frame"], T_display_camera: NDArray) -> Optional[NDArray[np.float64]]:
+    """(N, 3) viewer-frame points the opening view must show: the simulator's objects (and above them, where
+    their labels stand) and the subject's head when the frame has ground truth; else the bulk of the cloud (its
+    5th to 95th percentile box: stray far returns and the back wall's corners left out). None: no frame."""
+    if frame is None:
+        return None
+    if frame.truth is not None:
+        pts = np.array([np.asarray(o.position_camera, np.float64) for o in frame.truth.objects]
+                       + [np.asarray(frame.truth.T_camera_head, np.float64)[:3, 3]])
+    else:
+        d = frame.depth
+        step = max(1, d.shape[1] // 80)
+        vv, uu = np.nonzero(d[::step, ::step] > 0)
+        if len(vv) < 10:
+            return None
+        cam = unproject_pixels(np.stack([uu, vv], axis=1) * step, d[::step, ::step][vv, uu], frame.intrinsics)
+        lo, hi = np.percentile(cam, 5, axis=0), np.percentile(cam, 95, axis=0)
+        pts = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    disp = pts @ T_display_camera[:3, :3].T + T_display_camera[:3, 3]
+    if frame.truth is not None and frame.truth.objects:  # the last point is the head
+        disp = np.vstack([disp, disp[:-1] + [0.0, 0.0, 0.3]])  # the objects' labels, drawn above them
+    return disp
+
+
+def view_ndc(points: NDArray, eye: NDArray, target: NDArray, *, fov_y: float = VIEW_FOV_Y,
+             aspect: float = PAGE_PX[0] / PAGE_PX[1]) -> NDArray[np.float64]:
+    """(N, 2) normalised device coordinates (x right, y up, -1..1 across the page) of viewer-frame points seen by
+    a z-up camera at `eye` looking at `target` (as viser's initial camera); inf for a point behind it."""
+    f = np.asarray(target, float) - eye
+    f /= np.linalg.norm(f)
+    r = np.cross(f, [0.0, 0.0, 1.0])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    rel = np.asarray(points, float) - eye
+    z = rel @ f
+    t = np.tan(fov_y / 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.stack([(rel @ r) / (z * t * aspect), (rel @ u) / (z * t)], axis=1)
+    out[z <= 0.05] = np.inf
+    return out
+
+
+def free_ndc_box(page_px: tuple[int, int] = PAGE_PX, panel_px: int = PANEL_PX) -> tuple[float, float]:
+    """(x_min, x_max) in NDC of the part of the page the panel leaves free (y spans -1..1)."""
+    return -1.0, 2.0 * (page_px[0] - panel_px) / page_px[0] - 1.0
+
+
+def default_viewpoint(frame: Optional["Frame"], T_display_camera: NDArray, *, fov_y: float = VIEW_FOV_Y,
+                      page_px: tuple[int, int] = PAGE_PX, panel_px: int = PANEL_PX) -> tuple[NDArray, NDArray]:
+    """(eye, target), (3,) each in the viewer frame (z up), of the 3D view's opening camera.
+
+    It looks from the sensor's side, raised about 30 degrees, at what matters (points_of_interest: the objects
+    and the subject, or the bulk of the cloud), from as near as shows all of it inside the part of the page that
+    the control panel leaves free, with a margin; the camera is panned so that this part, not the page, is
+    centred on it (face-search-room-facing's bottles sat under the panel and off the bottom edge when the
+    view was centred on the page). No nearer than 2.2 m: a table's objects stay in their room."""
     R, p = T_display_camera[:3, :3], T_display_camera[:3, 3]
     forward = R[:, 2]
-    z = 2.5
-    if frame is not None:
-        d = frame.depth
-        h, w = d.shape
-        patch = d[h // 2 - h // 20: h // 2 + h // 20 + 1, w // 2 - w // 20: w // 2 + w // 20 + 1]
-        valid = patch[patch > 0] if np.count_nonzero(patch) >= 10 else d[d > 0]
-        if len(valid):
-            z = float(np.median(valid))
-    target = p + z * forward
-    back = target - p
+    pts = points_of_interest(frame, T_display_camera)
+    if pts is None:
+        centre = p + 2.5 * forward
+    else:
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        centre = (lo + hi) / 2
+    back = centre - p
     back[2] = 0.0
     n = np.linalg.norm(back)
     back = back / n if n > 1e-6 else np.array([1.0, 0.0, 0.0])  # a sensor looking straight down: any side
-    # no nearer than 2.2 m (a table's objects and the subject behind it fit), no farther than 4.5 m (a room's
-    # bottles stay readable)
-    dist = float(np.clip(z, 2.2, 4.5))
-    eye = target - dist * (0.87 * back - np.array([0.0, 0.0, 0.5]))
+    look = 0.87 * back - np.array([0.0, 0.0, 0.5])  # the viewing direction, 30 degrees down
+    look /= np.linalg.norm(look)
+    right = np.cross(look, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, look)
+    aspect, t = page_px[0] / page_px[1], np.tan(fov_y / 2)
+    x_min, x_max = free_ndc_box(page_px, panel_px)
+    cx, half_w, half_h = (x_min + x_max) / 2, (x_max - x_min) / 2 * (1 - MARGIN), 1 - MARGIN
+    dist = 2.2
+    for _ in range(60):  # 2.2 m up to about 30 m in 5 % steps: the nearest distance where everything fits
+        eye = centre - dist * look
+        if pts is None:
+            return eye, centre
+        for _ in range(4):  # pan (eye and target together) until the points' box is centred in the free part
+            ndc = view_ndc(pts, eye, eye + look, fov_y=fov_y, aspect=aspect)
+            lo, hi = ndc.min(axis=0), ndc.max(axis=0)
+            z = float(np.median((pts - eye) @ look))
+            eye = eye + ((lo[0] + hi[0]) / 2 - cx) * z * t * aspect * right + (lo[1] + hi[1]) / 2 * z * t * up
+        ndc = view_ndc(pts, eye, eye + look, fov_y=fov_y, aspect=aspect)
+        if np.all(np.abs(ndc[:, 0] - cx) <= half_w) and np.all(np.abs(ndc[:, 1]) <= half_h):
+            break
+        dist *= 1.05
+    target = eye + dist * look
     return eye, target
 
 

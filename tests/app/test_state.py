@@ -331,24 +331,44 @@ def _in_viewer(eye, target, points, vfov_deg: float = 75.0, aspect: float = 1.6)
     return np.stack([(rel @ r) / (z * t * aspect), (rel @ u) / (z * t)], axis=1), z
 
 
-@pytest.mark.parametrize("scene, nearest_m", [("clustered", 2.5), ("search-room", 5.5)])
-def test_the_default_view_frames_the_scenes_objects_readably(scene, nearest_m):
+def _shipped_scenes() -> list[str]:
+    from hpt4m.sim.scene import scene_names
+
+    return scene_names()
+
+
+NEAREST_M = {"clustered": 2.5, "search-room": 5.5}
+
+
+@pytest.mark.parametrize("scene", _shipped_scenes())
+def test_the_default_view_frames_the_scenes_objects_beside_the_panel(scene):
+    """The scene file's objects (their labels 0.3 m above them) and the subject's first head position, seen by
+    the default camera on a 1366x768 page, fall inside the part of the view the control panel leaves free
+    (face-search-room-facing's bottles sat under the panel and off the bottom edge)."""
     import yaml
 
-    from hpt4m_app.state.views import default_viewpoint
+    from hpt4m_app.state.views import PANEL_PX, default_viewpoint
     from hpt4m.config import SCENES_DIR
     from hpt4m.sources import open_source
 
-    objects = np.array([o["position"] for o in yaml.safe_load((SCENES_DIR / f"{scene}.yaml").read_text())["objects"]])
+    spec = yaml.safe_load((SCENES_DIR / f"{scene}.yaml").read_text())
+    objects = np.array([o["position"] for o in spec.get("objects", [])], float).reshape(-1, 3)
     with open_source(f"synthetic:{scene}", width=160, height=120) as src:
         frame = src.read()
     v = view_from_result(frame, None, None)
-    eye, target = default_viewpoint(frame, v.T_display_world @ v.T_world_camera)
-    uv, z = _in_viewer(eye, target, objects)
-    assert (z > 0).all() and (np.abs(uv) < 0.95).all(), f"objects outside the default view: {uv}"
-    # clustered's six objects stand 20 cm apart on one table: framing the whole room (its back wall 4 m
-    # behind the table) put the table 3.9 m from the eye, each object a few pixels wide
-    assert np.linalg.norm(objects - eye, axis=1).mean() < nearest_m
+    T_display_camera = v.T_display_world @ v.T_world_camera
+    eye, target = default_viewpoint(frame, T_display_camera)
+    head = (T_display_camera @ frame.truth.T_camera_head)[:3, 3]
+    shown = np.vstack([objects, objects + [0.0, 0.0, 0.3], head[None]])
+    uv, z = _in_viewer(eye, target, shown, aspect=1366 / 768)
+    x_max = 2 * (1366 - PANEL_PX) / 1366 - 1  # the panel covers the page's right PANEL_PX pixels
+    assert (z > 0).all(), f"behind the default camera: {shown[z <= 0]}"
+    assert (uv[:, 0] > -1).all() and (uv[:, 0] < x_max).all() and (np.abs(uv[:, 1]) < 1).all(), (
+        f"outside the free part of the view (x -1..{x_max:.2f}, y -1..1): {uv.round(2).tolist()}")
+    if scene in NEAREST_M:
+        # clustered's six objects stand 20 cm apart on one table: framing the whole room (its back wall 4 m
+        # behind the table) put the table 3.9 m from the eye, each object a few pixels wide
+        assert np.linalg.norm(objects - eye, axis=1).mean() < NEAREST_M[scene]
 
 
 def test_a_gaze_that_meets_nothing_stops_where_it_leaves_what_the_camera_sees():
