@@ -8,7 +8,8 @@ Topics (TOPICS: topic -> foxglove.channels class name):
 - /cloud (PointCloud): the current frame's cloud, world frame, coloured by heat (the palette where warm, the
   camera's colour where cold), x y z float32, rgba uint8, heat float32;
 - /thermal (VoxelGrid): the warm part of the thermal map on the map's own grid (cell edge thermal.voxel_size,
-  origin-aligned), over the box of its warm voxels; cells rgba uint8 (alpha 0: cold) and heat float32;
+  origin-aligned), over the box of its warm voxels; cells rgba uint8 (alpha 0: cold) and heat float32 (a box of
+  more than MAX_GRID_CELLS gets cells a whole number of voxels wide, each the hottest voxel in it);
 - /gaze (SceneUpdate): the gaze envelope, a cylinder along the head's +x, frame "head";
 - /ooi (SceneUpdate): each OOI instance as a cube coloured by state and labelled "CLASS #N (state)", entity id
   "ooi-ID" (a newer update replaces it; instances gone are deleted); after the subject-left alert, the instances it
@@ -47,6 +48,7 @@ TOPICS = {
 }
 CLOUD_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("rgba", "u1", 4), ("heat", "<f4")])
 CELL_DTYPE = np.dtype([("rgba", "u1", 4), ("heat", "<f4")])
+MAX_GRID_CELLS = 1_000_000  # /thermal's most cells (8 MB); a wider box gets coarser cells (FoxgloveMessages.voxel_grid)
 
 
 def foxglove_modules():
@@ -209,23 +211,42 @@ class FoxgloveMessages:
 
     def voxel_grid(self, result: Any, ts, voxel_size: float):
         """The warm voxels on the map's grid (cell index floor(p / voxel_size), hpt4m.thermal.voxels), over the box
-        that holds them: Z-Y-X order, the pose at the box's lower corner; cold cells have alpha 0 and heat 0."""
+        that holds them: Z-Y-X order, the pose at the box's lower corner; cold cells have alpha 0 and heat 0.
+
+        A dense grid is as large as that box: a few warm voxels far apart would make one of tens of MB. Past
+        MAX_GRID_CELLS the cells are k voxels wide (k the least that fits), each the hottest voxel it holds."""
         c = np.asarray(result.voxel_centres, dtype=np.float64).reshape(-1, 3)
+        heat = np.asarray(result.voxel_heat, dtype=np.float32).reshape(-1)
+        colors = np.asarray(result.voxel_colors, dtype=np.uint8).reshape(-1, 3)
         vs = float(voxel_size)
+        lo, dims = np.zeros(3, np.int64), np.zeros(3, np.int64)
         if len(c):
             idx = np.floor(c / vs).astype(np.int64)
             lo = idx.min(axis=0)
+            dims = idx.max(axis=0) - lo + 1
+            k = 1
+            while int(np.prod(-(-dims // k))) > MAX_GRID_CELLS:
+                k += 1
+            if k > 1:
+                lo = np.floor_divide(lo, k)
+                vs *= k
+                idx = np.floor_divide(idx, k)
+                dims = idx.max(axis=0) - lo + 1
             idx -= lo
-            nx, ny, nz = (int(n) for n in idx.max(axis=0) + 1)
-        else:
-            lo, idx, (nx, ny, nz) = np.zeros(3, np.int64), np.zeros((0, 3), np.int64), (0, 0, 0)
+            # one voxel per cell: the hottest (several share a cell only when k > 1)
+            lin = (idx[:, 2] * dims[1] + idx[:, 1]) * dims[0] + idx[:, 0]
+            order = np.argsort(-heat, kind="stable")
+            _, first = np.unique(lin[order], return_index=True)
+            keep = order[first]
+            idx, heat, colors = idx[keep], heat[keep], colors[keep]
+        nx, ny, nz = (int(n) for n in dims)
         grid = np.zeros((nz, ny, nx), dtype=CELL_DTYPE)
         if len(c):
-            cell = grid[idx[:, 2], idx[:, 1], idx[:, 0]]
-            cell["rgba"][:, :3] = result.voxel_colors
-            cell["rgba"][:, 3] = 255
-            cell["heat"] = result.voxel_heat
-            grid[idx[:, 2], idx[:, 1], idx[:, 0]] = cell
+            cells = np.zeros(len(idx), dtype=CELL_DTYPE)
+            cells["rgba"][:, :3] = colors
+            cells["rgba"][:, 3] = 255
+            cells["heat"] = heat
+            grid[idx[:, 2], idx[:, 1], idx[:, 0]] = cells
         T = np.eye(4)
         T[:3, 3] = lo * vs
         m = self.m

@@ -94,3 +94,45 @@ def test_only_wanted_topics_are_built(result):
     m = FoxgloveMessages(box_size=0.3)
     out = m.messages(result, instances=BOXES, wanted=lambda topic: topic == "/tf")
     assert [k for k, _ in out] == ["/tf"]
+
+
+def _cells(grid):
+    import numpy as np
+
+    g = decode(grid)
+    cells = np.frombuffer(g.data, dtype=[("rgba", "u1", 4), ("heat", "<f4")]).reshape(-1, g.row_count, g.column_count)
+    return g, cells
+
+
+def test_a_wide_warm_box_gets_coarser_cells_holding_the_hottest_voxel(result):
+    """Warm voxels 6 m apart span a box of 1.36 M voxels of 0.03 m; past MAX_GRID_CELLS the cells are k voxels wide,
+    each holding the hottest voxel in it, where that voxel is."""
+    import dataclasses
+
+    import numpy as np
+
+    from hpt4m.export import foxglove_messages as fm
+
+    vs = 0.03
+    near = (np.array([[0.0, 0.0, 0.0], [0.03, 0.0, 0.0], [0.3, 0.15, 0.09]]) + 0.004).astype(np.float32)
+    far = np.array([[6.0, 3.0, 2.0]], np.float32) + 0.004
+    r = dataclasses.replace(result, voxel_centres=np.vstack([near, far]),
+                            voxel_heat=np.array([0.2, 0.9, 0.5, 0.7], np.float32),
+                            voxel_colors=np.array([[1, 1, 1], [9, 9, 9], [5, 5, 5], [7, 7, 7]], np.uint8))
+    m = FoxgloveMessages(box_size=0.3)
+    dense = int(np.prod(np.floor(np.vstack([near, far]).max(0) / vs) - np.floor(near.min(0) / vs) + 1))
+    assert dense > fm.MAX_GRID_CELLS  # 201 x 101 x 67 voxels, 1.36 M
+    g, cells = _cells(m.voxel_grid(r, m.timestamp(0), vs))
+    k = round(g.cell_size.x / vs)
+    assert k > 1 and g.column_count * g.row_count * cells.shape[0] <= fm.MAX_GRID_CELLS
+    warm = cells["heat"][cells["rgba"][..., 3] > 0]
+    # k == 2: the first two voxels (side by side) share one coarse cell, and the hotter one's heat is its
+    assert k == 2 and sorted(warm.tolist()) == pytest.approx([0.5, 0.7, 0.9])
+    kk, jj, ii = np.nonzero(cells["rgba"][..., 3])
+    origin = np.array([g.pose.position.x, g.pose.position.y, g.pose.position.z])
+    corners = origin + np.stack([ii, jj, kk], 1) * g.cell_size.x
+    for p in (near[1], far[0]):  # each voxel lies in the coarse cell that holds its heat
+        assert any(((c <= p) & (p < c + g.cell_size.x)).all() for c in corners)
+    small = dataclasses.replace(r, voxel_centres=near, voxel_heat=r.voxel_heat[:3], voxel_colors=r.voxel_colors[:3])
+    g, cells = _cells(m.voxel_grid(small, m.timestamp(0), vs))
+    assert g.cell_size.x == pytest.approx(vs)  # a small box keeps the map's own cells
