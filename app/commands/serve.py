@@ -59,7 +59,11 @@ def run(args) -> int:
         if wb.host not in ("127.0.0.1", "localhost", "::1"):
             print(NO_LOGIN_WARNING.format(url=f"http://{wb.host}:{wb.server.get_port()}"), file=sys.stderr, flush=True)
         for bridge in wb.bridges:
-            if getattr(bridge, "name", "") == "foxglove" and bridge.host not in ("127.0.0.1", "localhost", "::1"):
+            if getattr(bridge, "name", "") != "foxglove":
+                continue
+            print("hpt4m serve: a Foxglove client sets the engine's parameters once it has set the parameter "
+                  "hpt4m.control_token to that token", flush=True)
+            if bridge.host not in ("127.0.0.1", "localhost", "::1"):
                 print(NO_LOGIN_WARNING.format(url=f"ws://{bridge.host}:{bridge.server.port}"), file=sys.stderr, flush=True)
         while True:
             time.sleep(0.5)
