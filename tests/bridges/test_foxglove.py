@@ -22,7 +22,7 @@ from tests.bridges.foxglove_client import FoxgloveClient
 
 W, H = 320, 240
 SCENE = "synthetic:two-balls"
-STALL_FRAMES = 60  # frames the stalled client reads nothing (its 4 kB socket and 16-message queue fill in a few)
+STALL_FRAMES = 120  # frames the stalled client reads nothing: with clouds at 30 Hz, more than its socket and 16-message queue hold (60 lost 13 here)
 
 
 def free_port() -> int:
