@@ -1,10 +1,11 @@
 """Bridges: consumers of a Session beside the browser, that publish what the engine finds to a lab's own tools
 (Foxglove's WebSocket protocol in foxglove.py, ROS 2 over DDS in ros2.py).
 
-A bridge is a SessionListener the workbench (or any program on a Session) starts after the session and closes
-before it. It hears every stepped frame on the engine thread, so it only hands the frame to its own sender
-(keeping the newest) and returns: a slow or stalled subscriber never paces the engine. It counts what it had
-to drop, so the user can be told.
+A bridge is a SessionListener the workbench (or any program on a Session) starts once the session is open (before
+its engine thread, so that it hears every frame; `Workbench.bridges`) and closes before the session stops. It hears
+every stepped frame on the engine thread, so it only hands the frame to its own sender (keeping the newest) and
+returns: a slow or stalled subscriber never paces the engine. It counts what it had to drop, so the user can be
+told.
 """
 
 from __future__ import annotations
