@@ -86,7 +86,9 @@ class FoxgloveBridge(Bridge):
         self.backlog = int(backlog)
         self.session: Optional[Session] = None
         self.server: Any = None
-        self.channels: dict[str, Any] = {}
+        self.channels: dict[str, Any] = {}  # TOPICS' channels
+        self._context: Any = None  # the foxglove.Context of the server and channels
+        self._bridge_channel: Any = None  # /hpt4m/bridge (JSON)
         self.params = live_parameters()
         self.holders: set[int] = set()  # Foxglove client ids that presented the control token
         self.frames_seen = 0  # results handed over by the engine thread
@@ -149,8 +151,8 @@ class FoxgloveBridge(Bridge):
         return self
 
     def close(self) -> None:
-        if self.session is not None and self in self.session.listeners:
-            self.session.listeners.remove(self)
+        if self.session is not None:  # a new list: the engine thread may be iterating the old one
+            self.session.listeners = [x for x in self.session.listeners if x is not self]
         self._stop.set()
         with self._cond:
             self._cond.notify_all()
