@@ -141,7 +141,11 @@ def _store(out: Path, res: dict, source: str) -> dict:
     folder = out / res["name"]
     if folder.exists():
         shutil.rmtree(folder)
-    unpack(res.pop("folder"), out)
+    packed = res.pop("folder", None)
+    if packed is not None:
+        unpack(packed, out)
+    else:  # the trial's worker died: nothing came back but its status
+        folder.mkdir(parents=True)
     status = {k: res.get(k) for k in ("name", "status", "error", "seconds", "max_rss_mb")}
     (folder / STATUS_FILE).write_text(json.dumps({**status, "source": source}, indent=2))
     return status
@@ -169,7 +173,8 @@ def _ray_results(jobs: list[tuple[str, str]], args, argv: list[str], config_text
                  object_store_memory=512 * 1024 * 1024, runtime_env={"env_vars": env},
                  _node_ip_address="127.0.0.1")  # a local Ray listens on loopback only
     try:
-        task = ray.remote(num_cpus=1, max_retries=0)(run_trial)
+        # a worker that dies (killed, out of memory) runs its trial once more, then the trial is reported failed
+        task = ray.remote(num_cpus=1, max_retries=1)(run_trial)
         window = max(int(ray.cluster_resources().get("CPU", 1)), 1) + 2
         pending: dict = {}
         queue = list(jobs)
@@ -182,7 +187,14 @@ def _ray_results(jobs: list[tuple[str, str]], args, argv: list[str], config_text
                 pending[ref] = source
             done, _ = ray.wait(list(pending), num_returns=1)
             for ref in done:
-                yield pending.pop(ref), ray.get(ref)
+                source = pending.pop(ref)
+                try:
+                    res = ray.get(ref)
+                except ray.exceptions.RayError as e:  # its worker died twice: that trial's failure alone
+                    name = dict((s_, n_) for s_, n_ in jobs)[source]
+                    res = {"name": name, "status": "failed", "folder": None,
+                           "error": f"its worker died twice (retried once): {type(e).__name__}"}
+                yield source, res
     finally:
         ray.shutdown()
 
