@@ -186,6 +186,9 @@ class FoxgloveClient:
     def get_parameters(self, names=(), request_id: str = "get") -> None:
         self._send_text(json.dumps({"op": "getParameters", "parameterNames": list(names), "id": request_id}))
 
+    def subscribe_parameters(self, names) -> None:
+        self._send_text(json.dumps({"op": "subscribeParameterUpdates", "parameterNames": list(names)}))
+
     def set_parameters(self, values: dict, request_id: str = "set") -> None:
         params = [{"name": k, "value": v} for k, v in values.items()]
         self._send_text(json.dumps({"op": "setParameters", "parameters": params, "id": request_id}))

@@ -136,6 +136,7 @@ def test_a_stalled_subscriber_loses_messages_and_can_count_them_the_others_lose_
 
 def test_parameters_read_by_all_set_only_with_the_token_and_logged_as_the_workbench_does(live):
     session, bridge = live
+    before = session.live.get("thermal.heat_rate")
     c = FoxgloveClient(bridge.url)
     c.start_reading()
     try:
@@ -146,7 +147,6 @@ def test_parameters_read_by_all_set_only_with_the_token_and_logged_as_the_workbe
                                "thermal.slice_percent", "tracker.kind", TOKEN_PARAM}
         assert values[TOKEN_PARAM] == ""  # write-only
         assert all(values[p] == pytest.approx(session.live.get(p)) for p in values if p != TOKEN_PARAM)
-        before = session.live.get("thermal.heat_rate")
         new = round(before + 0.11, 2)
 
         c.set_parameters({"thermal.heat_rate": new}, request_id="no-token")
@@ -178,12 +178,25 @@ def test_parameters_read_by_all_set_only_with_the_token_and_logged_as_the_workbe
         assert c.wait_for(lambda: c.reply("range") is not None)
         assert c.reply("range")["parameters"][0]["value"] == pytest.approx(new)
         assert c.wait_for(lambda: any(str(schema_says.value) in s["message"] for s in c.statuses))
+        # a change made elsewhere (the workbench, Python) reaches a client subscribed to the parameter
+        c.subscribe_parameters(["thermal.cool_rate"])
+        cool = round(session.live.get("thermal.cool_rate") + 0.07, 2)
+        assert session.set_param("thermal.cool_rate", cool, who="python") is None
+        assert c.wait_for(lambda: any(p["name"] == "thermal.cool_rate" and p["value"] == pytest.approx(cool)
+                                      for r in c.parameter_values if "id" not in r for p in r["parameters"]))
         c.set_parameters({"tracker.kind": "no-such-tracker"}, request_id="kind")
         assert c.wait_for(lambda: c.reply("kind") is not None)
         assert c.reply("kind")["parameters"][0]["value"] == session.live.get("tracker.kind") != "no-such-tracker"
     finally:
         c.close()
         session.set_param("thermal.heat_rate", before)
+        session.set_param("thermal.cool_rate", param_default("thermal.cool_rate"))
+
+
+def param_default(path: str):
+    from hpt4m_app.state.params import param_spec
+
+    return param_spec(path).default
 
 
 def bridge_client_id(session) -> int:
