@@ -22,7 +22,9 @@ from tests.bridges.foxglove_client import FoxgloveClient
 
 W, H = 320, 240
 SCENE = "synthetic:two-balls"
-STALL_FRAMES = 120  # frames the stalled client reads nothing: with clouds at 30 Hz, more than its socket and 16-message queue hold (60 lost 13 here)
+# frames the stalled client reads nothing: with clouds at 30 Hz, more than its socket and a 16-message queue hold
+# (60 frames lost 13 here)
+STALL_FRAMES = 120
 
 
 def free_port() -> int:
