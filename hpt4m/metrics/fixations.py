@@ -1,12 +1,16 @@
 """Fixation events of the head's gaze through pymovements: I-VT on the head direction's angular velocity.
 
-The head direction (yaw, pitch) is a 2D gaze position in degrees, as an eye tracker's gaze in degrees of visual
-angle: x = unwrapped yaw * cos(pitch) (so that x degrees are degrees of arc on the sphere), y = pitch.
-`pymovements.transforms.numpy.pos2vel` (Savitzky-Golay derivative over `window_s`, polynomial order 2) turns it
-into a velocity in deg/s, and `pymovements.events.ivt` finds the fixations: runs of samples below
-`velocity_threshold_deg_s` lasting at least `minimum_duration_s`. Frames without a pose are NaN and split
-fixations. The thresholds are the head's, not the eye's (hpt4m.metrics.attention's docstring: a still head
-wobbles at 1-3 deg/s, a turn between neighbours peaks under 20 deg/s), so the default is 5 deg/s over 0.5 s.
+`pymovements.events.ivt` finds the fixations: runs of samples whose angular velocity is below
+`velocity_threshold_deg_s`, lasting at least `minimum_duration_s`; frames without a pose are NaN and split them.
+The velocity (`FixationParams.velocity`):
+- "window" (the default): the gaze direction's turn across `window_s` over its time (hpt4m.metrics.attention.
+  head_speed, the measure the attention metrics' I-VT uses, validated against the simulator's truth);
+- "savitzky-golay": pymovements' own, `pymovements.transforms.numpy.pos2vel` (a Savitzky-Golay derivative over
+  `window_s`, order 2) of the head direction as a 2D gaze position in degrees (x = unwrapped yaw * cos(pitch), so
+  that x degrees are degrees of arc, y = pitch). Measured against truth it fits a head less well
+  (docs/attention-science.md, "Fixations through pymovements"), so it is an option, not the default.
+The thresholds are the head's, not the eye's (hpt4m.metrics.attention's docstring: a still head wobbles at 1-3
+deg/s, a turn between neighbours 20 cm apart peaks under 20 deg/s), so the default is 5 deg/s over 0.5 s.
 
 pymovements pulls polars; it is imported in the functions that use it.
 """
@@ -30,6 +34,7 @@ class FixationParams:
     velocity_threshold_deg_s: float = 5.0  # a fixation while the head turns slower than this
     window_s: float = 0.5  # s, the Savitzky-Golay window of the velocity (odd number of frames, at least 5)
     minimum_duration_s: float = 0.1  # s, shorter fixations are dropped (pymovements' minimum_duration)
+    velocity: str = "window"  # "window" (attention.head_speed) or "savitzky-golay" (pymovements' pos2vel)
 
 
 def _pymovements():
@@ -65,8 +70,16 @@ def head_velocity(trial: Trial, params: FixationParams = FixationParams()) -> ND
 
 def detect_fixations(trial: Trial, params: FixationParams = FixationParams()) -> list[tuple[int, int]]:
     """[(first frame, last frame)] (indices into the trial's frames, inclusive) of pymovements' I-VT fixations."""
+    from .attention import head_speed
+
     events, _ = _pymovements()
-    vel = head_velocity(trial, params)
+    if params.velocity == "window":  # ivt takes (N, 2) velocities and thresholds their norm: the speed and 0
+        speed = np.where(np.isfinite(trial.yaw_deg), head_speed(trial, params.window_s), np.nan)  # no pose: no fixation
+        vel = np.stack([speed, np.zeros_like(speed)], axis=1) if len(trial.t) else np.zeros((0, 2))
+    elif params.velocity == "savitzky-golay":
+        vel = head_velocity(trial, params)
+    else:
+        raise ValueError(f"FixationParams.velocity {params.velocity!r}: expected 'window' or 'savitzky-golay'")
     if len(vel) == 0 or not np.isfinite(vel).any():
         return []
     steps = np.arange(len(vel), dtype=np.int64)
