@@ -184,14 +184,13 @@ def _ray_results(jobs: list[tuple[str, str]], args, argv: list[str], config_text
                 uri, payload = ship(source)
                 ref = task.remote(uri, name, ray.put(payload) if payload is not None else None, argv, config_text,
                                   mcap=args.mcap, video=args.video, label=source)
-                pending[ref] = source
+                pending[ref] = (source, name)
             done, _ = ray.wait(list(pending), num_returns=1)
             for ref in done:
-                source = pending.pop(ref)
+                source, name = pending.pop(ref)
                 try:
                     res = ray.get(ref)
                 except ray.exceptions.RayError as e:  # its worker died twice: that trial's failure alone
-                    name = dict((s_, n_) for s_, n_ in jobs)[source]
                     res = {"name": name, "status": "failed", "folder": None,
                            "error": f"its worker died twice (retried once): {type(e).__name__}"}
                 yield source, res
