@@ -87,10 +87,10 @@ def image_size(path: Path) -> tuple[int, int]:
 
 def number_option(options: dict, key: str, default: Optional[float], where: str, *, low: float = 0.0,
                   high: float = 1e9) -> Optional[float]:
-    """options.pop(key) as a float in (low, high]; SourceError naming the option otherwise (None stays None)."""
+    """options.pop(key) as a float in (low, high]; SourceError naming the option otherwise (None: the default)."""
     v = options.pop(key, default)
     if v is None:
-        return None
+        return default
     if isinstance(v, bool) or not isinstance(v, (int, float, str)):
         raise SourceError(f"{where}: option {key} must be a number, got {v!r}")
     try:
