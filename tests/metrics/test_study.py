@@ -92,3 +92,23 @@ def test_study_of_twelve_simulated_trials_finds_the_dwell_difference(tmp_path):
         rows = list(csv.DictReader(fh))
     assert {r["participant"] for r in rows} == {f"P{k}" for k in range(1, 7)}
     assert "study.html" in {p.name for p in out.iterdir()}
+
+
+def test_small_study_end_to_end_with_one_trial_per_condition(tmp_path):
+    """One 4 s participant per condition through `batch --manifest` and `study`: each condition described, no test,
+    and the page says why (the 12-trial version is the slow test above)."""
+    from hpt4m_app.cli import main
+    from tests.metrics.study_scenes import write_study
+
+    manifest = write_study(tmp_path / "study", 1, duration=4.0)
+    out = tmp_path / "out"
+    assert main(["batch", "--manifest", str(manifest), "--out", str(out), "--sequential", "--pose", "truth"]) == 0
+    assert main(["study", str(out), "--metric", "mean_visit_s", "--metric", "scanpath_visits"]) == 0
+    doc = json.loads((out / "study.json").read_text())
+    assert [m["metric"] for m in doc["metrics"]] == ["mean_visit_s", "scanpath_visits"]
+    m = doc["metrics"][0]
+    assert m["conditions"]["short"]["n"] == m["conditions"]["long"]["n"] == 1
+    assert m["test"]["test"] is None and "short: one trial, described but not tested" in m["test"]["note"]
+    assert m["conditions"]["long"]["mean"] > m["conditions"]["short"]["mean"]  # 3.0 s and 1.5 s dwells
+    page = (out / "study.html").read_text()
+    assert "one trial, so it is described but not tested" in page
