@@ -84,13 +84,13 @@ def format_table(res: dict) -> str:
              f"{'pose':8s} {'point':9s} {'fix.frames':>10s} {'cover %':>8s} {'median cm':>9s} {'p90 cm':>7s} "
              f"{'<=10cm %':>8s} {'median deg':>10s} {'p90 deg':>8s}"]
     for pose, r in res["pose"].items():
-        for k in ("roi", "gaze_hit"):
+        for k in ("gaze_hit", "roi"):
             s = r[k]
             lines.append(f"{pose:8s} {k:9s} {s['frames']:10d} {fmt(s['coverage'], 100):>8s} {fmt(s['median_m'], 100):>9s} "
                          f"{fmt(s['p90_m'], 100):>7s} {fmt(s['within_share'], 100):>8s} {fmt(s['median_deg'], 1, 2):>10s} "
                          f"{fmt(s['p90_deg'], 1, 2):>8s}")
     a = res["anchor"]
-    lines.append(f"anchor: {a['distance_m']} m, {a['angle_deg']} deg ({a['source']}; a different input)")
+    lines.append(f"anchor: {a['distance_m']} m, {a['angle_deg']} deg ({a['source']}: a different input)")
     if res.get("note"):
         lines.append(f"note: {res['note']}")
     return "\n".join(lines)

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from .attention import MetricParams, head_speed
 
 WITHIN_M = 0.10  # the share of frames within this distance is reported
-ANCHOR = {"distance_m": 0.307, "angle_deg": 19.8, "source": "Hu et al., IEEE TIM 2022 (GFIE, image-based RGB-D)"}
+ANCHOR = {"distance_m": 0.307, "angle_deg": 19.8, "source": "Hu et al., IEEE TIM 2022, on GFIE, from single RGB-D images"}
 
 
 @dataclass

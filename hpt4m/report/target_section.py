@@ -15,7 +15,7 @@ from ..metrics.target import ANCHOR
 from ..metrics.trial import Trial, optional_file
 
 TARGET_FILE = "target.json"
-ROWS = (("roi", "attended ROI's centre"), ("gaze_hit", "gaze's first surface"))
+ROWS = (("gaze_hit", "gaze's first surface"), ("roi", "attended ROI's centre"))  # the headline first
 
 
 def _f(v, k: float = 1.0, d: int = 1) -> str:
@@ -42,7 +42,7 @@ def section(trial: Trial) -> str:
         src = html.escape(str(trial.meta.get("source") or "SOURCE"))
         how = f"<code>hpt4m eval target {src} --json {html.escape(str(trial.run_dir / TARGET_FILE))}</code>"
         return out[0] + f"<p>No 3D target figures in this run folder: run {how} to add them.</p>"
-    head = ("<tr><th>pose</th><th>point</th><th>fixation frames</th><th>with a point</th><th>median cm</th>"
+    head = ("<tr><th>pose</th><th style=\"text-align:left\">point</th><th>fixation frames</th><th>with a point</th><th>median cm</th>"
             "<th>p90 cm</th><th>within 10 cm</th><th>median °</th><th>p90 °</th></tr>")
     body = []
     for pose, r in res["pose"].items():
@@ -57,7 +57,7 @@ def section(trial: Trial) -> str:
             f"(tracker {html.escape(str(res.get('tracker', '')))}, occlusion {html.escape(str(res.get('occlusion', '')))}"
             f"). Angles are seen from the true head centre.</p>", f"<table>{head}{''.join(body)}</table>",
             f"<p>For comparison: image-based RGB-D gaze-target estimation reaches {a['distance_m']} m and "
-            f"{a['angle_deg']}° ({html.escape(a['source'])}), from a different input.</p>"]
+            f"{a['angle_deg']}° ({html.escape(a['source'])}): a different input.</p>"]
     if res.get("note"):
         out.append(f"<p>{html.escape(res['note'])}</p>")
     return "".join(out)
