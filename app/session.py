@@ -109,6 +109,7 @@ class Session:
         self.disconnected: Optional[str] = None  # why the live source stopped, while it is away
         self.stalled: Optional[str] = None  # the status line while the source gives no frame (source.stall_after)
         self._frame_at = time.monotonic()  # when the source last gave a frame (or opened)
+        self._depth_noted = -1  # the events run in which invalid depth was last said
         self._source_arg = source if source is not None else self.live.config().server.source
         self._rate = RateMeter()
         self._lock = threading.Lock()  # guards _latest, _requests, the recorder and source swaps
@@ -453,6 +454,8 @@ class Session:
         result = self.engine.step(frame)
         for listener in self.listeners:
             listener.stepped(frame, result)
+        if notify:
+            self._input_notes(frame, result)
         if result.ooi is not None:
             for e in result.ooi.events:
                 t, kind, text = event_line(e)
@@ -559,6 +562,17 @@ class Session:
                 self._shift = (self._clock[0] - frame.timestamp, self._clock[1] - frame.index)
             frame.timestamp, frame.index = frame.timestamp + self._shift[0], frame.index + self._shift[1]
         return frame
+
+    def _input_notes(self, frame: Frame, result: FrameResult) -> None:
+        """What the engine said of the frame's input (FrameResult.notes) in the events log: a timestamp that went back
+        or jumped each time, invalid depth once per run (a 32FC1 bag has it on every frame; each frame counts it)."""
+        for note in result.notes:
+            if "depth pixels were" in note:
+                if self._depth_noted == self.events.run:
+                    continue
+                self._depth_noted = self.events.run
+                note += " (said once; every frame's report counts its own)"
+            self.events.add(float(frame.timestamp), "info", f"frame {frame.index}: {note}")
 
     def _frame_ready(self, src: FrameSource) -> bool:
         """Whether the source has its next frame ready (waiting up to 0.1 s). One that has given none for

@@ -102,3 +102,31 @@ def test_a_bag_whose_clock_jumps_10_s_is_reported_frame_by_frame(tmp_path):
         notes = [eng.step(f).notes for f in src]
     assert notes[2] == ["timestamp jumped 10.000 s ahead: the map heated and cooled 0.200 s only (thermal.max_dt)"]
     assert notes[0] == notes[1] == notes[3] == []
+
+
+def test_the_session_tells_the_user_in_its_events_log(tmp_path):
+    """Through the workbench's session (serve and process use it): invalid depth is said once per run, every
+    clock jump each time, as info events naming the frame."""
+    from hpt4m_app.session import Session
+    from hpt4m_app.settings import load_app_config
+
+    ts = builders.ros2_typestore()
+    pairs = []
+    for i in range(4):
+        _, d = make_frame_arrays(i)
+        d[10, :] = np.nan
+        pairs.append(builders.valid_image_pair(ts, i, depth_encoding="32FC1", depth=d))
+    stamps = [10**9, 10**9 + 33_333_333, 11 * 10**9 + 33_333_333, 11 * 10**9 + 66_666_666]
+    bag = builders.write_bag(tmp_path / "b2", pairs, stamps_ns=stamps)
+    cfg = load_app_config(overrides={"server": {"tracker_process": False}})
+    session = Session(cfg, str(bag), loop=False)
+    try:
+        assert len(list(session.play())) == 4
+        texts = [e.text for e in session.events.newest_first()][::-1]
+    finally:
+        session.stop()
+    depth = [t for t in texts if "depth pixels were NaN" in t]
+    assert depth == [f"frame 0: {W} depth pixels were NaN, infinite or negative: treated as holes "
+                     "(said once; every frame's report counts its own)"]
+    assert [t for t in texts if "timestamp" in t] == [
+        "frame 2: timestamp jumped 10.000 s ahead: the map heated and cooled 0.200 s only (thermal.max_dt)"]
