@@ -277,8 +277,15 @@ def _manifest(args) -> tuple[list[dict], list[str]]:
     rows = [{} for _ in args.trials]
     if not args.manifest:
         return rows, []
+    from hpt4m.errors import ConfigError
+    from hpt4m.metrics.table import INSTANCE_COLUMNS, TRIAL_COLUMNS
+
     listed = read_manifest(args.manifest)
     columns = manifest_columns(listed)  # before "missing" is added to a row
+    taken = [c for c in columns if c in TRIAL_COLUMNS + INSTANCE_COLUMNS + SCANPATH_COLUMNS]
+    if taken:  # carried into trials.csv, it would overwrite the measured figure of that name
+        raise ConfigError(f"--manifest {args.manifest}: column{'s' if len(taken) > 1 else ''} {', '.join(taken)} "
+                          "would overwrite trials.csv's own; rename it (e.g. planned_" + taken[0] + ")")
     for r in listed:
         t = r["trial"]
         if not t:

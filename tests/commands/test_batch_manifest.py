@@ -46,3 +46,12 @@ def test_manifest_with_a_missing_trial(tmp_path, capsys):
         head = next(csv.reader(fh))
     assert head == ["trial", "participant", "condition", "site", "person", "order", "aoi", "instance_id", "start_s",
                     "end_s", "duration_s", "yaw_deg", "pitch_deg"]
+
+
+def test_a_manifest_column_named_like_a_figure_is_refused(tmp_path, capsys):
+    from hpt4m_app.cli import main
+
+    (tmp_path / "m.csv").write_text("trial,condition,dwell_s\nsynthetic:two-balls,a,3.0\n")
+    assert main(["batch", "--manifest", str(tmp_path / "m.csv"), "--out", str(tmp_path / "out"), "--sequential"]) == 2
+    assert "column dwell_s would overwrite trials.csv's own; rename it (e.g. planned_dwell_s)" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()  # refused before anything ran

@@ -1,5 +1,6 @@
-"""Studies for the study tests: hand-made trials.csv rows with known answers, and a simulated study: the shipped study-short-dwell / study-long-dwell scenes, one variant per
-participant (its own wobble seed and a dwell a little off the condition's), and a manifest naming them."""
+"""Studies for the study tests: hand-made trials.csv rows with known answers, and a simulated study (the shipped
+study-short-dwell / study-long-dwell scenes, one variant per participant: its own wobble seed and a dwell a little
+off the condition's) with a manifest naming them."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ OFFSETS = (-0.2, 0.1, 0.2, -0.1, 0.0, 0.15, -0.15, 0.05)  # per participant, s: 
 
 
 def write_study(folder: Path, per_condition: int, *, duration: float = 14.0) -> Path:
-    """Scene variants and manifest.csv (trial, participant, condition, dwell_s) under `folder`; returns the manifest."""
+    """Scene variants and manifest.csv (trial, participant, condition, planned_dwell_s) under `folder`; returns the manifest."""
     folder.mkdir(parents=True, exist_ok=True)
     rows = []
     for cond, (scene, dwell) in CONDITIONS.items():
@@ -27,7 +28,7 @@ def write_study(folder: Path, per_condition: int, *, duration: float = 14.0) -> 
             path = folder / f"{cond}_p{k + 1}.yaml"
             path.write_text(yaml.safe_dump(doc, sort_keys=False))
             rows.append({"trial": path.name, "participant": f"P{k + 1}", "condition": cond,
-                         "dwell_s": doc["trajectory"]["dwell"]})
+                         "planned_dwell_s": doc["trajectory"]["dwell"]})
     manifest = folder / "manifest.csv"
     with open(manifest, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
