@@ -125,7 +125,8 @@ def multimatch(path_a: Sequence[dict], path_b: Sequence[dict]) -> Optional[dict]
 def _direction(trial: Trial, start: float, end: float) -> tuple[Optional[float], Optional[float]]:
     """The mean gaze direction (yaw, pitch deg) over the frames of [start, end) s (trial time from t0)."""
     t = trial.t - trial.t0
-    sel = (t >= start - 1e-9) & (t < end - 1e-9)
+    half = 0.5 * trial.period  # the visit times are rounded to ms: a frame is in when its time is within half a frame
+    sel = (t >= start - half) & (t < end - half)
     g = trial.gaze_dir[sel]
     g = g[np.isfinite(g).all(axis=1)]
     if not len(g):

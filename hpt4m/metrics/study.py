@@ -198,3 +198,30 @@ def load_results(results_dir: Union[str, Path]) -> list[dict]:
         raise RunFolderError(f"{results_dir}: no trials.csv; give the --out folder of `hpt4m batch`")
     with open(p, newline="") as fh:
         return list(csv.DictReader(fh))
+
+
+def scanpath_similarity(results_dir: Union[str, Path], trials: Sequence[dict], by: str) -> list[dict]:
+    """MultiMatch similarity (hpt4m.metrics.scanpath.multimatch) of every pair of trials' scanpaths (person 1 of
+    each RESULTS_DIR/TRIAL/trial.json), averaged per pair of conditions: [{"a", "b", "pairs", dimension: mean}];
+    pairs where a path is too short (under 3 visits) are not counted."""
+    import itertools
+    import json
+
+    from .scanpath import MULTIMATCH_DIMENSIONS, multimatch
+
+    paths = {}
+    for t in trials:
+        try:
+            sp = json.loads((Path(results_dir) / t["trial"] / "trial.json").read_text()).get("scanpath") or {}
+        except (OSError, ValueError):
+            continue
+        person = next(iter(sp.get("people", {}).values()), None)
+        if person is not None:
+            paths[t["trial"]] = (t[by], person["visits"])
+    sums: dict[tuple[str, str], list[dict]] = {}
+    for (na, (ca, va)), (nb, (cb, vb)) in itertools.combinations(paths.items(), 2):
+        sim = multimatch(va, vb)
+        if sim is not None:
+            sums.setdefault(tuple(sorted((ca, cb))), []).append(sim)
+    return [{"a": a, "b": b, "pairs": len(v), **{d: float(np.mean([s[d] for s in v])) for d in MULTIMATCH_DIMENSIONS}}
+            for (a, b), v in sorted(sums.items())]

@@ -12,7 +12,7 @@ from typing import Optional, Sequence, Union
 
 import numpy as np
 
-from ..metrics.study import compare, load_results, trial_table
+from ..metrics.study import compare, load_results, scanpath_similarity, trial_table
 from . import figures
 from .html import CSP, CSS
 
@@ -119,9 +119,20 @@ def render_study(results_dir: Union[str, Path], by: str = "condition", metrics: 
                      + "</div>")
         for m in comp:
             parts += [f"<h2>{_e(m['label'])}</h2>", _summary_table(m), _test_line(m["test"])]
+    sim = scanpath_similarity(results_dir, trials, by)
+    if sim:
+        from ..metrics.scanpath import MULTIMATCH_DIMENSIONS
+
+        parts.append("<h2>Scanpath similarity</h2><p>MultiMatch between every two trials' scanpaths (1 = the same "
+                     "path), averaged over the pairs within a condition and across two; a path of fewer than three "
+                     "visits has none.</p><table><tr><th>conditions</th><th>pairs</th>"
+                     + "".join(f"<th>{d}</th>" for d in MULTIMATCH_DIMENSIONS) + "</tr>"
+                     + "".join(f"<tr><td>{_e(x['a'])} – {_e(x['b'])}</td><td>{x['pairs']}</td>"
+                               + "".join(f"<td>{x[d]:.3f}</td>" for d in MULTIMATCH_DIMENSIONS) + "</tr>" for x in sim)
+                     + "</table>")
     parts.append("<h2>Trials</h2><table><tr><th>trial</th><th>" + _e(by) + "</th></tr>"
                  + "".join(f"<tr><td>{_e(t['trial'])}</td><td>{_e(t[by])}</td></tr>" for t in trials) + "</table>")
-    doc = {"by": by, "trials": trials, "left_out": left, "metrics": comp}
+    doc = {"by": by, "trials": trials, "left_out": left, "metrics": comp, "scanpath_similarity": sim}
     page = (f'<!doctype html><html lang="en"><head><meta charset="utf-8"><meta http-equiv="Content-Security-Policy" '
             f'content="{CSP}"><title>HPT4M study by {_e(by)}</title><style>{CSS}</style></head>'
             f"<body>{''.join(parts)}</body></html>")

@@ -112,3 +112,23 @@ def test_small_study_end_to_end_with_one_trial_per_condition(tmp_path):
     assert m["conditions"]["long"]["mean"] > m["conditions"]["short"]["mean"]  # 3.0 s and 1.5 s dwells
     page = (out / "study.html").read_text()
     assert "one trial, so it is described but not tested" in page
+
+
+def test_scanpath_similarity_within_and_across_conditions(tmp_path):
+    from hpt4m.metrics.study import scanpath_similarity
+
+    def trial(name, durations):
+        visits = [{"aoi": f"o{k % 3}", "yaw_deg": [10.0, -15.0, 30.0][k % 3], "pitch_deg": 20.0, "duration_s": d}
+                  for k, d in enumerate(durations)]
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "trial.json").write_text(json.dumps({"scanpath": {"people": {"1": {"visits": visits}}}}))
+
+    trial("a1", [1.5, 1.5, 1.5, 1.5])
+    trial("a2", [1.5, 1.5, 1.5, 1.5])
+    trial("b1", [3.0, 3.0, 3.0, 3.0])
+    trial("b2", [3.0, 3.0])  # too short for MultiMatch: in no pair
+    trials = [{"trial": n, "condition": n[0]} for n in ("a1", "a2", "b1", "b2")]
+    sim = {(x["a"], x["b"]): x for x in scanpath_similarity(tmp_path, trials, "condition")}
+    assert set(sim) == {("a", "a"), ("a", "b")} and sim[("a", "a")]["pairs"] == 1 and sim[("a", "b")]["pairs"] == 2
+    assert all(sim[("a", "a")][d] == pytest.approx(1.0) for d in ("vector", "direction", "length", "position", "duration"))
+    assert sim[("a", "b")]["position"] == pytest.approx(1.0) and sim[("a", "b")]["duration"] < 0.8
