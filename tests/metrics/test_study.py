@@ -74,6 +74,7 @@ def test_failed_trials_are_left_out_with_why():
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1800)  # 12 trials of 14 s: 8-15 min on a loaded 2-core machine
 def test_study_of_twelve_simulated_trials_finds_the_dwell_difference(tmp_path):
     """6 participants x 2 conditions (1.5 s and 3.0 s dwells, each participant +-0.2 s), the whole pipeline."""
     from hpt4m_app.cli import main
