@@ -22,13 +22,18 @@ def _f(x, nd: int = 2) -> str:
     return "–" if x is None else f"{x:.{nd}f}"
 
 
-def strip_svg(paths: dict[str, dict], duration: float) -> str:
+def strip_svg(paths: dict[str, dict], duration: float, same_as: Optional[dict[str, str]] = None) -> str:
     """One lane per path (label -> path_summary): each visit a bar from start to end, coloured by its AOI and
-    labelled with its place in the order."""
+    labelled with its place in the order; same_as maps an AOI (a truth object) to the one whose colour it shares
+    (the instance it matches), so that the tracked and the true lanes read alike."""
     plt = figures._plt()
-    aois = list(dict.fromkeys(a for p in paths.values() for a in p["sequence"]))
+    same_as = same_as or {}
+    aois = list(dict.fromkeys(a for p in paths.values() for a in p["sequence"] if a not in same_as))
     cmap = plt.get_cmap("tab10")
     colour = {a: cmap(k % 10) for k, a in enumerate(aois)}
+    colour.update({a: colour[b] for a, b in same_as.items() if b in colour})
+    aois += [a for p in paths.values() for a in p["sequence"] if a in same_as and same_as[a] not in colour]
+    colour.update({a: cmap((len(colour) + k) % 10) for k, a in enumerate(aois) if a not in colour})
     fig, ax = plt.subplots(figsize=(10, 0.55 * max(len(paths), 1) + 0.9))
     for lane, (label, p) in enumerate(reversed(list(paths.items()))):
         for k, v in enumerate(p["visits"]):
@@ -94,8 +99,10 @@ def section(trial: Trial, params: MetricParams, rows: list[dict], check: Optiona
             return "".join(out)
     duration = float(trial.t[-1] - trial.t0 + trial.period) if len(trial.t) else 0.0
     out.append("<p>The visits in the order they started (numbered), one lane per person"
-               + (" and the simulator's true visits beneath" if "truth" in paths else "") + ".</p>")
-    out.append(strip_svg(paths, duration))
+               + (" and the simulator's true visits beneath, each truth object in the colour of the instance it "
+                  "matches" if "truth" in paths else "") + ".</p>")
+    same_as = {o["name"]: o["instance"]["name"] for o in (check or {}).get("objects", []) if o.get("instance")}
+    out.append(strip_svg(paths, duration, same_as))
     order = sp.get("order")
     if order is not None:
         verdict = "reproduced exactly" if order["exact"] else f"differs from visit {order['first_difference'] + 1} on"
