@@ -34,7 +34,8 @@ HIT_RADIUS_VOXELS = 2.0
 DEFINITIONS = {
     "roi": "heat-weighted centre of the attended ROI (the cluster of the configured slice taking most of this "
            "frame's heating), world frame: the point the map says is attended",
-    "gaze_hit": "the first surface along the evaluated pose's gaze line (within two voxels of it, in front of the head) "
+    "gaze_hit": "the first surface along the evaluated pose's gaze line (within two voxels of it, in front of the head "
+                "and within thermal.max_range) "
                 "of the frame's measured points (the subject removed) and the map's voxels (their mean observed "
                 "points): where the envelope's centre line, which heats most, meets the map",
     "truth": "where the true gaze ray (head centre along head +x) first meets the static world (GroundTruth.gaze_point)",
@@ -47,16 +48,16 @@ DEFINITIONS = {
 
 
 def gaze_first_surface(points: NDArray, origin: NDArray, direction: NDArray, *, radius: float,
-                       min_range: float = 0.1) -> Optional[NDArray]:
+                       min_range: float = 0.1, max_range: float = np.inf) -> Optional[NDArray]:
     """(3,) where the ray origin + t * direction meets the first surface of `points` (N, 3): of the points within
-    `radius` of the line and past min_range, those within `radius` of the nearest along it (the first surface), and
-    of them the one closest to the line, taken onto the line at its distance along it (on a surface met at a grazing
-    angle the first point in the tube lies well before the hit; the one nearest the line does not). None when no
-    point is that close to the line."""
+    `radius` of the line and min_range < t <= max_range, those within `radius` of the nearest along it (the first
+    surface), and of them the one closest to the line, taken onto the line at its distance along it (on a surface met
+    at a grazing angle the first point in the tube lies well before the hit; the one nearest the line does not).
+    None when no point is that close to the line."""
     if len(points) == 0:
         return None
     t, r2 = gaze_offsets(points, origin, direction)
-    ok = (t > min_range) & (r2 <= radius * radius)
+    ok = (t > min_range) & (t <= max_range) & (r2 <= radius * radius)
     if not ok.any():
         return None
     idx = np.flatnonzero(ok)
@@ -100,7 +101,9 @@ class _Run:
         # behind the subject, often sees the looked-at surface only in frames before the subject stood in front of it
         mem, _, _ = self.map.voxels(min_heat=-1.0)
         pts = np.concatenate([np.asarray(u.points_world, dtype=np.float32).reshape(-1, 3), mem])
-        hit = gaze_first_surface(pts, T_wh[:3, 3], g, radius=HIT_RADIUS_VOXELS * self.cfg.thermal.voxel_size)
+        # no farther than the envelope reaches (thermal.max_range): the map heats nothing beyond it
+        hit = gaze_first_surface(pts, T_wh[:3, 3], g, radius=HIT_RADIUS_VOXELS * self.cfg.thermal.voxel_size,
+                                 max_range=self.cfg.thermal.max_range)
         self.pred["gaze_hit"].append(nan if hit is None else hit)
 
 

@@ -45,3 +45,10 @@ def test_gaze_first_surface_on_a_grazing_plane():
     hit = gaze_first_surface(floor, np.array([0.0, 0.0, 1.0]), d, radius=0.03)
     assert np.linalg.norm(hit - [1.0, 0.0, 0.0]) < 0.01
     assert gaze_first_surface(floor, np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 1.0]), radius=0.03) is None
+
+
+def test_gaze_first_surface_stops_where_the_envelope_does():
+    wall = np.stack([np.full(81, 5.0), np.linspace(-0.2, 0.2, 81), np.zeros(81)], axis=1)  # a wall 5 m ahead
+    o, d = np.zeros(3), np.array([1.0, 0.0, 0.0])
+    assert np.allclose(gaze_first_surface(wall, o, d, radius=0.03), [5.0, 0.0, 0.0])
+    assert gaze_first_surface(wall, o, d, radius=0.03, max_range=4.0) is None
