@@ -61,7 +61,8 @@ def matrix_svg(path: dict, title: str) -> str:
     for i in range(n):
         for j in range(n):
             txt = "–" if not np.isfinite(probs[i, j]) else f"{probs[i, j]:.2f}\n({int(counts[i, j])})"
-            ax.text(j, i, txt, ha="center", va="center", fontsize=7, color="black" if not np.isfinite(probs[i, j]) or probs[i, j] < 0.6 else "white")
+            dark = bool(np.isfinite(probs[i, j]) and probs[i, j] >= 0.6)  # white text on the dark cells
+            ax.text(j, i, txt, ha="center", va="center", fontsize=7, color="white" if dark else "black")
     ax.set_xticks(range(n), labels, rotation=30, ha="right")
     ax.set_yticks(range(n), labels)
     ax.set_xlabel("to")
