@@ -177,7 +177,11 @@ def between_conditions(groups: dict[str, list[float]]) -> dict:
 def compare(trials: Sequence[dict], by: str, metrics: Optional[Sequence[str]] = None) -> list[dict]:
     """Per metric: {"metric", "label", "conditions": {condition: describe(...) + "values": [(trial, value)]},
     "test": between_conditions(...)}; a metric no trial measured is left out."""
-    metrics = list(metrics) if metrics else list(INSTANCE_METRICS) + list(TRIAL_METRICS)
+    known = list(INSTANCE_METRICS) + list(TRIAL_METRICS)
+    unknown = [m for m in metrics or () if m not in known]
+    if unknown:
+        raise ConfigError(f"--metric {', '.join(unknown)}: not a metric a study compares; known: {', '.join(known)}")
+    metrics = list(metrics) if metrics else known
     conds = list(dict.fromkeys(t[by] for t in trials))
     out = []
     for m in metrics:

@@ -71,6 +71,8 @@ def test_failed_trials_are_left_out_with_why():
     assert left == [{"trial": "gone", "why": "failed: manifest row 3: trial x does not exist"}]
     with pytest.raises(ConfigError, match="--by group: trials.csv has no such column"):
         trial_table(rows, "group")
+    with pytest.raises(ConfigError, match="--metric age: not a metric a study compares; known: dwell_s, "):
+        compare(trial_table(rows, "condition")[0], "condition", ["mean_visit_s", "age"])
 
 
 @pytest.mark.slow
