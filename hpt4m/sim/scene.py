@@ -318,6 +318,8 @@ def _validate(s: Scene) -> None:
     for i, b in enumerate(s.subject.balls):
         _vec(f"subject.balls[{i}].position", b.position, 3)
     _vec("subject.face.hair_color", s.subject.face.hair_color, 3)
+    for k in ("shirt_color", "trousers_color", "skin_color"):
+        _vec(f"subject.body.{k}", getattr(s.subject.body, k), 3)
     _vec("subject.face.scale", s.subject.face.scale, 3)
     if not all(0.5 <= x <= 2.0 for x in s.subject.face.scale):
         raise SceneError(f"subject.face.scale: expected factors in 0.5..2.0, got {s.subject.face.scale!r}")

@@ -20,7 +20,7 @@ from typing import Any, Optional, Union
 import numpy as np
 
 from ..config import Config, save_config
-from ..errors import FrameError, SourceError
+from ..errors import FrameError, HPT4MError, SourceError
 from ..types import Frame, Intrinsics, check_frame_arrays
 from .base import IndexedFrameSource
 from .limits import check_pixels, check_record_bytes, current
@@ -100,6 +100,13 @@ class RosbagSource(IndexedFrameSource):
         try:
             self._setup(path, color_topic, depth_topic, max_dt)
             self._setup_pose(path, world_frame, camera_frame)
+        except HPT4MError:
+            self.close()
+            raise
+        except Exception as e:  # rosbags' own errors (a chunk's checksum, a cut record) and a message that decodes
+            self.close()        # to nonsense surface while the index and tf are read
+            raise SourceError(f"{path}: cannot read the bag ({type(e).__name__}: {e}); is the file truncated or "
+                              "corrupt?") from None
         except BaseException:
             self.close()
             raise

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Optional
 
-from ..errors import SourceError
+from ..errors import SceneError, SourceError
 from ..types import Frame
 from .base import FrameSource
 
@@ -33,7 +33,12 @@ class SyntheticSource(FrameSource):
         if sensor:
             over["sensor"] = {**over.get("sensor", {}), **sensor}
         self.scene = load_scene(scene, overrides=over or None)
-        self.sim = Simulator(self.scene, width=width, height=height)
+        try:
+            self.sim = Simulator(self.scene, width=width, height=height)
+        except (ValueError, TypeError, IndexError, KeyError, RuntimeError, ZeroDivisionError) as e:
+            # a value the scene's checks let through but the geometry cannot use (a degenerate size, say)
+            raise SceneError(f"{scene}: the scene cannot be built ({type(e).__name__}: {e}); check its sizes and "
+                             "lists against configs/scenes/*.yaml") from None
         self.uri = scene if str(scene).endswith((".yaml", ".yml")) else f"synthetic:{scene}"
         self.intrinsics = self.sim.intrinsics
         self.fps = self.sim.fps

@@ -66,7 +66,8 @@ def mutated_bytes(draw, data: bytes, *, header: int = 64) -> bytes:
         if not b:
             break
         n = len(b)
-        pos = draw(st.one_of(st.integers(0, min(header, n) - 1), st.integers(0, n - 1)))
+        # sampled_from spreads positions over the range (integers() favours 0, so most edits broke the magic bytes)
+        pos = draw(st.one_of(st.sampled_from(range(min(header, n))), st.sampled_from(range(n))))
         op = draw(st.sampled_from(("set", "set", "set", "interesting", "delete", "insert", "duplicate", "truncate")))
         if op == "set":
             b[pos] = draw(st.integers(0, 255))

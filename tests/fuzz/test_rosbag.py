@@ -48,11 +48,13 @@ def _bytes_case(data) -> None:
     with scratch() as d:
         if ros1:
             target = d / "b.bag"
-            target.write_bytes(data.draw(mutated_bytes(bases.bag(True).read_bytes(), header=512)))
+            raw = bases.bag(True).read_bytes()
+            target.write_bytes(data.draw(mutated_bytes(raw, header=data.draw(st.sampled_from([512, len(raw)])))))
         else:
             target = shutil.copytree(bases.bag(False), d / "b2")
             mcap = next(target.glob("*.mcap"))
-            mcap.write_bytes(data.draw(mutated_bytes(mcap.read_bytes(), header=512)))
+            raw = mcap.read_bytes()
+            mcap.write_bytes(data.draw(mutated_bytes(raw, header=data.draw(st.sampled_from([512, len(raw)])))))
         drain(target)
 
 
