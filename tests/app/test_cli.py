@@ -23,6 +23,7 @@ VERB_ARGS = {
     "report": ["{tmp}/proc"],
     "batch": ["synthetic:two-balls", "--out", "{tmp}/proc", "--frames", "1", "--sequential"],
     "classify": ["{tmp}/photo.jpg"],
+    "study": ["{tmp}/proc", "--by", "condition"],
 }
 
 
