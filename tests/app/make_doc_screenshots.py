@@ -4,14 +4,13 @@
 - docs/researcher-panel.png: the researcher's panel on clustered, the Engine folder open, a typed value pending;
 - docs/trial-report.png: the trial report of a `hpt4m process synthetic:search-room --report` run folder.
 
-    .venv/bin/python -m tests.app.make_doc_screenshots --run RUN_DIR [--only alert|panel|report ...]
+    .venv/bin/python -m tests.app.make_doc_screenshots [--run RUN_DIR] [--only alert|panel|report ...]
 
 Slow (the alert comes at the end of search-room's run: minutes here); not a test."""
 
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 from pathlib import Path
 
@@ -24,33 +23,28 @@ PAGE = {"width": 1366, "height": 768}
 ALERT_TITLE = "Subject left: objects undiscovered"
 
 
-def first_alert_frame(run_dir: Path) -> int:
-    """The frame of the first subject-left alert in a process run's events.jsonl."""
-    for line in (run_dir / "events.jsonl").read_text().splitlines():
-        e = json.loads(line)
-        if e.get("event") == "subject_lost":
-            return int(e["frame"])
-    raise SystemExit(f"{run_dir}/events.jsonl holds no alert")
+def hide_webgl_toast(page) -> None:
+    """viser's 'Software WebGL rendering detected' toast, which this machine's headless Chromium gets (a GPU
+    browser does not), comes late on a slow page and outlives its close button's click: keep it off the picture."""
+    page.add_style_tag(content="#webgl-software-rendering { display: none !important; }")
+    page.wait_for_timeout(1000)
 
 
-def operator_alert(browser, run_dir: Path, out: Path) -> None:
-    frame = first_alert_frame(run_dir)
+def operator_alert(browser, out: Path) -> None:
+    """search-room played from its start (a seek's replay raises no alert) until the subject leaves."""
     with running_workbench(Path(tempfile.mkdtemp()), scene="synthetic:search-room") as wb:
         wb.test_operator.enabled = False  # the alert stays open for the picture
         session = wb.session
-        session.playback.pause()
         session.playback.loop = False
-        session.seek(max(0, frame - 45))  # replays the map and the OOI state up to shortly before the alert
-        wait_for(lambda: session.latest.frame.index == max(0, frame - 45), 900, "the replay")
+        session.playback.set_speed(4.0)  # as fast as the engine goes
         page = open_page(browser, wb, **PAGE)
         page.set_default_timeout(180_000)
         dismiss_notifications(page)
-        session.playback.play()
-        wait_for(lambda: session.alert is not None, 600, "the subject-left alert")
+        wait_for(lambda: session.alert is not None, 1500, "the subject-left alert")
         session.playback.pause()
         wait_for(lambda: page.get_by_text(ALERT_TITLE).count() > 0, 120, "the alert modal")
         page.wait_for_timeout(5000)  # the pulsing boxes drawn
-        dismiss_notifications(page, wait_s=2.0)
+        hide_webgl_toast(page)
         page.screenshot(path=str(out), timeout=180_000)
         page.close()
 
@@ -74,7 +68,7 @@ def researcher_panel(browser, out: Path) -> None:
         page.get_by_text("Thermal parameters").first.scroll_into_view_if_needed()
         page.mouse.move(400, 400)
         page.wait_for_timeout(4000)
-        dismiss_notifications(page, wait_s=2.0)  # viser's software-WebGL toast comes late on a slow page
+        hide_webgl_toast(page)
         page.screenshot(path=str(out), timeout=180_000)
         page.close()
 
@@ -89,7 +83,7 @@ def trial_report(browser, run_dir: Path, out: Path) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--run", type=Path, required=True, help="a `hpt4m process synthetic:search-room --report` folder")
+    ap.add_argument("--run", type=Path, help="a `hpt4m process synthetic:search-room --report` folder (for the report)")
     ap.add_argument("--only", nargs="*", choices=("alert", "panel", "report"), default=("alert", "panel", "report"))
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
@@ -97,11 +91,13 @@ def main() -> None:
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         if "report" in args.only:
+            if args.run is None:
+                raise SystemExit("--run RUN_DIR: the process run whose report.html to picture")
             trial_report(browser, args.run, DOCS / "trial-report.png")
         if "panel" in args.only:
             researcher_panel(browser, DOCS / "researcher-panel.png")
         if "alert" in args.only:
-            operator_alert(browser, args.run, DOCS / "operator-alert.png")
+            operator_alert(browser, DOCS / "operator-alert.png")
         browser.close()
 
 
