@@ -59,6 +59,7 @@ def test_typed_numbers_apply_only_on_submit(page, workbench, paused, path, submi
     envelope, min 0.05, and once rewrote the box to 1.5, ending at 1.55), the page says it is typed, not applied,
     and Enter in the box (or Apply) applies exactly 0.5, once."""
     session = workbench.session
+    original = session.live.get(path)
     session.set_param(path, 1.5)
     box = _input_by_label(page, slider_label(path))
     wait_for(lambda: box.input_value() == "1.5", 30, "the box to show 1.5")
@@ -75,13 +76,14 @@ def test_typed_numbers_apply_only_on_submit(page, workbench, paused, path, submi
         assert f"{SLIDERS_LABEL[path]} 0.5 (now 1.5)" in pending.first.inner_text()
         box.press("Enter") if submit == "Enter" else apply_form(page)
         wait_for(lambda: session.live.get(path) == 0.5, 60, f"{path} to become 0.5")
+        wait_for(lambda: seen, 10, "the change to reach its listeners")  # they hear it after the value is stored
         wait_for(lambda: session.applied.get(path) == 0.5, 30, "the engine to apply it")
         assert seen == [0.5]  # one change, the typed value: no 0, 0.0 or 1.55 on the way
         wait_for(lambda: pending.count() == 0, 30, "the pending line to go")
         assert page.get_by_text("refused").count() == 0
     finally:
         remove()
-        session.set_param(path, 0.5)
+        session.set_param(path, original)
 
 
 def test_a_refused_value_stays_in_the_box_with_its_error(page, workbench, paused):
