@@ -216,22 +216,11 @@ def evaluate_thermal(
             sal.frame(f, T_world_camera)
         dwelling = current is not None and current in objs and f.timestamp - since >= settle_s
         for occ, m in maps.items():
-            u = m.update(f, T)
+            m_update = m.update(f, T)
             if sal is not None and sal.sampling:
                 sal.sample((occ, cfg.thermal.mode), m)
-            tr = tracks[occ]
-            if truth.pixel_owner is not None:
-                tr.subject = tr.subject or _SubjectTally()
-                tr.subject.add(u, truth.pixel_owner)
-            centres, heat, _ = m.voxels()
-            if dwelling:
-                _measure_landing(tr, m, centres, heat, objs[current], T_world_camera, eye_w, float(f.timestamp),
-                                 cast=cast, vs=vs)
-            _measure_switch(tr, centres, heat, objs, T_world_camera, f.timestamp, vs=vs)
-            if cast is not None and len(heat):
-                hid = hidden_from(eye_w, centres, cast, tolerance=XRAY_MARGIN, voxel_size=vs)
-                tr.hidden_heat += float(heat[hid].sum())
-                tr.total_heat += float(heat.sum())
+            _measure_frame(tracks[occ], m, m_update, f, objs, objs[current] if dwelling else None, T_world_camera,
+                           eye_w, cast=cast, vs=vs)
         for key, m in mode_maps.items():
             m.update(f, T)
             if sal.sampling:
@@ -243,6 +232,24 @@ def evaluate_thermal(
     if sal is not None:
         out["saliency"] = sal.summary()
     return out
+
+
+def _measure_frame(tr: _Track, m: ThermalMap, update, f: Frame, objs: dict, dwelt_on, T_world_camera: NDArray,
+                   eye_w: NDArray, *, cast, vs: float) -> None:
+    """One map's figures at one frame: the subject mask against the pixel truth, the landing error while the
+    subject dwells on `dwelt_on` (None: not dwelling), the switch, and the x-ray heat."""
+    truth = f.truth
+    if truth.pixel_owner is not None:
+        tr.subject = tr.subject or _SubjectTally()
+        tr.subject.add(update, truth.pixel_owner)
+    centres, heat, _ = m.voxels()
+    if dwelt_on is not None:
+        _measure_landing(tr, m, centres, heat, dwelt_on, T_world_camera, eye_w, float(f.timestamp), cast=cast, vs=vs)
+    _measure_switch(tr, centres, heat, objs, T_world_camera, f.timestamp, vs=vs)
+    if cast is not None and len(heat):
+        hid = hidden_from(eye_w, centres, cast, tolerance=XRAY_MARGIN, voxel_size=vs)
+        tr.hidden_heat += float(heat[hid].sum())
+        tr.total_heat += float(heat.sum())
 
 
 def _saliency_setup(cfg: Config, maps: dict, every: int, modes: Optional[Sequence[str]], window_s: Optional[float]):
