@@ -271,6 +271,8 @@ class Session:
         try:
             changed = self.live.set(path, value)
         except HPT4MError as e:
+            if who is not None:  # a client's refused value is logged too: it may be one the UI never offered
+                self.refused(who, f"{label or path} = {value!r}", str(e))
             return str(e)
         if changed and who is not None:
             self.events.add(self.now(), "system", f"{who}: {label or path} = {self.live.get(path)}")
@@ -282,10 +284,18 @@ class Session:
         choices = source_choices(cfg.server.scenes, SCENES_DIR, _resolve(cfg.server.recordings_dir))
         return choices if self.source_uri in choices else [self.source_uri] + choices
 
+    def refused(self, who: str, what: str, why: str) -> None:
+        """Log a change a client asked for and did not get (a viewer's, or a value out of range or never offered)."""
+        self.events.add(self.now(), "system", f"{who}: {what} refused: {why}")
+
     def switch_source(self, uri: str, *, who: Optional[str] = None) -> None:
-        """Open another source (one of source_choices()) on the engine thread."""
-        if uri not in self.source_choices():
-            raise HPT4MError(f"{uri}: not one of the configured scenes or recordings")
+        """Open another source (one of source_choices()) on the engine thread; anything else is refused (a browser
+        may send any string, whatever the dropdown lists)."""
+        if not isinstance(uri, str) or uri not in self.source_choices():
+            err = HPT4MError(f"{uri!r}: not one of the configured scenes or recordings")
+            if who is not None:
+                self.refused(who, "source", str(err))
+            raise err
         with self._lock:
             self._requests.append(("source", uri))
         if who is not None:
@@ -300,10 +310,14 @@ class Session:
         current = str(resolve_model_path(self.live.get("ooi.model")).resolve())
         return choices if current in choices else [current] + choices
 
-    def use_model(self, path: str) -> str:
-        """Classify with the ONNX model `path` (one of model_choices()); the engine swaps its classifier."""
-        if path not in self.model_choices():
-            raise HPT4MError(f"{path}: not one of the models in static/models, the models or output folder")
+    def use_model(self, path: str, *, who: Optional[str] = None) -> str:
+        """Classify with the ONNX model `path` (one of model_choices()); the engine swaps its classifier. Any other
+        path is refused: a model is code-like input (it is loaded and run), so only the listed folders' files."""
+        if not isinstance(path, str) or path not in self.model_choices():
+            err = HPT4MError(f"{path!r}: not one of the models in static/models, the models or output folder")
+            if who is not None:
+                self.refused(who, "model", str(err))
+            raise err
         self.live.set("ooi.model", path)
         self.live.set("ooi.classifier", "onnx")
         self.events.add(self.now(), "info", f"classifier: {Path(path).name}")

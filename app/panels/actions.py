@@ -32,6 +32,8 @@ def build(host: "PanelHost", gui, gated: list) -> None:
             out = fn()
         except HPT4MError as e:
             message.content = f"**{what} failed:** {e}"
+            if log:
+                session.refused(host.who(event.client.client_id), what, str(e))
             return
         message.content = f"{what}: `{out}`" if out else what
         if log:

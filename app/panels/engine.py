@@ -83,7 +83,7 @@ def build(host: "PanelHost", gui, gated: list, unbind: list) -> Any:
         if not host.allowed(event, "Model"):
             return
         try:
-            session.use_model(model.value)
+            session.use_model(model.value, who=host.who(event.client.client_id))
             message.content = ""
         except HPT4MError as e:
             message.content = f"**model rejected:** {e}"

@@ -6,8 +6,10 @@ position line alike (frame 755 of 1200 is the one the slider shows as 755)."""
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
+from hpt4m.errors import HPT4MError
 from hpt4m_app.panels.common import ReadOnlyTwin
 from hpt4m_app.state.settle import Settle
 
@@ -18,6 +20,7 @@ if TYPE_CHECKING:
 class PlaybackPanel:
     def __init__(self, host: "PanelHost", gui, gated: list) -> None:
         self.session = session = host.session
+        self.host = host
         with gui.add_folder("Playback"):
             choices = session.source_choices()
             self.source = gui.add_dropdown("Source", options=choices, initial_value=session.source_uri)
@@ -40,7 +43,11 @@ class PlaybackPanel:
             if self.source.value == session.source_uri or not host.allowed(event, "Source"):
                 self.source.value = session.source_uri
                 return
-            session.switch_source(self.source.value, who=host.who(event.client.client_id))
+            try:
+                session.switch_source(self.source.value, who=host.who(event.client.client_id))
+            except HPT4MError as e:  # a value the dropdown never offered (a hand-made client): refused and logged
+                self.source.value = session.source_uri
+                event.client.add_notification("Source refused", str(e), color="red", auto_close_seconds=8.0)
 
         @self.play.on_click
         def _(event) -> None:
@@ -56,16 +63,18 @@ class PlaybackPanel:
 
         @self.speed.on_update
         def _(event) -> None:
-            if host.allowed(event, "Speed"):
+            if event.client is None:
+                return
+            if host.allowed(event, "Speed") and self._in_range(event, self.speed, "Speed"):
                 self._speed.push(self.speed.value, event.client.client_id)
-            elif event.client is not None:
+            else:
                 self.speed.value = session.playback.speed
 
         @self.frame.on_update
         def _(event) -> None:
             if event.client is None:  # the slider following playback must not seek
                 return
-            if host.allowed(event, "Frame"):
+            if host.allowed(event, "Frame") and self._in_range(event, self.frame, "Frame"):
                 self._seek.push(self.frame.value, event.client.client_id)
 
         @self.loop.on_update
@@ -74,6 +83,19 @@ class PlaybackPanel:
                 session.playback.loop = bool(self.loop.value)
             elif event.client is not None:
                 self.loop.value = session.playback.loop
+
+    def _in_range(self, event, slider, label: str) -> bool:
+        """A slider's value from a client inside the slider's own range: viser passes on whatever a client sends
+        (a hand-made one may send 99, NaN or a string), so a value the slider cannot show is refused and logged."""
+        value = slider.value
+        ok = (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+              and slider.min <= value <= slider.max)
+        if not ok:
+            why = f"outside {slider.min:g}..{slider.max:g}" if isinstance(value, (int, float)) else "not a number"
+            self.session.refused(self.host.who(event.client.client_id), f"{label} = {value!r}", why)
+            event.client.add_notification(f"{label} refused", f"{value!r}: {why}", color="red",
+                                          auto_close_seconds=8.0)
+        return ok
 
     def _configure(self) -> None:
         """Fit the controls to the current source (after a switch)."""

@@ -25,6 +25,8 @@ def timestamped_name(prefix: str, now: Optional[float] = None) -> str:
 
 def safe_class_name(name: str) -> str:
     """A class name usable as a folder name (training crops DIR/CLASS/*.png); raises ConfigError if empty."""
+    if not isinstance(name, str):
+        raise ConfigError(f"class name {name!r}: expected text")
     clean = re.sub(r"[^A-Za-z0-9_-]+", "_", name.strip()).strip("_")
     if not clean:
         raise ConfigError(f"class name {name!r}: use letters, digits, '_' or '-'")

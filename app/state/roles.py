@@ -40,7 +40,8 @@ class Roles:
     def claim(self, client_id: int, token: str) -> bool:
         """Take control with the token; False (nothing changes) when it is wrong."""
         with self._lock:
-            if not secrets.compare_digest(token.strip(), self.token):
+            # bytes: compare_digest refuses str with non-ASCII characters (a client may type or send anything)
+            if not isinstance(token, str) or not secrets.compare_digest(token.strip().encode(), self.token.encode()):
                 return False
             self.controller = client_id
             return True
