@@ -34,6 +34,16 @@ LOOPBACK = REPO / "tests" / "data" / "cyclonedds-lo.xml"
 ROS2_TOPICS = ("/tf", "/hpt4m/head_pose", "/hpt4m/thermal", "/hpt4m/ooi", "/hpt4m/events")
 
 
+def play(session, n_frames: int) -> tuple[float, int]:
+    """Start the session's engine thread and wait until it has stepped n_frames (or the source ended): (wall s,
+    frames stepped)."""
+    t0 = time.monotonic()
+    session.start()
+    while not session.finished.is_set() and session.frames_processed < n_frames:
+        time.sleep(0.05)
+    return time.monotonic() - t0, session.frames_processed
+
+
 def ros2_subscriber(domain: int, out: str, seconds: float) -> None:
     """Take every message of HPT4M's topics as it arrives; write {topic: [latency ms, ...]} to `out`."""
     from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
@@ -91,12 +101,7 @@ def ros2_part(args) -> dict:
     while time.monotonic() < deadline and not all(w.get_matched_subscriptions() for t, w in bridge.writers.items()
                                                   if t != "/tf_static"):
         time.sleep(0.05)
-    t0 = time.monotonic()
-    session.start()
-    while not session.finished.is_set() and session.frames_processed < args.frames:
-        time.sleep(0.05)
-    wall = time.monotonic() - t0
-    frames = session.frames_processed
+    wall, frames = play(session, args.frames)
     time.sleep(1.0)
     bridge.close()
     session.stop()
@@ -143,11 +148,8 @@ def engine_fps_alone(cfg, args) -> float:
     src = open_source(args.source, width=args.width, height=args.height) if args.source.startswith("synthetic:") \
         else open_source(args.source)
     session = Session(cfg, src, loop=False)
-    t0 = time.monotonic()
-    session.start()
-    while not session.finished.is_set() and session.frames_processed < args.frames:
-        time.sleep(0.05)
-    fps = session.frames_processed / (time.monotonic() - t0)
+    wall, frames = play(session, args.frames)
+    fps = frames / wall
     session.stop()
     return round(fps, 1)
 
@@ -184,12 +186,7 @@ def foxglove_part(args) -> dict:
                             "--seconds", "900"], stdout=subprocess.PIPE, text=True)
     assert sub.stdout.readline().strip() == "ready"
     time.sleep(0.5)  # its subscriptions reach the server
-    t0 = time.monotonic()
-    session.start()
-    while not session.finished.is_set() and session.frames_processed < args.frames:
-        time.sleep(0.05)
-    wall = time.monotonic() - t0
-    frames = session.frames_processed
+    wall, frames = play(session, args.frames)
     time.sleep(1.0)
     Path(out + ".stop").write_text("")
     sub.wait(timeout=60)

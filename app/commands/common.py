@@ -97,3 +97,21 @@ def apply_ooi_eval_arguments(args: argparse.Namespace, cfg: Config) -> dict:
     if args.width and is_synthetic(args.source):
         opts["width"], opts["height"] = args.width, args.width * 3 // 4
     return opts
+
+
+def frames_of(src, n_frames: int, stride: int):
+    """The source's frames, every `stride`th, up to `n_frames` (0 = all); seekable sources skip the rest unread."""
+    n_src = src.frame_count if not n_frames else min(n_frames, src.frame_count or n_frames)
+    if stride > 1 and src.seekable and n_src:
+        for i in range(0, n_src, stride):
+            src.seek(i)
+            f = src.read()
+            if f is None:
+                return
+            yield f
+        return
+    for i, f in enumerate(src):
+        if n_frames and i >= n_frames:
+            return
+        if i % stride == 0:
+            yield f

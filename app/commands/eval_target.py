@@ -10,7 +10,8 @@ import argparse
 import json
 from pathlib import Path
 
-from hpt4m_app.commands.common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
+from hpt4m_app.commands.common import (add_sensor_arguments, add_source_arguments, config_from_args, frames_of,
+                                       source_options)
 from hpt4m_app.commands.progress import Progress
 
 HELP = "3D attention target: attended point vs the truly fixated one (distance, angle) per pose"
@@ -29,24 +30,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames", type=int, default=0, help="stop after N source frames (0 = all)")
     p.add_argument("--stride", type=int, default=1, help="use every Nth frame (seekable sources skip the rest unread)")
     add_sensor_arguments(p)
-
-
-def frames_of(src, n_frames: int, stride: int):
-    """The source's frames, every `stride`th, up to `n_frames` (0 = all); seekable sources skip the rest unread."""
-    n_src = src.frame_count if not n_frames else min(n_frames, src.frame_count or n_frames)
-    if stride > 1 and src.seekable and n_src:
-        for i in range(0, n_src, stride):
-            src.seek(i)
-            f = src.read()
-            if f is None:
-                return
-            yield f
-        return
-    for i, f in enumerate(src):
-        if n_frames and i >= n_frames:
-            return
-        if i % stride == 0:
-            yield f
 
 
 def run(args: argparse.Namespace) -> int:

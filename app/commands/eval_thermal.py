@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from hpt4m_app.commands.common import add_sensor_arguments, add_source_arguments, config_from_args, source_options
+from hpt4m_app.commands.common import (add_sensor_arguments, add_source_arguments, config_from_args, frames_of,
+                                       source_options)
 from hpt4m_app.commands.progress import Progress
 from hpt4m.thermal.occlusion import occlusion_names
 
@@ -46,23 +47,8 @@ def run(args) -> int:
         n_src = src.frame_count if not args.frames else min(args.frames, src.frame_count or args.frames)
         total = -(-n_src // stride) if n_src else None
 
-        def frames():
-            if stride > 1 and src.seekable and n_src:
-                for i in range(0, n_src, stride):
-                    src.seek(i)
-                    f = src.read()
-                    if f is None:
-                        return
-                    yield f
-                return
-            for i, f in enumerate(src):
-                if args.frames and i >= args.frames:
-                    return
-                if i % stride == 0:
-                    yield f
-
         with Progress(total, desc="eval thermal", verb="evaluated") as bar:
-            res = evaluate_thermal(frames(), cfg, pose=args.pose, occlusions=args.occlusion,
+            res = evaluate_thermal(frames_of(src, args.frames, stride), cfg, pose=args.pose, occlusions=args.occlusion,
                                    cast=sim_caster(src), settle_s=args.settle, progress=bar.update,
                                    saliency_every=max(0, args.saliency_every),
                                    modes=args.mode or ("thermal", "accumulated", "instant"))
