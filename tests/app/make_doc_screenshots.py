@@ -32,7 +32,11 @@ def hide_webgl_toast(page) -> None:
 
 def operator_alert(browser, out: Path) -> None:
     """search-room played from its start (a seek's replay raises no alert) until the subject leaves."""
-    with running_workbench(Path(tempfile.mkdtemp()), scene="synthetic:search-room") as wb:
+    # the tracked pose: the simulator's true pose goes on when the subject has left the view, so with
+    # thermal.pose: truth the subject is never lost and no alert comes
+    # (640x480: at the test's 320x240 the helmet tracker loses the subject for 3 s near frame 300, a false alert)
+    with running_workbench(Path(tempfile.mkdtemp()), scene="synthetic:search-room", width=640, height=480,
+                           overrides={"thermal": {"pose": "tracked"}}) as wb:
         wb.test_operator.enabled = False  # the alert stays open for the picture
         session = wb.session
         session.playback.loop = False
