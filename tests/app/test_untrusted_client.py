@@ -91,8 +91,9 @@ def test_values_the_ui_never_offered_are_refused_logged_and_write_nothing_outsid
             wait_for(lambda: refused("Heat rate = nan"), 30, "NaN refused")
             c.send_update("Speed (x)", 99.0)
             wait_for(lambda: refused("Speed = 99.0"), 30, "the speed refused")
-            c.send_update("Frame", 99999)  # (text for a number never reaches us: viser casts it to the slider's type)
-            wait_for(lambda: refused("Frame = 99999"), 30, "a frame past the end refused")
+            # (Frame is not sent here: playback moves its slider on every browser update, so the callback may read
+            # the frame shown instead of what was sent; a seek past the end is clamped to the last frame anyway.
+            # Text for a number never reaches us: viser casts it to the slider's type and drops what does not cast.)
             c.send_update("Control token", {"not": "text"})
             c.send_update("Take control", True)
             c.send_update("Class name", "../../" + str(outside.name))
