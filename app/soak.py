@@ -97,12 +97,14 @@ class SoakReport:
 
 def _memory(proc: Any) -> tuple[float, float]:
     """(the process's RSS, its children's RSS together), MB."""
+    import psutil
+
     own = proc.memory_info().rss / 1e6
     kids = 0.0
     for c in proc.children(recursive=True):
         try:
             kids += c.memory_info().rss / 1e6
-        except Exception:  # psutil.NoSuchProcess: a child that ended between listing and reading
+        except psutil.NoSuchProcess:  # a child that ended between listing and reading
             pass
     return own, kids
 
