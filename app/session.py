@@ -288,14 +288,17 @@ class Session:
         """Log a change a client asked for and did not get (a viewer's, or a value out of range or never offered)."""
         self.events.add(self.now(), "system", f"{who}: {what} refused: {why}")
 
+    def _not_offered(self, who: Optional[str], what: str, message: str) -> HPT4MError:
+        """The error for a choice that was not offered, logged as refused when a client (`who`) asked for it."""
+        if who is not None:
+            self.refused(who, what, message)
+        return HPT4MError(message)
+
     def switch_source(self, uri: str, *, who: Optional[str] = None) -> None:
         """Open another source (one of source_choices()) on the engine thread; anything else is refused (a browser
         may send any string, whatever the dropdown lists)."""
         if not isinstance(uri, str) or uri not in self.source_choices():
-            err = HPT4MError(f"{uri!r}: not one of the configured scenes or recordings")
-            if who is not None:
-                self.refused(who, "source", str(err))
-            raise err
+            raise self._not_offered(who, "source", f"{uri!r}: not one of the configured scenes or recordings")
         with self._lock:
             self._requests.append(("source", uri))
         if who is not None:
@@ -314,10 +317,8 @@ class Session:
         """Classify with the ONNX model `path` (one of model_choices()); the engine swaps its classifier. Any other
         path is refused: a model is code-like input (it is loaded and run), so only the listed folders' files."""
         if not isinstance(path, str) or path not in self.model_choices():
-            err = HPT4MError(f"{path!r}: not one of the models in static/models, the models or output folder")
-            if who is not None:
-                self.refused(who, "model", str(err))
-            raise err
+            raise self._not_offered(who, "model",
+                                    f"{path!r}: not one of the models in static/models, the models or output folder")
         self.live.set("ooi.model", path)
         self.live.set("ooi.classifier", "onnx")
         self.events.add(self.now(), "info", f"classifier: {Path(path).name}")
