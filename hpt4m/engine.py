@@ -257,7 +257,10 @@ class Engine:
             upd = self.thermal.update(frame, T_primary, confidence=track.confidence,
                                       people=_heads(track.people, T_primary) if track.people else None)
             t2 = time.perf_counter()
-            rois = self.thermal.rois_at(self.config.thermal.slice_percent)
+            level = self.config.thermal.slice_percent
+            rois = self.thermal.rois_at(level)
+            layer_ids, layers = self.thermal.voxel_layers()
+            person_rois = {pid: self.thermal.rois_at(level, pid) for pid in layer_ids}
             t3 = time.perf_counter()
             centres, heat, colors = self.thermal.voxels()
             res = FrameResult(
@@ -265,7 +268,8 @@ class Engine:
                 voxel_centres=centres, voxel_heat=heat, voxel_colors=colors, points=upd.points_world,
                 point_heat=upd.point_heat, point_colors=upd.point_colors, point_uv=upd.point_uv, rois=rois,
                 motion_factor=upd.motion_factor, envelope_diameter=self.config.thermal.envelope_diameter,
-                envelope_range=self.config.thermal.max_range,
+                envelope_range=self.config.thermal.max_range, voxel_layers=layers, layer_ids=layer_ids,
+                person_rois=person_rois,
             )
             res.timings_ms = {"track": track_ms, "thermal": (t2 - t1) * 1e3, "rois": (t3 - t2) * 1e3}
             if frame.depth_invalid:

@@ -408,7 +408,13 @@ class FrameResult:
     point_heat: NDArray[np.float32]  # (M,) heat of each current point's voxel
     point_colors: NDArray[np.uint8]  # (M, 3) display colours: palette where warm, camera colour where cold
     point_uv: NDArray[np.intp]  # (M, 2) pixel (u, v) of each current point
-    rois: list[ROI]  # ROIs at the configured slice level, hottest first
+    rois: list[ROI]  # ROIs at the configured slice level, hottest first (the team's heat, with several people)
+    # several people (issue 24): voxel_layers (N, P) each warm voxel's heat in each person's layer (the rows of
+    # voxel_centres; the map's heat is their highest), layer_ids their ids in column order, person_rois each one's
+    # ROIs at the slice level cut from their own layer. One person: None, [] and {}
+    voxel_layers: Optional[NDArray[np.float32]] = None
+    layer_ids: list[int] = field(default_factory=list)
+    person_rois: dict[int, list[ROI]] = field(default_factory=dict)
     # per stage, ms: track, thermal, rois, ooi, and total: the step's own (a frame tracked ahead, Engine.track_ahead,
     # spent its track time on the read-ahead worker, outside total)
     timings_ms: dict[str, float] = field(default_factory=dict)

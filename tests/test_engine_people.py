@@ -3,6 +3,8 @@ operator's merges (people.roster same_as) applied before every output."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from hpt4m.config import load_config
 from hpt4m.engine import Engine
 from tests.helpers import synthetic_frames
@@ -25,3 +27,16 @@ def test_truth_people_heat_their_own_layers():
 def test_a_merge_puts_two_ids_under_one():
     results, layers, warm = _run({"people": {"roster": [{"id": 1, "same_as": 0}]}})
     assert all([p.id for p in r.track.people] == [0] for r in results) and layers == [0]
+
+
+def test_the_result_carries_each_person_s_layer_and_rois():
+    """Each frame's result: voxel_layers (a column per person, the rows of voxel_heat, their max the team's heat),
+    and per-person ROIs cut from each one's own layer (each searcher dwells on their own bottle by now)."""
+    results, layers, _ = _run({})
+    last = results[-1]
+    assert last.layer_ids == [0, 1] and last.voxel_layers.shape == (len(last.voxel_heat), 2)
+    assert np.allclose(last.voxel_layers.max(axis=1), last.voxel_heat)
+    rois = last.person_rois
+    assert set(rois) == {0, 1} and rois[0] and rois[1]
+    a, b = rois[0][0].centroid_world, rois[1][0].centroid_world
+    assert np.linalg.norm(a - b) > 0.3  # two bottles, not one ROI twice

@@ -79,6 +79,8 @@ class _FrameView:
     stride: int  # the sampling grid's stride, pixels
     heated_idx: NDArray[np.intp]  # (K,) voxel slots heated this frame
     heated_w: NDArray[np.float32]  # (K,) their envelope weights
+    # several people: each one's (slots heated this frame, their weights), by id (their own slice view's "now")
+    heated_by: dict[int, tuple[NDArray[np.intp], NDArray[np.float32]]] = field(default_factory=dict)
 
 
 class ThermalMap:
@@ -107,7 +109,8 @@ class ThermalMap:
         self._layer_warm: dict[int, NDArray[np.intp]] = {}  # per person (several people): their warm slots, sorted
         self._motions: dict[int, _Motion] = {}
         self._view: Optional[_FrameView] = None
-        self._slice_view: Optional[SliceView] = None
+        self._slice_views: dict[Optional[int], SliceView] = {}  # the last update's, per person (None: the map's)
+        self._heated_by: dict[int, tuple[NDArray[np.intp], NDArray[np.float32]]] = {}
         self.last_timings_ms: dict[str, float] = {}
 
     def __len__(self) -> int:
@@ -185,8 +188,10 @@ class ThermalMap:
         tm["induce"] = (clock() - t3) * 1e3
         self.last_timings_ms = tm
         uv = np.stack([sample.grid.u[sample.idx], sample.grid.v[sample.idx]], axis=1)
-        self._view = _FrameView(sample.T_world_camera, sample.intr, uv, slots, sample.grid.stride, heat_idx, heat_w)
-        self._slice_view = None
+        self._view = _FrameView(sample.T_world_camera, sample.intr, uv, slots, sample.grid.stride, heat_idx, heat_w,
+                                heated_by=self._heated_by if people is not None else {})
+        self._heated_by = {}
+        self._slice_views = {}
         pw = np.stack([sample.x, sample.y, sample.z], axis=1).astype(np.float32, copy=False)
         tm["total"] = (clock() - t0) * 1e3
         body_uv = None
@@ -239,6 +244,7 @@ class ThermalMap:
                                                                        motion, conf_f)
             self._layer_warm[ph.id] = self._induce(st.layer(ph.id), self._layer_warm.get(ph.id, _NO_SLOTS), dt, factor,
                                                    heat_idx, heat_w, hold_idx, level=conf_f)
+            self._heated_by[ph.id] = (heat_idx, heat_w)
             if ph.T_camera_head is not None and ph.T_camera_head is T_primary:
                 report, primary = (factor, heat_idx, heat_w, n_env), motion
         for pid in list(st.layers):
@@ -267,6 +273,15 @@ class ThermalMap:
             return np.zeros((0, 3), np.float32), np.zeros(0, np.float32)
         m = warm[arr[warm] > min_heat]
         return self.store.points(m), arr[m]
+
+    def voxel_layers(self, min_heat: float = 0.0) -> tuple[list[int], Optional[NDArray[np.float32]]]:
+        """(the people's ids, (N, P) each voxel's heat in each one's layer, in that order), the rows those of
+        voxels(min_heat) (min_heat >= 0); (the ids, None) for a map without layers (one person)."""
+        st = self.store
+        if not st.layers:
+            return [], None
+        m = self._warm[st.heat[self._warm] > min_heat]
+        return list(st.layers), np.stack([arr[m] for arr in st.layers.values()], axis=1)
 
     @property
     def people(self) -> list[int]:
@@ -543,36 +558,50 @@ class ThermalMap:
         self._rewarm()
 
     # ------------------------------------------------------------ slicing
-    def slice_view(self) -> Optional[SliceView]:
-        """The last update's slicing data (built on first use, then cached until the next update)."""
-        if self._slice_view is None and self._view is not None:
+    def slice_view(self, person: Optional[int] = None) -> Optional[SliceView]:
+        """The last update's slicing data (built on first use, then cached until the next update): of the map's
+        heat (the team's, with several people), or of person `person`'s layer (None when they have no layer)."""
+        if self._view is None:
+            return None
+        sv = self._slice_views.get(person)
+        if sv is None:
             v, st = self._view, self.store
-            warm = self._warm
-            lut = np.full(st.capacity + 1, -1, dtype=np.intp)
-            lut[warm] = np.arange(len(warm))
-            pw = lut[v.point_idx]  # point_idx -1 maps to lut[-1] = -1
-            has = pw >= 0
-            T_camera_world = invert_T(v.T_world_camera)
-            wp = st.points(warm)
-            pcam = transform_points(T_camera_world, wp)
-            intr = v.intr
-            uvp, z = project_points(pcam, intr)
-            cur = np.zeros(len(warm), dtype=np.float32)  # this frame's heating weight per warm voxel
-            hi, hw = v.heated_idx, v.heated_w
-            if len(hi):
-                j = lut[hi]
-                cur[j[j >= 0]] = hw[j >= 0]
-            self._slice_view = SliceView(st.keys[warm], st.heat[warm], wp, uvp, z,
-                                         v.uv[has, 1], v.uv[has, 0], pw[has], v.stride, intr,
-                                         self.cfg.roi_padding, self.cfg.roi_min_voxels, current_weight=cur)
-        return self._slice_view
+            if person is None:
+                warm, heat, (hi, hw) = self._warm, st.heat, (v.heated_idx, v.heated_w)
+            else:
+                heat = st.layers.get(person)
+                if heat is None:
+                    return None
+                warm = self._layer_warm.get(person, _NO_SLOTS)
+                hi, hw = v.heated_by.get(person, (_NO_SLOTS, _NO_WEIGHTS))
+            sv = self._slice_views[person] = self._build_slice_view(v, warm, heat, hi, hw)
+        return sv
 
-    def rois_at(self, slice_percent: Optional[float] = None) -> list[ROI]:
-        """ROIs of gradient slice s% (default cfg.slice_percent) in the last updated frame, hottest first.
+    def _build_slice_view(self, v: _FrameView, warm: NDArray[np.intp], heat: NDArray[np.float32], hi: NDArray[np.intp],
+                          hw: NDArray[np.float32]) -> SliceView:
+        """A SliceView of the warm slots `warm` of the heat array `heat` (the map's or a layer), seen from the last
+        update's camera; hi/hw: the slots heated this frame and their weights (what is attended now)."""
+        st = self.store
+        lut = np.full(st.capacity + 1, -1, dtype=np.intp)
+        lut[warm] = np.arange(len(warm))
+        pw = lut[v.point_idx]  # point_idx -1 maps to lut[-1] = -1
+        has = pw >= 0
+        wp = st.points(warm)
+        uvp, z = project_points(transform_points(invert_T(v.T_world_camera), wp), v.intr)
+        cur = np.zeros(len(warm), dtype=np.float32)  # this frame's heating weight per warm voxel
+        if len(hi):
+            j = lut[hi]
+            cur[j[j >= 0]] = hw[j >= 0]
+        return SliceView(st.keys[warm], heat[warm], wp, uvp, z, v.uv[has, 1], v.uv[has, 0], pw[has], v.stride, v.intr,
+                         self.cfg.roi_padding, self.cfg.roi_min_voxels, current_weight=cur)
+
+    def rois_at(self, slice_percent: Optional[float] = None, person: Optional[int] = None) -> list[ROI]:
+        """ROIs of gradient slice s% (default cfg.slice_percent) in the last updated frame, hottest first: of the
+        map's heat, or of person `person`'s layer (several people; [] for one with no layer).
 
         Re-cutting at another level reuses the map and that frame's projection (slice_view()).
         """
-        sv = self.slice_view()
+        sv = self.slice_view(person)
         if sv is None:
             return []
         return sv.cut(self.cfg.slice_percent if slice_percent is None else float(slice_percent))

@@ -91,3 +91,26 @@ def test_another_person_s_body_gets_no_heat(search_frames):
         assert heat_near_bottle(*two.layer_voxels(pid)) == 0.0, pid
     pts, heat, _ = two.voxels()
     assert heat_near_bottle(pts, heat) == 0.0 and upd.n_body > 0
+
+
+def test_each_person_has_their_own_rois_and_the_layers_are_the_team_map_s_rows(search_frames):
+    """Person 1 dwells on bottle_1 (the scene's subject), person 2 heats nothing: person 1's ROIs are the team's
+    (the same heat), person 2 has none, an unknown person has no slice view; voxel_layers gives each voxel's
+    heat per layer in voxels()'s rows, the team's heat their maximum."""
+    _, m = _maps()
+    T_other = np.eye(4)
+    T_other[:3, :3] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]  # looks away from everything in view
+    for frame in search_frames:
+        T = frame.truth.T_camera_head
+        m.update(frame, T, people=[PersonHead(1, T), PersonHead(2, T_other)])
+    team, own = m.rois_at(), m.rois_at(person=1)
+    assert team and [r.total_heat for r in own] == [r.total_heat for r in team]
+    assert [r.box for r in own] == [r.box for r in team] and own[0].attention > 0  # heated now: attended
+    assert m.rois_at(person=2) == [] and m.slice_view(person=7) is None
+    ids, layers = m.voxel_layers()
+    _, heat, _ = m.voxels()
+    assert ids == [1, 2] and layers.shape == (len(heat), 2)
+    assert np.array_equal(layers.max(axis=1), heat) and not layers[:, 1].any()
+    solo, _ = _maps()
+    solo.update(search_frames[0], search_frames[0].truth.T_camera_head)
+    assert solo.voxel_layers() == ([], None)
