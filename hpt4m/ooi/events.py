@@ -84,17 +84,32 @@ class Discovery(OOIEvent):
 
 
 @dataclass(frozen=True)
+class PersonMissed:
+    """Several people: the instances of the type one participant never attended (their own heat never made one
+    their current), by the time of an alert."""
+
+    person: int  # their id (people.roster names it)
+    instances: tuple[InstanceInfo, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"person": self.person, "instances": [i.to_dict() for i in self.instances]}
+
+
+@dataclass(frozen=True)
 class Alert(OOIEvent):
-    """The subject was lost for `lost_s` seconds while instances of the type were still undiscovered."""
+    """The subject was lost for `lost_s` seconds while instances of the type were still undiscovered (several
+    people: the last participant left; `never_attended` then lists, per participant, what they never attended)."""
 
     event: ClassVar[str] = "subject_lost"
     lost_s: float = 0.0
     cls: str = ""
     undiscovered: tuple[InstanceInfo, ...] = ()
+    never_attended: tuple[PersonMissed, ...] = ()  # several people, one per participant, in id order; () for one
 
     def _info(self) -> dict[str, Any]:
         return {"alert": True, "lost_s": self.lost_s, "cls": self.cls,
-                "undiscovered": [i.to_dict() for i in self.undiscovered]}
+                "undiscovered": [i.to_dict() for i in self.undiscovered],
+                **({"never_attended": [m.to_dict() for m in self.never_attended]} if self.never_attended else {})}
 
 
 def events_jsonl(events: Iterable[OOIEvent]) -> str:
