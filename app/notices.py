@@ -7,10 +7,25 @@ from __future__ import annotations
 import html
 from typing import Any, Callable, Optional
 
-from hpt4m_app.session import Session, SessionListener
+from hpt4m_app.session import OpenAlert, Session, SessionListener
 from hpt4m_app.state.coloring import ALERT_COLOR
 
 ALERT_HEX = "#%02x%02x%02x" % ALERT_COLOR
+
+
+def alert_html(alert: OpenAlert) -> str:
+    """The alert modal's body: what the engine said, the objects nobody discovered, and (several people) per
+    participant what they never attended."""
+    flagged = "".join(f"<li><b>{html.escape(label)}</b></li>" for label, _ in alert.flagged)
+    missed = "".join(f"<li>{html.escape(line)}</li>" for line in alert.missed)
+    return (f"<div id='alert-banner' style='border-left:6px solid {ALERT_HEX};padding:4px 10px;"
+            f"background:#fff0f6'><div style='color:{ALERT_HEX};font-weight:700;font-size:1.15em'>"
+            "The subject left the view with objects undiscovered</div>"
+            f"<div>{html.escape(alert.text)}</div>"
+            + (f"<div style='margin-top:4px'>Left undiscovered (pulsing in 3D):<ul>{flagged}</ul></div>"
+               if flagged else "")
+            + (f"<div id='alert-missed' style='margin-top:4px'>Per participant:<ul>{missed}</ul></div>"
+               if missed else "") + "</div>")
 
 
 class PageNotices(SessionListener):
@@ -52,16 +67,8 @@ class PageNotices(SessionListener):
 
     def _alert_modal(self, client: Any) -> Any:
         """The open alert across this page's view, with the objects nobody discovered, until acknowledged."""
-        alert = self.session.alert
-        flagged = "".join(f"<li><b>{html.escape(label)}</b></li>" for label, _ in alert.flagged)
         with client.gui.add_modal("Subject left: objects undiscovered") as modal:
-            client.gui.add_html(
-                f"<div id='alert-banner' style='border-left:6px solid {ALERT_HEX};padding:4px 10px;"
-                f"background:#fff0f6'><div style='color:{ALERT_HEX};font-weight:700;font-size:1.15em'>"
-                "The subject left the view with objects undiscovered</div>"
-                f"<div>{html.escape(alert.text)}</div>"
-                + (f"<div style='margin-top:4px'>Left undiscovered (pulsing in 3D):<ul>{flagged}</ul></div>"
-                   if flagged else "") + "</div>")
+            client.gui.add_html(alert_html(self.session.alert))
             ack = client.gui.add_button("Acknowledge", color="pink")
 
         @ack.on_click

@@ -14,7 +14,8 @@ import time
 import numpy as np
 import viser
 
-from hpt4m_app.state.coloring import ALERT_COLOR, SLICE_COLOR, blend_colors, heat_palette
+from hpt4m_app.state.coloring import (ALERT_COLOR, SLICE_COLOR, blend_colors, heat_palette, layer_heat,
+                                      person_tint)
 from hpt4m_app.state.decimation import CloudSampler, T_to_wxyz_position, auto_decimation, gaze_cylinder_pose
 from hpt4m_app.state.views import View
 from hpt4m.ooi.instance_map import STATE_COLORS
@@ -32,6 +33,16 @@ SLICE_POINT = 0.45  # voxels of the gradient slice at the slider's level: small 
 # the heat round them stays readable (at the default 75% nearly every warm voxel is in the slice)
 ALERT_MIN_SIZE = 0.35  # m: a flagged object's pulsing box is at least this big, so a small one is not missed
 LABEL_STEP = 0.25  # m, extra height of a label per label below it in the image (keeps neighbours readable)
+
+
+def drawn_heat(view: View, hidden=()) -> "np.ndarray | None":
+    """(M,) the heat drawn at each of view.map_points: the team's (the map's), or with people hidden the highest of
+    the shown people's layers (a voxel only hidden people heated is cold here). None: no map yet."""
+    if view.map_heat is None:
+        return None
+    if view.map_layers is None or not any(int(h) in hidden for h in view.layer_ids):
+        return np.asarray(view.map_heat, np.float32)
+    return layer_heat(view.map_layers, view.layer_ids, hidden)
 
 
 class SceneView:
@@ -97,6 +108,11 @@ class SceneView:
                           for k in range(N_FRONTIERS)]
         self.sampler = CloudSampler()
         self.layers = {name: name not in LAYERS_OFF for name in LAYERS}
+        # display choices for several people's heat (one scene for every page, as the layers): the voxels' colouring
+        # (server.heat_color, set by the workbench before each update) and the people whose layer is not drawn
+        self.heat_color = "heat"
+        self.hidden_people: set[int] = set()
+        self.voxels_shown = 0  # heat voxels drawn by the last map update
         self._intrinsics = None
         self._T_world_camera = None
         self._T_display_world = None
@@ -196,13 +212,19 @@ class SceneView:
     def update_map(self, view: View, flagged: tuple = ()) -> None:
         """Voxels, OOI instances, ROIs, frontiers and the open alert: world frame, under /world, from fixed pools."""
         L = self.layers
-        warm = None if view.map_heat is None else np.flatnonzero(view.map_heat >= HEAT_MIN)
+        heat = drawn_heat(view, self.hidden_people)
+        warm = None if heat is None else np.flatnonzero(heat >= HEAT_MIN)
         show_vox = L["heat"] and warm is not None and len(warm) > 0
         self.voxels.visible = show_vox
+        self.voxels_shown = len(warm) if show_vox else 0
         if show_vox:
             self.voxels.points = np.asarray(view.map_points[warm], np.float32)
-            # relative to the hottest voxel (at least HEAT_FULL): the attended spot is red at a glance, early too
-            self.voxels.colors = heat_palette(view.map_heat[warm] / max(float(view.map_heat.max()), HEAT_FULL))
+            # relative to the hottest voxel drawn (at least HEAT_FULL): the attended spot is red at a glance, early too
+            level = heat[warm] / max(float(heat.max()), HEAT_FULL)
+            if self.heat_color == "by person" and view.map_layers is not None:
+                self.voxels.colors = person_tint(view.map_layers[warm], view.layer_ids, level, self.hidden_people)
+            else:
+                self.voxels.colors = heat_palette(level)
         show_slice = L["slice"] and view.slice_points is not None and len(view.slice_points) > 0
         self.slice.visible = show_slice
         if show_slice:

@@ -22,12 +22,12 @@ from typing import Any, Iterator, Optional, Union
 
 from hpt4m.engine import Engine
 from hpt4m.errors import HPT4MError, SourceError
-from hpt4m.ooi.events import instance_name
+from hpt4m.ooi.events import Alert, instance_name
 from hpt4m.resources import SCENES_DIR, STATIC_DIR
 from hpt4m.sources import READ_AHEAD, FrameSource, open_source
 from hpt4m.sources.depth_range import sensor_depth_max
 from hpt4m.types import Frame, FrameResult
-from hpt4m_app.state.events import EventLog, event_line
+from hpt4m_app.state.events import EventLog, event_line, never_attended_lines
 from hpt4m_app.state.files import model_choices, source_choices, timestamped_name, working_path as _resolve
 from hpt4m_app.state.pacing import RateMeter
 from hpt4m_app.state.params import LiveParams
@@ -42,6 +42,8 @@ class OpenAlert:
 
     text: str
     flagged: tuple[tuple[str, tuple[float, float, float]], ...]  # ("green_bottle #3", map world position (m))
+    # several people: "Alex never attended: green_bottle #3", one line per participant who missed something
+    missed: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -106,6 +108,7 @@ class Session:
         self.finished = threading.Event()  # a finite source played to its end with loop off
         self.error: Optional[str] = None  # the engine thread's last error
         self.alert: Optional[OpenAlert] = None  # the subject-left alert, until acknowledged
+        self._last_alert: Optional[Alert] = None  # the engine's latest alert event (the replay's is raised after it)
         self.disconnected: Optional[str] = None  # why the live source stopped, while it is away
         self.stalled: Optional[str] = None  # the status line while the source gives no frame (source.stall_after)
         self._frame_at = time.monotonic()  # when the source last gave a frame (or opened)
@@ -339,17 +342,21 @@ class Session:
         for listener in self.listeners:
             listener.alert_cleared()
 
-    def raise_alert(self, text: str, flagged: tuple = ()) -> None:
+    def raise_alert(self, text: str, flagged: tuple = (), missed: tuple = ()) -> None:
         """Open the subject-left alert (the engine's alert event does; flagged: (label, world position) of each
-        object left undiscovered); it replaces an open one, and stays until acknowledged."""
-        self.alert = OpenAlert(text, tuple(flagged))
+        object left undiscovered; missed: per participant, what they never attended, as lines); it replaces an
+        open one, and stays until acknowledged."""
+        self.alert = OpenAlert(text, tuple(flagged), tuple(missed))
         for listener in self.listeners:
             listener.alert(text)
 
-    def _raise_alert(self, text: str, result: FrameResult) -> None:
+    def _raise_alert(self, text: str, result: FrameResult, event: Optional[Alert] = None) -> None:
+        """The alert of `event` (the engine's; None: the run's latest one, after a seek's replay) on `result`."""
+        event = event if event is not None else self._last_alert
+        missed = () if event is None else tuple(never_attended_lines(event, self.live.config().people))
         self.raise_alert(text, tuple((instance_name(i.cls, i.number or i.id), tuple(float(x) for x in i.position_world))
                                      for i in (result.ooi.instances if result.ooi is not None else [])
-                                     if i.state == "undiscovered"))
+                                     if i.state == "undiscovered"), missed)
 
     def reset_map(self) -> str:
         with self._lock:
@@ -472,11 +479,14 @@ class Session:
         if notify:
             self._input_notes(frame, result)
         if result.ooi is not None:
+            people = self.live.config().people if result.ooi.events else None
             for e in result.ooi.events:
-                t, kind, text = event_line(e)
+                t, kind, text = event_line(e, people)
                 self.events.add(t, kind, text)
+                if isinstance(e, Alert):
+                    self._last_alert = e  # a seek's replay raises the run's last alert once it is over
                 if notify and kind == "alert":
-                    self._raise_alert(f"{text} (source time {t:.1f} s)", result)
+                    self._raise_alert(f"{text} (source time {t:.1f} s)", result, e if isinstance(e, Alert) else None)
                 elif notify and kind == "discovery":
                     for listener in self.listeners:
                         listener.discovered(text)
@@ -496,6 +506,7 @@ class Session:
 
     def _new_run(self, why: str, t: float) -> None:
         self.events.new_run(why, t)  # an open alert stays open: it is closed by acknowledging it
+        self._last_alert = None  # the engine's map starts over with the run
 
     def _track_again(self) -> None:
         """New tracker settings: the frames read ahead were tracked with the old ones (Engine.track_ahead). Read

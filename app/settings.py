@@ -83,6 +83,9 @@ class ServerConfig:
                                       "(the map and OOIs are kept meanwhile).", min=0.1, max=60.0, unit="s")
     color_mode: str = param("thermal", "Cloud colouring: heat over the camera colours, camera colours, or heat only.",
                             choices=("thermal", "rgb", "heat"))
+    heat_color: str = param("heat", "Heat voxels with several people: the heat palette, or each in the colour of the "
+                            "person whose layer is hottest there (dimmer where cooler). No effect for one person.",
+                            choices=("heat", "by person"))
     point_size: float = param(0.012, "Size of one displayed point.", min=0.001, max=0.1, unit="m")
     decimation: int = param(0, "Display pixel stride; 0 = automatic, keeping at most max_points points.", min=0, max=16, unit="px")
     max_points: int = param(100_000, "Automatic decimation keeps the displayed cloud at or under this many points.", min=1000, max=2_000_000)

@@ -272,6 +272,20 @@ class Workbench(SessionListener):
         for page in list(self.pages.values()):
             page.show_layer(name, bool(on))
 
+    def show_person(self, person: int, on: bool, *, client_id: Optional[int] = None) -> None:
+        """Draw or hide one person's heat layer on every page (one scene for all, as the layers); a display choice:
+        the engine's map and results are untouched. A client's change is logged."""
+        person = int(person)
+        if (person not in self.scene.hidden_people) != bool(on) and client_id is not None:
+            self.session.events.add(self.session.now(), "system", f"{self.who(client_id)}: heat of "
+                                    f"{self.session.live.config().people.name(person)} {'shown' if on else 'hidden'}")
+        if on:
+            self.scene.hidden_people.discard(person)
+        else:
+            self.scene.hidden_people.add(person)
+        for page in list(self.pages.values()):
+            page.people.show_person(person, bool(on))
+
     def render(self) -> np.ndarray:
         clients = list(self.server.get_clients().values()) if self.server else []
         if not clients:
@@ -333,7 +347,9 @@ class Workbench(SessionListener):
         return late
 
     def _refresh_panels(self, latest: Any) -> None:
-        view = view_from_result(latest.frame, latest.result, self.session.live.config())
+        cfg = self.session.live.config()
+        view = view_from_result(latest.frame, latest.result, cfg)
+        self.scene.heat_color = cfg.server.heat_color
         with self.server.atomic():
             self.scene.update_map(view, self._flagged())  # paused: the layer toggles and the slice level still show
             for page in list(self.pages.values()):
@@ -347,6 +363,7 @@ class Workbench(SessionListener):
         truth = head_yaw_deg(T_display_camera @ view.true_T_camera_head) if view.true_T_camera_head is not None else None
         self.yaw.add(frame.timestamp, tracked, truth)
         s = cfg.server
+        self.scene.heat_color = s.heat_color
         with self.server.atomic():
             self.scene.update(view, color_mode=s.color_mode, point_size=s.point_size, decimation=s.decimation,
                               max_points=s.max_points, depth_range=(cfg.camera.depth_min, cfg.camera.depth_max),

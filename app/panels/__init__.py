@@ -38,6 +38,9 @@ class PanelHost(Protocol):
     def set_layer(self, name: str, on: bool, *, client_id: Optional[int] = None) -> None:
         """Show or hide a 3D layer on every page."""
 
+    def show_person(self, person: int, on: bool, *, client_id: Optional[int] = None) -> None:
+        """Draw or hide one person's heat layer on every page."""
+
     def render(self) -> "np.ndarray":
         """The 3D view as a browser draws it (raises when none answers)."""
 
@@ -65,7 +68,7 @@ class ClientPanels:
         self.playback = playback.build(host, gui, self.gated)
         self.model_message = engine.build(host, gui, self.gated, self._unbind)
         self.status = status.build(host, gui)
-        self.layers = display.build(host, gui, self.gated, self._unbind)
+        self.layers, self.heat_color = display.build(host, gui, self.gated, self._unbind)
         self.people = people.build(host, gui, self.gated)
         actions.build(host, gui, self.gated)
         self.camera = camera.build(host, gui)
@@ -93,6 +96,7 @@ class ClientPanels:
             self.camera.update(view)
             self.status.update(view, plot=plot)
             self.people.update(view)
+            self.heat_color.update(view)
 
     def close(self) -> None:
         """The page has gone: stop following the parameters."""

@@ -8,12 +8,13 @@ import numpy as np
 
 from hpt4m_app.panels.common import BoundControl, ParamForm, bind_all
 from hpt4m_app.scene import LAYERS, LAYERS_OFF
-from hpt4m_app.state.coloring import ALERT_COLOR, COLOR_MODES, SLICE_COLOR, heat_palette
+from hpt4m_app.state.coloring import ALERT_COLOR, COLOR_MODES, HEAT_COLOR_MODES, SLICE_COLOR, heat_palette
 from hpt4m_app.state.params import param_spec
 from hpt4m.ooi.instance_map import STATE_COLORS
 
 if TYPE_CHECKING:
     from hpt4m_app.panels import PanelHost
+    from hpt4m_app.state.views import View
 
 
 def _hex(rgb) -> str:
@@ -36,8 +37,20 @@ def legend_html() -> str:
             f"<div style='line-height:1.7'>{' &nbsp;'.join(items)}</div></div>")
 
 
-def build(host: "PanelHost", gui, gated: list, unbind: list) -> dict:
-    """The folders on one client's page; returns its layer checkboxes (name -> handle)."""
+class HeatColorChoice:
+    """The Display folder's "Heat colour" (server.heat_color): hidden until a frame has several people's heat
+    layers, so that a one-person page stays as it was (the choice would do nothing there)."""
+
+    def __init__(self, control: BoundControl) -> None:
+        self.control = control
+
+    def update(self, view: "View") -> None:
+        if view.map_layers is not None and not self.control.handle.visible and not self.control.closed:
+            self.control.handle.visible = True
+
+
+def build(host: "PanelHost", gui, gated: list, unbind: list) -> tuple[dict, HeatColorChoice]:
+    """The folders on one client's page; returns its layer checkboxes (name -> handle) and the heat colour choice."""
     live = host.session.live
     with gui.add_folder("Legend"):
         gui.add_html(legend_html())
@@ -45,6 +58,11 @@ def build(host: "PanelHost", gui, gated: list, unbind: list) -> dict:
     with gui.add_folder("Display", expand_by_default=False):
         h = gui.add_dropdown("Colouring", options=COLOR_MODES, initial_value=live.get("server.color_mode"))
         controls["server.color_mode"] = BoundControl(host, gui, "server.color_mode", h, "Colouring", gated=gated)
+        h = gui.add_dropdown("Heat colour", options=HEAT_COLOR_MODES, initial_value=live.get("server.heat_color"),
+                             visible=False, hint="Several people: the heat palette, or each voxel in the colour of "
+                             "the person whose heat is highest there (dimmer where cooler).")
+        controls["server.heat_color"] = heat = BoundControl(host, gui, "server.heat_color", h, "Heat colour",
+                                                            gated=gated)
         with ParamForm(host, gui, "Points", gated) as form:  # typed numbers: applied on Apply or Enter
             ps = param_spec("server.point_size")
             controls["server.point_size"] = form.slider(
@@ -68,4 +86,4 @@ def build(host: "PanelHost", gui, gated: list, unbind: list) -> dict:
                     handle.value = host.scene.layers[name]
                 return
             host.set_layer(name, handle.value, client_id=event.client.client_id)
-    return layers
+    return layers, HeatColorChoice(heat)

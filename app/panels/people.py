@@ -39,6 +39,11 @@ class PeoplePanel:
             self.merge_into = gui.add_dropdown("into id", options=(NOBODY,), initial_value=NOBODY)
             self.merge = gui.add_button("Merge")
             self.feedback = gui.add_markdown("", visible=False)
+            # show/hide of each person's heat layer (a display choice for every page, as the Display folder's
+            # layers): a checkbox per person with a layer, added as they come; hidden while there are none
+            self.heat_folder = gui.add_folder("Heat shown", visible=False)
+        self.gui, self.gated = gui, gated
+        self.heat_boxes: dict[int, Any] = {}  # person id -> their layer's checkbox
         gated.extend([self.person, self.name, self.role, self.apply, self.merge_from, self.merge_into, self.merge])
 
         @self.person.on_update
@@ -138,12 +143,56 @@ class PeoplePanel:
                 keep = dd.value if dd.value in options else options[0]
                 dd.options = options
                 dd.value = keep
+        if view.layer_ids:
+            self._add_heat_boxes(view.layer_ids)
         self.refresh()
 
     def refresh(self) -> None:
         content = self._table_html()
         if self.table.content != content:
             self.table.content = content
+        roster = self._people()
+        for pid, box in self.heat_boxes.items():
+            label = self._heat_label(pid, roster)
+            if box.label != label:
+                box.label = label
+
+    # ------------------------------------------------------------ show/hide of each person's heat
+    @staticmethod
+    def _heat_label(pid: int, roster: Any) -> str:
+        return f"{pid}: {roster.name(pid)}"
+
+    def _add_heat_boxes(self, ids: list[int]) -> None:
+        """A checkbox for each person in `ids` (a heat layer's) who has none yet; greyed out as this page's other
+        controls are (a viewer's page)."""
+        new = [pid for pid in ids if pid not in self.heat_boxes]
+        if not new:
+            return
+        roster = self._people()
+        with self.heat_folder:
+            for pid in new:
+                box = self.gui.add_checkbox(self._heat_label(pid, roster),
+                                            initial_value=pid not in self.host.scene.hidden_people,
+                                            disabled=self.apply.disabled,
+                                            hint="Draw this person's heat (a display choice: the map is unchanged)")
+                self.heat_boxes[pid] = box
+                self.gated.append(box)
+
+                @box.on_update
+                def _(event, pid=pid, box=box) -> None:
+                    if not self.host.allowed(event, "Heat shown"):
+                        if event.client is not None:  # a viewer's: set back
+                            box.value = pid not in self.host.scene.hidden_people
+                        return
+                    self.host.show_person(pid, box.value, client_id=event.client.client_id)
+        if not self.heat_folder.visible:
+            self.heat_folder.visible = True
+
+    def show_person(self, pid: int, on: bool) -> None:
+        """A change from any page shown on this one."""
+        box = self.heat_boxes.get(pid)
+        if box is not None and box.value != on:
+            box.value = on
 
     def _table_html(self) -> str:
         roster = self._people()

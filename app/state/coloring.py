@@ -29,6 +29,50 @@ def person_color(person_id: int) -> tuple[int, int, int]:
     return PERSON_COLORS[int(person_id) % len(PERSON_COLORS)]
 
 
+HEAT_COLOR_MODES = ("heat", "by person")
+"""How the heat voxels are coloured: the thermal palette, or (several people) the colour of the person whose layer
+is hottest there, dimmer where it is cooler."""
+
+PERSON_TINT_FLOOR = 0.3  # a person's colour at the faintest drawn heat, as a share of its full brightness: still
+# readable as that person's hue on the light background, yet clearly dimmer than their hottest spot
+
+
+def shown_columns(layer_ids: list[int], hidden=()) -> NDArray[np.intp]:
+    """Indices of the heat layers (columns of FrameResult.voxel_layers, ids `layer_ids`) not in `hidden`."""
+    hidden = {int(h) for h in hidden}
+    return np.array([k for k, pid in enumerate(layer_ids) if int(pid) not in hidden], np.intp)
+
+
+def layer_heat(layers: NDArray, layer_ids: list[int], hidden=()) -> NDArray[np.float32]:
+    """(N,) the heat drawn at each voxel: the highest of the shown people's layers ((N, P) `layers`, column k the
+    person layer_ids[k]); 0 where every layer is hidden. With none hidden it is the team's heat (the map's)."""
+    layers = np.asarray(layers, np.float32)
+    if layers.ndim != 2 or layers.shape[1] != len(layer_ids):
+        raise ValueError(f"layers has shape {layers.shape} for {len(layer_ids)} layer ids; pass (N, P), P = len(ids)")
+    cols = shown_columns(layer_ids, hidden)
+    if not len(cols):
+        return np.zeros(len(layers), np.float32)
+    return layers[:, cols].max(axis=1)
+
+
+def person_tint(layers: NDArray, layer_ids: list[int], level: NDArray, hidden=()) -> NDArray[np.uint8]:
+    """(N, 3) uint8: each voxel in person_color of the shown person whose layer is hottest there (the first in
+    column order on a tie), its brightness from PERSON_TINT_FLOOR at level 0 to full at level 1.
+
+    layers: (N, P) heat per person (columns in layer_ids order); level: (N,) in [0, 1], the drawn heat as shown
+    (the display's scaling: relative to the hottest voxel). A voxel whose shown layers are all cold still gets the
+    first shown person's colour (the caller does not draw those); with every layer hidden, black."""
+    layers = np.asarray(layers, np.float32)
+    cols = shown_columns(layer_ids, hidden)
+    n = len(layers)
+    if not len(cols) or n == 0:
+        return np.zeros((n, 3), np.uint8)
+    who = cols[np.argmax(layers[:, cols], axis=1)]  # argmax takes the first on a tie: a stable, documented choice
+    table = np.array([person_color(pid) for pid in layer_ids], np.float32)
+    k = PERSON_TINT_FLOOR + (1.0 - PERSON_TINT_FLOOR) * np.clip(np.asarray(level, np.float32).reshape(-1), 0.0, 1.0)
+    return np.clip(np.rint(table[who] * k[:, None]), 0, 255).astype(np.uint8)
+
+
 def heat_palette(heat: NDArray) -> NDArray[np.uint8]:
     """(N,) heat in [0, 1] -> (N, 3) uint8 colours on the engine's thermal palette (blue, cyan, green, yellow, red)."""
     return heat_to_rgb(np.asarray(heat, np.float32).reshape(-1))

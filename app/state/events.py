@@ -13,7 +13,7 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 from hpt4m.ooi.events import Alert, Discovery, OOIEvent, TypeFound
 
@@ -96,20 +96,35 @@ def scroll_box(inner: str, height_px: int, box_id: str) -> str:
             f'border:1px solid #dee2e6;border-radius:4px;padding:2px 4px;box-sizing:border-box">{inner}</div>')
 
 
-def event_line(event: OOIEvent) -> tuple[float, str, str]:
+def person_name(person: int, people: Any = None) -> str:
+    """How the workbench names a tracked person: the roster's name (people: hpt4m.config.PeopleConfig), else
+    "person N"."""
+    return people.name(person) if people is not None else f"person {person}"
+
+
+def never_attended_lines(alert: Alert, people: Any = None) -> list[str]:
+    """Several people: "Alex never attended: green_bottle #3, green_bottle #4", one per participant the alert
+    lists (in id order) who missed something; [] for one person."""
+    return [f"{person_name(m.person, people)} never attended: {', '.join(i.name for i in m.instances)}"
+            for m in alert.never_attended if m.instances]
+
+
+def event_line(event: OOIEvent, people: Any = None) -> tuple[float, str, str]:
     """An OOI map event (hpt4m.ooi.events) -> (t seconds, kind, one readable line).
 
-    kind is "discovery", "alert" or "info"; the line reads like "discovered green_bottle #2 (2/3)".
+    kind is "discovery", "alert" or "info"; the line reads like "discovered green_bottle #2 (2/3)", with several
+    people "... by Alex" (people: the roster, hpt4m.config.PeopleConfig, that names them; None: "person N").
     """
     t = float(event.t)
     if isinstance(event, Discovery):
         i = event.instance
-        by = "" if event.by is None else f" by person {event.by}"
+        by = "" if event.by is None else f" by {person_name(event.by, people)}"
         return t, "discovery", f"discovered {i.name} ({i.discovered}){by}"
     if isinstance(event, TypeFound):
         return t, "info", f"object type: {event.cls}" + (f" (was {event.previous})" if event.previous else "")
     if isinstance(event, Alert):
         left = ", ".join(u.name for u in event.undiscovered)
-        return t, "alert", f"subject lost for {event.lost_s:.1f} s; {left} undiscovered"
+        return t, "alert", "; ".join([f"subject lost for {event.lost_s:.1f} s", f"{left} undiscovered"]
+                                     + never_attended_lines(event, people))
     rest = ", ".join(f"{k} {v}" for k, v in event.to_dict().items() if k not in ("event", "t", "frame"))
     return t, "info", f"{event.event.replace('_', ' ')}{': ' + rest if rest else ''}"

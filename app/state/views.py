@@ -104,6 +104,8 @@ class View:
     map_points: Optional[NDArray[np.float32]] = None  # (M, 3) warm voxel centres, map world frame
     map_heat: Optional[NDArray[np.float32]] = None  # (M,)
     map_colors: Optional[NDArray[np.uint8]] = None  # (M, 3) their palette colours
+    map_layers: Optional[NDArray[np.float32]] = None  # (M, P) several people: each voxel's heat in each one's layer
+    layer_ids: list[int] = dataclasses.field(default_factory=list)  # the people of map_layers' columns, in order
     instances: list[InstanceView] = dataclasses.field(default_factory=list)
     others: list[PersonView] = dataclasses.field(default_factory=list)  # every tracked person but the primary
     rois: list[RoiView] = dataclasses.field(default_factory=list)
@@ -264,7 +266,7 @@ def _roi_view(roi: "ROI", frame: Any, T_camera_world: NDArray) -> RoiView:
                    box_px=(u0, v0, u1, v1), crop=roi_crop(frame.color, roi))
 
 
-def _add_ooi(v: View, ooi: "OOIResult", T_camera_world: NDArray) -> None:
+def _add_ooi(v: View, ooi: "OOIResult", T_camera_world: NDArray, people: Any = None) -> None:
     for inst in ooi.instances:
         v.instances.append(InstanceView(
             id=inst.id, number=inst.number, cls=inst.cls, state=inst.state, score=float(np.clip(inst.score, 0.0, 1.0)),
@@ -274,7 +276,7 @@ def _add_ooi(v: View, ooi: "OOIResult", T_camera_world: NDArray) -> None:
     if ooi.frontiers is not None:
         v.coverage_percent = ooi.frontiers.coverage_percent
         v.frontiers = [(np.asarray(f.centroid_world, float), np.asarray(f.extent, float)) for f in ooi.frontiers.frontiers]
-    v.events = [event_line(e) for e in ooi.events]
+    v.events = [event_line(e, people) for e in ooi.events]
     if ooi.search is not None:
         v.search_scores = ooi.search.table()
     v.alert = ooi.alert
@@ -318,6 +320,8 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
         stride = effective_stride(config.thermal, frame.intrinsics) if config is not None else 1
     v.pixel_heat = heat_image(frame.depth.shape, result.point_uv, result.point_heat, stride)
     v.map_points, v.map_heat, v.map_colors = result.voxel_centres, result.voxel_heat, result.voxel_colors
+    if result.voxel_layers is not None and len(result.layer_ids):
+        v.map_layers, v.layer_ids = result.voxel_layers, list(result.layer_ids)
     if config is not None and v.map_heat is not None and len(v.map_heat):
         v.slice_percent = float(config.thermal.slice_percent)
         v.slice_points = v.map_points[v.map_heat >= slice_threshold(v.map_heat, v.slice_percent)]
@@ -325,5 +329,5 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
     T_camera_world = invert_T(T_world_camera)
     v.rois = [_roi_view(r, frame, T_camera_world) for r in result.rois]
     if result.ooi is not None:
-        _add_ooi(v, result.ooi, T_camera_world)
+        _add_ooi(v, result.ooi, T_camera_world, None if config is None else config.people)
     return v
