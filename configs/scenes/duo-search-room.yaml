@@ -12,6 +12,9 @@
 #   blake: bottle_b 1.00-7.00, bottle_b 9.33-15.33 (from a step nearer the middle), bottle_shared 16.33-22.33,
 #          bottle_b 23.33-30.00
 #   joint attention: both on bottle_shared 16.33-21.33 (5.0 s); first attention to bottle_shared: alex 7.33, blake 16.33
+#   then both walk out of view, alex to the left, blake to the right: alex's head leaves it at ~32.6 s, blake's at
+#   ~33.6 s, so the subject-left alert (ooi.lost_alert_after 3 s) comes at ~36.6 s with bottle_missed undiscovered;
+#   alex never attended bottle_b, blake never bottle_a. The first 30 s render as they did before the exit was added.
 # Faces: only two photos are baked (obama, biden: static/sim/face/), one each; they differ also in hair, height,
 # face scale and shirt.
 name: duo-search-room
@@ -43,7 +46,7 @@ subjects:
     body: {shirt_color: [60, 75, 120], trousers_color: [50, 50, 58], skin_color: [152, 97, 83]}
     trajectory:
       kind: search
-      duration: 30.0
+      duration: 39.0
       position: [2.6, 3.0]
       yaw_deg: 0.0
       walk_speed: 0.6
@@ -56,6 +59,7 @@ subjects:
         - {position: [2.7, 2.7], look_at: bottle_a, dwell: 3.0}
         - {position: [2.7, 2.7], look_at: bottle_shared, dwell: 5.0}
         - {position: [2.7, 2.7], look_at: bottle_a, dwell: 8.0}
+        - {position: [2.7, 4.3]}  # out of the camera's view, to the left
   - name: blake
     head: face
     face: {texture: biden, hair_color: [185, 182, 175], scale: [1.0, 0.97, 1.0]}
@@ -63,7 +67,7 @@ subjects:
     body: {shirt_color: [140, 60, 45], trousers_color: [80, 70, 55], skin_color: [221, 164, 138]}
     trajectory:
       kind: search
-      duration: 30.0
+      duration: 39.0
       position: [2.6, 1.6]
       yaw_deg: 0.0
       walk_speed: 0.6
@@ -75,6 +79,7 @@ subjects:
         - {position: [2.7, 1.9], look_at: bottle_b, dwell: 6.0}
         - {position: [2.7, 1.9], look_at: bottle_shared, dwell: 6.0}
         - {position: [2.7, 1.9], look_at: bottle_b, dwell: 8.0}
+        - {position: [2.7, 0.3]}  # out of the camera's view, to the right
 ambient: 0.35
 lights:
   - {position: [1.8, 2.3, 2.6], intensity: 0.3}

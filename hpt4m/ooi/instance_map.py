@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from .candidates import Candidate
 from .classify import BACKGROUND
-from .events import Alert, Discovery, InstanceInfo, OOIEvent, TypeFound, instance_name
+from .events import Alert, Discovery, InstanceInfo, OOIEvent, PersonMissed, TypeFound, instance_name
 from .slice_search import SliceSearchResult
 
 UNDISCOVERED, CURRENT, DISCOVERED = "undiscovered", "current", "discovered"
@@ -89,11 +89,17 @@ class Instance:
     discovered_at: Optional[float] = None  # s, when its current run reached the dwell time
     dwell_total: float = 0.0  # s, total time current
     is_current: bool = False
-    run: float = 0.0  # s, length of the current run
-    last_current: Optional[float] = None  # s
+    last_current: Optional[float] = None  # s, when anyone last attended it
+    # per searcher (None: the one subject; several people: their ids): the length of their current run on it, and
+    # when they last attended it (s)
+    person_run: dict[Optional[int], float] = field(default_factory=dict)
+    person_last: dict[Optional[int], float] = field(default_factory=dict)
     numbers: dict[str, int] = field(default_factory=dict)  # class -> its number as that class, given once (OOIMap._number)
     origin: str = "view"  # "view": a candidate pass found it; "dwell": the subject's confident dwell made it
     discovered_by: Optional[int] = None  # several people: whose attention discovered it (None: one person)
+    # several people: seconds each person had it as their own current (their layer's hot slice; see
+    # OOIMap.update_person_attention); a person it lists has attended it
+    attended_by: dict[int, float] = field(default_factory=dict)
 
     @property
     def number(self) -> int:
@@ -137,6 +143,20 @@ class Instance:
                 "dwell_s": round(self.dwell_total, 3), "score": round(self.score, 4)}
 
 
+@dataclass
+class _Run:
+    """One searcher's run of confident slice searches on one class (a dwell once it lasts dwell_time). Several people
+    each have their own: two people dwelling on two bottles at once are two dwells, not a run broken at every
+    search."""
+
+    cls: Optional[str] = None  # None: no run
+    start: float = 0.0  # s
+    last: float = 0.0  # s, its latest confident search
+    scores: list[float] = field(default_factory=list)
+    where: list[NDArray] = field(default_factory=list)  # the attended clusters' centres of its searches
+    counted: bool = False  # it has counted as a dwell
+
+
 class OOIMap:
     """Type inference, instances and their states, and the event log of one search mission."""
 
@@ -146,11 +166,7 @@ class OOIMap:
         self.ooi_type: Optional[str] = None
         self.instances_all: list[Instance] = []
         self.events: list[OOIEvent] = []
-        self._run_cls: Optional[str] = None
-        self._run_start = self._run_last = 0.0
-        self._run_scores: list[float] = []
-        self._run_where: list[NDArray] = []  # the attended clusters' centres of the run's searches
-        self._run_counted = False
+        self._runs: dict[Optional[int], _Run] = {}  # per searcher (SliceSearchResult.person; None: one subject)
         self._passes = 0  # candidate passes merged so far
         self._pending: list[tuple[str, NDArray, float, float]] = []  # dwells before the first pass: (cls, where, score, t)
         self._lost_since: Optional[float] = None
@@ -160,40 +176,41 @@ class OOIMap:
 
     # ------------------------------------------------------------ type
     def add_search(self, res: SliceSearchResult) -> None:
-        """Feed one slice-search result (in frame order) into the type evidence."""
+        """Feed one slice-search result (in frame order) into the type evidence: into its searcher's run
+        (res.person), the evidence being the team's."""
         t, c, s = res.timestamp, res.best_class, res.best_score
         confident = c is not None and s >= self.p.confident_score
-        if self._run_cls is not None:
+        run = self._runs.setdefault(res.person, _Run())
+        if run.cls is not None:
             # a dwell is on one place: a confident search centred more than instance_radius off the run's median
             # ends the run as a class change does, or a glance from one bottle to the next would add up to one
             # dwell, and the dwell instance at its median would sit in the empty space between them
-            moved = (confident and res.where is not None and bool(self._run_where)
-                     and float(np.linalg.norm(res.where - np.median(np.stack(self._run_where), axis=0)))
+            moved = (confident and res.where is not None and bool(run.where)
+                     and float(np.linalg.norm(res.where - np.median(np.stack(run.where), axis=0)))
                      > self.p.instance_radius)
-            if t - self._run_last > self.p.dwell_gap or (confident and c != self._run_cls) or moved:
-                self._run_cls = None  # the run ended
+            if t - run.last > self.p.dwell_gap or (confident and c != run.cls) or moved:
+                run.cls = None  # the run ended
             elif not confident:
                 return  # a short unconfident gap does not end the run
         if not confident:
             return
-        if self._run_cls is None:
-            self._run_cls, self._run_start, self._run_scores, self._run_counted = c, t, [], False
-            self._run_where = []
-        self._run_last = t
-        self._run_scores.append(s)
+        if run.cls is None:
+            run = self._runs[res.person] = _Run(c, t)
+        run.last = t
+        run.scores.append(s)
         if res.where is not None:
-            self._run_where.append(res.where)
-        if not self._run_counted and t - self._run_start >= self.p.dwell_time:
+            run.where.append(res.where)
+        if not run.counted and t - run.start >= self.p.dwell_time:
             ev = self.evidence.setdefault(c, TypeEvidence())
             ev.dwells += 1
-            ev.score += float(sum(self._run_scores))
+            ev.score += float(sum(run.scores))
             ev.last_t = t
-            self._run_counted = True
+            run.counted = True
             self._update_type(t, res.frame_index)
-            if self.p.dwell_instances and self._run_where:
+            if self.p.dwell_instances and run.where:
                 # the median centre: a search or two of the run may have caught the heat still on the last object
-                self._dwell_instance(c, np.median(np.stack(self._run_where), axis=0), float(np.mean(self._run_scores)), t)
-        elif self._run_counted:
+                self._dwell_instance(c, np.median(np.stack(run.where), axis=0), float(np.mean(run.scores)), t)
+        elif run.counted:
             ev = self.evidence[c]
             ev.score += s
             ev.last_t = t
@@ -289,39 +306,61 @@ class OOIMap:
         return np.bincount(k[near], weights=w[near], minlength=n) / total if total > 0 else np.zeros(n)
 
     def update_attention(self, hot_centres: Optional[NDArray], t: float, dt: float, frame_index: int = -1,
-                         hot_heat: Optional[NDArray] = None,
-                         discoverer: Optional[Callable[["Instance"], Optional[int]]] = None) -> None:
+                         hot_heat: Optional[NDArray] = None) -> None:
         """Mark as current the instance holding the largest share of the hot slice's heat, when that is at least
         current_share (voxels (N, 3) world with their heat (N,); None/empty: none is current). One instance, by its
         share, not every instance near a hot voxel: a hot slice on one object of a cluster also covers part of its
-        neighbours (a quarter of it, on a drill with a ball 20 cm away). discoverer: with several people, who
-        discovered an instance (the stage asks the thermal map's layers)."""
+        neighbours (a quarter of it, on a drill with a ball 20 cm away)."""
+        self.update_people_attention({None: (hot_centres, hot_heat)}, t, dt, frame_index)
+
+    def _attended(self, hot_centres: Optional[NDArray], hot_heat: Optional[NDArray]) -> Optional[Instance]:
+        """The instance holding the largest share of a hot slice, when that is at least current_share."""
         shares = self.attention_shares(hot_centres, hot_heat)
-        top = int(np.argmax(shares)) if len(shares) and shares.max() >= self.p.current_share else -1
-        for k, inst in enumerate(self.instances_all):
-            near = k == top
-            inst.is_current = near
-            if near:
-                if inst.last_current is None or t - inst.last_current > self.p.dwell_gap:
-                    inst.run = 0.0
-                else:
-                    inst.run += t - inst.last_current
-                    inst.dwell_total += t - inst.last_current
-                inst.last_current = t
-                if inst.discovered_at is None and inst.run >= self.p.dwell_time:
-                    inst.discovered_at = t
-                    inst.discovered_by = discoverer(inst) if discoverer is not None else None
+        if not len(shares) or shares.max() < self.p.current_share:
+            return None
+        return self.instances_all[int(np.argmax(shares))]
+
+    def update_people_attention(self, hots: dict[Optional[int], tuple[Optional[NDArray], Optional[NDArray]]], t: float,
+                                dt: float, frame_index: int = -1) -> None:
+        """update_attention for each searcher: {person id: (their hot slice's centres, heat)} (several people: each
+        one's own layer; None: the one subject's map). An instance is current while anyone attends it, and is
+        discovered when one person's own run on it reaches dwell_time (two people glancing at it in turns do not
+        add up to a discovery); `discovered_by` is that person, and attended_by the time each one spent on it."""
+        current: dict[int, list[Optional[int]]] = {}  # instance index -> the people attending it now
+        for person, (centres, heat) in hots.items():
+            inst = self._attended(centres, heat)
+            if inst is not None:
+                current.setdefault(inst.id, []).append(person)
+                if person is not None:
+                    inst.attended_by[person] = inst.attended_by.get(person, 0.0) + dt
+        for inst in self.instances_all:
+            people = current.get(inst.id)
+            inst.is_current = people is not None
+            if people is None:
+                continue
+            if inst.last_current is not None and t - inst.last_current <= self.p.dwell_gap:
+                inst.dwell_total += t - inst.last_current
+            inst.last_current = t
+            for person in people:
+                last = inst.person_last.get(person)
+                inst.person_run[person] = 0.0 if last is None or t - last > self.p.dwell_gap else \
+                    inst.person_run.get(person, 0.0) + t - last
+                inst.person_last[person] = t
+                if inst.discovered_at is None and inst.person_run[person] >= self.p.dwell_time:
+                    inst.discovered_at, inst.discovered_by = t, person
                     if inst.cls == self.ooi_type:
                         self.events.append(Discovery(_t(t), int(frame_index), instance=self._inst_info(inst),
-                                                     by=inst.discovered_by))
+                                                     by=person))
 
     def _inst_info(self, inst: Instance) -> InstanceInfo:
         return InstanceInfo(inst.id, inst.cls, [round(float(a), 3) for a in inst.position_world],
                             f"{self.n_discovered}/{len(self.instances)}", number=inst.number)
 
     # ------------------------------------------------------------ subject
-    def update_subject(self, present: bool, t: float, frame_index: int = -1) -> None:
-        """Whether the subject's head is tracked now; raises the alert once per absence."""
+    def update_subject(self, present: bool, t: float, frame_index: int = -1,
+                       participants: Optional[list[int]] = None) -> None:
+        """Whether the subject's head is tracked now (several people: anyone's); raises the alert once per
+        absence. participants: several people, the ids the alert lists what each never attended for."""
         self._last_t = t
         if present:
             self._lost_since, self._alerted = None, False
@@ -332,8 +371,11 @@ class OOIMap:
             left = [i for i in self.instances if i.discovered_at is None]
             if left:
                 self._alerted = True
+                missed = tuple(PersonMissed(pid, tuple(self._inst_info(i) for i in self.instances
+                                                       if pid not in i.attended_by)) for pid in participants or ())
                 self.events.append(Alert(_t(t), int(frame_index), lost_s=round(t - self._lost_since, 3),
-                                         cls=self.ooi_type, undiscovered=tuple(self._inst_info(i) for i in left)))
+                                         cls=self.ooi_type, undiscovered=tuple(self._inst_info(i) for i in left),
+                                         never_attended=missed))
 
     @property
     def lost_for(self) -> float:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, field, replace
-from typing import Optional, Protocol, Sequence
+from typing import Mapping, Optional, Protocol, Sequence, Union
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,6 +67,7 @@ class SliceSearchResult:
     best_score: float = 0.0
     reason: str = ""  # "" when classified, else why not ("no ROI at any level")
     ms: float = 0.0  # time the search took (cut + crop + classify)
+    person: Optional[int] = None  # several people: whose layer was searched (None: the map's own heat)
 
     def table(self) -> dict[float, dict[str, float]]:
         """{level: {class: score}} of the classified levels."""
@@ -277,7 +278,7 @@ def _same_mask(a: Optional[NDArray], b: Optional[NDArray]) -> bool:
 
 @dataclass
 class _Request:
-    view: Optional[Cutter]
+    views: list[tuple[Optional[int], Optional[Cutter]]]  # (whose: None = the map's heat, their view)
     color: NDArray[np.uint8]
     frame_index: int
     timestamp: float
@@ -290,8 +291,10 @@ class SliceSearcher:
     on a LatestWorker (hpt4m.ooi.worker).
 
     submit(view, color, frame_index, timestamp) hands over the newest ROI; in async mode a pending request
-    not yet started is replaced (only the latest matters). latest() returns the newest finished result
-    (tagged with its frame index), poll() the finished results not yet collected, oldest first.
+    not yet started is replaced (only the latest matters). With several people, `view` is {person id: their
+    view} and one request searches each one's layer (a result per person, tagged with `person`, so everyone is
+    searched as often as one subject would be). latest() returns the newest finished result (tagged with its
+    frame index), poll() the finished results not yet collected, oldest first.
     """
 
     def __init__(self, classifier: Classifier, *, levels: Sequence[float] = DEFAULT_LEVELS, masked: bool = True,
@@ -307,7 +310,7 @@ class SliceSearcher:
         self.select, self.confident, self.context = select, float(confident), float(context)
         self._latest_lock = threading.Lock()
         self._latest: Optional[SliceSearchResult] = None
-        self._worker: LatestWorker[_Request, SliceSearchResult] = LatestWorker(
+        self._worker: LatestWorker[_Request, list[SliceSearchResult]] = LatestWorker(
             self._run, name="hpt4m-slice-search", mode=mode, daemon=True,
             describe=lambda req: f"frame {req.frame_index}", on_result=self._keep_latest)
 
@@ -325,20 +328,32 @@ class SliceSearcher:
     def closed(self) -> bool:
         return self._worker.closed
 
-    def _run(self, req: _Request) -> SliceSearchResult:
-        return slice_search(req.view, req.color, self.classifier, levels=self.levels, masked=self.masked,
-                            frame_index=req.frame_index, timestamp=req.timestamp, support=req.support,
-                            select=self.select, confident=self.confident, context=self.context, objects=req.objects)
+    def _run(self, req: _Request) -> list[SliceSearchResult]:
+        out = []
+        for person, view in req.views:
+            res = slice_search(view, req.color, self.classifier, levels=self.levels, masked=self.masked,
+                               frame_index=req.frame_index, timestamp=req.timestamp, support=req.support,
+                               select=self.select, confident=self.confident, context=self.context, objects=req.objects)
+            res.person = person
+            out.append(res)
+        return out
 
-    def _keep_latest(self, res: SliceSearchResult) -> None:
+    def _keep_latest(self, results: list[SliceSearchResult]) -> None:
         with self._latest_lock:
-            if self._latest is None or res.frame_index >= self._latest.frame_index:
-                self._latest = res
+            for res in results:  # several people: the best of the frame's (the display's "what is attended")
+                if self._latest is None or res.frame_index > self._latest.frame_index or (
+                        res.frame_index == self._latest.frame_index and res.best_score > self._latest.best_score):
+                    self._latest = res
 
-    def submit(self, view: Optional[Cutter], color: NDArray[np.uint8], frame_index: int, timestamp: float,
-               support: Optional[NDArray[np.bool_]] = None, objects: Optional[Sequence] = None) -> Optional[SliceSearchResult]:
-        """Queue (async: returns None) or run (sync: returns the result) a search of this frame's ROIs."""
-        return self._worker.submit(_Request(view, color, int(frame_index), float(timestamp), support, objects))
+    def submit(self, view: Union[Optional[Cutter], Mapping[int, Cutter]], color: NDArray[np.uint8], frame_index: int,
+               timestamp: float, support: Optional[NDArray[np.bool_]] = None,
+               objects: Optional[Sequence] = None) -> Union[None, SliceSearchResult, list[SliceSearchResult]]:
+        """Queue (async: returns None) or run (sync: returns the result; a list of them, one per person, for a
+        mapping of views) a search of this frame's ROIs."""
+        many = isinstance(view, Mapping)
+        views = [(int(p), v) for p, v in view.items()] if many else [(None, view)]
+        res = self._worker.submit(_Request(views, color, int(frame_index), float(timestamp), support, objects))
+        return res if res is None or many else res[0]
 
     @property
     def busy(self) -> bool:
@@ -357,8 +372,8 @@ class SliceSearcher:
             self._latest = None
 
     def poll(self) -> list[SliceSearchResult]:
-        """Finished results not collected yet, oldest first."""
-        return self._worker.poll()
+        """Finished results not collected yet, oldest first (a request's per-person results in its order)."""
+        return [res for results in self._worker.poll() for res in results]
 
     def wait(self, timeout: float = 10.0) -> bool:
         """Block until no request is running or waiting (True) or the timeout passes (False)."""

@@ -184,6 +184,31 @@ class OOIStage:
         hot = heat >= max(slice_threshold(heat, cfg.current_slice), cfg.current_min_heat)
         return np.asarray(result.voxel_centres)[hot], heat[hot]
 
+    def _person_hot(self, person: int) -> tuple[NDArray, NDArray]:
+        """hot_slice's (centres, heat) from person `person`'s own layer."""
+        pts, heat = self.thermal.layer_voxels(person)
+        if not len(heat):
+            return pts, heat
+        cfg = self.config.ooi
+        hot = heat >= max(slice_threshold(heat, cfg.current_slice), cfg.current_min_heat)
+        return pts[hot], heat[hot]
+
+    def _search_views(self, result: FrameResult) -> Any:
+        """What the next slice search cuts: the map's slice view (the engine's ROIs without a map); with several
+        people {id: their layer's view} of those with a pose and ROIs of their own now; None: nothing to search."""
+        if result.pose is None or not result.rois:
+            return None
+        if result.person_rois and self.thermal is not None:
+            # bystanders are tracked but not searched: their attention is no evidence of the team's type
+            posed = {p.id for p in result.track.people if p.pose is not None
+                     and self.config.people.role(p.id) != "bystander"}
+            views = {pid: self.thermal.slice_view(pid) for pid, rois in result.person_rois.items()
+                     if rois and pid in posed}
+            views = {pid: v for pid, v in views.items() if v is not None}
+            return views or None
+        view = self.thermal.slice_view() if self.thermal is not None else None
+        return view if view is not None else _FixedROIs(list(result.rois))
+
     # ------------------------------------------------------------ the hook
     def update(self, frame: Frame, result: FrameResult) -> OOIResult:
         """One frame: submit a slice search, apply finished work, update states, events and frontiers."""
@@ -195,14 +220,13 @@ class OOIStage:
         pose = result.pose
         T_world_camera = np.asarray(result.T_world_camera, dtype=np.float64)
 
-        # slice search of the attention ROI
-        rois = list(result.rois)
+        # slice search of the attention ROI (several people: of each one's own layer)
         if self._last_search is not None and idx < self._last_search:
             self._last_search = None
-        if pose is not None and rois and (self._last_search is None or idx - self._last_search >= cfg.search_every) \
+        views = self._search_views(result)
+        if views is not None and (self._last_search is None or idx - self._last_search >= cfg.search_every) \
                 and self._search_slot(t):
-            view = self.thermal.slice_view() if self.thermal is not None else None
-            self.searcher.submit(view if view is not None else _FixedROIs(rois), frame.color, idx, t,
+            self.searcher.submit(views, frame.color, idx, t,
                                  objects=self.snap_objects(T_world_camera, frame.intrinsics)
                                  if cfg.snap_to_objects else None)
             self._last_search, self._search_t = idx, t
@@ -229,11 +253,14 @@ class OOIStage:
                 self._cand_worker.submit((frame, T_world_camera, T_camera_head, self._up_world(T_world_camera)))
         self._apply_candidates()
 
-        # instance states, subject presence
-        hot, hot_heat = self.hot_slice(result) if pose is not None else (None, None)
-        self.map.update_attention(hot, t, dt, idx, hot_heat=hot_heat,
-                                  discoverer=self._discoverer if result.track.people else None)
-        self.map.update_subject(self._someone_present(frame, result), t, idx)
+        # instance states, subject presence; several people: what each participant attends, by their own layer
+        participants = [p for p in result.layer_ids if self.config.people.role(p) != "bystander"]
+        if participants:
+            self.map.update_people_attention({pid: self._person_hot(pid) for pid in participants}, t, dt, idx)
+        else:
+            hot, hot_heat = self.hot_slice(result) if pose is not None else (None, None)
+            self.map.update_attention(hot, t, dt, idx, hot_heat=hot_heat)
+        self.map.update_subject(self._someone_present(frame, result), t, idx, participants=participants or None)
 
         # frontiers
         if self._last_frontier is None or not 0 <= idx - self._last_frontier < cfg.frontier_every:
@@ -262,20 +289,6 @@ class OOIStage:
         self._cand_worker.poll()  # a pass of the old run is not applied to the new one
         self._cand_frame = -1
         self._objects, self._objects_pose, self._objects_view, self._cand_pose = [], None, None, None
-
-    def _discoverer(self, inst: Any) -> Optional[int]:
-        """Several people: the person whose heat layer holds the most heat within current_radius of the instance."""
-        thermal = self.thermal
-        if thermal is None or not getattr(thermal, "people", None):
-            return None
-        r2 = self.config.ooi.current_radius ** 2
-        best, who = 0.0, None
-        for pid in thermal.people:
-            pts, heat = thermal.layer_voxels(pid)
-            near = float(heat[np.sum((pts - inst.position_world) ** 2, axis=1) <= r2].sum()) if len(heat) else 0.0
-            if near > best:
-                best, who = near, pid
-        return who
 
     def _someone_present(self, frame: Frame, result: FrameResult) -> bool:
         """Whether anyone is still there: the alert waits for the last participant to leave (several people). A

@@ -4,6 +4,7 @@ scene's intended looks."""
 
 from __future__ import annotations
 
+import csv
 import json
 
 import numpy as np
@@ -60,7 +61,21 @@ def test_duo_search_room_team_metrics_against_the_intended_looks(tmp_path, pose)
     for (who, bottle), t_first in FIRST.items():
         got = people[ids[who]][by_name[bottle]]["first_attention_s"]
         assert got is not None and abs(got - t_first) <= 0.5, (who, bottle, got, t_first)
-    assert all(p["tracked_share"] >= 0.95 for p in team["people"])
+    # both are in view for the first 30 s (then they walk out): each tracked on >= 95% of those frames
+    in_view = {p: [] for p in (alex, blake)}
+    with open(out / "people.csv", newline="") as fh:
+        for r in csv.DictReader(fh):
+            if int(r["index"]) < 900 and int(r["person"]) in in_view:
+                in_view[int(r["person"])].append(r["tracked"] == "1")
+    assert all(sum(v) >= 0.95 * 900 for v in in_view.values()), {p: sum(v) for p, v in in_view.items()}
+
+    # the subject-left alert when both have left: the bottle nobody found, and what each one never attended
+    events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
+    (alert,) = [e for e in events if e["event"] == "subject_lost"]
+    assert 35.5 <= alert["t"] <= 38.0 and [i["id"] for i in alert["undiscovered"]] == [by_name["bottle_missed"]]
+    missed = {m["person"]: {i["id"] for i in m["instances"]} for m in alert["never_attended"]}
+    assert missed == {alex: {by_name["bottle_b"], by_name["bottle_missed"]},
+                      blake: {by_name["bottle_a"], by_name["bottle_missed"]}}
     (ep,) = [e for e in team["joint_attention"] if e["id"] == by_name["bottle_shared"]]
     assert ep["people"] == sorted([alex, blake])
     assert abs(ep["start_s"] - JOINT[0]) <= 0.5 and abs(ep["start_s"] + ep["duration_s"] - JOINT[1]) <= 0.5

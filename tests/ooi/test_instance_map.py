@@ -279,16 +279,69 @@ def test_a_dwell_instance_sits_where_the_run_agrees_not_where_its_first_search_w
 
 
 def test_a_discovery_says_who_made_it_with_several_people():
-    """update_attention's discoverer (the stage's: the person with the most heat there) goes into the instance's
-    row and the event (events.jsonl gets "by"; one person's events keep their keys, as above)."""
+    """Several people: the person whose own run on an instance reached dwell_time discovered it (the instance's
+    row and the event; events.jsonl gets "by", one person's events keep their keys, as above). Two people on two
+    instances at once discover one each; glances in turns by two people add up to no discovery."""
     from hpt4m_app.state.events import event_line
 
-    m = OOIMap(MapParams(dwell_time=0.5))
-    m.add_candidates([cand([1, 0, 0])], t=0.0)
+    m = OOIMap(MapParams(dwell_time=1.0, dwell_gap=0.5))
+    m.add_candidates([cand([1, 0, 0]), cand([0, 1, 0]), cand([0, 0, 1])], t=0.0)
     feed(m, 0, 40, "green_bottle", 0.9)
-    asked = []
-    for k in range(30):
-        m.update_attention(np.array([[1.0, 0, 0]]), k / FPS, 1 / FPS, discoverer=lambda inst: asked.append(inst.id) or 7)
-    (d,) = [e for e in m.events if isinstance(e, Discovery)]
-    assert asked == [0] and d.by == 7 and d.to_dict()["by"] == 7 and m.instances[0].row()["discovered_by"] == 7
+    a, b, c = np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]), np.array([[0, 0, 1.0]])
+    none = np.zeros((0, 3))
+    for k in range(40):  # 7 on a, 8 on b, both at once for 1.3 s
+        m.update_people_attention({7: (a, None), 8: (b, None)}, k / FPS, 1 / FPS)
+    for k in range(120):  # then c, by 7 and 8 in turns of 0.6 s each: 4 s on it, nobody's run longer than 0.6 s
+        turn = (k // 18) % 2
+        m.update_people_attention({7: (c if turn == 0 else none, None), 8: (c if turn else none, None)},
+                                  2.0 + k / FPS, 1 / FPS)
+    found = {e.instance.id: e.by for e in m.events if isinstance(e, Discovery)}
+    assert found == {0: 7, 1: 8} and m.instances[2].discovered_at is None and m.instances[2].dwell_total > 3.5
+    assert m.instances[0].row()["discovered_by"] == 7 and set(m.instances[2].attended_by) == {7, 8}
+    d = next(e for e in m.events if isinstance(e, Discovery))
+    assert d.to_dict()["by"] == 7
     assert event_line(d)[2].endswith("by person 7")
+
+
+def test_two_searchers_dwelling_on_two_classes_at_once_are_two_dwells():
+    """Several people: each searcher's slice searches make their own run (SliceSearchResult.person), so two people
+    dwelling at once on a bottle and a ball, their searches interleaved, give a dwell each; as one stream the
+    class changes at every search and no run lasts."""
+    def interleaved(person_a, person_b):
+        m = OOIMap(MapParams(dwell_time=1.0))
+        for i in range(40):
+            for person, cls in ((person_a, "green_bottle"), (person_b, "red_ball")):
+                r = search(i, cls, 0.9)
+                r.person = person
+                m.add_search(r)
+        return m
+
+    m = interleaved(0, 1)
+    assert m.evidence["green_bottle"].dwells == 1 and m.evidence["red_ball"].dwells == 1 and m.ooi_type is not None
+    assert interleaved(None, None).evidence == {}
+
+
+def test_the_alert_lists_what_each_participant_never_attended():
+    """Two instances; person 3 attends the first (their own hot slice on it), person 5 nothing: the alert, when the
+    last one has left, lists the second as undiscovered, and per participant what they never attended."""
+    m = OOIMap(MapParams(lost_alert_after=1.0, dwell_time=0.5))
+    m.add_candidates([cand([1, 0, 0]), cand([0, 1, 0])], t=0.0)
+    feed(m, 0, 40, "green_bottle", 0.9)
+    for k in range(30):
+        t = k / FPS
+        m.update_people_attention({3: (np.array([[1.0, 0, 0]]), None), 5: (np.zeros((0, 3)), None)}, t, 1 / FPS)
+    assert list(m.instances[0].attended_by) == [3] and abs(m.instances[0].attended_by[3] - 1.0) < 1e-9
+    assert m.instances[1].attended_by == {}
+    for k in range(60):
+        m.update_subject(False, 2 + k / FPS, participants=[3, 5])
+    (alert,) = [e for e in m.events if isinstance(e, Alert)]
+    assert [i.id for i in alert.undiscovered] == [1]
+    assert [(p.person, [i.id for i in p.instances]) for p in alert.never_attended] == [(3, [1]), (5, [0, 1])]
+    d = alert.to_dict()
+    assert d["never_attended"][1] == {"person": 5, "instances": [i.to_dict() for i in alert.never_attended[1].instances]}
+    m2 = OOIMap(MapParams(lost_alert_after=1.0))  # one person: the alert's keys as they always were
+    m2.add_candidates([cand([1, 0, 0])], t=0.0)
+    feed(m2, 0, 40, "green_bottle", 0.9)
+    for k in range(60):
+        m2.update_subject(False, 2 + k / FPS)
+    assert "never_attended" not in [e for e in m2.events if isinstance(e, Alert)][0].to_dict()

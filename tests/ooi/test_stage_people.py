@@ -53,3 +53,36 @@ def test_truth_people_present_while_any_head_is_in_view():
         assert not stage._someone_present(frame(False, False), result)
     finally:
         stage.close()
+
+
+def test_each_searcher_s_layer_is_slice_searched_and_a_bystander_s_is_not():
+    """duo-search-room with the simulator's poses, 1.0-2.7 s: alex dwells on bottle_a, blake on bottle_b. Every
+    slice search request searches both layers (a result per person, tagged), each one's attended cluster on their own
+    bottle; both runs become dwells. Marked a bystander, blake's layer is not searched."""
+    from hpt4m.config import load_config
+    from hpt4m.engine import Engine
+    from tests.helpers import synthetic_frames
+
+    frames = synthetic_frames("duo-search-room", start=30, n=50, width=320, height=240)
+    bottles = {o.name: o for o in frames[0].truth.objects}
+    T_wc = frames[0].truth.T_world_camera
+
+    def run(roster):
+        cfg = load_config(overrides={"thermal": {"pose": "truth"}, "people": {"roster": roster},
+                                     "ooi": {"search_mode": "sync", "candidate_process": False}})
+        with Engine(cfg) as engine:
+            engine.ooi.search_log = []
+            for f in frames:
+                engine.step(f)
+            return engine.ooi.search_log, engine.ooi.map
+
+    log, m = run([])
+    by = {p: [r for r in log if r.person == p] for p in (0, 1)}
+    assert len(by[0]) == len(by[1]) >= 10 and {r.person for r in log} == {0, 1}
+    for person, bottle in ((0, "bottle_a"), (1, "bottle_b")):
+        pos = T_wc[:3, :3] @ bottles[bottle].position_camera + T_wc[:3, 3]
+        near = [r for r in by[person] if r.where is not None and np.linalg.norm(r.where - pos) < 0.2]
+        assert len(near) >= 0.8 * len(by[person]), (person, [r.where for r in by[person]])
+    assert m.ooi_type == "green_bottle" and m.evidence["green_bottle"].dwells >= 2
+    log, _ = run([{"id": 1, "role": "bystander"}])
+    assert log and {r.person for r in log} == {0}
