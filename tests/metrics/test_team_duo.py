@@ -20,6 +20,7 @@ JOINT = (16.33, 21.33)
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1200)  # 1170 frames: 2-3 min quiet, 5+ min on a loaded 2-core machine (markerless)
 @pytest.mark.parametrize("pose", ["truth", "face"])
 def test_duo_search_room_team_metrics_against_the_intended_looks(tmp_path, pose):
     out = tmp_path / "duo"
