@@ -101,7 +101,8 @@ tracker:  # Head pose tracking: which tracker runs, the settings every tracker s
     people_hold: 2.0  # Several people: a person not seen (hidden behind someone, out of view) keeps their id this long before the track is dropped. (s) [0.0..60.0]
     people_reid_window: 30.0  # Several people: a dropped person who comes back within this time gets their old id back when their appearance (colours of face, hair and clothes) matches. (s) [0.0..3600.0]
     people_reid_max_distance: 0.45  # Several people: largest Bhattacharyya distance between appearance histograms (0 same, 1 disjoint) for a returning person to get an old id. [0.0..1.0]
-    people_merge_distance: 0.22  # Several people: two heads closer than this (their depth merges) keep their ids but their poses are flagged low-confidence; a track that jumps onto another person's head is held instead. (m) [0.05..1.0]
+    people_merge_distance: 0.26  # Several people: two heads closer than this keep their ids but their poses are flagged low-confidence ("depth merged with person N" in the detail): their depth merges (the head points of depth-only tracking reach head_radius round each head, and the shoulders touch). (m) [0.05..1.0]
+    people_same_head_distance: 0.18  # Several people: two heads closer than this are one (heads are about 0.16 m wide): a track whose pose lands this near another person's head took their face and is held instead, and a new track this near a tracked person is that person twice. (m) [0.02..1.0]
     people_merged_confidence: 0.2  # Several people: the most confidence of a pose whose head is within people_merge_distance of another person's. [0.0..1.0]
 
 thermal:  # Temporal thermal map on a world-frame voxel grid.

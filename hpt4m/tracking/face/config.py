@@ -127,8 +127,13 @@ class FaceTrackerConfig:
     people_reid_max_distance: float = param(0.45, "Several people: largest Bhattacharyya distance between appearance "
                                             "histograms (0 same, 1 disjoint) for a returning person to get an old id.",
                                             min=0.0, max=1.0)
-    people_merge_distance: float = param(0.22, "Several people: two heads closer than this (their depth merges) keep their "
-                                         "ids but their poses are flagged low-confidence; a track that jumps onto another "
-                                         "person's head is held instead.", min=0.05, max=1.0, unit="m")
+    people_merge_distance: float = param(0.26, "Several people: two heads closer than this keep their ids but their poses "
+                                         "are flagged low-confidence (\"depth merged with person N\" in the detail): their "
+                                         "depth merges (the head points of depth-only tracking reach head_radius round "
+                                         "each head, and the shoulders touch).", min=0.05, max=1.0, unit="m")
+    people_same_head_distance: float = param(0.18, "Several people: two heads closer than this are one (heads are about "
+                                             "0.16 m wide): a track whose pose lands this near another person's head "
+                                             "took their face and is held instead, and a new track this near a tracked "
+                                             "person is that person twice.", min=0.02, max=1.0, unit="m")
     people_merged_confidence: float = param(0.2, "Several people: the most confidence of a pose whose head is within "
                                             "people_merge_distance of another person's.", min=0.0, max=1.0)

@@ -52,6 +52,7 @@ if TYPE_CHECKING:
 _SOURCE = {STATE_FACE: "face", STATE_DEPTH: "depth"}
 _CLAIM_DISTANCE = 0.3  # m: a detection this close to a track's head is that track's face
 _FACE_TO_CENTRE = 0.09  # m: the head centre lies about this far behind the nose tip
+_MERGE_HELD = 0.5  # s: a person held this long or less still counts where last seen for the depth-merge flag
 
 
 def make_people_tracker(tracker_cfg: "TrackerConfig") -> "PeopleTracker":
@@ -278,10 +279,11 @@ class PeopleTracker:
         # a track that jumped onto another person's head (their face crossed its ROI) gives that pose back
         pos = pose.T_camera_head[:3, 3]
         if p.last_pos is not None and p.last_seen is not None:
-            reach = max(self.cfg.people_merge_distance, self.max_head_speed * max(frame.timestamp - p.last_seen, 1e-3))
+            reach = max(self.cfg.people_same_head_distance,
+                        self.max_head_speed * max(frame.timestamp - p.last_seen, 1e-3))
             jumped = np.linalg.norm(pos - p.last_pos) > reach + 0.05
             onto = [q for q in done if q is not p and q.result is not None and q.result.pose is not None
-                    and np.linalg.norm(q.result.pose.T_camera_head[:3, 3] - pos) < self.cfg.people_merge_distance]
+                    and np.linalg.norm(q.result.pose.T_camera_head[:3, 3] - pos) < self.cfg.people_same_head_distance]
             if jumped or onto:
                 self._give_back(p, before_T, before_ts, f"took person {onto[0].id}'s face" if onto else
                                 f"jumped {np.linalg.norm(pos - p.last_pos):.2f} m")
@@ -324,7 +326,12 @@ class PeopleTracker:
         # not run this frame (lost, or hidden behind someone): a free face near where they were may be theirs
         waiting = [q for q in self.active if q.result is None and q.last_pos is not None]
         left, first = 0, not self.active
-        for f, pos in free:
+        started: list[_Person] = []
+        queue = list(free)
+        while queue:
+            f, pos = queue.pop(0)
+            if any(self._claims(q, f, pos) for q in started):
+                continue  # taken by a track started from an earlier face (the first one chooses among all of them)
             look = appearance(frame, f.box, pos[2] - _FACE_TO_CENTRE)
             p = self._held_match(waiting, pos, look, ts) or self._returning(look, ts)
             if p is None:
@@ -338,10 +345,13 @@ class PeopleTracker:
             # the first track from nobody chooses among all the faces as FaceTracker does (one person: its result)
             p.tracker.seed, p.note = (list(faces) if first else [f]), ""
             p.tracker.roi = None  # the seed, not a stale ROI from before it was hidden
-            first = False
+            chose, first = first, False
             self._run(p, frame, False, done)
+            if chose and p.result.pose is not None and not self._claims(p, f, pos):
+                queue.insert(0, (f, pos))  # it took another face (the nearest the camera): this one is still free
             if p.result.pose is None and p.result.reason.startswith("flat face"):
                 self._rejected.append((tuple(f.box), ts))
+            started.append(p)
             done.append(p)
         self.left_out = left
 
@@ -415,22 +425,29 @@ class PeopleTracker:
                 self._forget(p)
                 continue
             if any(q is not p and q.id is not None and np.linalg.norm(q.result.pose.T_camera_head[:3, 3] - pos)
-                   < cfg.people_merge_distance for q in tracked):
+                   < cfg.people_same_head_distance for q in tracked):
                 tracked.remove(p)
                 self._forget(p)
         for p in tracked:
-            pose = p.result.pose
             if p.id is None:
                 p.id, self.next_id = self.next_id, self.next_id + 1
+        # where everyone's head is now: the tracked, and those held a moment (their depth is still beside the others')
+        heads = [(q, q.result.pose.T_camera_head[:3, 3]) for q in tracked]
+        heads += [(q, q.last_pos) for q in self.active if q not in tracked and q.id is not None and q.last_pos is not None
+                  and ts - q.last_seen <= _MERGE_HELD]
+        for p in tracked:
+            pose = p.result.pose
             p.last_pos, p.last_seen = pose.T_camera_head[:3, 3].copy(), ts
             det = p.result.detail
             p.box = tuple(det.box) if det is not None and det.box is not None and det.state == STATE_FACE else None
             # depth merged with another head: ids held, the pose flagged rather than trusted
-            near = [q for q in tracked if q is not p and np.linalg.norm(q.result.pose.T_camera_head[:3, 3] - p.last_pos)
-                    < cfg.people_merge_distance]
-            if near:
+            gaps = [(float(np.linalg.norm(pos - p.last_pos)), q) for q, pos in heads if q is not p]
+            gap, q = min(gaps, key=lambda g: g[0]) if gaps else (np.inf, None)
+            if gap < cfg.people_merge_distance:
                 pose.confidence = min(pose.confidence, cfg.people_merged_confidence)
-                p.note = f"head within {cfg.people_merge_distance:.2f} m of person {near[0].id}: low confidence"
+                p.note = f"depth merged with person {q.id} (heads {gap:.2f} m apart): low confidence"
+                if det is not None:
+                    det.note = f"{p.note}; {det.note}" if det.note else p.note
             elif p.box is not None and pose.confidence >= 0.5 and (p.looks < 5 or frame.index % 10 == 0):
                 look = appearance(frame, self._face_box(p.box), float(p.last_pos[2]) - _FACE_TO_CENTRE)
                 p.look = look if not p.look else _blend(p.look, look)

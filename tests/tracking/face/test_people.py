@@ -106,3 +106,96 @@ def test_appearance_tells_the_two_searchers_apart():
     same = [appearance_distance(looks[0][k], looks[1][k]) for k in (0, 1)]
     other = [appearance_distance(looks[0][0], looks[1][1]), appearance_distance(looks[0][1], looks[1][0])]
     assert max(same) < limit < min(other), (same, other)
+
+
+# two people side by side whose heads come within 0.24 m (their depth merges: head_radius 0.12 round each head
+# touches, the shoulders overlap), from 0.5 m apart, both facing the camera 1.1 m off
+_CLOSE_SCENE = """
+name: close-pair
+description: "Two people side by side step together until their heads are 0.24 m apart."
+camera: {position: [0.3, 2.5, 1.55], look_at: [2.5, 2.5, 1.5]}
+room: {size: [4.0, 5.0, 2.8]}
+sensor: {range: {max_range: 6.0}}
+objects:
+  - {name: lens, cls: red_ball, position: [0.35, 2.5, 1.45]}
+subjects:
+  - name: ann
+    head: face
+    face: {texture: obama, hair_color: [38, 32, 30], scale: [1.02, 1.05, 1.07]}
+    head_height: 1.64
+    body: {shirt_color: [60, 75, 120], trousers_color: [50, 50, 58], skin_color: [152, 97, 83]}
+    trajectory:
+      kind: search
+      duration: 2.6
+      position: [1.4, 2.75]
+      yaw_deg: 180.0
+      walk_speed: 0.5
+      transition: 0.3
+      waypoints:
+        - {position: [1.4, 2.75], look_at: lens, dwell: 0.6}
+        - {position: [1.4, 2.62], look_at: lens, dwell: 1.2}
+  - name: ben
+    head: face
+    face: {texture: biden, hair_color: [185, 182, 175], scale: [1.0, 0.97, 1.0]}
+    head_height: 1.66
+    body: {shirt_color: [140, 60, 45], trousers_color: [80, 70, 55], skin_color: [221, 164, 138]}
+    trajectory:
+      kind: search
+      duration: 2.6
+      position: [1.4, 2.25]
+      yaw_deg: 180.0
+      walk_speed: 0.5
+      transition: 0.3
+      waypoints:
+        - {position: [1.4, 2.25], look_at: lens, dwell: 0.6}
+        - {position: [1.4, 2.38], look_at: lens, dwell: 1.2}
+ambient: 0.35
+lights:
+  - {position: [1.0, 2.5, 2.6], intensity: 0.35}
+  - {position: [0.8, 1.5, 2.0], intensity: 0.3}
+  - {position: [0.8, 3.5, 2.0], intensity: 0.3}
+"""
+
+
+def test_heads_whose_depth_merges_keep_their_ids_at_low_confidence(tmp_path):
+    """Two heads side by side 0.24 m apart (under tracker.face.people_merge_distance): every tracked pose stays on
+    the same true person (by position) from the first frame to the last, and while the heads are that close each
+    pose is flagged ("depth merged with person N") at people_merged_confidence, under thermal.confidence_full, so
+    the map heats less from it; while they are 0.5 m apart nothing is flagged."""
+    from hpt4m.sources import open_source
+
+    path = tmp_path / "close-pair.yaml"
+    path.write_text(_CLOSE_SCENE)
+    cfg = _cfg()
+    face = cfg.tracker.section("face")
+    assert face.people_merged_confidence < cfg.thermal.confidence_full
+    tracker = make_tracker(cfg.tracker)
+    name_of: dict[int, str] = {}
+    apart = close = both = 0
+    with open_source(str(path), width=320, height=240) as src:
+        frames = list(src)
+    for f in frames:
+        r = tracker.update(f)
+        truth = {p.name: p.T_camera_head[:3, 3] for p in f.truth.people}
+        gap = float(np.linalg.norm(truth["ann"] - truth["ben"]))
+        tracked = [p for p in r.people if p.pose is not None]
+        for p in tracked:
+            pos = p.pose.T_camera_head[:3, 3]
+            who = min(truth, key=lambda k: np.linalg.norm(truth[k] - pos))
+            assert np.linalg.norm(truth[who] - pos) < 0.06, (f.index, p.id, who)
+            assert name_of.setdefault(p.id, who) == who, f"frame {f.index}: id {p.id} swapped to {who}"
+        if gap > 0.45:
+            apart += 1
+            assert len(tracked) == 2 or f.index < 2, f.index
+            assert all("depth merged" not in p.detail.note for p in tracked), f.index
+        elif gap < 0.245:
+            close += 1
+            both += len(tracked) == 2
+            assert len(r.people) == 2, f.index  # one of them may be held a frame (depth-only ICP on merged depth)
+            for p in tracked:
+                other = next(q for q in r.people if q.id != p.id)
+                assert p.pose.confidence <= face.people_merged_confidence, (f.index, p.id, p.pose.confidence)
+                assert f"depth merged with person {other.id}" in p.detail.note, (f.index, p.detail.note)
+    assert sorted(name_of.values()) == ["ann", "ben"] and len(name_of) == 2
+    assert apart >= 15 and close >= 30 and both >= 0.8 * close, (apart, close, both)
+
