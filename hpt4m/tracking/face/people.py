@@ -260,7 +260,8 @@ class PeopleTracker:
         t_own = time.perf_counter()
         # 2. the whole-frame detector: new faces, held and returning people
         due = (self._frames - 1) % cfg.people_detect_every == 0 or not self.active or any(
-            q.result is None or q.result.pose is None for q in self.active)
+            q.result is None or q.result.pose is None for q in self.active) or (
+            self.left_out > 0 and len(self.active) < self.max_people)  # someone was left out and a slot is free now
         if due:
             self._assign(frame, done)
         # 3. checks, holding and dropping
@@ -311,6 +312,11 @@ class PeopleTracker:
 
     def _assign(self, frame: Frame, done: list[_Person]) -> None:
         cfg, ts = self.cfg, frame.timestamp
+        for p in [q for q in self.active if q.id is None and q.tracker.roi is None and (q.result is None or q.result.pose is None)]:
+            # a new track that follows nothing (its start failed, no landmarks to follow): forgotten now rather than
+            # at the end of the frame, so that it holds no slot from the faces found now (demo-crowd: eli's stale
+            # start filled the fourth slot and the poster was counted as left out with only two people tracked)
+            self._forget(p)
         faces = self.template.detector.detect(frame.color)
         self._faces_found = len(faces)
         self._rejected = [(b, t) for b, t in self._rejected if ts - t < 3.0]
@@ -352,6 +358,12 @@ class PeopleTracker:
             if p.result.pose is None and p.result.reason.startswith("flat face"):
                 self._rejected.append((tuple(f.box), ts))
             started.append(p)
+            if p.id is None and p.result.pose is None and p.tracker.roi is None:
+                # a new track that did not start (a flat face, a face cut by the image edge whose landmarks fail):
+                # forgotten now, as _settle would at the end of the frame, so that it holds no slot from the faces
+                # after it (demo-crowd: fay's failed start left the poster counted as left out with slots free)
+                self._forget(p)
+                continue
             done.append(p)
         self.left_out = left
 

@@ -199,3 +199,13 @@ def test_heads_whose_depth_merges_keep_their_ids_at_low_confidence(tmp_path):
     assert sorted(name_of.values()) == ["ann", "ben"] and len(name_of) == 2
     assert apart >= 15 and close >= 30 and both >= 0.8 * close, (apart, close, both)
 
+
+def test_no_one_left_out_while_slots_are_free():
+    """demo-crowd (four visitors, max_people 4, a poster): nobody is ever left out. Before, a new track that failed to
+    start (eli's face turned past the landmark range) held the fourth slot through the next detection, and the
+    poster, tried again every 3 s, was counted as left out at 3.0 s with two people tracked."""
+    tracker = make_tracker(_cfg().tracker)
+    assert tracker.max_people == 4
+    for f in synthetic_frames("demo-crowd", n=92):
+        r = tracker.update(f)
+        assert r.left_out == 0, (f.index, [(p.id, p.source, p.reason) for p in r.people])
