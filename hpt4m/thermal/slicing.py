@@ -73,32 +73,50 @@ class SliceView:
         attention = np.zeros(n_lab)
         if self.current_weight is not None:
             attention = np.bincount(labels, weights=self.current_weight[sel].astype(np.float64), minlength=n_lab)
+        block_v, block_u = np.divmod(np.arange(s * s), s)
+        # each cluster's projected voxels and its pixels, grouped by label once (not a full scan per cluster)
+        front, front_at = _grouped(np.flatnonzero((z > 0) & np.isfinite(uv[:, 0])), labels, n_lab)
+        pix, pix_at = _grouped(np.flatnonzero(pix_lab >= 0), pix_lab, n_lab)
         rois: list[ROI] = []
         for c in np.argsort(-totals, kind="stable"):
             if counts[c] < self.min_voxels:
                 continue
-            m = labels == c
-            front = m & (z > 0) & np.isfinite(uv[:, 0])
-            pm = pix_lab == c
-            us = np.concatenate([uv[front, 0], self.pix_u[pm], self.pix_u[pm] + s - 1])
-            vs = np.concatenate([uv[front, 1], self.pix_v[pm], self.pix_v[pm] + s - 1])
-            if len(us) == 0:
+            fc, pc = front[front_at[c]:front_at[c + 1]], pix[pix_at[c]:pix_at[c + 1]]
+            if not len(fc) and not len(pc):
                 continue
-            u0, u1 = int(np.floor(us.min())) - pad, int(np.ceil(us.max())) + 1 + pad
-            v0, v1 = int(np.floor(vs.min())) - pad, int(np.ceil(vs.max())) + 1 + pad
+            pu, pv = self.pix_u[pc], self.pix_v[pc]
+            lo_u, hi_u, lo_v, hi_v = _extent(uv[fc], pu, pv, s)
+            u0, u1 = int(np.floor(lo_u)) - pad, int(np.ceil(hi_u)) + 1 + pad
+            v0, v1 = int(np.floor(lo_v)) - pad, int(np.ceil(hi_v)) + 1 + pad
             u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, W), min(v1, H)
             if u1 <= u0 or v1 <= v0:
                 continue  # the cluster is outside this camera's view
             mask = np.zeros((v1 - v0, u1 - u0), dtype=bool)
-            pv, pu = self.pix_v[pm] - v0, self.pix_u[pm] - u0
-            for dv in range(s):
-                for du in range(s):
-                    vv, uu = pv + dv, pu + du
-                    ok = (vv >= 0) & (vv < mask.shape[0]) & (uu >= 0) & (uu < mask.shape[1])
-                    mask[vv[ok], uu[ok]] = True
+            # each sampled pixel stands for the s x s block it starts: all blocks' pixels in one assignment
+            vv = ((pv - v0)[:, None] + block_v).ravel()
+            uu = ((pu - u0)[:, None] + block_u).ravel()
+            ok = (vv >= 0) & (vv < mask.shape[0]) & (uu >= 0) & (uu < mask.shape[1])
+            mask[vv[ok], uu[ok]] = True
             rois.append(ROI((u0, v0, u1, v1), mask, cen[c].astype(np.float64), float(totals[c]), int(counts[c]),
                             float(slice_percent), rank=len(rois), attention=float(attention[c])))
         return rois
+
+
+def _extent(uv: NDArray, pu: NDArray, pv: NDArray, s: int) -> tuple[float, float, float, float]:
+    """(u min, u max, v min, v max) over projected voxels uv (K, 2) and sampled pixels (pu, pv), each pixel standing
+    for its s x s block; at least one of the two is non-empty."""
+    us = ([float(uv[:, 0].min()), float(uv[:, 0].max())] if len(uv) else []) + \
+         ([float(pu.min()), float(pu.max() + s - 1)] if len(pu) else [])
+    vs = ([float(uv[:, 1].min()), float(uv[:, 1].max())] if len(uv) else []) + \
+         ([float(pv.min()), float(pv.max() + s - 1)] if len(pv) else [])
+    return min(us), max(us), min(vs), max(vs)
+
+
+def _grouped(idx: NDArray[np.intp], labels: NDArray[np.intp], n_lab: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """(idx sorted by labels[idx], bounds): group c's members are out[bounds[c]:bounds[c + 1]]."""
+    lab = labels[idx]
+    order = np.argsort(lab, kind="stable")
+    return idx[order], np.searchsorted(lab[order], np.arange(n_lab + 1))
 
 
 def attended(rois: list[ROI]) -> Optional[ROI]:
