@@ -291,15 +291,18 @@ class OOIStage:
         self._objects, self._objects_pose, self._objects_view, self._cand_pose = [], None, None, None
 
     def _someone_present(self, frame: Frame, result: FrameResult) -> bool:
-        """Whether anyone is still there: the alert waits for the last participant to leave (several people). A
-        ground-truth pose exists even when the subject has left; then the head's visibility decides."""
+        """Whether anyone is still there: the alert waits for the last participant to leave (several people; a
+        bystander still in view does not hold it). A ground-truth pose exists even when the subject has left; then
+        the head's visibility decides."""
         truth = self.config.thermal.pose == "truth" and frame.truth is not None
         people = result.track.people
         if not people:
             return result.pose is not None and not (truth and not frame.truth.helmet_visible)
+        roster = self.config.people
         if truth and frame.truth.people:
-            return any(p.head_visible for p in frame.truth.people)
-        return any(p.pose is not None for p in people)
+            return any(p.head_visible for p in frame.truth.people
+                       if roster.role(roster.resolve(p.index)) != "bystander")
+        return any(p.pose is not None for p in people if roster.role(p.id) != "bystander")
 
     def _apply_candidates(self) -> None:
         """The candidate pass that finished since the last call, into the OOI map."""

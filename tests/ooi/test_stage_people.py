@@ -7,7 +7,7 @@ from types import SimpleNamespace as NS
 
 import numpy as np
 
-from hpt4m.config import Config
+from hpt4m.config import Config, PersonEntry
 from hpt4m.ooi.stage import OOIStage
 from hpt4m.types import HeadPose, PersonTrack, TrackResult
 
@@ -47,7 +47,7 @@ def test_truth_people_present_while_any_head_is_in_view():
         result = NS(pose=people[0].pose, track=track)
 
         def frame(*visible):
-            return NS(truth=NS(helmet_visible=visible[0], people=[NS(head_visible=v) for v in visible]))
+            return NS(truth=NS(helmet_visible=visible[0], people=[NS(index=k, head_visible=v) for k, v in enumerate(visible)]))
 
         assert stage._someone_present(frame(False, True), result)  # truth poses exist for both: visibility decides
         assert not stage._someone_present(frame(False, False), result)
@@ -86,3 +86,28 @@ def test_each_searcher_s_layer_is_slice_searched_and_a_bystander_s_is_not():
     assert m.ooi_type == "green_bottle" and m.evidence["green_bottle"].dwells >= 2
     log, _ = run([{"id": 1, "role": "bystander"}])
     assert log and {r.person for r in log} == {0}
+
+
+def test_a_bystander_in_view_does_not_hold_the_alert():
+    """The alert waits for the last participant: a bystander still tracked (or, with truth, still in view) is no
+    one present."""
+    stage = _stage("tracked")
+    try:
+        stage.config.people.roster = [PersonEntry(1, role="bystander")]
+        frame = NS(truth=None)
+        track = TrackResult(pose=None, people=[PersonTrack(0, None, "held"), PersonTrack(1, _pose())])
+        assert not stage._someone_present(frame, NS(pose=None, track=track))
+        stage.config.people.roster = []
+        assert stage._someone_present(frame, NS(pose=None, track=track))
+    finally:
+        stage.close()
+    stage = _stage("truth")
+    try:
+        stage.config.people.roster = [PersonEntry(1, role="bystander")]
+        people = [PersonTrack(0, _pose(), "truth"), PersonTrack(1, _pose(), "truth")]
+        result = NS(pose=people[0].pose, track=TrackResult(pose=people[0].pose, people=people))
+        seen = NS(truth=NS(helmet_visible=False, people=[NS(index=0, head_visible=False),
+                                                         NS(index=1, head_visible=True)]))
+        assert not stage._someone_present(seen, result)
+    finally:
+        stage.close()
