@@ -104,6 +104,7 @@ tracker:  # Head pose tracking: which tracker runs, the settings every tracker s
     people_merge_distance: 0.26  # Several people: two heads closer than this keep their ids but their poses are flagged low-confidence ("depth merged with person N" in the detail): their depth merges (the head points of depth-only tracking reach head_radius round each head, and the shoulders touch). (m) [0.05..1.0]
     people_same_head_distance: 0.18  # Several people: two heads closer than this are one (heads are about 0.16 m wide): a track whose pose lands this near another person's head took their face and is held instead, and a new track this near a tracked person is that person twice. (m) [0.02..1.0]
     people_merged_confidence: 0.2  # Several people: the most confidence of a pose whose head is within people_merge_distance of another person's. [0.0..1.0]
+    people_body_every: 3  # Several people: while a person's face is tracked, their shoulders are registered (and the body model grown) on every this many head-model updates (model_every) only, to save time per person (1: every one, as with one person alone); depth-only frames follow the body every frame as before. [1..100]
 
 thermal:  # Temporal thermal map on a world-frame voxel grid.
   voxel_size: 0.03  # Edge of one heat voxel. (m) [0.005..0.5]

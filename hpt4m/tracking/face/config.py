@@ -137,3 +137,7 @@ class FaceTrackerConfig:
                                              "person is that person twice.", min=0.02, max=1.0, unit="m")
     people_merged_confidence: float = param(0.2, "Several people: the most confidence of a pose whose head is within "
                                             "people_merge_distance of another person's.", min=0.0, max=1.0)
+    people_body_every: int = param(3, "Several people: while a person's face is tracked, their shoulders are registered "
+                                   "(and the body model grown) on every this many head-model updates (model_every) "
+                                   "only, to save time per person (1: every one, as with one person alone); depth-only "
+                                   "frames follow the body every frame as before.", min=1, max=100)

@@ -18,6 +18,10 @@ face), so memory and start-up do not grow with the people. Per frame:
 3. a track that jumped onto someone else's head is held instead; two heads whose depth merges keep their ids at
    low confidence; a person not seen for people_hold is dropped (kept for re-identification).
 
+With others in view, a face-tracked person's shoulders (the body model depth-only tracking leans on) are registered
+on every people_body_every-th head-model update only: that ICP, with the normals of a model that grows each time,
+was the costliest step of a face-tracked frame (about a quarter of the two people's time on duo-search-room).
+
 Appearance is a colour model (hue-saturation histograms of the face, the hair above it and the clothes below,
 only pixels at the head's depth): no weights, well under a millisecond, and it sees a person whose face is turned
 away (hair, clothes), which a face embedding (dlib's 128-D, 126 MB of weights, a frontal face needed) does not.
@@ -84,6 +88,14 @@ class _PersonFaceTracker(FaceTracker):
         new.seed, new.alone, new.exclude = None, True, []
         new.reset()
         return new
+
+    def _follow_body_now(self) -> bool:
+        # with others in view, the shoulders (the costliest step of a face-tracked frame: an ICP and the normals of
+        # a model that grows each time) are registered on every people_body_every-th head-model update only; the
+        # body model is what depth alone leans on once the face turns away, and there it follows every frame
+        if self.alone:
+            return True
+        return ((self._face_frames - 1) // self.cfg.model_every) % self.cfg.people_body_every == 0
 
     def _detect(self, frame: Frame, crop_only: bool = False) -> list[FaceBox]:
         if self.seed is not None:
@@ -258,9 +270,11 @@ class PeopleTracker:
             self._run(p, frame, alone, done)
             done.append(p)
         t_own = time.perf_counter()
-        # 2. the whole-frame detector: new faces, held and returning people
+        # 2. the whole-frame detector: new faces, held and returning people (not every frame for a new track that
+        # follows a turned face by its own landmarks: it needs no detector, and a face whose start fails, cut by the
+        # image edge, is then tried every people_detect_every frames rather than every frame)
         due = (self._frames - 1) % cfg.people_detect_every == 0 or not self.active or any(
-            q.result is None or q.result.pose is None for q in self.active) or (
+            q.id is not None and (q.result is None or q.result.pose is None) for q in self.active) or (
             self.left_out > 0 and len(self.active) < self.max_people)  # someone was left out and a slot is free now
         if due:
             self._assign(frame, done)

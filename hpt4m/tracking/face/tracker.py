@@ -339,10 +339,15 @@ class FaceTracker(Tracker):
         self._face_frames += 1
         if frame.registered and (self._face_frames - 1) % self.cfg.model_every == 0:
             self.model.add(head_points(frame, T, self.cfg.head_radius, self._body), T)
-            if self.cfg.body_prior:
+            if self.cfg.body_prior and self._follow_body_now():
                 self.body.follow(frame, T, grow=True)
             if self.cfg.walk_body_icp:
                 self.walk_model.add(head_points(frame, T, self.cfg.head_radius, self._shoulders), T)
+
+    def _follow_body_now(self) -> bool:
+        """Whether the shoulders are registered (and their model grown) at this head-model update of a face-tracked
+        frame: always for one person (PeopleTracker thins it for several)."""
+        return True
 
     def _depth_only(self, frame: Frame, grow: bool = True) -> tuple[Optional[NDArray], float, str]:
         """ICP of the head's depth points to the head model from the previous pose (grow: add them to the model)."""

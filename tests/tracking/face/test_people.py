@@ -209,3 +209,24 @@ def test_no_one_left_out_while_slots_are_free():
     for f in synthetic_frames("demo-crowd", n=92):
         r = tracker.update(f)
         assert r.left_out == 0, (f.index, [(p.id, p.source, p.reason) for p in r.people])
+
+
+def test_shoulders_registered_less_often_with_others_in_view():
+    """tracker.face.people_body_every: alone, the shoulders follow at every head-model update (FaceTracker's own
+    steps); with others in view, at every people_body_every-th update only (model_every 3, people_body_every 3:
+    face-tracked frames 1, 10, 19, ...)."""
+    cfg = _cfg()
+    face = cfg.tracker.section("face")
+    assert (face.model_every, face.people_body_every) == (3, 3)
+    trk = make_tracker(cfg.tracker).template
+
+    def follows(alone: bool) -> list[int]:
+        trk.alone, out = alone, []
+        for n in range(1, 29):
+            trk._face_frames = n
+            if (n - 1) % face.model_every == 0 and trk._follow_body_now():
+                out.append(n)
+        return out
+
+    assert follows(True) == [1, 4, 7, 10, 13, 16, 19, 22, 25, 28]
+    assert follows(False) == [1, 10, 19, 28]
