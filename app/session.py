@@ -13,6 +13,7 @@ Two ways to drive it: start() runs the engine on its own thread, paced by the pl
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 import traceback
@@ -350,6 +351,16 @@ class Session:
         for listener in self.listeners:
             listener.alert(text)
 
+    def engine_alert(self, event: Alert, result: FrameResult, *, notify: bool = True) -> None:
+        """The engine's subject-left alert `event` on `result`: its line in the events log (the people named by the
+        roster) and, unless replaying (notify False: raised once the replay is over), the alert on every page."""
+        t, kind, text = event_line(event, self.live.config().people)
+        self.events.add(t, kind, text)
+        self._last_alert = event
+        if notify:  # the modal lists each participant's misses under its line: the line without them
+            self._raise_alert(f"{event_line(dataclasses.replace(event, never_attended=()))[2]} (source time {t:.1f} s)",
+                              result, event)
+
     def _raise_alert(self, text: str, result: FrameResult, event: Optional[Alert] = None) -> None:
         """The alert of `event` (the engine's; None: the run's latest one, after a seek's replay) on `result`."""
         event = event if event is not None else self._last_alert
@@ -481,13 +492,12 @@ class Session:
         if result.ooi is not None:
             people = self.live.config().people if result.ooi.events else None
             for e in result.ooi.events:
+                if isinstance(e, Alert):
+                    self.engine_alert(e, result, notify=notify)
+                    continue
                 t, kind, text = event_line(e, people)
                 self.events.add(t, kind, text)
-                if isinstance(e, Alert):
-                    self._last_alert = e  # a seek's replay raises the run's last alert once it is over
-                if notify and kind == "alert":
-                    self._raise_alert(f"{text} (source time {t:.1f} s)", result, e if isinstance(e, Alert) else None)
-                elif notify and kind == "discovery":
+                if notify and kind == "discovery":
                     for listener in self.listeners:
                         listener.discovered(text)
         return result

@@ -33,8 +33,9 @@ HEAT_COLOR_MODES = ("heat", "by person")
 """How the heat voxels are coloured: the thermal palette, or (several people) the colour of the person whose layer
 is hottest there, dimmer where it is cooler."""
 
-PERSON_TINT_FLOOR = 0.3  # a person's colour at the faintest drawn heat, as a share of its full brightness: still
-# readable as that person's hue on the light background, yet clearly dimmer than their hottest spot
+PERSON_TINT_FLOOR = 0.35  # a person's colour at the faintest drawn heat, as its share against TINT_BACKGROUND
+TINT_BACKGROUND = (255, 255, 255)  # the page's light background: cooler voxels fade towards it, as with an alpha
+# (viser's point clouds have no per-point alpha); darkening them instead turned amber into a muddy olive
 
 
 def shown_columns(layer_ids: list[int], hidden=()) -> NDArray[np.intp]:
@@ -57,11 +58,12 @@ def layer_heat(layers: NDArray, layer_ids: list[int], hidden=()) -> NDArray[np.f
 
 def person_tint(layers: NDArray, layer_ids: list[int], level: NDArray, hidden=()) -> NDArray[np.uint8]:
     """(N, 3) uint8: each voxel in person_color of the shown person whose layer is hottest there (the first in
-    column order on a tie), its brightness from PERSON_TINT_FLOOR at level 0 to full at level 1.
+    column order on a tie), faded towards TINT_BACKGROUND by the heat: share a = PERSON_TINT_FLOOR of the colour
+    at level 0, the full colour at level 1 (background + a * (colour - background)).
 
     layers: (N, P) heat per person (columns in layer_ids order); level: (N,) in [0, 1], the drawn heat as shown
     (the display's scaling: relative to the hottest voxel). A voxel whose shown layers are all cold still gets the
-    first shown person's colour (the caller does not draw those); with every layer hidden, black."""
+    first shown person's colour (the caller does not draw those); with every layer hidden, black (nothing drawn)."""
     layers = np.asarray(layers, np.float32)
     cols = shown_columns(layer_ids, hidden)
     n = len(layers)
@@ -69,8 +71,9 @@ def person_tint(layers: NDArray, layer_ids: list[int], level: NDArray, hidden=()
         return np.zeros((n, 3), np.uint8)
     who = cols[np.argmax(layers[:, cols], axis=1)]  # argmax takes the first on a tie: a stable, documented choice
     table = np.array([person_color(pid) for pid in layer_ids], np.float32)
-    k = PERSON_TINT_FLOOR + (1.0 - PERSON_TINT_FLOOR) * np.clip(np.asarray(level, np.float32).reshape(-1), 0.0, 1.0)
-    return np.clip(np.rint(table[who] * k[:, None]), 0, 255).astype(np.uint8)
+    a = PERSON_TINT_FLOOR + (1.0 - PERSON_TINT_FLOOR) * np.clip(np.asarray(level, np.float32).reshape(-1), 0.0, 1.0)
+    bg = np.array(TINT_BACKGROUND, np.float32)
+    return np.clip(np.rint(bg + (table[who] - bg) * a[:, None]), 0, 255).astype(np.uint8)
 
 
 def heat_palette(heat: NDArray) -> NDArray[np.uint8]:

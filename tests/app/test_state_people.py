@@ -9,7 +9,8 @@ import pytest
 from hpt4m.config import PeopleConfig, PersonEntry
 from hpt4m.ooi.events import Alert, Discovery, InstanceInfo, PersonMissed
 from hpt4m.types import Frame, Intrinsics
-from hpt4m_app.state.coloring import PERSON_TINT_FLOOR, layer_heat, person_color, person_tint, shown_columns
+from hpt4m_app.state.coloring import (PERSON_TINT_FLOOR, TINT_BACKGROUND, layer_heat, person_color, person_tint,
+                                      shown_columns)
 from hpt4m_app.state.events import event_line, never_attended_lines
 
 # four voxels, two people (ids 0 and 3): column k is person IDS[k]
@@ -32,20 +33,31 @@ def test_layer_heat_is_the_highest_shown_layer():
         layer_heat(LAYERS, [0])
 
 
-def test_person_tint_takes_the_hottest_shown_persons_colour_dimmed_by_heat():
+def test_person_tint_takes_the_hottest_shown_persons_colour_faded_by_heat():
     full = np.array([person_color(0), person_color(3)], np.float64)
     got = person_tint(LAYERS, IDS, np.ones(4)).astype(int)
     # voxel 0: person 3's; voxel 1: person 0's; voxel 2: person 3's; the tie: the first column, person 0
     assert np.array_equal(got, full[[1, 0, 1, 0]].astype(int))
     assert person_color(0) != person_color(3)
+    bg = np.array(TINT_BACKGROUND, float)
     dim = person_tint(LAYERS, IDS, np.zeros(4)).astype(int)  # the faintest drawn heat: the floor's share
-    assert np.abs(dim - full[[1, 0, 1, 0]] * PERSON_TINT_FLOOR).max() <= 1
+    assert np.abs(dim - (bg + (full[[1, 0, 1, 0]] - bg) * PERSON_TINT_FLOOR)).max() <= 1
+    assert dim[1].tolist() == [255, 236, 180]  # person 0's amber (255, 200, 40) at 35 %: a pale amber
     half = person_tint(LAYERS, IDS, np.full(4, 0.5)).astype(int)
-    assert np.abs(half - full[[1, 0, 1, 0]] * (PERSON_TINT_FLOOR + (1 - PERSON_TINT_FLOOR) * 0.5)).max() <= 1
+    a = PERSON_TINT_FLOOR + (1 - PERSON_TINT_FLOOR) * 0.5
+    assert np.abs(half - (bg + (full[[1, 0, 1, 0]] - bg) * a)).max() <= 1
     # person 3 hidden: every voxel is person 0's (voxel 2 too, which the scene does not draw: its shown heat is 0)
     assert np.array_equal(person_tint(LAYERS, IDS, np.ones(4), {3}).astype(int), np.tile(full[0], (4, 1)).astype(int))
     assert not person_tint(LAYERS, IDS, np.ones(4), {0, 3}).any()  # nobody shown: black
     assert person_tint(LAYERS[:0], IDS, np.ones(0)).shape == (0, 3)
+
+
+def is_shade(c, ref) -> bool:
+    """c is colour ref faded towards the background by some share a in [0, 1] (to rounding)."""
+    bg = np.array(TINT_BACKGROUND, float)
+    d, r = bg - np.asarray(c, float), bg - np.asarray(ref, float)
+    a = float(d @ r / (r @ r))
+    return -0.01 <= a <= 1.01 and np.abs(d - a * r).max() <= 1.5
 
 
 def _view(layers, ids):
@@ -90,7 +102,7 @@ def test_scene_draws_the_shown_layers_in_the_peoples_colours():
         assert tuple(int(x) for x in scene.voxels.colors[0]) == person_color(3)
         for c, pid in zip(np.asarray(scene.voxels.colors, float), (3, 0, 3, 0)):
             ref = np.array(person_color(pid), float)
-            assert np.allclose(c, ref * (c.max() / ref.max()), atol=2), (c, pid)  # the same hue, scaled
+            assert is_shade(c, ref), (c, pid)  # the same hue, faded
         assert len(hues) == 4
         scene.hidden_people = {3}
         scene.update_map(v)
@@ -98,8 +110,8 @@ def test_scene_draws_the_shown_layers_in_the_peoples_colours():
         assert kept == 3 and scene.voxels_shown == kept and len(scene.voxels.points) == kept
         assert np.array_equal(np.asarray(scene.voxels.points), v.map_points[[0, 1, 3]])
         ref = np.array(person_color(0), float)
-        for c in np.asarray(scene.voxels.colors, float):  # all person 0's now, each a scaled shade of theirs
-            assert np.allclose(c, ref * (c.max() / ref.max()), atol=2), c
+        for c in np.asarray(scene.voxels.colors, float):  # all person 0's now, each a faded shade of theirs
+            assert is_shade(c, ref), c
         scene.hidden_people = {0, 3}
         scene.update_map(v)
         assert scene.voxels_shown == 0 and not scene.voxels.visible
@@ -143,3 +155,37 @@ def test_alert_modal_lists_what_nobody_found_and_what_each_never_attended():
     assert "B&lt;lake&gt;" in body  # a name is text, never markup
     one = alert_html(OpenAlert("subject lost for 2.0 s", (("green_bottle #3", (0.0, 0.0, 0.0)),)))
     assert "alert-missed" not in one and "never attended" not in one
+
+
+def test_the_sessions_alert_names_each_participants_misses_once():
+    """Session.engine_alert (the engine's alert event): the log line names them all; the open alert (the modal)
+    carries the line without the misses and the misses as its own lines, by the roster's names."""
+    from hpt4m_app.session import Session, SessionListener
+    from hpt4m_app.settings import load_app_config
+
+    class Heard(SessionListener):
+        def __init__(self) -> None:
+            self.raised: list[str] = []
+
+        def alert(self, text: str) -> None:
+            self.raised.append(text)
+
+    session = Session(load_app_config(overrides={"people": {"roster": [{"id": 0, "name": "Alex"}]}}))
+    heard = Heard()
+    session.listeners.append(heard)
+    b3, b4 = (InstanceInfo(i, "green_bottle", [0, 0, 0], "2/4", number=i) for i in (3, 4))
+    alert = Alert(28.0, 840, lost_s=2.0, cls="green_bottle", undiscovered=(b3,),
+                  never_attended=(PersonMissed(0, (b3, b4)), PersonMissed(1, (b3,))))
+
+    class NoOOI:  # a frame result without an OOI stage (ooi.stage off): nothing flagged, only what it reads
+        ooi = None
+
+    session.engine_alert(alert, NoOOI())
+    assert heard.raised == ["subject lost for 2.0 s; green_bottle #3 undiscovered (source time 28.0 s)"]
+    assert session.alert.missed == ("Alex never attended: green_bottle #3, green_bottle #4",
+                                    "person 1 never attended: green_bottle #3")
+    line = session.events.newest_first()[0]
+    assert line.kind == "alert" and line.text.endswith("; Alex never attended: green_bottle #3, green_bottle #4; "
+                                                       "person 1 never attended: green_bottle #3")
+    session.engine_alert(alert, NoOOI(), notify=False)  # replaying: logged, not raised again
+    assert len(heard.raised) == 1 and len(session.events.newest_first()) == 2
