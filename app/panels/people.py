@@ -1,7 +1,9 @@
 """The "People" folder (several people, issue 24): everyone tracked so far, each with their colour, name, role and
 whether they are in view now, and the operator's controls to name a person, mark them participant or bystander,
 and merge two ids that are one person. Every change goes into people.roster (the engine applies the merges, the
-team metrics leave bystanders out) and into the events log."""
+team metrics leave bystanders out) and into the events log. Under "Heat shown", a checkbox per person with a heat
+layer draws or hides their heat (a display choice, one for every page like the Display folder's layers: only the
+controller changes it; the engine's map and results are untouched)."""
 
 from __future__ import annotations
 
