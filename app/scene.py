@@ -225,11 +225,15 @@ class SceneView:
                 self.voxels.colors = person_tint(view.map_layers[warm], view.layer_ids, level, self.hidden_people)
             else:
                 self.voxels.colors = heat_palette(level)
-        show_slice = L["slice"] and view.slice_points is not None and len(view.slice_points) > 0
+        slice_points = view.slice_points
+        if slice_points is not None and view.slice_layers is not None and self.hidden_people:
+            # the engine's slice (of the team's heat) where a shown person heated it: a hidden one's spot stays bare
+            slice_points = slice_points[layer_heat(view.slice_layers, view.layer_ids, self.hidden_people) >= HEAT_MIN]
+        show_slice = L["slice"] and slice_points is not None and len(slice_points) > 0
         self.slice.visible = show_slice
         if show_slice:
-            self.slice.points = np.asarray(view.slice_points, np.float32)
-            self.slice.colors = np.tile(np.array(SLICE_COLOR, np.uint8), (len(view.slice_points), 1))
+            self.slice.points = np.asarray(slice_points, np.float32)
+            self.slice.colors = np.tile(np.array(SLICE_COLOR, np.uint8), (len(slice_points), 1))
         self._pulse(flagged, view.up_world)
         up = view.up_world
         intr = view.frame.intrinsics

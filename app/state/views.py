@@ -120,6 +120,7 @@ class View:
     alert: bool = False  # the subject left with instances undiscovered
     slice_percent: float = 0.0  # the gradient slice shown (thermal.slice_percent)
     slice_points: Optional[NDArray[np.float32]] = None  # (K, 3) warm voxels inside that slice, world frame
+    slice_layers: Optional[NDArray[np.float32]] = None  # (K, P) several people: those voxels' rows of map_layers
     n_discovered: int = 0
 
     @property
@@ -324,7 +325,10 @@ def view_from_result(frame: "Frame", result: Optional["FrameResult"] = None, con
         v.map_layers, v.layer_ids = result.voxel_layers, list(result.layer_ids)
     if config is not None and v.map_heat is not None and len(v.map_heat):
         v.slice_percent = float(config.thermal.slice_percent)
-        v.slice_points = v.map_points[v.map_heat >= slice_threshold(v.map_heat, v.slice_percent)]
+        inside = v.map_heat >= slice_threshold(v.map_heat, v.slice_percent)
+        v.slice_points = v.map_points[inside]
+        if v.map_layers is not None:  # several people: which of them heated each slice voxel (hiding one hides it)
+            v.slice_layers = v.map_layers[inside]
     v.timings_ms = dict(result.timings_ms)
     T_camera_world = invert_T(T_world_camera)
     v.rois = [_roi_view(r, frame, T_camera_world) for r in result.rois]

@@ -112,9 +112,16 @@ def test_scene_draws_the_shown_layers_in_the_peoples_colours():
         ref = np.array(person_color(0), float)
         for c in np.asarray(scene.voxels.colors, float):  # all person 0's now, each a faded shade of theirs
             assert is_shade(c, ref), c
+        # the slice's dots: where only hidden people heated, none (voxel 2 is person 3's alone)
+        v.slice_points, v.slice_layers = v.map_points[[0, 2]], LAYERS[[0, 2]]
+        scene.update_map(v)
+        assert np.array_equal(np.asarray(scene.slice.points), v.map_points[[0]])
+        scene.hidden_people = set()
+        scene.update_map(v)
+        assert np.array_equal(np.asarray(scene.slice.points), v.map_points[[0, 2]])
         scene.hidden_people = {0, 3}
         scene.update_map(v)
-        assert scene.voxels_shown == 0 and not scene.voxels.visible
+        assert scene.voxels_shown == 0 and not scene.voxels.visible and not scene.slice.visible
     finally:
         server.stop()
 
