@@ -131,13 +131,15 @@ class FaceTrackerConfig:
                                          "are flagged low-confidence (\"depth merged with person N\" in the detail): their "
                                          "depth merges (the head points of depth-only tracking reach head_radius round "
                                          "each head, and the shoulders touch).", min=0.05, max=1.0, unit="m")
-    people_same_head_distance: float = param(0.18, "Several people: two heads closer than this are one (heads are about "
+    people_same_head_distance: float = param(0.22, "Several people: two heads closer than this are one (heads are about "
                                              "0.16 m wide): a track whose pose lands this near another person's head "
                                              "took their face and is held instead, and a new track this near a tracked "
                                              "person is that person twice.", min=0.02, max=1.0, unit="m")
     people_merged_confidence: float = param(0.2, "Several people: the most confidence of a pose whose head is within "
                                             "people_merge_distance of another person's.", min=0.0, max=1.0)
-    people_body_every: int = param(3, "Several people: while a person's face is tracked, their shoulders are registered "
+    people_body_every: int = param(1, "Several people: while a person's face is tracked, their shoulders are registered "
                                    "(and the body model grown) on every this many head-model updates (model_every) "
-                                   "only, to save time per person (1: every one, as with one person alone); depth-only "
-                                   "frames follow the body every frame as before.", min=1, max=100)
+                                   "only (1: every one, as with one person alone); depth-only frames follow the body "
+                                   "every frame. 3 cut the track stage on duo-search-room by ~3 ms and on "
+                                   "trio-crossing by ~7 ms, but trio-crossing's depth-only poses were worse (quinn "
+                                   "3.2-3.6° mean against 1.9-2.8° over runs).", min=1, max=100)

@@ -18,9 +18,10 @@ face), so memory and start-up do not grow with the people. Per frame:
 3. a track that jumped onto someone else's head is held instead; two heads whose depth merges keep their ids at
    low confidence; a person not seen for people_hold is dropped (kept for re-identification).
 
-With others in view, a face-tracked person's shoulders (the body model depth-only tracking leans on) are registered
-on every people_body_every-th head-model update only: that ICP, with the normals of a model that grows each time,
-was the costliest step of a face-tracked frame (about a quarter of the two people's time on duo-search-room).
+With others in view, a face-tracked person's shoulders (the body model depth-only tracking leans on) can be
+registered on every people_body_every-th head-model update only (off by default: it costs depth-only accuracy on
+trio-crossing): that ICP, with the normals of a model that grows each time, is the costliest step of a face-tracked
+frame (about a quarter of the two people's time on duo-search-room).
 
 Appearance is a colour model (hue-saturation histograms of the face, the hair above it and the clothes below,
 only pixels at the head's depth): no weights, well under a millisecond, and it sees a person whose face is turned

@@ -214,10 +214,11 @@ def test_no_one_left_out_while_slots_are_free():
 def test_shoulders_registered_less_often_with_others_in_view():
     """tracker.face.people_body_every: alone, the shoulders follow at every head-model update (FaceTracker's own
     steps); with others in view, at every people_body_every-th update only (model_every 3, people_body_every 3:
-    face-tracked frames 1, 10, 19, ...)."""
+    face-tracked frames 1, 10, 19, ...). Off (1) by default."""
     cfg = _cfg()
     face = cfg.tracker.section("face")
-    assert (face.model_every, face.people_body_every) == (3, 3)
+    assert (face.model_every, face.people_body_every) == (3, 1)  # off by default: every update, as one person
+    face.people_body_every = 3
     trk = make_tracker(cfg.tracker).template
 
     def follows(alone: bool) -> list[int]:
