@@ -84,7 +84,7 @@ class ServerConfig:
     color_mode: str = param("thermal", "Cloud colouring: heat over the camera colours, camera colours, or heat only.",
                             choices=("thermal", "rgb", "heat"))
     heat_color: str = param("heat", "Heat voxels with several people: the heat palette, or each in the colour of the "
-                            "person whose layer is hottest there (dimmer where cooler). No effect for one person.",
+                            "person whose layer is hottest there (fading towards the background where cooler). No effect for one person.",
                             choices=("heat", "by person"))
     point_size: float = param(0.012, "Size of one displayed point.", min=0.001, max=0.1, unit="m")
     decimation: int = param(0, "Display pixel stride; 0 = automatic, keeping at most max_points points.", min=0, max=16, unit="px")

@@ -225,7 +225,7 @@ server:  # The viser workbench.
   tracker_process: true  # Run a built-in head tracker in a process of its own while serving and in process: its Python work then takes no GIL from the engine, UI and server threads (on 2 cores the workbench kept 30 fps with it, 25 without).
   reconnect_interval: 1.0  # Seconds between attempts to reopen a live camera that stopped or was unplugged (the map and OOIs are kept meanwhile). (s) [0.1..60.0]
   color_mode: thermal  # Cloud colouring: heat over the camera colours, camera colours, or heat only. [thermal | rgb | heat]
-  heat_color: heat  # Heat voxels with several people: the heat palette, or each in the colour of the person whose layer is hottest there (dimmer where cooler). No effect for one person. [heat | by person]
+  heat_color: heat  # Heat voxels with several people: the heat palette, or each in the colour of the person whose layer is hottest there (fading towards the background where cooler). No effect for one person. [heat | by person]
   point_size: 0.012  # Size of one displayed point. (m) [0.001..0.1]
   decimation: 0  # Display pixel stride; 0 = automatic, keeping at most max_points points. (px) [0..16]
   max_points: 100000  # Automatic decimation keeps the displayed cloud at or under this many points. [1000..2000000]

@@ -216,7 +216,8 @@ class Ros2Bridge(Bridge):
         kind = EVENT_TYPES[event.event]
         if kind == "alert":
             self._alerted = {i.id for i in event.undiscovered}
-        _t, _k, text = event_line(event)
+        engine = self.session.engine if self.session is not None else None
+        _t, _k, text = event_line(event, engine.config.people if engine is not None else None)  # names, not ids
         body = {"type": kind, "text": text, "stamp": self._stamp(frame), "frame_id": self.config.world_frame,
                 **event.to_dict()}
         self._write("/hpt4m/events", M.String(data=json.dumps(body, default=float)), now)
