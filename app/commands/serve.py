@@ -33,8 +33,13 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    import faulthandler
+    import signal
+
     from hpt4m_app.workbench import Workbench
 
+    if hasattr(signal, "SIGUSR1"):  # `kill -USR1 PID`: every thread's stack on stderr, to see where a hung serve is
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     cfg = config_from_args(args)
     from .common import source_options
 

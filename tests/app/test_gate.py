@@ -281,9 +281,11 @@ def test_serve_prints_the_links_and_the_printed_control_link_signs_in(tmp_path):
         try:
             out = proc.communicate(timeout=60)[0]
         except subprocess.TimeoutExpired:  # killed here, so that no process is left for the next test's warnings
+            proc.send_signal(signal.SIGUSR1)  # serve's faulthandler: where each of its threads is stuck
+            time.sleep(2.0)
             proc.kill()
             out = proc.communicate()[0]
-            pytest.fail("serve did not stop within 60 s of Ctrl-C; its output:\n" + out[-3000:])
+            pytest.fail("serve did not stop within 60 s of Ctrl-C; its output, then its threads:\n" + out[-12000:])
     assert proc.returncode == 0 and "stopping" in out
     assert control.group(2) not in out  # printed once at start-up, never again (the events and log lines)
 
