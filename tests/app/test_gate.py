@@ -19,6 +19,7 @@ from websockets.exceptions import ConnectionClosed, InvalidStatus
 from hpt4m_app.state.roles import Roles
 from tests.app.conftest import running_workbench, wait_for
 from tests.faults.viser_wire import RawViserClient
+from tests.helpers import stop_serve
 
 MAX = 3  # the LAN workbench's max_clients
 
@@ -277,15 +278,7 @@ def test_serve_prints_the_links_and_the_printed_control_link_signs_in(tmp_path):
         status, headers, _ = get(port, f"/?token={control.group(2)}")
         assert status == 303 and headers["set-cookie"].startswith(f"hpt4m-token-{port}={control.group(2)};")
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out = proc.communicate(timeout=60)[0]
-        except subprocess.TimeoutExpired:  # killed here, so that no process is left for the next test's warnings
-            proc.send_signal(signal.SIGUSR1)  # serve's faulthandler: where each of its threads is stuck
-            time.sleep(2.0)
-            proc.kill()
-            out = proc.communicate()[0]
-            pytest.fail("serve did not stop within 60 s of Ctrl-C; its output, then its threads:\n" + out[-12000:])
+        out = stop_serve(proc)
     assert proc.returncode == 0 and "stopping" in out
     assert control.group(2) not in out  # printed once at start-up, never again (the events and log lines)
 

@@ -19,6 +19,7 @@ from hpt4m_app.bridges.foxglove import BRIDGE_TOPIC, TOKEN_PARAM, FoxgloveBridge
 from hpt4m_app.session import Session
 from hpt4m_app.settings import load_app_config
 from tests.bridges.foxglove_client import FoxgloveClient
+from tests.helpers import stop_serve
 
 W, H = 320, 240
 SCENE = "synthetic:two-balls"
@@ -270,8 +271,7 @@ def test_serve_foxglove_end_to_end_with_the_printed_token(tmp_path):
         finally:
             c.close()
     finally:
-        proc.send_signal(signal.SIGINT)
-        out = proc.communicate(timeout=60)[0]
+        out = stop_serve(proc)
     assert proc.returncode == 0 and "stopping" in out
     time.sleep(0.2)
     with socket.socket() as s:  # the Foxglove port is free again

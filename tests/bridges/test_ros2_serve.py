@@ -15,6 +15,7 @@ import pytest
 
 from hpt4m.ros2 import msgs as M
 from hpt4m.ros2.dds import Participant
+from tests.helpers import stop_serve
 
 REPO = Path(__file__).resolve().parents[2]
 LOOPBACK = REPO / "tests" / "data" / "cyclonedds-lo.xml"
@@ -39,8 +40,7 @@ def test_serve_ros2_publishes_and_stops_cleanly(tmp_path, monkeypatch):
             got_tf += [m for m in tf.take(100) if isinstance(m, M.TFMessage)]
             got_thermal += [m for m in thermal.take(10) if isinstance(m, M.PointCloud2)]
             time.sleep(0.05)
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
+        out = stop_serve(proc)
     finally:
         if proc.poll() is None:
             proc.kill()

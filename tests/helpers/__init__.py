@@ -117,3 +117,25 @@ def make_roi(box, *, level: float = 100.0, n_voxels: int = 10):
 
     u0, v0, u1, v1 = box
     return ROI(box, np.ones((max(v1 - v0, 0), max(u1 - u0, 0)), dtype=bool), np.zeros(3), 1.0, n_voxels, level)
+
+
+def stop_serve(proc, timeout: float = 60.0) -> str:
+    """Ctrl-C a `serve` subprocess (stdout piped, text) and return the rest of its output. One that has not stopped
+    within `timeout` s is asked for every thread's stack (serve's SIGUSR1 faulthandler), killed, and the test fails
+    with that output: where it hung."""
+    import signal
+    import subprocess
+    import time
+
+    import pytest
+
+    proc.send_signal(signal.SIGINT)
+    try:
+        return proc.communicate(timeout=timeout)[0]
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGUSR1)
+        time.sleep(2.0)
+        proc.kill()
+        out = proc.communicate()[0]  # closes the pipes: no ResourceWarning for a later test
+        pytest.fail(f"serve did not stop within {timeout:g} s of Ctrl-C; its output, then its threads:\n"
+                    + out[-12000:])
