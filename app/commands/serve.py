@@ -40,6 +40,11 @@ def run(args) -> int:
 
     if hasattr(signal, "SIGUSR1"):  # `kill -USR1 PID`: every thread's stack on stderr, to see where a hung serve is
         faulthandler.register(signal.SIGUSR1, all_threads=True)
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        # started with SIGINT ignored (inherited: a background job of a script, or a parent that ignores it -- the
+        # test suite's process was seen to): Python then installs no KeyboardInterrupt, and "Ctrl-C to stop", or
+        # `kill -INT`, would never stop it
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     cfg = config_from_args(args)
     from .common import source_options
 

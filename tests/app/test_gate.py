@@ -313,3 +313,25 @@ def test_connections_that_never_finish_their_head_are_bounded_and_the_page_still
             s.close()
     wait_for(lambda: lan.gate.heads_waiting == 0, 30, "the half heads to be dropped")
     assert get(lan.gate.port)[0] == 401  # the gate still answers
+
+
+def test_serve_started_with_ctrl_c_ignored_still_stops_on_it(tmp_path):
+    """A serve whose parent ignores SIGINT (a script's background job; the test suite's own process was seen to,
+    after some library left it so) inherits the ignored disposition, and Python then installs no
+    KeyboardInterrupt: serve restores it, so "Ctrl-C to stop" holds."""
+    import signal
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "hpt4m_app.cli", "serve", "synthetic:two-balls", "--port", "0"],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    first = proc.stdout.readline()
+    assert "Ctrl-C to stop" in first, first
+    from pathlib import Path
+
+    status = Path(f"/proc/{proc.pid}/status").read_text().splitlines()
+    ignored = next(int(ln.split()[1], 16) for ln in status if ln.startswith("SigIgn:"))
+    out = stop_serve(proc)
+    assert not ignored & (1 << (signal.SIGINT - 1))  # serve took SIGINT back at start-up
+    assert proc.returncode == 0 and "stopping" in out
