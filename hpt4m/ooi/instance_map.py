@@ -21,7 +21,7 @@ import csv
 import io
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Optional, Union
+from typing import Optional, Union
 
 import numpy as np
 from numpy.typing import NDArray
@@ -98,7 +98,7 @@ class Instance:
     origin: str = "view"  # "view": a candidate pass found it; "dwell": the subject's confident dwell made it
     discovered_by: Optional[int] = None  # several people: whose attention discovered it (None: one person)
     # several people: seconds each person had it as their own current (their layer's hot slice; see
-    # OOIMap.update_person_attention); a person it lists has attended it
+    # OOIMap.update_people_attention); a person it lists has attended it
     attended_by: dict[int, float] = field(default_factory=dict)
 
     @property
@@ -326,7 +326,7 @@ class OOIMap:
         one's own layer; None: the one subject's map). An instance is current while anyone attends it, and is
         discovered when one person's own run on it reaches dwell_time (two people glancing at it in turns do not
         add up to a discovery); `discovered_by` is that person, and attended_by the time each one spent on it."""
-        current: dict[int, list[Optional[int]]] = {}  # instance index -> the people attending it now
+        current: dict[int, list[Optional[int]]] = {}  # instance id -> the people attending it now
         for person, (centres, heat) in hots.items():
             inst = self._attended(centres, heat)
             if inst is not None:

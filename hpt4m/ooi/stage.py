@@ -174,24 +174,16 @@ class OOIStage:
             return np.asarray(self.config.thermal.up_camera, dtype=np.float64)
         return np.array([0.0, 0.0, 1.0])
 
-    def hot_slice(self, result: FrameResult) -> tuple[NDArray, NDArray]:
-        """((N, 3) world centres, (N,) heat) of the subject's hot slice: heat >= the current_slice threshold and
-        current_min_heat."""
-        heat = np.asarray(result.voxel_heat)
+    def hot_slice(self, result: FrameResult, person: Optional[int] = None) -> tuple[NDArray, NDArray]:
+        """((N, 3) world centres, (N,) heat) of the subject's hot slice (several people: of person `person`'s own
+        layer, result.voxel_layers' column): heat >= the current_slice threshold and current_min_heat."""
+        heat = np.asarray(result.voxel_heat) if person is None else \
+            np.asarray(result.voxel_layers)[:, result.layer_ids.index(person)]
         if len(heat) == 0:
             return np.zeros((0, 3)), np.zeros(0)
         cfg = self.config.ooi
         hot = heat >= max(slice_threshold(heat, cfg.current_slice), cfg.current_min_heat)
         return np.asarray(result.voxel_centres)[hot], heat[hot]
-
-    def _person_hot(self, person: int) -> tuple[NDArray, NDArray]:
-        """hot_slice's (centres, heat) from person `person`'s own layer."""
-        pts, heat = self.thermal.layer_voxels(person)
-        if not len(heat):
-            return pts, heat
-        cfg = self.config.ooi
-        hot = heat >= max(slice_threshold(heat, cfg.current_slice), cfg.current_min_heat)
-        return pts[hot], heat[hot]
 
     def _search_views(self, result: FrameResult) -> Any:
         """What the next slice search cuts: the map's slice view (the engine's ROIs without a map); with several
@@ -256,7 +248,7 @@ class OOIStage:
         # instance states, subject presence; several people: what each participant attends, by their own layer
         participants = [p for p in result.layer_ids if self.config.people.role(p) != "bystander"]
         if participants:
-            self.map.update_people_attention({pid: self._person_hot(pid) for pid in participants}, t, dt, idx)
+            self.map.update_people_attention({pid: self.hot_slice(result, pid) for pid in participants}, t, dt, idx)
         else:
             hot, hot_heat = self.hot_slice(result) if pose is not None else (None, None)
             self.map.update_attention(hot, t, dt, idx, hot_heat=hot_heat)
