@@ -31,7 +31,7 @@ def person_color(person_id: int) -> tuple[int, int, int]:
 
 HEAT_COLOR_MODES = ("heat", "by person")
 """How the heat voxels are coloured: the thermal palette, or (several people) the colour of the person whose layer
-is hottest there, dimmer where it is cooler."""
+is hottest there, fading towards the page background where it is cooler (person_tint)."""
 
 PERSON_TINT_FLOOR = 0.35  # a person's colour at the faintest drawn heat, as its share against TINT_BACKGROUND
 TINT_BACKGROUND = (255, 255, 255)  # the page's light background: cooler voxels fade towards it, as with an alpha
