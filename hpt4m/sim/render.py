@@ -99,7 +99,9 @@ class RaycastGroup:
         return t, row, normal, albedo
 
     def _cast(self, origins: NDArray, dirs: NDArray):
-        rays = np.concatenate([origins, dirs], axis=1).astype(np.float32)
+        rays = np.empty((len(dirs), 6), np.float32)  # filled in place: no concatenated copy cast again
+        rays[:, :3] = origins
+        rays[:, 3:] = dirs
         ans = self.scene.cast_rays(o3d.core.Tensor(rays))
         t = ans["t_hit"].numpy()
         gid = ans["geometry_ids"].numpy().astype(np.int64)
@@ -173,12 +175,26 @@ def shade(points: NDArray, normals: NDArray, dirs: NDArray, albedo: NDArray, lig
     Normals are flipped to face the viewer, so walls seen from inside are lit correctly.
     """
     cos_v = -_dot(normals, dirs)
-    normals = normals * np.sign(cos_v + 1e-12)[:, None].astype(np.float32)
+    s = np.sign(cos_v + 1e-12).astype(np.float32)
+    # one contiguous column per coordinate, reused buffers: the same float32 operations in the same order as
+    # _dot over (N, 3) arrays (bit for bit), without a strided (N, 3) temporary per light
+    nx, ny, nz = (normals[:, j] * s for j in range(3))
+    px, py, pz = (np.ascontiguousarray(points[:, j]) for j in range(3))
     k = np.full(len(points), lights.ambient, np.float32)
+    lx, ly, lz, d2, nd = (np.empty(len(points), np.float32) for _ in range(5))
     for lp, li in zip(lights.positions, lights.intensities):
-        lv = lp[None, :] - points
-        inv = 1.0 / np.sqrt(np.maximum(_dot(lv, lv), 1e-12))
-        k += li * np.maximum(_dot(normals, lv) * inv, 0.0)
+        np.subtract(lp[0], px, out=lx)
+        np.subtract(lp[1], py, out=ly)
+        np.subtract(lp[2], pz, out=lz)
+        np.multiply(lx, lx, out=d2)
+        d2 += ly * ly
+        d2 += lz * lz
+        inv = 1.0 / np.sqrt(np.maximum(d2, 1e-12, out=d2), out=d2)
+        np.multiply(nx, lx, out=nd)
+        nd += ny * ly
+        nd += nz * lz
+        nd *= inv
+        k += li * np.maximum(nd, 0.0, out=nd)
     return albedo * k[:, None], np.abs(cos_v)
 
 
