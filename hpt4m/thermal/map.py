@@ -7,6 +7,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -338,15 +339,16 @@ class ThermalMap:
             valid = (d > max(cam.depth_min, 1e-6)) & (d <= cam.depth_max)  # NaN compares False
         sel = np.flatnonzero(valid)
         dv = d[sel]
+        measured = np.where(valid, d, np.float32(0)).astype(np.float32, copy=False)  # the silhouette's and occlusion's
         x, y, z = grid.ray_x[sel] * dv, grid.ray_y[sel] * dv, dv
         T_world_camera = self.camera_pose(frame)
         identity = bool(np.array_equal(T_world_camera, np.eye(4)))
         head_c, gaze_c = head_in_camera(T_camera_head)
-        body = self._body(grid, d, sel, (x, y, z), head_c, T_world_camera, identity)
+        body = self._body(grid, measured, sel, (x, y, z), head_c, T_world_camera, identity)
         bodies: dict[int, Optional[NDArray]] = {id(T_camera_head): body}
         if others:
             for T in others:
-                bodies[id(T)] = own = self._body(grid, d, sel, (x, y, z), head_in_camera(T)[0], T_world_camera,
+                bodies[id(T)] = own = self._body(grid, measured, sel, (x, y, z), head_in_camera(T)[0], T_world_camera,
                                                  identity)
                 if own is not None:
                     body = own.copy() if body is None else body | own
@@ -356,11 +358,12 @@ class ThermalMap:
             idx, x, y, z = sel[keep], x[keep], y[keep], z[keep]
         xw, yw, zw = (x, y, z) if identity else to_world(x, y, z, T_world_camera)
         return DepthSample(grid, frame.intrinsics, d, valid, sel, dv, body, idx, x, y, z, xw, yw, zw, T_world_camera, identity,
-                           head_c, gaze_c), bodies
+                           head_c, gaze_c, measured), bodies
 
-    def _body(self, grid: SampleGrid, d: NDArray, sel: NDArray, xyz: tuple, head_c: Optional[NDArray], T_world_camera: NDArray,
-              identity: bool) -> Optional[NDArray[np.bool_]]:
-        """(V,) the valid pixels sel on the subject's own head and body (cfg.subject_mask), or None (no head)."""
+    def _body(self, grid: SampleGrid, measured: NDArray, sel: NDArray, xyz: tuple, head_c: Optional[NDArray],
+              T_world_camera: NDArray, identity: bool) -> Optional[NDArray[np.bool_]]:
+        """(V,) the valid pixels sel on the subject's own head and body (cfg.subject_mask), or None (no head).
+        measured: (G,) the grid's depth where valid, 0 elsewhere."""
         cfg = self.cfg
         if head_c is None or not len(sel):
             return None
@@ -368,9 +371,7 @@ class ThermalMap:
             T_world_camera[2, :3].astype(np.float32)  # world +z seen from the camera: row 2 of R_world_camera
         up = up / max(float(np.linalg.norm(up)), 1e-9)
         if cfg.subject_mask == "silhouette":
-            dg = np.where(np.isfinite(d), d, np.float32(0)).reshape(grid.shape)
-            dg = np.where((dg > max(self.camera.depth_min, 1e-6)) & (dg <= self.camera.depth_max), dg, np.float32(0))
-            sil = subject_silhouette(dg, grid.ray_x.reshape(grid.shape), grid.ray_y.reshape(grid.shape), head_c, up)
+            sil = subject_silhouette(measured.reshape(grid.shape), grid.ray_x.reshape(grid.shape), grid.ray_y.reshape(grid.shape), head_c, up)
             return sil.ravel()[sel]
         if cfg.body_radius <= 0:
             return None
@@ -527,11 +528,16 @@ class ThermalMap:
         i = np.flatnonzero(ok)
         if len(i) == 0:
             return out
-        off = np.arange(-r, r + 1)
-        win = depth[v[i, None, None] + off[None, :, None], u[i, None, None] + off[None, None, :]].reshape(len(i), -1)
+        # the footprint's nearest depth: a (2r+1)^2 erosion of the part of the image the voxels fall in (every
+        # footprint lies inside it, so its border never counts), with NaN and no return (0) read as 0: unknown
+        # pixels never carve, as the nearest depth then is 0
+        ui, vi = u[i], v[i]
+        u0, v0 = int(ui.min()) - r, int(vi.min()) - r
+        box = depth[v0:int(vi.max()) + r + 1, u0:int(ui.max()) + r + 1]
         with np.errstate(invalid="ignore"):
-            known = np.all(win > 0, axis=1)  # NaN and 0 (no return) compare False: unknown, keep the voxel
-            out[i] = known & (win.min(axis=1) > z[i] + self.cfg.free_margin)
+            box = np.where(box > 0, box, np.float32(0)).astype(np.float32, copy=False)
+        nearest = cv2.erode(box, np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+        out[i] = nearest[vi - v0, ui - u0] > z[i] + self.cfg.free_margin
         return out
 
     def _motion_factor(self, gaze_w: NDArray, raw_dt: float, motion: _Motion) -> float:

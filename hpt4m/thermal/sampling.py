@@ -68,6 +68,7 @@ class DepthSample:
     identity: bool  # T_world_camera is the identity (the world is the camera frame)
     head_camera: Optional[NDArray[np.float32]]  # (3,) head centre, camera frame (None: no head this frame)
     gaze_camera: Optional[NDArray[np.float32]]  # (3,) gaze direction (head +x), camera frame
+    measured: NDArray[np.float32]  # (G,) depth at each grid pixel where valid, 0 elsewhere (read, never written)
 
     @cached_property
     def T_camera_world(self) -> NDArray[np.float64]:

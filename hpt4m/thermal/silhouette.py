@@ -57,7 +57,7 @@ def subject_silhouette(depth: NDArray, ray_x: NDArray, ray_y: NDArray, head: Opt
     rows, cols = np.flatnonzero(box.any(axis=1)), np.flatnonzero(box.any(axis=0))
     if not len(rows):
         return out
-    floor = float(np.percentile(h[valid], 1.0)) + FLOOR_MARGIN  # from the whole image: the floor lies round the box
+    floor = low_percentile(h[valid], 1.0) + FLOOR_MARGIN  # from the whole image: the floor lies round the box
     # the rest on the body box's rows and columns only (a grid cell of margin for the neighbour tests)
     crop = (slice(max(rows[0] - 1, 0), rows[-1] + 2), slice(max(cols[0] - 1, 0), cols[-1] + 2))
     z, valid, h, r2, radial2, box = z[crop], valid[crop], h[crop], r2[crop], radial2[crop], box[crop]
@@ -70,10 +70,28 @@ def subject_silhouette(depth: NDArray, ray_x: NDArray, ray_y: NDArray, head: Opt
     region = _grow_rim(_flood(z, allowed, np.flatnonzero(seed.ravel())), z, allowed)
     # the shoes stand in the floor's band: grow into it a few cells, close to the legs only
     feet = valid & (h <= floor + FOOT_BAND) & (radial2 <= LOW_REACH * LOW_REACH)
-    for _ in range(FOOT_STEPS):
-        region = _grow_rim(region, z, feet)
+    fr, fc = np.flatnonzero(feet.any(axis=1)), np.flatnonzero(feet.any(axis=0))
+    if len(fr):  # grown on the feet's rows and columns only, with a cell of margin: the same cells, less image
+        win = (slice(max(fr[0] - 1, 0), fr[-1] + 2), slice(max(fc[0] - 1, 0), fc[-1] + 2))
+        part = region[win]
+        for _ in range(FOOT_STEPS):
+            part = _grow_rim(part, z[win], feet[win])
+        region[win] = part
     out[crop] = region | (valid & (r2 <= HEAD_BALL * HEAD_BALL))
     return out
+
+
+def low_percentile(values: NDArray, q: float) -> float:
+    """np.percentile(values, q) (its default linear method, the same value) by one partition round the two
+    order statistics it interpolates, not numpy's general path (a sixth of the silhouette's time)."""
+    n = len(values)
+    k = q / 100 * (n - 1)
+    lo = int(np.floor(k))
+    hi, g = min(lo + 1, n - 1), k - lo
+    part = np.partition(values, (lo, hi))
+    a, b = part[lo], part[hi]
+    d = b - a
+    return float(a + d * g) if g < 0.5 else float(b - d * (1 - g))  # numpy's _lerp, in the values' dtype
 
 
 def _level_surface(h: NDArray, dx: NDArray, dy: NDArray, dz: NDArray, valid: NDArray) -> NDArray[np.bool_]:

@@ -108,3 +108,13 @@ def test_leaning_over_the_table_the_silhouette_leaves_the_objects_the_column_tak
     c_subject, c_objects, c_room = mask_vs_truth(frame, "column")
     assert c_subject == 1.0 and c_objects > 100 and c_room > 300
     assert subject > 0.98 and objects < 0.1 * c_objects and room < 0.1 * c_room
+
+
+def test_low_percentile_is_numpys_linear_percentile():
+    from hpt4m.thermal.silhouette import low_percentile
+
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 3, 7, 101, 19200):
+        for q in (0.0, 1.0, 37.5, 100.0):
+            v = (rng.normal(size=n) * 2).astype(np.float32)
+            assert low_percentile(v, q) == float(np.percentile(v, q)), (n, q)

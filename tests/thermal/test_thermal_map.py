@@ -429,3 +429,22 @@ def test_the_attended_roi_is_the_cluster_heated_now_not_the_hottest():
     cur = attended(rois)
     assert np.linalg.norm(cur.centroid_world - b) < 0.2 and cur.attention > 0 and rois[0].attention == 0
     assert attended([]) is None
+
+
+def test_a_voxel_is_seen_through_only_when_its_whole_footprint_measures_farther():
+    """The rule that clears a voxel something has left: every full-resolution pixel of its footprint measures a
+    surface at least free_margin behind it. A no-return, NaN or nearer pixel anywhere in the footprint keeps it,
+    and so does a footprint that leaves the image."""
+    m = make_map()
+    depth = np.full((INTR.height, INTR.width), 3.0, np.float32)
+    uvs = [(320, 240), (100, 100), (400, 300), (500, 120), (200, 400), (1, 240)]
+    centres = np.array([pixel_point(u, v, 2.0) for u, v in uvs])
+    depth[102, 98] = 0.0  # a no-return inside the second voxel's footprint
+    depth[297, 403] = np.nan  # a NaN in the third's
+    depth[123, 500] = 2.05  # a nearer surface in the fourth's (within free_margin)
+    depth[400, 200] = 1.0  # the fifth voxel's own pixel: something in front of it
+    gone = m._seen_through(centres, np.eye(4), depth, INTR)
+    assert gone.tolist() == [True, False, False, False, False, False]
+    depth[123, 500] = 3.0
+    depth[400, 200] = 3.0
+    assert m._seen_through(centres, np.eye(4), depth, INTR).tolist() == [True, False, False, True, True, False]

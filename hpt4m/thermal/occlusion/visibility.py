@@ -45,8 +45,7 @@ class VisibilityOcclusion(OcclusionStrategy):
         self._frame_background: Optional[NDArray] = None  # this frame's background (None: occlusion_background off)
 
     def observe(self, sample: DepthSample) -> None:
-        measured = np.zeros(len(sample.depth), dtype=np.float32)
-        measured[sample.valid_idx] = sample.valid_depth
+        measured = sample.measured
         self._measured = measured
         self._frame_background = self._update_background(sample, measured) if self.cfg.occlusion_background else None
 
@@ -88,7 +87,7 @@ class VisibilityOcclusion(OcclusionStrategy):
         if not len(out):
             return
         g = sample.grid
-        dgrid = np.where(sample.valid, sample.depth, np.float32(0)).astype(np.float32).reshape(g.shape)
+        dgrid = sample.measured.reshape(g.shape)
         n_c = grid_normals(dgrid, g.ray_x.reshape(g.shape), g.ray_y.reshape(g.shape), sample.idx[hits.points[out]],
                            spacing=g.stride / sample.intr.fx)
         n_w = n_c if sample.identity else n_c @ rotation_T(sample.T_world_camera).astype(np.float32)
