@@ -37,6 +37,7 @@ def main() -> None:
     ap.add_argument("--moving", default="search-room-moving")
     ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT of the render")
     ap.add_argument("--profile", action="store_true", help="profile the moving scene's frames afterwards")
+    ap.add_argument("--sort", default="cumulative", help="the profile's order (a pstats key: cumulative, tottime, ...)")
     a = ap.parse_args()
     w, h = (int(x) for x in a.size.split("x"))
     sims = {n: Simulator(load_scene(n), width=w, height=h) for n in (a.still, a.moving)}
@@ -61,7 +62,7 @@ def main() -> None:
         for i in range(1, a.frames + 1):
             s.frame(i)
         pr.disable()
-        pstats.Stats(pr).sort_stats("cumulative").print_stats(35)
+        pstats.Stats(pr).sort_stats(a.sort).print_stats(35)
 
 
 if __name__ == "__main__":

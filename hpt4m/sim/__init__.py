@@ -59,7 +59,7 @@ class Simulator:
             return self.T_world_camera, self.view
         T = camera_pose(self.scene, t)
         if not np.array_equal(T, self.view.T_world_camera):
-            self.view = RenderCamera(self.world, T, self.intrinsics)
+            self.view = RenderCamera(self.world, T, self.intrinsics, shell_analytic=True)
         return T, self.view
 
     def _metered(self, i: int) -> float:

@@ -1,7 +1,9 @@
 """Raycast renderer: one ray per pixel of a pinhole camera into Open3D RaycastingScenes.
 
 The static world (room, furniture, objects, lamps, posters) is one RaycastingScene, cast once per
-camera and cached; each person is two rigid groups (head + helmet + balls, or the bare face head; and
+camera and cached; a moving camera, whose static view is made anew every frame, casts only the rays that can
+meet something other than the room's six slabs (those inside some part's projected bounding box) and meets the
+rest where they leave the room's interior box, by arithmetic (RenderCamera(shell_analytic=True)); each person is two rigid groups (head + helmet + balls, or the bare face head; and
 body), each a prebuilt RaycastingScene into which the camera rays are transformed per frame, and only
 the rays inside the group's projected bounding box are cast. The nearest hit wins. Shading is ambient +
 diffuse from point lights (vectorised numpy), with interpolated vertex normals on curved parts so balls
@@ -29,6 +31,10 @@ from .scene import Scene
 from .trajectory import HeadState
 
 INVALID = o3d.t.geometry.RaycastingScene.INVALID_ID
+
+N_ROOM_SLABS = 6  # room_parts(): floor, ceiling, walls at x = 0, x = X, y = 0, y = Y, the static group's rows 0-5
+# the slab a ray leaving the room's interior box meets: by axis (x, y, z), towards the low and the high side
+_SLAB_ROW = np.array([[2, 3], [4, 5], [0, 1]], np.int64)
 
 FACE_TEXTURE_SPAN = 0.16  # metres of face across the width of the canonical mesh's UV square
 
@@ -174,27 +180,37 @@ def shade(points: NDArray, normals: NDArray, dirs: NDArray, albedo: NDArray, lig
 
     Normals are flipped to face the viewer, so walls seen from inside are lit correctly.
     """
-    cos_v = -_dot(normals, dirs)
+    return shade_columns(tuple(np.ascontiguousarray(points[:, j]) for j in range(3)), tuple(normals[:, j] for j in range(3)),
+                         tuple(dirs[:, j] for j in range(3)), albedo, lights)
+
+
+def shade_columns(p: tuple, n: tuple, d: tuple, albedo: NDArray, lights: Lights) -> tuple[NDArray, NDArray]:
+    """shade() on points, normals and dirs given as three (N,) float32 columns each (x, y, z): one array per
+    coordinate and reused buffers, the same float32 operations in the same order as _dot over (N, 3) arrays (bit
+    for bit), without a strided (N, 3) temporary per light."""
+    px, py, pz = p
+    cos_v = -(n[0] * d[0] + n[1] * d[1] + n[2] * d[2])
     s = np.sign(cos_v + 1e-12).astype(np.float32)
-    # one contiguous column per coordinate, reused buffers: the same float32 operations in the same order as
-    # _dot over (N, 3) arrays (bit for bit), without a strided (N, 3) temporary per light
-    nx, ny, nz = (normals[:, j] * s for j in range(3))
-    px, py, pz = (np.ascontiguousarray(points[:, j]) for j in range(3))
-    k = np.full(len(points), lights.ambient, np.float32)
-    lx, ly, lz, d2, nd = (np.empty(len(points), np.float32) for _ in range(5))
+    nx, ny, nz = (c * s for c in n)
+    k = np.full(len(px), lights.ambient, np.float32)
+    lx, ly, lz, d2, nd, tmp = (np.empty(len(px), np.float32) for _ in range(6))
+    one, floor = np.float32(1.0), np.float32(1e-12)
     for lp, li in zip(lights.positions, lights.intensities):
         np.subtract(lp[0], px, out=lx)
         np.subtract(lp[1], py, out=ly)
         np.subtract(lp[2], pz, out=lz)
         np.multiply(lx, lx, out=d2)
-        d2 += ly * ly
-        d2 += lz * lz
-        inv = 1.0 / np.sqrt(np.maximum(d2, 1e-12, out=d2), out=d2)
+        d2 += np.multiply(ly, ly, out=tmp)
+        d2 += np.multiply(lz, lz, out=tmp)
+        np.maximum(d2, floor, out=d2)
+        np.divide(one, np.sqrt(d2, out=d2), out=d2)  # 1 / distance
         np.multiply(nx, lx, out=nd)
-        nd += ny * ly
-        nd += nz * lz
-        nd *= inv
-        k += li * np.maximum(nd, 0.0, out=nd)
+        nd += np.multiply(ny, ly, out=tmp)
+        nd += np.multiply(nz, lz, out=tmp)
+        nd *= d2
+        np.maximum(nd, 0.0, out=nd)
+        nd *= li
+        k += nd
     return albedo * k[:, None], np.abs(cos_v)
 
 
@@ -262,6 +278,12 @@ class World:
             self.poster_rows.append(len(static))
             static.append(poster_part(pst.image, pst.position, pst.yaw_deg, pst.size))
         self.static = RaycastGroup(static, owner_index)
+        # a moving camera's cull (RenderCamera(shell_analytic=True)): the room's six slabs are static rows 0-5, the
+        # interior box they bound is convex, so a ray that misses every other part's bounding box meets the slab
+        # face where it leaves that box; every other static part's box (P, 2, 3), world frame
+        self.room_interior = np.array([[0.0, 0.0, 0.0], scene.room.size], np.float32)
+        self.part_boxes = np.array([[np.asarray(p.mesh.vertices).min(0), np.asarray(p.mesh.vertices).max(0)]
+                                    for p in static[N_ROOM_SLABS:]], np.float64).reshape(-1, 2, 3)
         # every person's head and body groups, in scene.people() order (pixel codes owner_head(i), owner_body(i));
         # head / body are person 0's, as the one-subject code reads them
         self.people: list[tuple[RaycastGroup, Optional[RaycastGroup]]] = [self._person_groups(p) for p in scene.people()]
@@ -315,21 +337,34 @@ class RenderOut:
 class RenderCamera:
     """A pinhole camera fixed in a World, with its static hits cached."""
 
-    def __init__(self, world: World, T_world_camera: NDArray, intr: Intrinsics):
+    def __init__(self, world: World, T_world_camera: NDArray, intr: Intrinsics, *, shell_analytic: bool = False):
+        """shell_analytic: meet the rays that can only reach the room's walls, floor or ceiling by arithmetic
+        instead of casting them (a moving camera, cast anew every frame: its depth and shading then differ from
+        the cast's at float rounding); False casts every ray, as a still camera does once."""
         self.world, self.T_world_camera, self.intr = world, T_world_camera, intr
         d, self.dir_z = world.camera_rays(intr)  # dir_z: depth = t * dir_z for unit rays
         self.dirs = (d @ rotation_T(T_world_camera)).astype(np.float32)  # world frame
         self.origin = T_world_camera[:3, 3].astype(np.float32)
         origins = np.broadcast_to(self.origin, self.dirs.shape)
         g = world.static
-        if g.textures:  # posters: sample each at the mip level of its own distance
-            t, row, n, albedo = g.cast_albedo(origins, self.dirs, self._poster_texels_per_px())
-        else:
-            t, row, n = g.cast(origins, self.dirs)
-            albedo = g.color[row]
+        cast = self._parts_mask() if shell_analytic else None
+        self.cast_share = 1.0 if cast is None else float(cast.mean())  # the share of rays cast into the room
+        dc = np.ascontiguousarray(self.dirs.T)  # (3, N): one contiguous column per coordinate
+        if cast is None:
+            t, row, n, albedo = self._cast_static(origins, self.dirs)
+            nc = tuple(n[:, j] for j in range(3))
+        else:  # every ray to the slabs (cheaper than picking the rest out), then the cast rays over them
+            t, row, nc = self._shell_hits(dc)
+            ci = np.flatnonzero(cast)
+            di = np.take(self.dirs, ci, axis=0)
+            t[ci], row[ci], n, ai = self._cast_static(np.broadcast_to(self.origin, di.shape), di)
+            for j in range(3):
+                nc[j][ci] = n[:, j]
+            albedo = np.take(g.color, row, axis=0)
+            albedo[ci] = ai  # a poster's texture
         hit = np.isfinite(t)
-        pts = origins + self.dirs * np.where(hit, t, 0)[:, None]
-        rad, cosi = shade(pts, n, self.dirs, albedo, world.lights)
+        tt = np.where(hit, t, 0)
+        rad, cosi = shade_columns(tuple(self.origin[j] + dc[j] * tt for j in range(3)), nc, tuple(dc), albedo, world.lights)
         rad[~hit] = 0
         self.s_t = t
         self.s_rad = rad.astype(np.float32)
@@ -338,6 +373,63 @@ class RenderCamera:
         self.s_row = row
         self.lamp_masks = [row == r for r in world.lamp_rows]
         self.lamp_radiance = [np.float32(l.radiance) for l in world.scene.lamps]
+
+    def _cast_static(self, origins: NDArray, dirs: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """(t, row, normal, albedo) of rays cast into the static world."""
+        g = self.world.static
+        if g.textures:  # posters: sample each at the mip level of its own distance
+            return g.cast_albedo(origins, dirs, self._poster_texels_per_px())
+        t, row, n = g.cast(origins, dirs)
+        return t, row, n, g.color[row]
+
+    def _parts_mask(self) -> Optional[NDArray[np.bool_]]:
+        """(H*W,) True where a ray may meet a static part other than the room's slabs: inside the bounding rectangle
+        (a pixel's margin round it, as _roi) of some part's projected box. None when the arithmetic does not apply:
+        the camera is not inside the room's interior box, or a part's box reaches within 5 cm of the image plane
+        (its projection is unbounded there)."""
+        lo, hi = self.world.room_interior
+        if not ((self.origin > lo).all() and (self.origin < hi).all()):
+            return None
+        W, H = self.intr.width, self.intr.height
+        mask = np.zeros((H, W), bool)
+        boxes = self.world.part_boxes
+        if len(boxes):
+            sel = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])  # the 8 corners' picks
+            corners = np.stack([boxes[:, sel[:, 0], 0], boxes[:, sel[:, 1], 1], boxes[:, sel[:, 2], 2]], axis=-1)
+            pc = transform_points(invert_T(self.T_world_camera), corners.reshape(-1, 3)).reshape(-1, 8, 3)
+            for c in pc:
+                z = c[:, 2]
+                if (z <= 0).all():  # wholly behind the camera: no ray (all go forwards, z > 0) meets it
+                    continue
+                if (z < 0.05).any():
+                    return None
+                u, v = project(c, self.intr).T
+                u0, u1 = int(max(np.floor(u.min()) - 1, 0)), int(min(np.ceil(u.max()) + 2, W))
+                v0, v1 = int(max(np.floor(v.min()) - 1, 0)), int(min(np.ceil(v.max()) + 2, H))
+                if u0 < u1 and v0 < v1:
+                    mask[v0:v1, u0:u1] = True
+        return mask.ravel()
+
+    def _shell_hits(self, dc: NDArray) -> tuple[NDArray, NDArray, list]:
+        """(t, row, normal as 3 columns) of rays (unit dirs as (3, N) columns) from the camera (inside the room's
+        interior box) to the slab face where they leave the box: the nearest of the three axis planes ahead of each
+        ray, each axis' exit the larger of its two planes' distances (a ray along a plane: -inf and inf, never it).
+        The cast's axis-aligned faces have exactly these unit normals, up to a sign shade() flips anyway."""
+        lo, hi = self.world.room_interior
+        ta = []
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for a in range(3):
+                ta.append(np.maximum((lo[a] - self.origin[a]) / dc[a], (hi[a] - self.origin[a]) / dc[a]))
+        t01 = np.minimum(ta[0], ta[1])
+        t = np.minimum(t01, ta[2])
+        # the axis of the nearest plane (np.argmin's pick, the first of equals), its slab by the ray's side
+        y_first, z_first = ta[1] < ta[0], ta[2] < t01
+        x_first = ~(y_first | z_first)
+        y_first &= ~z_first
+        row = np.where(z_first, np.where(dc[2] > 0, _SLAB_ROW[2, 1], _SLAB_ROW[2, 0]),
+                       np.where(y_first, np.where(dc[1] > 0, _SLAB_ROW[1, 1], _SLAB_ROW[1, 0]),
+                                np.where(dc[0] > 0, _SLAB_ROW[0, 1], _SLAB_ROW[0, 0])))
+        return t, row, [m.astype(np.float32) for m in (x_first, y_first, z_first)]
 
     def _roi(self, group: RaycastGroup, T_world_group: NDArray) -> NDArray[np.int64]:
         """Flat pixel indices inside the projection of the group's bounding box (all pixels if it straddles the camera)."""

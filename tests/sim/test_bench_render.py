@@ -1,4 +1,4 @@
-"""Speed of the simulator: a 640x480 frame of search-room (sensor model, iris and truth included)."""
+"""Speed of the simulator: a 640x480 frame of search-room (sensor model, iris and truth included), still and moving."""
 
 import itertools
 import time
@@ -43,3 +43,12 @@ def test_bench_render_face_head(benchmark):
 
 def test_bench_render_helmet_head_same_scene(benchmark):
     _bench_head(benchmark, "helmet")
+
+
+def test_bench_render_moving_camera(benchmark):
+    """search-room-moving: the same room seen from a camera driving along the wall, its static view made anew every
+    frame (scripts/bench_render.py times it against search-room alternately, for the ratio)."""
+    sim = Simulator(load_scene("search-room-moving"))
+    f, ms = bench_frames(benchmark, sim, rounds=30, warmup=2)
+    assert f.color.shape == (480, 640, 3) and sim.view.cast_share < 0.6
+    print(f"\nsearch-room-moving 640x480: median {ms:.1f} ms per frame ({1000 / ms:.1f} fps)")
