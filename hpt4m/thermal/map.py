@@ -167,7 +167,7 @@ class ThermalMap:
         tm["integrate"] = (clock() - t1) * 1e3
 
         t2 = clock()
-        unseen = self._clear_transients(sample, frame, t)
+        unseen = self._clear_transients(sample, frame, t)  # (slots, their mean points)
         conf_f = self._confidence_factor(confidence)
         if people is None:
             factor, heat_idx, heat_w, hold_idx, n_env = self._envelope(sample, occlusion, slots, unseen, t, raw_dt,
@@ -207,7 +207,7 @@ class ThermalMap:
         return confidence_weight(confidence, floor=cfg.confidence_floor, full=cfg.confidence_full) \
             if cfg.confidence_weight else 1.0
 
-    def _envelope(self, sample: DepthSample, occlusion: OcclusionStrategy, slots: NDArray, unseen: NDArray, t: float,
+    def _envelope(self, sample: DepthSample, occlusion: OcclusionStrategy, slots: NDArray, unseen: tuple, t: float,
                   raw_dt: float, motion: _Motion, conf_f: float) -> tuple[float, NDArray, NDArray, NDArray, int]:
         """One head's (sample.head_camera) heating this frame: (motion factor, slots heated, their weights, slots
         held, voxels in the envelope). Updates `motion`."""
@@ -225,7 +225,7 @@ class ThermalMap:
         return factor, heat_idx, heat_w, hold_idx, n_env
 
     def _heat_people(self, people: Sequence[PersonHead], T_primary: Optional[NDArray], sample: DepthSample,
-                     bodies: dict[int, Optional[NDArray]], occlusion: OcclusionStrategy, slots: NDArray, unseen: NDArray, t: float, dt: float,
+                     bodies: dict[int, Optional[NDArray]], occlusion: OcclusionStrategy, slots: NDArray, unseen: tuple, t: float, dt: float,
                      raw_dt: float) -> tuple[float, NDArray, NDArray, int]:
         """Each person's envelope into their own layer, seen from their own head: everyone's body is out of the map
         (sample), and each one's own body is what the occlusion test discounts (another's blocks the view). A layer
@@ -409,20 +409,24 @@ class ThermalMap:
         self._warm = np.flatnonzero(st.heat > 0)
         self._layer_warm = {pid: np.flatnonzero(arr > 0) for pid, arr in st.layers.items()}
 
-    def _clear_transients(self, sample: DepthSample, frame: Frame, t: float) -> NDArray[np.intp]:
-        """Slots of the warm voxels this frame did not observe, after clearing those the camera now sees through
-        (whatever was there, a person passing, has gone)."""
+    def _clear_transients(self, sample: DepthSample, frame: Frame, t: float) -> tuple[NDArray[np.intp], NDArray[np.float32]]:
+        """(slots of the warm voxels this frame did not observe, after clearing those the camera now sees through
+        (whatever was there, a person passing, has gone); their mean points (K, 3), which every head's envelope
+        reads: gathered once)."""
         st, warm = self.store, self._warm
         unseen = warm[st.last_seen[warm] < t]
+        points = st.points(unseen)
         if len(unseen) and self.cfg.free_margin > 0 and len(sample.valid_idx):
-            gone = unseen[self._seen_through(st.points(unseen), sample.T_camera_world, frame.depth, sample.intr)]
-            if len(gone):
+            gone = self._seen_through(points, sample.T_camera_world, frame.depth, sample.intr)
+            if gone.any():
+                gone = unseen[gone]
                 st.heat[gone] = 0.0
                 for arr in st.layers.values():
                     arr[gone] = 0.0
                 st.last_seen[gone] = -np.inf  # known empty: it blocks no line of sight
-                unseen = unseen[st.heat[unseen] > 0]
-        return unseen
+                left = np.flatnonzero(st.heat[unseen] > 0)
+                unseen, points = unseen[left], take_rows(points, left)
+        return unseen, points
 
     @staticmethod
     def _head_in_world(sample: DepthSample) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
@@ -431,9 +435,10 @@ class ThermalMap:
         gaze_w = (T_world_camera[:3, :3] @ sample.gaze_camera).astype(np.float32)
         return head_w, gaze_w
 
-    def _envelope_candidates(self, sample: DepthSample, slots: NDArray, unseen: NDArray, head_w: NDArray,
+    def _envelope_candidates(self, sample: DepthSample, slots: NDArray, unseen: tuple, head_w: NDArray,
                              gaze_w: NDArray, t: float) -> tuple[Sight, NDArray[np.float32], NDArray[np.intp]]:
         """(the occlusion question: the envelope's candidate voxels, their envelope weights (K,), the slots to hold).
+        unseen: (slots, mean points) of the warm voxels not observed this frame (_clear_transients).
 
         Candidates: this frame's points in the envelope grown by half a voxel diagonal (one voxel each, a measured
         point standing for it), then the voxels' mean points tested exactly; and the warm voxels not observed now
@@ -459,7 +464,7 @@ class ThermalMap:
         inside, w_obs = envelope_weights(p_obs, head_w, gaze_w, **env_kw)
         inside = np.flatnonzero(inside)
         obs, rep, w_obs, p_obs = obs[inside], rep[inside], w_obs[inside], take_rows(p_obs, inside)
-        p_un = st.points(unseen)
+        unseen, p_un = unseen
         inside, w_un = envelope_weights(p_un, head_w, gaze_w, **env_kw)
         inside = np.flatnonzero(inside)
         un, w_un, p_un = unseen[inside], w_un[inside], take_rows(p_un, inside)

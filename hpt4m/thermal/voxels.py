@@ -294,10 +294,14 @@ class VoxelStore:
         if xyz is not None and len(idx):
             # offsets from the cell centre, from the coordinates themselves (no gather of the centres)
             vs, inv, half = np.float32(self.voxel_size), np.float32(1.0 / self.voxel_size), np.float32(0.5 * self.voxel_size)
-            for acc, col in ((self.sum_x, xyz[0]), (self.sum_y, xyz[1]), (self.sum_z, xyz[2])):
-                col = np.asarray(col, dtype=np.float32)
-                off = np.clip(col - (np.floor(col * inv) + np.float32(0.5)) * vs, -half, half)
-                np.add.at(acc, idx, off)  # 1-D float32 add.at: numpy's fast path
+            col = np.stack(xyz).astype(np.float32, copy=False)  # (3, M): each step once over all three columns
+            off = np.floor(col * inv)
+            off += np.float32(0.5)
+            off *= vs
+            np.subtract(col, off, out=off)
+            np.clip(off, -half, half, out=off)
+            for acc, o in zip((self.sum_x, self.sum_y, self.sum_z), off):
+                np.add.at(acc, idx, o)  # 1-D float32 add.at: numpy's fast path
             np.add.at(self.count, idx, np.ones(len(idx), dtype=np.float32))
             full = idx[self.count[idx] > self.COUNT_CAP]
             if len(full):
