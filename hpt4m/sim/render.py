@@ -383,32 +383,35 @@ class RenderCamera:
         return t, row, n, g.color[row]
 
     def _parts_mask(self) -> Optional[NDArray[np.bool_]]:
-        """(H*W,) True where a ray may meet a static part other than the room's slabs: inside the bounding rectangle
-        (a pixel's margin round it, as _roi) of some part's projected box. None when the arithmetic does not apply:
-        the camera is not inside the room's interior box, or a part's box reaches within 5 cm of the image plane
-        (its projection is unbounded there)."""
+        """(H*W,) True where a ray may meet a static part other than the room's slabs: inside the projection of some
+        part's bounding box (the convex hull of its 8 projected corners, filled, and widened by 2 pixels all round so
+        that no pixel centre inside it is lost to the fill's rounding). None when the arithmetic does not apply: the
+        camera is not inside the room's interior box, or a part's box reaches within 5 cm of the image plane (its
+        projection is unbounded there)."""
         lo, hi = self.world.room_interior
         if not ((self.origin > lo).all() and (self.origin < hi).all()):
             return None
         W, H = self.intr.width, self.intr.height
-        mask = np.zeros((H, W), bool)
+        mask = np.zeros((H, W), np.uint8)
         boxes = self.world.part_boxes
         if len(boxes):
             sel = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])  # the 8 corners' picks
             corners = np.stack([boxes[:, sel[:, 0], 0], boxes[:, sel[:, 1], 1], boxes[:, sel[:, 2], 2]], axis=-1)
             pc = transform_points(invert_T(self.T_world_camera), corners.reshape(-1, 3)).reshape(-1, 8, 3)
-            for c in pc:
-                z = c[:, 2]
-                if (z <= 0).all():  # wholly behind the camera: no ray (all go forwards, z > 0) meets it
-                    continue
-                if (z < 0.05).any():
-                    return None
-                u, v = project(c, self.intr).T
-                u0, u1 = int(max(np.floor(u.min()) - 1, 0)), int(min(np.ceil(u.max()) + 2, W))
-                v0, v1 = int(max(np.floor(v.min()) - 1, 0)), int(min(np.ceil(v.max()) + 2, H))
-                if u0 < u1 and v0 < v1:
-                    mask[v0:v1, u0:u1] = True
-        return mask.ravel()
+            z = pc[..., 2]
+            if ((z < 0.05) & ~(z <= 0).all(axis=1, keepdims=True)).any():
+                return None
+            ahead = pc[~(z <= 0).all(axis=1)]  # a box wholly behind the camera meets no ray (all go forwards, z > 0)
+            far = 8 * max(W, H)
+            for c in project(ahead.reshape(-1, 3), self.intr).reshape(-1, 8, 2):
+                if np.abs(c).max() < far:  # in 1/16 pixel (the fill's shift=4): well inside int32
+                    cv2.fillConvexPoly(mask, cv2.convexHull(np.round(c * 16).astype(np.int32)), 1, lineType=cv2.LINE_8, shift=4)
+                else:  # a corner far off the image (near the image plane): its bounding rectangle, clipped
+                    u0, v0 = np.maximum(np.floor(c.min(0)).astype(np.int64) - 1, 0)
+                    u1, v1 = np.minimum(np.ceil(c.max(0)).astype(np.int64) + 2, [W, H])
+                    mask[v0:max(v1, v0), u0:max(u1, u0)] = 1
+            mask = cv2.dilate(mask, np.ones((5, 5), np.uint8))
+        return mask.view(bool).ravel()
 
     def _shell_hits(self, dc: NDArray) -> tuple[NDArray, NDArray, list]:
         """(t, row, normal as 3 columns) of rays (unit dirs as (3, N) columns) from the camera (inside the room's

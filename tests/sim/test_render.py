@@ -79,3 +79,21 @@ def test_a_still_camera_casts_every_ray_and_a_moving_one_culls():
                                                                                 moving.world.lamp_states(f.timestamp))
     np.testing.assert_array_equal(f.truth.pixel_owner, full.owner)
     assert (full.owner != OWNER_NONE).any()
+
+
+@pytest.mark.parametrize("name", ["search-room-moving", "clustered-moving"])
+def test_no_part_is_lost_from_any_viewpoint(name):
+    """Cameras anywhere in the room, looking anywhere (24 seeded poses, some among the furniture): the cull never
+    leaves a part's pixel to the slabs."""
+    scene = load_scene(name)
+    world, intr = World(scene), Intrinsics.from_fov(160, 120, 70.0)
+    size = np.asarray(scene.room.size)
+    rng = np.random.default_rng(7)
+    culled = 0
+    for _ in range(24):
+        o = rng.uniform(0.05, 0.95, 3) * size
+        full, fast = _views(world, _camera(o, o + rng.normal(size=3)), intr)
+        np.testing.assert_array_equal(fast.s_row, full.s_row)
+        np.testing.assert_allclose(fast.s_t, full.s_t, rtol=1e-6, atol=0)
+        culled += fast.cast_share < 1.0
+    assert culled >= 12  # most poses do take the arithmetic
