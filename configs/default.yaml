@@ -105,6 +105,7 @@ tracker:  # Head pose tracking: which tracker runs, the settings every tracker s
     people_same_head_distance: 0.22  # Several people: two heads closer than this are one (heads are about 0.16 m wide): a track whose pose lands this near another person's head took their face and is held instead, and a new track this near a tracked person is that person twice. (m) [0.02..1.0]
     people_merged_confidence: 0.2  # Several people: the most confidence of a pose whose head is within people_merge_distance of another person's. [0.0..1.0]
     people_body_every: 1  # Several people: while a person's face is tracked, their shoulders are registered (and the body model grown) on every this many head-model updates (model_every) only (1: every one, as with one person alone); depth-only frames follow the body every frame. 3 cut the track stage on duo-search-room by ~3 ms and on trio-crossing by ~7 ms, but trio-crossing's depth-only poses were worse (quinn 3.2-3.6° mean against 1.9-2.8° over runs). [1..100]
+    people_model_refresh: 0.05  # Several people: the shoulders' and the head-and-shoulders' point models (body_prior, walk_body_icp) estimate their normals again (the costliest step of a face-tracked frame) only once the points that joined since exceed this share of the model; their ICP registers to the model as it was until then (0: whenever points join, as with one person alone). [0.0..1.0]
 
 thermal:  # Temporal thermal map on a world-frame voxel grid.
   voxel_size: 0.03  # Edge of one heat voxel. (m) [0.005..0.5]

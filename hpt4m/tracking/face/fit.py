@@ -88,15 +88,16 @@ def depth_fit(points: NDArray, usable: NDArray, weights: NDArray, face: Canonica
     model = face.vertices * scale
     if keep.sum() < min_points:
         return None
+    fit = None  # the Kabsch fit of `keep` as it is now
     for _ in range(rounds):
-        R, t, _ = kabsch(model[keep], points[keep], weights[keep])
+        R, t, rms = fit = kabsch(model[keep], points[keep], weights[keep])
         res = np.full(len(points), np.inf)
         res[usable] = np.linalg.norm(points[usable] - (model[usable] @ R.T + t), axis=1)
         new = usable & (res <= max(floor, float(np.median(res[keep]))))
-        if new.sum() < min_points:
-            break
-        keep = new
-    R, t, rms = kabsch(model[keep], points[keep], weights[keep])
+        if new.sum() < min_points or np.array_equal(new, keep):
+            break  # too few left, or the same inliers again: every further round would repeat this one exactly
+        keep, fit = new, None
+    R, t, rms = fit if fit is not None else kabsch(model[keep], points[keep], weights[keep])
     s, _, _ = umeyama(face.vertices[keep], points[keep], weights[keep])
     return DepthFit(R=R, t=t, inliers=keep, rms=rms, scale=s)
 

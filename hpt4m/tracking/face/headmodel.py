@@ -67,6 +67,11 @@ class HeadModel:
         self.points = np.zeros((0, 3))
         self._cloud: Optional[o3d.geometry.PointCloud] = None
         self._cloud_points = 0  # model points when the cloud (and its normals) was last built
+        self._joined = 0  # points that joined since then
+        # the cloud ICP registers to is built again once the points that joined exceed this share of it (0: as soon
+        # as any join). Several people (tracker.face.people_model_refresh) lag it a little: estimating the normals
+        # is the costliest step of a frame, and a few new points at the edge of a model of thousands change little
+        self.refresh_share = 0.0
 
     def __len__(self) -> int:
         return len(self.points)
@@ -80,18 +85,20 @@ class HeadModel:
         q = np.floor(p / self.voxel).astype(np.int64) + (1 << 20)  # one int64 key per voxel (faster than rows)
         _, first = np.unique((q[:, 0] << 42) | (q[:, 1] << 21) | q[:, 2], return_index=True)
         p = p[np.sort(first)]
+        self._joined += len(p) - len(self.points)
         if len(p) > self.max_points:
             p = p[np.linspace(0, len(p) - 1, self.max_points).astype(np.int64)]
-            self._cloud = None  # thinned: the old points moved
+            if self.refresh_share <= 0:
+                self._cloud = None  # thinned: the old points moved (a lagging cloud is still a model of the same head)
         self.points = p
 
     def cloud(self) -> o3d.geometry.PointCloud:
         """The model with normals for ICP, rebuilt only when points joined (estimating normals is the costly part;
         once the head is covered, most adds bring nothing new). Stale normals, even a few, cost accuracy on face-sweep."""
-        if self._cloud is not None and len(self.points) != self._cloud_points:
+        if self._cloud is not None and self._joined > self.refresh_share * self._cloud_points:
             self._cloud = None
         if self._cloud is None:
-            self._cloud_points = len(self.points)
+            self._cloud_points, self._joined = len(self.points), 0
             pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(self.points))
             pc.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=3 * self.voxel, max_nn=20))
             # head-frame normals point away from the head centre

@@ -112,6 +112,12 @@ class _PersonFaceTracker(FaceTracker):
                 if not any(_inside(f.centre, b) for b in self.exclude) and np.linalg.norm(f.centre - uv[0]) <= reach]
 
 
+def _lagging_models(trk: FaceTracker) -> tuple:
+    """The point models whose ICP cloud may lag with others in view: the shoulders' and the head-and-shoulders' (the
+    head's own model, which the turned face and depth-only poses register to, is rebuilt whenever points join)."""
+    return (trk.body.model, trk.walk_model)
+
+
 def _inside(uv: NDArray, box) -> bool:
     return bool(box[0] <= uv[0] <= box[2] and box[1] <= uv[1] <= box[3])
 
@@ -175,7 +181,6 @@ def appearance(frame: Frame, face_box, head_z: float) -> list[Optional[NDArray[n
     regions = [(u0, v0, u1, v1), (u0, v0 - 0.45 * fh, u1, v0 + 0.1 * fh),
                (u0 - 0.4 * fw, v1 + 0.5 * fh, u1 + 0.4 * fw, v1 + 2.0 * fh)]
     h, w = frame.depth.shape
-    hsv = None
     out: list[Optional[NDArray[np.float32]]] = []
     for a0, b0, a1, b1 in regions:
         a0, a1 = int(np.clip(a0, 0, w)), int(np.clip(a1, 0, w))
@@ -183,8 +188,8 @@ def appearance(frame: Frame, face_box, head_z: float) -> list[Optional[NDArray[n
         if a1 - a0 < 4 or b1 - b0 < 4:
             out.append(None)
             continue
-        if hsv is None:
-            hsv = cv2.cvtColor(np.ascontiguousarray(frame.color), cv2.COLOR_RGB2HSV)
+        # only the region is converted (per pixel: the same values as the whole frame's, at a fraction of the cost)
+        hsv = cv2.cvtColor(np.ascontiguousarray(frame.color[b0:b1, a0:a1]), cv2.COLOR_RGB2HSV)
         mask = None
         if frame.registered and head_z > 0:
             d = frame.depth[b0:b1, a0:a1]
@@ -192,7 +197,7 @@ def appearance(frame: Frame, face_box, head_z: float) -> list[Optional[NDArray[n
             if mask.sum() < 30:
                 out.append(None)
                 continue
-        hist = cv2.calcHist([np.ascontiguousarray(hsv[b0:b1, a0:a1])], [0, 1], mask, _HIST_BINS, _HIST_RANGES)
+        hist = cv2.calcHist([hsv], [0, 1], mask, _HIST_BINS, _HIST_RANGES)
         out.append(cv2.normalize(hist, None, 1.0, 0.0, cv2.NORM_L1))
     return out
 
@@ -286,6 +291,11 @@ class PeopleTracker:
     def _run(self, p: _Person, frame: Frame, alone: bool, done: list[_Person]) -> None:
         trk = p.tracker
         trk.alone = alone
+        # with others in view the shoulders' and the walking models' ICP clouds (their normals) are rebuilt only once
+        # people_model_refresh of their points are new (alone: whenever any join, FaceTracker's own)
+        share = 0.0 if alone else self.cfg.people_model_refresh
+        for m in _lagging_models(trk):
+            m.refresh_share = share
         trk.exclude = [q.box for q in done if q.box is not None and q.result is not None and q.result.pose is not None]
         before_T, before_ts = trk.last_T, trk.last_ts
         p.result = trk.update(frame)

@@ -188,3 +188,60 @@ def test_head_model_normals_are_estimated_only_when_points_join(face_scene):
 def test_frontal_helper_is_the_frontal_pose():
     np.testing.assert_allclose(pose()[:3, :3], frontal_R())
     assert np.allclose(euler_to_R(0.0), np.eye(3))
+
+
+def _trimmed_fit_every_round(points, usable, weights, face, scale, rounds, floor=0.01, min_points=12):
+    """depth_fit's trimmed Kabsch written out with every round run (no early stop): the known answer."""
+    from hpt4m.geometry import kabsch
+
+    keep, model = usable.copy(), face.vertices * scale
+    for _ in range(rounds):
+        R, t, _ = kabsch(model[keep], points[keep], weights[keep])
+        res = np.full(len(points), np.inf)
+        res[usable] = np.linalg.norm(points[usable] - (model[usable] @ R.T + t), axis=1)
+        new = usable & (res <= max(floor, float(np.median(res[keep]))))
+        if new.sum() < min_points:
+            break
+        keep = new
+    R, t, rms = kabsch(model[keep], points[keep], weights[keep])
+    return R, t, rms, keep
+
+
+@pytest.mark.parametrize("rounds", [0, 1, 4, 12])
+def test_depth_fit_stopping_early_gives_every_rounds_answer(rounds):
+    """depth_fit stops once a round keeps the same inliers (every later round would repeat it): the same pose,
+    residual and inliers, bit for bit, as running all the rounds."""
+    T = pose(yaw_deg=-30.0, pitch_deg=8.0, distance=1.1)
+    face, pts, _ = _exact_view(T)
+    rng = np.random.default_rng(5)
+    pts = pts + rng.normal(0, 0.002, pts.shape)  # depth noise: the inliers settle after a round or two
+    bad = rng.choice(468, 50, replace=False)
+    pts[bad] += rng.normal(0, 0.04, (50, 3))
+    usable, w = np.ones(468, bool), rng.uniform(0.5, 2.0, 468)
+    fit = depth_fit(pts, usable, w, face, 1.07, rounds=rounds)
+    R, t, rms, keep = _trimmed_fit_every_round(pts, usable, w, face, 1.07, rounds)
+    assert np.array_equal(fit.R, R) and np.array_equal(fit.t, t) and fit.rms == rms
+    assert np.array_equal(fit.inliers, keep)
+    if rounds >= 4:
+        assert not fit.inliers[bad].all()  # the trimming did drop outliers
+
+
+def test_head_model_cloud_lags_by_its_refresh_share(face_scene):
+    """refresh_share (several people: tracker.face.people_model_refresh): ICP's target is rebuilt only once the points
+    that joined exceed that share of it; until then ICP registers to the model as it was (0: at every join)."""
+    model = HeadModel(voxel=0.008, max_points=4000)
+    T = pose(0.0, distance=1.0)
+    model.add(head_points(face_scene.render(T), T, 0.15), T)
+    first = model.cloud()
+    built = len(model)
+    T2 = pose(25.0, distance=1.0)
+    model.add(head_points(face_scene.render(T2), T2, 0.15), T2)
+    joined = len(model) - built
+    assert 0 < joined
+    model.refresh_share = (joined + 1) / built  # just more than what joined: the old cloud stays
+    assert model.cloud() is first and len(first.points) == built
+    model.refresh_share = (joined - 1) / built  # just less: rebuilt with every point
+    rebuilt = model.cloud()
+    assert rebuilt is not first and len(rebuilt.points) == len(model) == built + joined
+    model.refresh_share = 0.0
+    assert model.cloud() is rebuilt  # nothing joined since

@@ -231,3 +231,26 @@ def test_shoulders_registered_less_often_with_others_in_view():
 
     assert follows(True) == [1, 4, 7, 10, 13, 16, 19, 22, 25, 28]
     assert follows(False) == [1, 10, 19, 28]
+
+
+def test_model_clouds_lag_only_with_others_in_view():
+    """tracker.face.people_model_refresh: with two people in view (duo-search-room) each one's shoulder and
+    head-and-shoulder models rebuild their ICP clouds only once that share of new points joined; the head's own model
+    (turned faces, depth-only poses) at every join; one person alone (face-sweep) at every join, FaceTracker's own."""
+    cfg = _cfg()
+    share = cfg.tracker.section("face").people_model_refresh
+    assert share > 0
+    tracker = make_tracker(cfg.tracker)
+    for f in synthetic_frames("duo-search-room", n=3):
+        r = tracker.update(f)
+    assert len([p for p in r.people if p.pose is not None]) == 2
+    assert len(tracker.active) == 2
+    for p in tracker.active:
+        trk = p.tracker
+        assert trk.body.model.refresh_share == share and trk.walk_model.refresh_share == share
+        assert trk.model.refresh_share == 0.0
+    alone = make_tracker(cfg.tracker)
+    for f in synthetic_frames("face-sweep", n=2):
+        alone.update(f)
+    (p,) = alone.active
+    assert p.tracker.body.model.refresh_share == 0.0 and p.tracker.walk_model.refresh_share == 0.0
