@@ -184,10 +184,27 @@ def shade(points: NDArray, normals: NDArray, dirs: NDArray, albedo: NDArray, lig
                          tuple(dirs[:, j] for j in range(3)), albedo, lights)
 
 
+SHADE_CHUNK = 65536  # pixels shaded at a time: a chunk's dozen float32 buffers stay in cache (a whole 640x480 view
+# at once runs from memory, twice as slow: 14 against 7 ms)
+
+
 def shade_columns(p: tuple, n: tuple, d: tuple, albedo: NDArray, lights: Lights) -> tuple[NDArray, NDArray]:
     """shade() on points, normals and dirs given as three (N,) float32 columns each (x, y, z): one array per
     coordinate and reused buffers, the same float32 operations in the same order as _dot over (N, 3) arrays (bit
-    for bit), without a strided (N, 3) temporary per light."""
+    for bit), without a strided (N, 3) temporary per light; SHADE_CHUNK pixels at a time (each pixel's arithmetic
+    is its own, so chunks change no bit)."""
+    N = len(p[0])
+    if N <= SHADE_CHUNK:
+        return _shade_chunk(p, n, d, albedo, lights)
+    rad, cos = np.empty((N, 3), np.float32), np.empty(N, np.float32)
+    for a in range(0, N, SHADE_CHUNK):
+        sl = slice(a, a + SHADE_CHUNK)
+        rad[sl], cos[sl] = _shade_chunk(tuple(c[sl] for c in p), tuple(c[sl] for c in n), tuple(c[sl] for c in d),
+                                        albedo[sl], lights)
+    return rad, cos
+
+
+def _shade_chunk(p: tuple, n: tuple, d: tuple, albedo: NDArray, lights: Lights) -> tuple[NDArray, NDArray]:
     px, py, pz = p
     cos_v = -(n[0] * d[0] + n[1] * d[1] + n[2] * d[2])
     s = np.sign(cos_v + 1e-12).astype(np.float32)
@@ -417,22 +434,29 @@ class RenderCamera:
         """(t, row, normal as 3 columns) of rays (unit dirs as (3, N) columns) from the camera (inside the room's
         interior box) to the slab face where they leave the box: the nearest of the three axis planes ahead of each
         ray, each axis' exit the larger of its two planes' distances (a ray along a plane: -inf and inf, never it).
-        The cast's axis-aligned faces have exactly these unit normals, up to a sign shade() flips anyway."""
+        The cast's axis-aligned faces have exactly these unit normals, up to a sign shade() flips anyway.
+        SHADE_CHUNK rays at a time, in cache."""
+        N = dc.shape[1]
+        t, row, nc = np.empty(N, np.float32), np.empty(N, np.int64), [np.empty(N, np.float32) for _ in range(3)]
         lo, hi = self.world.room_interior
-        ta = []
-        with np.errstate(divide="ignore", invalid="ignore"):
-            for a in range(3):
-                ta.append(np.maximum((lo[a] - self.origin[a]) / dc[a], (hi[a] - self.origin[a]) / dc[a]))
-        t01 = np.minimum(ta[0], ta[1])
-        t = np.minimum(t01, ta[2])
-        # the axis of the nearest plane (np.argmin's pick, the first of equals), its slab by the ray's side
-        y_first, z_first = ta[1] < ta[0], ta[2] < t01
-        x_first = ~(y_first | z_first)
-        y_first &= ~z_first
-        row = np.where(z_first, np.where(dc[2] > 0, _SLAB_ROW[2, 1], _SLAB_ROW[2, 0]),
-                       np.where(y_first, np.where(dc[1] > 0, _SLAB_ROW[1, 1], _SLAB_ROW[1, 0]),
-                                np.where(dc[0] > 0, _SLAB_ROW[0, 1], _SLAB_ROW[0, 0])))
-        return t, row, [m.astype(np.float32) for m in (x_first, y_first, z_first)]
+        for c0 in range(0, N, SHADE_CHUNK):
+            sl = slice(c0, c0 + SHADE_CHUNK)
+            ta = []
+            with np.errstate(divide="ignore", invalid="ignore"):
+                for a in range(3):
+                    ta.append(np.maximum((lo[a] - self.origin[a]) / dc[a, sl], (hi[a] - self.origin[a]) / dc[a, sl]))
+            t01 = np.minimum(ta[0], ta[1])
+            np.minimum(t01, ta[2], out=t[sl])
+            # the axis of the nearest plane (np.argmin's pick, the first of equals), its slab by the ray's side
+            y_first, z_first = ta[1] < ta[0], ta[2] < t01
+            x_first = ~(y_first | z_first)
+            y_first &= ~z_first
+            row[sl] = np.where(z_first, np.where(dc[2, sl] > 0, _SLAB_ROW[2, 1], _SLAB_ROW[2, 0]),
+                               np.where(y_first, np.where(dc[1, sl] > 0, _SLAB_ROW[1, 1], _SLAB_ROW[1, 0]),
+                                        np.where(dc[0, sl] > 0, _SLAB_ROW[0, 1], _SLAB_ROW[0, 0])))
+            for j, m in enumerate((x_first, y_first, z_first)):
+                nc[j][sl] = m
+        return t, row, nc
 
     def _roi(self, group: RaycastGroup, T_world_group: NDArray) -> NDArray[np.int64]:
         """Flat pixel indices inside the projection of the group's bounding box (all pixels if it straddles the camera)."""
