@@ -384,9 +384,9 @@ class RenderCamera:
         rad, cosi = shade_columns(tuple(self.origin[j] + dc[j] * tt for j in range(3)), nc, tuple(dc), albedo, world.lights)
         rad[~hit] = 0
         self.s_t = t
-        self.s_rad = rad.astype(np.float32)
-        self.s_cos = np.where(hit, cosi, 0).astype(np.float32)
-        self.s_owner = g.owner[row]
+        self.s_rad = rad.astype(np.float32, copy=False)  # float32 already: no copy
+        self.s_cos = np.where(hit, cosi, 0).astype(np.float32, copy=False)
+        self.s_owner = np.take(g.owner, row)
         self.s_row = row
         self.lamp_masks = [row == r for r in world.lamp_rows]
         self.lamp_radiance = [np.float32(l.radiance) for l in world.scene.lamps]
