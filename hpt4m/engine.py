@@ -18,6 +18,7 @@ import numpy as np
 from .config import Config, PeopleConfig, get_path, set_path
 from .thermal import ThermalMap
 from .thermal.map import PersonHead
+from .thermal.slicing import CutOnRead
 from .types import Frame, FrameResult, HeadPose, OOIStageProtocol, PersonTrack, TrackResult
 
 CLASSIFIER_PARAMS = ("ooi.classifier", "ooi.model")
@@ -260,7 +261,7 @@ class Engine:
             level = self.config.thermal.slice_percent
             rois = self.thermal.rois_at(level)
             layer_ids, layers = self.thermal.voxel_layers()
-            person_rois = {pid: self.thermal.rois_at(level, pid) for pid in layer_ids}
+            person_rois = CutOnRead({pid: self.thermal.slice_view(pid) for pid in layer_ids}, level)
             t3 = time.perf_counter()
             centres, heat, colors = self.thermal.voxels()
             res = FrameResult(

@@ -11,7 +11,7 @@ dataclasses (slice-search levels, OOI instances) in their modules.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Optional, Protocol
+from typing import TYPE_CHECKING, Mapping, Optional, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -411,10 +411,11 @@ class FrameResult:
     rois: list[ROI]  # ROIs at the configured slice level, hottest first (the team's heat, with several people)
     # several people (issue 24): voxel_layers (N, P) each warm voxel's heat in each person's layer (the rows of
     # voxel_centres; the map's heat is their highest), layer_ids their ids in column order, person_rois each one's
-    # ROIs at the slice level cut from their own layer. One person: None, [] and {}
+    # ROIs at the slice level cut from their own layer (a Mapping that cuts each person's when first read:
+    # hpt4m.thermal.slicing.CutOnRead). One person: None, [] and {}
     voxel_layers: Optional[NDArray[np.float32]] = None
     layer_ids: list[int] = field(default_factory=list)
-    person_rois: dict[int, list[ROI]] = field(default_factory=dict)
+    person_rois: Mapping[int, list[ROI]] = field(default_factory=dict)
     # per stage, ms: track, thermal, rois, ooi, and total: the step's own (a frame tracked ahead, Engine.track_ahead,
     # spent its track time on the read-ahead worker, outside total)
     timings_ms: dict[str, float] = field(default_factory=dict)

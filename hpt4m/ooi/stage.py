@@ -194,8 +194,8 @@ class OOIStage:
             # bystanders are tracked but not searched: their attention is no evidence of the team's type
             posed = {p.id for p in result.track.people if p.pose is not None
                      and self.config.people.role(p.id) != "bystander"}
-            views = {pid: self.thermal.slice_view(pid) for pid, rois in result.person_rois.items()
-                     if rois and pid in posed}
+            rois = result.person_rois  # cut on read: a bystander's are never cut
+            views = {pid: self.thermal.slice_view(pid) for pid in rois if pid in posed and rois[pid]}
             views = {pid: v for pid, v in views.items() if v is not None}
             return views or None
         view = self.thermal.slice_view() if self.thermal is not None else None
@@ -215,9 +215,11 @@ class OOIStage:
         # slice search of the attention ROI (several people: of each one's own layer)
         if self._last_search is not None and idx < self._last_search:
             self._last_search = None
-        views = self._search_views(result)
-        if views is not None and (self._last_search is None or idx - self._last_search >= cfg.search_every) \
-                and self._search_slot(t):
+        due = self._last_search is None or idx - self._last_search >= cfg.search_every
+        if due and self.mode == "async" and self.searcher.busy and t - self._search_t < cfg.search_max_lag:
+            due = False  # _search_slot's answer without waiting: not yet (the next frame asks again)
+        views = self._search_views(result) if due else None  # what to search, only when a search may go
+        if views is not None and self._search_slot(t):
             self.searcher.submit(views, frame.color, idx, t,
                                  objects=self.snap_objects(T_world_camera, frame.intrinsics)
                                  if cfg.snap_to_objects else None)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Optional
 
@@ -126,3 +127,28 @@ def attended(rois: list[ROI]) -> Optional[ROI]:
     if not rois:
         return None
     return max(rois, key=lambda r: (r.attention, -r.rank))
+
+
+class CutOnRead(Mapping):
+    """{person id: their ROIs at one slice level}, each cut from that person's SliceView (a snapshot of the frame
+    it was built in) when first read, then kept. A frame's result carries every person's ROIs; most frames nobody
+    reads them (the OOI stage does when it submits a slice search), and a cut costs about 0.4 ms a person."""
+
+    def __init__(self, views: Mapping[int, Optional[SliceView]], slice_percent: float) -> None:
+        self._views, self._level, self._cut = dict(views), float(slice_percent), {}
+
+    def __getitem__(self, person: int) -> list[ROI]:
+        rois = self._cut.get(person)
+        if rois is None:
+            view = self._views[person]  # KeyError for a person with no layer, as a dict
+            rois = self._cut[person] = [] if view is None else view.cut(self._level)
+        return rois
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self._views)
+
+    def __len__(self) -> int:
+        return len(self._views)
+
+    def __repr__(self) -> str:
+        return f"CutOnRead({dict(self)!r})"
