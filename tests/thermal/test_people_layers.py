@@ -114,3 +114,25 @@ def test_each_person_has_their_own_rois_and_the_layers_are_the_team_map_s_rows(s
     solo, _ = _maps()
     solo.update(search_frames[0], search_frames[0].truth.T_camera_head)
     assert solo.voxel_layers() == ([], None)
+
+
+def test_person_rois_are_cut_when_read_from_the_frame_they_were_taken_in(search_frames):
+    """CutOnRead (FrameResult.person_rois): each person's ROIs, cut from their slice view of that frame when first
+    read. Read after the map moved on, they are still that frame's (the view is a snapshot); a person with a layer
+    but no hot voxels reads []; one with no layer is a KeyError, as in a dict."""
+    from hpt4m.thermal.slicing import CutOnRead
+
+    m, _ = _maps()
+    for frame in search_frames[:42]:  # ROIs appear from about frame 34 at this size
+        m.update(frame, frame.truth.T_camera_head, people=[PersonHead(0, frame.truth.T_camera_head), PersonHead(5, None)])
+    level = m.cfg.slice_percent
+    now = m.rois_at(level, 0)
+    lazy = CutOnRead({pid: m.slice_view(pid) for pid in m.people}, level)
+    for frame in search_frames[42:]:  # the map moves on (and the bottle heats) before anyone reads them
+        m.update(frame, frame.truth.T_camera_head, people=[PersonHead(0, frame.truth.T_camera_head)])
+    assert sorted(lazy) == [0, 5] and len(lazy) == 2
+    heat = [r.total_heat for r in lazy[0]]
+    assert now and heat == [r.total_heat for r in now] != [r.total_heat for r in m.rois_at(level, 0)]
+    assert lazy[0] is lazy[0] and lazy[5] == []
+    with pytest.raises(KeyError):
+        lazy[7]
