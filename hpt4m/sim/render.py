@@ -1,10 +1,11 @@
 """Raycast renderer: one ray per pixel of a pinhole camera into Open3D RaycastingScenes.
 
 The static world (room, furniture, objects, lamps, posters) is one RaycastingScene, cast once per
-camera and cached; a moving camera, whose static view is made anew every frame, casts only the rays that can
-meet something other than the room's six slabs (those inside some part's projected bounding box) and meets the
-rest where they leave the room's interior box, by arithmetic (RenderCamera(shell_analytic=True)); each person is two rigid groups (head + helmet + balls, or the bare face head; and
-body), each a prebuilt RaycastingScene into which the camera rays are transformed per frame, and only
+camera and cached. A moving camera, whose static view is made anew every frame, meets the room's six slabs
+and the solid boxes (furniture, lamps) by arithmetic, and casts only the rays that may meet a mesh part (objects,
+posters: those inside the projection of its bounding box) or whose arithmetic answer is too close to call
+(RenderCamera(shell_analytic=True)). Each person is two rigid groups (head + helmet + balls, or the bare face head;
+and body), each a prebuilt RaycastingScene into which the camera rays are transformed per frame, and only
 the rays inside the group's projected bounding box are cast. The nearest hit wins. Shading is ambient +
 diffuse from point lights (vectorised numpy), with interpolated vertex normals on curved parts so balls
 look round. Textured parts (the face, posters) take their albedo from a mip-mapped texture, blended at the
@@ -184,6 +185,7 @@ def shade(points: NDArray, normals: NDArray, dirs: NDArray, albedo: NDArray, lig
                          tuple(dirs[:, j] for j in range(3)), albedo, lights)
 
 
+BOX_EPS = 1e-5  # relative: answers closer than this (edges, silhouettes, ties) are left to the cast
 SHADE_CHUNK = 65536  # pixels shaded at a time: a chunk's dozen float32 buffers stay in cache (a whole 640x480 view
 # at once runs from memory, twice as slow: 14 against 7 ms)
 
@@ -229,6 +231,28 @@ def _shade_chunk(p: tuple, n: tuple, d: tuple, albedo: NDArray, lights: Lights) 
         nd *= li
         k += nd
     return albedo * k[:, None], np.abs(cos_v)
+
+
+def oriented_box(mesh: o3d.geometry.TriangleMesh) -> Optional[tuple[NDArray, NDArray, NDArray]]:
+    """(centre (3,), axes (3, 3) as columns, half extents (3,)) of a mesh that is a box (8 corners, 12 triangles, the
+    corners at the half extents along three orthogonal face normals), else None."""
+    v, tri = np.asarray(mesh.vertices), np.asarray(mesh.triangles)
+    if len(v) != 8 or len(tri) != 12:
+        return None
+    e1, e2 = v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]]
+    n = np.cross(e1, e2)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    a0 = n[0]
+    a1 = n[np.argmin(np.abs(n @ a0))]
+    if abs(a1 @ a0) > 1e-9:
+        return None
+    A = np.stack([a0, a1, np.cross(a0, a1)], axis=1)
+    c = v.mean(0)
+    local = (v - c) @ A
+    h = np.abs(local).max(0)
+    if not (np.allclose(np.abs(local), h, rtol=0, atol=1e-9) and (h > 1e-6).all()):
+        return None
+    return c, A, h
 
 
 def camera_pose(scene: Scene, t: float = 0.0) -> NDArray[np.float64]:
@@ -295,12 +319,24 @@ class World:
             self.poster_rows.append(len(static))
             static.append(poster_part(pst.image, pst.position, pst.yaw_deg, pst.size))
         self.static = RaycastGroup(static, owner_index)
-        # a moving camera's cull (RenderCamera(shell_analytic=True)): the room's six slabs are static rows 0-5, the
-        # interior box they bound is convex, so a ray that misses every other part's bounding box meets the slab
-        # face where it leaves that box; every other static part's box (P, 2, 3), world frame
+        # a moving camera's arithmetic (RenderCamera(shell_analytic=True)): the room's six slabs are static rows 0-5,
+        # the interior box they bound is convex, so a ray that meets no other part meets the slab face where it
+        # leaves that box
         self.room_interior = np.array([[0.0, 0.0, 0.0], scene.room.size], np.float32)
-        self.part_boxes = np.array([[np.asarray(p.mesh.vertices).min(0), np.asarray(p.mesh.vertices).max(0)]
-                                    for p in static[N_ROOM_SLABS:]], np.float64).reshape(-1, 2, 3)
+        # the parts that are boxes (furniture, lamps) are met by arithmetic too: (row, centre, axes as columns,
+        # half extents); the other parts (objects, posters) are cast, where their axis-aligned boxes (P, 2, 3) project
+        self.solid_boxes: list[tuple[int, NDArray, NDArray, NDArray]] = []
+        cast_boxes = []
+        for row, p in enumerate(static[N_ROOM_SLABS:], N_ROOM_SLABS):
+            b = None if p.texture is not None or p.smooth else oriented_box(p.mesh)
+            if b is None:
+                v = np.asarray(p.mesh.vertices)
+                cast_boxes.append([v.min(0), v.max(0)])
+            else:
+                self.solid_boxes.append((row, *b))
+        self.part_boxes = np.array(cast_boxes, np.float64).reshape(-1, 2, 3)
+        sign = np.stack(np.meshgrid(*[np.array([-1.0, 1.0])] * 3, indexing="ij"), -1).reshape(8, 3)
+        self.solid_corners = np.array([c + (sign * h) @ A.T for _, c, A, h in self.solid_boxes]).reshape(-1, 8, 3)
         # every person's head and body groups, in scene.people() order (pixel codes owner_head(i), owner_body(i));
         # head / body are person 0's, as the one-subject code reads them
         self.people: list[tuple[RaycastGroup, Optional[RaycastGroup]]] = [self._person_groups(p) for p in scene.people()]
@@ -355,9 +391,10 @@ class RenderCamera:
     """A pinhole camera fixed in a World, with its static hits cached."""
 
     def __init__(self, world: World, T_world_camera: NDArray, intr: Intrinsics, *, shell_analytic: bool = False):
-        """shell_analytic: meet the rays that can only reach the room's walls, floor or ceiling by arithmetic
-        instead of casting them (a moving camera, cast anew every frame: its depth and shading then differ from
-        the cast's at float rounding); False casts every ray, as a still camera does once."""
+        """shell_analytic: meet the room's walls, floor and ceiling and the world's solid boxes by arithmetic, and
+        cast only the rays that may meet another part or that the arithmetic cannot call (a moving camera, whose
+        static view is made anew every frame: its depth and shading then differ from the cast's at float rounding);
+        False casts every ray, as a still camera does once."""
         self.world, self.T_world_camera, self.intr = world, T_world_camera, intr
         d, self.dir_z = world.camera_rays(intr)  # dir_z: depth = t * dir_z for unit rays
         self.dirs = (d @ rotation_T(T_world_camera)).astype(np.float32)  # world frame
@@ -365,13 +402,16 @@ class RenderCamera:
         origins = np.broadcast_to(self.origin, self.dirs.shape)
         g = world.static
         cast = self._parts_mask() if shell_analytic else None
-        self.cast_share = 1.0 if cast is None else float(cast.mean())  # the share of rays cast into the room
+        self.cast_share = 1.0  # the share of rays cast into the static world
         dc = np.ascontiguousarray(self.dirs.T)  # (3, N): one contiguous column per coordinate
         if cast is None:
             t, row, n, albedo = self._cast_static(origins, self.dirs)
             nc = tuple(n[:, j] for j in range(3))
-        else:  # every ray to the slabs (cheaper than picking the rest out), then the cast rays over them
+        else:  # every ray to the slabs (cheaper than picking the rest out), the boxes over them, then the cast rays
             t, row, nc = self._shell_hits(dc)
+            if not self._box_hits(dc, t, row, nc, cast):
+                cast = np.ones(len(t), bool)  # the camera stands inside a box: cast all
+            self.cast_share = float(cast.mean())
             ci = np.flatnonzero(cast)
             di = np.take(self.dirs, ci, axis=0)
             t[ci], row[ci], n, ai = self._cast_static(np.broadcast_to(self.origin, di.shape), di)
@@ -400,8 +440,8 @@ class RenderCamera:
         return t, row, n, g.color[row]
 
     def _parts_mask(self) -> Optional[NDArray[np.bool_]]:
-        """(H*W,) True where a ray may meet a static part other than the room's slabs: inside the projection of some
-        part's bounding box (the convex hull of its 8 projected corners, filled, and widened by 2 pixels all round so
+        """(H*W,) True where a ray may meet a static part that is cast (not a slab nor a solid box: the objects, the
+        posters): inside the projection of some such part's bounding box (the convex hull of its 8 projected corners, filled, and widened by 2 pixels all round so
         that no pixel centre inside it is lost to the fill's rounding). None when the arithmetic does not apply: the
         camera is not inside the room's interior box, or a part's box reaches within 5 cm of the image plane (its
         projection is unbounded there)."""
@@ -429,6 +469,70 @@ class RenderCamera:
                     mask[v0:max(v1, v0), u0:max(u1, u0)] = 1
             mask = cv2.dilate(mask, np.ones((5, 5), np.uint8))
         return mask.view(bool).ravel()
+
+    def _box_hits(self, dc: NDArray, t: NDArray, row: NDArray, nc: list, cast: NDArray) -> bool:
+        """Meet the world's solid boxes by arithmetic (slab test in each box's frame, over the bounding rectangle of
+        its projection), in place: where a box is nearer than t, its row and face normal. A ray whose answer lies
+        within BOX_EPS of another (an edge between two faces, a silhouette, a tie with the nearest so far) is
+        marked in `cast` instead, so the cast decides it as it would alone. False when the camera is inside a box."""
+        W, H = self.intr.width, self.intr.height
+        boxes = self.world.solid_boxes
+        if not boxes:
+            return True
+        t2, r2, n2 = t.reshape(H, W), row.reshape(H, W), [c.reshape(H, W) for c in nc]
+        d2, amb = dc.reshape(3, H, W), cast.reshape(H, W)
+        o = self.T_world_camera[:3, 3]
+        pcs = transform_points(invert_T(self.T_world_camera), self.world.solid_corners.reshape(-1, 3)).reshape(-1, 8, 3)
+        for (r, c, A, h), pc in zip(boxes, pcs):
+            ol = (o - c) @ A
+            if (np.abs(ol) < h).all():
+                return False
+            if (pc[:, 2] <= 0).all():
+                continue
+            if (pc[:, 2] < 0.05).any():  # reaching the image plane: its projection is unbounded, test every ray
+                blk = (slice(0, H), slice(0, W))
+            else:
+                uv = project(pc, self.intr)
+                u0, v0 = np.maximum(np.floor(uv.min(0)).astype(np.int64) - 1, 0)
+                u1, v1 = np.minimum(np.ceil(uv.max(0)).astype(np.int64) + 2, [W, H])
+                if u0 >= u1 or v0 >= v1:
+                    continue
+                blk = (slice(v0, v1), slice(u0, u1))
+            Af, olf, hf = A.astype(np.float32), ol.astype(np.float32), h.astype(np.float32)
+            near, far = [], []
+            with np.errstate(divide="ignore", invalid="ignore"):
+                for k in range(3):
+                    j = np.flatnonzero(np.abs(A[:, k]) > 1e-9)
+                    if len(j) == 1:  # an axis-aligned face pair (most furniture): the ray's own component
+                        dk = d2[j[0]][blk] if A[j[0], k] > 0 else -d2[j[0]][blk]
+                    else:
+                        dk = Af[0, k] * d2[0][blk] + Af[1, k] * d2[1][blk] + Af[2, k] * d2[2][blk]
+                    ta, tb = (-hf[k] - olf[k]) / dk, (hf[k] - olf[k]) / dk
+                    near.append(np.minimum(ta, tb))
+                    far.append(np.maximum(ta, tb, out=tb))
+            n01 = np.maximum(near[0], near[1])
+            tn = np.maximum(n01, near[2])
+            tf = np.minimum(np.minimum(far[0], far[1], out=far[0]), far[2], out=far[0])
+            tcur = t2[blk]
+            eps = BOX_EPS * np.abs(tn)
+            close = (tn > 0) & (tn <= tf + eps) & (tn < tcur + eps)
+            if not close.any():
+                continue
+            # the face: the axis of the largest entry; the runner-up's entry, for the edge test
+            k2 = near[2] > n01
+            k1 = ~k2 & (near[1] > near[0])
+            second = np.where(k2, n01, np.where(k1, np.maximum(near[0], near[2]), np.maximum(near[1], near[2])))
+            unsure = close & ((np.abs(tf - tn) <= eps) | (tn - second <= eps) | (np.abs(tcur - tn) <= eps))
+            hit = close & ~unsure & (tn < tcur)
+            amb[blk] |= unsure
+            if not hit.any():
+                continue
+            tcur[hit] = tn[hit]
+            r2[blk][hit] = r
+            face = np.where(k2[hit], 2, k1[hit].astype(np.int64))
+            for j in range(3):
+                n2[j][blk][hit] = Af[j][face]
+        return True
 
     def _shell_hits(self, dc: NDArray) -> tuple[NDArray, NDArray, list]:
         """(t, row, normal as 3 columns) of rays (unit dirs as (3, N) columns) from the camera (inside the room's

@@ -50,5 +50,5 @@ def test_bench_render_moving_camera(benchmark):
     frame (scripts/bench_render.py times it against search-room alternately, for the ratio)."""
     sim = Simulator(load_scene("search-room-moving"))
     f, ms = bench_frames(benchmark, sim, rounds=30, warmup=2)
-    assert f.color.shape == (480, 640, 3) and sim.view.cast_share < 0.6
+    assert f.color.shape == (480, 640, 3) and sim.view.cast_share < 0.1
     print(f"\nsearch-room-moving 640x480: median {ms:.1f} ms per frame ({1000 / ms:.1f} fps)")

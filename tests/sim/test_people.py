@@ -11,13 +11,14 @@ from hpt4m.sim import Simulator, load_scene
 # sha256 of frame k's colour, depth, pixel_owner and truth (head pose, gaze point, looked-at and gazed objects,
 # helmet and object visibility), computed from the code at e42e578 (before several people) on this machine's numpy:
 # a one-subject scene must render bit for bit as it did. search-room-moving's digest is the one since its camera meets
-# the room's slabs by arithmetic (RenderCamera(shell_analytic=True)): its depth and shading moved at float rounding
-# (tests/sim/test_render.py holds it to the full cast), which moves a few sensor depth steps; was 7441bfee...
+# the room's slabs and furniture boxes by arithmetic (RenderCamera(shell_analytic=True)): its depth and shading moved
+# at float rounding (tests/sim/test_render.py holds it to the full cast), which moves a few sensor depth steps and
+# colour levels; was 7441bfee...
 LEGACY = [
     ("face-sweep", 45, "82daf9dbd110c1edd0b52c142e6c6a5456f47bb078fe7b9ad48b58f30a103e28"),
     ("search-room", 200, "ad0366430e45c5a2b1dd1112f86e010d72e6c6b81963dc9fb9091c7a05efb63b"),
     ("face-poster", 30, "7264445d93cfdb7eb0498b37155ad583608b5a9a8d1255e299d7e0534df9921b"),
-    ("search-room-moving", 100, "c3ae6646081a76d5ea89d9f07ce3e96b7fd1f4862e8cceb74157edfb08f75613"),
+    ("search-room-moving", 100, "5bdd58b83c8618a0adef60a37a611a843e3389271ec0d20b61bfcfdd8088d3ca"),
 ]
 
 
