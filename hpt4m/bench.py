@@ -35,10 +35,12 @@ def bench_engine(engine: Engine, frames: Iterable[Frame], *, warmup: int = 10,
     Reports per-stage ms from the engine's own timings, the thermal map's sub-steps, and the pipeline
     fps = 1000 / median total ms (and the achieved fps of the timed loop); cpu_ms, the process CPU time per step
     (every thread of this process: the OOI stage's too, not a tracker child process's), and cpu_fps = 1000 / its
-    median, the rate an unshared core would give on a loaded machine. floor: also time a fresh ThermalMap
+    median, the rate an unshared core would give on a loaded machine; people_tracked: how many people the tracker
+    followed per timed frame (median, min, max: the speed of several people is that of the people tracked). floor: also time a fresh ThermalMap
     against `map_update_floor` on the same frames and the poses the engine used (`bench_thermal_floor`).
     """
     samples: dict[str, list[float]] = {}
+    tracked: list[int] = []  # people tracked in each timed frame (a pose counts as one)
     n = 0
     t_loop = 0.0
     seen: list[tuple[Frame, Optional[NDArray], float]] = []
@@ -52,6 +54,7 @@ def bench_engine(engine: Engine, frames: Iterable[Frame], *, warmup: int = 10,
             n += 1
             t_loop += dt
             samples.setdefault("cpu_ms", []).append(dc * 1e3)
+            tracked.append(len(r.track.people) if r.track.people else int(r.pose is not None))
             for k, v in r.timings_ms.items():
                 samples.setdefault(k, []).append(v)
             for k, v in engine.thermal.last_timings_ms.items():
@@ -67,6 +70,7 @@ def bench_engine(engine: Engine, frames: Iterable[Frame], *, warmup: int = 10,
         "pipeline_fps": (1000.0 / med) if med else None,
         "loop_fps": (n / t_loop) if t_loop > 0 else None,
         "cpu_fps": (1000.0 / stats["cpu_ms"]["median"]) if stats.get("cpu_ms", {}).get("median") else None,
+        "people_tracked": {"median": float(np.median(tracked)), "min": min(tracked), "max": max(tracked)} if tracked else {},
         "pose": engine.config.thermal.pose,
         "occlusion": engine.config.thermal.occlusion,
         "stride": engine.config.thermal.stride,

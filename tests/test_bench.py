@@ -71,5 +71,23 @@ def test_bench_engine_reports_the_scaled_stride_and_the_floor():
     finally:
         eng.close()
     assert res["frames"] == 3 and res["stride"] == 4 and res["stride_px"] == 5
+    assert res["people_tracked"] == {"median": 1.0, "min": 1, "max": 1}
     assert res["thermal_floor"]["frames"] == 3 and res["cpu_fps"] > 0
     assert {"thermal.unproject", "thermal.integrate", "thermal.envelope", "thermal.induce", "cpu_ms"} <= set(res["stages_ms"])
+
+
+def test_bench_engine_counts_the_people_it_timed():
+    """Several people's speed is that of the people tracked: bench says how many each timed frame had."""
+    cfg = Config()
+    cfg.thermal.pose = "truth"
+    cfg.ooi.stage = False
+    from hpt4m.sim import Simulator, load_scene
+
+    sim = Simulator(load_scene("duo-search-room"), width=160, height=120)
+    frames = [sim.frame(i) for i in range(60, 63)]
+    eng = Engine(cfg)
+    try:
+        res = bench_engine(eng, frames, warmup=1)
+    finally:
+        eng.close()
+    assert res["people_tracked"] == {"median": 2.0, "min": 2, "max": 2}

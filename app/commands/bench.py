@@ -80,6 +80,9 @@ def run(args) -> int:
                 print(f"{k:22s} median {v['median']:7.2f} ms   p95 {v['p95']:7.2f} ms")
         print(f"pipeline {res['pipeline_fps']:.1f} fps (median total), {res['cpu_fps']:.1f} fps in CPU time"
               if res["pipeline_fps"] and res["cpu_fps"] else "no timed frames")
+        pt = res.get("people_tracked")
+        if pt:
+            print(f"people tracked per frame: median {pt['median']:g} (min {pt['min']}, max {pt['max']})")
         fl = res.get("thermal_floor")
         if fl and fl["ratio"]:
             print(f"thermal update {fl['update_ms']['median']:.2f} ms / floor {fl['floor_ms']['median']:.2f} ms "
