@@ -403,15 +403,17 @@ class RenderCamera:
         g = world.static
         cast = self._parts_mask() if shell_analytic else None
         self.cast_share = 1.0  # the share of rays cast into the static world
+        self.cast_mask: Optional[NDArray[np.bool_]] = None  # (H*W,) the rays cast, where not all are
         dc = np.ascontiguousarray(self.dirs.T)  # (3, N): one contiguous column per coordinate
         if cast is None:
             t, row, n, albedo = self._cast_static(origins, self.dirs)
             nc = tuple(n[:, j] for j in range(3))
         else:  # every ray to the slabs (cheaper than picking the rest out), the boxes over them, then the cast rays
-            t, row, nc = self._shell_hits(dc)
+            t, row, nc = self._shell_hits(dc, cast)
             if not self._box_hits(dc, t, row, nc, cast):
                 cast = np.ones(len(t), bool)  # the camera stands inside a box: cast all
             self.cast_share = float(cast.mean())
+            self.cast_mask = cast
             ci = np.flatnonzero(cast)
             di = np.take(self.dirs, ci, axis=0)
             t[ci], row[ci], n, ai = self._cast_static(np.broadcast_to(self.origin, di.shape), di)
@@ -534,12 +536,12 @@ class RenderCamera:
                 n2[j][blk][hit] = Af[j][face]
         return True
 
-    def _shell_hits(self, dc: NDArray) -> tuple[NDArray, NDArray, list]:
+    def _shell_hits(self, dc: NDArray, cast: NDArray) -> tuple[NDArray, NDArray, list]:
         """(t, row, normal as 3 columns) of rays (unit dirs as (3, N) columns) from the camera (inside the room's
         interior box) to the slab face where they leave the box: the nearest of the three axis planes ahead of each
         ray, each axis' exit the larger of its two planes' distances (a ray along a plane: -inf and inf, never it).
-        The cast's axis-aligned faces have exactly these unit normals, up to a sign shade() flips anyway.
-        SHADE_CHUNK rays at a time, in cache."""
+        The cast's axis-aligned faces have exactly these unit normals, up to a sign shade() flips anyway. A ray
+        into a corner of the room (two planes within BOX_EPS) is marked in `cast`. SHADE_CHUNK rays at a time."""
         N = dc.shape[1]
         t, row, nc = np.empty(N, np.float32), np.empty(N, np.int64), [np.empty(N, np.float32) for _ in range(3)]
         lo, hi = self.world.room_interior
@@ -553,6 +555,8 @@ class RenderCamera:
             np.minimum(t01, ta[2], out=t[sl])
             # the axis of the nearest plane (np.argmin's pick, the first of equals), its slab by the ray's side
             y_first, z_first = ta[1] < ta[0], ta[2] < t01
+            second = np.where(z_first, t01, np.minimum(np.maximum(ta[0], ta[1]), ta[2]))
+            cast[sl] |= second - t[sl] <= BOX_EPS * t[sl]
             x_first = ~(y_first | z_first)
             y_first &= ~z_first
             row[sl] = np.where(z_first, np.where(dc[2, sl] > 0, _SLAB_ROW[2, 1], _SLAB_ROW[2, 0]),

@@ -128,3 +128,16 @@ def test_no_part_is_lost_from_any_viewpoint(name):
         np.testing.assert_allclose(fast.s_t, full.s_t, rtol=1e-5, atol=0)
         culled += fast.cast_share < 1.0
     assert culled >= 12  # most poses do take the arithmetic
+
+
+def test_a_ray_into_a_corner_of_the_room_is_cast():
+    """The optical axis aimed at the edge between the floor and the x = 0 wall (nothing else on the way): the two
+    planes' distances are equal to rounding, so the arithmetic leaves that pixel to the cast."""
+    scene = load_scene("search-room-moving")
+    world = World(scene)
+    X, Y, Z = scene.room.size
+    full, fast = _views(world, _camera([4.0, Y / 2, 1.4], [0.0, Y / 2, 0.0]), Intrinsics.from_fov(161, 121, 58.0))
+    centre = 60 * 161 + 80
+    assert fast.cast_share < 0.1 and fast.cast_mask[centre] and not fast.cast_mask[centre - 5 * 161]
+    assert full.s_row[centre] in (0, 2)  # the floor or the x = 0 wall: the cast's own pick
+    np.testing.assert_array_equal(fast.s_row, full.s_row)
