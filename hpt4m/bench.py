@@ -1,5 +1,6 @@
-"""Pipeline benchmark: per-stage milliseconds (median, p95) and frames per second over a run; and the thermal map's
-update against its floor, the least any voxel map must do with the same frames."""
+"""Pipeline benchmark: per-stage milliseconds (median, p95) and frames per second over a run, one stage after another
+or with the tracker ahead on a second core as serve runs it; and the thermal map's update against its floor, the
+least any voxel map must do with the same frames."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from numpy.typing import NDArray
 
 from .config import Config
 from .engine import Engine
+from .sources.base import READ_AHEAD, ReadAhead
 from .geometry import world_camera_pose
 from .thermal import ThermalMap
 from .thermal.sampling import effective_stride, sample_grid, to_world
@@ -26,6 +28,16 @@ def stage_stats(samples: dict[str, list[float]]) -> dict[str, dict[str, float]]:
         a = np.asarray(v, dtype=np.float64)
         out[k] = {"median": float(np.median(a)), "p95": float(np.percentile(a, 95)), "mean": float(a.mean())} if len(a) else {}
     return out
+
+
+def people_tracked(result) -> int:
+    """How many people a frame's result tracked (one with a pose and no people list: one)."""
+    return len(result.track.people) if result.track.people else int(result.pose is not None)
+
+
+def count_stats(counts: Sequence[int]) -> dict:
+    """{median, min, max} of per-frame counts ({} for none)."""
+    return {"median": float(np.median(counts)), "min": min(counts), "max": max(counts)} if len(counts) else {}
 
 
 def bench_engine(engine: Engine, frames: Iterable[Frame], *, warmup: int = 10,
@@ -54,7 +66,7 @@ def bench_engine(engine: Engine, frames: Iterable[Frame], *, warmup: int = 10,
             n += 1
             t_loop += dt
             samples.setdefault("cpu_ms", []).append(dc * 1e3)
-            tracked.append(len(r.track.people) if r.track.people else int(r.pose is not None))
+            tracked.append(people_tracked(r))
             for k, v in r.timings_ms.items():
                 samples.setdefault(k, []).append(v)
             for k, v in engine.thermal.last_timings_ms.items():
@@ -70,7 +82,7 @@ def bench_engine(engine: Engine, frames: Iterable[Frame], *, warmup: int = 10,
         "pipeline_fps": (1000.0 / med) if med else None,
         "loop_fps": (n / t_loop) if t_loop > 0 else None,
         "cpu_fps": (1000.0 / stats["cpu_ms"]["median"]) if stats.get("cpu_ms", {}).get("median") else None,
-        "people_tracked": {"median": float(np.median(tracked)), "min": min(tracked), "max": max(tracked)} if tracked else {},
+        "people_tracked": count_stats(tracked),
         "pose": engine.config.thermal.pose,
         "occlusion": engine.config.thermal.occlusion,
         "stride": engine.config.thermal.stride,
@@ -80,6 +92,75 @@ def bench_engine(engine: Engine, frames: Iterable[Frame], *, warmup: int = 10,
         res["thermal_floor"] = bench_thermal_floor([s[0] for s in seen], [s[1] for s in seen], engine.config,
                                                    confidences=[s[2] for s in seen], warmup=warmup)
     return res
+
+
+def bench_pipelined(engine: Engine, frames: Sequence[Frame], *, warmup: int = 10,
+                    progress: Optional[Callable[[], None]] = None) -> dict:
+    """Step `engine` over pre-read `frames` with each frame's head tracked ahead, as `serve` runs it: a read-ahead
+    worker (hpt4m.sources.base.ReadAhead, READ_AHEAD frames deep) calls Engine.track_ahead on the next frames
+    while this thread steps the one before, so with the tracker in a process of its own (Engine(...,
+    tracker_process=True)) the tracking runs on the other core. The figure is the throughput: timed frames per
+    wall-clock second from the first timed step to the last (fps), and the CPU seconds per frame of this process
+    and of its children (the tracker's, the OOI candidate pass's) over the same span. Per-stage ms as bench_engine's (track: the worker's
+    wait for the tracker, outside total)."""
+    import psutil
+
+    pending = iter(frames)
+
+    def read() -> Optional[Frame]:
+        f = next(pending, None)
+        if f is not None:
+            engine.track_ahead(f)
+        return f
+
+    me = psutil.Process()
+
+    def cpu() -> tuple[float, float]:
+        kids = 0.0
+        for child in me.children(recursive=True):
+            try:
+                c = child.cpu_times()
+                kids += c.user + c.system
+            except psutil.NoSuchProcess:  # a child that ended between the listing and the reading
+                pass
+        c = me.cpu_times()
+        return c.user + c.system, kids
+
+    samples: dict[str, list[float]] = {}
+    tracked: list[int] = []
+    ahead = ReadAhead(read, READ_AHEAD)
+    ahead.start()
+    n, t0, c0 = 0, None, (0.0, 0.0)
+    try:
+        for i in range(len(frames)):
+            if i == warmup:
+                t0, c0 = time.perf_counter(), cpu()
+            f, _, error = ahead.get()
+            if error is not None:
+                raise error
+            r = engine.step(f)
+            if i >= warmup:
+                n += 1
+                tracked.append(people_tracked(r))
+                for k, v in r.timings_ms.items():
+                    samples.setdefault(k, []).append(v)
+            if progress is not None:
+                progress()
+    finally:
+        ahead.stop()
+    wall = time.perf_counter() - t0 if t0 is not None else 0.0
+    c1 = cpu() if t0 is not None else c0
+    return {
+        "frames": n,
+        "warmup": warmup,
+        "read_ahead": READ_AHEAD,
+        "stages_ms": stage_stats(samples),
+        "fps": n / wall if wall > 0 else None,
+        "cpu_ms_per_frame": {"engine_process": (c1[0] - c0[0]) / n * 1e3, "children": (c1[1] - c0[1]) / n * 1e3}
+        if n else {},
+        "people_tracked": count_stats(tracked),
+        "tracker_process": engine.tracker_process,
+    }
 
 
 @lru_cache(maxsize=512)

@@ -91,3 +91,23 @@ def test_bench_engine_counts_the_people_it_timed():
     finally:
         eng.close()
     assert res["people_tracked"] == {"median": 2.0, "min": 2, "max": 2}
+
+
+def test_bench_pipelined_tracks_ahead_in_the_tracker_process():
+    """--pipelined: each frame tracked ahead on the read-ahead worker by the tracker's own process, as serve runs
+    it; the throughput and each process's CPU a frame are reported, and the child did the tracking."""
+    from hpt4m.bench import bench_pipelined
+    from hpt4m.sim import Simulator, load_scene
+
+    cfg = Config()
+    cfg.ooi.stage = False
+    sim = Simulator(load_scene("bench"))
+    frames = [sim.frame(i) for i in range(8)]  # the helmet tracked on every frame
+    eng = Engine(cfg, tracker_process=True)
+    try:
+        res = bench_pipelined(eng, frames, warmup=2)
+    finally:
+        eng.close()
+    assert res["frames"] == 6 and res["fps"] > 0 and res["tracker_process"]
+    assert res["people_tracked"]["max"] == 1 and res["stages_ms"]["track"]["median"] > 0
+    assert res["cpu_ms_per_frame"]["children"] > 0  # the tracker's process did the tracking

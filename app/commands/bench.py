@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from hpt4m_app.commands.common import add_source_arguments, config_from_args, is_synthetic, source_options
-from hpt4m.errors import SourceError
+from hpt4m.errors import ConfigError, SourceError
 from hpt4m_app.commands.progress import Progress
 from hpt4m.thermal.occlusion import occlusion_names
 
@@ -27,6 +27,10 @@ def add_arguments(p) -> None:
     p.add_argument("--floor", action="store_true",
                    help="also time ThermalMap.update against the floor of any map update (unproject + voxel keys + "
                         "unique) on the same frames and poses, alternately, and report the ratio")
+    p.add_argument("--pipelined", action="store_true",
+                   help="track each frame ahead on a read-ahead worker with the tracker in a process of its own, as "
+                        "serve runs it, and report the throughput (timed frames per wall-clock second) and the CPU "
+                        "a frame of the engine's process and the tracker's")
 
 
 def _resolution(text: str) -> tuple[int, int]:
@@ -41,7 +45,7 @@ def _resolution(text: str) -> tuple[int, int]:
 
 
 def run(args) -> int:
-    from hpt4m.bench import bench_engine
+    from hpt4m.bench import bench_engine, bench_pipelined
     from hpt4m.engine import Engine
     from hpt4m.sources import open_source
 
@@ -65,10 +69,15 @@ def run(args) -> int:
                 bar.update()
                 if len(frames) >= n:
                     break
-    engine = Engine(cfg)
+    if args.pipelined and args.floor:
+        raise ConfigError("--floor times the thermal map one stage after another: run it without --pipelined")
+    engine = Engine(cfg, tracker_process=args.pipelined)
     try:
         with Progress(len(frames), desc="bench", verb="timed") as bar:
-            res = bench_engine(engine, frames, warmup=args.warmup, progress=bar.update, floor=args.floor)
+            if args.pipelined:
+                res = bench_pipelined(engine, frames, warmup=args.warmup, progress=bar.update)
+            else:
+                res = bench_engine(engine, frames, warmup=args.warmup, progress=bar.update, floor=args.floor)
         res["source"] = args.source
         res["resolution"] = f"{frames[0].intrinsics.width}x{frames[0].intrinsics.height}" if frames else None
         text = json.dumps(res, indent=2)
@@ -78,8 +87,15 @@ def run(args) -> int:
         for k, v in res["stages_ms"].items():
             if v:
                 print(f"{k:22s} median {v['median']:7.2f} ms   p95 {v['p95']:7.2f} ms")
-        print(f"pipeline {res['pipeline_fps']:.1f} fps (median total), {res['cpu_fps']:.1f} fps in CPU time"
-              if res["pipeline_fps"] and res["cpu_fps"] else "no timed frames")
+        if args.pipelined:
+            cpu = res["cpu_ms_per_frame"]
+            print(f"pipelined {res['fps']:.1f} fps (timed frames per wall-clock second, tracked ahead"
+                  f"{' in the tracker process' if res['tracker_process'] else ''}); CPU a frame: engine process "
+                  f"{cpu['engine_process']:.1f} ms, its children (the tracker, the candidate pass) {cpu['children']:.1f} ms"
+                  if res["fps"] else "no timed frames")
+        else:
+            print(f"pipeline {res['pipeline_fps']:.1f} fps (median total), {res['cpu_fps']:.1f} fps in CPU time"
+                  if res["pipeline_fps"] and res["cpu_fps"] else "no timed frames")
         pt = res.get("people_tracked")
         if pt:
             print(f"people tracked per frame: median {pt['median']:g} (min {pt['min']}, max {pt['max']})")
