@@ -148,3 +148,15 @@ class FaceTrackerConfig:
                                         "of a face-tracked frame) only once the points that joined since exceed this "
                                         "share of the model; their ICP registers to the model as it was until then "
                                         "(0: whenever points join, as with one person alone).", min=0.0, max=1.0)
+    people_depth_return: bool = param(True, "Several people: a known person (back by appearance, or held) whose face is "
+                                      "back but turned past cold_start_yaw_deg restarts from depth alone: the head model "
+                                      "built while they were tracked is registered by ICP to the depth round the head, "
+                                      "from turns on the side the landmarks see the face turned to, and the fit with the "
+                                      "smallest residual that explains icp_min_fitness of the head's depth and faces the "
+                                      "camera is taken, at people_return_confidence, until a face within "
+                                      "cold_start_yaw_deg confirms it (trio-crossing's rory: tracked on 0.85 of the "
+                                      "head-visible frames instead of 0.76-0.78; depth alone hardly tells a far round "
+                                      "head's turn, the restart is 20-26° off there). Off: such a person waits for a "
+                                      "frontal face.")
+    people_return_confidence: float = param(0.2, "Several people: the most confidence of a pose from that depth-only "
+                                            "restart until a face confirms it.", min=0.0, max=1.0)

@@ -23,6 +23,11 @@ registered on every people_body_every-th head-model update only (off by default:
 trio-crossing): that ICP, with the normals of a model that grows each time, is the costliest step of a face-tracked
 frame (about a quarter of the two people's time on duo-search-room).
 
+A person back side-on (re-identified, or held while hidden, with the face turned past cold_start_yaw_deg) restarts
+from depth alone when people_depth_return is on: the head model FaceTracker built while they were tracked (kept on
+the person: FaceTracker starts it afresh after a gap) is registered to the head's depth from a few turns on the side
+the landmarks see, and the restarted pose stays at low confidence until a frontal face confirms it.
+
 Appearance is a colour model (hue-saturation histograms of the face, the hair above it and the clothes below,
 only pixels at the head's depth): no weights, well under a millisecond, and it sees a person whose face is turned
 away (hair, clothes), which a face embedding (dlib's 128-D, 126 MB of weights, a frontal face needed) does not.
@@ -42,12 +47,14 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from ...geometry import project_points, unproject_pixels
+from ...geometry import make_T, project_points, unproject_pixels
 from ...types import Frame, PersonTrack, TrackResult
 from ..filter import PoseFilter
 from .body import BodyTrack
 from .detail import STATE_DEPTH, STATE_FACE, FaceDetail
 from .detector import FaceBox
+from .fit import vertical_turn
+from .headmodel import HeadModel, head_points
 from .motion import HeadTrack
 from .tracker import FaceTracker
 
@@ -58,6 +65,13 @@ _SOURCE = {STATE_FACE: "face", STATE_DEPTH: "depth"}
 _CLAIM_DISTANCE = 0.3  # m: a detection this close to a track's head is that track's face
 _FACE_TO_CENTRE = 0.09  # m: the head centre lies about this far behind the nose tip
 _MERGE_HELD = 0.5  # s: a person held this long or less still counts where last seen for the depth-merge flag
+# A person back side-on (restart_from_depth): the turns about the vertical the stored head model is registered from,
+# degrees added to the landmarks' own turn, away from the camera (past their range they under-estimate it by 30-50°)
+_RETURN_YAWS = (0.0, 15.0, 30.0, 45.0, 60.0)
+_RETURN_MAX_OFF = 75.0  # degrees: the restarted pose turns at most this from the landmarks' turn
+_RETURN_MAX_FACING = 100.0  # degrees from the camera: a face was detected, so the head does not face away
+_SURFACE_TO_CENTRE = 0.045  # m: a visible head's depth centroid lies about half a head radius before its centre
+_RETURN_COARSE = 0.05  # m: the first ICP's correspondence distance (the guessed centre is a few cm off)
 
 
 def make_people_tracker(tracker_cfg: "TrackerConfig") -> "PeopleTracker":
@@ -74,6 +88,7 @@ class _PersonFaceTracker(FaceTracker):
     alone it does not take faces other tracks hold (exclude) or faces away from its own head."""
 
     seed: Optional[list] = None  # FaceBoxes to choose from (FaceTracker's own choice: nearest the camera)
+    unconfirmed: bool = False  # on a depth-only restart (restart_from_depth) no frontal face has confirmed yet
     alone: bool = True
     exclude: list = []  # (u0, v0, u1, v1) boxes of the faces other tracks hold this frame
 
@@ -86,9 +101,84 @@ class _PersonFaceTracker(FaceTracker):
         new.body = BodyTrack(cfg.model_voxel, cfg.model_max_points, reach=cfg.body_reach, drop=cfg.body_drop,
                              max_distance=2 * cfg.icp_max_distance, iterations=cfg.icp_iterations,
                              min_fitness=cfg.icp_min_fitness, max_points_icp=cfg.icp_points)
-        new.seed, new.alone, new.exclude = None, True, []
+        new.seed, new.alone, new.exclude, new.unconfirmed = None, True, [], False
         new.reset()
         return new
+
+    def kept_model(self) -> Optional[tuple[HeadModel, HeadModel, Optional[NDArray]]]:
+        """The head model (and the head-and-shoulders one, the usual up) built while this person was tracked, or None;
+        FaceTracker.update starts them afresh after lost_after without a pose, so the multi tracker keeps them first."""
+        return (self.model, self.walk_model, self.up) if len(self.model) else None
+
+    def restart_from_depth(self, frame: Frame, centre_guess: NDArray, kept: tuple, *, confidence: float
+                           ) -> tuple[Optional[TrackResult], str]:
+        """A person back in view whose face is turned too far for a cold start: their stored head model registered by
+        ICP to the depth round the head, from a few turns about the vertical (_RETURN_YAWS), the best fit kept when it
+        explains icp_min_fitness of the head's depth and turns the face towards the camera. On success the tracker
+        goes on depth-only from that pose (with the stored models) at most at `confidence`; (result, why not)."""
+        t0 = time.perf_counter()
+        cfg = self.cfg
+        model, walk_model, up = kept
+        # FaceTracker.update has just started the models afresh (the gap): the stored ones stay, fit or not, for the
+        # next try and for a face within max_face_yaw_deg, which a head model can check (_refine_turned)
+        self.model, self.walk_model, self.up = model, walk_model, up
+        if not frame.registered:
+            return None, "depth not registered to colour"
+        if float(np.linalg.norm(centre_guess)) > cfg.depth_only_max_range:
+            return None, "head past depth_only_max_range"
+        pts = head_points(frame, make_T(np.eye(3), centre_guess), cfg.head_radius, max_points=cfg.icp_points)
+        if len(pts) < 50:
+            return None, "too few depth points round the face"
+        c = pts.mean(0)
+        c = c + _SURFACE_TO_CENTRE * c / np.linalg.norm(c)
+        u = np.asarray(up, dtype=np.float64) if up is not None else np.array([0.0, -1.0, 0.0])  # camera y is down
+        to_cam = -c - float(-c @ u) * u
+        to_cam /= max(float(np.linalg.norm(to_cam)), 1e-9)
+        side = np.cross(u, to_cam)
+
+        def turn(T: NDArray) -> float:  # the head's forward about the vertical, degrees from facing the camera
+            return float(np.degrees(np.arctan2(T[:3, 0] @ side, T[:3, 0] @ to_cam)))
+
+        if self.color_pose is None or self.color_pose[0] != frame.index:
+            return None, "no landmarks this frame to tell which way the face is turned"
+        seen = turn(self.color_pose[1])  # a round head fits nearly as well at any turn: the landmarks say which side
+        pts = head_points(frame, make_T(np.eye(3), c), cfg.head_radius, max_points=cfg.icp_points)
+        if len(pts) < 50:
+            return None, "too few depth points on the head"
+        best = None
+        for dy in _RETURN_YAWS:
+            yaw = np.radians(seen + np.copysign(dy, seen))
+            fwd = np.cos(yaw) * to_cam + np.sin(yaw) * side
+            T = make_T(np.column_stack([fwd, np.cross(u, fwd), u]), c)  # head frame: x forward, y left, z up
+            r = model.register(pts, T, _RETURN_COARSE, cfg.icp_iterations)
+            r = model.register(pts, r.T_camera_head, cfg.icp_max_distance, cfg.icp_iterations)
+            if r.fitness >= cfg.icp_min_fitness and (best is None or r.rmse < best[0].rmse):
+                best = r, T
+        if best is None:
+            return None, f"the stored head model explains under {100 * cfg.icp_min_fitness:.0f}% of the head's depth"
+        # only ICP's turn about the vertical: the head stays upright (the usual up), as a refined turned face does
+        best, T = best[0], vertical_turn(best[1], best[0].T_camera_head)
+        facing = float(np.degrees(np.arccos(np.clip(-T[:3, 0] @ T[:3, 3] / np.linalg.norm(T[:3, 3]), -1.0, 1.0))))
+        off = abs((turn(T) - seen + 180.0) % 360.0 - 180.0)
+        if facing > _RETURN_MAX_FACING or off > _RETURN_MAX_OFF:
+            return None, (f"the stored head model's best fit turns {facing:.0f}° from the camera, {off:.0f}° from the "
+                          "landmarks' turn")
+        self.roi, self.unconfirmed = None, True
+        detail = FaceDetail(state=STATE_DEPTH, note=f"back turned {facing:.0f}°: depth-only restart on the stored head "
+                            f"model ({100 * best.fitness:.0f}% of the head's depth, rms {1e3 * best.rmse:.1f} mm), "
+                            "low confidence until the face confirms it")
+        res = self._accept(T, min(0.5 * best.fitness, confidence), 0, frame.timestamp, detail, {}, t0, depth_only=True)
+        res.timings_ms["depth_return"] = res.timings_ms["total"]
+        return res, ""
+
+    def reset(self) -> None:
+        super().reset()
+        self.unconfirmed = False
+
+    def _frontal_only(self) -> bool:
+        # a restarted pose is confirmed only by a face the landmarks see well: past cold_start_yaw_deg they
+        # under-estimate the turn (trio-crossing's rory at 70°: taken at 77° off and refined no better)
+        return self.unconfirmed
 
     def _follow_body_now(self) -> bool:
         # with others in view, the shoulders (the costliest step of a face-tracked frame: an ICP and the normals of
@@ -225,6 +315,7 @@ class _Person:
     result: Optional[TrackResult] = None  # this frame's
     born: float = 0.0  # when the track was started
     note: str = ""
+    kept: Optional[tuple] = None  # the tracker's head models when last run with them (kept_model): a gap restarts them
 
 
 class PeopleTracker:
@@ -298,6 +389,7 @@ class PeopleTracker:
             m.refresh_share = share
         trk.exclude = [q.box for q in done if q.box is not None and q.result is not None and q.result.pose is not None]
         before_T, before_ts = trk.last_T, trk.last_ts
+        p.kept = trk.kept_model() or p.kept
         p.result = trk.update(frame)
         pose = p.result.pose
         if pose is None or alone:
@@ -377,7 +469,11 @@ class PeopleTracker:
             p.tracker.seed, p.note = (list(faces) if first else [f]), ""
             p.tracker.roi = None  # the seed, not a stale ROI from before it was hidden
             chose, first = first, False
+            # (only beside others: one person alone is FaceTracker, who waits for a frontal face after a gap)
+            kept = (p.tracker.kept_model() or p.kept) if p.id is not None and len(self.active) > 1 else None
             self._run(p, frame, False, done)
+            if p.result.pose is None and kept is not None and cfg.people_depth_return:
+                self._depth_return(p, frame, pos, kept, done)
             if chose and p.result.pose is not None and not self._claims(p, f, pos):
                 queue.insert(0, (f, pos))  # it took another face (the nearest the camera): this one is still free
             if p.result.pose is None and p.result.reason.startswith("flat face"):
@@ -391,6 +487,27 @@ class PeopleTracker:
                 continue
             done.append(p)
         self.left_out = left
+
+    def _depth_return(self, p: _Person, frame: Frame, pos: NDArray, kept: tuple, done: list[_Person]) -> None:
+        """A known person (re-identified or held) whose face is back but turned too far to start from it: their pose
+        from their stored head model and depth alone (_PersonFaceTracker.restart_from_depth), unless it lands on
+        someone else's head."""
+        trk = p.tracker
+        before_ts = trk.last_ts
+        res, why = trk.restart_from_depth(frame, pos, kept, confidence=self.cfg.people_return_confidence)
+        if res is None:
+            p.result.reason = f"{p.result.reason}; depth-only restart: {why}" if p.result.reason else why
+            return
+        at = res.pose.T_camera_head[:3, 3]
+        other = next((q for q in done if q is not p and q.result is not None and q.result.pose is not None and
+                      np.linalg.norm(q.result.pose.T_camera_head[:3, 3] - at) < self.cfg.people_same_head_distance), None)
+        if other is not None:  # undone: no pose, the stored models kept
+            trk.last_T, trk.last_ts, trk.depth_only_since = None, before_ts, None
+            trk.track.reset()
+            p.result.reason = f"{p.result.reason}; depth-only restart landed on person {other.id}'s head"
+            return
+        res.timings_ms = {**p.result.timings_ms, "depth_return": res.timings_ms.get("depth_return", 0.0)}
+        p.result, p.note = res, ""
 
     def _claims(self, q: _Person, f: FaceBox, pos: NDArray) -> bool:
         """Whether track q, run this frame, holds face f: its ROI box round the face, or its head near the face's.
@@ -476,6 +593,10 @@ class PeopleTracker:
             pose = p.result.pose
             p.last_pos, p.last_seen = pose.T_camera_head[:3, 3].copy(), ts
             det = p.result.detail
+            if det is not None and det.state == STATE_FACE:
+                p.tracker.unconfirmed = False
+            elif p.tracker.unconfirmed:  # still on the depth-only restart of a return side-on: no face confirmed it
+                pose.confidence = min(pose.confidence, cfg.people_return_confidence)
             p.box = tuple(det.box) if det is not None and det.box is not None and det.state == STATE_FACE else None
             # depth merged with another head: ids held, the pose flagged rather than trusted
             gaps = [(float(np.linalg.norm(pos - p.last_pos)), q) for q, pos in heads if q is not p]

@@ -101,6 +101,7 @@ class FaceTracker(Tracker):
         self.body.reset()
         self._moving_until = -np.inf
         self.up: Optional[NDArray[np.float64]] = None
+        self.color_pose: Optional[tuple[int, NDArray[np.float64]]] = None  # (frame index, T) of the last colour fit
 
     @property
     def _body(self) -> Optional[tuple[float, float]]:
@@ -257,6 +258,9 @@ class FaceTracker(Tracker):
                                     max_spread=cfg.lift_max_spread)
         distance = float(np.median(lifted.points[lifted.ok, 2])) if lifted is not None and lifted.ok.sum() >= 3 else None
         R_c, t_c, _ = color_fit(lm.uv, lm.z, intr, face, self.scale, distance)
+        # the landmarks' own pose, kept for the multi tracker's depth-only restart of a face turned past their range
+        # (they under-estimate the turn there, but tell its side)
+        self.color_pose = (frame.index, head_pose(R_c, t_c, self.scale, self.head_centre))
         yaw_off = _face_turn_deg(R_c, t_c)
         if yaw_off > cfg.max_face_yaw_deg:
             return _past_landmark_range(yaw_off)
@@ -285,7 +289,8 @@ class FaceTracker(Tracker):
         yaw_off = _face_turn_deg(fit.R, fit.t)
         if yaw_off > cfg.max_face_yaw_deg:
             return _past_landmark_range(yaw_off)
-        if not len(self.model) and yaw_off > cfg.cold_start_yaw_deg:  # no head model yet to check a turned face on
+        if (not len(self.model) or self._frontal_only()) and yaw_off > cfg.cold_start_yaw_deg:
+            # no head model yet to check a turned face on (or a pose the face has yet to confirm)
             return _FacePose(reason=f"face turned {yaw_off:.0f}° from the camera: waiting for a frontal view to start")
         if len(self.scale_samples) < cfg.scale_frames:
             self.scale_samples.append(fit.scale)
@@ -343,6 +348,11 @@ class FaceTracker(Tracker):
                 self.body.follow(frame, T, grow=True)
             if self.cfg.walk_body_icp:
                 self.walk_model.add(head_points(frame, T, self.cfg.head_radius, self._shoulders), T)
+
+    def _frontal_only(self) -> bool:
+        """Whether only a face within cold_start_yaw_deg is taken even with a head model: never for one person (the
+        multi tracker's depth-only restart of a person back side-on waits for a frontal face to confirm it)."""
+        return False
 
     def _follow_body_now(self) -> bool:
         """Whether the shoulders are registered (and their model grown) at this head-model update of a face-tracked

@@ -254,3 +254,59 @@ def test_model_clouds_lag_only_with_others_in_view():
         alone.update(f)
     (p,) = alone.active
     assert p.tracker.body.model.refresh_share == 0.0 and p.tracker.walk_model.refresh_share == 0.0
+
+
+@pytest.mark.parametrize("true_yaw, landmarks_yaw", [(65.0, 35.0), (-70.0, -30.0), (80.0, 30.0)])
+def test_a_return_side_on_restarts_from_the_stored_head_model(face_scene, true_yaw, landmarks_yaw):
+    """A person back with the face turned past the cold start's range (the landmarks under-estimate the turn:
+    35° for 65°): their head model from before (views at -40..40°), registered to the head's depth from turns on
+    the landmarks' side, gives the pose (the rendered head, no noise: within 1°), depth-only at low confidence, and
+    the tracker goes on from it with the stored model."""
+    from tests.tracking.face.facerender import pose
+
+    from hpt4m.geometry import rotation_angle
+    from hpt4m.tracking.face.detail import STATE_DEPTH
+    from hpt4m.tracking.face.headmodel import HeadModel, head_points
+
+    trk = make_tracker(_cfg().tracker).template
+    cfg = trk.cfg
+    model = HeadModel(cfg.model_voxel, cfg.model_max_points)
+    for yaw in (-40, -20, 0, 20, 40):
+        T = pose(yaw, distance=1.5)
+        model.add(head_points(face_scene.render(T), T, cfg.head_radius), T)
+    T_true = pose(true_yaw, distance=1.5)
+    frame = face_scene.render(T_true, index=7)
+    guess = T_true[:3, 3] + np.array([0.03, 0.0, -0.04])  # the face's box depth pushed back: a few cm off
+    kept = (model, HeadModel(cfg.model_voxel, cfg.model_max_points), None)
+    trk.color_pose = (6, pose(landmarks_yaw, distance=1.5))  # the landmarks of another frame: no hint now
+    res, why = trk.restart_from_depth(frame, guess, kept, confidence=0.2)
+    assert res is None and "no landmarks this frame" in why
+    assert trk.model is model  # kept for the next try
+    trk.color_pose = (7, pose(landmarks_yaw, distance=1.5))
+    res, why = trk.restart_from_depth(frame, guess, kept, confidence=0.2)
+    assert res is not None, why
+    assert np.degrees(rotation_angle(res.pose.T_camera_head[:3, :3], T_true[:3, :3])) < 1.0
+    assert np.linalg.norm(res.pose.T_camera_head[:3, 3] - T_true[:3, 3]) < 0.005
+    assert res.pose.confidence <= 0.2 and res.detail.state == STATE_DEPTH and "restart" in res.detail.note
+    assert trk.last_T is not None and trk.depth_only_since == frame.timestamp and trk.model is model
+
+
+def test_a_restarted_pose_waits_for_a_frontal_face_to_confirm_it(face_scene):
+    """After a depth-only restart (unconfirmed), a face turned past cold_start_yaw_deg is not taken even with a head
+    model (the landmarks under-estimate such turns): depth goes on; one person's FaceTracker takes the same face."""
+    from tests.tracking.face.facerender import pose
+
+    from hpt4m.tracking.face.detail import STATE_DEPTH, STATE_FACE
+
+    def run(unconfirmed: bool):
+        trk = make_tracker(_cfg().tracker).template
+        for i, yaw in enumerate((0, 5, 10, 15, 20, 25, 30, 35)):  # frontal views: the head model grows
+            r = trk.update(face_scene.render(pose(yaw, distance=1.0), t=i / 30, index=i))
+        assert r.detail.state == STATE_FACE and len(trk.model)
+        trk.unconfirmed = unconfirmed
+        return trk.update(face_scene.render(pose(48.0, distance=1.0), t=8 / 30, index=8))
+
+    seen, waiting = run(False), run(True)
+    assert seen.pose is not None and seen.detail.state == STATE_FACE
+    assert waiting.pose is not None and waiting.detail.state == STATE_DEPTH
+    assert "waiting for a frontal view" in waiting.detail.note
