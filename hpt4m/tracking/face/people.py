@@ -382,9 +382,11 @@ class PeopleTracker:
     def _run(self, p: _Person, frame: Frame, alone: bool, done: list[_Person]) -> None:
         trk = p.tracker
         trk.alone = alone
-        # with others in view the shoulders' and the walking models' ICP clouds (their normals) are rebuilt only once
-        # people_model_refresh of their points are new (alone: whenever any join, FaceTracker's own)
-        share = 0.0 if alone else self.cfg.people_model_refresh
+        # with others in view, while the face is tracked, the shoulders' and the walking models' ICP clouds (their
+        # normals) are rebuilt only once people_model_refresh of their points are new; alone, or on depth alone (whose
+        # poses lean on those models: trio-crossing's quinn was 2.5-3.5° off instead of 2.0-2.2 in half the runs with
+        # the lag there), whenever any join, FaceTracker's own
+        share = 0.0 if alone or trk.depth_only_since is not None else self.cfg.people_model_refresh
         for m in _lagging_models(trk):
             m.refresh_share = share
         trk.exclude = [q.box for q in done if q.box is not None and q.result is not None and q.result.pose is not None]

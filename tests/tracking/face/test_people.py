@@ -234,21 +234,27 @@ def test_shoulders_registered_less_often_with_others_in_view():
 
 
 def test_model_clouds_lag_only_with_others_in_view():
-    """tracker.face.people_model_refresh: with two people in view (duo-search-room) each one's shoulder and
-    head-and-shoulder models rebuild their ICP clouds only once that share of new points joined; the head's own model
-    (turned faces, depth-only poses) at every join; one person alone (face-sweep) at every join, FaceTracker's own."""
+    """tracker.face.people_model_refresh: with two people in view (duo-search-room), while their faces are tracked,
+    each one's shoulder and head-and-shoulder models rebuild their ICP clouds only once that share of new points
+    joined; the head's own model (turned faces, depth-only poses) at every join, and every model on a depth-only
+    frame; one person alone (face-sweep) at every join, FaceTracker's own."""
     cfg = _cfg()
     share = cfg.tracker.section("face").people_model_refresh
     assert share > 0
     tracker = make_tracker(cfg.tracker)
-    for f in synthetic_frames("duo-search-room", n=3):
+    frames = synthetic_frames("duo-search-room", n=4)
+    for f in frames[:3]:
         r = tracker.update(f)
-    assert len([p for p in r.people if p.pose is not None]) == 2
+    assert [p.source for p in r.people] == ["face", "face"]
     assert len(tracker.active) == 2
     for p in tracker.active:
         trk = p.tracker
         assert trk.body.model.refresh_share == share and trk.walk_model.refresh_share == share
         assert trk.model.refresh_share == 0.0
+    p = tracker.active[0]
+    p.tracker.depth_only_since = frames[2].timestamp  # as if depth alone carried the last pose
+    tracker._run(p, frames[3], False, [])
+    assert p.tracker.body.model.refresh_share == 0.0 and p.tracker.walk_model.refresh_share == 0.0
     alone = make_tracker(cfg.tracker)
     for f in synthetic_frames("face-sweep", n=2):
         alone.update(f)
