@@ -143,12 +143,14 @@ class FaceTrackerConfig:
                                    "every frame. 3 cut the track stage on duo-search-room by ~3 ms and on "
                                    "trio-crossing by ~7 ms, but trio-crossing's depth-only poses were worse (quinn "
                                    "3.2-3.6° mean against 1.9-2.8° over runs).", min=1, max=100)
-    people_model_refresh: float = param(0.05, "Several people: while a person's face is tracked, their shoulders' and "
+    people_model_refresh: float = param(0.0, "Several people: while a person's face is tracked, their shoulders' and "
                                         "head-and-shoulders' point models (body_prior, walk_body_icp) estimate their "
                                         "normals again (the costliest step of a face-tracked frame) only once the points "
                                         "that joined since exceed this share of the model; their ICP registers to the "
-                                        "model as it was until then (0: whenever points join, as with one person alone, "
-                                        "and on depth-only frames). Track stage on duo-search-room ~3 ms less a frame.",
+                                        "model as it was until then (0: whenever points join, as with one person alone; "
+                                        "always so on depth-only frames). 0.05 cut the track stage on duo-search-room by "
+                                        "3-4 ms a frame (CPU), but on trio-crossing quinn was tracked on 0.94-0.95 of the "
+                                        "frames in 2 of 4 runs (0.99 in every run without it), so it is off.",
                                         min=0.0, max=1.0)
     people_depth_return: bool = param(True, "Several people: a known person (back by appearance, or held) whose face is "
                                       "back but turned past cold_start_yaw_deg restarts from depth alone: the head model "

@@ -239,8 +239,9 @@ def test_model_clouds_lag_only_with_others_in_view():
     joined; the head's own model (turned faces, depth-only poses) at every join, and every model on a depth-only
     frame; one person alone (face-sweep) at every join, FaceTracker's own."""
     cfg = _cfg()
-    share = cfg.tracker.section("face").people_model_refresh
-    assert share > 0
+    face = cfg.tracker.section("face")
+    assert face.people_model_refresh == 0.0  # off by default: every join, as one person
+    face.people_model_refresh = share = 0.05
     tracker = make_tracker(cfg.tracker)
     frames = synthetic_frames("duo-search-room", n=4)
     for f in frames[:3]:
