@@ -125,6 +125,25 @@ def default_yaml_text() -> str:
     return yaml_text(AppConfig(), DEFAULT_YAML_HEADER)
 
 
-if __name__ == "__main__":
-    DEFAULT_CONFIG.write_text(default_yaml_text())
+def main(argv: Optional[list[str]] = None) -> int:
+    """`python -m hpt4m_app.settings [--check]`: write configs/default.yaml from the schema, or only check it."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m hpt4m_app.settings",
+                                 description="Regenerate configs/default.yaml from the config schema (every key, its "
+                                             "doc, unit and range), after a schema change.")
+    ap.add_argument("--check", action="store_true",
+                    help="write nothing: exit 1 if the file differs from what the schema generates")
+    args = ap.parse_args(argv)
+    text = default_yaml_text()
+    if args.check:
+        same = DEFAULT_CONFIG.read_text() == text
+        print(f"{DEFAULT_CONFIG}: {'up to date' if same else 'out of date: run python -m hpt4m_app.settings'}")
+        return 0 if same else 1
+    DEFAULT_CONFIG.write_text(text)
     print(f"wrote {DEFAULT_CONFIG}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
