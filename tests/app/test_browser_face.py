@@ -24,6 +24,7 @@ def face_workbench(tmp_path_factory):
         yield wb
 
 
+@pytest.mark.slow  # the face tracker in a browser: ~18 s; the default suite keeps to its 10 minutes
 def test_face_tracker_runs_in_the_workbench(browser, face_workbench):
     wb = face_workbench
     page = open_page(browser, wb)

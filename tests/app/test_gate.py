@@ -154,6 +154,7 @@ def test_a_websocket_from_another_sites_page_is_refused(lan):
     assert status == 403 and lan.server.get_clients() == {}
 
 
+@pytest.mark.slow  # connects max_clients raw clients twice: ~30 s; the default suite keeps to its 10 minutes
 def test_past_max_clients_the_next_gets_the_full_page(lan):
     clients = [RawViserClient(lan.gate.port, token=lan.roles.view_token) for _ in range(MAX)]
     try:

@@ -12,6 +12,7 @@ pytest.importorskip("ray")
 from tests.helpers import csv_rows  # noqa: E402
 
 
+@pytest.mark.slow  # starts a local Ray: ~21 s; the default suite keeps to its 10 minutes
 def test_batch_on_local_ray_with_one_bad_recording(tmp_path, capsys):
     from hpt4m_app.cli import main
 
