@@ -13,8 +13,8 @@ from numpy.typing import NDArray
 
 from .config import Config
 from .engine import Engine
-from .sources.base import READ_AHEAD, ReadAhead
 from .geometry import world_camera_pose
+from .sources.base import READ_AHEAD, ReadAhead
 from .thermal import ThermalMap
 from .thermal.sampling import effective_stride, sample_grid, to_world
 from .thermal.voxels import column_keys
@@ -48,8 +48,9 @@ def bench_engine(engine: Engine, frames: Iterable[Frame], *, warmup: int = 10,
     fps = 1000 / median total ms (and the achieved fps of the timed loop); cpu_ms, the process CPU time per step
     (every thread of this process: the OOI stage's too, not a tracker child process's), and cpu_fps = 1000 / its
     median, the rate an unshared core would give on a loaded machine; people_tracked: how many people the tracker
-    followed per timed frame (median, min, max: the speed of several people is that of the people tracked). floor: also time a fresh ThermalMap
-    against `map_update_floor` on the same frames and the poses the engine used (`bench_thermal_floor`).
+    followed per timed frame (median, min, max: the speed of several people is that of the people tracked).
+    floor: also time a fresh ThermalMap against `map_update_floor` on the same frames and the poses the engine used
+    (`bench_thermal_floor`).
     """
     samples: dict[str, list[float]] = {}
     tracked: list[int] = []  # people tracked in each timed frame (a pose counts as one)
@@ -101,8 +102,8 @@ def bench_pipelined(engine: Engine, frames: Sequence[Frame], *, warmup: int = 10
     while this thread steps the one before, so with the tracker in a process of its own (Engine(...,
     tracker_process=True)) the tracking runs on the other core. The figure is the throughput: timed frames per
     wall-clock second from the first timed step to the last (fps), and the CPU seconds per frame of this process
-    and of its children (the tracker's, the OOI candidate pass's) over the same span. Per-stage ms as bench_engine's (track: the worker's
-    wait for the tracker, outside total)."""
+    and of its children (the tracker's, the OOI candidate pass's) over the same span. Per-stage ms as
+    bench_engine's (track: the worker's wait for the tracker, outside total)."""
     import psutil
 
     pending = iter(frames)
