@@ -106,11 +106,15 @@ class OOIStage:
         source's time, not on how loaded the machine is, and a dwell's confident run never breaks for want of CPU."""
         if self.mode == "sync" or not self.searcher.busy:
             return True
-        if t - self._search_t < self.config.ooi.search_max_lag:
+        if self._search_not_yet(t):
             return False
         self.searcher.wait(timeout=60.0)
         self.lag_waits["search"] += 1
         return True
+
+    def _search_not_yet(self, t: float) -> bool:
+        """_search_slot's answer without waiting: async, the worker busy with a request under search_max_lag old."""
+        return self.mode == "async" and self.searcher.busy and t - self._search_t < self.config.ooi.search_max_lag
 
     @property
     def candidates_busy(self) -> bool:
@@ -215,9 +219,7 @@ class OOIStage:
         # slice search of the attention ROI (several people: of each one's own layer)
         if self._last_search is not None and idx < self._last_search:
             self._last_search = None
-        due = self._last_search is None or idx - self._last_search >= cfg.search_every
-        if due and self.mode == "async" and self.searcher.busy and t - self._search_t < cfg.search_max_lag:
-            due = False  # _search_slot's answer without waiting: not yet (the next frame asks again)
+        due = (self._last_search is None or idx - self._last_search >= cfg.search_every) and not self._search_not_yet(t)
         views = self._search_views(result) if due else None  # what to search, only when a search may go
         if views is not None and self._search_slot(t):
             self.searcher.submit(views, frame.color, idx, t,
