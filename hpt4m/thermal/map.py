@@ -371,7 +371,8 @@ class ThermalMap:
             T_world_camera[2, :3].astype(np.float32)  # world +z seen from the camera: row 2 of R_world_camera
         up = up / max(float(np.linalg.norm(up)), 1e-9)
         if cfg.subject_mask == "silhouette":
-            sil = subject_silhouette(measured.reshape(grid.shape), grid.ray_x.reshape(grid.shape), grid.ray_y.reshape(grid.shape), head_c, up)
+            sil = subject_silhouette(measured.reshape(grid.shape), grid.ray_x.reshape(grid.shape),
+                                     grid.ray_y.reshape(grid.shape), head_c, up)
             return sil.ravel()[sel]
         if cfg.body_radius <= 0:
             return None

@@ -54,12 +54,10 @@ def subject_silhouette(depth: NDArray, ray_x: NDArray, ray_y: NDArray, head: Opt
     reach = np.where(h < -HIP, np.float32(LOW_REACH), np.float32(REACH))
     box = valid & (h <= ABOVE_HEAD) & (radial2 <= reach * reach)  # holds the head ball too
     out = np.zeros(z.shape, dtype=bool)
-    rows, cols = np.flatnonzero(box.any(axis=1)), np.flatnonzero(box.any(axis=0))
-    if not len(rows):
+    crop = _window(box)  # the rest on the body box's rows and columns only
+    if crop is None:
         return out
     floor = low_percentile(h[valid], 1.0) + FLOOR_MARGIN  # from the whole image: the floor lies round the box
-    # the rest on the body box's rows and columns only (a grid cell of margin for the neighbour tests)
-    crop = (slice(max(rows[0] - 1, 0), rows[-1] + 2), slice(max(cols[0] - 1, 0), cols[-1] + 2))
     z, valid, h, r2, radial2, box = z[crop], valid[crop], h[crop], r2[crop], radial2[crop], box[crop]
     allowed = box & (h > floor)
     allowed &= ~_level_surface(h, rx[crop], ry[crop], rz[crop], valid) | (h > -LEVEL_BELOW)
@@ -70,15 +68,23 @@ def subject_silhouette(depth: NDArray, ray_x: NDArray, ray_y: NDArray, head: Opt
     region = _grow_rim(_flood(z, allowed, np.flatnonzero(seed.ravel())), z, allowed)
     # the shoes stand in the floor's band: grow into it a few cells, close to the legs only
     feet = valid & (h <= floor + FOOT_BAND) & (radial2 <= LOW_REACH * LOW_REACH)
-    fr, fc = np.flatnonzero(feet.any(axis=1)), np.flatnonzero(feet.any(axis=0))
-    if len(fr):  # grown on the feet's rows and columns only, with a cell of margin: the same cells, less image
-        win = (slice(max(fr[0] - 1, 0), fr[-1] + 2), slice(max(fc[0] - 1, 0), fc[-1] + 2))
+    win = _window(feet)
+    if win is not None:  # grown on the feet's rows and columns only: the same cells, less image
         part = region[win]
         for _ in range(FOOT_STEPS):
             part = _grow_rim(part, z[win], feet[win])
         region[win] = part
     out[crop] = region | (valid & (r2 <= HEAD_BALL * HEAD_BALL))
     return out
+
+
+def _window(mask: NDArray) -> Optional[tuple[slice, slice]]:
+    """The rows and columns holding `mask`'s True cells, with a grid cell of margin for the neighbour tests (None:
+    none)."""
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if not len(rows):
+        return None
+    return slice(max(rows[0] - 1, 0), rows[-1] + 2), slice(max(cols[0] - 1, 0), cols[-1] + 2)
 
 
 def low_percentile(values: NDArray, q: float) -> float:
